@@ -1,0 +1,83 @@
+#include "vilc/util/file_io.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+namespace vilc {
+namespace {
+
+std::string ErrnoText() { return std::strerror(errno); }
+
+// Writes all bytes, retrying on short writes and EINTR.
+bool WriteAll(int fd, const std::string& contents) {
+  const char* data = contents.data();
+  size_t left = contents.size();
+  while (left > 0) {
+    const ssize_t written = ::write(fd, data, left);
+    if (written < 0) {
+      if (errno == EINTR) {
+        continue;
+      }
+      return false;
+    }
+    data += written;
+    left -= static_cast<size_t>(written);
+  }
+  return true;
+}
+
+}  // namespace
+
+StatusOr<std::string> ReadTextFile(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return NotFound("'{}' does not exist or is not a regular file", path);
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    return IoError("cannot open '{}' for reading", path);
+  }
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) {
+    return IoError("error while reading '{}'", path);
+  }
+  return buffer.str();
+}
+
+Status WriteFileAtomic(const std::string& path, const std::string& contents) {
+  namespace fs = std::filesystem;
+  const fs::path target(path);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  // (fmt rather than operator+: GCC 12 reports a false -Wrestrict on the latter.)
+  std::string temp_template =
+      (dir / fmt::format(".{}.tmp.XXXXXX", target.filename().string())).string();
+  const int fd = ::mkstemp(temp_template.data());
+  if (fd < 0) {
+    return IoError("cannot create a temporary file next to '{}': {}", path, ErrnoText());
+  }
+  const bool written = WriteAll(fd, contents) && ::fsync(fd) == 0;
+  const std::string write_error = written ? "" : ErrnoText();
+  ::fchmod(fd, 0644);
+  if (::close(fd) != 0 || !written) {
+    ::unlink(temp_template.c_str());
+    return IoError("cannot write '{}': {}", path, written ? ErrnoText() : write_error);
+  }
+  if (::rename(temp_template.c_str(), path.c_str()) != 0) {
+    const std::string error = ErrnoText();
+    ::unlink(temp_template.c_str());
+    return IoError("cannot rename the temporary file to '{}': {}", path, error);
+  }
+  return Status::Ok();
+}
+
+}  // namespace vilc

@@ -1,0 +1,9 @@
+# ABB IRB 120 with the Photonfocus DR1-D2048x1088 camera on the flange
+# (the cell of the thesis experiment). The hand-eye transform below is the
+# nominal mount drawing; replace it by `vilc calibrate hand-eye` output
+# (hand_eye: FILE) on a real cell.
+robot: irb120
+flange_from_camera:
+  # Camera 60 mm off the flange axis and 50 mm out, looking along the flange z axis.
+  translation: [0.0, -0.06, 0.05]
+  rotation_vector: [0.0, 0.0, 0.0]

@@ -1,0 +1,29 @@
+#pragma once
+
+// Rigid transforms in YAML, the form every vilc configuration file uses:
+//
+//   flange_from_camera:
+//     translation: [x, y, z]             # metres
+//     rotation_vector: [rx, ry, rz]      # axis * angle, radians
+//     quaternion_xyzw: [qx, qy, qz, qw]  # optional alternative; must agree if both
+//
+// A node needs `translation` and at least one of the two rotation forms.
+
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "vilc/geometry/se3.h"
+#include "vilc/util/status.h"
+
+namespace vilc {
+
+// Rotation forms given together must agree within this angle (rad).
+inline constexpr double kYamlRotationAgreement = 1e-6;
+
+// `what` names the node in error messages (e.g. "flange_from_camera").
+StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what);
+// Emits translation, rotation_vector and quaternion_xyzw at full precision.
+YAML::Node PoseToYaml(const Pose& pose);
+
+}  // namespace vilc

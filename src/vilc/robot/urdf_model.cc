@@ -1,0 +1,210 @@
+#include "vilc/robot/urdf_model.h"
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <algorithm>
+#include <limits>
+#include <mutex>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "vilc/util/file_io.h"
+
+namespace vilc {
+namespace {
+
+// urdfdom reports parse problems through console_bridge; collect them so the
+// returned Status says what is wrong instead of printing to stderr.
+class CollectingOutputHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char* /*filename*/,
+           int /*line*/) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      messages_ += messages_.empty() ? text : "; " + text;
+    }
+  }
+  const std::string& messages() const { return messages_; }
+
+ private:
+  std::string messages_;
+};
+
+std::mutex& ConsoleMutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+
+StatusOr<urdf::ModelInterfaceSharedPtr> ParseXml(const std::string& xml) {
+  const std::lock_guard<std::mutex> lock(ConsoleMutex());
+  CollectingOutputHandler handler;
+  console_bridge::useOutputHandler(&handler);
+  urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(xml);
+  console_bridge::restorePreviousOutputHandler();
+  if (!model) {
+    return ParseError("malformed URDF: {}",
+                      handler.messages().empty() ? "parser failed" : handler.messages());
+  }
+  return model;
+}
+
+Pose ToPose(const urdf::Pose& p) {
+  const Eigen::Quaterniond q(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z);
+  return MakePose(q.normalized().toRotationMatrix(),
+                  Eigen::Vector3d(p.position.x, p.position.y, p.position.z));
+}
+
+std::string LinkNames(const urdf::ModelInterface& model) {
+  std::vector<std::string> names;
+  for (const auto& [name, link] : model.links_) {
+    names.push_back(name);
+  }
+  return fmt::format("{}", fmt::join(names, ", "));
+}
+
+StatusOr<std::string> DefaultTip(const urdf::ModelInterface& model) {
+  std::vector<std::string> leaves;
+  for (const auto& [name, link] : model.links_) {
+    if (link->child_links.empty()) {
+      leaves.push_back(name);
+    }
+  }
+  if (leaves.size() == 1) {
+    return leaves.front();
+  }
+  // ROS-Industrial names the flange frame tool0; prefer it when there are
+  // several leaves (e.g. tool0 and the controller's base frame).
+  if (std::find(leaves.begin(), leaves.end(), "tool0") != leaves.end()) {
+    return std::string("tool0");
+  }
+  return InvalidArgument("the URDF has {} leaf links ({}); name the tip link", leaves.size(),
+                         fmt::join(leaves, ", "));
+}
+
+// Joints from base to tip, in that order.
+StatusOr<std::vector<urdf::JointConstSharedPtr>> ChainJoints(const urdf::ModelInterface& model,
+                                                             const std::string& base,
+                                                             const std::string& tip) {
+  for (const std::string& name : {base, tip}) {
+    if (!model.getLink(name)) {
+      return NotFound("the URDF has no link '{}' (links: {})", name, LinkNames(model));
+    }
+  }
+  std::vector<urdf::JointConstSharedPtr> joints;
+  urdf::LinkConstSharedPtr link = model.getLink(tip);
+  while (link->name != base) {
+    if (!link->parent_joint) {
+      return InvalidArgument("link '{}' is not below link '{}' in the URDF tree", tip, base);
+    }
+    joints.push_back(link->parent_joint);
+    link = model.getLink(link->parent_joint->parent_link_name);
+  }
+  std::reverse(joints.begin(), joints.end());
+  return joints;
+}
+
+StatusOr<Joint> ToMovableJoint(const urdf::Joint& u, const Pose& parent_from_joint) {
+  if (u.mimic) {
+    return InvalidArgument("joint '{}' mimics another joint; mimic joints are not supported",
+                           u.name);
+  }
+  Joint joint;
+  joint.name = u.name;
+  joint.parent_from_joint = parent_from_joint;
+  joint.type = u.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
+  const Eigen::Vector3d axis(u.axis.x, u.axis.y, u.axis.z);
+  if (!(axis.norm() > 1e-12)) {
+    return InvalidArgument("joint '{}' has a zero axis", u.name);
+  }
+  joint.axis = axis.normalized();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  joint.lower = -kInf;
+  joint.upper = kInf;
+  joint.max_velocity = kInf;
+  if (u.limits) {
+    if (u.type != urdf::Joint::CONTINUOUS) {
+      joint.lower = u.limits->lower;
+      joint.upper = u.limits->upper;
+    }
+    // URDF writes velocity = 0 when the limit is unknown.
+    if (u.limits->velocity > 0.0) {
+      joint.max_velocity = u.limits->velocity;
+    }
+  } else if (u.type != urdf::Joint::CONTINUOUS) {
+    return InvalidArgument("joint '{}' has no <limit>", u.name);
+  }
+  return joint;
+}
+
+StatusOr<KinematicModel> BuildModel(const urdf::ModelInterface& model,
+                                    const std::vector<urdf::JointConstSharedPtr>& chain) {
+  std::vector<Joint> joints;
+  Pose fixed = Pose::Identity();  // fixed joints accumulated since the last movable one
+  for (const urdf::JointConstSharedPtr& u : chain) {
+    const Pose origin = ToPose(u->parent_to_joint_origin_transform);
+    switch (u->type) {
+      case urdf::Joint::FIXED:
+        fixed = fixed * origin;
+        break;
+      case urdf::Joint::REVOLUTE:
+      case urdf::Joint::CONTINUOUS:
+      case urdf::Joint::PRISMATIC: {
+        StatusOr<Joint> joint = ToMovableJoint(*u, fixed * origin);
+        if (!joint.ok()) {
+          return joint.status();
+        }
+        joints.push_back(*joint);
+        fixed = Pose::Identity();
+        break;
+      }
+      default:
+        return InvalidArgument("joint '{}' is floating or planar; only revolute, continuous, "
+                               "prismatic and fixed joints are supported", u->name);
+    }
+  }
+  if (joints.empty()) {
+    return InvalidArgument("the chain has no movable joints");
+  }
+  return KinematicModel::Create(model.getName(), std::move(joints), fixed);
+}
+
+}  // namespace
+
+StatusOr<KinematicModel> ParseUrdfModel(const std::string& xml, const std::string& base_link,
+                                        const std::string& tip_link) {
+  StatusOr<urdf::ModelInterfaceSharedPtr> parsed = ParseXml(xml);
+  if (!parsed.ok()) {
+    return parsed.status();
+  }
+  const urdf::ModelInterface& model = **parsed;
+  const std::string base = base_link.empty() ? model.getRoot()->name : base_link;
+  std::string tip = tip_link;
+  if (tip.empty()) {
+    StatusOr<std::string> leaf = DefaultTip(model);
+    if (!leaf.ok()) {
+      return leaf.status();
+    }
+    tip = *leaf;
+  }
+  StatusOr<std::vector<urdf::JointConstSharedPtr>> chain = ChainJoints(model, base, tip);
+  if (!chain.ok()) {
+    return chain.status();
+  }
+  return BuildModel(model, *chain);
+}
+
+StatusOr<KinematicModel> LoadUrdfModel(const std::string& path, const std::string& base_link,
+                                       const std::string& tip_link) {
+  StatusOr<std::string> xml = ReadTextFile(path);
+  if (!xml.ok()) {
+    return xml.status();
+  }
+  StatusOr<KinematicModel> model = ParseUrdfModel(*xml, base_link, tip_link);
+  if (!model.ok()) {
+    return Status(model.status().code(), path + ": " + model.status().message());
+  }
+  return model;
+}
+
+}  // namespace vilc

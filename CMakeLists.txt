@@ -37,5 +37,5 @@ endif()
 
 add_subdirectory(src/vilc)
 if(VILC_BUILD_BENCHMARKS)
-  #add_subdirectory(bench)
+  add_subdirectory(bench)
 endif()

@@ -1,4 +1,4 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(robot)
-#add_subdirectory(app)
+add_subdirectory(app)

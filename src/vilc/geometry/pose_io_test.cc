@@ -24,8 +24,8 @@ TEST(TumTrajectory, ParsesCommentsAndPoses) {
   ASSERT_EQ(poses->size(), 2u);
   EXPECT_DOUBLE_EQ((*poses)[0].time, 1.5);
   EXPECT_MATRIX_NEAR((*poses)[0].pose.translation(), Eigen::Vector3d(0.1, 0.2, 0.3), 0.0);
-  EXPECT_MATRIX_NEAR((*poses)[0].pose.linear() * Eigen::Vector3d::UnitX(),
-                     Eigen::Vector3d::UnitY(), 1e-15);
+  EXPECT_MATRIX_NEAR((*poses)[0].pose.linear() * Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+                     1e-15);
 }
 
 TEST(TumTrajectory, FormatParseRoundTripIsExact) {
@@ -65,7 +65,8 @@ TEST(TumTrajectory, WritesAtomicallyAndReadsBack) {
   const auto dir = std::filesystem::temp_directory_path() / "vilc_pose_io_test";
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "traj.tum").string();
-  const std::vector<StampedPose> poses = {{0.0, PoseFromPositionRotationVector({1, 2, 3}, {0, 0, 0})}};
+  const std::vector<StampedPose> poses = {
+      {0.0, PoseFromPositionRotationVector({1, 2, 3}, {0, 0, 0})}};
   ASSERT_TRUE(WriteTumTrajectory(path, poses).ok());
   StatusOr<std::vector<StampedPose>> back = ReadTumTrajectory(path);
   ASSERT_TRUE(back.ok());

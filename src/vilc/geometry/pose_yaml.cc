@@ -43,14 +43,16 @@ StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what) {
   }
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   if (has_vector) {
-    StatusOr<std::vector<double>> r = ReadVector(node["rotation_vector"], what + ".rotation_vector", 3);
+    StatusOr<std::vector<double>> r =
+        ReadVector(node["rotation_vector"], what + ".rotation_vector", 3);
     if (!r.ok()) {
       return r.status();
     }
     rotation = ExpSO3(Eigen::Vector3d((*r)[0], (*r)[1], (*r)[2]));
   }
   if (has_quaternion) {
-    StatusOr<std::vector<double>> q = ReadVector(node["quaternion_xyzw"], what + ".quaternion_xyzw", 4);
+    StatusOr<std::vector<double>> q =
+        ReadVector(node["quaternion_xyzw"], what + ".quaternion_xyzw", 4);
     if (!q.ok()) {
       return q.status();
     }

@@ -12,12 +12,14 @@ namespace {
 using ::testing::HasSubstr;
 
 TEST(PoseYaml, ReadsRotationVectorOrQuaternion) {
-  const YAML::Node a = YAML::Load("{translation: [0.1, 0, 0.05], rotation_vector: [0, 0, 1.5707963267948966]}");
+  const YAML::Node a =
+      YAML::Load("{translation: [0.1, 0, 0.05], rotation_vector: [0, 0, 1.5707963267948966]}");
   StatusOr<Pose> pose = PoseFromYaml(a, "flange_from_camera");
   ASSERT_TRUE(pose.ok()) << pose.status().ToString();
   EXPECT_MATRIX_NEAR(pose->linear() * Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), 1e-15);
   const YAML::Node b = YAML::Load(
-      "{translation: [0.1, 0, 0.05], quaternion_xyzw: [0, 0, 0.7071067811865476, 0.7071067811865476]}");
+      "{translation: [0.1, 0, 0.05], quaternion_xyzw: [0, 0, 0.7071067811865476, "
+      "0.7071067811865476]}");
   StatusOr<Pose> same = PoseFromYaml(b, "x");
   ASSERT_TRUE(same.ok());
   EXPECT_MATRIX_NEAR(same->matrix(), pose->matrix(), 1e-15);
@@ -33,15 +35,20 @@ TEST(PoseYaml, RoundTripsThroughText) {
 }
 
 TEST(PoseYaml, RejectsMissingInconsistentAndNonNumeric) {
-  EXPECT_THAT(PoseFromYaml(YAML::Load("{rotation_vector: [0, 0, 0]}"), "hand_eye").status().message(),
-              HasSubstr("hand_eye.translation must be a list of 3 numbers"));
+  EXPECT_THAT(
+      PoseFromYaml(YAML::Load("{rotation_vector: [0, 0, 0]}"), "hand_eye").status().message(),
+      HasSubstr("hand_eye.translation must be a list of 3 numbers"));
   EXPECT_THAT(PoseFromYaml(YAML::Load("{translation: [0, 0, 0]}"), "x").status().message(),
               HasSubstr("needs rotation_vector or quaternion_xyzw"));
   EXPECT_THAT(PoseFromYaml(YAML::Load("{translation: [0, a, 0], rotation_vector: [0, 0, 0]}"), "x")
-                  .status().message(),
+                  .status()
+                  .message(),
               HasSubstr("'a'"));
   EXPECT_THAT(PoseFromYaml(YAML::Load("{translation: [0, 0, 0], rotation_vector: [0, 0, 0.1], "
-                                      "quaternion_xyzw: [0, 0, 0, 1]}"), "x").status().message(),
+                                      "quaternion_xyzw: [0, 0, 0, 1]}"),
+                           "x")
+                  .status()
+                  .message(),
               HasSubstr("different rotations"));
   EXPECT_FALSE(PoseFromYaml(YAML::Load("[1, 2]"), "x").ok());
 }

@@ -32,9 +32,7 @@ Eigen::Matrix3d Hat(const Eigen::Vector3d& w) {
   return m;
 }
 
-Eigen::Vector3d Vee(const Eigen::Matrix3d& skew) {
-  return {skew(2, 1), skew(0, 2), skew(1, 0)};
-}
+Eigen::Vector3d Vee(const Eigen::Matrix3d& skew) { return {skew(2, 1), skew(0, 2), skew(1, 0)}; }
 
 Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& rotation_vector) {
   const double theta2 = rotation_vector.squaredNorm();
@@ -81,8 +79,8 @@ double RotationAngle(const Eigen::Matrix3d& rotation) {
 Eigen::Quaterniond QuaternionFromRotationVector(const Eigen::Vector3d& rotation_vector) {
   const double theta = rotation_vector.norm();
   // q = [cos(t/2), sin(t/2) a]; sin(t/2)/t -> 1/2 - t^2/48 near zero.
-  const double half_sinc = theta < kSmallAngle ? 0.5 - theta * theta / 48.0
-                                               : std::sin(0.5 * theta) / theta;
+  const double half_sinc =
+      theta < kSmallAngle ? 0.5 - theta * theta / 48.0 : std::sin(0.5 * theta) / theta;
   const Eigen::Vector3d xyz = half_sinc * rotation_vector;
   return {std::cos(0.5 * theta), xyz.x(), xyz.y(), xyz.z()};
 }

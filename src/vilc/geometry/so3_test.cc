@@ -21,8 +21,8 @@ Eigen::Vector3d RandomUnitVector(std::mt19937& rng) {
 // Angles spread over the three regimes of the logarithm: Taylor (< 1e-4),
 // closed form, and the symmetric-part branch near pi.
 std::vector<double> TestAngles() {
-  return {0.0,  1e-12, 1e-9, 1e-6, 9.9e-5, 1.01e-4, 1e-3, 0.1,
-          1.0,  2.0,   2.99, 3.01, kPi - 1e-3, kPi - 1e-6, kPi - 1e-9, kPi - 1e-12};
+  return {0.0, 1e-12, 1e-9, 1e-6, 9.9e-5,     1.01e-4,    1e-3,       0.1,
+          1.0, 2.0,   2.99, 3.01, kPi - 1e-3, kPi - 1e-6, kPi - 1e-9, kPi - 1e-12};
 }
 
 TEST(SO3, HatVee) {
@@ -116,12 +116,13 @@ TEST(SO3, LeftJacobianMatchesFiniteDifferences) {
     constexpr double kStep = 1e-6;
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d d = kStep * Eigen::Vector3d::Unit(k);
-      numeric.col(k) = (LogSO3(ExpSO3(w + d) * r.transpose()) -
-                        LogSO3(ExpSO3(w - d) * r.transpose())) / (2.0 * kStep);
+      numeric.col(k) =
+          (LogSO3(ExpSO3(w + d) * r.transpose()) - LogSO3(ExpSO3(w - d) * r.transpose())) /
+          (2.0 * kStep);
     }
     EXPECT_MATRIX_NEAR(LeftJacobianSO3(w), numeric, 1e-8) << "angle " << angle;
-    EXPECT_MATRIX_NEAR(LeftJacobianInverseSO3(w) * LeftJacobianSO3(w),
-                       Eigen::Matrix3d::Identity(), 1e-12);
+    EXPECT_MATRIX_NEAR(LeftJacobianInverseSO3(w) * LeftJacobianSO3(w), Eigen::Matrix3d::Identity(),
+                       1e-12);
   }
 }
 

@@ -7,8 +7,8 @@
 namespace vilc {
 namespace {
 
-constexpr double kAxesMeetTolerance = 1e-6;   // m
-constexpr double kParallelTolerance = 1e-9;   // |z2 x z3|
+constexpr double kAxesMeetTolerance = 1e-6;  // m
+constexpr double kParallelTolerance = 1e-9;  // |z2 x z3|
 
 int Sign(double value) {
   if (std::abs(value) <= kConfigurationSingularTolerance) {
@@ -18,9 +18,10 @@ int Sign(double value) {
 }
 
 // Closest points of two lines p + s u and r + t w; empty when parallel.
-std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> ClosestPoints(
-    const Eigen::Vector3d& p, const Eigen::Vector3d& u, const Eigen::Vector3d& r,
-    const Eigen::Vector3d& w) {
+std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> ClosestPoints(const Eigen::Vector3d& p,
+                                                                         const Eigen::Vector3d& u,
+                                                                         const Eigen::Vector3d& r,
+                                                                         const Eigen::Vector3d& w) {
   const Eigen::Vector3d d = p - r;
   const double b = u.dot(w);
   const double denominator = 1.0 - b * b;  // u, w are unit vectors

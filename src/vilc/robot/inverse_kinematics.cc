@@ -14,8 +14,8 @@ namespace vilc {
 namespace {
 
 using Vector6 = Eigen::Matrix<double, 6, 1>;
-using SquareMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxJoints,
-                                   kMaxJoints>;
+using SquareMatrix =
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxJoints, kMaxJoints>;
 
 // Damping bounds. Beyond kMaxDamping no step decreases the error: the attempt
 // is stuck in a local minimum (typically on a joint limit) and is abandoned.
@@ -123,8 +123,7 @@ bool IkSolver::Converged(double position_error, double rotation_error) const {
          rotation_error <= options_.rotation_tolerance;
 }
 
-bool IkSolver::OnBranch(const JointVector& q,
-                        const std::optional<ArmConfiguration>& branch) const {
+bool IkSolver::OnBranch(const JointVector& q, const std::optional<ArmConfiguration>& branch) const {
   if (!branch) {
     return true;
   }
@@ -145,12 +144,12 @@ JointVector IkSolver::RandomStart(const Box& box, const JointVector& seed, int r
   JointVector start = seed;
   for (int tries = 0; tries < kMaxBranchSamples; ++tries) {
     for (int i = 0; i < start.size(); ++i) {
-      const double lo = std::max(std::isfinite(box.lower[i]) ? box.lower[i]
-                                                             : seed[i] - kContinuousSampleHalfWidth,
-                                 seed[i] - radius);
-      const double hi = std::min(std::isfinite(box.upper[i]) ? box.upper[i]
-                                                             : seed[i] + kContinuousSampleHalfWidth,
-                                 seed[i] + radius);
+      const double lo = std::max(
+          std::isfinite(box.lower[i]) ? box.lower[i] : seed[i] - kContinuousSampleHalfWidth,
+          seed[i] - radius);
+      const double hi = std::min(
+          std::isfinite(box.upper[i]) ? box.upper[i] : seed[i] + kContinuousSampleHalfWidth,
+          seed[i] + radius);
       start[i] = std::uniform_real_distribution<double>(lo, hi)(*rng);
     }
     if (OnBranch(start, branch)) {
@@ -197,14 +196,13 @@ IkSolver::Attempt IkSolver::Descend(const Pose& target, JointVector q, const Box
     const double actual = 0.5 * (e.squaredNorm() - candidate_e.squaredNorm());
     // A step onto another arm branch counts as a failed step (smaller,
     // more gradient-like steps follow).
-    const double rho =
-        predicted > 0.0 && OnBranch(candidate, branch) ? actual / predicted : -1.0;
+    const double rho = predicted > 0.0 && OnBranch(candidate, branch) ? actual / predicted : -1.0;
     if (rho > 0.0) {
       q = candidate;
       e = candidate_e;
       J = candidate_J;
-      lambda = std::max(lambda * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)),
-                        kMinDamping);
+      lambda =
+          std::max(lambda * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)), kMinDamping);
       growth = 2.0;
     } else {
       lambda *= growth;
@@ -242,8 +240,10 @@ IkResult IkSolver::Solve(const Pose& base_from_tool, const JointVector& seed) co
   const double distance = (flange_target - shoulder).norm();
   if (distance > model_.ReachBound()) {
     result.status = IkStatus::kUnreachable;
-    result.message = fmt::format("the flange target is {:.4f} m from joint 1, beyond the reach "
-                                 "bound {:.4f} m", distance, model_.ReachBound());
+    result.message = fmt::format(
+        "the flange target is {:.4f} m from joint 1, beyond the reach "
+        "bound {:.4f} m",
+        distance, model_.ReachBound());
     return result;
   }
 

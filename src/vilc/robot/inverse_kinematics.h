@@ -12,11 +12,10 @@
 // scales dq so that max_i |dq_i| <= max_step, projects q_k + dq onto B and
 // accepts the step only if |e| decreases; lambda follows the gain ratio of
 // actual to predicted decrease (Nielsen's update, Madsen/Nielsen/Tingleff
-// "Methods for non-linear least squares problems", 2004, sec. 3.2). The step limit keeps a solve from a
-// near seed on the seed's branch: it cannot jump across a singularity to
-// another arm configuration in one step. If the seeded attempt fails, the
-// solver restarts from pseudo-random configurations in B (deterministic for a
-// given `random_seed`).
+// "Methods for non-linear least squares problems", 2004, sec. 3.2). The step limit keeps a solve
+// from a near seed on the seed's branch: it cannot jump across a singularity to another arm
+// configuration in one step. If the seeded attempt fails, the solver restarts from pseudo-random
+// configurations in B (deterministic for a given `random_seed`).
 
 #include <cstdint>
 #include <optional>
@@ -40,15 +39,15 @@ enum class IkBranchPolicy {
 };
 
 struct IkOptions {
-  int max_iterations = 200;            // per attempt
-  double position_tolerance = 1e-10;   // m: success when |p* - p| is below this ...
-  double rotation_tolerance = 1e-10;   // rad: ... and the rotation error angle is below this
-  double max_step = 0.25;              // rad (m for prismatic joints) per iteration, per joint
-  double initial_damping = 1e-4;       // lambda_0, in the units of J^T J
-  int max_restarts = 200;              // random restarts after a failed seeded attempt
-  uint64_t random_seed = 1;            // restarts are reproducible
-  double search_window = 0.0;          // > 0: half width of the box around the seed (rad / m)
-  double limit_margin = 0.0;           // keep this far inside the joint limits
+  int max_iterations = 200;           // per attempt
+  double position_tolerance = 1e-10;  // m: success when |p* - p| is below this ...
+  double rotation_tolerance = 1e-10;  // rad: ... and the rotation error angle is below this
+  double max_step = 0.25;             // rad (m for prismatic joints) per iteration, per joint
+  double initial_damping = 1e-4;      // lambda_0, in the units of J^T J
+  int max_restarts = 200;             // random restarts after a failed seeded attempt
+  uint64_t random_seed = 1;           // restarts are reproducible
+  double search_window = 0.0;         // > 0: half width of the box around the seed (rad / m)
+  double limit_margin = 0.0;          // keep this far inside the joint limits
   // Arm branch (shoulder/elbow/wrist signs) for 6R arms with a spherical
   // wrist, see IkBranchPolicy.
   IkBranchPolicy branch_policy = IkBranchPolicy::kPreferSeed;
@@ -61,10 +60,10 @@ double ShrinkingSearchWindow(int iteration);
 
 enum class IkStatus {
   kOk,
-  kInvalidInput,      // wrong joint count, NaN/Inf, invalid target or options
-  kSeedOutsideLimits, // the seed is outside the joint limits
-  kUnreachable,       // the target is farther than the arm can reach
-  kNotConverged,      // no attempt met the tolerances (pose may be unreachable)
+  kInvalidInput,       // wrong joint count, NaN/Inf, invalid target or options
+  kSeedOutsideLimits,  // the seed is outside the joint limits
+  kUnreachable,        // the target is farther than the arm can reach
+  kNotConverged,       // no attempt met the tolerances (pose may be unreachable)
 };
 const char* IkStatusName(IkStatus status);  // "ok", "invalid_input", ...
 

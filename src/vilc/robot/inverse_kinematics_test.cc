@@ -65,8 +65,8 @@ TEST(InverseKinematics, NearSeedAlwaysSucceedsAndNeverLeavesTheBranch) {
     const IkResult result = solver.Solve(target, seed);
     good += IsGoodSolution(robot, result, target) ? 1 : 0;
     farthest_from_seed = std::max(farthest_from_seed, (result.q - seed).cwiseAbs().maxCoeff());
-    const bool same = SphericalWristConfiguration(robot, truth) ==
-                      SphericalWristConfiguration(robot, result.q);
+    const bool same =
+        SphericalWristConfiguration(robot, truth) == SphericalWristConfiguration(robot, result.q);
     same_branch += same ? 1 : 0;
     const Eigen::JacobiSVD<Eigen::MatrixXd> svd(robot.GeometricJacobian(truth));
     if (svd.singularValues().minCoeff() >= 0.01) {

@@ -15,12 +15,8 @@ std::vector<DhRow> Irb120DhTable() {
   // theta_2 offset -90 deg puts the upper arm vertical at q2 = 0; theta_6
   // offset 180 deg aligns DH frame 6 with the vendor's (and tool0's) flange frame.
   return {
-      {0.0, -kHalfPi, 0.290, 0.0},
-      {0.270, 0.0, 0.0, -kHalfPi},
-      {0.070, -kHalfPi, 0.0, 0.0},
-      {0.0, kHalfPi, 0.302, 0.0},
-      {0.0, -kHalfPi, 0.0, 0.0},
-      {0.0, 0.0, 0.072, kPi},
+      {0.0, -kHalfPi, 0.290, 0.0}, {0.270, 0.0, 0.0, -kHalfPi}, {0.070, -kHalfPi, 0.0, 0.0},
+      {0.0, kHalfPi, 0.302, 0.0},  {0.0, -kHalfPi, 0.0, 0.0},   {0.0, 0.0, 0.072, kPi},
   };
 }
 

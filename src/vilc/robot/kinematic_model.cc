@@ -43,8 +43,8 @@ Joint JointFrom(const JointLimit& limit, JointType type, int index) {
 }
 
 Status ValidateJoint(const Joint& joint, int index) {
-  const std::string label = joint.name.empty() ? "joint " + std::to_string(index + 1)
-                                               : "joint '" + joint.name + "'";
+  const std::string label =
+      joint.name.empty() ? "joint " + std::to_string(index + 1) : "joint '" + joint.name + "'";
   if (!joint.axis.allFinite() || std::abs(joint.axis.norm() - 1.0) > kAxisNormTolerance) {
     return InvalidArgument("{}: axis must be a unit vector", label);
   }
@@ -149,8 +149,10 @@ StatusOr<KinematicModel> KinematicModel::FromProductOfExponentials(
     Pose base_from_axis = Pose::Identity();
     if (revolute) {
       if (std::abs(s.omega.dot(s.v)) > kScrewPitchTolerance) {
-        return InvalidArgument("screw {} has non-zero pitch (omega . v = {}); only revolute and "
-                               "prismatic joints are supported", i + 1, s.omega.dot(s.v));
+        return InvalidArgument(
+            "screw {} has non-zero pitch (omega . v = {}); only revolute and "
+            "prismatic joints are supported",
+            i + 1, s.omega.dot(s.v));
       }
       joint.axis = s.omega;
       base_from_axis.translation() = s.omega.cross(s.v);  // closest axis point to the origin
@@ -190,8 +192,7 @@ Status KinematicModel::CheckLimits(const JointVector& q, double margin) const {
   for (int i = 0; i < q.size(); ++i) {
     if (q[i] < lower_[i] + margin || q[i] > upper_[i] - margin) {
       return InvalidArgument("joint {} ('{}') = {:.6g} is outside its limits [{:.6g}, {:.6g}]",
-                             i + 1, joints_[i].name, q[i], lower_[i] + margin,
-                             upper_[i] - margin);
+                             i + 1, joints_[i].name, q[i], lower_[i] + margin, upper_[i] - margin);
     }
   }
   return Status::Ok();

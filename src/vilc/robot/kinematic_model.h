@@ -34,12 +34,12 @@ enum class JointType { kRevolute, kPrismatic };
 struct Joint {
   std::string name;
   JointType type = JointType::kRevolute;
-  Pose parent_from_joint = Pose::Identity();  // previous link frame -> this joint at q = 0
+  Pose parent_from_joint = Pose::Identity();        // previous link frame -> this joint at q = 0
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // unit, in the joint frame
-  Pose joint_from_link = Pose::Identity();    // joint frame after motion -> link frame
-  double lower = -1.0;                        // rad or m; may be -inf (continuous joint)
-  double upper = 1.0;                         // rad or m; may be +inf
-  double max_velocity = 1.0;                  // rad/s or m/s; +inf when unknown
+  Pose joint_from_link = Pose::Identity();          // joint frame after motion -> link frame
+  double lower = -1.0;                              // rad or m; may be -inf (continuous joint)
+  double upper = 1.0;                               // rad or m; may be +inf
+  double max_velocity = 1.0;                        // rad/s or m/s; +inf when unknown
 };
 
 // One row of a Denavit-Hartenberg table. For the standard convention the row
@@ -84,9 +84,10 @@ class KinematicModel {
                                          const std::vector<JointLimit>& limits,
                                          const Pose& last_from_flange = Pose::Identity());
   // base_from_flange(q) = exp([S_1] q_1) ... exp([S_n] q_n) M (thesis eq. 2.4).
-  static StatusOr<KinematicModel> FromProductOfExponentials(
-      std::string name, const std::vector<ScrewAxis>& screws, const Pose& home_base_from_flange,
-      const std::vector<JointLimit>& limits);
+  static StatusOr<KinematicModel> FromProductOfExponentials(std::string name,
+                                                            const std::vector<ScrewAxis>& screws,
+                                                            const Pose& home_base_from_flange,
+                                                            const std::vector<JointLimit>& limits);
 
   const std::string& name() const { return name_; }
   int num_joints() const { return static_cast<int>(joints_.size()); }
@@ -113,8 +114,8 @@ class KinematicModel {
   Jacobian GeometricJacobian(const JointVector& q,
                              const Pose& flange_from_tool = Pose::Identity()) const;
   // Tool pose and its Jacobian in one pass (the IK's inner loop).
-  void ToolPoseAndJacobian(const JointVector& q, const Pose& flange_from_tool,
-                           Pose* base_from_tool, Jacobian* jacobian) const;
+  void ToolPoseAndJacobian(const JointVector& q, const Pose& flange_from_tool, Pose* base_from_tool,
+                           Jacobian* jacobian) const;
 
   // World-frame axis direction and a point on the axis of every joint at q.
   struct JointAxes {

@@ -78,8 +78,8 @@ TEST(KinematicModel, ModifiedDhOfTheSameArmGivesTheSameFlange) {
   const Pose tail = MakePose(
       Eigen::AngleAxisd(standard.back().alpha, Eigen::Vector3d::UnitX()).toRotationMatrix(),
       Eigen::Vector3d(standard.back().a, 0, 0));
-  StatusOr<KinematicModel> craig = KinematicModel::FromDh("craig", modified, DhConvention::kModified,
-                                                          Irb120JointLimits(), tail);
+  StatusOr<KinematicModel> craig =
+      KinematicModel::FromDh("craig", modified, DhConvention::kModified, Irb120JointLimits(), tail);
   ASSERT_TRUE(craig.ok()) << craig.status().ToString();
   const KinematicModel robot = Irb120Model();
   std::mt19937_64 rng(21);
@@ -93,8 +93,8 @@ TEST(KinematicModel, ProductOfExponentialsFromHandDerivedScrewsMatchesDh) {
   // Screw axes of the IRB 120 at q = 0, read off the drawing: direction and
   // a point on each axis, v = -omega x p.
   const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> axes = {
-      {Eigen::Vector3d::UnitZ(), {0, 0, 0}},     {Eigen::Vector3d::UnitY(), {0, 0, 0.29}},
-      {Eigen::Vector3d::UnitY(), {0, 0, 0.56}},  {Eigen::Vector3d::UnitX(), {0, 0, 0.63}},
+      {Eigen::Vector3d::UnitZ(), {0, 0, 0}},        {Eigen::Vector3d::UnitY(), {0, 0, 0.29}},
+      {Eigen::Vector3d::UnitY(), {0, 0, 0.56}},     {Eigen::Vector3d::UnitX(), {0, 0, 0.63}},
       {Eigen::Vector3d::UnitY(), {0.302, 0, 0.63}}, {Eigen::Vector3d::UnitX(), {0.374, 0, 0.63}}};
   std::vector<ScrewAxis> screws;
   for (const auto& [omega, point] : axes) {
@@ -139,8 +139,8 @@ TEST(KinematicModel, PrismaticJointsHaveLinearColumns) {
     joints[i].type = i < 3 ? JointType::kPrismatic : JointType::kRevolute;
     joints[i].axis = axes[i];
   }
-  StatusOr<KinematicModel> gantry =
-      KinematicModel::Create("gantry", joints, PoseFromPositionRotationVector({0.1, 0, 0}, {0, 0, 0}));
+  StatusOr<KinematicModel> gantry = KinematicModel::Create(
+      "gantry", joints, PoseFromPositionRotationVector({0.1, 0, 0}, {0, 0, 0}));
   ASSERT_TRUE(gantry.ok());
   const JointVector q = Joints({0.2, -0.3, 0.4, kPi / 2});
   EXPECT_MATRIX_NEAR(gantry->FlangePose(q).translation(), Eigen::Vector3d(0.2, -0.2, 0.4), 1e-15);
@@ -185,13 +185,15 @@ TEST(KinematicModel, RejectsBadDescriptions) {
   EXPECT_THAT(KinematicModel::Create("x", joints, Pose::Identity()).status().message(),
               HasSubstr("maximum velocity 0 must be positive"));
   EXPECT_FALSE(KinematicModel::Create("x", {}, Pose::Identity()).ok());
-  EXPECT_THAT(KinematicModel::FromDh("x", Irb120DhTable(), DhConvention::kStandard, {})
-                  .status().message(),
-              HasSubstr("0 joint limits given for 6 joints"));
+  EXPECT_THAT(
+      KinematicModel::FromDh("x", Irb120DhTable(), DhConvention::kStandard, {}).status().message(),
+      HasSubstr("0 joint limits given for 6 joints"));
   const std::vector<ScrewAxis> pitched = {{Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0, 0, 0.1)}};
-  EXPECT_THAT(KinematicModel::FromProductOfExponentials("x", pitched, Pose::Identity(),
-                                                        {{-1, 1, 1}}).status().message(),
-              HasSubstr("non-zero pitch"));
+  EXPECT_THAT(
+      KinematicModel::FromProductOfExponentials("x", pitched, Pose::Identity(), {{-1, 1, 1}})
+          .status()
+          .message(),
+      HasSubstr("non-zero pitch"));
 }
 
 TEST(KinematicModel, ReachBoundContainsEveryReachablePoint) {

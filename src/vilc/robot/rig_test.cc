@@ -18,7 +18,8 @@ class RigTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("vilc_rig_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("vilc_rig_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -31,7 +32,8 @@ class RigTest : public ::testing::Test {
 };
 
 TEST_F(RigTest, ShippedRigGivesTheCameraPose) {
-  StatusOr<Rig> rig = LoadRig(std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml");
+  StatusOr<Rig> rig =
+      LoadRig(std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml");
   ASSERT_TRUE(rig.ok()) << rig.status().ToString();
   EXPECT_EQ(rig->robot.name(), "abb_irb120");
   // At q = 0 the flange z axis is world +x and flange y is world +y, so the
@@ -45,8 +47,8 @@ TEST_F(RigTest, ReadsHandEyeFileAndUrdfRelativeToTheRig) {
         "flange_from_camera:\n  translation: [0.01, 0.02, 0.03]\n"
         "  quaternion_xyzw: [0, 0, 0, 1]\nreprojection_rms_px: 0.2\n");
   fs::copy_file(std::string(VILC_SOURCE_DIR) + "/configs/robots/irb120.urdf", dir_ / "arm.urdf");
-  const std::string path =
-      Write("rig.yaml", "robot: arm.urdf\ntip_link: tool0\nhand_eye: hand_eye.yaml\ncamera: cam.yaml\n");
+  const std::string path = Write(
+      "rig.yaml", "robot: arm.urdf\ntip_link: tool0\nhand_eye: hand_eye.yaml\ncamera: cam.yaml\n");
   StatusOr<Rig> rig = LoadRig(path);
   ASSERT_TRUE(rig.ok()) << rig.status().ToString();
   EXPECT_MATRIX_NEAR(rig->flange_from_camera.translation(), Eigen::Vector3d(0.01, 0.02, 0.03), 0.0);
@@ -60,11 +62,15 @@ TEST_F(RigTest, ClearErrors) {
               HasSubstr("missing 'robot'"));
   EXPECT_THAT(LoadRig(Write("b.yaml", "robot: kuka\n")).status().message(),
               HasSubstr("unknown robot"));
-  EXPECT_THAT(LoadRig(Write("c.yaml", "robot: irb120\nflange_from_camera:\n  translation: [0, 0]\n"
-                                      "  rotation_vector: [0, 0, 0]\n")).status().message(),
+  EXPECT_THAT(LoadRig(Write("c.yaml",
+                            "robot: irb120\nflange_from_camera:\n  translation: [0, 0]\n"
+                            "  rotation_vector: [0, 0, 0]\n"))
+                  .status()
+                  .message(),
               HasSubstr("flange_from_camera.translation must be a list of 3 numbers"));
   EXPECT_THAT(LoadRig(Write("d.yaml", "robot: irb120\nhand_eye: x.yaml\nflange_from_camera: {}\n"))
-                  .status().message(),
+                  .status()
+                  .message(),
               HasSubstr("not both"));
   EXPECT_THAT(LoadRig(Write("e.yaml", "robot: [irb120\n")).status().message(), HasSubstr("e.yaml"));
 }

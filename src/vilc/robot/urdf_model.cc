@@ -159,8 +159,10 @@ StatusOr<KinematicModel> BuildModel(const urdf::ModelInterface& model,
         break;
       }
       default:
-        return InvalidArgument("joint '{}' is floating or planar; only revolute, continuous, "
-                               "prismatic and fixed joints are supported", u->name);
+        return InvalidArgument(
+            "joint '{}' is floating or planar; only revolute, continuous, "
+            "prismatic and fixed joints are supported",
+            u->name);
     }
   }
   if (joints.empty()) {

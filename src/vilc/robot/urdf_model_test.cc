@@ -29,10 +29,11 @@ TEST(UrdfModel, ShippedIrb120EqualsBuiltInModel) {
   double worst = 0.0;
   for (int trial = 0; trial < 10000; ++trial) {
     const JointVector q = testing::RandomJoints(builtin, rng);
-    worst = std::max(worst, (urdf->FlangePose(q).matrix() - builtin.FlangePose(q).matrix())
-                                .cwiseAbs().maxCoeff());
-    worst = std::max(worst, (urdf->GeometricJacobian(q) - builtin.GeometricJacobian(q))
-                                .cwiseAbs().maxCoeff());
+    worst = std::max(
+        worst,
+        (urdf->FlangePose(q).matrix() - builtin.FlangePose(q).matrix()).cwiseAbs().maxCoeff());
+    worst = std::max(
+        worst, (urdf->GeometricJacobian(q) - builtin.GeometricJacobian(q)).cwiseAbs().maxCoeff());
   }
   RecordProperty("max_difference", std::to_string(worst));
   EXPECT_LE(worst, 1e-12);
@@ -88,11 +89,14 @@ TEST(UrdfModel, ClearErrorsForBadInput) {
               HasSubstr("malformed URDF"));  // urdfdom requires <limit> for revolute joints
   EXPECT_THAT(ParseUrdfModel(TwoLinks("fixed", "")).status().message(),
               HasSubstr("no movable joints"));
-  EXPECT_THAT(ParseUrdfModel(Wrap("<link name=\"a\"/><link name=\"b\"/><link name=\"c\"/>"
-                                  "<joint name=\"j1\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>"
-                                  "<joint name=\"j2\" type=\"fixed\"><parent link=\"a\"/><child link=\"c\"/></joint>"))
-                  .status().message(),
-              HasSubstr("2 leaf links (b, c)"));
+  EXPECT_THAT(
+      ParseUrdfModel(
+          Wrap("<link name=\"a\"/><link name=\"b\"/><link name=\"c\"/>"
+               "<joint name=\"j1\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>"
+               "<joint name=\"j2\" type=\"fixed\"><parent link=\"a\"/><child link=\"c\"/></joint>"))
+          .status()
+          .message(),
+      HasSubstr("2 leaf links (b, c)"));
 }
 
 }  // namespace

@@ -40,8 +40,8 @@ StatusOr<std::vector<double>> ParseDoubleList(std::string_view text, int expecte
   size_t start = 0;
   while (start <= text.size()) {
     const size_t comma = text.find(',', start);
-    const std::string_view item =
-        text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    const std::string_view item = text.substr(
+        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
     StatusOr<double> value = ParseDouble(item);
     if (!value.ok()) {
       return InvalidArgument("item {} of '{}': {}", values.size() + 1, text,

@@ -28,7 +28,8 @@ std::string Status::ToString() const {
 }
 
 void FailCheck(const char* expression, const char* file, int line, const std::string& message) {
-  throw ContractViolation(fmt::format("{}:{}: check failed: {}: {}", file, line, expression, message));
+  throw ContractViolation(
+      fmt::format("{}:{}: check failed: {}: {}", file, line, expression, message));
 }
 
 }  // namespace vilc

@@ -66,7 +66,7 @@ Status ParseError(fmt::format_string<Args...> format, Args&&... args) {
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  StatusOr(T value) : value_(std::move(value)) {}         // NOLINT(google-explicit-constructor)
   StatusOr(Status status) : status_(std::move(status)) {  // NOLINT(google-explicit-constructor)
     if (status_.ok()) {
       throw std::logic_error("StatusOr constructed from an ok Status without a value");
@@ -113,9 +113,9 @@ class ContractViolation : public std::logic_error {
 
 // Contract check: throws vilc::ContractViolation with the expression, the
 // location and a formatted message. Not for user input (return a Status).
-#define VILC_CHECK(condition, ...)                                                 \
-  do {                                                                             \
-    if (!(condition)) {                                                            \
+#define VILC_CHECK(condition, ...)                                                   \
+  do {                                                                               \
+    if (!(condition)) {                                                              \
       ::vilc::FailCheck(#condition, __FILE__, __LINE__, ::fmt::format(__VA_ARGS__)); \
-    }                                                                              \
+    }                                                                                \
   } while (false)

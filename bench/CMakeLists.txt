@@ -1,0 +1,9 @@
+# Benchmarks (Google Benchmark). KDL is linked only here and in tests, as a baseline.
+add_executable(ik_benchmark ik_benchmark.cc)
+target_link_libraries(ik_benchmark PRIVATE vilc_robot orocos-kdl benchmark::benchmark)
+target_include_directories(ik_benchmark PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+vilc_set_warnings(ik_benchmark)
+
+add_executable(kinematics_benchmark kinematics_benchmark.cc)
+target_link_libraries(kinematics_benchmark PRIVATE vilc_robot benchmark::benchmark benchmark::benchmark_main)
+vilc_set_warnings(kinematics_benchmark)

@@ -1,0 +1,11 @@
+vilc_add_library(NAME vilc_app
+  SRCS cli.cc robot_commands.cc
+  DEPS vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
+
+add_executable(vilc main.cc)
+target_link_libraries(vilc PRIVATE vilc_app)
+vilc_set_warnings(vilc)
+
+vilc_add_test(NAME vilc_app_test
+  SRCS robot_commands_test.cc
+  DEPS vilc_app)

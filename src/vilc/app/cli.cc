@@ -1,0 +1,29 @@
+#include "vilc/app/cli.h"
+
+#include <CLI/CLI.hpp>
+
+#include <exception>
+
+#include "vilc/app/robot_commands.h"
+
+namespace vilc {
+
+int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{"vilc: vision-based iterative learning control for robots", "vilc"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "vilc 0.1.0");
+  int exit_code = kExitOk;
+  RegisterRobotCommands(app, out, err, &exit_code);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e, out, err);
+    return code == 0 ? kExitOk : kExitInvalidInput;
+  } catch (const std::exception& e) {
+    err << "error: " << e.what() << "\n";
+    return kExitInvalidInput;
+  }
+  return exit_code;
+}
+
+}  // namespace vilc

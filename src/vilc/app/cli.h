@@ -1,0 +1,21 @@
+#pragma once
+
+// The `vilc` command line: one CLI11 application whose subcommands are
+// registered by each command group (robot_commands.h, ...).
+//
+// Exit codes: 0 success; 2 invalid input or usage; 3 the computation ran
+// but did not succeed (e.g. IK did not converge; the JSON still says why).
+
+#include <ostream>
+
+namespace vilc {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitInvalidInput = 2;
+inline constexpr int kExitNotSolved = 3;
+
+// Parses and runs one command line, writing results to `out` and
+// diagnostics to `err`. Never throws.
+int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
+
+}  // namespace vilc

@@ -14,6 +14,7 @@ if(VILC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  add_compile_definitions(VILC_SANITIZED=1)
 endif()
 
 # vilc_add_library(NAME name SRCS ... DEPS ... [PRIVATE_DEPS ...])

@@ -26,6 +26,12 @@ constexpr double kContinuousSampleHalfWidth = std::numbers::pi;
 // Rejection-sampling budget for a restart on the seed's branch.
 constexpr int kMaxBranchSamples = 64;
 constexpr int kLocalRestarts = 4;
+// An attempt whose error is still above kStallError (m and rad) after
+// kStallIterations is abandoned: from a start in the right basin the error
+// falls below it within a few iterations, so such an attempt is in a poor
+// basin and a restart is cheaper than finishing it.
+constexpr int kStallIterations = 30;
+constexpr double kStallError = 1e-3;
 constexpr double kLocalRestartRadius = 0.1;  // rad (m)
 
 // The 6-D pose error of M15: translation difference and world-frame rotation
@@ -171,6 +177,9 @@ IkSolver::Attempt IkSolver::Descend(const Pose& target, JointVector q, const Box
   for (int k = 0; k < options_.max_iterations; ++k) {
     attempt.iterations = k + 1;
     if (Converged(e.head<3>().norm(), e.tail<3>().norm())) {
+      break;
+    }
+    if (k == kStallIterations && e.cwiseAbs().maxCoeff() > kStallError) {
       break;
     }
     // Damped normal equations (M16), solved by Cholesky (positive definite).

@@ -23,6 +23,13 @@ using testing::RandomJoints;
 // and it lies within the joint limits.
 constexpr double kSuccessPosition = 1e-6;
 constexpr double kSuccessRotation = 1e-6;
+// The statistical tests use 10,000 samples; sanitizer builds, ~10x slower,
+// use 1,000 (and then allow no failure at all).
+#ifdef VILC_SANITIZED
+constexpr int kSamples = 1000;
+#else
+constexpr int kSamples = 10000;
+#endif
 
 bool IsGoodSolution(const KinematicModel& robot, const IkResult& result, const Pose& target) {
   if (!result.ok() || !robot.WithinLimits(result.q)) {
@@ -57,7 +64,6 @@ TEST(InverseKinematics, NearSeedAlwaysSucceedsAndNeverLeavesTheBranch) {
   int regular_same_branch = 0;
   int same_branch = 0;
   double farthest_from_seed = 0.0;
-  constexpr int kSamples = 10000;
   for (int trial = 0; trial < kSamples; ++trial) {
     const JointVector truth = RandomJoints(robot, rng);
     const Pose target = robot.FlangePose(truth);
@@ -84,20 +90,19 @@ TEST(InverseKinematics, NearSeedAlwaysSucceedsAndNeverLeavesTheBranch) {
   EXPECT_GE(same_branch, kSamples * 0.98);
 }
 
-TEST(InverseKinematics, RandomSeedSucceedsAtLeast9995Permille) {
+TEST(InverseKinematics, RandomSeedSucceedsAtLeast99Point95Percent) {
   const KinematicModel robot = Irb120Model();
   IkOptions options;
   options.branch_policy = IkBranchPolicy::kAny;  // any solution will do
   const IkSolver solver(robot, options);
   std::mt19937_64 rng(52);
   int good = 0;
-  constexpr int kSamples = 10000;
   for (int trial = 0; trial < kSamples; ++trial) {
     const Pose target = robot.FlangePose(RandomJoints(robot, rng));
     good += IsGoodSolution(robot, solver.Solve(target, RandomJoints(robot, rng)), target) ? 1 : 0;
   }
   RecordProperty("random_seed_success", good);
-  EXPECT_GE(good, 9995);
+  EXPECT_GE(good, kSamples - kSamples / 2000);  // >= 99.95 %
 }
 
 TEST(InverseKinematics, SolvesForAToolFrame) {
@@ -187,6 +192,27 @@ TEST(InverseKinematics, BadInputGivesAStatusNotACrash) {
   invalid.max_iterations = 0;
   EXPECT_THAT(invalid.Validate().message(), HasSubstr("max_iterations"));
   EXPECT_THROW(IkSolver(robot, invalid), ContractViolation);
+}
+
+TEST(InverseKinematics, RequireSeedBranchReturnsTheSeedsWristFlip) {
+  const KinematicModel robot = Irb120Model();
+  JointVector truth(6);
+  truth << 0.3, 0.2, -0.4, 0.5, 0.7, -1.0;
+  // The same flange pose with the wrist flipped: q4 - pi, -q5, q6 + pi.
+  JointVector flipped = truth;
+  flipped[3] -= std::numbers::pi;
+  flipped[4] = -flipped[4];
+  flipped[5] += std::numbers::pi;
+  const Pose target = robot.FlangePose(truth);
+  ASSERT_LT(Distance(robot.FlangePose(flipped), target).position, 1e-12);
+  // A seed 0.3 rad away from the flipped solution, on its branch.
+  const JointVector seed = flipped + JointVector::Constant(6, 0.3);
+  IkOptions options;
+  options.branch_policy = IkBranchPolicy::kRequireSeed;
+  const IkResult result = IkSolver(robot, options).Solve(target, seed);
+  ASSERT_TRUE(result.ok()) << result.message;
+  EXPECT_EQ(SphericalWristConfiguration(robot, result.q), SphericalWristConfiguration(robot, seed));
+  EXPECT_MATRIX_NEAR(result.q, flipped, 1e-8);
 }
 
 TEST(InverseKinematics, DeterministicForAGivenRandomSeed) {

@@ -8,6 +8,8 @@
 
 #include <random>
 
+#include <fmt/format.h>
+
 #include "vilc/robot/irb120.h"
 #include "vilc/robot/robot_test_util.h"
 #include "vilc/util/eigen_testing.h"
@@ -60,8 +62,8 @@ TEST(KdlReference, ForwardKinematicsAndJacobianOn10000Configurations) {
     worst_fk = std::max(worst_fk, (ours - ToEigen(flange_kdl)).cwiseAbs().maxCoeff());
     worst_jacobian = std::max(worst_jacobian, (J - J_kdl.data).cwiseAbs().maxCoeff());
   }
-  RecordProperty("max_fk_difference", std::to_string(worst_fk));
-  RecordProperty("max_jacobian_difference", std::to_string(worst_jacobian));
+  RecordProperty("max_fk_difference", fmt::format("{:.3g}", worst_fk));
+  RecordProperty("max_jacobian_difference", fmt::format("{:.3g}", worst_jacobian));
   EXPECT_LE(worst_fk, 1e-9);
   EXPECT_LE(worst_jacobian, 1e-9);
 }

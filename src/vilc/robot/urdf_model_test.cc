@@ -5,6 +5,8 @@
 
 #include <random>
 
+#include <fmt/format.h>
+
 #include "vilc/robot/irb120.h"
 #include "vilc/robot/robot_test_util.h"
 #include "vilc/util/eigen_testing.h"
@@ -35,7 +37,7 @@ TEST(UrdfModel, ShippedIrb120EqualsBuiltInModel) {
     worst = std::max(
         worst, (urdf->GeometricJacobian(q) - builtin.GeometricJacobian(q)).cwiseAbs().maxCoeff());
   }
-  RecordProperty("max_difference", std::to_string(worst));
+  RecordProperty("max_difference", fmt::format("{:.3g}", worst));
   EXPECT_LE(worst, 1e-12);
 }
 

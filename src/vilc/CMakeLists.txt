@@ -1,4 +1,5 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
+add_subdirectory(camera)
 add_subdirectory(robot)
 #add_subdirectory(app)

@@ -27,7 +27,8 @@ double ViewRms(const CameraModel& camera, const Pose& camera_from_board,
                const std::vector<Eigen::Vector2d>& corners) {
   double sum_squared = 0.0;
   for (size_t j = 0; j < corners.size(); ++j) {
-    const std::optional<Eigen::Vector2d> pixel = camera.Project(camera_from_board * points_in_board[j]);
+    const std::optional<Eigen::Vector2d> pixel =
+        camera.Project(camera_from_board * points_in_board[j]);
     VILC_CHECK(pixel.has_value(), "calibrated board corner {} lies behind the camera", j);
     sum_squared += (*pixel - corners[j]).squaredNorm();
   }
@@ -81,9 +82,9 @@ std::optional<std::vector<Eigen::Vector2d>> DetectChessboard(const cv::Mat& gray
              gray.type());
   std::vector<cv::Point2f> corners;
   const cv::Size pattern(board.cols, board.rows);
-  if (!cv::findChessboardCorners(gray, pattern, corners,
-                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK |
-                                     cv::CALIB_CB_NORMALIZE_IMAGE)) {
+  if (!cv::findChessboardCorners(
+          gray, pattern, corners,
+          cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FAST_CHECK | cv::CALIB_CB_NORMALIZE_IMAGE)) {
     return std::nullopt;
   }
   const int w = board.subpixel_half_window;
@@ -207,8 +208,8 @@ StatusOr<CalibrationResult> CalibrateFromImages(const std::vector<std::string>& 
     if (size.empty()) {
       size = gray.size();
     } else if (gray.size() != size) {
-      return InvalidArgument("calibration image '{}' is {}x{}, but '{}' is {}x{}", path,
-                             gray.cols, gray.rows, image_paths.front(), size.width, size.height);
+      return InvalidArgument("calibration image '{}' is {}x{}, but '{}' is {}x{}", path, gray.cols,
+                             gray.rows, image_paths.front(), size.width, size.height);
     }
     std::optional<std::vector<Eigen::Vector2d>> corners = DetectChessboard(gray, options.board);
     if (corners) {
@@ -238,8 +239,8 @@ std::string CalibrationResult::Summary() const {
       "camera {}x{}: fx = {:.3f}, fy = {:.3f}, cx = {:.3f}, cy = {:.3f} px\n"
       "distortion k1 = {:.5f}, k2 = {:.5f}, p1 = {:.6f}, p2 = {:.6f}, k3 = {:.5f}\n"
       "reprojection RMS {:.4f} px over {} views\n",
-      c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.distortion.k1, c.distortion.k2,
-      c.distortion.p1, c.distortion.p2, c.distortion.k3, rms_px, views.size());
+      c.width, c.height, c.fx, c.fy, c.cx, c.cy, c.distortion.k1, c.distortion.k2, c.distortion.p1,
+      c.distortion.p2, c.distortion.k3, rms_px, views.size());
   std::vector<size_t> order(views.size());
   std::iota(order.begin(), order.end(), size_t{0});
   std::sort(order.begin(), order.end(),

@@ -50,8 +50,8 @@ CameraModel TrueCamera() {
 
 // Views of a 9x6, 25 mm board 0.35-0.55 m in front of the camera, tilted up
 // to about 35 degrees about random axes, fully inside the image.
-std::vector<ChessboardView> SyntheticViews(const CameraModel& camera, const ChessboardOptions& board,
-                                           int count) {
+std::vector<ChessboardView> SyntheticViews(const CameraModel& camera,
+                                           const ChessboardOptions& board, int count) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   const std::vector<Eigen::Vector3d> points = ChessboardPoints(board);
@@ -124,19 +124,19 @@ TEST(Calibration, OpenCvSampleImagesMatchTheReference) {
   if (!SampleImagesInstalled()) {
     GTEST_SKIP() << "OpenCV sample images not installed in " << kSampleDir << " (opencv-doc)";
   }
-  StatusOr<CameraModel> reference = ReadCameraModel(std::string(kSampleDir) + "/left_intrinsics.yml");
+  StatusOr<CameraModel> reference =
+      ReadCameraModel(std::string(kSampleDir) + "/left_intrinsics.yml");
   ASSERT_TRUE(reference.ok()) << reference.status().ToString();
 
-  CalibrationOptions options;  // 9x6, 25 mm: the defaults
+  CalibrationOptions options;       // 9x6, 25 mm: the defaults
   options.fix_aspect_ratio = true;  // as the reference (flags: 2)
   int progress_calls = 0;
   StatusOr<CalibrationResult> result =
-      CalibrateFromImages(SampleImages(), options,
-                          [&](int done, int total, const std::string&) {
-                            ++progress_calls;
-                            EXPECT_EQ(total, 13);
-                            EXPECT_EQ(done, progress_calls);
-                          });
+      CalibrateFromImages(SampleImages(), options, [&](int done, int total, const std::string&) {
+        ++progress_calls;
+        EXPECT_EQ(total, 13);
+        EXPECT_EQ(done, progress_calls);
+      });
   ASSERT_TRUE(result.ok()) << result.status().ToString();
   std::cout << result->Summary();
   EXPECT_EQ(progress_calls, 13);

@@ -35,12 +35,12 @@ Status SetCameraMatrix(const std::vector<double>& k, const std::string& source,
 // plumb_bob has five coefficients; ROS writes none for an ideal camera and
 // some tools write four (k3 = 0). Longer OpenCV vectors are allowed only if
 // the terms beyond plumb_bob are zero.
-Status SetDistortion(const std::vector<double>& d, const std::string& source,
-                     CameraModel* camera) {
+Status SetDistortion(const std::vector<double>& d, const std::string& source, CameraModel* camera) {
   if (d.size() != 0 && d.size() != 4 && d.size() != 5 && d.size() != 8 && d.size() != 12 &&
       d.size() != 14) {
-    return ParseError("{}: distortion_coefficients must have 5 entries (k1, k2, p1, p2, k3), got {}",
-                      source, d.size());
+    return ParseError(
+        "{}: distortion_coefficients must have 5 entries (k1, k2, p1, p2, k3), got {}", source,
+        d.size());
   }
   for (size_t i = 5; i < d.size(); ++i) {
     if (d[i] != 0.0) {
@@ -323,8 +323,7 @@ StatusOr<CameraInfo> ParseOpenCvCameraFile(const std::string& text, const std::s
     return s;
   }
   StatusOr<std::vector<double>> d = ReadCvMatrix(
-      fs,
-      {"distortion_coefficients", "Distortion_Coefficients", "distCoeffs", "dist_coeffs", "D"},
+      fs, {"distortion_coefficients", "Distortion_Coefficients", "distCoeffs", "dist_coeffs", "D"},
       source);
   if (!d.ok()) {
     return d.status();
@@ -359,8 +358,9 @@ Status WriteOpenCvCameraFile(const std::string& path, const CameraInfo& info) {
   fs << "camera_name" << info.camera_name;
   fs << "image_width" << info.camera.width;
   fs << "image_height" << info.camera.height;
-  fs << "camera_matrix" << cv::Mat(cv::Matx33d(K(0, 0), K(0, 1), K(0, 2), K(1, 0), K(1, 1),
-                                               K(1, 2), K(2, 0), K(2, 1), K(2, 2)));
+  fs << "camera_matrix"
+     << cv::Mat(cv::Matx33d(K(0, 0), K(0, 1), K(0, 2), K(1, 0), K(1, 1), K(1, 2), K(2, 0), K(2, 1),
+                            K(2, 2)));
   fs << "distortion_coefficients" << cv::Mat(cv::Vec<double, 5>(d[0], d[1], d[2], d[3], d[4]));
   return WriteFileAtomic(path, fs.releaseAndGetString());
 }

@@ -168,9 +168,9 @@ TEST_F(CameraIoTest, ShippedPhotonfocusFile) {
   EXPECT_EQ(camera.cx, 1023.5);
   EXPECT_EQ(camera.cy, 543.5);
   EXPECT_TRUE(camera.distortion.IsZero());
-  ExpectSameInfo(*info, MakeCameraInfo(CameraModel::Pinhole(2048, 1088, 6e-3 / 5.5e-6,
-                                                            6e-3 / 5.5e-6),
-                                       "photonfocus_dr1_d2048x1088"));
+  ExpectSameInfo(*info,
+                 MakeCameraInfo(CameraModel::Pinhole(2048, 1088, 6e-3 / 5.5e-6, 6e-3 / 5.5e-6),
+                                "photonfocus_dr1_d2048x1088"));
 }
 
 TEST_F(CameraIoTest, ClearErrors) {
@@ -186,12 +186,13 @@ TEST_F(CameraIoTest, ClearErrors) {
   EXPECT_EQ(ReadCameraInfo(Path("none.yaml")).status().code(), StatusCode::kNotFound);
   EXPECT_THAT(ReadCameraInfo(Path("none.yaml")).status().message(), HasSubstr("none.yaml"));
   EXPECT_THAT(error("image_width: [640\n"), HasSubstr("bad.yaml: malformed YAML"));
-  EXPECT_THAT(error(replace("image_width: 640\n", "")), HasSubstr("bad.yaml: missing 'image_width'"));
+  EXPECT_THAT(error(replace("image_width: 640\n", "")),
+              HasSubstr("bad.yaml: missing 'image_width'"));
   EXPECT_THAT(error(replace("image_height: 480", "image_height: tall")),
               HasSubstr("'image_height' must be an integer"));
-  EXPECT_THAT(error(replace("0.000000, 1.000000]\ndistortion_model",
-                            "0.000000]\ndistortion_model")),
-              HasSubstr("camera_matrix.data must be a list of 9 numbers, got 8"));
+  EXPECT_THAT(
+      error(replace("0.000000, 1.000000]\ndistortion_model", "0.000000]\ndistortion_model")),
+      HasSubstr("camera_matrix.data must be a list of 9 numbers, got 8"));
   EXPECT_THAT(error(replace("data: [535.915734", "data: [-535.915734")),
               HasSubstr("bad.yaml: camera fx must be a positive finite number, got -535.915734"));
   EXPECT_THAT(error(replace("0.000000, 535.915734", "0.000000, 0")),

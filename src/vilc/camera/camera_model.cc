@@ -22,8 +22,8 @@ Eigen::Vector2d DistortWithJacobian(const Distortion& d, const Eigen::Vector2d& 
   const double y = p.y();
   const double s = x * x + y * y;
   const double radial = 1.0 + s * (d.k1 + s * (d.k2 + s * d.k3));
-  const Eigen::Vector2d distorted(x * radial + 2.0 * d.p1 * x * y + d.p2 * (s + 2.0 * x * x),
-                                  y * radial + d.p1 * (s + 2.0 * y * y) + 2.0 * d.p2 * x * y);
+  Eigen::Vector2d distorted(x * radial + 2.0 * d.p1 * x * y + d.p2 * (s + 2.0 * x * x),
+                            y * radial + d.p1 * (s + 2.0 * y * y) + 2.0 * d.p2 * x * y);
   if (D != nullptr) {
     const double radial_ds = d.k1 + s * (2.0 * d.k2 + 3.0 * d.k3 * s);
     const double off_diagonal = 2.0 * x * y * radial_ds + 2.0 * d.p1 * x + 2.0 * d.p2 * y;
@@ -215,8 +215,8 @@ StatusOr<UndistortionMaps> ComputeUndistortionMaps(const CameraModel& camera) {
     return s;
   }
   if (camera.skew != 0.0) {
-    return InvalidArgument(
-        "undistortion maps need skew = 0 (OpenCV ignores skew), got skew = {}", camera.skew);
+    return InvalidArgument("undistortion maps need skew = 0 (OpenCV ignores skew), got skew = {}",
+                           camera.skew);
   }
   cv::Mat K;
   cv::Mat D;

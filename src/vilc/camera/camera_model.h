@@ -66,8 +66,8 @@ using Matrix23d = Eigen::Matrix<double, 2, 3>;
 using Matrix2xIntrinsics = Eigen::Matrix<double, 2, kNumIntrinsics>;
 
 struct CameraModel {
-  int width = 0;   // pixels
-  int height = 0;  // pixels
+  int width = 0;    // pixels
+  int height = 0;   // pixels
   double fx = 0.0;  // focal length in pixels along x
   double fy = 0.0;  // focal length in pixels along y
   double cx = 0.0;  // principal point, pixels
@@ -98,8 +98,7 @@ struct CameraModel {
   std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& point_in_camera) const;
   // Project with the Jacobians of the pixel w.r.t. the point (2x3) and the
   // intrinsics (2x10, order of Intrinsics()). Either pointer may be null.
-  std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& point_in_camera,
-                                         Matrix23d* J_point,
+  std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& point_in_camera, Matrix23d* J_point,
                                          Matrix2xIntrinsics* J_intrinsics) const;
 
   // The ray through a pixel as [x, y, 1] (normalised coordinates on the

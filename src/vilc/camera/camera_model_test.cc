@@ -37,8 +37,8 @@ class RandomCameras : public ::testing::Test {
     CameraModel camera = CameraModel::Pinhole(1280, 960, focal(rng_), focal(rng_));
     camera.cx += 20.0 * unit(rng_);
     camera.cy += 20.0 * unit(rng_);
-    camera.distortion = {0.2 * unit(rng_), 0.05 * unit(rng_), 2e-3 * unit(rng_),
-                         2e-3 * unit(rng_), 0.02 * unit(rng_)};
+    camera.distortion = {0.2 * unit(rng_), 0.05 * unit(rng_), 2e-3 * unit(rng_), 2e-3 * unit(rng_),
+                         0.02 * unit(rng_)};
     return camera;
   }
   Eigen::Vector3d RandomPoint() {
@@ -70,8 +70,9 @@ TEST_F(RandomCameras, ProjectionEqualsOpenCv) {
           camera.Project(Eigen::Vector3d(points[i].x, points[i].y, points[i].z));
       ASSERT_TRUE(pixel.has_value());
       EXPECT_MATRIX_NEAR(*pixel, Eigen::Vector2d(expected[i].x, expected[i].y), 1e-9);
-      max_error = std::max(max_error, (*pixel - Eigen::Vector2d(expected[i].x, expected[i].y))
-                                          .cwiseAbs().maxCoeff());
+      max_error =
+          std::max(max_error,
+                   (*pixel - Eigen::Vector2d(expected[i].x, expected[i].y)).cwiseAbs().maxCoeff());
     }
   }
   RecordProperty("max_error_px", std::to_string(max_error));

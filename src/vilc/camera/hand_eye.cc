@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include <Eigen/SVD>
 #include <fmt/format.h>
+#include <Eigen/SVD>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
@@ -104,9 +104,9 @@ StatusOr<HandEyeResult> SolveHandEye(const std::vector<Pose>& base_from_flange,
   try {
     cv::calibrateHandEye(R_flange, t_flange, R_target, t_target, R, t, ToOpenCv(method));
   } catch (const cv::Exception& e) {
-    return Status(StatusCode::kFailedPrecondition,
-                  fmt::format("cv::calibrateHandEye ({}) failed: {}", HandEyeMethodName(method),
-                              e.what()));
+    return Status(
+        StatusCode::kFailedPrecondition,
+        fmt::format("cv::calibrateHandEye ({}) failed: {}", HandEyeMethodName(method), e.what()));
   }
   Eigen::Matrix3d rotation;
   Eigen::Vector3d translation;
@@ -152,10 +152,12 @@ StatusOr<Pose> EstimateBoardPose(const CameraModel& camera,
                            board.rows, board.num_corners());
   }
   std::vector<cv::Point3d> object;
+  object.reserve(corners.size());
   for (const Eigen::Vector3d& p : ChessboardPoints(board)) {
     object.emplace_back(p.x(), p.y(), p.z());
   }
   std::vector<cv::Point2d> image;
+  image.reserve(corners.size());
   for (const Eigen::Vector2d& c : corners) {
     image.emplace_back(c.x(), c.y());
   }

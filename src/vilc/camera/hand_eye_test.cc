@@ -45,9 +45,9 @@ Views SimulateViews(const Cell& cell, int count, std::mt19937* rng) {
   const std::vector<Eigen::Vector3d> points = ChessboardPoints(cell.board);
   Views views;
   while (static_cast<int>(views.corners.size()) < count) {
-    const Pose camera_from_target = MakePose(
-        ExpSO3(Eigen::Vector3d(0.45 * unit(*rng), 0.45 * unit(*rng), 0.5 * unit(*rng))),
-        Eigen::Vector3d(0.03 * unit(*rng), 0.03 * unit(*rng), 0.42 + 0.07 * unit(*rng)));
+    const Pose camera_from_target =
+        MakePose(ExpSO3(Eigen::Vector3d(0.45 * unit(*rng), 0.45 * unit(*rng), 0.5 * unit(*rng))),
+                 Eigen::Vector3d(0.03 * unit(*rng), 0.03 * unit(*rng), 0.42 + 0.07 * unit(*rng)));
     const Pose offset = MakePose(Eigen::Matrix3d::Identity(), -centre);
     const Pose camera_from_board = camera_from_target * offset;
     std::vector<Eigen::Vector2d> corners;
@@ -85,7 +85,8 @@ TEST(HandEye, ExactWithoutNoise) {
   const Views views = SimulateViews(cell, 12, &rng);
   const std::vector<Pose> camera_from_target = BoardPoses(cell, views);
   for (HandEyeMethod method : kMethods) {
-    StatusOr<HandEyeResult> result = SolveHandEye(views.base_from_flange, camera_from_target, method);
+    StatusOr<HandEyeResult> result =
+        SolveHandEye(views.base_from_flange, camera_from_target, method);
     ASSERT_TRUE(result.ok()) << result.status().ToString();
     const PoseDistance error = Distance(result->flange_from_camera, cell.flange_from_camera);
     EXPECT_LT(error.position, 1e-6) << HandEyeMethodName(method);
@@ -118,14 +119,15 @@ TEST(HandEye, WithCornerAndPoseNoise) {
   }
   const std::vector<Pose> camera_from_target = BoardPoses(cell, views);
   for (HandEyeMethod method : kMethods) {
-    StatusOr<HandEyeResult> result = SolveHandEye(views.base_from_flange, camera_from_target, method);
+    StatusOr<HandEyeResult> result =
+        SolveHandEye(views.base_from_flange, camera_from_target, method);
     ASSERT_TRUE(result.ok()) << result.status().ToString();
     const PoseDistance error = Distance(result->flange_from_camera, cell.flange_from_camera);
-    std::cout << fmt::format("{:>10}: flange_from_camera error {:.3f} mm, {:.3f} mrad; "
-                             "target spread {:.3f} mm, {:.3f} mrad\n",
-                             HandEyeMethodName(method), 1e3 * error.position,
-                             1e3 * error.rotation, 1e3 * result->target_position_spread,
-                             1e3 * result->target_rotation_spread);
+    std::cout << fmt::format(
+        "{:>10}: flange_from_camera error {:.3f} mm, {:.3f} mrad; "
+        "target spread {:.3f} mm, {:.3f} mrad\n",
+        HandEyeMethodName(method), 1e3 * error.position, 1e3 * error.rotation,
+        1e3 * result->target_position_spread, 1e3 * result->target_rotation_spread);
     RecordProperty(std::string(HandEyeMethodName(method)) + "_error_mm",
                    fmt::format("{:.3f}", 1e3 * error.position));
     EXPECT_LT(error.position, 3e-3) << HandEyeMethodName(method);
@@ -137,9 +139,9 @@ TEST(HandEye, ClearErrors) {
   const std::vector<Pose> three(3, Pose::Identity());
   EXPECT_THAT(SolveHandEye(three, {Pose::Identity()}, HandEyeMethod::kPark).status().message(),
               HasSubstr("one flange pose per board pose, got 3 and 1"));
-  EXPECT_THAT(SolveHandEye({Pose::Identity()}, {Pose::Identity()}, HandEyeMethod::kPark)
-                  .status().message(),
-              HasSubstr("at least 3 views, got 1"));
+  EXPECT_THAT(
+      SolveHandEye({Pose::Identity()}, {Pose::Identity()}, HandEyeMethod::kPark).status().message(),
+      HasSubstr("at least 3 views, got 1"));
   EXPECT_THAT(ParseHandEyeMethod("andreff").status().message(),
               HasSubstr("unknown hand-eye method 'andreff'"));
   EXPECT_EQ(*ParseHandEyeMethod("daniilidis"), HandEyeMethod::kDaniilidis);

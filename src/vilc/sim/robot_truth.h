@@ -82,7 +82,7 @@ class RobotTruth {
   const KinematicModel& true_model() const { return true_model_; }
 
  private:
-  RobotTruth(KinematicModel model, Pose flange_from_camera, RobotTruthOptions options)
+  RobotTruth(KinematicModel model, const Pose& flange_from_camera, RobotTruthOptions options)
       : true_model_(std::move(model)),
         flange_from_camera_(flange_from_camera),
         options_(std::move(options)) {}

@@ -28,16 +28,19 @@ StatusOr<TrajectoryError> ComputeTrajectoryError(
   double velocity_sq = 0.0;
   double difference_sq = 0.0;
   for (size_t i = 0; i < truth.size(); ++i) {
-    const Eigen::Matrix3d dR = truth[i].linear() * estimate[i].linear().transpose();     // eq. 2.36
-    const Eigen::Vector3d dp = truth[i].translation() - dR * estimate[i].translation();  // eq. 2.37
-    const double angle = RotationAngle(dR);
+    const Eigen::Matrix3d delta_R =
+        truth[i].linear() * estimate[i].linear().transpose();  // eq. 2.36
+    const Eigen::Vector3d dp =
+        truth[i].translation() - delta_R * estimate[i].translation();  // eq. 2.37
+    const double angle = RotationAngle(delta_R);
     error.position_errors.push_back(dp.norm());
     error.rotation_errors.push_back(angle);
     position_sq += dp.squaredNorm();
     rotation_sq += angle * angle;
     difference_sq += (truth[i].translation() - estimate[i].translation()).squaredNorm();
     if (with_velocity) {
-      velocity_sq += (true_velocity[i] - dR * estimated_velocity[i]).squaredNorm();  // eq. 2.38
+      velocity_sq +=
+          (true_velocity[i] - delta_R * estimated_velocity[i]).squaredNorm();  // eq. 2.38
     }
   }
   const double n = static_cast<double>(truth.size());

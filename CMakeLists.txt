@@ -22,6 +22,7 @@ find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 # urdfdom ships no version file, so it is found without a version.
 find_package(urdfdom REQUIRED)
+find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d imgcodecs features2d)
 
 if(VILC_BUILD_TESTS)

@@ -1,8 +1,16 @@
 #include "vilc/camera/hand_eye.h"
 
+#include <ceres/ceres.h>
+#include <ceres/manifold.h>
+#include <ceres/rotation.h>
+
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
 
 #include <fmt/format.h>
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -51,7 +59,131 @@ Eigen::Matrix3d MeanRotation(const std::vector<Pose>& poses) {
   return svd.matrixU() * S * svd.matrixV().transpose();
 }
 
+// The pixel of a point in camera coordinates with the analytic Jacobian of
+// CameraModel::Project (checked by finite differences in
+// camera_model_test.cc), so the autodiff functor below can chain through the
+// distortion model without a templated copy of it.
+class ProjectionCost final : public ceres::SizedCostFunction<2, 3> {
+ public:
+  explicit ProjectionCost(const CameraModel& camera) : camera_(camera) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const Eigen::Map<const Eigen::Vector3d> point_in_camera(parameters[0]);
+    const bool want_jacobian = jacobians != nullptr && jacobians[0] != nullptr;
+    Matrix23d J;
+    const std::optional<Eigen::Vector2d> pixel =
+        camera_.Project(point_in_camera, want_jacobian ? &J : nullptr, nullptr);
+    if (!pixel) {
+      return false;  // behind the camera: Ceres rejects the step
+    }
+    residuals[0] = pixel->x();
+    residuals[1] = pixel->y();
+    if (want_jacobian) {
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> J_out(jacobians[0]);
+      J_out = J;
+    }
+    return true;
+  }
+
+ private:
+  CameraModel camera_;
+};
+
+// r_ij = u_ij - Project(X^-1 * base_from_flange_i^-1 * T * X_j) for one
+// corner. Parameter blocks: X rotation (quaternion x y z w), X translation,
+// T rotation, T translation.
+class CornerReprojection {
+ public:
+  CornerReprojection(const CameraModel& camera, const Pose& base_from_flange,
+                     const Eigen::Vector3d& point_in_target, const Eigen::Vector2d& observed)
+      : project_(new ProjectionCost(camera)),
+        flange_from_base_(base_from_flange.inverse()),
+        point_in_target_(point_in_target),
+        observed_(observed) {}
+
+  template <typename T>
+  bool operator()(const T* flange_q_camera, const T* flange_t_camera, const T* base_q_target,
+                  const T* base_t_target, T* residual) const {
+    using Vector3T = Eigen::Matrix<T, 3, 1>;
+    const Eigen::Map<const Eigen::Quaternion<T>> q_fc(flange_q_camera);
+    const Eigen::Map<const Vector3T> t_fc(flange_t_camera);
+    const Eigen::Map<const Eigen::Quaternion<T>> q_bt(base_q_target);
+    const Eigen::Map<const Vector3T> t_bt(base_t_target);
+    const Vector3T point_in_base = q_bt * point_in_target_.cast<T>() + t_bt;
+    const Vector3T point_in_flange = flange_from_base_.linear().cast<T>() * point_in_base +
+                                     flange_from_base_.translation().cast<T>();
+    // X^-1 p = R^T (p - t); the quaternion stays unit on the manifold.
+    const Vector3T point_in_camera = q_fc.conjugate() * (point_in_flange - t_fc);
+    T pixel[2];
+    if (!project_(point_in_camera.data(), pixel)) {
+      return false;
+    }
+    residual[0] = T(observed_.x()) - pixel[0];
+    residual[1] = T(observed_.y()) - pixel[1];
+    return true;
+  }
+
+ private:
+  ceres::CostFunctionToFunctor<2, 3> project_;
+  Pose flange_from_base_;
+  Eigen::Vector3d point_in_target_;
+  Eigen::Vector2d observed_;
+};
+
+Status CheckViews(const ChessboardOptions& board, const std::vector<Pose>& base_from_flange,
+                  const std::vector<std::vector<Eigen::Vector2d>>& corners) {
+  if (Status s = board.Validate(); !s.ok()) {
+    return s;
+  }
+  if (base_from_flange.size() != corners.size()) {
+    return InvalidArgument("hand-eye needs one flange pose per view, got {} poses and {} views",
+                           base_from_flange.size(), corners.size());
+  }
+  if (corners.size() < 3) {
+    return InvalidArgument("hand-eye needs at least 3 views, got {}", corners.size());
+  }
+  for (size_t i = 0; i < corners.size(); ++i) {
+    if (static_cast<int>(corners[i].size()) != board.num_corners()) {
+      return InvalidArgument("view {} has {} corners, the {}x{} board has {}", i, corners[i].size(),
+                             board.cols, board.rows, board.num_corners());
+    }
+    if (!IsValidPose(base_from_flange[i])) {
+      return InvalidArgument("flange pose {} is not a rigid transform with finite entries", i);
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
+
+HandEyeResult TargetConsistency(const std::vector<Pose>& base_from_flange,
+                                const Pose& flange_from_camera,
+                                const std::vector<Pose>& camera_from_target) {
+  VILC_CHECK(base_from_flange.size() == camera_from_target.size() && !base_from_flange.empty(),
+             "TargetConsistency needs matching non-empty pose lists, got {} and {}",
+             base_from_flange.size(), camera_from_target.size());
+  std::vector<Pose> targets;
+  Eigen::Vector3d mean_position = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < base_from_flange.size(); ++i) {
+    targets.push_back(base_from_flange[i] * flange_from_camera * camera_from_target[i]);
+    mean_position += targets.back().translation();
+  }
+  mean_position /= static_cast<double>(targets.size());
+  HandEyeResult result;
+  result.flange_from_camera = flange_from_camera;
+  result.base_from_target = MakePose(MeanRotation(targets), mean_position);
+  double sum_position = 0.0;
+  double sum_rotation = 0.0;
+  for (const Pose& target : targets) {
+    const PoseDistance d = Distance(target, result.base_from_target);
+    sum_position += d.position * d.position;
+    sum_rotation += d.rotation * d.rotation;
+  }
+  result.target_position_spread = std::sqrt(sum_position / static_cast<double>(targets.size()));
+  result.target_rotation_spread = std::sqrt(sum_rotation / static_cast<double>(targets.size()));
+  return result;
+}
 
 const char* HandEyeMethodName(HandEyeMethod method) {
   switch (method) {
@@ -121,24 +253,196 @@ StatusOr<HandEyeResult> SolveHandEye(const std::vector<Pose>& base_from_flange,
                               HandEyeMethodName(method)));
   }
 
-  std::vector<Pose> targets;
-  Eigen::Vector3d mean_position = Eigen::Vector3d::Zero();
-  for (size_t i = 0; i < base_from_flange.size(); ++i) {
-    targets.push_back(base_from_flange[i] * result.flange_from_camera * camera_from_target[i]);
-    mean_position += targets.back().translation();
-  }
-  mean_position /= static_cast<double>(targets.size());
-  result.base_from_target = MakePose(MeanRotation(targets), mean_position);
-  double sum_position = 0.0;
-  double sum_rotation = 0.0;
-  for (const Pose& target : targets) {
-    const PoseDistance d = Distance(target, result.base_from_target);
-    sum_position += d.position * d.position;
-    sum_rotation += d.rotation * d.rotation;
-  }
-  result.target_position_spread = std::sqrt(sum_position / static_cast<double>(targets.size()));
-  result.target_rotation_spread = std::sqrt(sum_rotation / static_cast<double>(targets.size()));
+  const HandEyeResult consistency =
+      TargetConsistency(base_from_flange, result.flange_from_camera, camera_from_target);
+  result.base_from_target = consistency.base_from_target;
+  result.target_position_spread = consistency.target_position_spread;
+  result.target_rotation_spread = consistency.target_rotation_spread;
   return result;
+}
+
+Status HandEyeRefinementOptions::Validate() const {
+  if (!std::isfinite(huber_loss_px)) {
+    return InvalidArgument("Huber loss scale must be finite, got {}", huber_loss_px);
+  }
+  if (max_iterations < 1) {
+    return InvalidArgument("max_iterations must be at least 1, got {}", max_iterations);
+  }
+  return Status::Ok();
+}
+
+double HandEyeReprojectionRms(const CameraModel& camera, const ChessboardOptions& board,
+                              const std::vector<Pose>& base_from_flange,
+                              const std::vector<std::vector<Eigen::Vector2d>>& corners,
+                              const Pose& flange_from_camera, const Pose& base_from_target) {
+  VILC_CHECK(base_from_flange.size() == corners.size(), "{} flange poses for {} views",
+             base_from_flange.size(), corners.size());
+  const std::vector<Eigen::Vector3d> points = ChessboardPoints(board);
+  double sum_squared = 0.0;
+  size_t count = 0;
+  for (size_t i = 0; i < corners.size(); ++i) {
+    VILC_CHECK(corners[i].size() == points.size(), "view {} has {} corners, expected {}", i,
+               corners[i].size(), points.size());
+    const Pose camera_from_target =
+        (base_from_flange[i] * flange_from_camera).inverse() * base_from_target;
+    for (size_t j = 0; j < points.size(); ++j) {
+      const std::optional<Eigen::Vector2d> pixel = camera.Project(camera_from_target * points[j]);
+      if (!pixel) {
+        return std::numeric_limits<double>::infinity();
+      }
+      sum_squared += (corners[i][j] - *pixel).squaredNorm();
+      ++count;
+    }
+  }
+  return count == 0 ? 0.0 : std::sqrt(sum_squared / static_cast<double>(count));
+}
+
+StatusOr<HandEyeRefinement> RefineHandEye(const CameraModel& camera, const ChessboardOptions& board,
+                                          const std::vector<Pose>& base_from_flange,
+                                          const std::vector<std::vector<Eigen::Vector2d>>& corners,
+                                          const std::vector<Pose>& camera_from_target,
+                                          const HandEyeResult& initial,
+                                          const HandEyeRefinementOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return s;
+  }
+  if (Status s = camera.Validate(); !s.ok()) {
+    return s;
+  }
+  if (Status s = CheckViews(board, base_from_flange, corners); !s.ok()) {
+    return s;
+  }
+  if (camera_from_target.size() != corners.size()) {
+    return InvalidArgument("hand-eye needs one board pose per view, got {} poses and {} views",
+                           camera_from_target.size(), corners.size());
+  }
+  HandEyeRefinement out;
+  out.initial_rms_px = HandEyeReprojectionRms(camera, board, base_from_flange, corners,
+                                              initial.flange_from_camera, initial.base_from_target);
+  if (!std::isfinite(out.initial_rms_px)) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "hand-eye refinement: a board corner lies behind the camera at the initial "
+                  "guess");
+  }
+
+  Eigen::Quaterniond flange_q_camera(initial.flange_from_camera.linear());
+  Eigen::Vector3d flange_t_camera = initial.flange_from_camera.translation();
+  Eigen::Quaterniond base_q_target(initial.base_from_target.linear());
+  Eigen::Vector3d base_t_target = initial.base_from_target.translation();
+  flange_q_camera.normalize();
+  base_q_target.normalize();
+
+  ceres::Problem problem;
+  const std::vector<Eigen::Vector3d> points = ChessboardPoints(board);
+  for (size_t i = 0; i < corners.size(); ++i) {
+    for (size_t j = 0; j < points.size(); ++j) {
+      auto* cost = new ceres::AutoDiffCostFunction<CornerReprojection, 2, 4, 3, 4, 3>(
+          new CornerReprojection(camera, base_from_flange[i], points[j], corners[i][j]));
+      ceres::LossFunction* loss =
+          options.huber_loss_px > 0.0 ? new ceres::HuberLoss(options.huber_loss_px) : nullptr;
+      problem.AddResidualBlock(cost, loss, flange_q_camera.coeffs().data(), flange_t_camera.data(),
+                               base_q_target.coeffs().data(), base_t_target.data());
+    }
+  }
+  problem.SetManifold(flange_q_camera.coeffs().data(), new ceres::EigenQuaternionManifold);
+  problem.SetManifold(base_q_target.coeffs().data(), new ceres::EigenQuaternionManifold);
+
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;  // 12 parameters
+  solver_options.max_num_iterations = options.max_iterations;
+  // Tight tolerances: on exact data the optimum is the true cell to 1e-9.
+  solver_options.function_tolerance = 1e-15;
+  solver_options.gradient_tolerance = 1e-15;
+  solver_options.parameter_tolerance = 1e-12;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+  out.report = summary.BriefReport();
+  out.iterations = static_cast<int>(summary.iterations.size());
+  if (!summary.IsSolutionUsable()) {
+    return Status(StatusCode::kFailedPrecondition,
+                  fmt::format("hand-eye refinement failed: {}", summary.message));
+  }
+
+  const Pose flange_from_camera =
+      MakePose(flange_q_camera.normalized().toRotationMatrix(), flange_t_camera);
+  out.result = TargetConsistency(base_from_flange, flange_from_camera, camera_from_target);
+  out.result.base_from_target =
+      MakePose(base_q_target.normalized().toRotationMatrix(), base_t_target);
+  out.rms_px = HandEyeReprojectionRms(camera, board, base_from_flange, corners, flange_from_camera,
+                                      out.result.base_from_target);
+  for (size_t i = 0; i < corners.size(); ++i) {
+    const Pose camera_from_board =
+        (base_from_flange[i] * flange_from_camera).inverse() * out.result.base_from_target;
+    for (size_t j = 0; j < points.size(); ++j) {
+      const std::optional<Eigen::Vector2d> pixel = camera.Project(camera_from_board * points[j]);
+      out.max_px = pixel ? std::max(out.max_px, (corners[i][j] - *pixel).norm())
+                         : std::numeric_limits<double>::infinity();
+    }
+  }
+  return out;
+}
+
+StatusOr<HandEyeCalibration> CalibrateHandEye(
+    const CameraModel& camera, const ChessboardOptions& board,
+    const std::vector<Pose>& base_from_flange,
+    const std::vector<std::vector<Eigen::Vector2d>>& corners, std::optional<HandEyeMethod> method,
+    const HandEyeRefinementOptions& options) {
+  if (Status s = camera.Validate(); !s.ok()) {
+    return s;
+  }
+  if (Status s = CheckViews(board, base_from_flange, corners); !s.ok()) {
+    return s;
+  }
+  HandEyeCalibration out;
+  for (size_t i = 0; i < corners.size(); ++i) {
+    StatusOr<Pose> pose = EstimateBoardPose(camera, corners[i], board);
+    if (!pose.ok()) {
+      return Status(pose.status().code(), fmt::format("view {}: {}", i, pose.status().message()));
+    }
+    out.camera_from_target.push_back(*pose);
+  }
+  Status last_failure = Status::Ok();
+  for (HandEyeMethod m : {HandEyeMethod::kTsai, HandEyeMethod::kPark, HandEyeMethod::kHoraud,
+                          HandEyeMethod::kDaniilidis}) {
+    StatusOr<HandEyeResult> result = SolveHandEye(base_from_flange, out.camera_from_target, m);
+    if (!result.ok()) {
+      if (method == m) {
+        return result.status();
+      }
+      last_failure = result.status();
+      continue;
+    }
+    const double rms = HandEyeReprojectionRms(camera, board, base_from_flange, corners,
+                                              result->flange_from_camera, result->base_from_target);
+    out.closed_form.push_back({m, *result, rms});
+  }
+  if (out.closed_form.empty()) {
+    return last_failure;
+  }
+  const HandEyeMethodResult* best = &out.closed_form.front();
+  for (const HandEyeMethodResult& candidate : out.closed_form) {
+    if (method ? candidate.method == *method : candidate.rms_px < best->rms_px) {
+      best = &candidate;
+    }
+  }
+  if (method) {
+    out.method = HandEyeMethodName(*method);
+    out.result = best->result;
+    out.rms_px = best->rms_px;
+    return out;
+  }
+  StatusOr<HandEyeRefinement> refinement = RefineHandEye(
+      camera, board, base_from_flange, corners, out.camera_from_target, best->result, options);
+  if (!refinement.ok()) {
+    return refinement.status();
+  }
+  out.method = "refined";
+  out.result = refinement->result;
+  out.rms_px = refinement->rms_px;
+  out.refinement = std::move(refinement).value();
+  return out;
 }
 
 StatusOr<Pose> EstimateBoardPose(const CameraModel& camera,

@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <iostream>
+#include <limits>
 #include <random>
 
 #include "vilc/geometry/so3.h"
@@ -97,6 +99,60 @@ TEST(HandEye, ExactWithoutNoise) {
   }
 }
 
+TEST(HandEye, RefinementRecoversExactCellFromPerturbedStart) {
+  const Cell cell;
+  std::mt19937 rng(13);
+  const Views views = SimulateViews(cell, 10, &rng);
+  const std::vector<Pose> camera_from_target = BoardPoses(cell, views);
+  // Start 1 cm and ~30 mrad away from the truth in both poses.
+  HandEyeResult start;
+  start.flange_from_camera =
+      cell.flange_from_camera *
+      PoseFromPositionRotationVector({0.01, -0.005, 0.004}, {0.02, -0.015, 0.01});
+  start.base_from_target =
+      cell.base_from_target *
+      PoseFromPositionRotationVector({-0.008, 0.006, 0.003}, {-0.01, 0.02, 0.015});
+  StatusOr<HandEyeRefinement> refined = RefineHandEye(
+      cell.camera, cell.board, views.base_from_flange, views.corners, camera_from_target, start);
+  ASSERT_TRUE(refined.ok()) << refined.status().ToString();
+  const PoseDistance error = Distance(refined->result.flange_from_camera, cell.flange_from_camera);
+  EXPECT_LT(error.position, 1e-6);
+  EXPECT_LT(error.rotation, 1e-6);
+  const PoseDistance target_error =
+      Distance(refined->result.base_from_target, cell.base_from_target);
+  EXPECT_LT(target_error.position, 1e-6);
+  EXPECT_LT(target_error.rotation, 1e-6);
+  EXPECT_GT(refined->initial_rms_px, 10.0);
+  EXPECT_LT(refined->rms_px, 1e-6);
+  EXPECT_LT(refined->max_px, 1e-5);
+  EXPECT_LT(refined->result.target_position_spread, 1e-6);
+  EXPECT_LT(refined->result.target_rotation_spread, 1e-6);
+}
+
+TEST(HandEye, CalibrateHandEyeExactWithoutNoise) {
+  const Cell cell;
+  std::mt19937 rng(14);
+  const Views views = SimulateViews(cell, 8, &rng);
+  StatusOr<HandEyeCalibration> calibration =
+      CalibrateHandEye(cell.camera, cell.board, views.base_from_flange, views.corners);
+  ASSERT_TRUE(calibration.ok()) << calibration.status().ToString();
+  EXPECT_EQ(calibration->method, "refined");
+  ASSERT_TRUE(calibration->refinement.has_value());
+  EXPECT_EQ(calibration->closed_form.size(), 4u);
+  const PoseDistance error =
+      Distance(calibration->result.flange_from_camera, cell.flange_from_camera);
+  EXPECT_LT(error.position, 1e-6);
+  EXPECT_LT(error.rotation, 1e-6);
+  EXPECT_LT(calibration->rms_px, 1e-6);
+
+  StatusOr<HandEyeCalibration> park = CalibrateHandEye(
+      cell.camera, cell.board, views.base_from_flange, views.corners, HandEyeMethod::kPark);
+  ASSERT_TRUE(park.ok()) << park.status().ToString();
+  EXPECT_EQ(park->method, "park");
+  EXPECT_FALSE(park->refinement.has_value());
+  EXPECT_LT(Distance(park->result.flange_from_camera, cell.flange_from_camera).position, 1e-6);
+}
+
 TEST(HandEye, WithCornerAndPoseNoise) {
   // Acceptance scenario of issue 3: 0.3 px corner noise, 0.1 mm / 0.1 mrad
   // flange pose noise, 20 views.
@@ -117,21 +173,41 @@ TEST(HandEye, WithCornerAndPoseNoise) {
     }
     pose = pose * ExpSE3(twist);
   }
-  const std::vector<Pose> camera_from_target = BoardPoses(cell, views);
-  for (HandEyeMethod method : kMethods) {
-    StatusOr<HandEyeResult> result =
-        SolveHandEye(views.base_from_flange, camera_from_target, method);
-    ASSERT_TRUE(result.ok()) << result.status().ToString();
-    const PoseDistance error = Distance(result->flange_from_camera, cell.flange_from_camera);
+  StatusOr<HandEyeCalibration> calibration =
+      CalibrateHandEye(cell.camera, cell.board, views.base_from_flange, views.corners);
+  ASSERT_TRUE(calibration.ok()) << calibration.status().ToString();
+  ASSERT_EQ(calibration->closed_form.size(), 4u);
+  ASSERT_TRUE(calibration->refinement.has_value());
+  const auto report = [&](const std::string& name, const HandEyeResult& result, double rms_px) {
+    const PoseDistance error = Distance(result.flange_from_camera, cell.flange_from_camera);
     std::cout << fmt::format(
-        "{:>10}: flange_from_camera error {:.3f} mm, {:.3f} mrad; "
+        "{:>10}: flange_from_camera error {:.4f} mm, {:.4f} mrad; reprojection RMS {:.4f} px; "
         "target spread {:.3f} mm, {:.3f} mrad\n",
-        HandEyeMethodName(method), 1e3 * error.position, 1e3 * error.rotation,
-        1e3 * result->target_position_spread, 1e3 * result->target_rotation_spread);
-    RecordProperty(std::string(HandEyeMethodName(method)) + "_error_mm",
-                   fmt::format("{:.3f}", 1e3 * error.position));
-    EXPECT_LT(error.position, 3e-3) << HandEyeMethodName(method);
-    EXPECT_LT(error.rotation, 5e-3) << HandEyeMethodName(method);
+        name, 1e3 * error.position, 1e3 * error.rotation, rms_px,
+        1e3 * result.target_position_spread, 1e3 * result.target_rotation_spread);
+    RecordProperty(name + "_error_mm", fmt::format("{:.4f}", 1e3 * error.position));
+    RecordProperty(name + "_error_mrad", fmt::format("{:.4f}", 1e3 * error.rotation));
+    RecordProperty(name + "_rms_px", fmt::format("{:.4f}", rms_px));
+    return error;
+  };
+  // Each closed-form method must be usable, and the refinement no worse than
+  // the best of them, in position and in rotation.
+  double best_position = std::numeric_limits<double>::infinity();
+  double best_rotation = std::numeric_limits<double>::infinity();
+  for (const HandEyeMethodResult& m : calibration->closed_form) {
+    const PoseDistance error = report(HandEyeMethodName(m.method), m.result, m.rms_px);
+    EXPECT_LT(error.position, 3e-3) << HandEyeMethodName(m.method);
+    EXPECT_LT(error.rotation, 5e-3) << HandEyeMethodName(m.method);
+    best_position = std::min(best_position, error.position);
+    best_rotation = std::min(best_rotation, error.rotation);
+  }
+  const PoseDistance refined = report("refined", calibration->result, calibration->rms_px);
+  EXPECT_LE(refined.position, best_position);
+  EXPECT_LE(refined.rotation, best_rotation);
+  // 0.3 px per axis is 0.3 sqrt(2) = 0.42 px per corner; the pose noise adds a little.
+  EXPECT_LT(calibration->rms_px, 0.6);
+  for (const HandEyeMethodResult& m : calibration->closed_form) {
+    EXPECT_LE(calibration->rms_px, m.rms_px);
   }
 }
 
@@ -146,6 +222,20 @@ TEST(HandEye, ClearErrors) {
               HasSubstr("unknown hand-eye method 'andreff'"));
   EXPECT_EQ(*ParseHandEyeMethod("daniilidis"), HandEyeMethod::kDaniilidis);
   const Cell cell;
+  const std::vector<std::vector<Eigen::Vector2d>> corners(3, std::vector<Eigen::Vector2d>(54));
+  EXPECT_THAT(CalibrateHandEye(cell.camera, cell.board, three, {corners[0]}).status().message(),
+              HasSubstr("one flange pose per view, got 3 poses and 1 views"));
+  EXPECT_THAT(
+      CalibrateHandEye(cell.camera, cell.board, three, {corners[0], corners[1], {{1.0, 2.0}}})
+          .status()
+          .message(),
+      HasSubstr("view 2 has 1 corners, the 9x6 board has 54"));
+  HandEyeRefinementOptions bad;
+  bad.max_iterations = 0;
+  EXPECT_THAT(RefineHandEye(cell.camera, cell.board, three, corners, three, HandEyeResult{}, bad)
+                  .status()
+                  .message(),
+              HasSubstr("max_iterations must be at least 1"));
   EXPECT_THAT(EstimateBoardPose(cell.camera, {{1.0, 2.0}}, cell.board).status().message(),
               HasSubstr("1 corners given, the 9x6 board has 54"));
 }

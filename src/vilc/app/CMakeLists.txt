@@ -1,11 +1,12 @@
 vilc_add_library(NAME vilc_app
-  SRCS cli.cc robot_commands.cc
-  DEPS vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog)
+  SRCS cli.cc robot_commands.cc camera_commands.cc
+  DEPS vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
+  PRIVATE_DEPS yaml-cpp)
 
 add_executable(vilc main.cc)
 target_link_libraries(vilc PRIVATE vilc_app)
 vilc_set_warnings(vilc)
 
 vilc_add_test(NAME vilc_app_test
-  SRCS robot_commands_test.cc
+  SRCS robot_commands_test.cc camera_commands_test.cc
   DEPS vilc_app)

@@ -4,6 +4,7 @@
 
 #include <exception>
 
+#include "vilc/app/camera_commands.h"
 #include "vilc/app/robot_commands.h"
 
 namespace vilc {
@@ -14,6 +15,7 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   app.set_version_flag("--version", "vilc 0.1.0");
   int exit_code = kExitOk;
   RegisterRobotCommands(app, out, err, &exit_code);
+  RegisterCameraCommands(app, out, err, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

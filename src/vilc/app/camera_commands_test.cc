@@ -16,9 +16,11 @@
 #include "vilc/app/cli.h"
 #include "vilc/camera/calibration.h"
 #include "vilc/camera/camera_io.h"
+#include "vilc/geometry/pose_io.h"
 #include "vilc/geometry/se3.h"
 #include "vilc/geometry/so3.h"
 #include "vilc/robot/rig.h"
+#include "vilc/util/parse.h"
 
 namespace vilc {
 namespace {
@@ -299,7 +301,30 @@ TEST(CameraCommands, HandEyeOnRenderedImages) {
   EXPECT_LT(error.position, 1e-3);
   EXPECT_LT(error.rotation, 2e-3);
 
-  // A closed-form method on its own, and TUM input for the same poses.
+  // The same flange poses as TUM lines give the same result.
+  std::vector<StampedPose> tum;
+  {
+    std::ifstream in(dir / "flange.csv");
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      StatusOr<std::vector<double>> v = ParseDoubleList(line, 6);
+      ASSERT_TRUE(v.ok());
+      tum.push_back(
+          {static_cast<double>(tum.size()), PoseFromVector(Eigen::Map<const Vector6d>(v->data()))});
+    }
+  }
+  ASSERT_TRUE(WriteTumTrajectory(dir / "flange.tum", tum).ok());
+  const CommandRun from_tum =
+      Vilc({"calibrate", "hand-eye", "--camera", dir / "cam.yaml", "--images", dir / "images.txt",
+            "--flange-poses", dir / "flange.tum", "--out", dir / "tum.yaml"});
+  ASSERT_EQ(from_tum.code, kExitOk) << from_tum.err;
+  WriteText(dir / "rig_tum.yaml", "robot: irb120\nhand_eye: tum.yaml\n");
+  StatusOr<Rig> rig_tum = LoadRig(dir / "rig_tum.yaml");
+  ASSERT_TRUE(rig_tum.ok()) << rig_tum.status().ToString();
+  EXPECT_LT(Distance(rig_tum->flange_from_camera, rig->flange_from_camera).position, 1e-9);
+
+  // A closed-form method on its own.
   const CommandRun park =
       Vilc({"calibrate", "hand-eye", "--camera", dir / "cam.yaml", "--images", dir / "images.txt",
             "--flange-poses", dir / "flange.csv", "--method", "park", "--out", dir / "park.yaml"});
@@ -354,6 +379,13 @@ TEST(CameraCommands, HandEyeBadInput) {
       hand_eye(dir / "images.txt", dir / "bad_poses.csv", dir / "cam.yaml");
   EXPECT_EQ(bad_poses.code, kExitInvalidInput);
   EXPECT_THAT(bad_poses.err, HasSubstr("bad_poses.csv line 2: expected 6 values"));
+  // Joint values need as many values as the robot has joints.
+  WriteText(dir / "joints.csv", "0,0,0,0,0\n0,0,0,0,0\n0,0,0,0,0\n0,0,0,0,0\n");
+  const CommandRun joints =
+      Vilc({"calibrate", "hand-eye", "--camera", dir / "cam.yaml", "--images", dir / "images.txt",
+            "--flange-poses", dir / "joints.csv", "--robot", "irb120", "--out", dir / "he.yaml"});
+  EXPECT_EQ(joints.code, kExitInvalidInput);
+  EXPECT_THAT(joints.err, HasSubstr("joints.csv line 1: expected 6 joint values for"));
   // Unknown method.
   const CommandRun method =
       Vilc({"calibrate", "hand-eye", "--camera", dir / "cam.yaml", "--images", dir / "images.txt",

@@ -23,6 +23,11 @@ find_package(fmt REQUIRED)
 # urdfdom ships no version file, so it is found without a version.
 find_package(urdfdom REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d imgcodecs features2d)
+# Offscreen OpenGL on the CPU (Mesa llvmpipe) for the simulator's renderer.
+# libOSMesa exports the GL entry points itself; linking libGL (glvnd) as well
+# would route gl* calls to a GLX dispatcher without a context.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 
 if(VILC_BUILD_TESTS)
   enable_testing()

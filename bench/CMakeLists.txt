@@ -7,3 +7,8 @@ vilc_set_warnings(ik_benchmark)
 add_executable(kinematics_benchmark kinematics_benchmark.cc)
 target_link_libraries(kinematics_benchmark PRIVATE vilc_robot benchmark::benchmark benchmark::benchmark_main)
 vilc_set_warnings(kinematics_benchmark)
+
+add_executable(render_benchmark render_benchmark.cc)
+target_link_libraries(render_benchmark PRIVATE vilc_sim benchmark::benchmark benchmark::benchmark_main)
+target_compile_definitions(render_benchmark PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
+vilc_set_warnings(render_benchmark)

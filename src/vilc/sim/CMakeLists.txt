@@ -1,0 +1,8 @@
+vilc_add_library(NAME vilc_sim
+  SRCS texture.cc scene.cc renderer.cc
+  DEPS vilc_camera vilc_geometry vilc_util Eigen3::Eigen ${OpenCV_LIBS}
+  PRIVATE_DEPS yaml-cpp PkgConfig::OSMESA)
+
+vilc_add_test(NAME vilc_sim_test
+  SRCS texture_test.cc scene_test.cc renderer_test.cc
+  DEPS vilc_sim)

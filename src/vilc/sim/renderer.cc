@@ -1,0 +1,462 @@
+#include "vilc/sim/renderer.h"
+
+#include <GL/osmesa.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+#include "vilc/sim/random.h"
+
+#ifndef GL_TEXTURE_MAX_ANISOTROPY_EXT
+#define GL_TEXTURE_MAX_ANISOTROPY_EXT 0x84FE
+#endif
+#ifndef GL_MAX_TEXTURE_MAX_ANISOTROPY_EXT
+#define GL_MAX_TEXTURE_MAX_ANISOTROPY_EXT 0x84FF
+#endif
+
+namespace vilc {
+namespace {
+
+// GL's viewport and texture size limit on llvmpipe is 16384.
+constexpr int kMaxCanvasSize = 16384;
+// Neighbouring ideal depths differing by more than this ratio are a depth
+// edge: the distorted depth takes the nearest one instead of interpolating.
+constexpr double kDepthEdgeRatio = 1.01;
+
+struct GpuObject {
+  GLuint texture = 0;
+  std::vector<float> positions;  // x y z per vertex
+  std::vector<float> texcoords;  // s t
+  std::vector<float> colours;    // r g b (the shade, grey)
+};
+
+// Mip level k is level k - 1 reduced by a 2x2 box filter (INTER_AREA), down
+// to 1x1. Built on the CPU so the result does not depend on the GL driver.
+void UploadMipmaps(const cv::Mat& rgb) {
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  cv::Mat level = rgb.isContinuous() ? rgb : rgb.clone();
+  for (int k = 0;; ++k) {
+    glTexImage2D(GL_TEXTURE_2D, k, GL_RGB8, level.cols, level.rows, 0, GL_RGB, GL_UNSIGNED_BYTE,
+                 level.data);
+    if (level.cols == 1 && level.rows == 1) {
+      break;
+    }
+    cv::Mat next;
+    cv::resize(level, next, cv::Size(std::max(1, level.cols / 2), std::max(1, level.rows / 2)), 0,
+               0, cv::INTER_AREA);
+    level = next;
+  }
+}
+
+}  // namespace
+
+struct Renderer::Impl {
+  Scene scene;
+  CameraModel camera;
+  CameraModel canvas;  // ideal pinhole camera of the GL framebuffer
+  RendererOptions options;
+  bool distorted = false;
+  bool anisotropic = false;
+  // For every output pixel, where to sample the canvas (-1: outside).
+  cv::Mat map_x;  // CV_32FC1
+  cv::Mat map_y;
+  OSMesaContext context = nullptr;
+  mutable std::vector<uint8_t> framebuffer;  // RGBA, canvas.height x canvas.width
+  mutable std::vector<float> depth_buffer;
+  std::vector<GpuObject> objects;
+
+  ~Impl() {
+    if (context != nullptr) {
+      OSMesaDestroyContext(context);
+    }
+  }
+
+  bool MakeCurrent() const {
+    return OSMesaMakeCurrent(context, framebuffer.data(), GL_UNSIGNED_BYTE, canvas.width,
+                             canvas.height) == GL_TRUE;
+  }
+  Status ComputeCanvas();
+  Status Upload();
+  void Draw(const Pose& world_from_camera) const;
+  void Resample(const cv::Mat& ideal_rgb, const cv::Mat& ideal_depth, cv::Mat* rgb,
+                cv::Mat* depth) const;
+};
+
+Status RendererOptions::Validate() const {
+  if (!(near_plane > 0.0 && far_plane > near_plane && std::isfinite(far_plane))) {
+    return InvalidArgument("near/far planes must satisfy 0 < near < far, got {} and {}", near_plane,
+                           far_plane);
+  }
+  if (!(max_anisotropy >= 1.0) || !(max_canvas_scale >= 1.0)) {
+    return InvalidArgument("max_anisotropy and max_canvas_scale must be >= 1");
+  }
+  if (!(min_hit_fraction >= 0.0 && min_hit_fraction <= warn_hit_fraction &&
+        warn_hit_fraction <= 1.0)) {
+    return InvalidArgument("need 0 <= min_hit_fraction <= warn_hit_fraction <= 1");
+  }
+  return Status::Ok();
+}
+
+Status SensorOptions::Validate() const {
+  if (!(gain > 0.0 && std::isfinite(gain))) {
+    return InvalidArgument("sensor gain must be positive, got {}", gain);
+  }
+  if (!(noise_sigma >= 0.0 && std::isfinite(noise_sigma))) {
+    return InvalidArgument("noise sigma must be >= 0, got {}", noise_sigma);
+  }
+  return Status::Ok();
+}
+
+Eigen::Matrix4d GlProjectionMatrix(const CameraModel& camera, double near_plane, double far_plane) {
+  const double W = camera.width;
+  const double H = camera.height;
+  const double n = near_plane;
+  const double f = far_plane;
+  Eigen::Matrix4d P = Eigen::Matrix4d::Zero();
+  P(0, 0) = 2.0 * camera.fx / W;
+  P(0, 1) = 2.0 * camera.skew / W;
+  P(0, 2) = 2.0 * (camera.cx + 0.5) / W - 1.0;
+  P(1, 1) = 2.0 * camera.fy / H;
+  P(1, 2) = 2.0 * (camera.cy + 0.5) / H - 1.0;
+  P(2, 2) = (f + n) / (f - n);
+  P(2, 3) = -2.0 * f * n / (f - n);
+  P(3, 2) = 1.0;
+  return P;
+}
+
+double LinearizeDepth(double d, double near_plane, double far_plane) {
+  const double n = near_plane;
+  const double f = far_plane;
+  return 2.0 * f * n / ((f + n) - (2.0 * d - 1.0) * (f - n));
+}
+
+// The canvas must contain the ideal pixel of every distorted pixel. Its
+// bounding box is found from the image border, where the extreme rays are
+// for barrel and pincushion distortion alike, plus a coarse interior grid.
+Status Renderer::Impl::ComputeCanvas() {
+  canvas = camera.Undistorted();
+  distorted = !camera.distortion.IsZero();
+  if (!distorted) {
+    return Status::Ok();
+  }
+  const CameraModel ideal = camera.Undistorted();
+  map_x.create(camera.height, camera.width, CV_32FC1);
+  map_y.create(camera.height, camera.width, CV_32FC1);
+  double min_u = 0.0;
+  double min_v = 0.0;
+  double max_u = camera.width - 1.0;
+  double max_v = camera.height - 1.0;
+  int failed = 0;
+  for (int v = 0; v < camera.height; ++v) {
+    for (int u = 0; u < camera.width; ++u) {
+      const StatusOr<Eigen::Vector3d> ray = camera.Unproject(Eigen::Vector2d(u, v));
+      if (!ray.ok()) {
+        map_x.at<float>(v, u) = std::numeric_limits<float>::quiet_NaN();
+        ++failed;
+        continue;
+      }
+      const Eigen::Vector2d p = *ideal.Project(*ray);
+      map_x.at<float>(v, u) = static_cast<float>(p.x());
+      map_y.at<float>(v, u) = static_cast<float>(p.y());
+      min_u = std::min(min_u, p.x());
+      max_u = std::max(max_u, p.x());
+      min_v = std::min(min_v, p.y());
+      max_v = std::max(max_v, p.y());
+    }
+  }
+  if (failed > 0) {
+    return InvalidArgument("lens distortion cannot be inverted at {} of {} pixels", failed,
+                           camera.width * camera.height);
+  }
+  // Two pixels of margin for the bilinear footprint; limited by max_canvas_scale.
+  const double max_pad_u = 0.5 * (options.max_canvas_scale - 1.0) * camera.width;
+  const double max_pad_v = 0.5 * (options.max_canvas_scale - 1.0) * camera.height;
+  const int left = static_cast<int>(std::ceil(std::min(-min_u + 2.0, max_pad_u)));
+  const int right =
+      static_cast<int>(std::ceil(std::min(max_u - (camera.width - 1) + 2.0, max_pad_u)));
+  const int top = static_cast<int>(std::ceil(std::min(-min_v + 2.0, max_pad_v)));
+  const int bottom =
+      static_cast<int>(std::ceil(std::min(max_v - (camera.height - 1) + 2.0, max_pad_v)));
+  canvas.width = camera.width + left + right;
+  canvas.height = camera.height + top + bottom;
+  canvas.cx = camera.cx + left;
+  canvas.cy = camera.cy + top;
+  map_x += static_cast<double>(left);
+  map_y += static_cast<double>(top);
+  return Status::Ok();
+}
+
+Status Renderer::Impl::Upload() {
+  const char* extensions = reinterpret_cast<const char*>(glGetString(GL_EXTENSIONS));
+  anisotropic = options.max_anisotropy > 1.0 && extensions != nullptr &&
+                std::strstr(extensions, "GL_EXT_texture_filter_anisotropic") != nullptr;
+  GLfloat max_supported = 1.0F;
+  if (anisotropic) {
+    glGetFloatv(GL_MAX_TEXTURE_MAX_ANISOTROPY_EXT, &max_supported);
+  }
+  for (const SceneObject& object : scene.objects) {
+    StatusOr<cv::Mat> image = LoadTextureImage(object.texture);
+    if (!image.ok()) {
+      return Status(image.status().code(),
+                    fmt::format("object '{}': {}", object.name, image.status().message()));
+    }
+    GpuObject gpu;
+    glGenTextures(1, &gpu.texture);
+    glBindTexture(GL_TEXTURE_2D, gpu.texture);
+    UploadMipmaps(*image);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    if (anisotropic) {
+      glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY_EXT,
+                      std::min(static_cast<GLfloat>(options.max_anisotropy), max_supported));
+    }
+    const Mesh mesh = TessellateObject(object);
+    for (size_t i = 0; i < mesh.positions.size(); ++i) {
+      gpu.positions.insert(gpu.positions.end(), mesh.positions[i].data(),
+                           mesh.positions[i].data() + 3);
+      gpu.texcoords.insert(gpu.texcoords.end(), mesh.texcoords[i].data(),
+                           mesh.texcoords[i].data() + 2);
+      gpu.colours.insert(gpu.colours.end(), 3, std::min(mesh.shades[i], 1.0F));
+    }
+    objects.push_back(std::move(gpu));
+  }
+  if (const GLenum error = glGetError(); error != GL_NO_ERROR) {
+    return {StatusCode::kFailedPrecondition,
+            fmt::format("OpenGL error 0x{:x} while uploading the scene", error)};
+  }
+  return Status::Ok();
+}
+
+void Renderer::Impl::Draw(const Pose& world_from_camera) const {
+  glViewport(0, 0, canvas.width, canvas.height);
+  glClearColor(0.0F, 0.0F, 0.0F, 1.0F);
+  glClearDepth(1.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_LIGHTING);
+  glDisable(GL_DITHER);
+  glEnable(GL_TEXTURE_2D);
+  glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_MODULATE);
+  glHint(GL_PERSPECTIVE_CORRECTION_HINT, GL_NICEST);
+
+  const Eigen::Matrix4d P = GlProjectionMatrix(canvas, options.near_plane, options.far_plane);
+  glMatrixMode(GL_PROJECTION);
+  glLoadMatrixd(P.data());
+  const Eigen::Matrix4d camera_from_world = world_from_camera.inverse().matrix();
+  glMatrixMode(GL_MODELVIEW);
+  glLoadMatrixd(camera_from_world.data());
+
+  glEnableClientState(GL_VERTEX_ARRAY);
+  glEnableClientState(GL_TEXTURE_COORD_ARRAY);
+  glEnableClientState(GL_COLOR_ARRAY);
+  for (const GpuObject& object : objects) {
+    glBindTexture(GL_TEXTURE_2D, object.texture);
+    glVertexPointer(3, GL_FLOAT, 0, object.positions.data());
+    glTexCoordPointer(2, GL_FLOAT, 0, object.texcoords.data());
+    glColorPointer(3, GL_FLOAT, 0, object.colours.data());
+    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(object.positions.size() / 3));
+  }
+  glDisableClientState(GL_COLOR_ARRAY);
+  glDisableClientState(GL_TEXTURE_COORD_ARRAY);
+  glDisableClientState(GL_VERTEX_ARRAY);
+  glFinish();
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, canvas.width, canvas.height, GL_DEPTH_COMPONENT, GL_FLOAT,
+               depth_buffer.data());
+}
+
+// Bilinear sampling of the ideal image at the undistortion map (see the
+// header for why not cv::remap, and why 1/Z for the depth).
+void Renderer::Impl::Resample(const cv::Mat& ideal_rgb, const cv::Mat& ideal_depth, cv::Mat* rgb,
+                              cv::Mat* depth) const {
+  *rgb = cv::Mat::zeros(camera.height, camera.width, CV_8UC3);
+  *depth = cv::Mat::zeros(camera.height, camera.width, CV_32FC1);
+  for (int v = 0; v < camera.height; ++v) {
+    for (int u = 0; u < camera.width; ++u) {
+      const double x = map_x.at<float>(v, u);
+      const double y = map_y.at<float>(v, u);
+      const int x0 = static_cast<int>(std::floor(x));
+      const int y0 = static_cast<int>(std::floor(y));
+      if (x0 < 0 || y0 < 0 || x0 + 1 >= canvas.width || y0 + 1 >= canvas.height) {
+        continue;
+      }
+      const double ax = x - x0;
+      const double ay = y - y0;
+      const double w[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
+      const int xs[4] = {x0, x0 + 1, x0, x0 + 1};
+      const int ys[4] = {y0, y0, y0 + 1, y0 + 1};
+      cv::Vec3d colour(0, 0, 0);
+      double inverse_depth = 0.0;
+      double z_min = std::numeric_limits<double>::infinity();
+      double z_max = 0.0;
+      for (int k = 0; k < 4; ++k) {
+        colour += w[k] * cv::Vec3d(ideal_rgb.at<cv::Vec3b>(ys[k], xs[k]));
+        const double z = ideal_depth.at<float>(ys[k], xs[k]);
+        z_min = std::min(z_min, z);
+        z_max = std::max(z_max, z);
+        inverse_depth += z > 0.0 ? w[k] / z : 0.0;
+      }
+      (*rgb).at<cv::Vec3b>(v, u) =
+          cv::Vec3b(cv::saturate_cast<uint8_t>(colour[0]), cv::saturate_cast<uint8_t>(colour[1]),
+                    cv::saturate_cast<uint8_t>(colour[2]));
+      if (z_min > 0.0 && z_max <= kDepthEdgeRatio * z_min) {
+        depth->at<float>(v, u) = static_cast<float>(1.0 / inverse_depth);
+      } else {
+        const int xn = static_cast<int>(std::lround(x));
+        const int yn = static_cast<int>(std::lround(y));
+        depth->at<float>(v, u) = ideal_depth.at<float>(yn, xn);
+      }
+    }
+  }
+}
+
+Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Renderer::~Renderer() = default;
+
+StatusOr<std::unique_ptr<Renderer>> Renderer::Create(const Scene& scene, const CameraModel& camera,
+                                                     const RendererOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return s;
+  }
+  if (Status s = camera.Validate(); !s.ok()) {
+    return s;
+  }
+  if (Status s = scene.Validate(); !s.ok()) {
+    return s;
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->scene = scene;
+  impl->camera = camera;
+  impl->options = options;
+  if (Status s = impl->ComputeCanvas(); !s.ok()) {
+    return s;
+  }
+  if (impl->canvas.width > kMaxCanvasSize || impl->canvas.height > kMaxCanvasSize) {
+    return InvalidArgument("render canvas {}x{} exceeds {} pixels", impl->canvas.width,
+                           impl->canvas.height, kMaxCanvasSize);
+  }
+  // 24-bit depth: at Z = 2 m with near = 0.05 m the quantisation step of
+  // Z is Z^2 / near * 2^-24 = 5e-6 m, i.e. 2.4e-6 relative.
+  const int attributes[] = {OSMESA_FORMAT,
+                            OSMESA_RGBA,
+                            OSMESA_DEPTH_BITS,
+                            24,
+                            OSMESA_STENCIL_BITS,
+                            0,
+                            OSMESA_PROFILE,
+                            OSMESA_COMPAT_PROFILE,
+                            0};
+  impl->context = OSMesaCreateContextAttribs(attributes, nullptr);
+  if (impl->context == nullptr) {
+    return Status(StatusCode::kFailedPrecondition, "cannot create an OSMesa context");
+  }
+  const size_t pixels = static_cast<size_t>(impl->canvas.width) * impl->canvas.height;
+  impl->framebuffer.assign(4 * pixels, 0);
+  impl->depth_buffer.assign(pixels, 1.0F);
+  if (!impl->MakeCurrent()) {
+    return Status(StatusCode::kFailedPrecondition, "cannot make the OSMesa context current");
+  }
+  if (Status s = impl->Upload(); !s.ok()) {
+    return s;
+  }
+  return std::unique_ptr<Renderer>(new Renderer(std::move(impl)));
+}
+
+const CameraModel& Renderer::camera() const { return impl_->camera; }
+const CameraModel& Renderer::canvas_camera() const { return impl_->canvas; }
+bool Renderer::anisotropic() const { return impl_->anisotropic; }
+
+RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions& sensor) const {
+  RenderResult result;
+  if (Status s = sensor.Validate(); !s.ok()) {
+    result.status = s;
+    return result;
+  }
+  if (!IsValidPose(world_from_camera, 1e-6)) {
+    result.status = InvalidArgument("world_from_camera is not a rigid transform");
+    return result;
+  }
+  if (!impl_->MakeCurrent()) {
+    result.status =
+        Status(StatusCode::kFailedPrecondition, "cannot make the OSMesa context current");
+    return result;
+  }
+  impl_->Draw(world_from_camera);
+
+  const CameraModel& canvas = impl_->canvas;
+  const double n = impl_->options.near_plane;
+  const double f = impl_->options.far_plane;
+  // Memory row j is GL window row j, which the projection made image row j.
+  const cv::Mat rgba(canvas.height, canvas.width, CV_8UC4, impl_->framebuffer.data());
+  cv::Mat ideal_rgb;
+  cv::cvtColor(rgba, ideal_rgb, cv::COLOR_RGBA2RGB);
+  cv::Mat ideal_depth(canvas.height, canvas.width, CV_32FC1);
+  for (int j = 0; j < canvas.height; ++j) {
+    const float* d = impl_->depth_buffer.data() + static_cast<size_t>(j) * canvas.width;
+    float* z = ideal_depth.ptr<float>(j);
+    for (int i = 0; i < canvas.width; ++i) {
+      z[i] = d[i] < 1.0F ? static_cast<float>(LinearizeDepth(d[i], n, f)) : 0.0F;
+    }
+  }
+  cv::Mat rgb;
+  if (impl_->distorted) {
+    impl_->Resample(ideal_rgb, ideal_depth, &rgb, &result.depth);
+  } else {
+    rgb = ideal_rgb;
+    result.depth = ideal_depth;
+  }
+  result.hit_fraction = static_cast<double>(cv::countNonZero(result.depth)) /
+                        static_cast<double>(result.depth.total());
+
+  // Sensor: grey conversion, then I = gain * I + N(0, sigma^2), rounded.
+  cv::Mat image;
+  if (sensor.monochrome) {
+    cv::cvtColor(rgb, image, cv::COLOR_RGB2GRAY);
+  } else {
+    image = rgb;
+  }
+  if (sensor.gain != 1.0 || sensor.noise_sigma > 0.0) {
+    DeterministicRandom random(sensor.noise_seed);
+    const int channels = image.channels();
+    for (int v = 0; v < image.rows; ++v) {
+      uint8_t* row = image.ptr<uint8_t>(v);
+      for (int k = 0; k < image.cols * channels; ++k) {
+        double value = sensor.gain * row[k];
+        if (sensor.noise_sigma > 0.0) {
+          value += sensor.noise_sigma * random.Normal();
+        }
+        row[k] = cv::saturate_cast<uint8_t>(value);
+      }
+    }
+  }
+  result.image = image;
+
+  // Bad views: inside a solid, or (almost) nothing in view.
+  const Eigen::Vector3d centre = world_from_camera.translation();
+  if (const SceneObject* inside = impl_->scene.FindContaining(centre)) {
+    result.status =
+        Status(StatusCode::kFailedPrecondition,
+               fmt::format("camera at ({:.3f}, {:.3f}, {:.3f}) is inside object '{}' of scene '{}'",
+                           centre.x(), centre.y(), centre.z(), inside->name, impl_->scene.name));
+  } else if (result.hit_fraction < impl_->options.min_hit_fraction) {
+    result.status =
+        Status(StatusCode::kFailedPrecondition,
+               fmt::format("the camera sees almost nothing: {:.2f} % of the pixels hit "
+                           "geometry (minimum {:.2f} %)",
+                           100.0 * result.hit_fraction, 100.0 * impl_->options.min_hit_fraction));
+  } else if (result.hit_fraction < impl_->options.warn_hit_fraction) {
+    result.warnings.push_back(
+        fmt::format("only {:.1f} % of the pixels hit geometry", 100.0 * result.hit_fraction));
+  }
+  return result;
+}
+
+}  // namespace vilc

@@ -184,8 +184,8 @@ void AddRectangle(const Eigen::Vector3d& origin, const Eigen::Vector3d& e1,
 // above plus a directional light from the front-left, applied to |n| so both
 // sides of a face look alike. Values in [0.55, 1].
 float Lighting(const Eigen::Vector3d& normal_in_world) {
-  static const Eigen::Vector3d kLight = Eigen::Vector3d(-0.4, 0.3, 0.85).normalized();
-  const double lambert = std::abs(normal_in_world.normalized().dot(kLight));
+  const Eigen::Vector3d light = Eigen::Vector3d(-0.4, 0.3, 0.85).normalized();
+  const double lambert = std::abs(normal_in_world.normalized().dot(light));
   return static_cast<float>(0.55 + 0.45 * lambert);
 }
 

@@ -87,6 +87,7 @@ void DrawShapes(Random& random, cv::Mat& image, int count) {
       case 2: {
         std::vector<cv::Point> polygon;
         const int corners = random.Int(3, 6);
+        polygon.reserve(static_cast<size_t>(corners));
         for (int k = 0; k < corners; ++k) {
           polygon.emplace_back(centre.x + random.Int(-extent, extent),
                                centre.y + random.Int(-extent, extent));

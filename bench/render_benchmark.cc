@@ -31,6 +31,8 @@ Pose BenchmarkPose() {
 
 void BM_RenderThesisCell(benchmark::State& state) {
   const int scale = static_cast<int>(state.range(0));
+  RendererOptions options;
+  options.max_anisotropy = static_cast<double>(state.range(1));
   StatusOr<Scene> scene = LoadScene(kSource + "/configs/scenes/thesis_cell.yaml");
   StatusOr<CameraModel> camera = ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml");
   if (!scene.ok() || !camera.ok()) {
@@ -44,7 +46,7 @@ void BM_RenderThesisCell(benchmark::State& state) {
   c.fy /= scale;
   c.cx = (c.cx + 0.5) / scale - 0.5;  // the same field of view, pixel centres kept
   c.cy = (c.cy + 0.5) / scale - 0.5;
-  StatusOr<std::unique_ptr<Renderer>> renderer = Renderer::Create(*scene, c);
+  StatusOr<std::unique_ptr<Renderer>> renderer = Renderer::Create(*scene, c, options);
   if (!renderer.ok()) {
     state.SkipWithError(renderer.status().ToString().c_str());
     return;
@@ -55,9 +57,17 @@ void BM_RenderThesisCell(benchmark::State& state) {
     RenderResult result = (*renderer)->Render(BenchmarkPose(), sensor);
     benchmark::DoNotOptimize(result.image.data);
   }
-  state.SetLabel(std::to_string(c.width) + "x" + std::to_string(c.height));
+  state.SetLabel(std::to_string(c.width) + "x" + std::to_string(c.height) + " anisotropy " +
+                 std::to_string(state.range(1)));
 }
-BENCHMARK(BM_RenderThesisCell)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Args: resolution divisor (1: 2048x1088, 2: 1024x544), anisotropy (16 or 1 = off).
+BENCHMARK(BM_RenderThesisCell)
+    ->Args({1, 16})
+    ->Args({2, 16})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace vilc

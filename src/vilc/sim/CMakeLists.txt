@@ -1,7 +1,9 @@
 vilc_add_library(NAME vilc_sim
-  SRCS trajectory.cc thesis_trajectory.cc robot_truth.cc
-  DEPS vilc_robot vilc_geometry vilc_util)
+  SRCS texture.cc scene.cc renderer.cc trajectory.cc thesis_trajectory.cc robot_truth.cc
+  DEPS vilc_camera vilc_robot vilc_geometry vilc_util Eigen3::Eigen ${OpenCV_LIBS}
+  PRIVATE_DEPS yaml-cpp PkgConfig::OSMESA)
 
 vilc_add_test(NAME vilc_sim_test
-  SRCS trajectory_test.cc thesis_trajectory_test.cc robot_truth_test.cc
+  SRCS texture_test.cc scene_test.cc renderer_test.cc
+       trajectory_test.cc thesis_trajectory_test.cc robot_truth_test.cc
   DEPS vilc_sim)

@@ -22,6 +22,7 @@
 
 #include "vilc/robot/inverse_kinematics.h"
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/kdl_testing.h"
 
 namespace vilc {
 namespace {
@@ -36,14 +37,7 @@ struct Problem {
   KDL::JntArray seed_kdl{6};
 };
 
-KDL::Chain Irb120KdlChain() {
-  KDL::Chain chain;
-  for (const DhRow& row : Irb120DhTable()) {
-    chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ),
-                                  KDL::Frame::DH(row.a, row.alpha, row.d, row.theta_offset)));
-  }
-  return chain;
-}
+using testing::Irb120KdlChain;
 
 const KinematicModel& Robot() {
   static const KinematicModel robot = Irb120Model();

@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vilc/app/cli.h"
+#include "vilc/app/cli_testing.h"
 #include "vilc/camera/calibration.h"
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/pose_io.h"
@@ -21,6 +22,7 @@
 #include "vilc/geometry/so3.h"
 #include "vilc/robot/rig.h"
 #include "vilc/util/parse.h"
+#include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
 namespace {
@@ -28,48 +30,13 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-struct CommandRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-CommandRun Vilc(std::vector<std::string> args) {
-  args.insert(args.begin(), "vilc");
-  std::vector<const char*> argv;
-  for (const std::string& a : args) {
-    argv.push_back(a.c_str());
-  }
-  std::ostringstream out;
-  std::ostringstream err;
-  CommandRun run;
-  run.code = RunVilc(static_cast<int>(argv.size()), argv.data(), out, err);
-  run.out = out.str();
-  run.err = err.str();
-  return run;
-}
+using testing::CommandRun;
+using testing::Vilc;
 
 const std::string kSpec = std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_dr1.yaml";
 const std::string kOpenCvData = "/usr/share/doc/opencv-doc/examples/data";
 
-// A fresh directory per test under the system temp dir.
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            fmt::format("vilc_camera_commands_{}_{}", info->name(), ::getpid());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
-
- private:
-  fs::path path_;
-};
+using testing::TempDir;
 
 void WriteText(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 

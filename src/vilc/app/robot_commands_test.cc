@@ -8,32 +8,15 @@
 #include <vector>
 
 #include "vilc/app/cli.h"
+#include "vilc/app/cli_testing.h"
 
 namespace vilc {
 namespace {
 
 using ::testing::HasSubstr;
 
-struct CommandRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-CommandRun Vilc(std::vector<std::string> args) {
-  args.insert(args.begin(), "vilc");
-  std::vector<const char*> argv;
-  for (const std::string& a : args) {
-    argv.push_back(a.c_str());
-  }
-  std::ostringstream out;
-  std::ostringstream err;
-  CommandRun run;
-  run.code = RunVilc(static_cast<int>(argv.size()), argv.data(), out, err);
-  run.out = out.str();
-  run.err = err.str();
-  return run;
-}
+using testing::CommandRun;
+using testing::Vilc;
 
 const std::string kUrdf = std::string(VILC_SOURCE_DIR) + "/configs/robots/irb120.urdf";
 

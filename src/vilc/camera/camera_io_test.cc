@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "vilc/util/eigen_testing.h"
+#include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
 namespace {
@@ -64,20 +65,12 @@ void ExpectSameInfo(const CameraInfo& a, const CameraInfo& b) {
 
 class CameraIoTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("vilc_camera_io_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string Write(const std::string& name, const std::string& text) {
-    const fs::path path = dir_ / name;
-    std::ofstream(path) << text;
-    return path.string();
+    return temp_.Write(name, text);
   }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
+  std::string Path(const std::string& name) const { return temp_ / name; }
+  testing::TempDir temp_;
+  const fs::path& dir_ = temp_.path();
 };
 
 TEST_F(CameraIoTest, ReadsRosCalibratorOutput) {

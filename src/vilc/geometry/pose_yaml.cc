@@ -6,10 +6,8 @@
 #include "vilc/geometry/so3.h"
 
 namespace vilc {
-namespace {
-
-StatusOr<std::vector<double>> ReadVector(const YAML::Node& node, const std::string& what,
-                                         size_t size) {
+StatusOr<std::vector<double>> ReadYamlNumbers(const YAML::Node& node, const std::string& what,
+                                              size_t size) {
   if (!node || !node.IsSequence() || node.size() != size) {
     return ParseError("{} must be a list of {} numbers", what, size);
   }
@@ -25,14 +23,12 @@ StatusOr<std::vector<double>> ReadVector(const YAML::Node& node, const std::stri
   return values;
 }
 
-}  // namespace
-
 StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what) {
   if (!node || !node.IsMap()) {
     return ParseError("{} must be a map with translation and rotation_vector or quaternion_xyzw",
                       what);
   }
-  StatusOr<std::vector<double>> t = ReadVector(node["translation"], what + ".translation", 3);
+  StatusOr<std::vector<double>> t = ReadYamlNumbers(node["translation"], what + ".translation", 3);
   if (!t.ok()) {
     return t.status();
   }
@@ -44,7 +40,7 @@ StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what) {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   if (has_vector) {
     StatusOr<std::vector<double>> r =
-        ReadVector(node["rotation_vector"], what + ".rotation_vector", 3);
+        ReadYamlNumbers(node["rotation_vector"], what + ".rotation_vector", 3);
     if (!r.ok()) {
       return r.status();
     }
@@ -52,7 +48,7 @@ StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what) {
   }
   if (has_quaternion) {
     StatusOr<std::vector<double>> q =
-        ReadVector(node["quaternion_xyzw"], what + ".quaternion_xyzw", 4);
+        ReadYamlNumbers(node["quaternion_xyzw"], what + ".quaternion_xyzw", 4);
     if (!q.ok()) {
       return q.status();
     }

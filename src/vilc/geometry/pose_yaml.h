@@ -10,6 +10,7 @@
 // A node needs `translation` and at least one of the two rotation forms.
 
 #include <string>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
@@ -20,6 +21,10 @@ namespace vilc {
 
 // Rotation forms given together must agree within this angle (rad).
 inline constexpr double kYamlRotationAgreement = 1e-6;
+
+// A list of exactly `size` finite numbers; `what` names the node in errors.
+StatusOr<std::vector<double>> ReadYamlNumbers(const YAML::Node& node, const std::string& what,
+                                              size_t size);
 
 // `what` names the node in error messages (e.g. "flange_from_camera").
 StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what);

@@ -11,22 +11,14 @@
 #include <fmt/format.h>
 
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/kdl_testing.h"
 #include "vilc/robot/robot_test_util.h"
 #include "vilc/util/eigen_testing.h"
 
 namespace vilc {
 namespace {
 
-// KDL's Frame::DH is Rz(theta) Tz(d) Tx(a) Rx(alpha); a segment's pose is
-// RotZ(q) * f_tip, so theta_offset goes into f_tip.
-KDL::Chain Irb120KdlChain() {
-  KDL::Chain chain;
-  for (const DhRow& row : Irb120DhTable()) {
-    chain.addSegment(KDL::Segment(KDL::Joint(KDL::Joint::RotZ),
-                                  KDL::Frame::DH(row.a, row.alpha, row.d, row.theta_offset)));
-  }
-  return chain;
-}
+using testing::Irb120KdlChain;
 
 Eigen::Matrix4d ToEigen(const KDL::Frame& f) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "vilc/util/eigen_testing.h"
+#include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
 namespace {
@@ -16,19 +17,11 @@ namespace fs = std::filesystem;
 
 class RigTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("vilc_rig_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
   std::string Write(const std::string& name, const std::string& text) {
-    const fs::path path = dir_ / name;
-    std::ofstream(path) << text;
-    return path.string();
+    return temp_.Write(name, text);
   }
-  fs::path dir_;
+  testing::TempDir temp_;
+  const fs::path& dir_ = temp_.path();
 };
 
 TEST_F(RigTest, ShippedRigGivesTheCameraPose) {

@@ -35,22 +35,6 @@ Status CheckKeys(const YAML::Node& node, const std::set<std::string>& allowed,
   return Status::Ok();
 }
 
-StatusOr<std::vector<double>> ReadNumbers(const YAML::Node& node, const std::string& what,
-                                          size_t size) {
-  if (!node || !node.IsSequence() || node.size() != size) {
-    return ParseError("{} must be a list of {} numbers", what, size);
-  }
-  std::vector<double> values;
-  for (const YAML::Node& item : node) {
-    double value = 0.0;
-    if (!YAML::convert<double>::decode(item, value) || !std::isfinite(value)) {
-      return ParseError("{} contains a value that is not a finite number", what);
-    }
-    values.push_back(value);
-  }
-  return values;
-}
-
 StatusOr<TextureSpec> ReadTexture(const YAML::Node& node, const std::string& what,
                                   const std::string& base_dir) {
   if (!node || !node.IsMap()) {
@@ -90,7 +74,7 @@ StatusOr<TextureSpec> ReadTexture(const YAML::Node& node, const std::string& wha
     spec.procedural.seed = node["seed"].as<uint64_t>();
   }
   if (node["resolution"]) {
-    StatusOr<std::vector<double>> r = ReadNumbers(node["resolution"], what + ".resolution", 2);
+    StatusOr<std::vector<double>> r = ReadYamlNumbers(node["resolution"], what + ".resolution", 2);
     if (!r.ok()) {
       return r.status();
     }
@@ -98,7 +82,7 @@ StatusOr<TextureSpec> ReadTexture(const YAML::Node& node, const std::string& wha
     spec.procedural.height = static_cast<int>((*r)[1]);
   }
   if (node["squares"]) {
-    StatusOr<std::vector<double>> s = ReadNumbers(node["squares"], what + ".squares", 2);
+    StatusOr<std::vector<double>> s = ReadYamlNumbers(node["squares"], what + ".squares", 2);
     if (!s.ok()) {
       return s.status();
     }
@@ -143,7 +127,7 @@ StatusOr<SceneObject> ReadObject(const YAML::Node& node, const std::string& what
   } else {
     return ParseError("{}.type: unknown primitive '{}' (use quad, box or cylinder)", named, type);
   }
-  StatusOr<std::vector<double>> size = ReadNumbers(node["size"], named + ".size", size_count);
+  StatusOr<std::vector<double>> size = ReadYamlNumbers(node["size"], named + ".size", size_count);
   if (!size.ok()) {
     return size.status();
   }

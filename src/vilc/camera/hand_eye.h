@@ -1,7 +1,7 @@
 #pragma once
 
 // Eye-in-hand calibration: the camera pose on the flange, flange_from_camera
-// (T_F_C in DESIGN.md), from views of a fixed calibration board taken at
+// (T_F_C in docs/design.md), from views of a fixed calibration board taken at
 // known flange poses.
 //
 // For views i and j the board is fixed in the base frame, so

@@ -6,6 +6,7 @@
 
 #include "vilc/app/camera_commands.h"
 #include "vilc/app/robot_commands.h"
+#include "vilc/app/sim_commands.h"
 
 namespace vilc {
 
@@ -16,6 +17,7 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   int exit_code = kExitOk;
   RegisterRobotCommands(app, out, err, &exit_code);
   RegisterCameraCommands(app, out, err, &exit_code);
+  RegisterSimCommands(app, out, err, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,14 @@
+#pragma once
+
+// `vilc sim render`: one image (and optionally its metric depth) of the
+// simulated cell from a camera pose or from a waypoint of the thesis path.
+
+#include <CLI/CLI.hpp>
+
+#include <ostream>
+
+namespace vilc {
+
+void RegisterSimCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code);
+
+}  // namespace vilc

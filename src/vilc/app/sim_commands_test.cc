@@ -1,0 +1,92 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "vilc/app/cli.h"
+#include "vilc/app/cli_testing.h"
+#include "vilc/robot/rig.h"
+#include "vilc/sim/thesis_trajectory.h"
+#include "vilc/util/temp_dir_testing.h"
+
+namespace vilc {
+namespace {
+
+using testing::CommandRun;
+using ::testing::HasSubstr;
+using testing::TempDir;
+using testing::Vilc;
+
+// The Photonfocus camera scaled down 8x (fx = 1090.9 / 8), to keep the test fast.
+constexpr char kSmallCamera[] = R"(image_width: 256
+image_height: 136
+camera_name: small
+camera_matrix: {rows: 3, cols: 3, data: [136.36, 0, 127.5, 0, 136.36, 67.5, 0, 0, 1]}
+distortion_model: plumb_bob
+distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}
+rectification_matrix: {rows: 3, cols: 3, data: [1, 0, 0, 0, 1, 0, 0, 0, 1]}
+projection_matrix: {rows: 3, cols: 4, data: [136.36, 0, 127.5, 0, 0, 136.36, 67.5, 0, 0, 0, 1, 0]}
+)";
+
+TEST(SimCommands, RendersAThesisWaypointWithDepth) {
+  const TempDir dir;
+  const std::string camera = dir.Write("small.yaml", kSmallCamera);
+  const CommandRun run = Vilc({"sim", "render", "--camera", camera, "--waypoint", "8", "--out",
+                               dir / "wp8.png", "--depth", dir / "wp8_depth.png", "--json"});
+  ASSERT_EQ(run.code, kExitOk) << run.err;
+  // The pose printed is the rig camera at the thesis path's waypoint 8 (corner B).
+  StatusOr<Rig> rig =
+      LoadRig(std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml");
+  ASSERT_TRUE(rig.ok());
+  const Pose expected = rig->WorldFromCamera(MakeThesisPath(rig->robot)->joints[8]);
+  const nlohmann::json json = nlohmann::json::parse(run.out);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(json["position"][k].get<double>(), expected.translation()[k], 1e-12);
+  }
+  EXPECT_GT(json["hit_fraction"].get<double>(), 0.95);
+  // A textured grey image, not a blank one, and a 16-bit depth in mm.
+  const cv::Mat image = cv::imread(dir / "wp8.png", cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(image.type(), CV_8UC1);
+  EXPECT_EQ(image.cols, 256);
+  EXPECT_EQ(image.rows, 136);
+  cv::Scalar mean;
+  cv::Scalar stddev;
+  cv::meanStdDev(image, mean, stddev);
+  EXPECT_GT(stddev[0], 10.0);
+  const cv::Mat depth = cv::imread(dir / "wp8_depth.png", cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(depth.type(), CV_16UC1);
+  double min_mm = 0.0;
+  double max_mm = 0.0;
+  cv::minMaxLoc(depth, &min_mm, &max_mm, nullptr, nullptr, depth > 0);
+  EXPECT_GT(min_mm, 100.0);   // nothing closer than 10 cm to the camera
+  EXPECT_LT(max_mm, 5000.0);  // the cell is a few metres across
+}
+
+TEST(SimCommands, ClearErrorsAndNoImageForBadViews) {
+  const TempDir dir;
+  const std::string camera = dir.Write("small.yaml", kSmallCamera);
+  CommandRun run = Vilc({"sim", "render", "--camera", camera, "--waypoint", "3", "--pose",
+                         "0,0,1,0,0,0", "--out", dir / "x.png"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("exactly one of --pose and --waypoint"));
+  run = Vilc({"sim", "render", "--camera", camera, "--waypoint", "23", "--out", dir / "x.png"});
+  EXPECT_THAT(run.err, HasSubstr("--waypoint 23 is not in [0, 22]"));
+  // 100 m away, looking further away: the camera sees nothing.
+  run = Vilc({"sim", "render", "--camera", camera, "--pose", "100,0,1,0,1.5707963,0", "--out",
+              dir / "nothing.png"});
+  EXPECT_EQ(run.code, kExitNotSolved);
+  EXPECT_THAT(run.err, HasSubstr("error:"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "nothing.png"));
+  run = Vilc({"sim", "render", "--scene", dir / "none.yaml", "--camera", camera, "--pose",
+              "0,0,1,0,0,0", "--out", dir / "x.png"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("none.yaml"));
+}
+
+}  // namespace
+}  // namespace vilc

@@ -14,6 +14,14 @@
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/util/temp_dir_testing.h"
 
+#ifdef VILC_SANITIZED
+// libOSMesa (Mesa 22) leaks a few hundred bytes per context inside
+// OSMesaMakeCurrent; the leak is in the library, not in vilc.
+extern "C" const char* __lsan_default_suppressions() {  // NOLINT
+  return "leak:libOSMesa.so\n";
+}
+#endif
+
 namespace vilc {
 namespace {
 

@@ -10,6 +10,8 @@
 
 #include "vilc/app/cli.h"
 #include "vilc/app/cli_testing.h"
+#include "vilc/geometry/pose_io.h"
+#include "vilc/robot/joint_table.h"
 #include "vilc/robot/rig.h"
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/util/temp_dir_testing.h"
@@ -94,6 +96,73 @@ TEST(SimCommands, ClearErrorsAndNoImageForBadViews) {
               "0,0,1,0,0,0", "--out", dir / "x.png"});
   EXPECT_EQ(run.code, kExitInvalidInput);
   EXPECT_THAT(run.err, HasSubstr("none.yaml"));
+}
+
+// `vilc sim run` writes what a real run records plus the truth; the files
+// parse back and agree with each other.
+TEST(SimCommands, RunRecordsImagesJointsAndTruth) {
+  const TempDir dir;
+  const std::string camera = dir.Write("small.yaml", kSmallCamera);
+  const std::string commanded = dir / "commanded.csv";
+  CommandRun path = Vilc({"sim", "path", "--out", commanded});
+  ASSERT_EQ(path.code, kExitOk) << path.err;
+  const std::string out = dir / "run_0";
+  CommandRun run = Vilc({"sim", "run", "--scenario", "thesis", "--camera", camera, "--commanded",
+                         commanded, "--run", "0", "--out", out, "--truth-depth", "--json"});
+  ASSERT_EQ(run.code, kExitOk) << run.err;
+  const nlohmann::json json = nlohmann::json::parse(run.out);
+  EXPECT_EQ(json["waypoints"].get<int>(), 23);
+  EXPECT_EQ(json["gain"].get<double>(), 1.0);
+  StatusOr<JointTable> joints = ReadJointTable(out + "/joints.csv", 6);
+  StatusOr<JointTable> sent = ReadJointTable(out + "/commanded.csv", 6);
+  StatusOr<JointTable> planned = ReadJointTable(commanded, 6);
+  StatusOr<std::vector<StampedPose>> truth = ReadTumTrajectory(out + "/truth/camera_poses.tum");
+  ASSERT_TRUE(joints.ok() && sent.ok() && planned.ok() && truth.ok());
+  ASSERT_EQ(joints->joints.size(), 23U);
+  ASSERT_TRUE(joints->has_times());
+  ASSERT_EQ(truth->size(), 23U);
+  for (size_t i = 0; i < 23; ++i) {
+    EXPECT_EQ(sent->joints[i], planned->joints[i]);
+    EXPECT_DOUBLE_EQ((*truth)[i].time, joints->times[i]);
+    // Encoder noise of the preset is 2e-5 rad; the trigger moves the arm by less than 0.02 rad.
+    EXPECT_LT((joints->joints[i] - planned->joints[i]).cwiseAbs().maxCoeff(), 0.02);
+    const cv::Mat image =
+        cv::imread(fmt::format("{}/images/{:04d}.png", out, i), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(image.type(), CV_8UC1) << i;
+    EXPECT_EQ(image.cols, 256);
+    const cv::Mat depth =
+        cv::imread(fmt::format("{}/truth/depth/{:04d}.png", out, i), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(depth.type(), CV_16UC1) << i;
+  }
+  for (int i = 1; i < 23; ++i) {
+    EXPECT_GT(joints->times[i], joints->times[i - 1]);
+  }
+  // An existing run is never overwritten, and a refused command writes nothing.
+  run = Vilc({"sim", "run", "--camera", camera, "--run", "1", "--out", out});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("not overwriting"));
+  const std::string bad = dir.Write("bad.csv",
+                                    "waypoint,q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0,0\n"
+                                    "1,0,3.5,0,0,0,0\n");
+  run = Vilc({"sim", "run", "--camera", camera, "--commanded", bad, "--out", dir / "run_bad"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("commanded waypoint 1"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "run_bad"));
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+    EXPECT_THAT(entry.path().filename().string(), ::testing::Not(HasSubstr("partial")));
+  }
+  run = Vilc({"sim", "run", "--scenario", "warehouse", "--out", dir / "x"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("no scenario preset 'warehouse'"));
+}
+
+TEST(SimCommands, ReportPrintsTheScenarioErrors) {
+  const CommandRun run = Vilc({"sim", "report", "--scenario", "cobot", "--runs", "5", "--json"});
+  ASSERT_EQ(run.code, kExitOk) << run.err;
+  const nlohmann::json json = nlohmann::json::parse(run.out);
+  EXPECT_EQ(json["drift"].size(), 5U);
+  EXPECT_GT(json["initial_ate"]["position_m"].get<double>(), 0.0);
+  EXPECT_NEAR(json["drift"][0]["ate"]["position_m"].get<double>(), 0.0, 1e-12);  // run 1 vs itself
 }
 
 }  // namespace

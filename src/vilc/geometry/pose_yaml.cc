@@ -23,6 +23,21 @@ StatusOr<std::vector<double>> ReadYamlNumbers(const YAML::Node& node, const std:
   return values;
 }
 
+Status CheckYamlKeys(const YAML::Node& node, const std::set<std::string>& allowed,
+                     const std::string& what) {
+  for (const auto& item : node) {
+    const std::string key = item.first.as<std::string>();
+    if (allowed.count(key) == 0) {
+      std::string list;
+      for (const std::string& a : allowed) {
+        list += (list.empty() ? "" : ", ") + a;
+      }
+      return ParseError("{}: unknown key '{}' (allowed: {})", what, key, list);
+    }
+  }
+  return Status::Ok();
+}
+
 StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what) {
   if (!node || !node.IsMap()) {
     return ParseError("{} must be a map with translation and rotation_vector or quaternion_xyzw",

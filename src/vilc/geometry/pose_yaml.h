@@ -9,6 +9,7 @@
 //
 // A node needs `translation` and at least one of the two rotation forms.
 
+#include <set>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,11 @@ inline constexpr double kYamlRotationAgreement = 1e-6;
 // A list of exactly `size` finite numbers; `what` names the node in errors.
 StatusOr<std::vector<double>> ReadYamlNumbers(const YAML::Node& node, const std::string& what,
                                               size_t size);
+
+// Rejects keys of the map `node` outside `allowed`, naming the node ("objects[2].texture")
+// and listing the allowed keys: a misspelt key is an error, never silently ignored.
+Status CheckYamlKeys(const YAML::Node& node, const std::set<std::string>& allowed,
+                     const std::string& what);
 
 // `what` names the node in error messages (e.g. "flange_from_camera").
 StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what);

@@ -1,9 +1,11 @@
 vilc_add_library(NAME vilc_sim
   SRCS texture.cc scene.cc renderer.cc trajectory.cc thesis_trajectory.cc robot_truth.cc
-  DEPS vilc_camera vilc_robot vilc_geometry vilc_util Eigen3::Eigen ${OpenCV_LIBS}
+       scenario.cc simulated_cell.cc
+  DEPS vilc_metrics vilc_camera vilc_robot vilc_geometry vilc_util Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE_DEPS yaml-cpp PkgConfig::OSMESA)
 
 vilc_add_test(NAME vilc_sim_test
   SRCS texture_test.cc scene_test.cc renderer_test.cc
        trajectory_test.cc thesis_trajectory_test.cc robot_truth_test.cc
+       scenario_test.cc simulated_cell_test.cc
   DEPS vilc_sim)

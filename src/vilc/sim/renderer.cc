@@ -3,6 +3,7 @@
 #include <GL/osmesa.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -52,6 +53,23 @@ void UploadMipmaps(const cv::Mat& rgb) {
   }
 }
 
+void FillVertexArrays(const Mesh& mesh, GpuObject* gpu) {
+  gpu->positions.clear();
+  gpu->texcoords.clear();
+  gpu->colours.clear();
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    gpu->positions.insert(gpu->positions.end(), mesh.positions[i].data(),
+                          mesh.positions[i].data() + 3);
+    gpu->texcoords.insert(gpu->texcoords.end(), mesh.texcoords[i].data(),
+                          mesh.texcoords[i].data() + 2);
+    gpu->colours.insert(gpu->colours.end(), 3, std::min(mesh.shades[i], 1.0F));
+  }
+}
+
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -81,7 +99,7 @@ struct Renderer::Impl {
   }
   Status ComputeCanvas();
   Status Upload();
-  void Draw(const Pose& world_from_camera) const;
+  void Draw(const Pose& world_from_camera, const std::vector<const Pose*>& moves) const;
   void Resample(const cv::Mat& ideal_rgb, const cv::Mat& ideal_depth, cv::Mat* rgb,
                 cv::Mat* depth) const;
 };
@@ -216,14 +234,7 @@ Status Renderer::Impl::Upload() {
       glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY_EXT,
                       std::min(static_cast<GLfloat>(options.max_anisotropy), max_supported));
     }
-    const Mesh mesh = TessellateObject(object);
-    for (size_t i = 0; i < mesh.positions.size(); ++i) {
-      gpu.positions.insert(gpu.positions.end(), mesh.positions[i].data(),
-                           mesh.positions[i].data() + 3);
-      gpu.texcoords.insert(gpu.texcoords.end(), mesh.texcoords[i].data(),
-                           mesh.texcoords[i].data() + 2);
-      gpu.colours.insert(gpu.colours.end(), 3, std::min(mesh.shades[i], 1.0F));
-    }
+    FillVertexArrays(TessellateObject(object), &gpu);
     objects.push_back(std::move(gpu));
   }
   if (const GLenum error = glGetError(); error != GL_NO_ERROR) {
@@ -233,7 +244,9 @@ Status Renderer::Impl::Upload() {
   return Status::Ok();
 }
 
-void Renderer::Impl::Draw(const Pose& world_from_camera) const {
+// `moves[k]` is null or the world-frame transform of object k.
+void Renderer::Impl::Draw(const Pose& world_from_camera,
+                          const std::vector<const Pose*>& moves) const {
   glViewport(0, 0, canvas.width, canvas.height);
   glClearColor(0.0F, 0.0F, 0.0F, 1.0F);
   glClearDepth(1.0);
@@ -257,7 +270,17 @@ void Renderer::Impl::Draw(const Pose& world_from_camera) const {
   glEnableClientState(GL_VERTEX_ARRAY);
   glEnableClientState(GL_TEXTURE_COORD_ARRAY);
   glEnableClientState(GL_COLOR_ARRAY);
-  for (const GpuObject& object : objects) {
+  GpuObject moved;  // vertex arrays of a moved object, re-tessellated
+  for (size_t k = 0; k < objects.size(); ++k) {
+    const GpuObject* object_arrays = &objects[k];
+    if (moves[k] != nullptr) {
+      SceneObject at_new_pose = scene.objects[k];
+      at_new_pose.world_from_object = *moves[k] * at_new_pose.world_from_object;
+      FillVertexArrays(TessellateObject(at_new_pose), &moved);
+      moved.texture = objects[k].texture;
+      object_arrays = &moved;
+    }
+    const GpuObject& object = *object_arrays;
     glBindTexture(GL_TEXTURE_2D, object.texture);
     glVertexPointer(3, GL_FLOAT, 0, object.positions.data());
     glTexCoordPointer(2, GL_FLOAT, 0, object.texcoords.data());
@@ -374,11 +397,68 @@ const CameraModel& Renderer::camera() const { return impl_->camera; }
 const CameraModel& Renderer::canvas_camera() const { return impl_->canvas; }
 bool Renderer::anisotropic() const { return impl_->anisotropic; }
 
-RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions& sensor) const {
+ObjectMove MoveAboutOrigin(const SceneObject& object, const Eigen::Vector3d& translation,
+                           const Eigen::Vector3d& rotation_vector) {
+  // p' = R (p - c) + c + t for the object's origin c.
+  const Eigen::Vector3d c = object.world_from_object.translation();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(rotation_vector.norm(), rotation_vector.norm() > 0.0
+                                                    ? rotation_vector.normalized()
+                                                    : Eigen::Vector3d::UnitZ())
+          .toRotationMatrix();
+  return {object.name, MakePose(R, c + translation - R * c)};
+}
+
+cv::Mat ApplySensor(const cv::Mat& rendered, const SensorOptions& sensor) {
+  VILC_CHECK(rendered.depth() == CV_8U || rendered.depth() == CV_32F, "unsupported image depth {}",
+             rendered.depth());
+  VILC_CHECK(rendered.channels() == 1 || rendered.channels() == 3, "{} channels",
+             rendered.channels());
+  cv::Mat values;
+  rendered.convertTo(values, CV_32F);
+  if (sensor.monochrome && values.channels() == 3) {
+    cv::cvtColor(values, values, cv::COLOR_RGB2GRAY);
+  }
+  cv::Mat image(values.size(), CV_8UC(values.channels()));
+  DeterministicRandom random(sensor.noise_seed);
+  const int width = values.cols * values.channels();
+  for (int v = 0; v < values.rows; ++v) {
+    const float* in = values.ptr<float>(v);
+    uint8_t* row = image.ptr<uint8_t>(v);
+    for (int k = 0; k < width; ++k) {
+      double value = sensor.gain * in[k];
+      if (sensor.noise_sigma > 0.0) {
+        value += sensor.noise_sigma * random.Normal();
+      }
+      row[k] = cv::saturate_cast<uint8_t>(value);
+    }
+  }
+  return image;
+}
+
+RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions& sensor,
+                              const std::vector<ObjectMove>& moves) const {
   RenderResult result;
   if (Status s = sensor.Validate(); !s.ok()) {
     result.status = s;
     return result;
+  }
+  std::vector<const Pose*> object_moves(impl_->objects.size(), nullptr);
+  for (const ObjectMove& move : moves) {
+    const auto& objects = impl_->scene.objects;
+    const auto found = std::find_if(objects.begin(), objects.end(),
+                                    [&](const SceneObject& o) { return o.name == move.object; });
+    if (found == objects.end()) {
+      result.status = InvalidArgument("cannot move object '{}': scene '{}' has no such object",
+                                      move.object, impl_->scene.name);
+      return result;
+    }
+    if (!IsValidPose(move.moved_from_original, 1e-6)) {
+      result.status =
+          InvalidArgument("the move of object '{}' is not a rigid transform", move.object);
+      return result;
+    }
+    object_moves[found - objects.begin()] = &move.moved_from_original;
   }
   if (!IsValidPose(world_from_camera, 1e-6)) {
     result.status = InvalidArgument("world_from_camera is not a rigid transform");
@@ -389,7 +469,10 @@ RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions
         Status(StatusCode::kFailedPrecondition, "cannot make the OSMesa context current");
     return result;
   }
-  impl_->Draw(world_from_camera);
+  auto start = std::chrono::steady_clock::now();
+  impl_->Draw(world_from_camera, object_moves);
+  result.timing.draw = SecondsSince(start);
+  start = std::chrono::steady_clock::now();
 
   const CameraModel& canvas = impl_->canvas;
   const double n = impl_->options.near_plane;
@@ -406,9 +489,12 @@ RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions
       z[i] = d[i] < 1.0F ? static_cast<float>(LinearizeDepth(d[i], n, f)) : 0.0F;
     }
   }
+  result.timing.readback = SecondsSince(start);
+  start = std::chrono::steady_clock::now();
   cv::Mat rgb;
   if (impl_->distorted) {
     impl_->Resample(ideal_rgb, ideal_depth, &rgb, &result.depth);
+    result.timing.distort = SecondsSince(start);
   } else {
     rgb = ideal_rgb;
     result.depth = ideal_depth;
@@ -417,27 +503,9 @@ RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions
                         static_cast<double>(result.depth.total());
 
   // Sensor: grey conversion, then I = gain * I + N(0, sigma^2), rounded.
-  cv::Mat image;
-  if (sensor.monochrome) {
-    cv::cvtColor(rgb, image, cv::COLOR_RGB2GRAY);
-  } else {
-    image = rgb;
-  }
-  if (sensor.gain != 1.0 || sensor.noise_sigma > 0.0) {
-    DeterministicRandom random(sensor.noise_seed);
-    const int channels = image.channels();
-    for (int v = 0; v < image.rows; ++v) {
-      uint8_t* row = image.ptr<uint8_t>(v);
-      for (int k = 0; k < image.cols * channels; ++k) {
-        double value = sensor.gain * row[k];
-        if (sensor.noise_sigma > 0.0) {
-          value += sensor.noise_sigma * random.Normal();
-        }
-        row[k] = cv::saturate_cast<uint8_t>(value);
-      }
-    }
-  }
-  result.image = image;
+  start = std::chrono::steady_clock::now();
+  result.image = ApplySensor(rgb, sensor);
+  result.timing.sensor = SecondsSince(start);
 
   // Bad views: inside a solid, or (almost) nothing in view.
   const Eigen::Vector3d centre = world_from_camera.translation();

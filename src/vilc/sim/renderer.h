@@ -50,7 +50,13 @@
 // pure function of the pose, the scene and the sensor options.
 //
 // Sensor model, applied after distortion: I = gain * I_rendered + N(0, sigma^2),
-// rounded and clamped to [0, 255], with the noise from a seeded generator.
+// rounded and clamped to [0, 255], with the noise from a seeded generator
+// (ApplySensor; motion blur averages several noise-free renders first).
+//
+// Scene changes. Render() can move named objects rigidly (an object moved
+// between the reference run and a later run) without re-uploading textures:
+// the moved object is tessellated again at its new pose, so its faces are
+// shaded for their new orientation, exactly as if the scene file placed it there.
 //
 // One Renderer owns one OSMesa context and makes it current in Render(); use
 // one Renderer per thread.
@@ -94,6 +100,24 @@ struct SensorOptions {
   Status Validate() const;
 };
 
+// Moves object `object` rigidly: its vertices p (world) become
+// moved_from_original * p. MoveAboutOrigin builds the usual case, a
+// translation and a rotation about the object's own origin.
+struct ObjectMove {
+  std::string object;
+  Pose moved_from_original = Pose::Identity();
+};
+ObjectMove MoveAboutOrigin(const SceneObject& object, const Eigen::Vector3d& translation,
+                           const Eigen::Vector3d& rotation_vector);
+
+// Wall-clock time of the stages of one Render() call, seconds.
+struct RenderTiming {
+  double draw = 0.0;      // GL draw + glFinish + depth read-back
+  double readback = 0.0;  // colour conversion and depth linearisation
+  double distort = 0.0;   // lens-distortion resampling (0 without distortion)
+  double sensor = 0.0;    // grey conversion, gain and noise
+};
+
 struct RenderResult {
   // kOk; kFailedPrecondition if the camera is inside an object or sees (almost)
   // nothing; kInvalidArgument for bad options or pose. The images are filled
@@ -103,6 +127,7 @@ struct RenderResult {
   cv::Mat depth;              // CV_32FC1, Z in metres, 0 where no geometry
   double hit_fraction = 0.0;  // pixels with geometry / all pixels
   std::vector<std::string> warnings;
+  RenderTiming timing;
 };
 
 class Renderer {
@@ -115,7 +140,9 @@ class Renderer {
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
 
-  RenderResult Render(const Pose& world_from_camera, const SensorOptions& sensor = {}) const;
+  // `moves` name objects of the scene (an unknown name is kInvalidArgument).
+  RenderResult Render(const Pose& world_from_camera, const SensorOptions& sensor = {},
+                      const std::vector<ObjectMove>& moves = {}) const;
 
   const CameraModel& camera() const;
   // The undistorted camera of the GL canvas (equal to camera() without distortion).
@@ -128,6 +155,11 @@ class Renderer {
   explicit Renderer(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+// The sensor model on a rendered image (CV_8U or CV_32F, 1 or 3 channels,
+// grey levels 0-255): gain, noise, rounding to CV_8U. Colour input becomes
+// grey when sensor.monochrome is set.
+cv::Mat ApplySensor(const cv::Mat& rendered, const SensorOptions& sensor);
 
 // The 4x4 GL projection matrix P above for an undistorted camera (Eigen's
 // column-major storage is the memory layout glLoadMatrixd expects).

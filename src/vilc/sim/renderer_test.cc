@@ -305,6 +305,78 @@ TEST(RendererTest, GainScalesIntensity) {
   EXPECT_NEAR(cv::mean(darker.image)[0], 0.5 * cv::mean(base.image)[0], 0.5);
 }
 
+// Scene change: moving the crate changes exactly the pixels where the crate
+// is seen before or after the move, and the moved crate's depth is that of
+// a scene with the crate placed at its new pose.
+TEST(RendererTest, MovedObjectChangesOnlyItsOwnPixels) {
+  const CameraModel camera = TestCamera(false);
+  const Scene scene = SmallCell();
+  StatusOr<std::unique_ptr<Renderer>> renderer = Renderer::Create(scene, camera);
+  ASSERT_TRUE(renderer.ok());
+  const SceneObject& crate = scene.objects[1];
+  const ObjectMove move = MoveAboutOrigin(crate, {0.05, -0.03, 0.0}, {0.0, 0.0, 0.2});
+  const RenderResult before = (*renderer)->Render(CameraPose());
+  const RenderResult after = (*renderer)->Render(CameraPose(), {}, {move});
+  ASSERT_TRUE(after.status.ok()) << after.status.ToString();
+
+  // Reference: the crate alone, at its old and at its moved pose.
+  Scene moved_scene = scene;
+  moved_scene.objects[1].world_from_object = move.moved_from_original * crate.world_from_object;
+  StatusOr<std::unique_ptr<Renderer>> reference = Renderer::Create(moved_scene, camera);
+  ASSERT_TRUE(reference.ok());
+  const RenderResult expected = (*reference)->Render(CameraPose());
+  EXPECT_EQ(cv::norm(after.depth, expected.depth, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(after.image, expected.image, cv::NORM_INF), 0.0);
+
+  Scene crate_only;
+  crate_only.name = "crate only";
+  crate_only.objects = {crate};
+  RendererOptions options;
+  options.min_hit_fraction = 0.0;
+  options.warn_hit_fraction = 0.0;
+  StatusOr<std::unique_ptr<Renderer>> mask_renderer = Renderer::Create(crate_only, camera, options);
+  ASSERT_TRUE(mask_renderer.ok());
+  const cv::Mat old_mask = (*mask_renderer)->Render(CameraPose()).depth > 0;
+  const cv::Mat new_mask = (*mask_renderer)->Render(CameraPose(), {}, {move}).depth > 0;
+  cv::Mat changed = before.depth != after.depth;
+  cv::Mat crate_pixels;
+  cv::bitwise_or(old_mask, new_mask, crate_pixels);
+  cv::Mat outside;
+  cv::bitwise_and(changed, ~crate_pixels, outside);
+  EXPECT_GT(cv::countNonZero(changed), 1000);
+  EXPECT_EQ(cv::countNonZero(outside), 0);
+
+  const RenderResult unknown =
+      (*renderer)->Render(CameraPose(), {}, {ObjectMove{"forklift", Pose::Identity()}});
+  EXPECT_THAT(unknown.status.message(), HasSubstr("no such object"));
+}
+
+TEST(RendererTest, ApplySensorIsGainPlusNoise) {
+  cv::Mat flat(200, 200, CV_32FC1, cv::Scalar(100.25));
+  SensorOptions sensor;
+  sensor.gain = 1.2;
+  const cv::Mat clean = ApplySensor(flat, sensor);
+  EXPECT_EQ(cv::norm(clean, cv::Mat(200, 200, CV_8UC1, cv::Scalar(120)), cv::NORM_INF), 0.0);
+  sensor.noise_sigma = 3.0;
+  sensor.noise_seed = 5;
+  const cv::Mat noisy = ApplySensor(flat, sensor);
+  cv::Scalar mean;
+  cv::Scalar stddev;
+  cv::meanStdDev(noisy, mean, stddev);
+  // Rounding adds 1/12 to the variance.
+  EXPECT_NEAR(mean[0], 120.3, 0.05);
+  EXPECT_NEAR(stddev[0], std::sqrt(9.0 + 1.0 / 12.0), 0.05);
+  // Saturation, and colour to grey.
+  sensor.noise_sigma = 0.0;
+  sensor.gain = 4.0;
+  EXPECT_EQ(ApplySensor(flat, sensor).at<uint8_t>(0, 0), 255);
+  const cv::Mat rgb(4, 4, CV_8UC3, cv::Scalar(10, 20, 30));
+  sensor.gain = 1.0;
+  const cv::Mat grey = ApplySensor(rgb, sensor);
+  ASSERT_EQ(grey.type(), CV_8UC1);
+  EXPECT_EQ(grey.at<uint8_t>(0, 0), 18);  // 0.299 R + 0.587 G + 0.114 B = 18.15
+}
+
 TEST(RendererTest, ColourOutputAndAnisotropy) {
   const CameraModel camera = TestCamera(false);
   StatusOr<std::unique_ptr<Renderer>> renderer = Renderer::Create(SmallCell(), camera);

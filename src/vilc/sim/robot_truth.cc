@@ -55,10 +55,11 @@ StatusOr<RobotTruth> RobotTruth::Create(const std::vector<DhRow>& dh_table,
   const MountCompliance& m = options.mount;
   if (!(m.camera_mass >= 0.0) || !(m.linear_stiffness > 0.0) || !(m.rotational_stiffness > 0.0) ||
       !(m.creep >= 0.0) || !(m.creep_time_constant > 0.0) || !(options.trigger_jitter >= 0.0) ||
-      !(options.encoder_noise >= 0.0) || !std::isfinite(options.trigger_latency)) {
+      !(options.encoder_noise >= 0.0) || !std::isfinite(options.trigger_latency) ||
+      !IsValidPose(m.offset, 1e-9)) {
     return InvalidArgument(
         "mount, trigger and encoder parameters must be non-negative "
-        "(stiffnesses and the creep time constant positive)");
+        "(stiffnesses and the creep time constant positive, the mount offset rigid)");
   }
   StatusOr<KinematicModel> model = KinematicModel::FromDh("true_arm", Perturb(dh_table, options.dh),
                                                           DhConvention::kStandard, limits);
@@ -104,38 +105,48 @@ double RobotTruth::CreepFactor(int run) const {
   return 1.0 + m.creep * std::log1p(std::max(run, 0) / m.creep_time_constant);
 }
 
-// The camera on a lever of length L along the flange z axis: the specific
-// force f = g - a (g alone for the static case) has the component f_perp
-// across the lever; the mount yields by dt = (m / k_lin) f_perp and turns by
-// dphi = (m L / k_rot) (z x f_perp), both in the flange frame, scaled by creep.
+// The camera on a lever of length L along the mount's z axis (the flange z
+// axis, turned by the static mount offset): the specific force f = g - a
+// (g alone for the static case) has the component f_perp across the lever;
+// the mount yields by dt = (m / k_lin) f_perp and turns by
+// dphi = (m L / k_rot) (z x f_perp), both in the mount frame, scaled by creep.
 Pose RobotTruth::WorldFromCamera(const Pose& world_from_flange, const Eigen::Vector3d& acceleration,
                                  int run) const {
   const MountCompliance& m = options_.mount;
+  const Pose world_from_mount = world_from_flange * m.offset;
   if (m.camera_mass == 0.0) {
-    return world_from_flange * flange_from_camera_;
+    return world_from_mount * flange_from_camera_;
   }
   Eigen::Vector3d force_in_world(0.0, 0.0, -kGravity);
   if (m.dynamic) {
     force_in_world -= acceleration;
   }
-  const Eigen::Vector3d f = world_from_flange.linear().transpose() * force_in_world;
+  const Eigen::Vector3d f = world_from_mount.linear().transpose() * force_in_world;
   const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
   const Eigen::Vector3d f_perp = f - f.dot(z) * z;
   const double creep = CreepFactor(run);
   const Eigen::Vector3d dt = creep * m.camera_mass / m.linear_stiffness * f_perp;
   const Eigen::Vector3d dphi =
       creep * m.camera_mass * m.lever / m.rotational_stiffness * z.cross(f_perp);
-  return world_from_flange * MakePose(ExpSO3(dphi), dt) * flange_from_camera_;
+  return world_from_mount * MakePose(ExpSO3(dphi), dt) * flange_from_camera_;
 }
 
 Eigen::Vector3d RobotTruth::CameraAcceleration(const JointTrajectory& trajectory, double t) const {
-  const auto position = [&](double time) {
+  // (Returns a Vector3d: translation() of the temporary pose would dangle.)
+  const auto position = [&](double time) -> Eigen::Vector3d {
     const double clamped = std::clamp(time, 0.0, trajectory.duration());
     return (TrueFlangePose(trajectory.Sample(clamped).position) * flange_from_camera_)
         .translation();
   };
   const double h = kAccelerationStep;
   return (position(t + h) - 2.0 * position(t) + position(t - h)) / (h * h);
+}
+
+Pose RobotTruth::CameraPoseAt(const JointTrajectory& trajectory, double t, int run) const {
+  const double clamped = std::clamp(t, 0.0, trajectory.duration());
+  const Eigen::Vector3d acceleration =
+      options_.mount.dynamic ? CameraAcceleration(trajectory, clamped) : Eigen::Vector3d::Zero();
+  return WorldFromCamera(TrueFlangePose(trajectory.Sample(clamped).position), acceleration, run);
 }
 
 std::vector<SimulatedWaypoint> RobotTruth::Execute(const JointTrajectory& trajectory,
@@ -158,9 +169,7 @@ std::vector<SimulatedWaypoint> RobotTruth::Execute(const JointTrajectory& trajec
         out.measured_joints[i] += options_.encoder_noise * normal(rng);
       }
     }
-    const Eigen::Vector3d acceleration =
-        options_.mount.dynamic ? CameraAcceleration(trajectory, t) : Eigen::Vector3d::Zero();
-    out.world_from_camera = WorldFromCamera(TrueFlangePose(commanded), acceleration, run);
+    out.world_from_camera = CameraPoseAt(trajectory, t, run);
     recorded.push_back(out);
   }
   return recorded;

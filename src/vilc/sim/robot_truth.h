@@ -34,7 +34,11 @@ struct DhErrors {
 };
 
 struct MountCompliance {
-  double camera_mass = 0.0;           // kg; 0 = rigid
+  // Static change of the mount's geometry (kinematic): the mounted camera
+  // sits at flange_from_mount * flange_from_camera before any sag. Identity
+  // for the nominal (e.g. rigid reference) mount.
+  Pose offset = Pose::Identity();
+  double camera_mass = 0.0;           // kg; 0 = no sag
   double lever = 0.05;                // m, from the flange along its z axis
   double linear_stiffness = 1e9;      // N/m
   double rotational_stiffness = 1e9;  // N m / rad
@@ -71,6 +75,11 @@ class RobotTruth {
   // Executes `trajectory` and records each waypoint of run `run` (0 = the
   // reference run; creep uses it). Deterministic for (options.seed, run).
   std::vector<SimulatedWaypoint> Execute(const JointTrajectory& trajectory, int run) const;
+
+  // The true camera pose at time t of run `run` along the executed
+  // trajectory (the pose an image exposed at t sees; motion blur samples it
+  // over the exposure). Execute() records it at each trigger instant.
+  Pose CameraPoseAt(const JointTrajectory& trajectory, double t, int run) const;
 
   // Parts, exposed for tests and reports:
   Pose TrueFlangePose(const JointVector& commanded) const;  // with 1 and 2

@@ -156,6 +156,64 @@ TEST(RobotTruth, DynamicDeflectionFollowsTheSpecificForce) {
   EXPECT_NEAR(drop(Eigen::Vector3d(0, 0, -kGravity)), 0.0, 1e-15);
 }
 
+// The camera acceleration of the dynamic load, inside Execute(), against an
+// independent central difference of the nominal camera position along the
+// trajectory (step 1e-4 s instead of the model's 1e-3 s).
+TEST(RobotTruth, ExecutedDynamicDeflectionUsesTheCameraAcceleration) {
+  RobotTruthOptions options;
+  options.mount.camera_mass = 0.5;
+  options.mount.linear_stiffness = 1e3;
+  options.mount.rotational_stiffness = 5.0;
+  options.mount.dynamic = true;
+  const RobotTruth truth = MakeTruth(options);
+  const JointTrajectory trajectory = ThesisTrajectory(0.4);
+  const KinematicModel robot = Irb120Model();
+  const auto camera_position = [&](double t) -> Eigen::Vector3d {
+    return (robot.FlangePose(trajectory.Sample(t).position) * kFlangeFromCamera).translation();
+  };
+  const std::vector<SimulatedWaypoint> run = truth.Execute(trajectory, 0);
+  double largest_acceleration = 0.0;
+  double largest_dynamic_effect = 0.0;
+  for (size_t i = 1; i + 1 < run.size(); ++i) {
+    const double t = run[i].time;
+    const double h = 1e-4;
+    const Eigen::Vector3d a =
+        (camera_position(t + h) - 2.0 * camera_position(t) + camera_position(t - h)) / (h * h);
+    largest_acceleration = std::max(largest_acceleration, a.norm());
+    const Pose expected =
+        truth.WorldFromCamera(robot.FlangePose(trajectory.Sample(t).position), a, 0);
+    // The two finite differences differ by up to ~3e-3 m/s^2 where the
+    // piecewise quintic's jerk jumps (at the waypoints), times the rotational
+    // compliance m L / k = 5e-3 rad / (m/s^2): 2e-5. The dynamic term itself
+    // is about 80 times larger (checked below).
+    EXPECT_MATRIX_NEAR(run[i].world_from_camera.matrix(), expected.matrix(), 5e-5)
+        << "waypoint " << i;
+    const Pose without_dynamics = truth.WorldFromCamera(
+        robot.FlangePose(trajectory.Sample(t).position), Eigen::Vector3d::Zero(), 0);
+    largest_dynamic_effect =
+        std::max(largest_dynamic_effect,
+                 (without_dynamics.matrix() - expected.matrix()).cwiseAbs().maxCoeff());
+    EXPECT_MATRIX_NEAR(truth.CameraPoseAt(trajectory, t, 0).matrix(),
+                       run[i].world_from_camera.matrix(), 1e-15);
+  }
+  EXPECT_GT(largest_acceleration, 0.5);  // the turns of the path at 40 % are dynamic
+  EXPECT_GT(largest_dynamic_effect, 2e-3);
+}
+
+// The flexible connection's static offset: the camera sits at
+// flange * offset * flange_from_camera when the mount has no mass.
+TEST(RobotTruth, MountOffsetMovesTheCameraRigidly) {
+  RobotTruthOptions options;
+  options.mount.offset = PoseFromPositionRotationVector({0.005, 0.0, -0.06}, {0.0, 0.16, 0.0});
+  const RobotTruth truth = MakeTruth(options);
+  const Pose flange = Irb120Model().FlangePose(Q({0.1, -0.2, 0.3, 0.4, 0.5, 0.6}));
+  EXPECT_MATRIX_NEAR(truth.WorldFromCamera(flange, Eigen::Vector3d::Zero(), 3).matrix(),
+                     (flange * options.mount.offset * kFlangeFromCamera).matrix(), 1e-15);
+  options.mount.offset.linear() *= 1.01;  // not a rotation
+  EXPECT_FALSE(
+      RobotTruth::Create(Irb120DhTable(), Irb120JointLimits(), kFlangeFromCamera, options).ok());
+}
+
 TEST(RobotTruth, TriggerLatencyJitterAndEncoderNoise) {
   const JointTrajectory trajectory = ThesisTrajectory(0.4);
   RobotTruthOptions late;

@@ -19,28 +19,13 @@ namespace fs = std::filesystem;
 // Cylinders are tessellated into this many side facets.
 constexpr int kCylinderSegments = 64;
 
-// Rejects keys outside `allowed`, naming the node ("objects[2].texture").
-Status CheckKeys(const YAML::Node& node, const std::set<std::string>& allowed,
-                 const std::string& what) {
-  for (const auto& item : node) {
-    const std::string key = item.first.as<std::string>();
-    if (allowed.count(key) == 0) {
-      std::string list;
-      for (const std::string& a : allowed) {
-        list += (list.empty() ? "" : ", ") + a;
-      }
-      return ParseError("{}: unknown key '{}' (allowed: {})", what, key, list);
-    }
-  }
-  return Status::Ok();
-}
-
 StatusOr<TextureSpec> ReadTexture(const YAML::Node& node, const std::string& what,
                                   const std::string& base_dir) {
   if (!node || !node.IsMap()) {
     return ParseError("{} must be a map with 'procedural' or 'image'", what);
   }
-  if (Status keys = CheckKeys(node, {"procedural", "seed", "resolution", "squares", "image"}, what);
+  if (Status keys =
+          CheckYamlKeys(node, {"procedural", "seed", "resolution", "squares", "image"}, what);
       !keys.ok()) {
     return keys;
   }
@@ -100,8 +85,8 @@ StatusOr<SceneObject> ReadObject(const YAML::Node& node, const std::string& what
   if (!node.IsMap()) {
     return ParseError("{} must be a map", what);
   }
-  if (Status keys =
-          CheckKeys(node, {"name", "type", "size", "world_from_object", "shade", "texture"}, what);
+  if (Status keys = CheckYamlKeys(
+          node, {"name", "type", "size", "world_from_object", "shade", "texture"}, what);
       !keys.ok()) {
     return keys;
   }
@@ -250,7 +235,7 @@ StatusOr<Scene> ParseScene(const std::string& text, const std::string& source,
     return ParseError("{}: a scene file must be a map with 'name' and 'objects'", source);
   }
   try {
-    if (Status keys = CheckKeys(root, {"name", "objects"}, source); !keys.ok()) {
+    if (Status keys = CheckYamlKeys(root, {"name", "objects"}, source); !keys.ok()) {
       return keys;
     }
     Scene scene;

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -77,6 +78,68 @@ Status WriteFileAtomic(const std::string& path, const std::string& contents) {
     ::unlink(temp_template.c_str());
     return IoError("cannot rename the temporary file to '{}': {}", path, error);
   }
+  return Status::Ok();
+}
+
+StatusOr<StagedDirectory> StagedDirectory::Create(const std::string& target) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path path(target);
+  if (fs::exists(path, ec) && (!fs::is_directory(path, ec) || !fs::is_empty(path, ec))) {
+    return InvalidArgument("'{}' already exists and is not an empty directory; not overwriting it",
+                           target);
+  }
+  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  fs::create_directories(parent, ec);
+  if (ec) {
+    return IoError("cannot create '{}': {}", parent.string(), ec.message());
+  }
+  std::string staging_template =
+      (parent / fmt::format(".{}.partial.XXXXXX", path.filename().string())).string();
+  if (::mkdtemp(staging_template.data()) == nullptr) {
+    return IoError("cannot create a staging directory next to '{}': {}", target, ErrnoText());
+  }
+  ::chmod(staging_template.c_str(), 0755);
+  return StagedDirectory(target, staging_template);
+}
+
+StagedDirectory::StagedDirectory(StagedDirectory&& other) noexcept
+    : target_(std::move(other.target_)), staging_(std::move(other.staging_)) {
+  other.staging_.clear();
+}
+
+StagedDirectory::~StagedDirectory() {
+  if (!staging_.empty()) {
+    std::error_code ec;
+    std::filesystem::remove_all(staging_, ec);
+  }
+}
+
+Status StagedDirectory::MakeSubdirectory(const std::string& name) const {
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(staging_) / name, ec);
+  if (ec) {
+    return IoError("cannot create '{}' in '{}': {}", name, staging_, ec.message());
+  }
+  return Status::Ok();
+}
+
+Status StagedDirectory::Commit() {
+  VILC_CHECK(!staging_.empty(), "StagedDirectory for '{}' committed twice", target_);
+  std::error_code ec;
+  // An empty target directory (checked in Create) is replaced; rmdir fails
+  // if something appeared in it since, and then nothing is overwritten.
+  // On failure the staging directory is kept, so no output is lost.
+  if (std::filesystem::is_directory(target_, ec) && ::rmdir(target_.c_str()) != 0) {
+    const std::string kept = std::exchange(staging_, "");
+    return IoError("'{}' is no longer empty; the output stays in '{}'", target_, kept);
+  }
+  if (::rename(staging_.c_str(), target_.c_str()) != 0) {
+    const std::string error = ErrnoText();
+    const std::string kept = std::exchange(staging_, "");
+    return IoError("cannot rename '{}' to '{}': {}", kept, target_, error);
+  }
+  staging_.clear();
   return Status::Ok();
 }
 

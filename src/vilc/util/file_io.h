@@ -15,4 +15,33 @@ StatusOr<std::string> ReadTextFile(const std::string& path);
 // Writes `contents` to `path` atomically (write temp, fsync, rename).
 Status WriteFileAtomic(const std::string& path, const std::string& contents);
 
+// A directory written as a whole: files go into a hidden staging directory
+// next to the target, and Commit() renames it onto the target, so the target
+// appears complete or not at all. Dropped without Commit(), the staging
+// directory is removed; if Commit() fails, it is kept and the error names it.
+// The target must not exist or be an empty directory
+// (nothing is ever overwritten).
+class StagedDirectory {
+ public:
+  static StatusOr<StagedDirectory> Create(const std::string& target);
+  StagedDirectory(StagedDirectory&& other) noexcept;
+  StagedDirectory& operator=(StagedDirectory&&) = delete;
+  StagedDirectory(const StagedDirectory&) = delete;
+  StagedDirectory& operator=(const StagedDirectory&) = delete;
+  ~StagedDirectory();
+
+  // Where to write now (the staging directory).
+  const std::string& path() const { return staging_; }
+  const std::string& target() const { return target_; }
+  // Creates a subdirectory of the staging directory.
+  Status MakeSubdirectory(const std::string& name) const;
+  Status Commit();
+
+ private:
+  StagedDirectory(std::string target, std::string staging)
+      : target_(std::move(target)), staging_(std::move(staging)) {}
+  std::string target_;
+  std::string staging_;  // empty once committed or moved from
+};
+
 }  // namespace vilc

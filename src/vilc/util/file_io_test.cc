@@ -44,5 +44,56 @@ TEST_F(FileIoTest, ReadMissingFileIsNotFound) {
   EXPECT_EQ(text.status().code(), StatusCode::kNotFound);
 }
 
+int CountEntries(const fs::path& dir) {
+  int entries = 0;
+  for ([[maybe_unused]] const auto& entry : fs::directory_iterator(dir)) {
+    ++entries;
+  }
+  return entries;
+}
+
+TEST_F(FileIoTest, StagedDirectoryAppearsOnlyOnCommit) {
+  const std::string target = (dir_ / "run").string();
+  {
+    StatusOr<StagedDirectory> staged = StagedDirectory::Create(target);
+    ASSERT_TRUE(staged.ok()) << staged.status().ToString();
+    ASSERT_TRUE(staged->MakeSubdirectory("images").ok());
+    ASSERT_TRUE(WriteFileAtomic(staged->path() + "/images/a.txt", "a").ok());
+    EXPECT_FALSE(fs::exists(target));
+    // Dropped without Commit(): nothing remains.
+  }
+  EXPECT_EQ(CountEntries(dir_), 0);
+  StatusOr<StagedDirectory> staged = StagedDirectory::Create(target);
+  ASSERT_TRUE(staged.ok());
+  ASSERT_TRUE(WriteFileAtomic(staged->path() + "/b.txt", "b").ok());
+  ASSERT_TRUE(staged->Commit().ok());
+  EXPECT_EQ(*ReadTextFile(target + "/b.txt"), "b");
+  EXPECT_EQ(CountEntries(dir_), 1);
+}
+
+TEST_F(FileIoTest, StagedDirectoryNeverOverwrites) {
+  const std::string target = (dir_ / "run").string();
+  fs::create_directories(target);
+  // An empty directory may be filled ...
+  StatusOr<StagedDirectory> first = StagedDirectory::Create(target);
+  ASSERT_TRUE(first.ok());
+  ASSERT_TRUE(WriteFileAtomic(first->path() + "/x.txt", "1").ok());
+  ASSERT_TRUE(first->Commit().ok());
+  // ... a non-empty one, or a file, is refused.
+  StatusOr<StagedDirectory> second = StagedDirectory::Create(target);
+  ASSERT_FALSE(second.ok());
+  EXPECT_NE(second.status().message().find("not overwriting"), std::string::npos);
+  ASSERT_TRUE(WriteFileAtomic((dir_ / "file").string(), "f").ok());
+  EXPECT_FALSE(StagedDirectory::Create((dir_ / "file").string()).ok());
+  // Something appearing in the target after Create(): Commit() refuses too.
+  const std::string late = (dir_ / "late").string();
+  StatusOr<StagedDirectory> third = StagedDirectory::Create(late);
+  ASSERT_TRUE(third.ok());
+  fs::create_directories(late);
+  ASSERT_TRUE(WriteFileAtomic(late + "/other.txt", "o").ok());
+  EXPECT_EQ(third->Commit().code(), StatusCode::kIoError);
+  EXPECT_EQ(*ReadTextFile(late + "/other.txt"), "o");
+}
+
 }  // namespace
 }  // namespace vilc

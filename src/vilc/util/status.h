@@ -88,7 +88,9 @@ class [[nodiscard]] StatusOr {
     return std::move(*value_);
   }
   const T& operator*() const& { return value(); }
+  T& operator*() & { return value(); }
   const T* operator->() const { return &value(); }
+  T* operator->() { return &value(); }
 
  private:
   void EnsureValue() const {

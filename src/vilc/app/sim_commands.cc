@@ -226,13 +226,8 @@ std::string RunYaml(const Scenario& scenario, const SimulatedRun& run, size_t co
 
 // The run directory (docs/sim.md): images/NNNN.png, joints.csv (measured,
 // with the image times), commanded.csv, run.yaml, and truth/ for metrics only.
-Status WriteRun(const std::string& out, const Scenario& scenario,
+Status WriteRun(StagedDirectory& staged, const Scenario& scenario,
                 const std::vector<JointVector>& commanded, const SimulatedRun& run) {
-  StatusOr<StagedDirectory> created = StagedDirectory::Create(out);
-  if (!created.ok()) {
-    return created.status();
-  }
-  StagedDirectory staged = std::move(created).value();
   const std::string dir = staged.path();
   for (const char* sub : {"images", "truth", "truth/depth"}) {
     if (std::string(sub) == "truth/depth" && run.depths.empty()) {
@@ -274,6 +269,11 @@ Status WriteRun(const std::string& out, const Scenario& scenario,
 }
 
 int RunSimRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
+  // The output directory first: an existing run is refused before any work.
+  StatusOr<StagedDirectory> staged = StagedDirectory::Create(args.out);
+  if (!staged.ok()) {
+    return Fail(err, staged.status());
+  }
   StatusOr<Scenario> scenario = ResolveScenario(args.scenario);
   if (!scenario.ok()) {
     return Fail(err, scenario.status());
@@ -302,7 +302,7 @@ int RunSimRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
   for (const std::string& warning : run->warnings) {
     err << "warning: " << warning << "\n";
   }
-  if (Status s = WriteRun(args.out, *scenario, commanded, *run); !s.ok()) {
+  if (Status s = WriteRun(*staged, *scenario, commanded, *run); !s.ok()) {
     return Fail(err, s);
   }
   if (args.json) {

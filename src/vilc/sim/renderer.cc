@@ -8,6 +8,7 @@
 #include <cstring>
 #include <limits>
 
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vilc/sim/random.h"
@@ -64,6 +65,14 @@ void FillVertexArrays(const Mesh& mesh, GpuObject* gpu) {
                           mesh.texcoords[i].data() + 2);
     gpu->colours.insert(gpu->colours.end(), 3, std::min(mesh.shades[i], 1.0F));
   }
+}
+
+// SplitMix64 of (seed, row): independent, well-mixed seeds for neighbouring rows.
+uint64_t RowSeed(uint64_t seed, int row) {
+  uint64_t x = seed + 0x9E3779B97F4A7C15ULL * (static_cast<uint64_t>(row) + 1);
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
 }
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {
@@ -216,12 +225,28 @@ Status Renderer::Impl::Upload() {
   if (anisotropic) {
     glGetFloatv(GL_MAX_TEXTURE_MAX_ANISOTROPY_EXT, &max_supported);
   }
-  for (const SceneObject& object : scene.objects) {
-    StatusOr<cv::Mat> image = LoadTextureImage(object.texture);
-    if (!image.ok()) {
-      return Status(image.status().code(),
-                    fmt::format("object '{}': {}", object.name, image.status().message()));
+  // Texture images are generated (or read) in parallel: each depends only on
+  // its own spec and seed. The GL upload stays on this thread.
+  const size_t n = scene.objects.size();
+  std::vector<cv::Mat> images(n);
+  std::vector<Status> statuses(n, Status::Ok());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(n)), [&](const cv::Range& range) {
+    for (int k = range.start; k < range.end; ++k) {
+      StatusOr<cv::Mat> image = LoadTextureImage(scene.objects[k].texture);
+      if (image.ok()) {
+        images[k] = *image;
+      } else {
+        statuses[k] = image.status();
+      }
     }
+  });
+  for (size_t k = 0; k < n; ++k) {
+    const SceneObject& object = scene.objects[k];
+    if (!statuses[k].ok()) {
+      return Status(statuses[k].code(),
+                    fmt::format("object '{}': {}", object.name, statuses[k].message()));
+    }
+    const cv::Mat* image = &images[k];
     GpuObject gpu;
     glGenTextures(1, &gpu.texture);
     glBindTexture(GL_TEXTURE_2D, gpu.texture);
@@ -420,19 +445,23 @@ cv::Mat ApplySensor(const cv::Mat& rendered, const SensorOptions& sensor) {
     cv::cvtColor(values, values, cv::COLOR_RGB2GRAY);
   }
   cv::Mat image(values.size(), CV_8UC(values.channels()));
-  DeterministicRandom random(sensor.noise_seed);
+  // Rows in parallel, each with its own generator seeded from (seed, row):
+  // the image does not depend on the thread count.
   const int width = values.cols * values.channels();
-  for (int v = 0; v < values.rows; ++v) {
-    const float* in = values.ptr<float>(v);
-    uint8_t* row = image.ptr<uint8_t>(v);
-    for (int k = 0; k < width; ++k) {
-      double value = sensor.gain * in[k];
-      if (sensor.noise_sigma > 0.0) {
-        value += sensor.noise_sigma * random.Normal();
+  cv::parallel_for_(cv::Range(0, values.rows), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      DeterministicRandom random(RowSeed(sensor.noise_seed, v));
+      const float* in = values.ptr<float>(v);
+      uint8_t* row = image.ptr<uint8_t>(v);
+      for (int k = 0; k < width; ++k) {
+        double value = sensor.gain * in[k];
+        if (sensor.noise_sigma > 0.0) {
+          value += sensor.noise_sigma * random.Normal();
+        }
+        row[k] = cv::saturate_cast<uint8_t>(value);
       }
-      row[k] = cv::saturate_cast<uint8_t>(value);
     }
-  }
+  });
   return image;
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vilc/geometry/so3.h"
@@ -365,6 +366,12 @@ TEST(RendererTest, ApplySensorIsGainPlusNoise) {
   cv::meanStdDev(noisy, mean, stddev);
   // Rounding adds 1/12 to the variance.
   EXPECT_NEAR(mean[0], 120.3, 0.05);
+  // The noise does not depend on the number of threads.
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  const cv::Mat single_thread = ApplySensor(flat, sensor);
+  cv::setNumThreads(threads);
+  EXPECT_EQ(cv::norm(single_thread, noisy, cv::NORM_INF), 0.0);
   EXPECT_NEAR(stddev[0], std::sqrt(9.0 + 1.0 / 12.0), 0.05);
   // Saturation, and colour to grey.
   sensor.noise_sigma = 0.0;

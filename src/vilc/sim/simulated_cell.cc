@@ -121,15 +121,29 @@ StatusOr<std::unique_ptr<SimulatedCell>> SimulatedCell::Create(const Scenario& s
     return path.status();
   }
   cell->nominal_ = path->joints;
-  if (render) {
+  cell->render_ = render;
+  cell->renderer_options_ = options;
+  if (Status s = options.Validate(); !s.ok()) {
+    return s;
+  }
+  return cell;
+}
+
+StatusOr<const Renderer*> SimulatedCell::GetRenderer() const {
+  if (!render_) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "this simulated cell was created without a renderer");
+  }
+  const std::lock_guard<std::mutex> lock(renderer_mutex_);
+  if (renderer_ == nullptr) {
     StatusOr<std::unique_ptr<Renderer>> renderer =
-        Renderer::Create(cell->scene_, cell->camera_, options);
+        Renderer::Create(scene_, camera_, renderer_options_);
     if (!renderer.ok()) {
       return renderer.status();
     }
-    cell->renderer_ = std::move(renderer).value();
+    renderer_ = std::move(renderer).value();
   }
-  return cell;
+  return static_cast<const Renderer*>(renderer_.get());
 }
 
 std::vector<Pose> SimulatedCell::NominalCameraPoses() const {
@@ -190,15 +204,16 @@ int SimulatedCell::BlurSamples(const Pose& start, const Pose& end, const cv::Mat
 // The image of waypoint `index`: a render at the trigger instant (which also
 // gives the depth), or the mean of `samples` noise-free renders spread over
 // the exposure, then the run's gain and the pixel noise (renderer.h).
-Status SimulatedCell::RenderWaypoint(const JointTrajectory& trajectory, int run, int index,
-                                     const RunRequest& request, SimulatedRun* out) const {
+Status SimulatedCell::RenderWaypoint(const Renderer& renderer, const JointTrajectory& trajectory,
+                                     int run, int index, const RunRequest& request,
+                                     SimulatedRun* out) const {
   const RobotTruth& robot = truth(run);
   const SimulatedWaypoint& waypoint = out->waypoints[index];
   const std::vector<ObjectMove> no_moves;
   const std::vector<ObjectMove>& moves = run == 0 ? no_moves : moves_;
   SensorOptions clean;
   clean.monochrome = true;
-  RenderResult centre = renderer_->Render(waypoint.world_from_camera, clean, moves);
+  RenderResult centre = renderer.Render(waypoint.world_from_camera, clean, moves);
   if (!centre.status.ok()) {
     return Status(centre.status.code(),
                   fmt::format("waypoint {}: {}", index, centre.status.message()));
@@ -220,7 +235,7 @@ Status SimulatedCell::RenderWaypoint(const JointTrajectory& trajectory, int run,
     for (int k = 0; k < samples; ++k) {
       const double t = waypoint.time + exposure * ((k + 0.5) / samples - 0.5);
       const RenderResult sub =
-          renderer_->Render(robot.CameraPoseAt(trajectory, t, run), clean, moves);
+          renderer.Render(robot.CameraPoseAt(trajectory, t, run), clean, moves);
       if (!sub.status.ok()) {
         return Status(sub.status.code(), fmt::format("waypoint {} (exposure sample {}): {}", index,
                                                      k, sub.status.message()));
@@ -246,13 +261,14 @@ StatusOr<SimulatedRun> SimulatedCell::Execute(const std::vector<JointVector>& co
   if (run < 0) {
     return InvalidArgument("run must be >= 0 (0 = the reference run), got {}", run);
   }
-  if (request.images && renderer_ == nullptr) {
-    return Status(StatusCode::kFailedPrecondition,
-                  "this simulated cell was created without a renderer");
-  }
   StatusOr<JointTrajectory> trajectory = Plan(commanded);
   if (!trajectory.ok()) {
     return trajectory.status();
+  }
+  const StatusOr<const Renderer*> renderer =
+      request.images ? GetRenderer() : StatusOr<const Renderer*>(nullptr);
+  if (!renderer.ok()) {
+    return renderer.status();
   }
   SimulatedRun out;
   out.run = run;
@@ -269,7 +285,8 @@ StatusOr<SimulatedRun> SimulatedCell::Execute(const std::vector<JointVector>& co
     out.depths.resize(n);
   }
   for (size_t i = 0; i < n; ++i) {
-    if (Status s = RenderWaypoint(*trajectory, run, static_cast<int>(i), request, &out); !s.ok()) {
+    if (Status s = RenderWaypoint(**renderer, *trajectory, run, static_cast<int>(i), request, &out);
+        !s.ok()) {
       return s;
     }
   }

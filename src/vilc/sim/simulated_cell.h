@@ -10,6 +10,7 @@
 // Everything is a deterministic function of (scenario, commanded, run).
 
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -46,8 +47,9 @@ struct SimulatedRun {
 class SimulatedCell {
  public:
   // Loads the scene, camera and rig of the scenario and builds the truth
-  // models; with `render` also the renderer (texture generation takes a few
-  // seconds), which Execute() needs for images.
+  // models. With `render`, the renderer that Execute() needs for images is
+  // created on first use (texture generation takes seconds), so invalid
+  // commands fail fast.
   static StatusOr<std::unique_ptr<SimulatedCell>> Create(const Scenario& scenario,
                                                          bool render = true,
                                                          const RendererOptions& options = {});
@@ -56,8 +58,8 @@ class SimulatedCell {
   const Rig& rig() const { return *rig_; }
   const CameraModel& camera() const { return camera_; }
   const Scene& scene() const { return scene_; }
-  // Null when created without rendering.
-  const Renderer* renderer() const { return renderer_.get(); }
+  // The renderer, created on first use; fails when created without rendering.
+  StatusOr<const Renderer*> GetRenderer() const;
   const RobotTruth& truth(int run) const { return run == 0 ? *reference_truth_ : *runs_truth_; }
   // The commanded waypoints of the thesis path (23, one arm branch).
   const std::vector<JointVector>& nominal_waypoints() const { return nominal_; }
@@ -80,8 +82,8 @@ class SimulatedCell {
 
  private:
   SimulatedCell() = default;
-  Status RenderWaypoint(const JointTrajectory& trajectory, int run, int index,
-                        const RunRequest& request, SimulatedRun* out) const;
+  Status RenderWaypoint(const Renderer& renderer, const JointTrajectory& trajectory, int run,
+                        int index, const RunRequest& request, SimulatedRun* out) const;
   int BlurSamples(const Pose& start, const Pose& end, const cv::Mat& depth) const;
 
   Scenario scenario_;
@@ -91,7 +93,10 @@ class SimulatedCell {
   std::optional<RobotTruth> reference_truth_;
   std::optional<RobotTruth> runs_truth_;
   std::vector<JointVector> nominal_;
-  std::unique_ptr<Renderer> renderer_;
+  bool render_ = false;
+  RendererOptions renderer_options_;
+  mutable std::mutex renderer_mutex_;
+  mutable std::unique_ptr<Renderer> renderer_;
   std::vector<ObjectMove> moves_;  // the scene changes of runs >= 1
 };
 

@@ -135,7 +135,8 @@ TEST_F(SimulatedCellTest, ImageIsTheSensorOnTheMeanOverTheExposure) {
   for (int k = 0; k < 4; ++k) {
     const double tk = t + 0.02 * ((k + 0.5) / 4 - 0.5);
     const RenderResult r =
-        cell_->renderer()->Render(cell_->truth(3).CameraPoseAt(*trajectory, tk, 3), {}, {move});
+        (*cell_->GetRenderer())
+            ->Render(cell_->truth(3).CameraPoseAt(*trajectory, tk, 3), {}, {move});
     ASSERT_TRUE(r.status.ok());
     cv::accumulate(r.image, sum);
     if (k == 0) {
@@ -160,7 +161,7 @@ TEST_F(SimulatedCellTest, SceneChangeOnlyAfterTheReferenceRun) {
   StatusOr<JointTrajectory> trajectory = cell_->Plan(q);
   StatusOr<SimulatedRun> reference = cell_->Execute(q, 0, {.images = false});
   const Pose pose = reference->waypoints[10].world_from_camera;
-  const RenderResult plain = cell_->renderer()->Render(pose);
+  const RenderResult plain = (*cell_->GetRenderer())->Render(pose);
   StatusOr<SimulatedRun> run0 = cell_->Execute(q, 0, {.images = true, .truth_depth = true});
   ASSERT_TRUE(run0.ok());
   ASSERT_EQ(run0->depths.size(), 23U);

@@ -23,6 +23,7 @@ find_package(fmt REQUIRED)
 # urdfdom ships no version file, so it is found without a version.
 find_package(urdfdom REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
+find_package(TBB REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d imgcodecs features2d)
 # Offscreen OpenGL on the CPU (Mesa llvmpipe) for the simulator's renderer.
 # libOSMesa exports the GL entry points itself; linking libGL (glvnd) as well

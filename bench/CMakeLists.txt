@@ -12,3 +12,10 @@ add_executable(render_benchmark render_benchmark.cc)
 target_link_libraries(render_benchmark PRIVATE vilc_sim benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(render_benchmark PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
 vilc_set_warnings(render_benchmark)
+
+# Prints JSON (not Google Benchmark): map accuracy and build time on a
+# simulated thesis run; see the file header.
+add_executable(map_benchmark map_benchmark.cc)
+target_link_libraries(map_benchmark PRIVATE vilc_mapping vilc_sim nlohmann_json::nlohmann_json TBB::tbb)
+target_compile_definitions(map_benchmark PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
+vilc_set_warnings(map_benchmark)

@@ -1,0 +1,150 @@
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "vilc/app/cli.h"
+#include "vilc/app/cli_testing.h"
+#include "vilc/camera/camera_io.h"
+#include "vilc/geometry/pose_io.h"
+#include "vilc/mapping/feature_map.h"
+#include "vilc/robot/rig.h"
+#include "vilc/sim/renderer.h"
+#include "vilc/sim/scene.h"
+#include "vilc/sim/thesis_trajectory.h"
+#include "vilc/util/file_io.h"
+#include "vilc/util/temp_dir_testing.h"
+
+#ifdef VILC_SANITIZED
+// libOSMesa leaks its context bookkeeping internally (see renderer_test.cc).
+extern "C" const char* __lsan_default_suppressions() {  // NOLINT
+  return "leak:libOSMesa.so\n";
+}
+#endif
+
+namespace vilc {
+namespace {
+
+using ::testing::HasSubstr;
+using testing::Vilc;
+
+const std::string kSource = VILC_SOURCE_DIR;
+constexpr int kImages = 4;
+
+// A small reference run on disk: a 640x340 camera file, rendered PNGs of
+// the first waypoints of the thesis path, their list and a TUM file.
+class MapCommandTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    CameraModel c = ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml").value();
+    const double s = 3.2;
+    c.width = 640;
+    c.height = 340;
+    c.fx /= s;
+    c.fy /= s;
+    c.cx = (c.cx + 0.5) / s - 0.5;
+    c.cy = (c.cy + 0.5) / s - 0.5;
+    ASSERT_TRUE(WriteRosCameraInfo(dir_ / "camera.yaml", MakeCameraInfo(c, "small")).ok());
+    const Scene scene = LoadScene(kSource + "/configs/scenes/thesis_cell.yaml").value();
+    const Rig rig = LoadRig(kSource + "/configs/rigs/irb120_photonfocus.yaml").value();
+    const ThesisPath path = MakeThesisPath(rig.robot).value();
+    const std::unique_ptr<Renderer> renderer = Renderer::Create(scene, c).value();
+    std::string list = "# reference images\n";
+    for (int i = 0; i < kImages; ++i) {
+      SensorOptions sensor;
+      sensor.noise_sigma = 1.0;
+      sensor.noise_seed = i;
+      const Pose world_from_camera = rig.WorldFromCamera(path.joints[i]);
+      const RenderResult r = renderer->Render(world_from_camera, sensor);
+      ASSERT_TRUE(r.status.ok());
+      const std::string name = "img" + std::to_string(i) + ".png";
+      ASSERT_TRUE(cv::imwrite(dir_ / name, r.image));
+      list += name + "\n";
+      poses_.push_back({0.5 * i, world_from_camera});
+    }
+    dir_.Write("images.txt", list);
+    ASSERT_TRUE(WriteTumTrajectory(dir_ / "poses.tum", poses_).ok());
+  }
+
+  std::vector<std::string> Args(const std::string& poses = "poses.tum") const {
+    return {
+        "map",        "--camera", dir_ / "camera.yaml", "--images", dir_ / "images.txt", "--poses",
+        dir_ / poses, "--out",    dir_ / "map"};
+  }
+
+  testing::TempDir dir_;
+  std::vector<StampedPose> poses_;
+};
+
+TEST_F(MapCommandTest, BuildsTheMapAndPrintsASummary) {
+  const testing::CommandRun run = Vilc(Args());
+  ASSERT_EQ(run.code, kExitOk) << run.err;
+  EXPECT_THAT(run.out, HasSubstr("map of 4 images (4 usable), strong triangulation"));
+  EXPECT_THAT(run.out, HasSubstr("median reprojection error"));
+  EXPECT_THAT(run.out, HasSubstr("img3.png"));
+  const FeatureMap map = LoadFeatureMap(dir_ / "map/map.vmap").value();
+  EXPECT_EQ(map.images.size(), 4u);
+  EXPECT_EQ(map.camera.width, 640);
+  EXPECT_GT(map.NumTriangulated(), 300);
+  EXPECT_TRUE(map.images[2].world_from_camera.isApprox(poses_[2].pose, 1e-9));
+  const nlohmann::json summary =
+      nlohmann::json::parse(ReadTextFile(dir_ / "map/summary.json").value());
+  EXPECT_EQ(summary["triangulated"].get<int>(), map.NumTriangulated());
+  EXPECT_EQ(summary["per_image"][1]["with_depth"].get<int>(), map.images[1].NumWithDepth());
+  EXPECT_LT(summary["median_reprojection_px"].get<double>(), 1.0);
+  const std::string ply = ReadTextFile(dir_ / "map/points.ply").value();
+  EXPECT_THAT(ply, HasSubstr("element vertex " + std::to_string(map.NumTriangulated()) + "\n"));
+}
+
+TEST_F(MapCommandTest, UnreadableAndBlankImagesAreSkippedWithWarnings) {
+  dir_.Write("img1.png", "not a png");
+  ASSERT_TRUE(cv::imwrite(dir_ / "img2.png", cv::Mat(340, 640, CV_8UC1, cv::Scalar(128))));
+  const testing::CommandRun run = Vilc(Args());
+  ASSERT_EQ(run.code, kExitOk) << run.err;
+  EXPECT_THAT(run.err, HasSubstr("warning: image 1 (img1.png): could not be read"));
+  EXPECT_THAT(run.err, HasSubstr("warning: image 2 (img2.png): no SIFT features"));
+  EXPECT_THAT(run.out, HasSubstr("map of 4 images (2 usable)"));
+  EXPECT_THAT(run.out, HasSubstr("(skipped)"));
+}
+
+// Bad inputs give clear errors and write no map (one test: the fixture
+// renders the run once per test).
+TEST_F(MapCommandTest, RejectsBadInputsWithClearMessages) {
+  std::vector<StampedPose> three(poses_.begin(), poses_.begin() + 3);
+  ASSERT_TRUE(WriteTumTrajectory(dir_ / "three.tum", three).ok());
+  testing::CommandRun run = Vilc(Args("three.tum"));
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("has 3 poses but"));
+  EXPECT_THAT(run.err, HasSubstr("lists 4 images"));
+
+  std::vector<StampedPose> same = poses_;
+  for (StampedPose& p : same) {
+    p.pose = poses_[0].pose;
+  }
+  ASSERT_TRUE(WriteTumTrajectory(dir_ / "same.tum", same).ok());
+  run = Vilc(Args("same.tum"));
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("no baseline"));
+  EXPECT_THAT(run.err, HasSubstr("identical"));
+
+  std::vector<std::string> args = Args();
+  args.insert(args.end(), {"--method", "best"});
+  run = Vilc(args);
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("unknown triangulation method 'best'"));
+
+  dir_.Write("images.txt", "# nothing\n\n");
+  run = Vilc(Args());
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("names no images"));
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "map/map.vmap"));
+}
+
+}  // namespace
+}  // namespace vilc

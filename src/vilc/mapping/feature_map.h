@@ -1,0 +1,171 @@
+#pragma once
+
+// The global feature map of the reference run (thesis 3.2.1, Fig. 3.6).
+//
+// Input: one image and one known camera pose `world_from_camera`
+// (= FK(q) * flange_from_camera) per waypoint. Output: SIFT features of
+// every reference image, map features ("tracks") linking the image features
+// that see the same scene point, a triangulated world point per track seen
+// in two or more views, and for every reference image the depth of each of
+// its features in that camera (what the visual odometry uses: features with
+// and without depth).
+//
+// Building (BuildFeatureMap):
+//  1. Extraction: SIFT on every image (parallel over images).
+//  2. Incremental matching: the first usable image's features start the
+//     map, one track each. Every later image is matched against the
+//     descriptors of the map with kNN: one index over the descriptors of all
+//     earlier images (the whole map) or of the `match_views` earlier images
+//     with the most similar viewpoints, queried for views + 1 neighbours (a
+//     track has at most one descriptor per image, so these include the
+//     nearest descriptor of a second track). For each
+//     image feature with nearest map descriptor at distance d1, belonging to
+//     track t, and nearest descriptor of any other track at d_other:
+//       - t has one descriptor: Lowe's ratio test d1 < ratio * d_other;
+//       - t has several: the thesis' adapted test
+//         mean_k ||f - f_t,k|| < multi_descriptor_ratio * d_other,
+//         the average distance to all of t's descriptors against the best
+//         distance to any other map feature.
+//     Optionally (max_epipolar_px > 0, not in the thesis) the feature must
+//     also lie within max_epipolar_px (Sampson distance) of the epipolar
+//     lines of all of t's observations under the known poses. Two features
+//     of one image never join the same track: the closer one (d1) wins.
+//     Unmatched features become new tracks. The decisions for one image are
+//     computed in parallel against the map as it was before that image, then
+//     applied in feature order, so the result does not depend on threads.
+//  3. Triangulation of every track with two or more observations
+//     (triangulation.h; parallel over tracks, per-track seeds).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "vilc/camera/camera_model.h"
+#include "vilc/features/features.h"
+#include "vilc/geometry/se3.h"
+#include "vilc/mapping/triangulation.h"
+#include "vilc/util/status.h"
+
+namespace vilc {
+
+struct MapOptions {
+  SiftOptions sift;
+  // Matcher and the single-descriptor ratio (match.ratio); cross_check is
+  // not used by the map (a map feature has many descriptors).
+  MatchOptions match;
+  // The thesis' adapted test for map features with several descriptors.
+  double multi_descriptor_ratio = 0.8;
+  // Geometric gate on the known poses (pixels); 0 disables it (pure thesis).
+  double max_epipolar_px = 2.0;
+  // Match each image against the map features seen in this many earlier
+  // images with the most similar viewpoints; 0 = all earlier images (the
+  // whole map, as in the thesis).
+  int match_views = 6;
+  TriangulationOptions triangulation;
+  // Camera centres closer than this (m) to each other all over the run give
+  // no baseline: BuildFeatureMap fails.
+  double min_baseline = 1e-3;
+  // Seed of the triangulation RANSAC (per track: seed + track index).
+  uint64_t seed = 1;
+
+  Status Validate() const;
+};
+
+struct MapInputImage {
+  std::string name;  // for messages (e.g. the file name)
+  cv::Mat image;     // 8-bit grey or BGR; empty = could not be loaded
+  Pose world_from_camera = Pose::Identity();
+};
+
+// A feature of a reference image that belongs to track `track` (-1 if none).
+struct Observation {
+  int image = -1;
+  int keypoint = -1;
+};
+
+struct Track {
+  std::vector<Observation> observations;  // at most one per image, in image order
+  bool triangulated = false;
+  Eigen::Vector3d point_in_world = Eigen::Vector3d::Zero();
+  double mean_reprojection_px = 0.0;  // over the observations used (inliers)
+  std::vector<bool> inlier;           // per observation
+  Eigen::Matrix<uint8_t, 3, 1> color = Eigen::Matrix<uint8_t, 3, 1>::Zero();  // RGB
+};
+
+inline constexpr float kNoDepth = 0.0f;
+
+struct ReferenceImage {
+  std::string name;
+  Pose world_from_camera = Pose::Identity();
+  ImageFeatures features;
+  // Per keypoint: its track and its depth in this camera (m, the z
+  // coordinate; kNoDepth where the track is not triangulated or this
+  // observation is an outlier).
+  std::vector<int> track;
+  std::vector<float> depth;
+  bool usable = false;  // loaded, with features
+
+  int NumWithDepth() const;
+};
+
+struct FeatureMap {
+  CameraModel camera;
+  TriangulationMethod method = TriangulationMethod::kStrong;
+  std::vector<ReferenceImage> images;
+  std::vector<Track> tracks;
+
+  int NumTriangulated() const;
+  // Tracks with two or more observations.
+  int NumMultiView() const;
+};
+
+struct MapBuildReport {
+  double extraction_s = 0.0;
+  double matching_s = 0.0;
+  double triangulation_s = 0.0;
+  // Per-image problems that did not stop the build (unreadable image, no
+  // features), in image order.
+  std::vector<std::string> warnings;
+  // Per triangulation status (index = TriangulationStatus) over tracks with
+  // two or more observations.
+  std::vector<int> triangulation_status_counts;
+};
+
+// Extraction, matching and triangulation (see above). Errors: invalid
+// options or camera, fewer than two usable images, invalid poses, or all
+// camera centres within min_baseline (no baseline). Unreadable or empty
+// images and images without features are skipped with a warning.
+StatusOr<FeatureMap> BuildFeatureMap(const CameraModel& camera,
+                                     const std::vector<MapInputImage>& inputs,
+                                     const MapOptions& options, MapBuildReport* report = nullptr);
+
+// The matching and triangulation steps on already extracted features
+// (features[i] for inputs[i]; an empty ImageFeatures marks an unusable
+// image). BuildFeatureMap = extraction + this.
+StatusOr<FeatureMap> BuildFeatureMapFromFeatures(const CameraModel& camera,
+                                                 const std::vector<MapInputImage>& inputs,
+                                                 std::vector<ImageFeatures> features,
+                                                 const MapOptions& options,
+                                                 MapBuildReport* report = nullptr);
+
+// Re-runs only the triangulation (e.g. with the other method) on a map.
+void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, FeatureMap* map,
+                           MapBuildReport* report = nullptr);
+
+// Binary map file: the magic "VILCMAP\0", a uint32 format version
+// (kFeatureMapVersion), then the camera, images (name, pose, keypoints,
+// descriptors, track and depth per keypoint) and tracks, little-endian.
+// Written atomically.
+inline constexpr uint32_t kFeatureMapVersion = 1;
+Status SaveFeatureMap(const FeatureMap& map, const std::string& path);
+// kParseError for a wrong magic, another version or a truncated file.
+StatusOr<FeatureMap> LoadFeatureMap(const std::string& path);
+
+// ASCII PLY of the triangulated points with their colours (x y z in the
+// world frame, m; red green blue), written atomically.
+Status ExportPly(const FeatureMap& map, const std::string& path);
+
+}  // namespace vilc

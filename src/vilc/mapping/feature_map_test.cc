@@ -1,0 +1,335 @@
+#include "vilc/mapping/feature_map.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <tbb/global_control.h>
+#include <opencv2/core.hpp>
+
+#include "vilc/camera/camera_io.h"
+#include "vilc/mapping/map_evaluation.h"
+#include "vilc/robot/rig.h"
+#include "vilc/sim/renderer.h"
+#include "vilc/sim/scene.h"
+#include "vilc/sim/thesis_trajectory.h"
+#include "vilc/util/file_io.h"
+#include "vilc/util/temp_dir_testing.h"
+
+#ifdef VILC_SANITIZED
+// libOSMesa leaks its context bookkeeping internally (see renderer_test.cc).
+extern "C" const char* __lsan_default_suppressions() {  // NOLINT
+  return "leak:libOSMesa.so\n";
+}
+#endif
+
+namespace vilc {
+namespace {
+
+using ::testing::HasSubstr;
+
+const std::string kSource = VILC_SOURCE_DIR;
+
+// The Photonfocus camera scaled to 640x340 (same field of view).
+CameraModel SmallCamera() {
+  CameraModel c = ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml").value();
+  const double s = 3.2;
+  c.width = 640;
+  c.height = 340;
+  c.fx /= s;
+  c.fy /= s;
+  c.cx = (c.cx + 0.5) / s - 0.5;
+  c.cy = (c.cy + 0.5) / s - 0.5;
+  return c;
+}
+
+// The first kViews waypoints of the thesis path, rendered once per test
+// program with 1 grey level of noise, with their depth buffers.
+constexpr int kViews = 6;
+
+struct SimulatedRun {
+  CameraModel camera;
+  std::vector<MapInputImage> inputs;
+  std::vector<cv::Mat> depth;
+};
+
+const SimulatedRun& Simulated() {
+  static const SimulatedRun* run = [] {
+    auto* r = new SimulatedRun;
+    r->camera = SmallCamera();
+    const Scene scene = LoadScene(kSource + "/configs/scenes/thesis_cell.yaml").value();
+    const Rig rig = LoadRig(kSource + "/configs/rigs/irb120_photonfocus.yaml").value();
+    const ThesisPath path = MakeThesisPath(rig.robot).value();
+    const std::unique_ptr<Renderer> renderer = Renderer::Create(scene, r->camera).value();
+    for (int i = 0; i < kViews; ++i) {
+      SensorOptions sensor;
+      sensor.noise_sigma = 1.0;
+      sensor.noise_seed = 100 + i;
+      const Pose world_from_camera = rig.WorldFromCamera(path.joints[i]);
+      RenderResult image = renderer->Render(world_from_camera, sensor);
+      EXPECT_TRUE(image.status.ok()) << image.status.ToString();
+      r->inputs.push_back({"waypoint_" + std::to_string(i), image.image, world_from_camera});
+      r->depth.push_back(image.depth);
+    }
+    return r;
+  }();
+  return *run;
+}
+
+MapOptions Options(TriangulationMethod method) {
+  MapOptions o;
+  o.triangulation.method = method;
+  return o;
+}
+
+// Acceptance 1 and 2 at test scale (the full-resolution numbers come from
+// bench/map_benchmark): depth errors against the depth buffer and tracks
+// mixing scene points, for both triangulation methods.
+TEST(FeatureMapTest, DepthsAgreeWithTheRenderedDepth) {
+  const SimulatedRun& run = Simulated();
+  MapBuildReport report;
+  FeatureMap map =
+      BuildFeatureMap(run.camera, run.inputs, Options(TriangulationMethod::kStrong), &report)
+          .value();
+  EXPECT_TRUE(report.warnings.empty());
+  ASSERT_EQ(map.images.size(), static_cast<size_t>(kViews));
+  EXPECT_GT(map.NumMultiView(), 1000);
+  const DepthErrorStats strong = EvaluateDepths(map, run.depth);
+  for (double f : strong.fraction_with_depth) {
+    EXPECT_GT(f, 0.6);
+  }
+  // 1 px at 640x340 is 3.2 px of the full camera: the goals (0.3 %, 1 %)
+  // scale accordingly.
+  EXPECT_LT(strong.median_relative, 0.003);
+  EXPECT_LT(strong.p95_relative, 0.03);
+  const AssociationStats associations = EvaluateAssociations(map, run.depth, 0.005, 1.0);
+  EXPECT_GT(associations.verifiable, 1000);
+  EXPECT_LT(associations.wrong_fraction(), 0.04);
+
+  TriangulateFeatureMap(Options(TriangulationMethod::kThesis).triangulation, 1, &map, &report);
+  EXPECT_EQ(map.method, TriangulationMethod::kThesis);
+  const DepthErrorStats thesis = EvaluateDepths(map, run.depth);
+  EXPECT_LT(thesis.median_relative, 0.004);
+  EXPECT_LT(thesis.p95_relative, 0.04);
+  EXPECT_GT(thesis.with_depth, strong.with_depth * 9 / 10);
+  // The strong method is the more accurate one.
+  EXPECT_LT(strong.median_relative, thesis.median_relative);
+}
+
+// Acceptance 4: the same map with 1 and 2 threads, bit for bit.
+TEST(FeatureMapTest, SameMapWithOneAndTwoThreads) {
+  const SimulatedRun& run = Simulated();
+  std::vector<MapInputImage> inputs(run.inputs.begin(), run.inputs.begin() + 5);
+  auto build = [&](int threads) {
+    const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    cv::setNumThreads(threads);
+    FeatureMap map =
+        BuildFeatureMap(run.camera, inputs, Options(TriangulationMethod::kStrong)).value();
+    cv::setNumThreads(-1);
+    return map;
+  };
+  const FeatureMap one = build(1);
+  const FeatureMap two = build(2);
+  ASSERT_EQ(one.tracks.size(), two.tracks.size());
+  ASSERT_GT(one.NumTriangulated(), 500);
+  for (size_t t = 0; t < one.tracks.size(); ++t) {
+    ASSERT_EQ(one.tracks[t].observations.size(), two.tracks[t].observations.size());
+    for (size_t k = 0; k < one.tracks[t].observations.size(); ++k) {
+      EXPECT_EQ(one.tracks[t].observations[k].image, two.tracks[t].observations[k].image);
+      EXPECT_EQ(one.tracks[t].observations[k].keypoint, two.tracks[t].observations[k].keypoint);
+    }
+    EXPECT_EQ(one.tracks[t].triangulated, two.tracks[t].triangulated);
+    EXPECT_EQ(one.tracks[t].point_in_world, two.tracks[t].point_in_world);
+  }
+  for (size_t i = 0; i < one.images.size(); ++i) {
+    EXPECT_EQ(one.images[i].depth, two.images[i].depth);
+  }
+}
+
+// Acceptance 5: an image without texture and one that failed to load are
+// skipped with a warning naming them; the rest still builds.
+TEST(FeatureMapTest, BadImagesAreSkippedWithWarnings) {
+  const SimulatedRun& run = Simulated();
+  std::vector<MapInputImage> inputs(run.inputs.begin(), run.inputs.begin() + 4);
+  inputs[1].image = cv::Mat(run.camera.height, run.camera.width, CV_8UC1, cv::Scalar(90));
+  inputs[2].image = cv::Mat();
+  MapBuildReport report;
+  StatusOr<FeatureMap> map =
+      BuildFeatureMap(run.camera, inputs, Options(TriangulationMethod::kStrong), &report);
+  ASSERT_TRUE(map.ok()) << map.status().ToString();
+  ASSERT_EQ(report.warnings.size(), 2u);
+  EXPECT_THAT(report.warnings[0], HasSubstr("waypoint_1"));
+  EXPECT_THAT(report.warnings[0], HasSubstr("no SIFT features"));
+  EXPECT_THAT(report.warnings[1], HasSubstr("waypoint_2"));
+  EXPECT_THAT(report.warnings[1], HasSubstr("could not be read"));
+  EXPECT_FALSE(map->images[1].usable);
+  EXPECT_FALSE(map->images[2].usable);
+  EXPECT_GT(map->images[0].NumWithDepth(), map->images[0].features.size() / 2);
+  EXPECT_GT(map->images[3].NumWithDepth(), map->images[3].features.size() / 2);
+
+  // A wrongly sized image is skipped too.
+  inputs[1].image = cv::Mat(10, 10, CV_8UC1, cv::Scalar(0));
+  report = {};
+  ASSERT_TRUE(BuildFeatureMap(run.camera, inputs, MapOptions{}, &report).ok());
+  EXPECT_THAT(report.warnings[0], HasSubstr("the image is 10x10 but the camera is 640x340"));
+}
+
+TEST(FeatureMapTest, IdenticalPosesHaveNoBaseline) {
+  const SimulatedRun& run = Simulated();
+  std::vector<MapInputImage> inputs(run.inputs.begin(), run.inputs.begin() + 3);
+  for (MapInputImage& in : inputs) {
+    in.world_from_camera = run.inputs[0].world_from_camera;
+  }
+  StatusOr<FeatureMap> map = BuildFeatureMap(run.camera, inputs, MapOptions{});
+  ASSERT_FALSE(map.ok());
+  EXPECT_EQ(map.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_THAT(map.status().message(), HasSubstr("no baseline"));
+}
+
+TEST(FeatureMapTest, NeedsTwoUsableImages) {
+  const SimulatedRun& run = Simulated();
+  std::vector<MapInputImage> inputs(run.inputs.begin(), run.inputs.begin() + 2);
+  inputs[1].image = cv::Mat();
+  StatusOr<FeatureMap> map = BuildFeatureMap(run.camera, inputs, MapOptions{});
+  ASSERT_FALSE(map.ok());
+  EXPECT_THAT(map.status().message(), HasSubstr("only 1 of 2 images are usable"));
+}
+
+TEST(MapOptionsTest, ValidateNamesTheParameter) {
+  MapOptions o;
+  EXPECT_TRUE(o.Validate().ok());
+  o.match_views = -1;
+  EXPECT_THAT(o.Validate().message(), HasSubstr("match_views"));
+  o = {};
+  o.multi_descriptor_ratio = 0.0;
+  EXPECT_THAT(o.Validate().message(), HasSubstr("multi_descriptor_ratio"));
+  o = {};
+  o.sift.octave_layers = 0;
+  EXPECT_THAT(o.Validate().message(), HasSubstr("octave_layers"));
+}
+
+// A hand-made map: two images, three tracks.
+FeatureMap SmallMap() {
+  FeatureMap map;
+  map.camera = CameraModel::Pinhole(64, 48, 50.0, 50.0);
+  map.method = TriangulationMethod::kThesis;
+  cv::RNG rng(3);
+  for (int i = 0; i < 2; ++i) {
+    ReferenceImage image;
+    image.name = "im" + std::to_string(i);
+    image.world_from_camera =
+        PoseFromPositionRotationVector({0.1 * i, 0.0, 0.02}, {0.0, 0.05 * i, 0.01});
+    image.usable = true;
+    for (int k = 0; k < 3; ++k) {
+      Keypoint kp;
+      kp.pixel = {10.25 + k, 20.5 - i};
+      kp.size = 2.5 + k;
+      kp.orientation = 0.3 * k;
+      kp.response = 0.01 * (k + 1);
+      kp.octave = 256 * k;
+      image.features.keypoints.push_back(kp);
+      image.track.push_back(k);
+      image.depth.push_back(k == 2 ? kNoDepth : 1.5f + k);
+    }
+    image.features.descriptors = cv::Mat(3, kSiftDescriptorSize, CV_32FC1);
+    rng.fill(image.features.descriptors, cv::RNG::UNIFORM, 0.0, 100.0);
+    map.images.push_back(image);
+  }
+  for (int k = 0; k < 3; ++k) {
+    Track t;
+    t.observations = {{0, k}, {1, k}};
+    t.inlier = {true, k != 1};
+    t.triangulated = k != 2;
+    t.point_in_world = {0.1 * k, -0.2, 1.5 + k};
+    t.mean_reprojection_px = 0.25 * k;
+    t.color = {static_cast<uint8_t>(10 * k), 20, 30};
+    map.tracks.push_back(t);
+  }
+  return map;
+}
+
+TEST(MapIoTest, SaveLoadRoundTrip) {
+  const testing::TempDir dir;
+  const FeatureMap map = SmallMap();
+  ASSERT_TRUE(SaveFeatureMap(map, dir / "map.vmap").ok());
+  const FeatureMap back = LoadFeatureMap(dir / "map.vmap").value();
+  EXPECT_EQ(back.camera.Intrinsics(), map.camera.Intrinsics());
+  EXPECT_EQ(back.camera.width, 64);
+  EXPECT_EQ(back.method, TriangulationMethod::kThesis);
+  ASSERT_EQ(back.images.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(back.images[i].name, map.images[i].name);
+    EXPECT_TRUE(back.images[i].world_from_camera.isApprox(map.images[i].world_from_camera, 1e-12));
+    EXPECT_EQ(back.images[i].track, map.images[i].track);
+    EXPECT_EQ(back.images[i].depth, map.images[i].depth);
+    EXPECT_EQ(cv::norm(back.images[i].features.descriptors, map.images[i].features.descriptors,
+                       cv::NORM_INF),
+              0.0);
+    for (size_t k = 0; k < 3; ++k) {
+      EXPECT_EQ(back.images[i].features.keypoints[k].pixel,
+                map.images[i].features.keypoints[k].pixel);
+      EXPECT_EQ(back.images[i].features.keypoints[k].octave,
+                map.images[i].features.keypoints[k].octave);
+      EXPECT_EQ(back.images[i].features.keypoints[k].orientation,
+                map.images[i].features.keypoints[k].orientation);
+    }
+  }
+  ASSERT_EQ(back.tracks.size(), 3u);
+  for (size_t t = 0; t < 3; ++t) {
+    EXPECT_EQ(back.tracks[t].point_in_world, map.tracks[t].point_in_world);
+    EXPECT_EQ(back.tracks[t].inlier, map.tracks[t].inlier);
+    EXPECT_EQ(back.tracks[t].triangulated, map.tracks[t].triangulated);
+    EXPECT_EQ(back.tracks[t].color, map.tracks[t].color);
+    EXPECT_EQ(back.tracks[t].observations[1].keypoint, map.tracks[t].observations[1].keypoint);
+  }
+}
+
+TEST(MapIoTest, RejectsForeignTruncatedAndNewerFiles) {
+  const testing::TempDir dir;
+  ASSERT_TRUE(SaveFeatureMap(SmallMap(), dir / "map.vmap").ok());
+  const std::string bytes = ReadTextFile(dir / "map.vmap").value();
+
+  ASSERT_TRUE(WriteFileAtomic(dir / "text.vmap", "ply\nformat ascii 1.0\n").ok());
+  EXPECT_THAT(LoadFeatureMap(dir / "text.vmap").status().message(), HasSubstr("bad magic"));
+
+  ASSERT_TRUE(WriteFileAtomic(dir / "cut.vmap", bytes.substr(0, bytes.size() - 7)).ok());
+  StatusOr<FeatureMap> cut = LoadFeatureMap(dir / "cut.vmap");
+  ASSERT_FALSE(cut.ok());
+  EXPECT_EQ(cut.status().code(), StatusCode::kParseError);
+  EXPECT_THAT(cut.status().message(), HasSubstr("truncated"));
+
+  std::string newer = bytes;
+  newer[8] = 2;  // the version word follows the 8-byte magic
+  ASSERT_TRUE(WriteFileAtomic(dir / "newer.vmap", newer).ok());
+  EXPECT_THAT(LoadFeatureMap(dir / "newer.vmap").status().message(),
+              HasSubstr("format version 2, this build reads version 1"));
+
+  EXPECT_EQ(LoadFeatureMap(dir / "missing.vmap").status().code(), StatusCode::kNotFound);
+}
+
+TEST(MapIoTest, PlyHasOneColouredVertexPerTriangulatedTrack) {
+  const testing::TempDir dir;
+  ASSERT_TRUE(ExportPly(SmallMap(), dir / "points.ply").ok());
+  const std::string ply = ReadTextFile(dir / "points.ply").value();
+  EXPECT_THAT(ply, HasSubstr("element vertex 2\n"));
+  EXPECT_THAT(ply, HasSubstr("property uchar red\n"));
+  EXPECT_THAT(ply, HasSubstr("end_header\n0 -0.2 1.5 0 20 30\n0.1 -0.2 2.5 10 20 30\n"));
+}
+
+TEST(MapEvaluationTest, TruthDepthInterpolatesAndRejectsEdges) {
+  cv::Mat depth(4, 4, CV_32FC1, cv::Scalar(2.0f));
+  depth.at<float>(1, 2) = 2.01f;
+  EXPECT_NEAR(*TruthDepthAt(depth, {1.5, 0.5}), 2.0025, 1e-6);
+  depth.at<float>(2, 2) = 3.0f;  // a depth edge
+  EXPECT_FALSE(TruthDepthAt(depth, {1.5, 1.5}).has_value());
+  depth.at<float>(0, 0) = 0.0f;  // no geometry
+  EXPECT_FALSE(TruthDepthAt(depth, {0.2, 0.2}).has_value());
+  EXPECT_FALSE(TruthDepthAt(depth, {3.5, 0.5}).has_value());  // outside
+}
+
+}  // namespace
+}  // namespace vilc

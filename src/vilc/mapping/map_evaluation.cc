@@ -1,0 +1,119 @@
+#include "vilc/mapping/map_evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vilc {
+namespace {
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) {
+    return 0.0;
+  }
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+}  // namespace
+
+std::optional<double> TruthDepthAt(const cv::Mat& depth, const Eigen::Vector2d& pixel,
+                                   double max_relative_step) {
+  const int u0 = static_cast<int>(std::floor(pixel.x()));
+  const int v0 = static_cast<int>(std::floor(pixel.y()));
+  if (u0 < 0 || v0 < 0 || u0 + 1 >= depth.cols || v0 + 1 >= depth.rows) {
+    return std::nullopt;
+  }
+  const double a = depth.at<float>(v0, u0);
+  const double b = depth.at<float>(v0, u0 + 1);
+  const double c = depth.at<float>(v0 + 1, u0);
+  const double d = depth.at<float>(v0 + 1, u0 + 1);
+  const double lo = std::min({a, b, c, d});
+  const double hi = std::max({a, b, c, d});
+  if (lo <= 0.0 || hi > lo * (1.0 + max_relative_step)) {
+    return std::nullopt;
+  }
+  const double fu = pixel.x() - u0;
+  const double fv = pixel.y() - v0;
+  return (1 - fv) * ((1 - fu) * a + fu * b) + fv * ((1 - fu) * c + fu * d);
+}
+
+DepthErrorStats EvaluateDepths(const FeatureMap& map, const std::vector<cv::Mat>& truth) {
+  VILC_CHECK(truth.size() == map.images.size(), "one truth depth image per map image");
+  DepthErrorStats stats;
+  std::vector<double> errors;
+  for (size_t i = 0; i < map.images.size(); ++i) {
+    const ReferenceImage& image = map.images[i];
+    const int n = image.features.size();
+    stats.fraction_with_depth.push_back(0.0);
+    if (!image.usable || n == 0) {
+      continue;
+    }
+    stats.features += n;
+    int with = 0;
+    for (int k = 0; k < n; ++k) {
+      if (image.depth[k] == kNoDepth) {
+        continue;
+      }
+      ++with;
+      if (const std::optional<double> d =
+              TruthDepthAt(truth[i], image.features.keypoints[k].pixel)) {
+        errors.push_back(std::abs(image.depth[k] - *d) / *d);
+      }
+    }
+    stats.with_depth += with;
+    stats.fraction_with_depth.back() = static_cast<double>(with) / n;
+  }
+  stats.compared = static_cast<int>(errors.size());
+  stats.median_relative = Quantile(errors, 0.5);
+  stats.p95_relative = Quantile(errors, 0.95);
+  stats.max_relative = errors.empty() ? 0.0 : *std::max_element(errors.begin(), errors.end());
+  return stats;
+}
+
+AssociationStats EvaluateAssociations(const FeatureMap& map, const std::vector<cv::Mat>& truth,
+                                      double threshold_m, double region_fraction) {
+  VILC_CHECK(truth.size() == map.images.size(), "one truth depth image per map image");
+  AssociationStats stats;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<double> radius;
+  const double focal = 0.5 * (map.camera.fx + map.camera.fy);
+  for (const Track& track : map.tracks) {
+    if (track.observations.size() < 2) {
+      continue;
+    }
+    ++stats.tracks;
+    points.clear();
+    radius.clear();
+    for (const Observation& o : track.observations) {
+      const ReferenceImage& image = map.images[o.image];
+      const Eigen::Vector2d& pixel = image.features.keypoints[o.keypoint].pixel;
+      const std::optional<double> d = TruthDepthAt(truth[o.image], pixel);
+      StatusOr<Eigen::Vector3d> ray = map.camera.Unproject(pixel);
+      if (d && ray.ok()) {
+        points.push_back(image.world_from_camera * (*ray * *d));  // ray has z = 1
+        radius.push_back(0.5 * image.features.keypoints[o.keypoint].size * *d / focal);
+      }
+    }
+    if (points.size() < 2) {
+      continue;
+    }
+    ++stats.verifiable;
+    stats.triangulated_verifiable += track.triangulated ? 1 : 0;
+    bool mixed = false;
+    for (size_t a = 0; a < points.size() && !mixed; ++a) {
+      for (size_t b = a + 1; b < points.size() && !mixed; ++b) {
+        const double allowed =
+            std::max(threshold_m, region_fraction * std::max(radius[a], radius[b]));
+        mixed = (points[a] - points[b]).norm() > allowed;
+      }
+    }
+    if (mixed) {
+      ++stats.wrong;
+      stats.triangulated_wrong += track.triangulated ? 1 : 0;
+    }
+  }
+  return stats;
+}
+
+}  // namespace vilc

@@ -15,7 +15,8 @@
 //     true depth, lie farther apart than a threshold (several thresholds).
 //
 //   map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R]
-//                 [--max-epipolar-px E] [--no-baseline]
+//                 [--max-epipolar-px E] [--flann-trees T] [--flann-checks C]
+//                 [--no-baseline]
 
 #include <chrono>
 #include <cstdio>
@@ -92,6 +93,8 @@ int Run(int argc, char** argv) {
   int match_views = MapOptions{}.match_views;
   double ratio = MapOptions{}.match.ratio;
   double epipolar = MapOptions{}.max_epipolar_px;
+  int trees = MapOptions{}.match.flann_trees;
+  int checks = MapOptions{}.match.flann_checks;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc) {
@@ -104,11 +107,15 @@ int Run(int argc, char** argv) {
       ratio = std::atof(argv[++i]);
     } else if (a == "--max-epipolar-px" && i + 1 < argc) {
       epipolar = std::atof(argv[++i]);
+    } else if (a == "--flann-trees" && i + 1 < argc) {
+      trees = std::atoi(argv[++i]);
+    } else if (a == "--flann-checks" && i + 1 < argc) {
+      checks = std::atoi(argv[++i]);
     } else if (a == "--no-baseline") {
       baseline = false;
     } else {
       std::cerr << "usage: map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R] "
-                   "[--max-epipolar-px E] [--no-baseline]\n";
+                   "[--max-epipolar-px E] [--flann-trees T] [--flann-checks C] [--no-baseline]\n";
       return 2;
     }
   }
@@ -157,8 +164,10 @@ int Run(int argc, char** argv) {
   options.triangulation.method = TriangulationMethod::kStrong;
   options.match_views = match_views;
   options.match.ratio = ratio;
-  options.multi_descriptor_ratio = ratio;
+  options.multi_descriptor_ratio = ratio;  // the same ratio for both tests
   options.max_epipolar_px = epipolar;
+  options.match.flann_trees = trees;
+  options.match.flann_checks = checks;
   MapBuildReport report;
   FeatureMap map = OrDie(BuildFeatureMap(camera, inputs, options, &report), "map");
   const double total_s = report.extraction_s + report.matching_s + report.triangulation_s;
@@ -181,11 +190,21 @@ int Run(int argc, char** argv) {
         {"triangulated_wrong", a.triangulated_wrong}};
   }
 
-  TriangulationOptions thesis_options = options.triangulation;
-  thesis_options.method = TriangulationMethod::kThesis;
+  // The thesis method on the same features: matching again, then its own
+  // triangulation and outlier removal.
+  std::vector<ImageFeatures> features_again;
+  for (const ReferenceImage& image : map.images) {
+    features_again.push_back(image.features);
+  }
+  MapOptions thesis_options = options;
+  thesis_options.triangulation.method = TriangulationMethod::kThesis;
   MapBuildReport thesis_report;
-  TriangulateFeatureMap(thesis_options, options.seed, &map, &thesis_report);
-  const DepthErrorStats thesis = EvaluateDepths(map, truth);
+  const FeatureMap thesis_map =
+      OrDie(BuildFeatureMapFromFeatures(camera, inputs, std::move(features_again), thesis_options,
+                                        &thesis_report),
+            "thesis map");
+  const DepthErrorStats thesis = EvaluateDepths(thesis_map, truth);
+  const AssociationStats thesis_associations = EvaluateAssociations(thesis_map, truth, 0.005, 1.0);
 
   int features = 0;
   for (const ReferenceImage& image : map.images) {
@@ -199,6 +218,8 @@ int Run(int argc, char** argv) {
       {"match_views", match_views},
       {"ratio", ratio},
       {"max_epipolar_px", epipolar},
+      {"flann_trees", trees},
+      {"flann_checks", checks},
       {"render_s", render_s},
       {"features", features},
       {"tracks", map.tracks.size()},
@@ -213,6 +234,10 @@ int Run(int argc, char** argv) {
       {"strong", DepthJson(strong, strong_triangulation_s)},
       {"thesis", DepthJson(thesis, thesis_report.triangulation_s)},
       {"wrong_associations", associations},
+      {"thesis_wrong_associations_5mm_or_region_radius",
+       {{"verifiable", thesis_associations.verifiable},
+        {"wrong", thesis_associations.wrong},
+        {"wrong_fraction", thesis_associations.wrong_fraction()}}},
       {"warnings", report.warnings}};
   std::cout << json.dump(2) << "\n";
   return 0;

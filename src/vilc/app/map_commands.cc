@@ -31,8 +31,8 @@ struct MapArgs {
   std::string matcher = "flann";
   int threads = 0;
   int max_features = 0;
-  double contrast_threshold = SiftOptions{}.contrast_threshold;
-  double ratio = MatchOptions{}.ratio;
+  double contrast_threshold = MapOptions{}.sift.contrast_threshold;
+  double ratio = MapOptions{}.match.ratio;
   double max_epipolar_px = MapOptions{}.max_epipolar_px;
   int match_views = MapOptions{}.match_views;
   bool json = false;

@@ -388,6 +388,9 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
   report->matching_s = SecondsSince(matching_start);
 
   TriangulateFeatureMap(options.triangulation, options.seed, &map, report);
+  if (options.detach_outliers) {
+    DetachOutliers(&map);
+  }
   return map;
 }
 
@@ -489,6 +492,37 @@ void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, F
         ++report->triangulation_status_counts[static_cast<int>(status[t])];
       }
     }
+  }
+}
+
+void DetachOutliers(FeatureMap* map) {
+  const size_t n = map->tracks.size();
+  for (size_t t = 0; t < n; ++t) {
+    if (map->tracks[t].observations.size() < 2 || !map->tracks[t].triangulated) {
+      continue;
+    }
+    // Copies: adding tracks below may reallocate map->tracks.
+    const std::vector<Observation> observations = map->tracks[t].observations;
+    const std::vector<bool> inlier = map->tracks[t].inlier;
+    const Eigen::Matrix<uint8_t, 3, 1> color = map->tracks[t].color;
+    std::vector<Observation> kept;
+    for (size_t k = 0; k < observations.size(); ++k) {
+      const Observation& o = observations[k];
+      if (inlier[k]) {
+        kept.push_back(o);
+        continue;
+      }
+      // The rejected observation becomes a map feature of its own.
+      Track single;
+      single.observations = {o};
+      single.inlier = {false};
+      single.color = color;
+      map->images[o.image].track[o.keypoint] = static_cast<int>(map->tracks.size());
+      map->images[o.image].depth[o.keypoint] = kNoDepth;
+      map->tracks.push_back(std::move(single));
+    }
+    map->tracks[t].inlier.assign(kept.size(), true);
+    map->tracks[t].observations = std::move(kept);
   }
 }
 

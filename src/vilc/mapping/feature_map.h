@@ -34,7 +34,8 @@
 //     computed in parallel against the map as it was before that image, then
 //     applied in feature order, so the result does not depend on threads.
 //  3. Triangulation of every track with two or more observations
-//     (triangulation.h; parallel over tracks, per-track seeds).
+//     (triangulation.h; parallel over tracks, per-track seeds); observations
+//     rejected by it leave their track (detach_outliers).
 
 #include <cstdint>
 #include <string>
@@ -54,17 +55,28 @@ namespace vilc {
 struct MapOptions {
   SiftOptions sift;
   // Matcher and the single-descriptor ratio (match.ratio); cross_check is
-  // not used by the map (a map feature has many descriptors).
-  MatchOptions match;
+  // not used by the map (a map feature has many descriptors). One k-d tree
+  // and 32 checks: the map queries a new index per image, and OpenCV's tree
+  // construction dominates otherwise (docs/mapping.md, measurements).
+  MatchOptions match = {.matcher = MatcherType::kFlannKdTree,
+                        .ratio = 0.7,
+                        .cross_check = false,
+                        .max_distance = 1e9,
+                        .flann_trees = 1,
+                        .flann_checks = 32,
+                        .flann_seed = 1};
   // The thesis' adapted test for map features with several descriptors.
-  double multi_descriptor_ratio = 0.8;
+  double multi_descriptor_ratio = 0.7;
   // Geometric gate on the known poses (pixels); 0 disables it (pure thesis).
-  double max_epipolar_px = 2.0;
+  double max_epipolar_px = 1.5;
   // Match each image against the map features seen in this many earlier
   // images with the most similar viewpoints; 0 = all earlier images (the
   // whole map, as in the thesis).
   int match_views = 6;
   TriangulationOptions triangulation;
+  // After triangulation, observations the triangulation rejected leave
+  // their track and become map features of their own (DetachOutliers).
+  bool detach_outliers = true;
   // Camera centres closer than this (m) to each other all over the run give
   // no baseline: BuildFeatureMap fails.
   double min_baseline = 1e-3;
@@ -154,6 +166,11 @@ StatusOr<FeatureMap> BuildFeatureMapFromFeatures(const CameraModel& camera,
 // Re-runs only the triangulation (e.g. with the other method) on a map.
 void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, FeatureMap* map,
                            MapBuildReport* report = nullptr);
+
+// Moves every observation that its track's triangulation marked as an
+// outlier into a new single-observation track, so every track of the map is
+// consistent with its point.
+void DetachOutliers(FeatureMap* map);
 
 // Binary map file: the magic "VILCMAP\0", a uint32 format version
 // (kFeatureMapVersion), then the camera, images (name, pose, keypoints,

@@ -168,8 +168,9 @@ TEST(FeatureMapTest, BadImagesAreSkippedWithWarnings) {
   EXPECT_THAT(report.warnings[1], HasSubstr("could not be read"));
   EXPECT_FALSE(map->images[1].usable);
   EXPECT_FALSE(map->images[2].usable);
-  EXPECT_GT(map->images[0].NumWithDepth(), map->images[0].features.size() / 2);
-  EXPECT_GT(map->images[3].NumWithDepth(), map->images[3].features.size() / 2);
+  // Two usable views three waypoints apart: still a depth for 40 % of their features.
+  EXPECT_GT(map->images[0].NumWithDepth(), map->images[0].features.size() * 2 / 5);
+  EXPECT_GT(map->images[3].NumWithDepth(), map->images[3].features.size() * 2 / 5);
 
   // A wrongly sized image is skipped too.
   inputs[1].image = cv::Mat(10, 10, CV_8UC1, cv::Scalar(0));

@@ -208,6 +208,7 @@ class MatchingState {
     if (m > 0 && static_cast<int>(views.size()) > m) {
       const Pose& pose = map_->images[image_index].world_from_camera;
       std::vector<std::pair<double, int>> by_distance;
+      by_distance.reserve(views.size());
       for (int j : views) {
         by_distance.emplace_back(ViewDistance(pose, map_->images[j].world_from_camera), j);
       }
@@ -582,7 +583,7 @@ StatusOr<FeatureMap> BuildFeatureMap(const CameraModel& camera,
       skip[i] = f.status().message();
       return;
     }
-    features[i] = std::move(*f);
+    features[i] = std::move(f).value();
   });
   r->extraction_s = SecondsSince(start);
   return BuildFromFeatures(camera, inputs, std::move(features), std::move(skip), options, r);

@@ -216,7 +216,7 @@ std::optional<Eigen::Vector3d> PairTriangulation(const std::vector<TrackView>& v
   if (DirectionAngle(views[a], views[b]) < min_angle) {
     return std::nullopt;
   }
-  const std::optional<Eigen::Vector3d> p = TriangulateDlt(views, {a, b});
+  std::optional<Eigen::Vector3d> p = TriangulateDlt(views, {a, b});
   if (!p || Depth(views[a].camera_from_world, *p) <= kMinProjectionDepth ||
       Depth(views[b].camera_from_world, *p) <= kMinProjectionDepth) {
     return std::nullopt;

@@ -1,0 +1,257 @@
+#include "vilc/ilc/controller.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vilc {
+
+Status DivergenceOptions::Validate() const {
+  if (growth_runs < 1 || !(jump_factor > 1.0) || !(jump_sigmas >= 0.0) ||
+      !(gain_reduction > 0.0 && gain_reduction <= 1.0) || !(error_floor >= 0.0)) {
+    return InvalidArgument(
+        "divergence needs growth_runs >= 1, jump_factor > 1, jump_sigmas >= 0, gain_reduction in "
+        "(0, 1] and error_floor >= 0");
+  }
+  return Status::Ok();
+}
+
+Status StopCriteria::Validate() const {
+  if (!(position_ate >= 0.0) || !(rotation_ate >= 0.0) || max_runs < 1) {
+    return InvalidArgument("stop criteria need non-negative thresholds and max_runs >= 1");
+  }
+  return Status::Ok();
+}
+
+const char* StopReasonName(StopReason reason) {
+  switch (reason) {
+    case StopReason::kContinue:
+      return "continue";
+    case StopReason::kConverged:
+      return "converged";
+    case StopReason::kMaxRuns:
+      return "max_runs";
+  }
+  return "unknown";
+}
+
+StopReason CheckStop(const StopCriteria& criteria, double position_ate, double rotation_ate,
+                     int run) {
+  if (position_ate < criteria.position_ate && rotation_ate < criteria.rotation_ate) {
+    return StopReason::kConverged;
+  }
+  return run >= criteria.max_runs ? StopReason::kMaxRuns : StopReason::kContinue;
+}
+
+Status IlcOptions::Validate() const {
+  for (const Status& status : {laws.thesis.Validate(), laws.norm_optimal.Validate(),
+                               laws.adaptive.Validate(), q_filter.Validate(), safety.Validate(),
+                               divergence.Validate()}) {
+    if (!status.ok()) {
+      return status;
+    }
+  }
+  return Status::Ok();
+}
+
+StatusOr<IlcController> IlcController::Create(const std::vector<JointVector>& reference_joints,
+                                              const std::vector<double>& waypoint_times,
+                                              const JointVector& lower_limits,
+                                              const JointVector& upper_limits,
+                                              IlcOptions options) {
+  if (Status status = options.Validate(); !status.ok()) {
+    return status;
+  }
+  const size_t count = reference_joints.size();
+  const Eigen::Index n = lower_limits.size();
+  if (count == 0 || waypoint_times.size() != count) {
+    return InvalidArgument("{} reference waypoints but {} waypoint times", count,
+                           waypoint_times.size());
+  }
+  Eigen::MatrixXd reference(static_cast<Eigen::Index>(count), n);
+  Eigen::VectorXd dt = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(count));
+  for (size_t i = 0; i < count; ++i) {
+    const JointVector& q = reference_joints[i];
+    if (q.size() != n || !q.allFinite() || !std::isfinite(waypoint_times[i])) {
+      return InvalidArgument("reference waypoint {} must have {} finite joints and a finite time",
+                             i, n);
+    }
+    if ((q.array() < lower_limits.array()).any() || (q.array() > upper_limits.array()).any()) {
+      return InvalidArgument("reference waypoint {} is outside the joint limits", i);
+    }
+    reference.row(static_cast<Eigen::Index>(i)) = q.transpose();
+    if (i > 0) {
+      dt[static_cast<Eigen::Index>(i)] = waypoint_times[i] - waypoint_times[i - 1];
+    }
+  }
+  StatusOr<SafetyProjector> projector =
+      SafetyProjector::Create(lower_limits, upper_limits, dt, options.safety);
+  if (!projector.ok()) {
+    return projector.status();
+  }
+  StatusOr<std::unique_ptr<LearningLaw>> law = MakeLearningLaw(options.law, options.laws);
+  if (!law.ok()) {
+    return law.status();
+  }
+  return IlcController(std::move(reference), std::move(dt), std::move(law).value(),
+                       std::move(projector).value(), std::move(options));
+}
+
+std::vector<JointVector> IlcController::ToVectors(const Eigen::MatrixXd& m) const {
+  std::vector<JointVector> out;
+  out.reserve(static_cast<size_t>(m.rows()));
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    out.emplace_back(m.row(i).transpose());
+  }
+  return out;
+}
+
+std::vector<JointVector> IlcController::command() const { return ToVectors(current_); }
+
+bool IlcController::Diverging(double error_rms, double noise_rms) const {
+  const DivergenceOptions& d = options_.divergence;
+  if (!d.enabled || error_rms <= d.error_floor || best_error_ < 0.0) {
+    return false;
+  }
+  const bool jump = error_rms > d.jump_factor * best_error_ + d.jump_sigmas * noise_rms &&
+                    error_rms - best_error_ > d.error_floor;
+  bool growing = history_.size() > static_cast<size_t>(d.growth_runs);
+  for (size_t r = history_.size() - std::min(history_.size(), static_cast<size_t>(d.growth_runs));
+       growing && r < history_.size(); ++r) {
+    growing = history_[r] > history_[r - 1];
+  }
+  return jump || growing;
+}
+
+IlcUpdate IlcController::Update(const JointErrors& errors) {
+  const Eigen::Index count = reference_.rows();
+  const Eigen::Index n = reference_.cols();
+  IlcUpdate update;
+  update.flags.assign(static_cast<size_t>(count), kFlagNone);
+  update.messages.assign(static_cast<size_t>(count), "");
+  update.gain_scale = gain_scale_;
+  const size_t expected = static_cast<size_t>(count);
+  if (errors.error.size() != expected || errors.usable.size() != expected ||
+      errors.status.size() != expected ||
+      (!errors.covariance.empty() && errors.covariance.size() != expected)) {
+    update.refused = true;
+    update.command = command();
+    update.message = fmt::format("errors for {} waypoints, expected {}: update refused",
+                                 errors.error.size(), count);
+    for (uint32_t& f : update.flags) {
+      f = kFlagRefused;
+    }
+    for (std::string& m : update.messages) {
+      m = update.message;
+    }
+    return update;
+  }
+
+  // Which waypoints have an error that may drive the update, and why not.
+  LawInput input;
+  input.error = Eigen::MatrixXd::Zero(count, n);
+  input.usable.assign(expected, false);
+  input.dt = dt_;
+  input.correction = current_ - reference_;
+  input.covariance.assign(expected, std::nullopt);
+  double error_sq = 0.0;
+  double noise_sq = 0.0;
+  int usable_count = 0;
+  int covariance_count = 0;
+  for (size_t i = 0; i < expected; ++i) {
+    const Eigen::Index r = static_cast<Eigen::Index>(i);
+    const JointVector& e = errors.error[i];
+    const WaypointErrorStatus status = errors.status[i];
+    std::string why;
+    if (!errors.usable[i]) {
+      why = std::string(WaypointErrorStatusName(status)) +
+            (i < errors.message.size() && !errors.message[i].empty() ? ": " + errors.message[i]
+                                                                       : "");
+    } else if (e.size() != n) {
+      why = fmt::format("error has {} joints, expected {}", e.size(), n);
+    } else if (!e.allFinite()) {
+      why = "error is not finite";
+    }
+    if (!why.empty()) {
+      update.flags[i] |= kFlagKeptCommand;
+      update.messages[i] = why;
+      continue;
+    }
+    if (status == WaypointErrorStatus::kOdometryFallback) {
+      update.flags[i] |= kFlagFallbackEstimate;
+    } else if (status == WaypointErrorStatus::kPreviousWaypointError) {
+      update.flags[i] |= kFlagPreviousWaypointError;
+    }
+    if (status != WaypointErrorStatus::kOk && i < errors.message.size()) {
+      update.messages[i] = errors.message[i];
+    }
+    input.usable[i] = true;
+    input.error.row(r) = e.transpose();
+    error_sq += e.squaredNorm();
+    ++usable_count;
+    if (!errors.covariance.empty() && errors.covariance[i] &&
+        errors.covariance[i]->rows() == n && errors.covariance[i]->cols() == n &&
+        errors.covariance[i]->allFinite()) {
+      input.covariance[i] = errors.covariance[i];
+      noise_sq += errors.covariance[i]->trace();
+      ++covariance_count;
+    }
+  }
+  update.error_rms = usable_count > 0 ? std::sqrt(error_sq / usable_count) : 0.0;
+  const double noise_rms = covariance_count > 0 ? std::sqrt(noise_sq / covariance_count) : 0.0;
+
+  Eigen::MatrixXd candidate = current_;
+  if (usable_count > 0) {
+    history_.push_back(update.error_rms);
+  }
+  if (usable_count > 0 && Diverging(update.error_rms, noise_rms)) {
+    // Back to the best command, at most max_step per run (the projection).
+    candidate = best_;
+    law_->Reset();
+    law_->ScaleGain(options_.divergence.gain_reduction);
+    gain_scale_ *= options_.divergence.gain_reduction;
+    history_.clear();
+    update.rolled_back = true;
+    for (uint32_t& f : update.flags) {
+      f |= kFlagRolledBack;
+    }
+    update.message = fmt::format("error {:.3g} rad diverging from the best {:.3g} rad: rolled back",
+                                 update.error_rms, best_error_);
+  } else if (usable_count > 0) {
+    if (best_error_ < 0.0 || update.error_rms < best_error_) {
+      best_error_ = update.error_rms;
+      best_ = current_;
+    }
+    Eigen::MatrixXd delta = law_->Update(input);
+    const Eigen::MatrixXd correction =
+        ApplyQFilter(options_.q_filter, input.correction + delta);  // M50
+    candidate = reference_ + correction;
+    for (Eigen::Index i = 0; i < count; ++i) {
+      if (!input.usable[static_cast<size_t>(i)]) {
+        candidate.row(i) = current_.row(i);  // the waypoint keeps its command
+      }
+    }
+  }
+  std::vector<uint32_t> projection_flags;
+  StatusOr<Eigen::MatrixXd> next = projector_.Project(current_, candidate, &projection_flags);
+  if (!next.ok()) {
+    // Cannot happen for a command this controller produced; keep it.
+    update.refused = true;
+    update.command = command();
+    update.message = "safety projection refused: " + next.status().message();
+    return update;
+  }
+  for (size_t i = 0; i < expected; ++i) {
+    update.flags[i] |= projection_flags[i];
+  }
+  current_ = std::move(next).value();
+  ++run_;
+  update.gain_scale = gain_scale_;
+  update.command = command();
+  if (update.message.empty()) {
+    update.message = fmt::format("run {}: {} of {} waypoints learned, error {:.3g} rad", run_ - 1,
+                                 usable_count, count, update.error_rms);
+  }
+  return update;
+}
+
+}  // namespace vilc

@@ -1,0 +1,124 @@
+#pragma once
+
+// The iterative learning controller over the runs of one task (thesis 3.3,
+// DESIGN.md): from the joint errors of run j (joint_error.h) it computes the
+// command of run j + 1,
+//
+//   delta     = law(e_j)                                  (learning_law.h)
+//   c'        = Q(c_j + delta),   c_j = u_j - u_1          (q_filter.h, M50)
+//   u_{j+1}   = Project(u_j, u_1 + c')                     (safety.h, M51)
+//
+// and reports per waypoint what happened (safety.h SafetyFlag). A waypoint
+// without a usable error (failed estimate, NaN, wrong joint count) keeps its
+// command. Divergence: when the RMS joint error grew in `growth_runs`
+// consecutive runs, or jumped above `jump_factor` times the best error by
+// more than `jump_sigmas` measurement standard deviations, the next command
+// is the best one so far (the command whose run had the smallest error), the
+// law forgets its memory and its gain is multiplied by `gain_reduction`.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "vilc/ilc/joint_error.h"
+#include "vilc/ilc/learning_law.h"
+#include "vilc/ilc/q_filter.h"
+#include "vilc/ilc/safety.h"
+
+namespace vilc {
+
+struct DivergenceOptions {
+  bool enabled = true;
+  int growth_runs = 2;          // consecutive runs with a growing error
+  double jump_factor = 3.0;     // error / best error that counts as a jump ...
+  double jump_sigmas = 5.0;     // ... if also this many noise standard deviations above it
+  double gain_reduction = 0.5;  // gain factor after a rollback
+  // Errors below this (rad, RMS) never count as growing or jumping: the
+  // numerical floor of a perfect sensor.
+  double error_floor = 1e-9;
+  Status Validate() const;
+};
+
+// Learning stops when both ATE thresholds are met or after max_runs runs.
+struct StopCriteria {
+  double position_ate = 3e-3;  // m (thesis Table 4.6)
+  double rotation_ate = 4e-3;  // rad
+  int max_runs = 100;
+  Status Validate() const;
+};
+enum class StopReason { kContinue, kConverged, kMaxRuns };
+const char* StopReasonName(StopReason reason);
+// `run` is the number of the run that produced the ATE values (>= 1).
+StopReason CheckStop(const StopCriteria& criteria, double position_ate, double rotation_ate,
+                     int run);
+
+struct IlcOptions {
+  std::string law = "thesis";  // "thesis", "norm-optimal" or "adaptive"
+  LearningLawOptions laws;
+  QFilterOptions q_filter;
+  SafetyOptions safety;
+  DivergenceOptions divergence;
+  Status Validate() const;
+};
+
+// The outcome of one update.
+struct IlcUpdate {
+  std::vector<JointVector> command;        // u_{j+1}
+  std::vector<uint32_t> flags;             // SafetyFlag bits per waypoint
+  std::vector<std::string> messages;       // why, per waypoint (empty when nothing happened)
+  bool refused = false;                    // the input was unusable: command unchanged
+  bool rolled_back = false;
+  double error_rms = 0.0;                  // RMS of the usable joint errors of run j (rad)
+  double gain_scale = 1.0;                 // product of the gain reductions so far
+  std::string message;                     // summary
+};
+
+class IlcController {
+ public:
+  // `reference_joints` = q_gt = u_1; `waypoint_times` t_i (s, increasing);
+  // joint limits from the model. Invalid input: sizes, non-finite values,
+  // references outside the limits, unknown law or invalid options.
+  static StatusOr<IlcController> Create(const std::vector<JointVector>& reference_joints,
+                                        const std::vector<double>& waypoint_times,
+                                        const JointVector& lower_limits,
+                                        const JointVector& upper_limits, IlcOptions options);
+
+  // The command of the current run (u_1 before the first update).
+  std::vector<JointVector> command() const;
+  int run() const { return run_; }  // the run the current command is for (1-based)
+
+  // Learns from the errors of the current run and moves to the next.
+  // Wrong waypoint counts refuse the update (command unchanged, every
+  // waypoint flagged refused); per-waypoint problems keep that waypoint's
+  // command. Never throws on bad error values.
+  IlcUpdate Update(const JointErrors& errors);
+
+ private:
+  IlcController(Eigen::MatrixXd reference, Eigen::VectorXd dt, std::unique_ptr<LearningLaw> law,
+                SafetyProjector projector, IlcOptions options)
+      : reference_(std::move(reference)),
+        current_(reference_),
+        best_(reference_),
+        law_(std::move(law)),
+        projector_(std::move(projector)),
+        options_(std::move(options)),
+        dt_(std::move(dt)) {}
+  std::vector<JointVector> ToVectors(const Eigen::MatrixXd& m) const;
+  bool Diverging(double error_rms, double noise_rms) const;
+
+  Eigen::MatrixXd reference_;  // u_1 = q_gt (N x n)
+  Eigen::MatrixXd current_;    // u_j
+  Eigen::MatrixXd best_;       // the command with the smallest error so far
+  double best_error_ = -1.0;   // its RMS error (< 0: none yet)
+  std::vector<double> history_;  // RMS error per run
+  int run_ = 1;
+  double gain_scale_ = 1.0;
+  std::unique_ptr<LearningLaw> law_;
+  SafetyProjector projector_;
+  IlcOptions options_;
+  Eigen::VectorXd dt_;
+};
+
+}  // namespace vilc

@@ -1,0 +1,269 @@
+#include "vilc/ilc/joint_error.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "vilc/geometry/so3.h"
+
+namespace vilc {
+namespace {
+
+// Step of the central differences in the covariance propagation (m, rad).
+constexpr double kCovarianceStep = 1e-6;
+
+bool IsFinite(const OdometryObservation& observation) {
+  return observation.rotation.allFinite() && observation.translation.allFinite() &&
+         (!observation.covariance || observation.covariance->allFinite());
+}
+
+// Components that are 0 (singular) on either side are not compared.
+bool SameConfiguration(const ArmConfiguration& a, const ArmConfiguration& b) {
+  const auto same = [](int x, int y) { return x == 0 || y == 0 || x == y; };
+  return same(a.shoulder, b.shoulder) && same(a.elbow, b.elbow) && same(a.wrist, b.wrist);
+}
+
+}  // namespace
+
+const char* OdometryStatusName(OdometryStatus status) {
+  switch (status) {
+    case OdometryStatus::kOk:
+      return "ok";
+    case OdometryStatus::kFallback:
+      return "fallback";
+    case OdometryStatus::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+const char* WaypointErrorStatusName(WaypointErrorStatus status) {
+  switch (status) {
+    case WaypointErrorStatus::kOk:
+      return "ok";
+    case WaypointErrorStatus::kOdometryFallback:
+      return "odometry_fallback";
+    case WaypointErrorStatus::kOdometryFailed:
+      return "odometry_failed";
+    case WaypointErrorStatus::kIkFailed:
+      return "ik_failed";
+    case WaypointErrorStatus::kOnWindowBoundary:
+      return "on_window_boundary";
+    case WaypointErrorStatus::kConfigurationChanged:
+      return "configuration_changed";
+    case WaypointErrorStatus::kInvalidInput:
+      return "invalid_input";
+    case WaypointErrorStatus::kPreviousWaypointError:
+      return "previous_waypoint_error";
+  }
+  return "unknown";
+}
+
+OdometryObservation PerfectObservation(const Pose& world_from_reference_camera,
+                                       const Pose& world_from_current_camera) {
+  // T_Cj_Cgt = T_W_Cj^-1 T_W_Cgt (the inverse of M37).
+  const Pose current_from_reference =
+      world_from_current_camera.inverse() * world_from_reference_camera;
+  OdometryObservation observation;
+  observation.rotation = current_from_reference.linear();
+  observation.translation = current_from_reference.translation();
+  return observation;
+}
+
+JointErrors JointErrors::FromErrors(const std::vector<JointVector>& errors) {
+  JointErrors result;
+  result.error = errors;
+  result.observed.assign(errors.size(), JointVector());
+  result.status.assign(errors.size(), WaypointErrorStatus::kOk);
+  result.usable.assign(errors.size(), true);
+  result.covariance.assign(errors.size(), std::nullopt);
+  result.message.assign(errors.size(), "");
+  return result;
+}
+
+IkOptions JointErrorIkOptions() {
+  IkOptions options;
+  options.position_tolerance = 1e-12;
+  options.rotation_tolerance = 1e-12;
+  options.max_restarts = 8;
+  options.branch_policy = IkBranchPolicy::kRequireSeed;
+  return options;
+}
+
+Status JointErrorOptions::Validate() const {
+  if (Status status = ik.Validate(); !status.ok()) {
+    return status;
+  }
+  if (!(window_boundary_tolerance >= 0.0)) {
+    return InvalidArgument("window_boundary_tolerance must be >= 0, got {}",
+                           window_boundary_tolerance);
+  }
+  return Status::Ok();
+}
+
+JointErrorEstimator::JointErrorEstimator(const KinematicModel& model,
+                                         const Pose& flange_from_camera,
+                                         JointErrorOptions options)
+    : model_(model), flange_from_camera_(flange_from_camera), options_(std::move(options)) {
+  const Status status = options_.Validate();
+  VILC_CHECK(status.ok(), "invalid joint error options: {}", status.message());
+  VILC_CHECK(IsValidPose(flange_from_camera_), "flange_from_camera must be a rigid transform");
+  options_.ik.branch_policy = IkBranchPolicy::kRequireSeed;
+}
+
+Pose JointErrorEstimator::WorldFromReferenceCamera(const JointVector& reference_joints) const {
+  return model_.FlangePose(reference_joints) * flange_from_camera_;
+}
+
+Pose JointErrorEstimator::TargetFlangePose(const JointVector& reference_joints,
+                                           const OdometryObservation& observation) const {
+  const Pose world_from_current_camera =
+      WorldFromReferenceCamera(reference_joints) * observation.CurrentFromReference().inverse();
+  return world_from_current_camera * flange_from_camera_.inverse();  // M38
+}
+
+JointVector JointErrorEstimator::SmallErrorJointError(
+    const JointVector& reference_joints, const OdometryObservation& observation) const {
+  const Pose target = TargetFlangePose(reference_joints, observation);
+  const Pose reference = model_.FlangePose(reference_joints);
+  Vector6d pose_error;
+  pose_error << target.translation() - reference.translation(),
+      LogSO3(target.linear() * reference.linear().transpose());
+  const Jacobian J = model_.GeometricJacobian(reference_joints);
+  return J.completeOrthogonalDecomposition().solve(pose_error);
+}
+
+std::optional<Eigen::MatrixXd> JointErrorEstimator::JointCovariance(
+    const JointVector& reference_joints, const OdometryObservation& observation) const {
+  if (!observation.covariance) {
+    return std::nullopt;
+  }
+  // Parameters x = [t; theta], rotation = Exp(theta) (M31).
+  const Eigen::Vector3d theta = LogSO3(observation.rotation);
+  const auto shortcut = [&](const Vector6d& dx) {
+    OdometryObservation perturbed = observation;
+    perturbed.translation = observation.translation + dx.head<3>();
+    perturbed.rotation = ExpSO3(theta + dx.tail<3>());
+    return SmallErrorJointError(reference_joints, perturbed);
+  };
+  const int n = model_.num_joints();
+  Eigen::MatrixXd jacobian(n, 6);
+  for (int k = 0; k < 6; ++k) {
+    Vector6d step = Vector6d::Zero();
+    step[k] = kCovarianceStep;
+    jacobian.col(k) = (shortcut(step) - shortcut(-step)) / (2.0 * kCovarianceStep);
+  }
+  return Eigen::MatrixXd(jacobian * (*observation.covariance) * jacobian.transpose());
+}
+
+JointErrorEstimator::Single JointErrorEstimator::EstimateOne(
+    const JointVector& reference_joints, const OdometryObservation& observation,
+    int iteration) const {
+  Single out;
+  out.q_hat = reference_joints;
+  if (observation.status == OdometryStatus::kFailed) {
+    out.status = WaypointErrorStatus::kOdometryFailed;
+    out.message = "odometry failed";
+    return out;
+  }
+  if (!IsFinite(observation) || !IsRotationMatrix(observation.rotation, 1e-6)) {
+    out.status = WaypointErrorStatus::kInvalidInput;
+    out.message = "odometry estimate is not finite or its rotation is not a rotation matrix";
+    return out;
+  }
+  IkOptions ik = options_.ik;
+  const double window = options_.shrink_window ? ShrinkingSearchWindow(iteration) : 0.0;
+  ik.search_window = window;
+  const IkSolver solver(model_, ik);
+  const IkResult solution = solver.Solve(TargetFlangePose(reference_joints, observation),
+                                         reference_joints);
+  if (!solution.ok()) {
+    out.status = WaypointErrorStatus::kIkFailed;
+    out.message = std::string("IK ") + IkStatusName(solution.status) + ": " + solution.message;
+    return out;
+  }
+  if (window > 0.0) {
+    for (int k = 0; k < model_.num_joints(); ++k) {
+      const double lower = reference_joints[k] - window;
+      const double upper = reference_joints[k] + window;
+      const double tol = options_.window_boundary_tolerance;
+      if ((lower > model_.lower_limits()[k] && solution.q[k] <= lower + tol) ||
+          (upper < model_.upper_limits()[k] && solution.q[k] >= upper - tol)) {
+        out.status = WaypointErrorStatus::kOnWindowBoundary;
+        out.message = fmt::format("joint {} on the search window boundary (+-{:.4f} rad)", k + 1,
+                                  window);
+        return out;
+      }
+    }
+  }
+  const auto before = SphericalWristConfiguration(model_, reference_joints);
+  const auto after = SphericalWristConfiguration(model_, solution.q);
+  if (before && after && !SameConfiguration(*before, *after)) {
+    out.status = WaypointErrorStatus::kConfigurationChanged;
+    out.message = "arm configuration " + after->ToString() + " differs from the reference " +
+                  before->ToString();
+    return out;
+  }
+  out.q_hat = solution.q;
+  if (observation.status == OdometryStatus::kFallback) {
+    out.status = WaypointErrorStatus::kOdometryFallback;
+    out.message = "odometry fell back";
+  }
+  return out;
+}
+
+StatusOr<JointErrors> JointErrorEstimator::Estimate(
+    const std::vector<JointVector>& reference_joints,
+    const std::vector<OdometryObservation>& observations, int iteration) const {
+  if (reference_joints.size() != observations.size() || reference_joints.empty()) {
+    return InvalidArgument("{} reference waypoints but {} odometry results",
+                           reference_joints.size(), observations.size());
+  }
+  if (iteration < 1) {
+    return InvalidArgument("iteration must be >= 1, got {}", iteration);
+  }
+  for (size_t i = 0; i < reference_joints.size(); ++i) {
+    if (Status status = model_.CheckJoints(reference_joints[i]); !status.ok()) {
+      return InvalidArgument("reference waypoint {}: {}", i, status.message());
+    }
+    if (Status status = model_.CheckLimits(reference_joints[i]); !status.ok()) {
+      return InvalidArgument("reference waypoint {}: {}", i, status.message());
+    }
+  }
+  const size_t count = reference_joints.size();
+  const int n = model_.num_joints();
+  JointErrors result;
+  result.error.assign(count, JointVector::Zero(n));
+  result.observed = reference_joints;
+  result.status.assign(count, WaypointErrorStatus::kOk);
+  result.usable.assign(count, false);
+  result.covariance.assign(count, std::nullopt);
+  result.message.assign(count, "");
+  for (size_t i = 0; i < count; ++i) {
+    Single one = EstimateOne(reference_joints[i], observations[i], iteration);
+    result.status[i] = one.status;
+    result.message[i] = one.message;
+    const bool estimated = one.status == WaypointErrorStatus::kOk ||
+                           (one.status == WaypointErrorStatus::kOdometryFallback &&
+                            options_.use_fallback_estimates);
+    if (estimated) {
+      result.observed[i] = one.q_hat;
+      result.error[i] = one.q_hat - reference_joints[i];  // M40
+      result.usable[i] = true;
+      result.covariance[i] = JointCovariance(reference_joints[i], observations[i]);
+    } else if (options_.failed_policy == FailedWaypointPolicy::kPreviousWaypoint && i > 0 &&
+               result.usable[i - 1]) {
+      // The thesis reuses the previous waypoint's estimate; the status says so.
+      result.error[i] = result.error[i - 1];
+      result.covariance[i] = result.covariance[i - 1];
+      result.usable[i] = true;
+      result.message[i] = std::string(WaypointErrorStatusName(one.status)) + " (" +
+                          one.message + "); using the error of waypoint " +
+                          std::to_string(i - 1);
+      result.status[i] = WaypointErrorStatus::kPreviousWaypointError;
+    }
+  }
+  return result;
+}
+
+}  // namespace vilc

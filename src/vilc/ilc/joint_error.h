@@ -1,0 +1,155 @@
+#pragma once
+
+// Joint errors from the camera deviations of one run (thesis 3.2.3,
+// docs/method.md M37-M40):
+//
+//   T_W_Cj    = T_W_Cgt * inverse(T_Cj_Cgt)                  (M37, thesis 3.16-3.17)
+//   T*_W_F    = T_W_Cj * inverse(T_F_C)                       (M38)
+//   q_hat[i]  = IK(T*_W_F; seed q_gt[i], window w_j)          (M39, thesis 3.18, 3.20)
+//   e[i]      = q_hat[i] - q_gt[i]                            (M40, thesis 3.19)
+//
+// T_W_Cgt[i] = FK(q_gt[i]) * T_F_C is the reference camera pose of the map
+// (built from the known robot poses of the reference run). The IK runs with
+// IkBranchPolicy::kRequireSeed, so q_hat always lies on the arm configuration
+// of q_gt[i]; a solution on the window boundary or with a different arm
+// configuration counts as failed.
+//
+// The small-error shortcut linearises M39: e[i] ~= J(q_gt[i])^+ [dp; dphi]
+// with dp = t*_W_F - t_W_F(q_gt[i]), dphi = Log(R*_W_F R_W_F(q_gt[i])^T).
+// It also propagates the odometry covariance to joint space.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "vilc/geometry/se3.h"
+#include "vilc/robot/inverse_kinematics.h"
+#include "vilc/robot/kinematic_model.h"
+
+namespace vilc {
+
+// What the odometry reports for one waypoint. Kept minimal on purpose: the
+// odometry module's result is adapted to this struct.
+enum class OdometryStatus {
+  kOk,        // a regular estimate
+  kFallback,  // the odometry used its fallback (e.g. fewer features); the estimate is usable
+  kFailed,    // no estimate; rotation and translation are meaningless
+};
+const char* OdometryStatusName(OdometryStatus status);
+
+struct OdometryObservation {
+  // p_current = rotation * p_reference + translation (thesis eq. 3.6), i.e.
+  // the transform T_Cj_Cgt (current_camera_from_reference_camera).
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  // Covariance of the odometry parameters x = [t; theta] with
+  // rotation = Exp(theta) (docs/method.md M31), translation first. Optional.
+  std::optional<Matrix6d> covariance;
+  OdometryStatus status = OdometryStatus::kOk;
+
+  Pose CurrentFromReference() const { return MakePose(rotation, translation); }
+};
+
+// The odometry result that a known true current camera pose would give
+// (a perfect sensor, used in simulations and tests).
+OdometryObservation PerfectObservation(const Pose& world_from_reference_camera,
+                                       const Pose& world_from_current_camera);
+
+// Why a waypoint's error can or cannot drive the update.
+enum class WaypointErrorStatus {
+  kOk,
+  kOdometryFallback,       // usable, but the odometry fell back
+  kOdometryFailed,         // no estimate
+  kIkFailed,               // IK did not converge (or rejected the input)
+  kOnWindowBoundary,       // q_hat on the eq. 3.20 window: the solution lies outside it
+  kConfigurationChanged,   // q_hat on another arm configuration than q_gt
+  kInvalidInput,           // non-finite observation, wrong joint count, ...
+  kPreviousWaypointError,  // failed; carries the previous waypoint's error (thesis policy)
+};
+const char* WaypointErrorStatusName(WaypointErrorStatus status);
+
+// What to do with a waypoint whose estimate failed (DESIGN.md "Safety").
+enum class FailedWaypointPolicy {
+  kKeepCommand,        // e := 0 and the waypoint keeps its command
+  kPreviousWaypoint,   // reuse the previous usable waypoint's error (thesis)
+};
+
+// The joint errors of one run: one entry per waypoint.
+struct JointErrors {
+  std::vector<JointVector> error;                 // e[i] (zero where not usable)
+  std::vector<JointVector> observed;              // q_hat[i] (q_gt[i] where none)
+  std::vector<WaypointErrorStatus> status;        // per waypoint
+  std::vector<bool> usable;                       // error[i] may drive the update
+  std::vector<std::optional<Eigen::MatrixXd>> covariance;  // n x n joint-space covariance
+  std::vector<std::string> message;               // empty when ok
+
+  // All waypoints ok and usable, no covariance: for plants that give joint
+  // errors directly.
+  static JointErrors FromErrors(const std::vector<JointVector>& errors);
+};
+
+// IK options for the error calculation: tolerances of 1e-12 m / rad (the
+// joint error is then exact to about 1e-11 rad) and few restarts, since the
+// seed q_gt[i] is close to the solution whenever one exists in the window.
+IkOptions JointErrorIkOptions();
+
+struct JointErrorOptions {
+  // Tolerances, step and restarts of the IK. The branch policy is always
+  // kRequireSeed and the window is set per iteration.
+  IkOptions ik = JointErrorIkOptions();
+  bool shrink_window = true;  // eq. 3.20; false: no window (joint limits only)
+  FailedWaypointPolicy failed_policy = FailedWaypointPolicy::kKeepCommand;
+  bool use_fallback_estimates = true;
+  // q_hat within this of a window edge that lies inside the joint limits
+  // counts as on the boundary (rad).
+  double window_boundary_tolerance = 1e-7;
+
+  Status Validate() const;
+};
+
+class JointErrorEstimator {
+ public:
+  // `model` (the nominal kinematics) must outlive the estimator.
+  // Throws ContractViolation on invalid options.
+  JointErrorEstimator(const KinematicModel& model, const Pose& flange_from_camera,
+                      JointErrorOptions options = {});
+
+  // The errors of run `iteration` (>= 1; the window of eq. 3.20 uses it).
+  // Invalid input (a Status): different numbers of waypoints and
+  // observations, or a reference joint vector of the wrong size or outside
+  // the limits. Per-waypoint problems are reported in the result.
+  StatusOr<JointErrors> Estimate(const std::vector<JointVector>& reference_joints,
+                                 const std::vector<OdometryObservation>& observations,
+                                 int iteration) const;
+
+  // T_W_Cgt[i] = FK(q_gt[i]) * T_F_C.
+  Pose WorldFromReferenceCamera(const JointVector& reference_joints) const;
+  // T*_W_F of M37-M38 for one waypoint.
+  Pose TargetFlangePose(const JointVector& reference_joints,
+                        const OdometryObservation& observation) const;
+  // The Jacobian pseudo-inverse shortcut for small errors (see the top).
+  JointVector SmallErrorJointError(const JointVector& reference_joints,
+                                   const OdometryObservation& observation) const;
+  // Joint-space covariance J_x Sigma_x J_x^T, J_x the derivative of the
+  // shortcut with respect to the odometry parameters [t; theta] (central
+  // differences). Empty without an observation covariance.
+  std::optional<Eigen::MatrixXd> JointCovariance(const JointVector& reference_joints,
+                                                 const OdometryObservation& observation) const;
+
+ private:
+  struct Single {
+    JointVector q_hat;
+    WaypointErrorStatus status = WaypointErrorStatus::kOk;
+    std::string message;
+  };
+  Single EstimateOne(const JointVector& reference_joints, const OdometryObservation& observation,
+                     int iteration) const;
+
+  const KinematicModel& model_;
+  Pose flange_from_camera_;
+  JointErrorOptions options_;
+};
+
+}  // namespace vilc

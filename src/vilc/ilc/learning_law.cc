@@ -1,0 +1,246 @@
+#include "vilc/ilc/learning_law.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace vilc {
+namespace {
+
+Status CheckSizes(const LawInput& input) {
+  const Eigen::Index rows = input.error.rows();
+  if (rows == 0 || input.correction.rows() != rows || input.correction.cols() != input.error.cols() ||
+      static_cast<Eigen::Index>(input.usable.size()) != rows || input.dt.size() != rows ||
+      (!input.covariance.empty() && static_cast<Eigen::Index>(input.covariance.size()) != rows)) {
+    return InvalidArgument("learning law input sizes do not match");
+  }
+  return Status::Ok();
+}
+
+// Thesis 3.21-3.22 (M41-M42).
+class ThesisLaw final : public LearningLaw {
+ public:
+  explicit ThesisLaw(ThesisLawOptions options) : options_(options) {}
+  std::string name() const override { return "thesis"; }
+
+  Eigen::MatrixXd Update(const LawInput& input) override {
+    VILC_CHECK(CheckSizes(input).ok(), "thesis law: input sizes do not match");
+    const Eigen::Index count = input.error.rows();
+    Eigen::MatrixXd du = options_.kp * input.error;
+    // Backward difference along the trajectory; 0 at i = 0 (e[-1] := e[0]) and
+    // next to a waypoint without an estimate.
+    for (Eigen::Index i = 1; i < count; ++i) {
+      if (input.usable[i] && input.usable[i - 1]) {
+        du.row(i) += options_.kd * (input.error.row(i) - input.error.row(i - 1)) / input.dt[i];
+      }
+    }
+    du *= gain_scale_;
+    if (previous_.rows() != du.rows() || previous_.cols() != du.cols()) {
+      previous_ = Eigen::MatrixXd::Zero(du.rows(), du.cols());  // du_0 := 0
+    }
+    Eigen::MatrixXd delta = -(options_.alpha * du + (1.0 - options_.alpha) * previous_);
+    previous_ = du;
+    return delta;
+  }
+  void ScaleGain(double factor) override { gain_scale_ *= factor; }
+  void Reset() override { previous_.resize(0, 0); }
+
+ private:
+  ThesisLawOptions options_;
+  double gain_scale_ = 1.0;
+  Eigen::MatrixXd previous_;  // du_{j-1}
+};
+
+// Thesis 2.20-2.21 in the form M49.
+class NormOptimalLaw final : public LearningLaw {
+ public:
+  explicit NormOptimalLaw(NormOptimalLawOptions options) : options_(std::move(options)) {}
+  std::string name() const override { return "norm-optimal"; }
+
+  Eigen::MatrixXd Update(const LawInput& input) override {
+    VILC_CHECK(CheckSizes(input).ok(), "norm-optimal law: input sizes do not match");
+    const Eigen::Index count = input.error.rows();
+    const Eigen::Index n = input.error.cols();
+    const double we = options_.error_weight;
+    const double wc = options_.correction_weight;
+    const double wdu = options_.change_weight;
+    if (options_.plant.size() == 0) {
+      // P = I: every waypoint and joint decouples.
+      return -gain_scale_ * (we * input.error + wc * input.correction) / (we + wc + wdu);
+    }
+    VILC_CHECK(options_.plant.rows() == count * n && options_.plant.cols() == count * n,
+               "norm-optimal law: plant model is {}x{} for {} waypoints of {} joints",
+               options_.plant.rows(), options_.plant.cols(), count, n);
+    if (!factor_) {
+      const Eigen::MatrixXd& P = options_.plant;
+      Eigen::MatrixXd M = we * P.transpose() * P;
+      M.diagonal().array() += wc + wdu;
+      factor_.emplace(M);
+    }
+    // Lifted vectors, waypoint-major: index i * n + k.
+    const Eigen::MatrixXd e_rows = input.error.transpose();
+    const Eigen::MatrixXd c_rows = input.correction.transpose();
+    const Eigen::VectorXd e = Eigen::Map<const Eigen::VectorXd>(e_rows.data(), count * n);
+    const Eigen::VectorXd c = Eigen::Map<const Eigen::VectorXd>(c_rows.data(), count * n);
+    const Eigen::VectorXd rhs = we * options_.plant.transpose() * e + wc * c;
+    const Eigen::VectorXd du = -gain_scale_ * factor_->solve(rhs);
+    return Eigen::Map<const Eigen::MatrixXd>(du.data(), n, count).transpose();
+  }
+  void ScaleGain(double factor) override { gain_scale_ *= factor; }
+  void Reset() override {}
+
+ private:
+  NormOptimalLawOptions options_;
+  double gain_scale_ = 1.0;
+  std::optional<Eigen::LDLT<Eigen::MatrixXd>> factor_;
+};
+
+// A Kalman filter per waypoint on the repeating joint disturbance d, with
+// the plant y = u + d (P = I, M44) and the measurement z = e_j - c_j = d + v,
+// v ~ N(0, R) with R the joint covariance of the waypoint (M49a-M49c):
+//   predict:  S_j^- = S_{j-1} + s_q^2 I
+//   gain:     K_j = S_j^- (S_j^- + R)^-1            (capped at max_gain)
+//   update:   d^_j = d^_{j-1} + K_j (z_j - d^_{j-1}),
+//             S_j = (I - K_j) S_j^- (I - K_j)^T + K_j R K_j^T   (Joseph form)
+//   command:  c_{j+1} = -d^_j, i.e. delta = -d^_j - c_j.
+class AdaptiveLaw final : public LearningLaw {
+ public:
+  explicit AdaptiveLaw(AdaptiveLawOptions options) : options_(options) {}
+  std::string name() const override { return "adaptive"; }
+
+  Eigen::MatrixXd Update(const LawInput& input) override {
+    VILC_CHECK(CheckSizes(input).ok(), "adaptive law: input sizes do not match");
+    const Eigen::Index count = input.error.rows();
+    const Eigen::Index n = input.error.cols();
+    if (estimate_.rows() != count || estimate_.cols() != n) {
+      estimate_ = Eigen::MatrixXd::Zero(count, n);
+      covariance_.assign(count, Eigen::MatrixXd::Identity(n, n) *
+                                    std::pow(options_.initial_disturbance_std, 2));
+      reseed_ = false;
+    }
+    if (reseed_) {
+      // After a rollback: the disturbance estimate that the current command
+      // cancels, with the full prior uncertainty.
+      estimate_ = -input.correction;
+      for (Eigen::MatrixXd& s : covariance_) {
+        s = Eigen::MatrixXd::Identity(n, n) * std::pow(options_.initial_disturbance_std, 2);
+      }
+      reseed_ = false;
+    }
+    const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(n, n);
+    for (Eigen::Index i = 0; i < count; ++i) {
+      if (!input.usable[i]) {
+        continue;
+      }
+      Eigen::MatrixXd R = identity * std::pow(options_.default_measurement_std, 2);
+      if (!input.covariance.empty() && input.covariance[i] &&
+          input.covariance[i]->rows() == n && input.covariance[i]->allFinite()) {
+        R = *input.covariance[i];
+      }
+      R.diagonal().array() += std::pow(options_.min_measurement_std, 2);
+      Eigen::MatrixXd& S = covariance_[i];
+      S.diagonal().array() += std::pow(options_.process_noise_std, 2);
+      // K = S (S + R)^-1 = ((S + R)^-T S^T)^T with S, R symmetric.
+      Eigen::MatrixXd K = (S + R).ldlt().solve(S).transpose();
+      const double largest = Eigen::JacobiSVD<Eigen::MatrixXd>(K).singularValues()(0);
+      if (largest > options_.max_gain) {
+        K *= options_.max_gain / largest;
+      }
+      K *= gain_scale_;
+      const Eigen::VectorXd z = (input.error.row(i) - input.correction.row(i)).transpose();
+      const Eigen::VectorXd innovation = z - estimate_.row(i).transpose();
+      estimate_.row(i) += (K * innovation).transpose();
+      const Eigen::MatrixXd A = identity - K;
+      S = A * S * A.transpose() + K * R * K.transpose();
+    }
+    Eigen::MatrixXd delta = -estimate_ - input.correction;
+    for (Eigen::Index i = 0; i < count; ++i) {
+      if (!input.usable[i]) {
+        delta.row(i).setZero();
+      }
+    }
+    return delta;
+  }
+  void ScaleGain(double factor) override { gain_scale_ *= factor; }
+  void Reset() override { reseed_ = true; }
+
+ private:
+  AdaptiveLawOptions options_;
+  double gain_scale_ = 1.0;
+  bool reseed_ = false;
+  Eigen::MatrixXd estimate_;                // d^ per waypoint (N x n)
+  std::vector<Eigen::MatrixXd> covariance_;  // S per waypoint (n x n)
+};
+
+}  // namespace
+
+Status ThesisLawOptions::Validate() const {
+  if (!(kp > 0.0) || !(kd >= 0.0) || !(alpha > 0.0 && alpha <= 1.0) || !std::isfinite(kp) ||
+      !std::isfinite(kd)) {
+    return InvalidArgument("thesis law needs kp > 0, kd >= 0 and alpha in (0, 1], got {}, {}, {}",
+                           kp, kd, alpha);
+  }
+  return Status::Ok();
+}
+
+Status NormOptimalLawOptions::Validate() const {
+  if (!(error_weight > 0.0) || !(correction_weight >= 0.0) || !(change_weight >= 0.0) ||
+      !std::isfinite(error_weight) || !std::isfinite(correction_weight) ||
+      !std::isfinite(change_weight)) {
+    return InvalidArgument(
+        "norm-optimal law needs error_weight > 0 and non-negative correction and change weights");
+  }
+  if (plant.size() != 0 && (plant.rows() != plant.cols() || !plant.allFinite())) {
+    return InvalidArgument("norm-optimal plant model must be a finite square matrix");
+  }
+  return Status::Ok();
+}
+
+Status AdaptiveLawOptions::Validate() const {
+  if (!(initial_disturbance_std > 0.0) || !(process_noise_std >= 0.0) ||
+      !(default_measurement_std > 0.0) || !(min_measurement_std > 0.0) ||
+      !(max_gain > 0.0 && max_gain <= 1.0) || !std::isfinite(initial_disturbance_std) ||
+      !std::isfinite(process_noise_std) || !std::isfinite(default_measurement_std)) {
+    return InvalidArgument(
+        "adaptive law needs positive standard deviations (process noise >= 0) and max_gain in "
+        "(0, 1]");
+  }
+  return Status::Ok();
+}
+
+std::vector<std::string> LearningLawNames() { return {"thesis", "norm-optimal", "adaptive"}; }
+
+StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(const std::string& name,
+                                                       const LearningLawOptions& options) {
+  std::unique_ptr<LearningLaw> law;
+  Status status;
+  if (name == "thesis") {
+    status = options.thesis.Validate();
+    law = std::make_unique<ThesisLaw>(options.thesis);
+  } else if (name == "norm-optimal") {
+    status = options.norm_optimal.Validate();
+    law = std::make_unique<NormOptimalLaw>(options.norm_optimal);
+  } else if (name == "adaptive") {
+    status = options.adaptive.Validate();
+    law = std::make_unique<AdaptiveLaw>(options.adaptive);
+  } else {
+    return InvalidArgument("unknown learning law '{}' (thesis, norm-optimal, adaptive)", name);
+  }
+  if (!status.ok()) {
+    return status;
+  }
+  return law;
+}
+
+double ThesisLawRate(double l, double alpha) {
+  const double b = 1.0 - alpha * l;
+  const double c = (1.0 - alpha) * l;
+  const double discriminant = b * b - 4.0 * c;
+  if (discriminant < 0.0) {
+    return std::sqrt(c);  // complex pair: |z|^2 = c
+  }
+  const double root = std::sqrt(discriminant);
+  return std::max(std::abs(0.5 * (b + root)), std::abs(0.5 * (b - root)));
+}
+
+}  // namespace vilc

@@ -1,0 +1,222 @@
+#include "vilc/ilc/safety.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vilc {
+namespace {
+
+// Halvings of a waypoint's change before it is set to zero.
+constexpr int kMaxHalvings = 40;
+// Relative slack on the velocity and acceleration bounds for rounding.
+constexpr double kBoundSlack = 1e-12;
+
+double Velocity(const Eigen::MatrixXd& u, const Eigen::VectorXd& dt, Eigen::Index i,
+                Eigen::Index k) {
+  return (u(i, k) - u(i - 1, k)) / dt[i];
+}
+
+double Acceleration(const Eigen::MatrixXd& u, const Eigen::VectorXd& dt, Eigen::Index i,
+                    Eigen::Index k) {
+  return 2.0 * (Velocity(u, dt, i + 1, k) - Velocity(u, dt, i, k)) / (dt[i] + dt[i + 1]);
+}
+
+}  // namespace
+
+std::vector<std::string> SafetyFlagNames(uint32_t flags) {
+  static const std::pair<uint32_t, const char*> kNames[] = {
+      {kFlagClampedStep, "clamped_step"},
+      {kFlagClampedLimit, "clamped_limit"},
+      {kFlagScaledVelocity, "scaled_velocity"},
+      {kFlagScaledAcceleration, "scaled_acceleration"},
+      {kFlagNonFiniteUpdate, "non_finite_update"},
+      {kFlagKeptCommand, "kept_command"},
+      {kFlagFallbackEstimate, "fallback_estimate"},
+      {kFlagPreviousWaypointError, "previous_waypoint_error"},
+      {kFlagRolledBack, "rolled_back"},
+      {kFlagRefused, "refused"},
+  };
+  std::vector<std::string> names;
+  for (const auto& [bit, name] : kNames) {
+    if ((flags & bit) != 0U) {
+      names.emplace_back(name);
+    }
+  }
+  return names;
+}
+
+Status SafetyOptions::Validate() const {
+  if (!(limit_margin >= 0.0) || !(max_step > 0.0) || !std::isfinite(limit_margin) ||
+      !std::isfinite(max_step)) {
+    return InvalidArgument("safety needs limit_margin >= 0 and a finite max_step > 0");
+  }
+  if ((max_velocity.size() > 0 && !(max_velocity.array() > 0.0).all()) ||
+      (max_acceleration.size() > 0 && !(max_acceleration.array() > 0.0).all())) {
+    return InvalidArgument("velocity and acceleration limits must be positive");
+  }
+  return Status::Ok();
+}
+
+StatusOr<SafetyProjector> SafetyProjector::Create(const JointVector& lower,
+                                                  const JointVector& upper,
+                                                  const Eigen::VectorXd& dt,
+                                                  SafetyOptions options) {
+  if (Status status = options.Validate(); !status.ok()) {
+    return status;
+  }
+  const Eigen::Index n = lower.size();
+  if (n == 0 || upper.size() != n || !lower.allFinite() || !upper.allFinite() ||
+      !(lower.array() <= upper.array()).all()) {
+    return InvalidArgument("safety needs finite joint limits with lower <= upper");
+  }
+  if ((options.max_velocity.size() > 0 && options.max_velocity.size() != n) ||
+      (options.max_acceleration.size() > 0 && options.max_acceleration.size() != n)) {
+    return InvalidArgument("velocity/acceleration limits need one value per joint ({})", n);
+  }
+  if (dt.size() == 0 || !dt.allFinite() || (dt.size() > 1 && !(dt.tail(dt.size() - 1).array() > 0.0).all())) {
+    return InvalidArgument("waypoint time steps must be finite and positive");
+  }
+  return SafetyProjector(lower, upper, dt, std::move(options));
+}
+
+std::vector<SafetyProjector::Violation> SafetyProjector::Violations(
+    const Eigen::MatrixXd& current, const Eigen::MatrixXd& next, Eigen::Index k) const {
+  std::vector<Violation> out;
+  const Eigen::Index count = next.rows();
+  const auto exceeds = [](double value, double limit, double old_value) {
+    const double bound = std::max(limit, std::abs(old_value));
+    return std::abs(value) > bound * (1.0 + kBoundSlack);
+  };
+  if (options_.max_velocity.size() > 0) {
+    for (Eigen::Index i = 1; i < count; ++i) {
+      if (exceeds(Velocity(next, dt_, i, k), options_.max_velocity[k],
+                  Velocity(current, dt_, i, k))) {
+        out.push_back({0, i});
+      }
+    }
+  }
+  if (options_.max_acceleration.size() > 0) {
+    for (Eigen::Index i = 1; i + 1 < count; ++i) {
+      if (exceeds(Acceleration(next, dt_, i, k), options_.max_acceleration[k],
+                  Acceleration(current, dt_, i, k))) {
+        out.push_back({1, i});
+      }
+    }
+  }
+  return out;
+}
+
+StatusOr<Eigen::MatrixXd> SafetyProjector::Project(const Eigen::MatrixXd& current,
+                                                   const Eigen::MatrixXd& candidate,
+                                                   std::vector<uint32_t>* flags) const {
+  const Eigen::Index count = current.rows();
+  const Eigen::Index n = current.cols();
+  if (count != dt_.size() || n != lower_.size() || candidate.rows() != count ||
+      candidate.cols() != n) {
+    return InvalidArgument("safety projection: expected {} waypoints of {} joints", dt_.size(),
+                           lower_.size());
+  }
+  for (Eigen::Index i = 0; i < count; ++i) {
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (!std::isfinite(current(i, k)) || current(i, k) < lower_[k] ||
+          current(i, k) > upper_[k]) {
+        return InvalidArgument("current command at waypoint {} joint {} is outside the limits",
+                               i, k + 1);
+      }
+    }
+  }
+  flags->assign(count, kFlagNone);
+  // 1-2: clip into the box of step and limits.
+  Eigen::MatrixXd change = Eigen::MatrixXd::Zero(count, n);
+  for (Eigen::Index i = 0; i < count; ++i) {
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double u = current(i, k);
+      double x = candidate(i, k);
+      if (!std::isfinite(x)) {
+        (*flags)[i] |= kFlagNonFiniteUpdate;
+        continue;
+      }
+      const double step = options_.max_step;
+      if (x > u + step || x < u - step) {
+        (*flags)[i] |= kFlagClampedStep;
+        x = std::clamp(x, u - step, u + step);
+      }
+      const double low = std::min(lower_[k] + options_.limit_margin, u);
+      const double high = std::max(upper_[k] - options_.limit_margin, u);
+      if (x > high || x < low) {
+        (*flags)[i] |= kFlagClampedLimit;
+        x = std::clamp(x, low, high);
+      }
+      change(i, k) = x - u;
+    }
+  }
+  // 3: shrink changes until the velocity and acceleration constraints hold.
+  Eigen::MatrixXd next = current + change;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    std::vector<int> halvings(count, 0);
+    for (int pass = 0; pass <= kMaxHalvings + 1; ++pass) {
+      const std::vector<Violation> violations = Violations(current, next, k);
+      if (violations.empty()) {
+        break;
+      }
+      std::vector<bool> shrink(count, false);
+      for (const Violation& v : violations) {
+        const Eigen::Index first = v.index - 1;
+        const Eigen::Index last = v.kind == 0 ? v.index : v.index + 1;
+        for (Eigen::Index m = first; m <= last; ++m) {
+          shrink[m] = true;
+          (*flags)[m] |= v.kind == 0 ? kFlagScaledVelocity : kFlagScaledAcceleration;
+        }
+      }
+      for (Eigen::Index m = 0; m < count; ++m) {
+        if (!shrink[m]) {
+          continue;
+        }
+        change(m, k) = ++halvings[m] > kMaxHalvings ? 0.0 : 0.5 * change(m, k);
+        next(m, k) = current(m, k) + change(m, k);
+      }
+    }
+    if (!Violations(current, next, k).empty()) {
+      // Cannot happen (the last command satisfies every bound), but never
+      // return an unsafe command: keep the joint as it was.
+      next.col(k) = current.col(k);
+    }
+  }
+  return next;
+}
+
+Status SafetyProjector::Check(const Eigen::MatrixXd& current, const Eigen::MatrixXd& next) const {
+  const Eigen::Index count = current.rows();
+  const Eigen::Index n = current.cols();
+  if (next.rows() != count || next.cols() != n || count != dt_.size() || n != lower_.size()) {
+    return InvalidArgument("wrong sizes");
+  }
+  constexpr double kTolerance = 1e-9;
+  for (Eigen::Index i = 0; i < count; ++i) {
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double u = current(i, k);
+      const double x = next(i, k);
+      if (!std::isfinite(x)) {
+        return InvalidArgument("waypoint {} joint {} is not finite", i, k + 1);
+      }
+      if (std::abs(x - u) > options_.max_step * (1.0 + kTolerance)) {
+        return InvalidArgument("waypoint {} joint {} moves by {} > max_step", i, k + 1, x - u);
+      }
+      if (x < std::min(lower_[k] + options_.limit_margin, u) - kTolerance ||
+          x > std::max(upper_[k] - options_.limit_margin, u) + kTolerance) {
+        return InvalidArgument("waypoint {} joint {} = {} outside the limits", i, k + 1, x);
+      }
+    }
+  }
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const std::vector<Violation> violations = Violations(current, next, k);
+    if (!violations.empty()) {
+      return InvalidArgument("joint {} exceeds its {} limit at waypoint {}", k + 1,
+                             violations[0].kind == 0 ? "velocity" : "acceleration",
+                             violations[0].index);
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace vilc

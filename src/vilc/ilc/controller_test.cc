@@ -1,1 +1,146 @@
+#include "vilc/ilc/controller.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "vilc/robot/irb120.h"
+#include "vilc/util/eigen_testing.h"
+
+namespace vilc {
+namespace {
+
+constexpr int kCount = 8;
+
+class ControllerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    for (int i = 0; i < kCount; ++i) {
+      JointVector q(6);
+      q << 0.1 * i, -0.2, 0.3, 0.05 * i, 0.5, -0.1;
+      reference_.push_back(q);
+      times_.push_back(0.5 * i);
+    }
+  }
+
+  IlcController Make(IlcOptions options = {}) const {
+    const KinematicModel robot = Irb120Model();
+    StatusOr<IlcController> controller = IlcController::Create(
+        reference_, times_, robot.lower_limits(), robot.upper_limits(), std::move(options));
+    VILC_CHECK(controller.ok(), "{}", controller.status().ToString());
+    return std::move(controller).value();
+  }
+
+  std::vector<JointVector> Constant(double value) const {
+    return std::vector<JointVector>(kCount, JointVector::Constant(6, value));
+  }
+
+  std::vector<JointVector> reference_;
+  std::vector<double> times_;
+};
+
+// Acceptance 6: NaN errors, wrong joint counts and failed IK keep the
+// waypoint's command, and the message says why; the others learn.
+TEST_F(ControllerTest, BadWaypointsKeepTheirCommand) {
+  IlcController controller = Make();
+  JointErrors errors = JointErrors::FromErrors(Constant(0.01));
+  errors.error[1][2] = std::nan("");
+  errors.error[3] = JointVector::Constant(5, 0.01);
+  errors.usable[5] = false;
+  errors.status[5] = WaypointErrorStatus::kIkFailed;
+  errors.message[5] = "IK not_converged: stalled";
+  errors.status[6] = WaypointErrorStatus::kOdometryFallback;
+  errors.message[6] = "odometry fell back";
+  const IlcUpdate update = controller.Update(errors);
+  ASSERT_FALSE(update.refused);
+  for (const int i : {1, 3, 5}) {
+    EXPECT_MATRIX_NEAR(update.command[i], reference_[i], 0.0);
+    EXPECT_TRUE((update.flags[i] & kFlagKeptCommand) != 0U) << i;
+  }
+  EXPECT_EQ(update.messages[1], "error is not finite");
+  EXPECT_EQ(update.messages[3], "error has 5 joints, expected 6");
+  EXPECT_EQ(update.messages[5], "ik_failed: IK not_converged: stalled");
+  EXPECT_TRUE((update.flags[6] & kFlagFallbackEstimate) != 0U);
+  EXPECT_EQ(update.messages[6], "odometry fell back");
+  // The others move against the error: thesis law, first run,
+  // alpha * Kp * e = 0.75 * 0.2 * 0.01 (the derivative of a constant is 0,
+  // and it is skipped next to waypoints without an error).
+  for (const int i : {0, 2, 4, 6, 7}) {
+    EXPECT_MATRIX_NEAR(update.command[i], reference_[i] - JointVector::Constant(6, 0.0015),
+                       1e-15)
+        << i;
+  }
+  EXPECT_EQ(controller.run(), 2);
+}
+
+TEST_F(ControllerTest, WrongWaypointCountIsRefused) {
+  IlcController controller = Make();
+  std::vector<JointVector> short_errors = Constant(0.01);
+  short_errors.pop_back();
+  const IlcUpdate update = controller.Update(JointErrors::FromErrors(short_errors));
+  EXPECT_TRUE(update.refused);
+  EXPECT_EQ(update.message, "errors for 7 waypoints, expected 8: update refused");
+  for (int i = 0; i < kCount; ++i) {
+    EXPECT_MATRIX_NEAR(update.command[i], reference_[i], 0.0);
+    EXPECT_EQ(update.flags[i], kFlagRefused);
+  }
+  EXPECT_EQ(controller.run(), 1);
+}
+
+// A plant with the wrong sign (observed = q_gt - c + b): the error grows, the
+// controller rolls back towards the best command and halves its gain.
+TEST_F(ControllerTest, DivergenceRollsBackAndLowersTheGain) {
+  IlcOptions options;
+  options.law = "norm-optimal";
+  options.safety.max_step = 1.0;
+  IlcController controller = Make(options);
+  const double b = 0.02;
+  bool rolled_back = false;
+  std::vector<JointVector> best_command;
+  for (int run = 1; run <= 6 && !rolled_back; ++run) {
+    std::vector<JointVector> errors;
+    const std::vector<JointVector> command = controller.command();
+    for (int i = 0; i < kCount; ++i) {
+      errors.emplace_back(JointVector::Constant(6, b) - (command[i] - reference_[i]));
+    }
+    const IlcUpdate update = controller.Update(JointErrors::FromErrors(errors));
+    if (update.rolled_back) {
+      rolled_back = true;
+      EXPECT_EQ(run, 3);  // errors 0.02, 0.036, 0.0648: grew twice
+      EXPECT_DOUBLE_EQ(update.gain_scale, 0.5);
+      for (int i = 0; i < kCount; ++i) {
+        EXPECT_TRUE((update.flags[i] & kFlagRolledBack) != 0U);
+        EXPECT_MATRIX_NEAR(update.command[i], reference_[i], 1e-15);  // the best: run 1
+      }
+      EXPECT_NE(update.message.find("rolled back"), std::string::npos);
+    }
+  }
+  EXPECT_TRUE(rolled_back);
+}
+
+TEST_F(ControllerTest, StopCriteria) {
+  const StopCriteria criteria;  // 3 mm, 4 mrad, 100 runs
+  EXPECT_EQ(CheckStop(criteria, 2.9e-3, 3.9e-3, 10), StopReason::kConverged);
+  EXPECT_EQ(CheckStop(criteria, 3.1e-3, 3.9e-3, 10), StopReason::kContinue);
+  EXPECT_EQ(CheckStop(criteria, 2.9e-3, 4.1e-3, 100), StopReason::kMaxRuns);
+  EXPECT_STREQ(StopReasonName(StopReason::kConverged), "converged");
+}
+
+TEST_F(ControllerTest, InvalidConfiguration) {
+  const KinematicModel robot = Irb120Model();
+  IlcOptions options;
+  options.law = "p-type";
+  StatusOr<IlcController> controller = IlcController::Create(
+      reference_, times_, robot.lower_limits(), robot.upper_limits(), options);
+  ASSERT_FALSE(controller.ok());
+  EXPECT_NE(controller.status().message().find("unknown learning law"), std::string::npos);
+  std::vector<JointVector> outside = reference_;
+  outside[2][1] = 10.0;
+  controller = IlcController::Create(outside, times_, robot.lower_limits(), robot.upper_limits(),
+                                     IlcOptions{});
+  ASSERT_FALSE(controller.ok());
+  EXPECT_NE(controller.status().message().find("waypoint 2 is outside"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace vilc

@@ -1,1 +1,237 @@
+#include "vilc/ilc/learning_law.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include "vilc/ilc/controller.h"
+#include "vilc/ilc/q_filter.h"
+#include "vilc/util/eigen_testing.h"
+
+namespace vilc {
+namespace {
+
+constexpr int kWaypoints = 23;
+constexpr int kJoints = 6;
+
+LawInput MakeInput(const Eigen::MatrixXd& error, const Eigen::MatrixXd& correction, double dt) {
+  LawInput input;
+  input.error = error;
+  input.correction = correction;
+  input.usable.assign(static_cast<size_t>(error.rows()), true);
+  input.dt = Eigen::VectorXd::Constant(error.rows(), dt);
+  return input;
+}
+
+// The plant of acceptance 1: every waypoint is realised with the constant
+// joint offset b, observed by a sensor with Gaussian noise sigma per joint,
+// e_j = u_j + b - q_gt + v. Runs the law directly (no safety limits) and
+// returns the true error RMS (without the noise) of runs 1..runs.
+std::vector<double> RunOffsetPlant(const std::string& name, int runs, double sigma,
+                                   uint64_t seed = 7) {
+  LearningLawOptions options;
+  std::unique_ptr<LearningLaw> law = std::move(MakeLearningLaw(name, options)).value();
+  Eigen::VectorXd b(kJoints);
+  b << 0.05, -0.03, 0.04, 0.08, -0.06, 0.07;
+  Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(kWaypoints, kJoints);  // c_1 = 0
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, sigma > 0.0 ? sigma : 1.0);
+  std::vector<double> rms;
+  for (int j = 1; j <= runs; ++j) {
+    const Eigen::MatrixXd true_error = correction.rowwise() + b.transpose();
+    rms.push_back(std::sqrt(true_error.squaredNorm() / kWaypoints));
+    Eigen::MatrixXd measured = true_error;
+    if (sigma > 0.0) {
+      measured = measured.unaryExpr([&](double x) { return x + normal(rng); });
+    }
+    LawInput input = MakeInput(measured, correction, 0.4);
+    if (sigma > 0.0) {
+      input.covariance.assign(kWaypoints, Eigen::MatrixXd(Eigen::MatrixXd::Identity(kJoints, kJoints) * sigma * sigma));
+    }
+    correction += law->Update(input);
+  }
+  return rms;
+}
+
+// Acceptance 1: with a perfect sensor every law shrinks the error in every
+// run (until it reaches the rounding floor).
+TEST(LearningLaw, EveryLawShrinksAConstantOffsetEveryRun) {
+  for (const std::string& name : LearningLawNames()) {
+    const std::vector<double> rms = RunOffsetPlant(name, 120, 0.0);
+    int runs_to_1e9 = -1;
+    for (size_t j = 1; j < rms.size(); ++j) {
+      if (rms[j - 1] > 1e-13) {
+        EXPECT_LT(rms[j], rms[j - 1]) << name << " run " << j + 1;
+      }
+      if (runs_to_1e9 < 0 && rms[j] < 1e-9 * rms[0]) {
+        runs_to_1e9 = static_cast<int>(j) + 1;
+      }
+    }
+    EXPECT_LT(rms.back(), 1e-9 * rms.front()) << name;
+    std::cout << name << ": run 2 / run 1 = " << rms[1] / rms[0]
+              << ", first run below 1e-9 of the initial error: " << runs_to_1e9 << "\n";
+  }
+}
+
+// Acceptance 1: the thesis law's measured rate equals the one derived from
+// its recursion (docs/method.md M43a): e_{j+1} = (1 - alpha kp) e_j -
+// (1 - alpha) kp e_{j-1}, asymptotic rate the larger root of
+// z^2 - 0.85 z + 0.05 = 0, i.e. (0.85 + sqrt(0.5225)) / 2.
+TEST(LearningLaw, ThesisLawRateEqualsTheDerivedRate) {
+  const double derived = (0.85 + std::sqrt(0.85 * 0.85 - 4.0 * 0.05)) / 2.0;
+  EXPECT_NEAR(ThesisLawRate(0.2, 0.75), derived, 1e-15);
+  EXPECT_NEAR(derived, 0.786421, 1e-6);
+  const std::vector<double> rms = RunOffsetPlant("thesis", 40, 0.0);
+  // The whole sequence follows the recursion from e_1 = b, e_2 = 0.85 b.
+  std::vector<double> predicted = {rms[0], 0.85 * rms[0]};
+  for (size_t j = 2; j < rms.size(); ++j) {
+    predicted.push_back(0.85 * predicted[j - 1] - 0.05 * predicted[j - 2]);
+  }
+  for (size_t j = 0; j < rms.size(); ++j) {
+    EXPECT_NEAR(rms[j] / predicted[j], 1.0, 1e-12) << "run " << j + 1;
+  }
+  const double measured = rms[39] / rms[38];
+  EXPECT_NEAR(measured, derived, 1e-12);
+  std::cout << "thesis law: measured rate " << measured << ", derived " << derived << "\n";
+  // Stability bound of the recursion for alpha = 0.75: 0 < l < 4.
+  EXPECT_LT(ThesisLawRate(3.99, 0.75), 1.0);
+  EXPECT_GT(ThesisLawRate(4.01, 0.75), 1.0);
+}
+
+// Acceptance 1: steady-state true error against the measurement noise.
+// Integrating noise with gain g leaves sqrt(g / (2 - g)) sigma (for alpha =
+// 1); the adaptive law's gain falls to the noise floor and averages it down.
+TEST(LearningLaw, SteadyStateErrorUnderMeasurementNoise) {
+  for (const double sigma : {1e-4, 1e-3}) {
+    for (const std::string& name : LearningLawNames()) {
+      const std::vector<double> rms = RunOffsetPlant(name, 400, sigma);
+      double sum_sq = 0.0;
+      for (size_t j = 200; j < rms.size(); ++j) {
+        sum_sq += rms[j] * rms[j];
+      }
+      // Per joint and waypoint: the RMS over 6 joints divided by sqrt(6).
+      const double ratio = std::sqrt(sum_sq / 200.0 / kJoints) / sigma;
+      std::cout << name << ": sigma " << sigma << " rad, steady-state error / sigma = " << ratio
+                << "\n";
+      if (name == "norm-optimal") {
+        // g = 1 / (1 + 0.25) = 0.8: sqrt(0.8 / 1.2) = 0.816.
+        EXPECT_NEAR(ratio, std::sqrt(0.8 / 1.2), 0.08);
+      } else if (name == "thesis") {
+        EXPECT_LT(ratio, 0.6);
+      } else {
+        // Below the thesis law's sqrt(0.2 / 1.8) ~ 0.33 (its alpha filter
+        // lowers that slightly) once the process noise is small against sigma.
+        EXPECT_LT(ratio, sigma >= 1e-3 ? 0.1 : 0.3);
+      }
+    }
+  }
+}
+
+// The derivative term of eq. 3.21 on a hand-computed ramp: e[i] = i * s for
+// one joint, dt = 0.5 s: du[i] = kp i s + kd s / 0.5 for i >= 1, kp 0 s at i = 0.
+TEST(LearningLaw, ThesisDerivativeAlongTheTrajectory) {
+  LearningLawOptions options;
+  options.thesis.alpha = 1.0;
+  auto law = std::move(MakeLearningLaw("thesis", options)).value();
+  Eigen::MatrixXd error = Eigen::MatrixXd::Zero(4, 1);
+  error << 0.0, 0.1, 0.2, 0.3;
+  const Eigen::MatrixXd delta =
+      law->Update(MakeInput(error, Eigen::MatrixXd::Zero(4, 1), 0.5));
+  Eigen::MatrixXd expected(4, 1);
+  expected << 0.0, -(0.02 + 0.0004), -(0.04 + 0.0004), -(0.06 + 0.0004);
+  EXPECT_MATRIX_NEAR(delta, expected, 1e-15);
+}
+
+// M49 with a plant model, against the closed form evaluated independently.
+TEST(LearningLaw, NormOptimalLiftedSolution) {
+  LearningLawOptions options;
+  options.norm_optimal.error_weight = 2.0;
+  options.norm_optimal.correction_weight = 0.1;
+  options.norm_optimal.change_weight = 0.5;
+  Eigen::MatrixXd P(4, 4);  // 2 waypoints x 2 joints, waypoint-major
+  P << 1.0, 0.1, 0.0, 0.0,  //
+      0.0, 0.9, 0.0, 0.0,   //
+      0.2, 0.0, 1.0, 0.0,   //
+      0.0, 0.0, 0.05, 1.1;
+  options.norm_optimal.plant = P;
+  auto law = std::move(MakeLearningLaw("norm-optimal", options)).value();
+  Eigen::MatrixXd error(2, 2);
+  error << 0.1, -0.2, 0.3, 0.05;
+  Eigen::MatrixXd correction(2, 2);
+  correction << 0.01, 0.0, -0.02, 0.03;
+  const Eigen::MatrixXd delta = law->Update(MakeInput(error, correction, 1.0));
+  Eigen::Vector4d e(0.1, -0.2, 0.3, 0.05);
+  Eigen::Vector4d c(0.01, 0.0, -0.02, 0.03);
+  const Eigen::Matrix4d M = 2.0 * P.transpose() * P + 0.6 * Eigen::Matrix4d::Identity();
+  const Eigen::Vector4d expected = -M.inverse() * (2.0 * P.transpose() * e + 0.1 * c);
+  EXPECT_NEAR(delta(0, 0), expected[0], 1e-14);
+  EXPECT_NEAR(delta(0, 1), expected[1], 1e-14);
+  EXPECT_NEAR(delta(1, 0), expected[2], 1e-14);
+  EXPECT_NEAR(delta(1, 1), expected[3], 1e-14);
+}
+
+// The adaptive gain is large far above the noise and shrinks towards it:
+// the first update cancels nearly all of the error, later ones average.
+TEST(LearningLaw, AdaptiveGainShrinksToTheNoiseFloor) {
+  LearningLawOptions options;
+  options.adaptive.process_noise_std = 0.0;
+  auto law = std::move(MakeLearningLaw("adaptive", options)).value();
+  const double sigma = 1e-3;
+  Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(1, 1);
+  std::vector<double> gains;
+  for (int j = 0; j < 5; ++j) {
+    Eigen::MatrixXd error = Eigen::MatrixXd::Constant(1, 1, 0.1) + correction;
+    LawInput input = MakeInput(error, correction, 1.0);
+    input.covariance = {Eigen::MatrixXd::Constant(1, 1, sigma * sigma)};
+    const Eigen::MatrixXd delta = law->Update(input);
+    gains.push_back(-delta(0, 0) / error(0, 0));
+    correction += delta;
+  }
+  // Kalman gains of a constant with prior 0.25 rad^2 and R = 1e-6:
+  // K_1 = 0.25 / (0.25 + 1e-6), then ~1/2, 1/3, 1/4 ... of the innovations.
+  EXPECT_NEAR(gains[0], 0.25 / (0.25 + 1e-6 + 1e-16), 1e-9);
+  EXPECT_GT(gains[0], 0.99);
+  EXPECT_LT(std::abs(correction(0, 0) + 0.1), 1e-5);
+}
+
+TEST(LearningLaw, UnknownNameAndInvalidOptions) {
+  LearningLawOptions options;
+  auto law = MakeLearningLaw("pid", options);
+  ASSERT_FALSE(law.ok());
+  EXPECT_NE(law.status().message().find("unknown learning law 'pid'"), std::string::npos);
+  options.thesis.alpha = 1.5;
+  law = MakeLearningLaw("thesis", options);
+  ASSERT_FALSE(law.ok());
+  EXPECT_NE(law.status().message().find("alpha"), std::string::npos);
+}
+
+// Zero phase: a symmetric kernel leaves constants and (in the interior)
+// straight lines unchanged and filters an impulse into a symmetric bump.
+TEST(QFilter, ZeroPhaseGaussian) {
+  QFilterOptions options;
+  options.enabled = true;
+  options.sigma = 1.5;
+  Eigen::MatrixXd ramp(15, 2);
+  for (int i = 0; i < 15; ++i) {
+    ramp(i, 0) = 1.0;
+    ramp(i, 1) = 0.1 * i;
+  }
+  const Eigen::MatrixXd out = ApplyQFilter(options, ramp);
+  EXPECT_MATRIX_NEAR(out.col(0), ramp.col(0), 1e-15);
+  EXPECT_MATRIX_NEAR(out.col(1).segment(5, 5), ramp.col(1).segment(5, 5), 1e-14);
+  Eigen::MatrixXd impulse = Eigen::MatrixXd::Zero(31, 1);
+  impulse(15, 0) = 1.0;
+  const Eigen::MatrixXd bump = ApplyQFilter(options, impulse);
+  for (int k = 1; k <= 5; ++k) {
+    EXPECT_NEAR(bump(15 - k, 0), bump(15 + k, 0), 1e-15);
+    EXPECT_LT(bump(15 + k, 0), bump(15 + k - 1, 0));
+  }
+  EXPECT_NEAR(bump.sum(), 1.0, 1e-12);
+  options.enabled = false;
+  EXPECT_MATRIX_NEAR(ApplyQFilter(options, impulse), impulse, 0.0);
+}
+
+}  // namespace
+}  // namespace vilc

@@ -7,7 +7,7 @@ namespace vilc {
 namespace {
 
 // Halvings of a waypoint's change before it is set to zero.
-constexpr int kMaxHalvings = 40;
+constexpr int kMaxHalvings = 10;
 // Relative slack on the velocity and acceleration bounds for rounding.
 constexpr double kBoundSlack = 1e-12;
 
@@ -79,31 +79,46 @@ StatusOr<SafetyProjector> SafetyProjector::Create(const JointVector& lower,
   return SafetyProjector(lower, upper, dt, std::move(options));
 }
 
-std::vector<SafetyProjector::Violation> SafetyProjector::Violations(
-    const Eigen::MatrixXd& current, const Eigen::MatrixXd& next, Eigen::Index k) const {
-  std::vector<Violation> out;
-  const Eigen::Index count = next.rows();
-  const auto exceeds = [](double value, double limit, double old_value) {
-    const double bound = std::max(limit, std::abs(old_value));
-    return std::abs(value) > bound * (1.0 + kBoundSlack);
-  };
+SafetyProjector::Bounds SafetyProjector::BoundsOf(const Eigen::MatrixXd& current,
+                                                  Eigen::Index k) const {
+  Bounds bounds;
+  const Eigen::Index count = current.rows();
   if (options_.max_velocity.size() > 0) {
+    bounds.velocity.assign(static_cast<size_t>(count), 0.0);
     for (Eigen::Index i = 1; i < count; ++i) {
-      if (exceeds(Velocity(next, dt_, i, k), options_.max_velocity[k],
-                  Velocity(current, dt_, i, k))) {
-        out.push_back({0, i});
-      }
+      bounds.velocity[i] = std::max(options_.max_velocity[k], std::abs(Velocity(current, dt_, i, k))) *
+                           (1.0 + kBoundSlack);
     }
   }
   if (options_.max_acceleration.size() > 0) {
+    bounds.acceleration.assign(static_cast<size_t>(count), 0.0);
     for (Eigen::Index i = 1; i + 1 < count; ++i) {
-      if (exceeds(Acceleration(next, dt_, i, k), options_.max_acceleration[k],
-                  Acceleration(current, dt_, i, k))) {
-        out.push_back({1, i});
+      bounds.acceleration[i] =
+          std::max(options_.max_acceleration[k], std::abs(Acceleration(current, dt_, i, k))) *
+          (1.0 + kBoundSlack);
+    }
+  }
+  return bounds;
+}
+
+void SafetyProjector::Violations(const Eigen::MatrixXd& next, Eigen::Index k,
+                                 const Bounds& bounds, std::vector<Violation>* out) const {
+  out->clear();
+  const Eigen::Index count = next.rows();
+  if (!bounds.velocity.empty()) {
+    for (Eigen::Index i = 1; i < count; ++i) {
+      if (std::abs(Velocity(next, dt_, i, k)) > bounds.velocity[i]) {
+        out->push_back({0, i});
       }
     }
   }
-  return out;
+  if (!bounds.acceleration.empty()) {
+    for (Eigen::Index i = 1; i + 1 < count; ++i) {
+      if (std::abs(Acceleration(next, dt_, i, k)) > bounds.acceleration[i]) {
+        out->push_back({1, i});
+      }
+    }
+  }
 }
 
 StatusOr<Eigen::MatrixXd> SafetyProjector::Project(const Eigen::MatrixXd& current,
@@ -152,31 +167,46 @@ StatusOr<Eigen::MatrixXd> SafetyProjector::Project(const Eigen::MatrixXd& curren
   }
   // 3: shrink changes until the velocity and acceleration constraints hold.
   Eigen::MatrixXd next = current + change;
+  std::vector<Violation> violations;
+  std::vector<int> halvings(static_cast<size_t>(count));
+  std::vector<char> shrink(static_cast<size_t>(count));
   for (Eigen::Index k = 0; k < n; ++k) {
-    std::vector<int> halvings(count, 0);
+    const Bounds bounds = BoundsOf(current, k);
+    std::fill(halvings.begin(), halvings.end(), 0);
     for (int pass = 0; pass <= kMaxHalvings + 1; ++pass) {
-      const std::vector<Violation> violations = Violations(current, next, k);
+      Violations(next, k, bounds, &violations);
       if (violations.empty()) {
         break;
       }
-      std::vector<bool> shrink(count, false);
+      std::fill(shrink.begin(), shrink.end(), 0);
       for (const Violation& v : violations) {
         const Eigen::Index first = v.index - 1;
         const Eigen::Index last = v.kind == 0 ? v.index : v.index + 1;
         for (Eigen::Index m = first; m <= last; ++m) {
-          shrink[m] = true;
+          shrink[m] = 1;
           (*flags)[m] |= v.kind == 0 ? kFlagScaledVelocity : kFlagScaledAcceleration;
         }
       }
       for (Eigen::Index m = 0; m < count; ++m) {
-        if (!shrink[m]) {
+        if (shrink[m] == 0) {
           continue;
         }
         change(m, k) = ++halvings[m] > kMaxHalvings ? 0.0 : 0.5 * change(m, k);
         next(m, k) = current(m, k) + change(m, k);
       }
     }
-    if (!Violations(current, next, k).empty()) {
+    // Rounding guard: u + change may land one ulp beyond the step or box.
+    for (Eigen::Index i = 0; i < count; ++i) {
+      const double u = current(i, k);
+      double& x = next(i, k);
+      x = std::clamp(x, std::min(lower_[k] + options_.limit_margin, u),
+                     std::max(upper_[k] - options_.limit_margin, u));
+      while (std::abs(x - u) > options_.max_step) {
+        x = std::nextafter(x, u);
+      }
+    }
+    Violations(next, k, bounds, &violations);
+    if (!violations.empty()) {
       // Cannot happen (the last command satisfies every bound), but never
       // return an unsafe command: keep the joint as it was.
       next.col(k) = current.col(k);
@@ -208,8 +238,9 @@ Status SafetyProjector::Check(const Eigen::MatrixXd& current, const Eigen::Matri
       }
     }
   }
+  std::vector<Violation> violations;
   for (Eigen::Index k = 0; k < n; ++k) {
-    const std::vector<Violation> violations = Violations(current, next, k);
+    Violations(next, k, BoundsOf(current, k), &violations);
     if (!violations.empty()) {
       return InvalidArgument("joint {} exceeds its {} limit at waypoint {}", k + 1,
                              violations[0].kind == 0 ? "velocity" : "acceleration",

@@ -16,7 +16,7 @@
 // command already exceeded it, above that value. Steps 1-2 clip the
 // candidate into the box; step 3 shrinks the change u_{j+1} - u_j of the
 // waypoints involved in a violated velocity or acceleration constraint
-// (halving, then zero), which terminates because u_j itself satisfies them.
+// (halving up to 10 times, then zero), which terminates because u_j itself satisfies them.
 // A non-finite candidate element keeps u_j.
 
 #include <cstdint>
@@ -81,14 +81,20 @@ class SafetyProjector {
         upper_(std::move(upper)),
         dt_(std::move(dt)),
         options_(std::move(options)) {}
-  // Index of the first violated velocity/acceleration constraint of joint k
-  // (kind 0: velocity at i, 1: acceleration at i), or -1.
+  // A violated velocity (kind 0, between waypoints index - 1 and index) or
+  // acceleration (kind 1, around index) constraint.
   struct Violation {
     int kind = -1;
     Eigen::Index index = -1;
   };
-  std::vector<Violation> Violations(const Eigen::MatrixXd& current, const Eigen::MatrixXd& next,
-                                    Eigen::Index joint) const;
+  // The bounds of joint k per waypoint (with rounding slack), from `current`.
+  struct Bounds {
+    std::vector<double> velocity;      // empty = not enforced
+    std::vector<double> acceleration;  // empty = not enforced
+  };
+  Bounds BoundsOf(const Eigen::MatrixXd& current, Eigen::Index k) const;
+  void Violations(const Eigen::MatrixXd& next, Eigen::Index k, const Bounds& bounds,
+                  std::vector<Violation>* out) const;
 
   JointVector lower_;
   JointVector upper_;

@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "vilc/app/camera_commands.h"
+#include "vilc/app/ilc_commands.h"
 #include "vilc/app/metrics_commands.h"
 #include "vilc/app/robot_commands.h"
 #include "vilc/app/sim_commands.h"
@@ -20,6 +21,7 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   RegisterCameraCommands(app, out, err, &exit_code);
   RegisterSimCommands(app, out, err, &exit_code);
   RegisterMetricsCommands(app, out, err, &exit_code);
+  RegisterIlcCommands(app, out, err, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

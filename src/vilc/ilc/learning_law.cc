@@ -98,7 +98,7 @@ class NormOptimalLaw final : public LearningLaw {
 // A Kalman filter per waypoint on the repeating joint disturbance d, with
 // the plant y = u + d (P = I, M44) and the measurement z = e_j - c_j = d + v,
 // v ~ N(0, R) with R the joint covariance of the waypoint (M49a-M49c):
-//   predict:  S_j^- = S_{j-1} + s_q^2 I
+//   predict:  S_j^- = S_{j-1} + s_q^2 I (+ nu nu^T if nu^T (S_j^- + R)^-1 nu > gate)
 //   gain:     K_j = S_j^- (S_j^- + R)^-1            (capped at max_gain)
 //   update:   d^_j = d^_{j-1} + K_j (z_j - d^_{j-1}),
 //             S_j = (I - K_j) S_j^- (I - K_j)^T + K_j R K_j^T   (Joseph form)
@@ -140,6 +140,14 @@ class AdaptiveLaw final : public LearningLaw {
       R.diagonal().array() += std::pow(options_.min_measurement_std, 2);
       Eigen::MatrixXd& S = covariance_[i];
       S.diagonal().array() += std::pow(options_.process_noise_std, 2);
+      const Eigen::VectorXd z = (input.error.row(i) - input.correction.row(i)).transpose();
+      const Eigen::VectorXd innovation = z - estimate_.row(i).transpose();
+      // Innovation gate: an innovation far outside S + R says the estimate is
+      // not yet at the noise floor (or the plant is not the identity): make
+      // room for it, S += nu nu^T, which keeps the gain near 1 for it.
+      if (innovation.dot((S + R).ldlt().solve(innovation)) > options_.innovation_gate) {
+        S += innovation * innovation.transpose();
+      }
       // K = S (S + R)^-1 = ((S + R)^-T S^T)^T with S, R symmetric.
       Eigen::MatrixXd K = (S + R).ldlt().solve(S).transpose();
       const double largest = Eigen::JacobiSVD<Eigen::MatrixXd>(K).singularValues()(0);
@@ -147,8 +155,6 @@ class AdaptiveLaw final : public LearningLaw {
         K *= options_.max_gain / largest;
       }
       K *= gain_scale_;
-      const Eigen::VectorXd z = (input.error.row(i) - input.correction.row(i)).transpose();
-      const Eigen::VectorXd innovation = z - estimate_.row(i).transpose();
       estimate_.row(i) += (K * innovation).transpose();
       const Eigen::MatrixXd A = identity - K;
       S = A * S * A.transpose() + K * R * K.transpose();
@@ -199,7 +205,7 @@ Status NormOptimalLawOptions::Validate() const {
 Status AdaptiveLawOptions::Validate() const {
   if (!(initial_disturbance_std > 0.0) || !(process_noise_std >= 0.0) ||
       !(default_measurement_std > 0.0) || !(min_measurement_std > 0.0) ||
-      !(max_gain > 0.0 && max_gain <= 1.0) || !std::isfinite(initial_disturbance_std) ||
+      !(max_gain > 0.0 && max_gain <= 1.0) || !(innovation_gate > 0.0) || !std::isfinite(initial_disturbance_std) ||
       !std::isfinite(process_noise_std) || !std::isfinite(default_measurement_std)) {
     return InvalidArgument(
         "adaptive law needs positive standard deviations (process noise >= 0) and max_gain in "

@@ -16,9 +16,11 @@
 //    the larger root of z^2 - (1 - alpha kp) z + (1 - alpha) kp (M43a).
 //  - "norm-optimal": the lifted solution of thesis 2.20-2.21 (M48-M49),
 //      du = -(P^T We P + Wc + Wdu)^-1 (P^T We e_j + Wc c_j),  c_j = u_j - u_1.
-//  - "adaptive": a Kalman filter on the repeating disturbance d = e_j - P c_j
+//  - "adaptive": a Kalman filter on the repeating disturbance d = e_j - c_j
 //    per waypoint (M49a-M49c); its gain is large while the error is far above
-//    the measurement noise and shrinks as the estimate averages the noise.
+//    the measurement noise (an innovation gate inflates the filter covariance
+//    when the innovation is inconsistent with it) and shrinks as the estimate
+//    averages the noise down.
 
 #include <memory>
 #include <optional>
@@ -76,7 +78,10 @@ struct AdaptiveLawOptions {
   // measurement standard deviation, which keeps the filter well conditioned.
   double default_measurement_std = 1e-4;
   double min_measurement_std = 1e-8;
-  double max_gain = 1.0;  // cap on each eigenvalue of the Kalman gain
+  double max_gain = 1.0;  // cap on the largest singular value of the Kalman gain
+  // Normalised innovation squared above which the disturbance estimate is
+  // treated as wrong and its covariance inflated (chi^2 with 6 dof exceeds 50 with probability 5e-9).
+  double innovation_gate = 50.0;
   Status Validate() const;
 };
 

@@ -51,8 +51,8 @@ struct IlcStudyRun {
 
 struct IlcStudyLaw {
   std::string law;
-  std::vector<IlcStudyRun> runs;  // runs[j - 1] = run j (u_1 = q_gt)
-  int runs_to_threshold = -1;     // first run below both thresholds, -1 if none
+  std::vector<IlcStudyRun> runs;            // runs[j - 1] = run j (u_1 = q_gt)
+  int runs_to_threshold = -1;               // first run below both thresholds, -1 if none
   int convergence_iteration_position = -1;  // Table 4.6 (+-5-run window), -1 if none
   int convergence_iteration_rotation = -1;
 };

@@ -43,8 +43,9 @@ TEST(IlcStudy, EveryLawReachesTheThesisThresholds) {
     }
     std::cout << law.law << ": " << law.runs.front().ate_position << " m / "
               << law.runs.front().ate_rotation << " rad -> below 3 mm / 4 mrad at run "
-              << law.runs_to_threshold << " (Table 4.6 window: " << law.convergence_iteration_position
-              << " / " << law.convergence_iteration_rotation << ")\n";
+              << law.runs_to_threshold
+              << " (Table 4.6 window: " << law.convergence_iteration_position << " / "
+              << law.convergence_iteration_rotation << ")\n";
   }
   EXPECT_LE(best, 10);
   EXPECT_GT(thesis, best);

@@ -62,8 +62,8 @@ int RunAte(const AteArgs& args, std::ostream& out, std::ostream& err) {
     out << fmt::format(
         "pairs {}  ATE position {:.6g} m  rotation {:.6g} rad  velocity {:.6g} m/s  "
         "(plain position RMS {:.6g} m, align {})\n",
-        result->pairs, e.ate_position, e.ate_rotation, e.ate_velocity,
-        e.rms_position_difference, args.align);
+        result->pairs, e.ate_position, e.ate_rotation, e.ate_velocity, e.rms_position_difference,
+        args.align);
   }
   return kExitOk;
 }

@@ -124,8 +124,8 @@ class MetricsAteTest : public ::testing::Test {
     std::vector<Row> est = estimate_;
     est.push_back({100.0, Eigen::Vector3d::Zero(), Eigen::Vector4d(0, 0, 0, 1)});
     const std::string b = dir_.Write("b.tum", Tum(est));
-    const auto run = Vilc({"metrics", "ate", "--reference", a, "--estimate", b, "--align", align,
-                           "--json"});
+    const auto run =
+        Vilc({"metrics", "ate", "--reference", a, "--estimate", b, "--align", align, "--json"});
     EXPECT_EQ(run.code, 0) << run.err;
     return nlohmann::json::parse(run.out);
   }

@@ -43,9 +43,9 @@ StopReason CheckStop(const StopCriteria& criteria, double position_ate, double r
 }
 
 Status IlcOptions::Validate() const {
-  for (const Status& status : {laws.thesis.Validate(), laws.norm_optimal.Validate(),
-                               laws.adaptive.Validate(), q_filter.Validate(), safety.Validate(),
-                               divergence.Validate()}) {
+  for (const Status& status :
+       {laws.thesis.Validate(), laws.norm_optimal.Validate(), laws.adaptive.Validate(),
+        q_filter.Validate(), safety.Validate(), divergence.Validate()}) {
     if (!status.ok()) {
       return status;
     }
@@ -56,8 +56,7 @@ Status IlcOptions::Validate() const {
 StatusOr<IlcController> IlcController::Create(const std::vector<JointVector>& reference_joints,
                                               const std::vector<double>& waypoint_times,
                                               const JointVector& lower_limits,
-                                              const JointVector& upper_limits,
-                                              IlcOptions options) {
+                                              const JointVector& upper_limits, IlcOptions options) {
   if (Status status = options.Validate(); !status.ok()) {
     return status;
   }
@@ -163,9 +162,9 @@ IlcUpdate IlcController::Update(const JointErrors& errors) {
     const WaypointErrorStatus status = errors.status[i];
     std::string why;
     if (!errors.usable[i]) {
-      why = std::string(WaypointErrorStatusName(status)) +
-            (i < errors.message.size() && !errors.message[i].empty() ? ": " + errors.message[i]
-                                                                       : "");
+      why =
+          std::string(WaypointErrorStatusName(status)) +
+          (i < errors.message.size() && !errors.message[i].empty() ? ": " + errors.message[i] : "");
     } else if (e.size() != n) {
       why = fmt::format("error has {} joints, expected {}", e.size(), n);
     } else if (!e.allFinite()) {
@@ -188,9 +187,8 @@ IlcUpdate IlcController::Update(const JointErrors& errors) {
     input.error.row(r) = e.transpose();
     error_sq += e.squaredNorm();
     ++usable_count;
-    if (!errors.covariance.empty() && errors.covariance[i] &&
-        errors.covariance[i]->rows() == n && errors.covariance[i]->cols() == n &&
-        errors.covariance[i]->allFinite()) {
+    if (!errors.covariance.empty() && errors.covariance[i] && errors.covariance[i]->rows() == n &&
+        errors.covariance[i]->cols() == n && errors.covariance[i]->allFinite()) {
       input.covariance[i] = errors.covariance[i];
       noise_sq += errors.covariance[i]->trace();
       ++covariance_count;

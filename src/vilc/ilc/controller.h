@@ -65,14 +65,14 @@ struct IlcOptions {
 
 // The outcome of one update.
 struct IlcUpdate {
-  std::vector<JointVector> command;        // u_{j+1}
-  std::vector<uint32_t> flags;             // SafetyFlag bits per waypoint
-  std::vector<std::string> messages;       // why, per waypoint (empty when nothing happened)
-  bool refused = false;                    // the input was unusable: command unchanged
+  std::vector<JointVector> command;   // u_{j+1}
+  std::vector<uint32_t> flags;        // SafetyFlag bits per waypoint
+  std::vector<std::string> messages;  // why, per waypoint (empty when nothing happened)
+  bool refused = false;               // the input was unusable: command unchanged
   bool rolled_back = false;
-  double error_rms = 0.0;                  // RMS of the usable joint errors of run j (rad)
-  double gain_scale = 1.0;                 // product of the gain reductions so far
-  std::string message;                     // summary
+  double error_rms = 0.0;   // RMS of the usable joint errors of run j (rad)
+  double gain_scale = 1.0;  // product of the gain reductions so far
+  std::string message;      // summary
 };
 
 class IlcController {
@@ -108,10 +108,10 @@ class IlcController {
   std::vector<JointVector> ToVectors(const Eigen::MatrixXd& m) const;
   bool Diverging(double error_rms, double noise_rms) const;
 
-  Eigen::MatrixXd reference_;  // u_1 = q_gt (N x n)
-  Eigen::MatrixXd current_;    // u_j
-  Eigen::MatrixXd best_;       // the command with the smallest error so far
-  double best_error_ = -1.0;   // its RMS error (< 0: none yet)
+  Eigen::MatrixXd reference_;    // u_1 = q_gt (N x n)
+  Eigen::MatrixXd current_;      // u_j
+  Eigen::MatrixXd best_;         // the command with the smallest error so far
+  double best_error_ = -1.0;     // its RMS error (< 0: none yet)
   std::vector<double> history_;  // RMS error per run
   int run_ = 1;
   double gain_scale_ = 1.0;

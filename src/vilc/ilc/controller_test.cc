@@ -66,8 +66,7 @@ TEST_F(ControllerTest, BadWaypointsKeepTheirCommand) {
   // alpha * Kp * e = 0.75 * 0.2 * 0.01 (the derivative of a constant is 0,
   // and it is skipped next to waypoints without an error).
   for (const int i : {0, 2, 4, 6, 7}) {
-    EXPECT_MATRIX_NEAR(update.command[i], reference_[i] - JointVector::Constant(6, 0.0015),
-                       1e-15)
+    EXPECT_MATRIX_NEAR(update.command[i], reference_[i] - JointVector::Constant(6, 0.0015), 1e-15)
         << i;
   }
   EXPECT_EQ(controller.run(), 2);

@@ -102,9 +102,8 @@ Status JointErrorOptions::Validate() const {
 }
 
 JointErrorEstimator::JointErrorEstimator(const KinematicModel& model,
-                                         const Pose& flange_from_camera,
-                                         JointErrorOptions options)
-    : model_(model), flange_from_camera_(flange_from_camera), options_(std::move(options)) {
+                                         const Pose& flange_from_camera, JointErrorOptions options)
+    : model_(model), flange_from_camera_(flange_from_camera), options_(options) {
   const Status status = options_.Validate();
   VILC_CHECK(status.ok(), "invalid joint error options: {}", status.message());
   VILC_CHECK(IsValidPose(flange_from_camera_), "flange_from_camera must be a rigid transform");
@@ -156,9 +155,9 @@ std::optional<Eigen::MatrixXd> JointErrorEstimator::JointCovariance(
   return Eigen::MatrixXd(jacobian * (*observation.covariance) * jacobian.transpose());
 }
 
-JointErrorEstimator::Single JointErrorEstimator::EstimateOne(
-    const JointVector& reference_joints, const OdometryObservation& observation,
-    int iteration) const {
+JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& reference_joints,
+                                                             const OdometryObservation& observation,
+                                                             int iteration) const {
   Single out;
   out.q_hat = reference_joints;
   if (observation.status == OdometryStatus::kFailed) {
@@ -175,8 +174,8 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(
   const double window = options_.shrink_window ? ShrinkingSearchWindow(iteration) : 0.0;
   ik.search_window = window;
   const IkSolver solver(model_, ik);
-  const IkResult solution = solver.Solve(TargetFlangePose(reference_joints, observation),
-                                         reference_joints);
+  const IkResult solution =
+      solver.Solve(TargetFlangePose(reference_joints, observation), reference_joints);
   if (!solution.ok()) {
     out.status = WaypointErrorStatus::kIkFailed;
     out.message = std::string("IK ") + IkStatusName(solution.status) + ": " + solution.message;
@@ -190,8 +189,8 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(
       if ((lower > model_.lower_limits()[k] && solution.q[k] <= lower + tol) ||
           (upper < model_.upper_limits()[k] && solution.q[k] >= upper - tol)) {
         out.status = WaypointErrorStatus::kOnWindowBoundary;
-        out.message = fmt::format("joint {} on the search window boundary (+-{:.4f} rad)", k + 1,
-                                  window);
+        out.message =
+            fmt::format("joint {} on the search window boundary (+-{:.4f} rad)", k + 1, window);
         return out;
       }
     }
@@ -243,9 +242,9 @@ StatusOr<JointErrors> JointErrorEstimator::Estimate(
     Single one = EstimateOne(reference_joints[i], observations[i], iteration);
     result.status[i] = one.status;
     result.message[i] = one.message;
-    const bool estimated = one.status == WaypointErrorStatus::kOk ||
-                           (one.status == WaypointErrorStatus::kOdometryFallback &&
-                            options_.use_fallback_estimates);
+    const bool estimated =
+        one.status == WaypointErrorStatus::kOk ||
+        (one.status == WaypointErrorStatus::kOdometryFallback && options_.use_fallback_estimates);
     if (estimated) {
       result.observed[i] = one.q_hat;
       result.error[i] = one.q_hat - reference_joints[i];  // M40
@@ -257,9 +256,8 @@ StatusOr<JointErrors> JointErrorEstimator::Estimate(
       result.error[i] = result.error[i - 1];
       result.covariance[i] = result.covariance[i - 1];
       result.usable[i] = true;
-      result.message[i] = std::string(WaypointErrorStatusName(one.status)) + " (" +
-                          one.message + "); using the error of waypoint " +
-                          std::to_string(i - 1);
+      result.message[i] = std::string(WaypointErrorStatusName(one.status)) + " (" + one.message +
+                          "); using the error of waypoint " + std::to_string(i - 1);
       result.status[i] = WaypointErrorStatus::kPreviousWaypointError;
     }
   }

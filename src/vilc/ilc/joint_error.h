@@ -72,18 +72,18 @@ const char* WaypointErrorStatusName(WaypointErrorStatus status);
 
 // What to do with a waypoint whose estimate failed (DESIGN.md "Safety").
 enum class FailedWaypointPolicy {
-  kKeepCommand,        // e := 0 and the waypoint keeps its command
-  kPreviousWaypoint,   // reuse the previous usable waypoint's error (thesis)
+  kKeepCommand,       // e := 0 and the waypoint keeps its command
+  kPreviousWaypoint,  // reuse the previous usable waypoint's error (thesis)
 };
 
 // The joint errors of one run: one entry per waypoint.
 struct JointErrors {
-  std::vector<JointVector> error;                 // e[i] (zero where not usable)
-  std::vector<JointVector> observed;              // q_hat[i] (q_gt[i] where none)
-  std::vector<WaypointErrorStatus> status;        // per waypoint
-  std::vector<bool> usable;                       // error[i] may drive the update
+  std::vector<JointVector> error;                          // e[i] (zero where not usable)
+  std::vector<JointVector> observed;                       // q_hat[i] (q_gt[i] where none)
+  std::vector<WaypointErrorStatus> status;                 // per waypoint
+  std::vector<bool> usable;                                // error[i] may drive the update
   std::vector<std::optional<Eigen::MatrixXd>> covariance;  // n x n joint-space covariance
-  std::vector<std::string> message;               // empty when ok
+  std::vector<std::string> message;                        // empty when ok
 
   // All waypoints ok and usable, no covariance: for plants that give joint
   // errors directly.

@@ -9,7 +9,8 @@ namespace {
 
 Status CheckSizes(const LawInput& input) {
   const Eigen::Index rows = input.error.rows();
-  if (rows == 0 || input.correction.rows() != rows || input.correction.cols() != input.error.cols() ||
+  if (rows == 0 || input.correction.rows() != rows ||
+      input.correction.cols() != input.error.cols() ||
       static_cast<Eigen::Index>(input.usable.size()) != rows || input.dt.size() != rows ||
       (!input.covariance.empty() && static_cast<Eigen::Index>(input.covariance.size()) != rows)) {
     return InvalidArgument("learning law input sizes do not match");
@@ -114,8 +115,8 @@ class AdaptiveLaw final : public LearningLaw {
     const Eigen::Index n = input.error.cols();
     if (estimate_.rows() != count || estimate_.cols() != n) {
       estimate_ = Eigen::MatrixXd::Zero(count, n);
-      covariance_.assign(count, Eigen::MatrixXd::Identity(n, n) *
-                                    std::pow(options_.initial_disturbance_std, 2));
+      covariance_.assign(
+          count, Eigen::MatrixXd::Identity(n, n) * std::pow(options_.initial_disturbance_std, 2));
       reseed_ = false;
     }
     if (reseed_) {
@@ -133,8 +134,8 @@ class AdaptiveLaw final : public LearningLaw {
         continue;
       }
       Eigen::MatrixXd R = identity * std::pow(options_.default_measurement_std, 2);
-      if (!input.covariance.empty() && input.covariance[i] &&
-          input.covariance[i]->rows() == n && input.covariance[i]->allFinite()) {
+      if (!input.covariance.empty() && input.covariance[i] && input.covariance[i]->rows() == n &&
+          input.covariance[i]->allFinite()) {
         R = *input.covariance[i];
       }
       R.diagonal().array() += std::pow(options_.min_measurement_std, 2);
@@ -174,7 +175,7 @@ class AdaptiveLaw final : public LearningLaw {
   AdaptiveLawOptions options_;
   double gain_scale_ = 1.0;
   bool reseed_ = false;
-  Eigen::MatrixXd estimate_;                // d^ per waypoint (N x n)
+  Eigen::MatrixXd estimate_;                 // d^ per waypoint (N x n)
   std::vector<Eigen::MatrixXd> covariance_;  // S per waypoint (n x n)
 };
 
@@ -205,8 +206,9 @@ Status NormOptimalLawOptions::Validate() const {
 Status AdaptiveLawOptions::Validate() const {
   if (!(initial_disturbance_std > 0.0) || !(process_noise_std >= 0.0) ||
       !(default_measurement_std > 0.0) || !(min_measurement_std > 0.0) ||
-      !(max_gain > 0.0 && max_gain <= 1.0) || !(innovation_gate > 0.0) || !std::isfinite(initial_disturbance_std) ||
-      !std::isfinite(process_noise_std) || !std::isfinite(default_measurement_std)) {
+      !(max_gain > 0.0 && max_gain <= 1.0) || !(innovation_gate > 0.0) ||
+      !std::isfinite(initial_disturbance_std) || !std::isfinite(process_noise_std) ||
+      !std::isfinite(default_measurement_std)) {
     return InvalidArgument(
         "adaptive law needs positive standard deviations (process noise >= 0) and max_gain in "
         "(0, 1]");

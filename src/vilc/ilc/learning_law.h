@@ -63,9 +63,9 @@ struct ThesisLawOptions {
 };
 
 struct NormOptimalLawOptions {
-  double error_weight = 1.0;         // We = error_weight I
-  double correction_weight = 0.0;    // Wc = correction_weight I (penalises c = u - u_1)
-  double change_weight = 0.25;       // Wdu = change_weight I
+  double error_weight = 1.0;       // We = error_weight I
+  double correction_weight = 0.0;  // Wc = correction_weight I (penalises c = u - u_1)
+  double change_weight = 0.25;     // Wdu = change_weight I
   // Plant model P (nN x nN, row-major by waypoint: index i * n + k); empty = I.
   Eigen::MatrixXd plant;
   Status Validate() const;
@@ -80,7 +80,8 @@ struct AdaptiveLawOptions {
   double min_measurement_std = 1e-8;
   double max_gain = 1.0;  // cap on the largest singular value of the Kalman gain
   // Normalised innovation squared above which the disturbance estimate is
-  // treated as wrong and its covariance inflated (chi^2 with 6 dof exceeds 50 with probability 5e-9).
+  // treated as wrong and its covariance inflated (chi^2 with 6 dof exceeds 50 with probability
+  // 5e-9).
   double innovation_gate = 50.0;
   Status Validate() const;
 };

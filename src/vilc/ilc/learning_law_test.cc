@@ -48,7 +48,8 @@ std::vector<double> RunOffsetPlant(const std::string& name, int runs, double sig
     }
     LawInput input = MakeInput(measured, correction, 0.4);
     if (sigma > 0.0) {
-      input.covariance.assign(kWaypoints, Eigen::MatrixXd(Eigen::MatrixXd::Identity(kJoints, kJoints) * sigma * sigma));
+      input.covariance.assign(
+          kWaypoints, Eigen::MatrixXd(Eigen::MatrixXd::Identity(kJoints, kJoints) * sigma * sigma));
     }
     correction += law->Update(input);
   }
@@ -137,8 +138,7 @@ TEST(LearningLaw, ThesisDerivativeAlongTheTrajectory) {
   auto law = std::move(MakeLearningLaw("thesis", options)).value();
   Eigen::MatrixXd error = Eigen::MatrixXd::Zero(4, 1);
   error << 0.0, 0.1, 0.2, 0.3;
-  const Eigen::MatrixXd delta =
-      law->Update(MakeInput(error, Eigen::MatrixXd::Zero(4, 1), 0.5));
+  const Eigen::MatrixXd delta = law->Update(MakeInput(error, Eigen::MatrixXd::Zero(4, 1), 0.5));
   Eigen::MatrixXd expected(4, 1);
   expected << 0.0, -(0.02 + 0.0004), -(0.04 + 0.0004), -(0.06 + 0.0004);
   EXPECT_MATRIX_NEAR(delta, expected, 1e-15);

@@ -24,7 +24,7 @@ double Acceleration(const Eigen::MatrixXd& u, const Eigen::VectorXd& dt, Eigen::
 }  // namespace
 
 std::vector<std::string> SafetyFlagNames(uint32_t flags) {
-  static const std::pair<uint32_t, const char*> kNames[] = {
+  static const std::pair<uint32_t, const char*> flag_names[] = {
       {kFlagClampedStep, "clamped_step"},
       {kFlagClampedLimit, "clamped_limit"},
       {kFlagScaledVelocity, "scaled_velocity"},
@@ -37,7 +37,7 @@ std::vector<std::string> SafetyFlagNames(uint32_t flags) {
       {kFlagRefused, "refused"},
   };
   std::vector<std::string> names;
-  for (const auto& [bit, name] : kNames) {
+  for (const auto& [bit, name] : flag_names) {
     if ((flags & bit) != 0U) {
       names.emplace_back(name);
     }
@@ -73,7 +73,8 @@ StatusOr<SafetyProjector> SafetyProjector::Create(const JointVector& lower,
       (options.max_acceleration.size() > 0 && options.max_acceleration.size() != n)) {
     return InvalidArgument("velocity/acceleration limits need one value per joint ({})", n);
   }
-  if (dt.size() == 0 || !dt.allFinite() || (dt.size() > 1 && !(dt.tail(dt.size() - 1).array() > 0.0).all())) {
+  if (dt.size() == 0 || !dt.allFinite() ||
+      (dt.size() > 1 && !(dt.tail(dt.size() - 1).array() > 0.0).all())) {
     return InvalidArgument("waypoint time steps must be finite and positive");
   }
   return SafetyProjector(lower, upper, dt, std::move(options));
@@ -86,8 +87,9 @@ SafetyProjector::Bounds SafetyProjector::BoundsOf(const Eigen::MatrixXd& current
   if (options_.max_velocity.size() > 0) {
     bounds.velocity.assign(static_cast<size_t>(count), 0.0);
     for (Eigen::Index i = 1; i < count; ++i) {
-      bounds.velocity[i] = std::max(options_.max_velocity[k], std::abs(Velocity(current, dt_, i, k))) *
-                           (1.0 + kBoundSlack);
+      bounds.velocity[i] =
+          std::max(options_.max_velocity[k], std::abs(Velocity(current, dt_, i, k))) *
+          (1.0 + kBoundSlack);
     }
   }
   if (options_.max_acceleration.size() > 0) {
@@ -101,8 +103,8 @@ SafetyProjector::Bounds SafetyProjector::BoundsOf(const Eigen::MatrixXd& current
   return bounds;
 }
 
-void SafetyProjector::Violations(const Eigen::MatrixXd& next, Eigen::Index k,
-                                 const Bounds& bounds, std::vector<Violation>* out) const {
+void SafetyProjector::Violations(const Eigen::MatrixXd& next, Eigen::Index k, const Bounds& bounds,
+                                 std::vector<Violation>* out) const {
   out->clear();
   const Eigen::Index count = next.rows();
   if (!bounds.velocity.empty()) {
@@ -133,10 +135,9 @@ StatusOr<Eigen::MatrixXd> SafetyProjector::Project(const Eigen::MatrixXd& curren
   }
   for (Eigen::Index i = 0; i < count; ++i) {
     for (Eigen::Index k = 0; k < n; ++k) {
-      if (!std::isfinite(current(i, k)) || current(i, k) < lower_[k] ||
-          current(i, k) > upper_[k]) {
-        return InvalidArgument("current command at waypoint {} joint {} is outside the limits",
-                               i, k + 1);
+      if (!std::isfinite(current(i, k)) || current(i, k) < lower_[k] || current(i, k) > upper_[k]) {
+        return InvalidArgument("current command at waypoint {} joint {} is outside the limits", i,
+                               k + 1);
       }
     }
   }

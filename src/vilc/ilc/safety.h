@@ -33,23 +33,23 @@ namespace vilc {
 // What the projection (and the controller) did at one waypoint, as bits.
 enum SafetyFlag : uint32_t {
   kFlagNone = 0,
-  kFlagClampedStep = 1U << 0,           // the change was clipped to max_step
-  kFlagClampedLimit = 1U << 1,          // clipped to the joint limits (with margin)
-  kFlagScaledVelocity = 1U << 2,        // the change was shrunk for the velocity limit
-  kFlagScaledAcceleration = 1U << 3,    // ... for the acceleration limit
-  kFlagNonFiniteUpdate = 1U << 4,       // the law produced NaN/Inf: command kept
-  kFlagKeptCommand = 1U << 5,           // no usable error: command kept
-  kFlagFallbackEstimate = 1U << 6,      // the odometry fell back
-  kFlagPreviousWaypointError = 1U << 7, // the previous waypoint's error was used
-  kFlagRolledBack = 1U << 8,            // divergence: back to the best command so far
-  kFlagRefused = 1U << 9,               // the whole update was refused (bad input)
+  kFlagClampedStep = 1U << 0,            // the change was clipped to max_step
+  kFlagClampedLimit = 1U << 1,           // clipped to the joint limits (with margin)
+  kFlagScaledVelocity = 1U << 2,         // the change was shrunk for the velocity limit
+  kFlagScaledAcceleration = 1U << 3,     // ... for the acceleration limit
+  kFlagNonFiniteUpdate = 1U << 4,        // the law produced NaN/Inf: command kept
+  kFlagKeptCommand = 1U << 5,            // no usable error: command kept
+  kFlagFallbackEstimate = 1U << 6,       // the odometry fell back
+  kFlagPreviousWaypointError = 1U << 7,  // the previous waypoint's error was used
+  kFlagRolledBack = 1U << 8,             // divergence: back to the best command so far
+  kFlagRefused = 1U << 9,                // the whole update was refused (bad input)
 };
 // "clamped_step", ... for every bit set.
 std::vector<std::string> SafetyFlagNames(uint32_t flags);
 
 struct SafetyOptions {
-  double limit_margin = 0.01;  // rad (m): keep this far inside the joint limits
-  double max_step = 0.05;      // rad (m) per waypoint and joint per run
+  double limit_margin = 0.01;    // rad (m): keep this far inside the joint limits
+  double max_step = 0.05;        // rad (m) per waypoint and joint per run
   JointVector max_velocity;      // rad/s per joint; empty = not enforced
   JointVector max_acceleration;  // rad/s^2 per joint; empty = not enforced
   Status Validate() const;

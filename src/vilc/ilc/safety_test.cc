@@ -166,9 +166,8 @@ TEST(SafetyProjector, HandComputedClamps) {
   options.max_velocity = JointVector::Constant(1, 1.0);
   Eigen::VectorXd dt(3);
   dt << 0.0, 0.5, 0.5;
-  const SafetyProjector projector =
-      *SafetyProjector::Create(JointVector::Constant(1, -1.0), JointVector::Constant(1, 1.0), dt,
-                               options);
+  const SafetyProjector projector = *SafetyProjector::Create(
+      JointVector::Constant(1, -1.0), JointVector::Constant(1, 1.0), dt, options);
   Eigen::MatrixXd current(3, 1);
   current << 0.0, 0.3, 0.85;
   Eigen::MatrixXd candidate(3, 1);
@@ -196,8 +195,8 @@ TEST(SafetyProjector, HandComputedClamps) {
   options.max_step = 0.5;
   Eigen::VectorXd dt2(2);
   dt2 << 0.0, 0.5;
-  const SafetyProjector two = *SafetyProjector::Create(
-      JointVector::Constant(1, -1.0), JointVector::Constant(1, 1.0), dt2, options);
+  const SafetyProjector two = *SafetyProjector::Create(JointVector::Constant(1, -1.0),
+                                                       JointVector::Constant(1, 1.0), dt2, options);
   EXPECT_NEAR((*two.Project(flat, push, &flags))(1, 0), 0.4, 1e-15);
   EXPECT_EQ(flags[1], kFlagScaledVelocity);
   // A current command outside the joint limits is invalid input.

@@ -101,8 +101,7 @@ StatusOr<RelativeError> ComputeRelativeError(const std::vector<Pose>& truth,
   return error;
 }
 
-StatusOr<JointErrorStatistics> ComputeJointErrorStatistics(
-    const std::vector<JointVector>& errors) {
+StatusOr<JointErrorStatistics> ComputeJointErrorStatistics(const std::vector<JointVector>& errors) {
   if (errors.empty()) {
     return InvalidArgument("joint error statistics need at least one waypoint");
   }
@@ -113,8 +112,8 @@ StatusOr<JointErrorStatistics> ComputeJointErrorStatistics(
   stats.max_abs = Eigen::VectorXd::Zero(n);
   for (size_t i = 0; i < errors.size(); ++i) {
     if (errors[i].size() != n || !errors[i].allFinite()) {
-      return InvalidArgument("waypoint {} has {} (finite) joints, expected {}", i,
-                             errors[i].size(), n);
+      return InvalidArgument("waypoint {} has {} (finite) joints, expected {}", i, errors[i].size(),
+                             n);
     }
     stats.rms += errors[i].cwiseAbs2();
     stats.mean += errors[i];
@@ -126,8 +125,8 @@ StatusOr<JointErrorStatistics> ComputeJointErrorStatistics(
   return stats;
 }
 
-std::optional<int> ConvergenceIteration(const std::vector<double>& error_per_run,
-                                        double threshold, int half_window) {
+std::optional<int> ConvergenceIteration(const std::vector<double>& error_per_run, double threshold,
+                                        int half_window) {
   const int runs = static_cast<int>(error_per_run.size());
   for (int r = 0; r < runs; ++r) {
     const int first = std::max(0, r - half_window);
@@ -254,8 +253,8 @@ std::vector<std::pair<size_t, size_t>> AssociateByTimestamp(
 
 StatusOr<Pose> AlignRigid(const std::vector<Pose>& truth, const std::vector<Pose>& estimate) {
   if (truth.size() < 3 || truth.size() != estimate.size()) {
-    return InvalidArgument("rigid alignment needs >= 3 position pairs, got {} and {}",
-                           truth.size(), estimate.size());
+    return InvalidArgument("rigid alignment needs >= 3 position pairs, got {} and {}", truth.size(),
+                           estimate.size());
   }
   Eigen::Matrix3Xd source(3, static_cast<Eigen::Index>(truth.size()));
   Eigen::Matrix3Xd target(3, static_cast<Eigen::Index>(truth.size()));
@@ -310,7 +309,8 @@ StatusOr<StampedTrajectoryError> ComputeStampedTrajectoryError(
   if (!true_velocity.ok() || !est_velocity.ok()) {
     return !true_velocity.ok() ? true_velocity.status() : est_velocity.status();
   }
-  StatusOr<TrajectoryError> error = ComputeTrajectoryError(truth, est, *true_velocity, *est_velocity);
+  StatusOr<TrajectoryError> error =
+      ComputeTrajectoryError(truth, est, *true_velocity, *est_velocity);
   if (!error.ok()) {
     return error.status();
   }

@@ -50,14 +50,13 @@ struct JointErrorStatistics {
   Eigen::VectorXd max_abs;  // largest |e| per joint
 };
 // Invalid input: no waypoints, or waypoints of different joint counts.
-StatusOr<JointErrorStatistics> ComputeJointErrorStatistics(
-    const std::vector<JointVector>& errors);
+StatusOr<JointErrorStatistics> ComputeJointErrorStatistics(const std::vector<JointVector>& errors);
 
 // Thesis Table 4.6: the first run r (1-based) with
 // mean(error[max(1, r - h) .. min(R, r + h)]) < threshold, h = half_window;
 // empty if there is none. Runs near the end average over the runs that exist.
-std::optional<int> ConvergenceIteration(const std::vector<double>& error_per_run,
-                                        double threshold, int half_window = 5);
+std::optional<int> ConvergenceIteration(const std::vector<double>& error_per_run, double threshold,
+                                        int half_window = 5);
 
 struct DynamicAte {
   int high_count = 0;  // waypoints with |a| >= threshold
@@ -74,8 +73,7 @@ struct DynamicAte {
 // Invalid input: mismatched lengths, or no high or no low waypoint.
 StatusOr<DynamicAte> ComputeDynamicAte(const std::vector<Pose>& truth,
                                        const std::vector<Pose>& estimate,
-                                       const std::vector<double>& acceleration,
-                                       double threshold);
+                                       const std::vector<double>& acceleration, double threshold);
 
 struct SignalToNoise {
   double snr_position = 0.0;  // signal / RMS translation error

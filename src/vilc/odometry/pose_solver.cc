@@ -1,0 +1,561 @@
+#include "vilc/odometry/pose_solver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <ceres/ceres.h>
+#include <ceres/sphere_manifold.h>
+#include <fmt/format.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <tbb/parallel_for.h>
+
+#include "vilc/geometry/so3.h"
+#include "vilc/odometry/residuals.h"
+#include "vilc/util/status.h"
+
+namespace vilc {
+namespace {
+
+using odometry_internal::DemoDepthResidual;
+using odometry_internal::DemoEpipolarResidual;
+using odometry_internal::ReprojectionCost;
+using odometry_internal::RotationVectorManifold;
+using odometry_internal::SampsonCost;
+
+Eigen::Vector3d Ray(const Eigen::Matrix3d& kinv, const Eigen::Vector2d& pixel) {
+  const Eigen::Vector3d ray = kinv * Eigen::Vector3d(pixel.x(), pixel.y(), 1.0);
+  return ray / ray.z();
+}
+
+Eigen::Vector2d ProjectPinhole(const Eigen::Matrix3d& k, const Eigen::Vector3d& point) {
+  const Eigen::Vector3d h = k * point;
+  return h.head<2>() / h.z();
+}
+
+ceres::LossFunction* MakeLoss(RobustLoss loss, double scale) {
+  switch (loss) {
+    case RobustLoss::kHuber:
+      return new ceres::HuberLoss(scale);
+    case RobustLoss::kCauchy:
+      return new ceres::CauchyLoss(scale);
+    case RobustLoss::kNone:
+      break;
+  }
+  return nullptr;
+}
+
+Status ValidateCameraMatrix(const Eigen::Matrix3d& k) {
+  if (!k.allFinite() || !(k(0, 0) > 0.0) || !(k(1, 1) > 0.0) || k(1, 0) != 0.0 || k(2, 0) != 0.0 ||
+      k(2, 1) != 0.0 || k(2, 2) != 1.0) {
+    return InvalidArgument("the camera matrix is not [fx s cx; 0 fy cy; 0 0 1] with fx, fy > 0");
+  }
+  return Status::Ok();
+}
+
+Status ValidateMatches(const Correspondences& matches) {
+  for (size_t i = 0; i < matches.with_depth.size(); ++i) {
+    const DepthCorrespondence& m = matches.with_depth[i];
+    if (!m.reference_point.allFinite() || !m.current_pixel.allFinite()) {
+      return InvalidArgument("match {} with depth is not finite (NaN depth or pixel)", i);
+    }
+    if (!(m.reference_point.z() > 0.0)) {
+      return InvalidArgument("match {} with depth lies at depth {} <= 0", i, m.reference_point.z());
+    }
+  }
+  for (size_t i = 0; i < matches.without_depth.size(); ++i) {
+    const BearingCorrespondence& m = matches.without_depth[i];
+    if (!m.reference_pixel.allFinite() || !m.current_pixel.allFinite()) {
+      return InvalidArgument("match {} without depth is not finite", i);
+    }
+  }
+  return Status::Ok();
+}
+
+PoseEstimate Failed(OdometryStatus status, std::string message, const Correspondences& matches) {
+  PoseEstimate estimate;
+  estimate.status = status;
+  estimate.message = std::move(message);
+  estimate.depth_matches = static_cast<int>(matches.with_depth.size());
+  estimate.bearing_matches = static_cast<int>(matches.without_depth.size());
+  return estimate;
+}
+
+// Pixel errors of the inliers at the solution.
+void FillErrorStatistics(const Eigen::Matrix3d& k, const Correspondences& matches,
+                         const std::vector<bool>& inlier, PoseEstimate* estimate) {
+  std::vector<double> errors;
+  const size_t m = matches.with_depth.size();
+  for (size_t i = 0; i < m; ++i) {
+    if (inlier[i]) {
+      errors.push_back(ReprojectionErrorPx(k, estimate->current_from_reference, matches.with_depth[i]));
+    }
+  }
+  for (size_t i = 0; i < matches.without_depth.size(); ++i) {
+    if (inlier[m + i]) {
+      errors.push_back(SampsonErrorPx(k, estimate->current_from_reference, matches.without_depth[i]));
+    }
+  }
+  if (errors.empty()) {
+    return;
+  }
+  double sum = 0.0;
+  for (double e : errors) {
+    sum += e * e;
+  }
+  estimate->rms_error_px = std::sqrt(sum / static_cast<double>(errors.size()));
+  estimate->max_error_px = *std::max_element(errors.begin(), errors.end());
+  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2), errors.end());
+  estimate->median_error_px = errors[errors.size() / 2];
+}
+
+// The depth matches seen as bearing matches (their reference pixel is the projection of
+// the reference point), for problems without enough depth to fix the scale.
+Correspondences WithoutScale(const Eigen::Matrix3d& k, const Correspondences& matches,
+                             const std::vector<bool>& inlier, std::vector<bool>* new_inlier) {
+  Correspondences out;
+  new_inlier->clear();
+  const size_t m = matches.with_depth.size();
+  for (size_t i = 0; i < m; ++i) {
+    out.without_depth.push_back(
+        {ProjectPinhole(k, matches.with_depth[i].reference_point), matches.with_depth[i].current_pixel});
+    new_inlier->push_back(inlier[i]);
+  }
+  for (size_t i = 0; i < matches.without_depth.size(); ++i) {
+    out.without_depth.push_back(matches.without_depth[i]);
+    new_inlier->push_back(inlier[m + i]);
+  }
+  return out;
+}
+
+}  // namespace
+
+const char* ResidualFormName(ResidualForm form) { return form == ResidualForm::kDemo ? "demo" : "ml"; }
+
+const char* OdometryStatusName(OdometryStatus status) {
+  switch (status) {
+    case OdometryStatus::kOk:
+      return "ok";
+    case OdometryStatus::kInvalidInput:
+      return "invalid_input";
+    case OdometryStatus::kTooFewMatches:
+      return "too_few_matches";
+    case OdometryStatus::kScaleUnobservable:
+      return "scale_unobservable";
+    case OdometryStatus::kDegenerate:
+      return "degenerate";
+    case OdometryStatus::kNoConvergence:
+      return "no_convergence";
+  }
+  return "unknown";
+}
+
+double ReprojectionErrorPx(const Eigen::Matrix3d& camera_matrix, const Pose& current_from_reference,
+                           const DepthCorrespondence& match) {
+  const Eigen::Vector3d q = current_from_reference * match.reference_point;
+  if (!(q.z() > 0.0)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return (ProjectPinhole(camera_matrix, q) - match.current_pixel).norm();
+}
+
+double SampsonErrorPx(const Eigen::Matrix3d& camera_matrix, const Pose& current_from_reference,
+                      const BearingCorrespondence& match) {
+  const Eigen::Matrix3d kinv = camera_matrix.inverse();
+  const Eigen::Matrix3d f = kinv.transpose() * Hat(current_from_reference.translation()) *
+                            current_from_reference.linear() * kinv;
+  const Eigen::Vector3d xr(match.reference_pixel.x(), match.reference_pixel.y(), 1.0);
+  const Eigen::Vector3d xc(match.current_pixel.x(), match.current_pixel.y(), 1.0);
+  const Eigen::Vector3d fx = f * xr;
+  const Eigen::Vector3d ftx = f.transpose() * xc;
+  const double d = fx.head<2>().squaredNorm() + ftx.head<2>().squaredNorm();
+  if (!(d > 0.0)) {
+    return 0.0;
+  }
+  return std::abs(xc.dot(fx)) / std::sqrt(d);
+}
+
+PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
+                       const Pose& initial, const SolverOptions& options,
+                       const std::vector<bool>& is_inlier) {
+  if (Status s = ValidateCameraMatrix(camera_matrix); !s.ok()) {
+    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
+  }
+  if (Status s = ValidateMatches(matches); !s.ok()) {
+    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
+  }
+  const size_t total = matches.with_depth.size() + matches.without_depth.size();
+  VILC_CHECK(is_inlier.empty() || is_inlier.size() == total, "{} inlier flags for {} matches",
+             is_inlier.size(), total);
+  std::vector<bool> inlier = is_inlier.empty() ? std::vector<bool>(total, true) : is_inlier;
+  int depth_used = 0;
+  for (size_t i = 0; i < matches.with_depth.size(); ++i) {
+    depth_used += inlier[i] ? 1 : 0;
+  }
+  const int used = static_cast<int>(std::count(inlier.begin(), inlier.end(), true));
+  if (used < options.min_matches) {
+    return Failed(OdometryStatus::kTooFewMatches,
+                  fmt::format("{} matches, at least {} are needed", used, options.min_matches), matches);
+  }
+  // Too little depth: the scale of t is not observable. Solve for R and the direction of t
+  // with |t| = 1 (all matches as bearing matches).
+  const bool scale_free = depth_used < options.min_depth_matches;
+  std::vector<bool> scale_free_inlier;
+  const Correspondences scale_free_matches =
+      scale_free ? WithoutScale(camera_matrix, matches, inlier, &scale_free_inlier) : Correspondences{};
+  const Correspondences& problem_matches = scale_free ? scale_free_matches : matches;
+  const std::vector<bool>& problem_inlier = scale_free ? scale_free_inlier : inlier;
+
+  Eigen::Vector3d t = initial.translation();
+  Eigen::Vector3d theta = LogSO3(initial.linear());
+  if (scale_free) {
+    if (!(t.norm() > 1e-12)) {
+      return Failed(OdometryStatus::kScaleUnobservable,
+                    fmt::format("{} matches with depth (at least {} needed) and no translation "
+                                "direction to start from",
+                                depth_used, options.min_depth_matches),
+                    matches);
+    }
+    t.normalize();
+  }
+
+  const Eigen::Matrix3d kinv = camera_matrix.inverse();
+  const double f_mean = 0.5 * (camera_matrix(0, 0) + camera_matrix(1, 1));
+  const double sigma_reprojection = std::hypot(options.pixel_sigma, options.reference_pixel_sigma);
+  const double sigma_sampson = sigma_reprojection / std::sqrt(2.0);
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  int residual_count = 0;
+  for (size_t i = 0; i < problem_matches.with_depth.size(); ++i) {
+    if (!problem_inlier[i]) {
+      continue;
+    }
+    const DepthCorrespondence& m = problem_matches.with_depth[i];
+    if (options.residuals == ResidualForm::kDemo) {
+      // Thesis eqs. 3.8-3.9; the robust loss scale is the pixel noise in the units of
+      // these residuals (normalised coordinates times depth).
+      auto* cost = new ceres::AutoDiffCostFunction<DemoDepthResidual, 2, 3, 3>(
+          new DemoDepthResidual{m.reference_point, Ray(kinv, m.current_pixel).head<2>(), 1.0});
+      const double scale = options.loss_scale * sigma_reprojection / f_mean * m.reference_point.z();
+      problem.AddResidualBlock(cost, MakeLoss(options.loss, scale), t.data(), theta.data());
+    } else {
+      problem.AddResidualBlock(
+          new ReprojectionCost(camera_matrix, m.reference_point, m.current_pixel, sigma_reprojection),
+          MakeLoss(options.loss, options.loss_scale), t.data(), theta.data());
+    }
+    residual_count += 2;
+  }
+  const size_t m_count = problem_matches.with_depth.size();
+  for (size_t i = 0; i < problem_matches.without_depth.size(); ++i) {
+    if (!problem_inlier[m_count + i]) {
+      continue;
+    }
+    const BearingCorrespondence& m = problem_matches.without_depth[i];
+    if (options.residuals == ResidualForm::kDemo) {
+      // Thesis eq. 3.11: its scale grows with |t|, so no robust loss (RANSAC removed the
+      // outliers).
+      auto* cost = new ceres::AutoDiffCostFunction<DemoEpipolarResidual, 1, 3, 3>(
+          new DemoEpipolarResidual{Ray(kinv, m.reference_pixel), Ray(kinv, m.current_pixel)});
+      problem.AddResidualBlock(cost, nullptr, t.data(), theta.data());
+    } else {
+      problem.AddResidualBlock(new SampsonCost(kinv, m.reference_pixel, m.current_pixel, sigma_sampson),
+                               MakeLoss(options.loss, options.loss_scale), t.data(), theta.data());
+    }
+    residual_count += 1;
+  }
+  problem.SetManifold(theta.data(), new RotationVectorManifold);
+  if (scale_free) {
+    problem.SetManifold(t.data(), new ceres::SphereManifold<3>);
+  }
+
+  ceres::Solver::Options solver_options;
+  solver_options.minimizer_type = ceres::TRUST_REGION;
+  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = options.gradient_tolerance;
+  solver_options.parameter_tolerance = options.parameter_tolerance;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+
+  PoseEstimate estimate;
+  estimate.depth_matches = static_cast<int>(matches.with_depth.size());
+  estimate.bearing_matches = static_cast<int>(matches.without_depth.size());
+  estimate.depth_inliers = depth_used;
+  estimate.bearing_inliers = used - depth_used;
+  estimate.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  estimate.initial_cost = summary.initial_cost;
+  estimate.final_cost = summary.final_cost;
+  estimate.current_from_reference = MakePose(ExpSO3(theta), t);
+  FillErrorStatistics(camera_matrix, matches, inlier, &estimate);
+
+  if (summary.termination_type != ceres::CONVERGENCE || !t.allFinite() || !theta.allFinite()) {
+    estimate.status = OdometryStatus::kNoConvergence;
+    estimate.message = fmt::format("the solver stopped after {} iterations: {}", estimate.iterations,
+                                   summary.message);
+    return estimate;
+  }
+
+  // Covariance (M36) from the Jacobian at the solution, in the tangent space [t; delta].
+  ceres::Problem::EvaluateOptions evaluate_options;
+  evaluate_options.apply_loss_function = false;
+  ceres::CRSMatrix crs;
+  double cost = 0.0;
+  problem.Evaluate(evaluate_options, &cost, nullptr, nullptr, &crs);
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int idx = crs.rows[r]; idx < crs.rows[r + 1]; ++idx) {
+      jacobian(r, crs.cols[idx]) = crs.values[idx];
+    }
+  }
+  const Eigen::MatrixXd information = jacobian.transpose() * jacobian;
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(information);
+  const double largest = eigen.eigenvalues().maxCoeff();
+  const double smallest = eigen.eigenvalues().minCoeff();
+  const double dof = std::max(1, residual_count - static_cast<int>(information.rows()));
+  const double s2 = residual_count > information.rows() ? 2.0 * cost / dof : 1.0;
+  if (!(smallest > 1e-14 * largest) || !(largest > 0.0)) {
+    estimate.status = OdometryStatus::kDegenerate;
+    estimate.message = fmt::format("the normal matrix is singular (eigenvalues {:.3g} .. {:.3g})",
+                                   smallest, largest);
+    return estimate;
+  }
+  const Eigen::MatrixXd tangent_covariance = s2 * information.inverse();
+  if (scale_free) {
+    estimate.covariance.bottomRightCorner<3, 3>() = tangent_covariance.bottomRightCorner<3, 3>();
+    estimate.status = OdometryStatus::kScaleUnobservable;
+    estimate.message = fmt::format(
+        "{} matches with depth (at least {} needed): rotation and direction of t only, |t| = 1",
+        depth_used, options.min_depth_matches);
+    return estimate;
+  }
+  estimate.covariance = tangent_covariance;
+  const double translation_sigma = std::sqrt(estimate.covariance.topLeftCorner<3, 3>().trace());
+  const double rotation_sigma = std::sqrt(estimate.covariance.bottomRightCorner<3, 3>().trace());
+  if (!(translation_sigma <= options.max_translation_sigma) ||
+      !(rotation_sigma <= options.max_rotation_sigma)) {
+    estimate.status = OdometryStatus::kDegenerate;
+    estimate.message = fmt::format(
+        "the estimate is not determined: sigma(t) = {:.3g} m (limit {:.3g}), sigma(R) = {:.3g} rad "
+        "(limit {:.3g})",
+        translation_sigma, options.max_translation_sigma, rotation_sigma, options.max_rotation_sigma);
+    return estimate;
+  }
+  estimate.status = OdometryStatus::kOk;
+  estimate.message = fmt::format("converged in {} iterations", estimate.iterations);
+  return estimate;
+}
+
+namespace {
+
+struct Initialisation {
+  bool ok = false;
+  std::string message;
+  Pose current_from_reference = Pose::Identity();
+  std::vector<bool> inlier;
+};
+
+std::vector<cv::Point2d> ToCv(const std::vector<Eigen::Vector2d>& points) {
+  std::vector<cv::Point2d> out;
+  out.reserve(points.size());
+  for (const Eigen::Vector2d& p : points) {
+    out.emplace_back(p.x(), p.y());
+  }
+  return out;
+}
+
+// P3P RANSAC on the depth matches, then the bearing matches by their Sampson distance.
+Initialisation InitialiseWithPnp(const Eigen::Matrix3d& k, const Correspondences& matches,
+                                 const EstimatorOptions& options) {
+  Initialisation init;
+  std::vector<cv::Point3d> object;
+  std::vector<Eigen::Vector2d> image;
+  for (const DepthCorrespondence& m : matches.with_depth) {
+    object.emplace_back(m.reference_point.x(), m.reference_point.y(), m.reference_point.z());
+    image.push_back(m.current_pixel);
+  }
+  cv::Mat k_cv;
+  cv::eigen2cv(k, k_cv);
+  cv::Mat rvec;
+  cv::Mat tvec;
+  std::vector<int> inliers;
+  bool found = false;
+  try {
+    found = cv::solvePnPRansac(object, ToCv(image), k_cv, cv::noArray(), rvec, tvec, false,
+                               options.ransac_iterations, static_cast<float>(options.ransac_threshold_px),
+                               options.ransac_confidence, inliers, cv::SOLVEPNP_P3P);
+  } catch (const cv::Exception& e) {
+    init.message = fmt::format("PnP RANSAC failed: {}", e.what());
+    return init;
+  }
+  if (!found || static_cast<int>(inliers.size()) < options.solver.min_depth_matches) {
+    init.message = fmt::format("PnP RANSAC found {} inliers", inliers.size());
+    return init;
+  }
+  Eigen::Vector3d r;
+  Eigen::Vector3d tr;
+  for (int i = 0; i < 3; ++i) {
+    r[i] = rvec.at<double>(i);
+    tr[i] = tvec.at<double>(i);
+  }
+  init.current_from_reference = MakePose(ExpSO3(r), tr);
+  const size_t m = matches.with_depth.size();
+  init.inlier.assign(m + matches.without_depth.size(), false);
+  for (int i : inliers) {
+    init.inlier[static_cast<size_t>(i)] = true;
+  }
+  for (size_t i = 0; i < matches.without_depth.size(); ++i) {
+    init.inlier[m + i] = SampsonErrorPx(k, init.current_from_reference, matches.without_depth[i]) <
+                         options.ransac_threshold_px;
+  }
+  init.ok = true;
+  return init;
+}
+
+// Essential matrix RANSAC on all matches; the scale of t from the depth inliers by
+// least squares on M28, which is linear in it.
+Initialisation InitialiseWithEssential(const Eigen::Matrix3d& k, const Correspondences& matches,
+                                       const EstimatorOptions& options) {
+  Initialisation init;
+  std::vector<Eigen::Vector2d> reference;
+  std::vector<Eigen::Vector2d> current;
+  for (const DepthCorrespondence& m : matches.with_depth) {
+    reference.push_back(ProjectPinhole(k, m.reference_point));
+    current.push_back(m.current_pixel);
+  }
+  for (const BearingCorrespondence& m : matches.without_depth) {
+    reference.push_back(m.reference_pixel);
+    current.push_back(m.current_pixel);
+  }
+  if (reference.size() < 5) {
+    init.message = fmt::format("{} matches, the essential matrix needs 5", reference.size());
+    return init;
+  }
+  cv::Mat k_cv;
+  cv::eigen2cv(k, k_cv);
+  const std::vector<cv::Point2d> ref_cv = ToCv(reference);
+  const std::vector<cv::Point2d> cur_cv = ToCv(current);
+  cv::Mat mask;
+  cv::Mat r_cv;
+  cv::Mat t_cv;
+  int good = 0;
+  try {
+    const cv::Mat e = cv::findEssentialMat(ref_cv, cur_cv, k_cv, cv::RANSAC, options.ransac_confidence,
+                                           options.ransac_threshold_px, mask);
+    if (e.rows != 3 || e.cols != 3) {
+      init.message = "no essential matrix found";
+      return init;
+    }
+    // A far distance threshold: with |t| = 1 the points of a small baseline lie far away.
+    good = cv::recoverPose(e, ref_cv, cur_cv, k_cv, r_cv, t_cv, 1e12, mask);
+  } catch (const cv::Exception& ex) {
+    init.message = fmt::format("essential matrix RANSAC failed: {}", ex.what());
+    return init;
+  }
+  if (good < options.solver.min_matches) {
+    init.message = fmt::format("essential matrix RANSAC found {} inliers", good);
+    return init;
+  }
+  Eigen::Matrix3d r;
+  Eigen::Vector3d direction;
+  cv::cv2eigen(r_cv, r);
+  cv::cv2eigen(t_cv, direction);
+  init.inlier.assign(reference.size(), false);
+  for (size_t i = 0; i < reference.size(); ++i) {
+    init.inlier[i] = mask.at<uchar>(static_cast<int>(i)) != 0;
+  }
+  const Eigen::Matrix3d kinv = k.inverse();
+  double num = 0.0;
+  double den = 0.0;
+  for (size_t i = 0; i < matches.with_depth.size(); ++i) {
+    if (!init.inlier[i]) {
+      continue;
+    }
+    const Eigen::Vector3d rp = r * matches.with_depth[i].reference_point;
+    const Eigen::Vector3d ray = Ray(kinv, matches.with_depth[i].current_pixel);
+    for (int row = 0; row < 2; ++row) {
+      const double a = direction[row] - ray[row] * direction.z();
+      const double b = rp[row] - ray[row] * rp.z();
+      num += a * b;
+      den += a * a;
+    }
+  }
+  const double scale = den > 0.0 ? -num / den : 1.0;
+  init.current_from_reference = MakePose(NearestRotation(r), scale * direction);
+  init.ok = true;
+  return init;
+}
+
+}  // namespace
+
+PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
+                          const EstimatorOptions& options) {
+  if (Status s = ValidateCameraMatrix(camera_matrix); !s.ok()) {
+    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
+  }
+  if (Status s = ValidateMatches(matches); !s.ok()) {
+    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
+  }
+  const int total = static_cast<int>(matches.with_depth.size() + matches.without_depth.size());
+  if (total < options.solver.min_matches) {
+    return Failed(OdometryStatus::kTooFewMatches,
+                  fmt::format("{} matches, at least {} are needed", total, options.solver.min_matches),
+                  matches);
+  }
+  if (!options.ransac) {
+    return SolvePose(camera_matrix, matches, Pose::Identity(), options.solver);
+  }
+  Initialisation init;
+  if (static_cast<int>(matches.with_depth.size()) >= std::max(6, options.solver.min_depth_matches)) {
+    init = InitialiseWithPnp(camera_matrix, matches, options);
+  }
+  if (!init.ok) {
+    const std::string pnp_message = init.message;
+    init = InitialiseWithEssential(camera_matrix, matches, options);
+    if (!init.ok && !pnp_message.empty()) {
+      init.message = pnp_message + "; " + init.message;
+    }
+  }
+  if (!init.ok) {
+    PoseEstimate failed = Failed(OdometryStatus::kTooFewMatches, init.message, matches);
+    return failed;
+  }
+  return SolvePose(camera_matrix, matches, init.current_from_reference, options.solver, init.inlier);
+}
+
+void ApplyFallback(std::vector<PoseEstimate>* estimates) {
+  for (size_t i = 0; i < estimates->size(); ++i) {
+    PoseEstimate& e = (*estimates)[i];
+    if (e.ok() || i == 0) {
+      continue;
+    }
+    const PoseEstimate& previous = (*estimates)[i - 1];
+    if (!previous.ok() && !previous.fallback) {
+      continue;  // nothing to fall back to
+    }
+    e.current_from_reference = previous.current_from_reference;
+    e.covariance = previous.covariance;
+    e.fallback = true;
+    e.fallback_source = previous.fallback ? previous.fallback_source : static_cast<int>(i - 1);
+    e.message += fmt::format("; fallback: the estimate of waypoint {}", e.fallback_source);
+  }
+}
+
+std::vector<PoseEstimate> EstimateRun(const Eigen::Matrix3d& camera_matrix,
+                                      const std::vector<Correspondences>& waypoints,
+                                      const EstimatorOptions& options) {
+  std::vector<PoseEstimate> estimates(waypoints.size());
+  tbb::parallel_for(size_t{0}, waypoints.size(), [&](size_t i) {
+    estimates[i] = EstimatePose(camera_matrix, waypoints[i], options);
+  });
+  ApplyFallback(&estimates);
+  return estimates;
+}
+
+}  // namespace vilc

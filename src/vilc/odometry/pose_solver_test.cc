@@ -1,0 +1,196 @@
+#include "vilc/odometry/pose_solver.h"
+
+#include <cmath>
+#include <limits>
+#include <tuple>
+
+#include <gtest/gtest.h>
+
+#include "vilc/geometry/so3.h"
+#include "vilc/odometry/odometry_testing.h"
+#include "vilc/odometry/synthetic.h"
+#include "vilc/sim/random.h"
+
+namespace vilc {
+namespace {
+
+using testing::PhotonfocusPinhole;
+using testing::RotationError;
+using testing::SimultaneousMotion;
+using testing::TranslationError;
+
+SyntheticFeatures Features(const Pose& motion, double depth_ratio, double sigma, int points,
+                           uint64_t seed) {
+  DeterministicRandom random(seed);
+  SyntheticOptions options;
+  options.num_points = points;
+  options.depth_ratio = depth_ratio;
+  options.pixel_sigma = sigma;
+  return MakeSyntheticFeatures(PhotonfocusPinhole(), motion, options, &random);
+}
+
+EstimatorOptions Options(ResidualForm form) {
+  EstimatorOptions options;
+  options.solver.residuals = form;
+  return options;
+}
+
+const Eigen::Matrix3d kK = PhotonfocusPinhole().CameraMatrix();
+
+class ExactRecovery : public ::testing::TestWithParam<std::tuple<ResidualForm, double>> {};
+
+// Acceptance 1: noise-free data give the motion to 1e-9 with either residual form;
+// without depth only R and the direction of t (|t| = 1, status scale_unobservable).
+TEST_P(ExactRecovery, NoiseFreeDataGiveTheMotion) {
+  const auto [form, depth_ratio] = GetParam();
+  const Pose truth = MakePose(ExpSO3(Eigen::Vector3d(0.01, -0.02, 0.005)), Eigen::Vector3d(0.02, -0.01, 0.03));
+  const SyntheticFeatures features = Features(truth, depth_ratio, 0.0, 600, 11);
+  ASSERT_GT(features.projected, 100);
+  const PoseEstimate estimate = EstimatePose(kK, features.matches, Options(form));
+  EXPECT_LT(RotationError(estimate.current_from_reference, truth), 1e-9) << estimate.message;
+  if (depth_ratio == 0.0) {
+    EXPECT_EQ(estimate.status, OdometryStatus::kScaleUnobservable) << estimate.message;
+    EXPECT_NEAR(estimate.current_from_reference.translation().norm(), 1.0, 1e-12);
+    const Eigen::Vector3d direction = truth.translation().normalized();
+    EXPECT_LT((estimate.current_from_reference.translation() - direction).norm(), 1e-9);
+  } else {
+    ASSERT_TRUE(estimate.ok()) << estimate.message;
+    EXPECT_LT(TranslationError(estimate.current_from_reference, truth), 1e-9);
+    EXPECT_EQ(estimate.depth_inliers + estimate.bearing_inliers, features.projected);
+    EXPECT_LT(estimate.rms_error_px, 1e-6);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(FormsAndDepth, ExactRecovery,
+                         ::testing::Combine(::testing::Values(ResidualForm::kDemo, ResidualForm::kMl),
+                                            ::testing::Values(0.0, 0.2, 1.0)));
+
+// Without RANSAC the solve starts at x0 = 0 as in the thesis and still converges.
+TEST(EstimatePose, ThesisStartAtZeroConverges) {
+  const Pose truth = SimultaneousMotion(0.005, 0.005);
+  const SyntheticFeatures features = Features(truth, 0.2, 0.0, 600, 12);
+  for (ResidualForm form : {ResidualForm::kDemo, ResidualForm::kMl}) {
+    EstimatorOptions options = Options(form);
+    options.ransac = false;
+    const PoseEstimate estimate = EstimatePose(kK, features.matches, options);
+    ASSERT_TRUE(estimate.ok()) << estimate.message;
+    EXPECT_LT(TranslationError(estimate.current_from_reference, truth), 1e-9);
+    EXPECT_LT(RotationError(estimate.current_from_reference, truth), 1e-9);
+  }
+}
+
+// With noise the error stays within a few standard deviations of the reported covariance.
+TEST(EstimatePose, NoisyEstimateAgreesWithItsCovariance) {
+  const Pose truth = SimultaneousMotion(0.01, 0.01);
+  const SyntheticFeatures features = Features(truth, 0.5, 1.0, 1000, 13);
+  const PoseEstimate estimate = EstimatePose(kK, features.matches, Options(ResidualForm::kMl));
+  ASSERT_TRUE(estimate.ok()) << estimate.message;
+  const Eigen::Vector3d dt = estimate.current_from_reference.translation() - truth.translation();
+  const Eigen::Vector3d dr = LogSO3(estimate.current_from_reference.linear() * truth.linear().transpose());
+  Vector6d error;
+  error << dt, dr;
+  const double mahalanobis = error.dot(estimate.covariance.inverse() * error);
+  EXPECT_LT(mahalanobis, 22.5);  // chi^2(6) at 0.999
+  EXPECT_GT(estimate.covariance(0, 0), 0.0);
+  EXPECT_NEAR(estimate.rms_error_px, std::sqrt(2.0), 0.3);  // both images carry 1 px noise
+}
+
+// RANSAC removes gross mismatches in both sets.
+TEST(EstimatePose, RejectsOutliers) {
+  const Pose truth = SimultaneousMotion(0.01, 0.005);
+  SyntheticFeatures features = Features(truth, 0.5, 0.5, 1000, 14);
+  DeterministicRandom random(15);
+  int outliers = 0;
+  for (size_t i = 0; i < features.matches.with_depth.size(); i += 5, ++outliers) {
+    features.matches.with_depth[i].current_pixel = {random.Uniform(0, 2047), random.Uniform(0, 1087)};
+  }
+  for (size_t i = 0; i < features.matches.without_depth.size(); i += 5, ++outliers) {
+    features.matches.without_depth[i].current_pixel = {random.Uniform(0, 2047), random.Uniform(0, 1087)};
+  }
+  for (ResidualForm form : {ResidualForm::kDemo, ResidualForm::kMl}) {
+    const PoseEstimate estimate = EstimatePose(kK, features.matches, Options(form));
+    ASSERT_TRUE(estimate.ok()) << estimate.message;
+    EXPECT_LT(TranslationError(estimate.current_from_reference, truth), 2e-3) << ResidualFormName(form);
+    EXPECT_LT(RotationError(estimate.current_from_reference, truth), 5e-4);
+    EXPECT_LE(estimate.depth_inliers + estimate.bearing_inliers, features.projected - outliers + 10);
+  }
+}
+
+// Acceptance 6 (correspondence level): a status, never a crash or a silent zero motion.
+TEST(EstimatePose, FewerThanSixMatchesIsTooFew) {
+  const SyntheticFeatures features = Features(SimultaneousMotion(0.01, 0.01), 1.0, 0.0, 600, 16);
+  Correspondences five;
+  five.with_depth.assign(features.matches.with_depth.begin(), features.matches.with_depth.begin() + 5);
+  const PoseEstimate estimate = EstimatePose(kK, five, Options(ResidualForm::kMl));
+  EXPECT_EQ(estimate.status, OdometryStatus::kTooFewMatches);
+  EXPECT_FALSE(estimate.message.empty());
+}
+
+TEST(EstimatePose, NanDepthIsInvalidInput) {
+  SyntheticFeatures features = Features(SimultaneousMotion(0.01, 0.01), 1.0, 0.0, 600, 17);
+  features.matches.with_depth[3].reference_point.z() = std::numeric_limits<double>::quiet_NaN();
+  const PoseEstimate estimate = EstimatePose(kK, features.matches, Options(ResidualForm::kMl));
+  EXPECT_EQ(estimate.status, OdometryStatus::kInvalidInput);
+  EXPECT_NE(estimate.message.find("NaN"), std::string::npos);
+}
+
+TEST(EstimatePose, AllPointsAtOneFarDepthAreDegenerate) {
+  // Every point at 2 km: the translation is not observable at 1 px noise.
+  DeterministicRandom random(18);
+  const Pose truth = SimultaneousMotion(0.01, 0.001);
+  Correspondences matches;
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d p(random.Uniform(-1800, 1800), random.Uniform(-900, 900), 2000.0);
+    const std::optional<Eigen::Vector2d> u = PhotonfocusPinhole().Project(truth * p);
+    ASSERT_TRUE(u.has_value());
+    matches.with_depth.push_back({p, *u + Eigen::Vector2d(random.Normal(), random.Normal())});
+  }
+  for (ResidualForm form : {ResidualForm::kDemo, ResidualForm::kMl}) {
+    const PoseEstimate estimate = EstimatePose(kK, matches, Options(form));
+    EXPECT_EQ(estimate.status, OdometryStatus::kDegenerate) << estimate.message;
+  }
+}
+
+TEST(EstimateRun, ParallelDeterministicAndFallsBackToThePreviousWaypoint) {
+  std::vector<Correspondences> waypoints;
+  std::vector<Pose> truth;
+  for (int i = 0; i < 6; ++i) {
+    truth.push_back(SimultaneousMotion(0.001 * (i + 1), 0.001 * (i + 1)));
+    waypoints.push_back(Features(truth.back(), 0.5, 1.0, 500, 100 + i).matches);
+  }
+  waypoints[3].with_depth.resize(2);  // waypoint 3 fails: too few matches
+  waypoints[3].without_depth.resize(2);
+  waypoints[4].with_depth[0].reference_point.x() = std::numeric_limits<double>::infinity();
+  const EstimatorOptions options = Options(ResidualForm::kMl);
+  const std::vector<PoseEstimate> run = EstimateRun(kK, waypoints, options);
+  const std::vector<PoseEstimate> again = EstimateRun(kK, waypoints, options);
+  ASSERT_EQ(run.size(), 6u);
+  for (size_t i = 0; i < run.size(); ++i) {
+    EXPECT_TRUE(run[i].current_from_reference.matrix() == again[i].current_from_reference.matrix());
+  }
+  for (int i : {0, 1, 2, 5}) {
+    EXPECT_TRUE(run[i].ok()) << run[i].message;
+    EXPECT_FALSE(run[i].fallback);
+    EXPECT_LT(TranslationError(run[i].current_from_reference, truth[i]),
+              5.0 * std::sqrt(run[i].covariance.topLeftCorner<3, 3>().trace()));
+  }
+  EXPECT_EQ(run[3].status, OdometryStatus::kTooFewMatches);
+  EXPECT_TRUE(run[3].fallback);
+  EXPECT_EQ(run[3].fallback_source, 2);
+  EXPECT_TRUE(run[3].current_from_reference.matrix() == run[2].current_from_reference.matrix());
+  EXPECT_EQ(run[4].status, OdometryStatus::kInvalidInput);
+  EXPECT_TRUE(run[4].fallback);
+  EXPECT_EQ(run[4].fallback_source, 2);
+}
+
+TEST(ApplyFallback, FirstWaypointFailureHasNothingToFallBackTo) {
+  std::vector<PoseEstimate> run(2);
+  run[0].status = OdometryStatus::kTooFewMatches;
+  run[1].status = OdometryStatus::kTooFewMatches;
+  ApplyFallback(&run);
+  EXPECT_FALSE(run[0].fallback);
+  EXPECT_FALSE(run[1].fallback);
+}
+
+}  // namespace
+}  // namespace vilc

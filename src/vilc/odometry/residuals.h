@@ -1,0 +1,159 @@
+#pragma once
+
+// Residuals of the odometry problem (docs/method.md 5.2-5.3) as Ceres cost functions,
+// and the SO(3) manifold of the rotation parameter.
+//
+// Parameter blocks: t (3) and theta (3, rotation vector, R = Exp(theta)). theta is
+// updated on the left, R <- Exp(delta) R (RotationVectorManifold), so that analytic
+// Jacobians are taken w.r.t. delta:
+//   d(R p)/d delta = -[R p]x,   and   d/d theta = d/d delta * J_l(theta)
+// because Exp(theta + d) = Exp(J_l(theta) d) Exp(theta) (so3.h).
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <Eigen/Core>
+
+namespace vilc::odometry_internal {
+
+// Rotation vectors with left updates: Plus(theta, delta) = Log(Exp(delta) Exp(theta)).
+class RotationVectorManifold : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return 3; }
+  int TangentSize() const override { return 3; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
+  // d Plus / d delta at delta = 0: J_l(theta)^-1.
+  bool PlusJacobian(const double* x, double* jacobian) const override;
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
+  // d Minus(y, x) / dy at y = x: J_l(theta).
+  bool MinusJacobian(const double* x, double* jacobian) const override;
+};
+
+// ---- thesis form (templated, differentiated by ceres::AutoDiffCostFunction) ----
+
+// Thesis eqs. 3.8-3.9 (M28): with q = R p + t and the observed ray (x, y, 1),
+//   e1 = q1 - x q3,  e2 = q2 - y q3  (normalised units times depth).
+struct DemoDepthResidual {
+  Eigen::Vector3d point;       // reference-camera coordinates
+  Eigen::Vector2d normalized;  // current ray (x, y)
+  double scale = 1.0;          // residuals are divided by it (1 in the thesis)
+  template <typename T>
+  bool operator()(const T* t, const T* theta, T* residual) const {
+    const T p[3] = {T(point.x()), T(point.y()), T(point.z())};
+    T q[3];
+    ceres::AngleAxisRotatePoint(theta, p, q);
+    for (int k = 0; k < 3; ++k) {
+      q[k] += t[k];
+    }
+    residual[0] = (q[0] - T(normalized.x()) * q[2]) / T(scale);
+    residual[1] = (q[1] - T(normalized.y()) * q[2]) / T(scale);
+    return true;
+  }
+};
+
+// Thesis eq. 3.11 (M30): e3 = (t x p_cur)^T R p_ref, homogeneous in t.
+struct DemoEpipolarResidual {
+  Eigen::Vector3d reference_ray;  // (x, y, 1)
+  Eigen::Vector3d current_ray;    // (x, y, 1)
+  template <typename T>
+  bool operator()(const T* t, const T* theta, T* residual) const {
+    const T a[3] = {T(reference_ray.x()), T(reference_ray.y()), T(1.0)};
+    T ra[3];
+    ceres::AngleAxisRotatePoint(theta, a, ra);
+    const T b[3] = {T(current_ray.x()), T(current_ray.y()), T(1.0)};
+    T txb[3];
+    ceres::CrossProduct(t, b, txb);
+    residual[0] = ceres::DotProduct(txb, ra);
+    return true;
+  }
+};
+
+// ---- maximum-likelihood form: templated references (used in tests) ----
+
+// M34 divided by sigma: (K pi(R p + t) - u) / sigma.
+struct ReprojectionFunctor {
+  Eigen::Matrix3d camera_matrix;
+  Eigen::Vector3d point;
+  Eigen::Vector2d pixel;
+  double sigma = 1.0;
+  template <typename T>
+  bool operator()(const T* t, const T* theta, T* residual) const {
+    const T p[3] = {T(point.x()), T(point.y()), T(point.z())};
+    T q[3];
+    ceres::AngleAxisRotatePoint(theta, p, q);
+    for (int k = 0; k < 3; ++k) {
+      q[k] += t[k];
+    }
+    const T x = q[0] / q[2];
+    const T y = q[1] / q[2];
+    const Eigen::Matrix3d& k = camera_matrix;
+    residual[0] = (T(k(0, 0)) * x + T(k(0, 1)) * y + T(k(0, 2)) - T(pixel.x())) / T(sigma);
+    residual[1] = (T(k(1, 1)) * y + T(k(1, 2)) - T(pixel.y())) / T(sigma);
+    return true;
+  }
+};
+
+// M35 divided by sigma, with F = K^-T [t]x R K^-1.
+struct SampsonFunctor {
+  Eigen::Matrix3d camera_matrix_inverse;
+  Eigen::Vector2d reference_pixel;
+  Eigen::Vector2d current_pixel;
+  double sigma = 1.0;
+  template <typename T>
+  bool operator()(const T* t, const T* theta, T* residual) const {
+    using M3 = Eigen::Matrix<T, 3, 3>;
+    using V3 = Eigen::Matrix<T, 3, 1>;
+    T r[9];
+    ceres::AngleAxisToRotationMatrix(theta, r);  // column major
+    const M3 rotation = Eigen::Map<const M3>(r);
+    M3 skew;
+    skew << T(0), -t[2], t[1], t[2], T(0), -t[0], -t[1], t[0], T(0);
+    const M3 kinv = camera_matrix_inverse.cast<T>();
+    const M3 f = kinv.transpose() * skew * rotation * kinv;
+    const V3 xr(T(reference_pixel.x()), T(reference_pixel.y()), T(1));
+    const V3 xc(T(current_pixel.x()), T(current_pixel.y()), T(1));
+    const V3 fx = f * xr;
+    const V3 ftx = f.transpose() * xc;
+    const T e = xc.dot(fx);
+    const T d = fx[0] * fx[0] + fx[1] * fx[1] + ftx[0] * ftx[0] + ftx[1] * ftx[1];
+    residual[0] = e / (ceres::sqrt(d + T(1e-300)) * T(sigma));
+    return true;
+  }
+};
+
+// ---- maximum-likelihood form: analytic Jacobians (used by the solver) ----
+
+class ReprojectionCost : public ceres::SizedCostFunction<2, 3, 3> {
+ public:
+  ReprojectionCost(const Eigen::Matrix3d& camera_matrix, const Eigen::Vector3d& point,
+                   const Eigen::Vector2d& pixel, double sigma)
+      : k_(camera_matrix), point_(point), pixel_(pixel), sigma_(sigma) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  Eigen::Matrix3d k_;
+  Eigen::Vector3d point_;
+  Eigen::Vector2d pixel_;
+  double sigma_;
+};
+
+class SampsonCost : public ceres::SizedCostFunction<1, 3, 3> {
+ public:
+  SampsonCost(const Eigen::Matrix3d& camera_matrix_inverse, const Eigen::Vector2d& reference_pixel,
+              const Eigen::Vector2d& current_pixel, double sigma)
+      : kinv_(camera_matrix_inverse),
+        reference_(reference_pixel.x(), reference_pixel.y(), 1.0),
+        current_(current_pixel.x(), current_pixel.y(), 1.0),
+        sigma_(sigma) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  Eigen::Matrix3d kinv_;
+  Eigen::Vector3d reference_;
+  Eigen::Vector3d current_;
+  double sigma_;
+};
+
+}  // namespace vilc::odometry_internal

@@ -4,22 +4,12 @@
 #include <Eigen/LU>
 
 #include "vilc/geometry/so3.h"
+#include "vilc/odometry/residuals.h"
 
 namespace vilc {
 namespace {
 
-// d pi_K(q) / dq for the pinhole K (with skew).
-Eigen::Matrix<double, 2, 3> ProjectionJacobian(const Eigen::Matrix3d& k, const Eigen::Vector3d& q) {
-  const double inv_z = 1.0 / q.z();
-  const double x = q.x() * inv_z;
-  const double y = q.y() * inv_z;
-  Eigen::Matrix<double, 2, 3> d_xy;
-  d_xy << inv_z, 0.0, -x * inv_z, 0.0, inv_z, -y * inv_z;
-  Eigen::Matrix<double, 2, 3> d;
-  d.row(0) = k(0, 0) * d_xy.row(0) + k(0, 1) * d_xy.row(1);
-  d.row(1) = k(1, 1) * d_xy.row(1);
-  return d;
-}
+using odometry_internal::PinholeProjectionJacobian;
 
 }  // namespace
 
@@ -37,7 +27,7 @@ Matrix6d PoseFisherInformation(const Eigen::Matrix3d& camera_matrix,
   for (const CrlbFeature& f : features) {
     const Eigen::Vector3d rx = rotation * f.point;
     const Eigen::Vector3d q = rx + current_from_reference.translation();
-    const Eigen::Matrix<double, 2, 3> d_cur = ProjectionJacobian(camera_matrix, q);
+    const Eigen::Matrix<double, 2, 3> d_cur = PinholeProjectionJacobian(camera_matrix, q);
     // Rows: u_ref (2), u_cur (2); columns: t (3), delta (3), nuisance (2 or 3).
     const int nuisance = f.has_depth ? 2 : 3;
     Eigen::Matrix<double, 4, Eigen::Dynamic> j = Eigen::Matrix<double, 4, Eigen::Dynamic>::Zero(4, 6 + nuisance);
@@ -49,7 +39,7 @@ Matrix6d PoseFisherInformation(const Eigen::Matrix3d& camera_matrix,
       j.block<2, 2>(0, 6) = Eigen::Matrix2d::Identity();
       j.block<2, 2>(2, 6) = d_cur * rotation * d_point;
     } else {
-      j.block<2, 3>(0, 6) = ProjectionJacobian(camera_matrix, f.point);
+      j.block<2, 3>(0, 6) = PinholeProjectionJacobian(camera_matrix, f.point);
       j.block<2, 3>(2, 6) = d_cur * rotation;
     }
     const Eigen::MatrixXd full = j.transpose() * weights.asDiagonal() * j;

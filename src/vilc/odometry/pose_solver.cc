@@ -22,6 +22,7 @@ namespace {
 using odometry_internal::DemoDepthResidual;
 using odometry_internal::DemoEpipolarResidual;
 using odometry_internal::ReprojectionCost;
+using odometry_internal::ReprojectionSqrtInformation;
 using odometry_internal::RotationVectorManifold;
 using odometry_internal::SampsonCost;
 
@@ -224,73 +225,97 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   const Eigen::Matrix3d kinv = camera_matrix.inverse();
   const double f_mean = 0.5 * (camera_matrix(0, 0) + camera_matrix(1, 1));
   const double sigma_reprojection = std::hypot(options.pixel_sigma, options.reference_pixel_sigma);
+  // The Sampson distance is the first-order distance in the joint space of both pixels.
   const double sigma_sampson = sigma_reprojection / std::sqrt(2.0);
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  int residual_count = 0;
-  for (size_t i = 0; i < problem_matches.with_depth.size(); ++i) {
-    if (!problem_inlier[i]) {
-      continue;
-    }
-    const DepthCorrespondence& m = problem_matches.with_depth[i];
-    if (options.residuals == ResidualForm::kDemo) {
-      // Thesis eqs. 3.8-3.9; the robust loss scale is the pixel noise in the units of
-      // these residuals (normalised coordinates times depth).
-      auto* cost = new ceres::AutoDiffCostFunction<DemoDepthResidual, 2, 3, 3>(
-          new DemoDepthResidual{m.reference_point, Ray(kinv, m.current_pixel).head<2>(), 1.0});
-      const double scale = options.loss_scale * sigma_reprojection / f_mean * m.reference_point.z();
-      problem.AddResidualBlock(cost, MakeLoss(options.loss, scale), t.data(), theta.data());
-    } else {
-      problem.AddResidualBlock(
-          new ReprojectionCost(camera_matrix, m.reference_point, m.current_pixel, sigma_reprojection),
-          MakeLoss(options.loss, options.loss_scale), t.data(), theta.data());
-    }
-    residual_count += 2;
-  }
-  const size_t m_count = problem_matches.with_depth.size();
-  for (size_t i = 0; i < problem_matches.without_depth.size(); ++i) {
-    if (!problem_inlier[m_count + i]) {
-      continue;
-    }
-    const BearingCorrespondence& m = problem_matches.without_depth[i];
-    if (options.residuals == ResidualForm::kDemo) {
-      // Thesis eq. 3.11: its scale grows with |t|, so no robust loss (RANSAC removed the
-      // outliers).
-      auto* cost = new ceres::AutoDiffCostFunction<DemoEpipolarResidual, 1, 3, 3>(
-          new DemoEpipolarResidual{Ray(kinv, m.reference_pixel), Ray(kinv, m.current_pixel)});
-      problem.AddResidualBlock(cost, nullptr, t.data(), theta.data());
-    } else {
-      problem.AddResidualBlock(new SampsonCost(kinv, m.reference_pixel, m.current_pixel, sigma_sampson),
-                               MakeLoss(options.loss, options.loss_scale), t.data(), theta.data());
-    }
-    residual_count += 1;
-  }
-  problem.SetManifold(theta.data(), new RotationVectorManifold);
-  if (scale_free) {
-    problem.SetManifold(t.data(), new ceres::SphereManifold<3>);
-  }
-
-  ceres::Solver::Options solver_options;
-  solver_options.minimizer_type = ceres::TRUST_REGION;
-  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.function_tolerance = options.function_tolerance;
-  solver_options.gradient_tolerance = options.gradient_tolerance;
-  solver_options.parameter_tolerance = options.parameter_tolerance;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
+  // kMl whitens each reprojection residual with its covariance at the current pose
+  // (first the start, then the first solution): the reference point sits on the noisy
+  // reference ray, so Sigma = sigma_cur^2 I + sigma_ref^2 G G^T with G the derivative
+  // of the predicted pixel w.r.t. the reference pixel. One pass for kDemo.
+  const int passes = options.residuals == ResidualForm::kMl && !scale_free ? 2 : 1;
+  std::unique_ptr<ceres::Problem> problem;
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
+  int residual_count = 0;
+  int iterations = 0;
+  double initial_cost = 0.0;
+  for (int pass = 0; pass < passes; ++pass) {
+    const Pose whitening_pose = MakePose(ExpSO3(theta), t);
+    ceres::Problem::Options problem_options;
+    problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
+    problem = std::make_unique<ceres::Problem>(problem_options);
+    residual_count = 0;
+    for (size_t i = 0; i < problem_matches.with_depth.size(); ++i) {
+      if (!problem_inlier[i]) {
+        continue;
+      }
+      const DepthCorrespondence& m = problem_matches.with_depth[i];
+      if (options.residuals == ResidualForm::kDemo) {
+        // Thesis eqs. 3.8-3.9; the robust loss scale is the pixel noise in the units of
+        // these residuals (normalised coordinates times depth).
+        auto* cost = new ceres::AutoDiffCostFunction<DemoDepthResidual, 2, 3, 3>(
+            new DemoDepthResidual{m.reference_point, Ray(kinv, m.current_pixel).head<2>(), 1.0});
+        const double scale = options.loss_scale * sigma_reprojection / f_mean * m.reference_point.z();
+        problem->AddResidualBlock(cost, MakeLoss(options.loss, scale), t.data(), theta.data());
+      } else {
+        const Eigen::Matrix2d sqrt_information = ReprojectionSqrtInformation(
+            camera_matrix, whitening_pose, m.reference_point, options.pixel_sigma,
+            options.reference_pixel_sigma);
+        problem->AddResidualBlock(
+            new ReprojectionCost(camera_matrix, m.reference_point, m.current_pixel, sqrt_information),
+            MakeLoss(options.loss, options.loss_scale), t.data(), theta.data());
+      }
+      residual_count += 2;
+    }
+    const size_t m_count = problem_matches.with_depth.size();
+    for (size_t i = 0; i < problem_matches.without_depth.size(); ++i) {
+      if (!problem_inlier[m_count + i]) {
+        continue;
+      }
+      const BearingCorrespondence& m = problem_matches.without_depth[i];
+      if (options.residuals == ResidualForm::kDemo) {
+        // Thesis eq. 3.11: its scale grows with |t|, so no robust loss (RANSAC removed the
+        // outliers).
+        auto* cost = new ceres::AutoDiffCostFunction<DemoEpipolarResidual, 1, 3, 3>(
+            new DemoEpipolarResidual{Ray(kinv, m.reference_pixel), Ray(kinv, m.current_pixel)});
+        problem->AddResidualBlock(cost, nullptr, t.data(), theta.data());
+      } else {
+        problem->AddResidualBlock(
+            new SampsonCost(kinv, m.reference_pixel, m.current_pixel, sigma_sampson),
+            MakeLoss(options.loss, options.loss_scale), t.data(), theta.data());
+      }
+      residual_count += 1;
+    }
+    problem->SetManifold(theta.data(), new RotationVectorManifold);
+    if (scale_free) {
+      problem->SetManifold(t.data(), new ceres::SphereManifold<3>);
+    }
+
+    ceres::Solver::Options solver_options;
+    solver_options.minimizer_type = ceres::TRUST_REGION;
+    solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.function_tolerance = options.function_tolerance;
+    solver_options.gradient_tolerance = options.gradient_tolerance;
+    solver_options.parameter_tolerance = options.parameter_tolerance;
+    solver_options.max_num_iterations = options.max_iterations;
+    solver_options.num_threads = 1;
+    solver_options.logging_type = ceres::SILENT;
+    ceres::Solve(solver_options, problem.get(), &summary);
+    iterations += static_cast<int>(summary.iterations.size()) - 1;
+    if (pass == 0) {
+      initial_cost = summary.initial_cost;
+    }
+    if (summary.termination_type != ceres::CONVERGENCE) {
+      break;
+    }
+  }
 
   PoseEstimate estimate;
   estimate.depth_matches = static_cast<int>(matches.with_depth.size());
   estimate.bearing_matches = static_cast<int>(matches.without_depth.size());
   estimate.depth_inliers = depth_used;
   estimate.bearing_inliers = used - depth_used;
-  estimate.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  estimate.initial_cost = summary.initial_cost;
+  estimate.iterations = iterations;
+  estimate.initial_cost = initial_cost;
   estimate.final_cost = summary.final_cost;
   estimate.current_from_reference = MakePose(ExpSO3(theta), t);
   FillErrorStatistics(camera_matrix, matches, inlier, &estimate);
@@ -307,7 +332,7 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   evaluate_options.apply_loss_function = false;
   ceres::CRSMatrix crs;
   double cost = 0.0;
-  problem.Evaluate(evaluate_options, &cost, nullptr, nullptr, &crs);
+  problem->Evaluate(evaluate_options, &cost, nullptr, nullptr, &crs);
   Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
   for (int r = 0; r < crs.num_rows; ++r) {
     for (int idx = crs.rows[r]; idx < crs.rows[r + 1]; ++idx) {
@@ -492,6 +517,30 @@ Initialisation InitialiseWithEssential(const Eigen::Matrix3d& k, const Correspon
   return init;
 }
 
+// Whitened pixel error below the threshold: reprojection for D (its covariance as in
+// kMl), Sampson distance for N.
+std::vector<bool> SelectInliers(const Eigen::Matrix3d& k, const Correspondences& matches,
+                                const Pose& pose, const EstimatorOptions& options) {
+  const SolverOptions& solver = options.solver;
+  const double sigma_sampson = std::hypot(solver.pixel_sigma, solver.reference_pixel_sigma) / std::sqrt(2.0);
+  std::vector<bool> inlier;
+  inlier.reserve(matches.with_depth.size() + matches.without_depth.size());
+  for (const DepthCorrespondence& m : matches.with_depth) {
+    const Eigen::Vector3d q = pose * m.reference_point;
+    if (!(q.z() > 0.0)) {
+      inlier.push_back(false);
+      continue;
+    }
+    const Eigen::Matrix2d l = odometry_internal::ReprojectionSqrtInformation(
+        k, pose, m.reference_point, solver.pixel_sigma, solver.reference_pixel_sigma);
+    inlier.push_back((l * (ProjectPinhole(k, q) - m.current_pixel)).norm() < options.inlier_threshold_sigma);
+  }
+  for (const BearingCorrespondence& m : matches.without_depth) {
+    inlier.push_back(SampsonErrorPx(k, pose, m) / sigma_sampson < options.inlier_threshold_sigma);
+  }
+  return inlier;
+}
+
 }  // namespace
 
 PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
@@ -526,7 +575,19 @@ PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspond
     PoseEstimate failed = Failed(OdometryStatus::kTooFewMatches, init.message, matches);
     return failed;
   }
-  return SolvePose(camera_matrix, matches, init.current_from_reference, options.solver, init.inlier);
+  std::vector<bool> inlier = SelectInliers(camera_matrix, matches, init.current_from_reference, options);
+  PoseEstimate estimate =
+      SolvePose(camera_matrix, matches, init.current_from_reference, options.solver, inlier);
+  for (int round = 0; round < options.refine_rounds && estimate.ok(); ++round) {
+    std::vector<bool> refined =
+        SelectInliers(camera_matrix, matches, estimate.current_from_reference, options);
+    if (refined == inlier) {
+      break;
+    }
+    inlier = std::move(refined);
+    estimate = SolvePose(camera_matrix, matches, estimate.current_from_reference, options.solver, inlier);
+  }
+  return estimate;
 }
 
 void ApplyFallback(std::vector<PoseEstimate>* estimates) {

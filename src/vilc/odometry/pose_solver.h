@@ -121,6 +121,11 @@ struct EstimatorOptions {
   double ransac_threshold_px = 3.0;
   double ransac_confidence = 0.999;
   int ransac_iterations = 500;
+  // After RANSAC and after each solve, a match is an inlier when its pixel error,
+  // divided by its standard deviation (the whitening of kMl), is below this; the solve
+  // is repeated while the inlier set changes (at most refine_rounds times).
+  double inlier_threshold_sigma = 4.0;
+  int refine_rounds = 3;
 };
 
 // Validation, initialisation and outlier rejection, then SolvePose on the inliers:
@@ -128,7 +133,9 @@ struct EstimatorOptions {
 //    inliers when their Sampson distance at that pose is below the threshold;
 //  - otherwise the essential matrix (cv::findEssentialMat + cv::recoverPose) on D and N,
 //    and the scale of t from D by linear least squares on M28;
-//  - without RANSAC the start is the identity (the thesis' x0 = 0).
+//  - then the inliers are re-selected at the RANSAC pose and at every solution by their
+//    whitened pixel error, and the problem is solved again (docs/method.md 5.3);
+//  - without RANSAC the start is the identity (the thesis' x0 = 0) and all matches count.
 PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
                           const EstimatorOptions& options);
 

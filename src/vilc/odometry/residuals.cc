@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
 #include "vilc/geometry/so3.h"
 
 namespace vilc::odometry_internal {
@@ -12,6 +15,38 @@ using RowMatrix13 = Eigen::Matrix<double, 1, 3, Eigen::RowMajor>;
 using RowMatrix33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
 }  // namespace
+
+Eigen::Matrix<double, 2, 3> PinholeProjectionJacobian(const Eigen::Matrix3d& camera_matrix,
+                                                      const Eigen::Vector3d& q) {
+  const double inv_z = 1.0 / q.z();
+  const double x = q.x() * inv_z;
+  const double y = q.y() * inv_z;
+  Eigen::Matrix<double, 2, 3> d_xy;
+  d_xy << inv_z, 0.0, -x * inv_z, 0.0, inv_z, -y * inv_z;
+  Eigen::Matrix<double, 2, 3> d;
+  d.row(0) = camera_matrix(0, 0) * d_xy.row(0) + camera_matrix(0, 1) * d_xy.row(1);
+  d.row(1) = camera_matrix(1, 1) * d_xy.row(1);
+  return d;
+}
+
+Eigen::Matrix2d ReprojectionSqrtInformation(const Eigen::Matrix3d& camera_matrix,
+                                            const Eigen::Isometry3d& current_from_reference,
+                                            const Eigen::Vector3d& reference_point,
+                                            double sigma_current, double sigma_reference) {
+  const Eigen::Vector3d q = current_from_reference * reference_point;
+  Eigen::Matrix2d covariance =
+      (sigma_current * sigma_current + sigma_reference * sigma_reference) * Eigen::Matrix2d::Identity();
+  if (q.z() > 0.0) {
+    const Eigen::Matrix<double, 3, 2> d_point =
+        reference_point.z() * camera_matrix.inverse().leftCols<2>();
+    const Eigen::Matrix2d g =
+        PinholeProjectionJacobian(camera_matrix, q) * current_from_reference.linear() * d_point;
+    covariance = sigma_current * sigma_current * Eigen::Matrix2d::Identity() +
+                 sigma_reference * sigma_reference * g * g.transpose();
+  }
+  const Eigen::Matrix2d lower = covariance.llt().matrixL();
+  return lower.inverse();
+}
 
 bool RotationVectorManifold::Plus(const double* x, const double* delta,
                                   double* x_plus_delta) const {
@@ -39,7 +74,7 @@ bool RotationVectorManifold::MinusJacobian(const double* x, double* jacobian) co
   return true;
 }
 
-// r = (K pi(q) - u) / sigma with q = R p + t; dr/dq from the pinhole, dq/dt = I and
+// r = L (K pi(q) - u) with q = R p + t; dr/dq from the pinhole, dq/dt = I and
 // dq/d delta = -[R p]x.
 bool ReprojectionCost::Evaluate(double const* const* parameters, double* residuals,
                                 double** jacobians) const {
@@ -54,16 +89,18 @@ bool ReprojectionCost::Evaluate(double const* const* parameters, double* residua
   const double inv_z = 1.0 / q.z();
   const double x = q.x() * inv_z;
   const double y = q.y() * inv_z;
-  residuals[0] = (k_(0, 0) * x + k_(0, 1) * y + k_(0, 2) - pixel_.x()) / sigma_;
-  residuals[1] = (k_(1, 1) * y + k_(1, 2) - pixel_.y()) / sigma_;
+  const Eigen::Vector2d error(k_(0, 0) * x + k_(0, 1) * y + k_(0, 2) - pixel_.x(),
+                              k_(1, 1) * y + k_(1, 2) - pixel_.y());
+  Eigen::Map<Eigen::Vector2d>{residuals} = sqrt_information_ * error;
   if (jacobians == nullptr) {
     return true;
   }
   RowMatrix23 d_xy;
   d_xy << inv_z, 0.0, -x * inv_z, 0.0, inv_z, -y * inv_z;
-  RowMatrix23 d_q;
-  d_q.row(0) = (k_(0, 0) * d_xy.row(0) + k_(0, 1) * d_xy.row(1)) / sigma_;
-  d_q.row(1) = k_(1, 1) * d_xy.row(1) / sigma_;
+  RowMatrix23 d_pixel;
+  d_pixel.row(0) = k_(0, 0) * d_xy.row(0) + k_(0, 1) * d_xy.row(1);
+  d_pixel.row(1) = k_(1, 1) * d_xy.row(1);
+  const RowMatrix23 d_q = sqrt_information_ * d_pixel;
   if (jacobians[0] != nullptr) {
     Eigen::Map<RowMatrix23>{jacobians[0]} = d_q;
   }

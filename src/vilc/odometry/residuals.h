@@ -13,6 +13,7 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 namespace vilc::odometry_internal {
 
@@ -123,11 +124,24 @@ struct SampsonFunctor {
 
 // ---- maximum-likelihood form: analytic Jacobians (used by the solver) ----
 
+// d pi_K(q) / dq for the pinhole K = [fx s cx; 0 fy cy; 0 0 1].
+Eigen::Matrix<double, 2, 3> PinholeProjectionJacobian(const Eigen::Matrix3d& camera_matrix,
+                                                      const Eigen::Vector3d& q);
+
+// L with L^T L = Sigma^-1 for the reprojection residual of a reference point that lies
+// on a noisy reference ray at known depth: Sigma = sigma_cur^2 I + sigma_ref^2 G G^T,
+// G = d pi_K(R z K^-1 [a; 1] + t) / da at the reference pixel a of the point.
+Eigen::Matrix2d ReprojectionSqrtInformation(const Eigen::Matrix3d& camera_matrix,
+                                            const Eigen::Isometry3d& current_from_reference,
+                                            const Eigen::Vector3d& reference_point,
+                                            double sigma_current, double sigma_reference);
+
+// L (K pi(R p + t) - u) with L^T L the inverse covariance of the residual.
 class ReprojectionCost : public ceres::SizedCostFunction<2, 3, 3> {
  public:
   ReprojectionCost(const Eigen::Matrix3d& camera_matrix, const Eigen::Vector3d& point,
-                   const Eigen::Vector2d& pixel, double sigma)
-      : k_(camera_matrix), point_(point), pixel_(pixel), sigma_(sigma) {}
+                   const Eigen::Vector2d& pixel, const Eigen::Matrix2d& sqrt_information)
+      : k_(camera_matrix), point_(point), pixel_(pixel), sqrt_information_(sqrt_information) {}
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
@@ -135,7 +149,7 @@ class ReprojectionCost : public ceres::SizedCostFunction<2, 3, 3> {
   Eigen::Matrix3d k_;
   Eigen::Vector3d point_;
   Eigen::Vector2d pixel_;
-  double sigma_;
+  Eigen::Matrix2d sqrt_information_;
 };
 
 class SampsonCost : public ceres::SizedCostFunction<1, 3, 3> {

@@ -59,7 +59,7 @@ TEST(ReprojectionCost, AnalyticJacobianMatchesAutodiff) {
     const Eigen::Vector3d theta = RandomVector(&random, 0.3);
     const Eigen::Vector3d point(random.Uniform(-2, 2), random.Uniform(-2, 2), random.Uniform(3, 10));
     const Eigen::Vector2d pixel(random.Uniform(0, 2000), random.Uniform(0, 1000));
-    const ReprojectionCost analytic(k, point, pixel, 1.7);
+    const ReprojectionCost analytic(k, point, pixel, Eigen::Matrix2d::Identity() / 1.7);
     const ceres::AutoDiffCostFunction<ReprojectionFunctor, 2, 3, 3> reference(
         new ReprojectionFunctor{k, point, pixel, 1.7});
     ExpectSameEvaluation(Evaluate(analytic, t, theta), Evaluate(reference, t, theta));

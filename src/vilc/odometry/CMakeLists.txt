@@ -8,7 +8,7 @@ vilc_add_library(NAME vilc_odometry
 # The SNR study (thesis 4.1.4) draws its scenes with the simulator's deterministic
 # random numbers, so it sits on top of vilc_sim.
 vilc_add_library(NAME vilc_odometry_study
-  SRCS synthetic.cc
+  SRCS synthetic.cc snr_study.cc
   DEPS vilc_odometry vilc_sim vilc_camera
   PRIVATE_DEPS TBB::tbb)
 

@@ -558,7 +558,15 @@ PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspond
                   matches);
   }
   if (!options.ransac) {
-    return SolvePose(camera_matrix, matches, Pose::Identity(), options.solver);
+    if (static_cast<int>(matches.with_depth.size()) >= options.solver.min_depth_matches) {
+      return SolvePose(camera_matrix, matches, Pose::Identity(), options.solver);
+    }
+    // Without the scale the solve needs a translation direction to start from.
+    const Initialisation init = InitialiseWithEssential(camera_matrix, matches, options);
+    if (!init.ok) {
+      return Failed(OdometryStatus::kTooFewMatches, init.message, matches);
+    }
+    return SolvePose(camera_matrix, matches, init.current_from_reference, options.solver);
   }
   Initialisation init;
   if (static_cast<int>(matches.with_depth.size()) >= std::max(6, options.solver.min_depth_matches)) {

@@ -54,7 +54,7 @@ enum class OdometryStatus {
   kOk,
   kInvalidInput,         // NaN, non-positive depth, bad camera matrix
   kTooFewMatches,        // fewer than min_matches correspondences or inliers
-  kScaleUnobservable,    // fewer than min_depth_matches with depth: R and the direction of t only
+  kScaleUnobservable,  // fewer than min_depth_matches with depth: R and the direction of t only
   kDegenerate,           // the estimate is not determined (covariance above the limits)
   kNoConvergence,        // the solver stopped without convergence
 };
@@ -135,7 +135,8 @@ struct EstimatorOptions {
 //    and the scale of t from D by linear least squares on M28;
 //  - then the inliers are re-selected at the RANSAC pose and at every solution by their
 //    whitened pixel error, and the problem is solved again (docs/method.md 5.3);
-//  - without RANSAC the start is the identity (the thesis' x0 = 0) and all matches count.
+//  - without RANSAC the start is the identity (the thesis' x0 = 0) and all matches count;
+//    with too little depth for the scale, the essential matrix gives the start.
 PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
                           const EstimatorOptions& options);
 

@@ -1,8 +1,8 @@
 find_package(TBB REQUIRED)
 
 vilc_add_library(NAME vilc_odometry
-  SRCS residuals.cc pose_solver.cc crlb.cc
-  DEPS vilc_camera vilc_geometry vilc_util Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS}
+  SRCS residuals.cc pose_solver.cc crlb.cc image_pipeline.cc
+  DEPS vilc_features vilc_camera vilc_geometry vilc_util Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS}
   PRIVATE_DEPS TBB::tbb)
 
 # The SNR study (thesis 4.1.4) draws its scenes with the simulator's deterministic
@@ -13,5 +13,5 @@ vilc_add_library(NAME vilc_odometry_study
   PRIVATE_DEPS TBB::tbb)
 
 vilc_add_test(NAME vilc_odometry_test
-  SRCS residuals_test.cc pose_solver_test.cc crlb_test.cc
+  SRCS residuals_test.cc pose_solver_test.cc crlb_test.cc image_pipeline_test.cc
   DEPS vilc_odometry vilc_odometry_study)

@@ -1,6 +1,6 @@
 vilc_add_library(NAME vilc_app
-  SRCS cli.cc robot_commands.cc camera_commands.cc sim_commands.cc
-  DEPS vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
+  SRCS cli.cc robot_commands.cc camera_commands.cc sim_commands.cc odometry_commands.cc
+  DEPS vilc_odometry_study vilc_odometry vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE_DEPS yaml-cpp)
 target_compile_definitions(vilc_app PRIVATE VILC_CONFIG_DIR="${VILC_SOURCE_ROOT}/configs")
 
@@ -9,5 +9,5 @@ target_link_libraries(vilc PRIVATE vilc_app)
 vilc_set_warnings(vilc)
 
 vilc_add_test(NAME vilc_app_test
-  SRCS robot_commands_test.cc camera_commands_test.cc sim_commands_test.cc
+  SRCS robot_commands_test.cc camera_commands_test.cc sim_commands_test.cc odometry_commands_test.cc
   DEPS vilc_app)

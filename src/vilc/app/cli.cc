@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "vilc/app/camera_commands.h"
+#include "vilc/app/odometry_commands.h"
 #include "vilc/app/robot_commands.h"
 #include "vilc/app/sim_commands.h"
 
@@ -18,6 +19,7 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   RegisterRobotCommands(app, out, err, &exit_code);
   RegisterCameraCommands(app, out, err, &exit_code);
   RegisterSimCommands(app, out, err, &exit_code);
+  RegisterOdometryCommands(app, out, err, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

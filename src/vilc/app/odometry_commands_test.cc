@@ -1,0 +1,118 @@
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "vilc/app/cli_testing.h"
+#include "vilc/camera/camera_io.h"
+#include "vilc/geometry/so3.h"
+#include "vilc/util/temp_dir_testing.h"
+
+namespace vilc {
+namespace {
+
+using testing::Vilc;
+
+// A textured plane 2 m in front of the reference camera, seen again after (R, t):
+// the current image is the reference warped by H = K (R + t n^T / d) K^-1.
+class EstimatePairCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    camera_ = CameraModel::Pinhole(640, 480, 500.0, 500.0);
+    camera_file_ = dir_ / "camera.yaml";
+    ASSERT_TRUE(WriteRosCameraInfo(camera_file_, MakeCameraInfo(camera_, "test")).ok());
+    cv::Mat noise(camera_.height, camera_.width, CV_8UC1);
+    cv::RNG rng(3);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 255);
+    cv::GaussianBlur(noise, reference_, cv::Size(0, 0), 2.0);
+    cv::normalize(reference_, reference_, 0, 255, cv::NORM_MINMAX);
+    ASSERT_TRUE(cv::imwrite(dir_ / "reference.png", reference_));
+    const cv::Mat depth(camera_.height, camera_.width, CV_16UC1, cv::Scalar(2000));  // mm
+    ASSERT_TRUE(cv::imwrite(dir_ / "depth.png", depth));
+  }
+
+  std::string WriteCurrent(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& t) {
+    const Eigen::Matrix3d k = camera_.CameraMatrix();
+    const Eigen::Matrix3d h =
+        k * (rotation + t * Eigen::Vector3d(0, 0, 1).transpose() / 2.0) * k.inverse();
+    cv::Mat h_cv(3, 3, CV_64F);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        h_cv.at<double>(i, j) = h(i, j);
+      }
+    }
+    cv::Mat current;
+    cv::warpPerspective(reference_, current, h_cv, reference_.size(), cv::INTER_LINEAR,
+                        cv::BORDER_REFLECT);
+    const std::string path = dir_ / "current.png";
+    EXPECT_TRUE(cv::imwrite(path, current));
+    return path;
+  }
+
+  testing::TempDir dir_;
+  CameraModel camera_;
+  std::string camera_file_;
+  cv::Mat reference_;
+};
+
+TEST_F(EstimatePairCommand, PrintsTheMotionOfAWarpedPlane) {
+  const Eigen::Vector3d theta(0.004, -0.006, 0.003);
+  const Eigen::Vector3d t(0.02, -0.01, 0.03);
+  const std::string current = WriteCurrent(ExpSO3(theta), t);
+  for (const char* residuals : {"ml", "demo"}) {
+    const testing::CommandRun run =
+        Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png",
+              "--reference-depth", dir_ / "depth.png", "--depth-scale", "0.001", "--current", current,
+              "--residuals", residuals, "--json"});
+    ASSERT_EQ(run.code, 0) << run.err << run.out;
+    const nlohmann::json json = nlohmann::json::parse(run.out);
+    EXPECT_EQ(json["status"], "ok");
+    const Eigen::Vector3d r_hat(json["rotation_vector"][0], json["rotation_vector"][1],
+                                json["rotation_vector"][2]);
+    const Eigen::Vector3d t_hat(json["translation"][0], json["translation"][1], json["translation"][2]);
+    EXPECT_LT((t_hat - t).norm(), 2e-3) << residuals << "\n" << run.out;
+    EXPECT_LT((r_hat - theta).norm(), 1e-3) << residuals;
+    EXPECT_GT(json["inliers"].get<int>(), 50);
+    EXPECT_EQ(json["covariance"].size(), 6u);
+    EXPECT_GT(json["covariance"][0][0].get<double>(), 0.0);
+  }
+}
+
+TEST_F(EstimatePairCommand, BadInputExitsWithAMessage) {
+  // Mismatched sizes.
+  cv::Mat small;
+  cv::resize(reference_, small, cv::Size(320, 240));
+  ASSERT_TRUE(cv::imwrite(dir_ / "small.png", small));
+  testing::CommandRun run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png",
+                                  "--reference-depth", dir_ / "depth.png", "--current", dir_ / "small.png"});
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("320x240"), std::string::npos) << run.err;
+  // An empty (unreadable) image file.
+  const std::string empty = dir_.Write("empty.png", "");
+  run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png", "--current", empty});
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("cannot read"), std::string::npos) << run.err;
+  // A textureless current image: no matches, status in the JSON and exit code 3.
+  ASSERT_TRUE(cv::imwrite(dir_ / "blank.png", cv::Mat(480, 640, CV_8UC1, cv::Scalar(90))));
+  run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png",
+              "--reference-depth", dir_ / "depth.png", "--current", dir_ / "blank.png", "--json"});
+  EXPECT_EQ(run.code, 3);
+  EXPECT_EQ(nlohmann::json::parse(run.out)["status"], "too_few_matches");
+  // Unknown residual form.
+  run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png", "--current",
+              dir_ / "reference.png", "--residuals", "pixels"});
+  EXPECT_EQ(run.code, 2);
+}
+
+TEST(SnrStudyCommand, RejectsAnUnknownPreset) {
+  testing::TempDir dir;
+  const testing::CommandRun run = Vilc({"snr-study", "--preset", "huge", "--out", dir / "study"});
+  EXPECT_EQ(run.code, 2);
+  EXPECT_NE(run.err.find("huge"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace vilc

@@ -12,3 +12,13 @@ add_executable(render_benchmark render_benchmark.cc)
 target_link_libraries(render_benchmark PRIVATE vilc_sim benchmark::benchmark benchmark::benchmark_main)
 target_compile_definitions(render_benchmark PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
 vilc_set_warnings(render_benchmark)
+
+add_executable(odometry_benchmark odometry_benchmark.cc)
+target_link_libraries(odometry_benchmark PRIVATE vilc_odometry_study vilc_odometry vilc_sim vilc_robot benchmark::benchmark)
+target_compile_definitions(odometry_benchmark PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
+vilc_set_warnings(odometry_benchmark)
+
+add_executable(odometry_sim_report odometry_sim_report.cc)
+target_link_libraries(odometry_sim_report PRIVATE vilc_odometry_study vilc_odometry vilc_sim vilc_robot TBB::tbb nlohmann_json::nlohmann_json)
+target_compile_definitions(odometry_sim_report PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
+vilc_set_warnings(odometry_sim_report)

@@ -211,6 +211,18 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
 
   Eigen::Vector3d t = initial.translation();
   Eigen::Vector3d theta = LogSO3(initial.linear());
+  // The Sampson distance (M35) is undefined at t = 0 and jumps to its full size for any
+  // t != 0, so a kMl solve does not start there: the thesis form (whose M30 vanishes
+  // continuously) gives the start instead.
+  if (options.residuals == ResidualForm::kMl && !scale_free && used > depth_used && !(t.norm() > 1e-12)) {
+    SolverOptions demo = options;
+    demo.residuals = ResidualForm::kDemo;
+    const PoseEstimate start = SolvePose(camera_matrix, matches, initial, demo, inlier);
+    if (start.status == OdometryStatus::kOk || start.status == OdometryStatus::kDegenerate) {
+      t = start.current_from_reference.translation();
+      theta = LogSO3(start.current_from_reference.linear());
+    }
+  }
   if (scale_free) {
     if (!(t.norm() > 1e-12)) {
       return Failed(OdometryStatus::kScaleUnobservable,

@@ -17,6 +17,7 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "vilc/camera/camera_io.h"
+#include "vilc/geometry/so3.h"
 #include "vilc/odometry/image_pipeline.h"
 #include "vilc/odometry/snr_study.h"
 #include "vilc/odometry/synthetic.h"

@@ -37,7 +37,9 @@ namespace {
 
 const std::string kSource = VILC_SOURCE_DIR;
 
-CameraModel Photonfocus() { return ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml").value(); }
+CameraModel Photonfocus() {
+  return ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml").value();
+}
 
 Pose Deviation() {
   return MakePose(ExpSO3(Eigen::Vector3d::Constant(0.002)), Eigen::Vector3d::Constant(0.002));
@@ -122,7 +124,8 @@ const WaypointImages* Images() {
     if (!view.ok()) {
       return nullptr;
     }
-    return std::make_unique<WaypointImages>(WaypointImages{camera, std::move(view).value(), current.image});
+    return std::make_unique<WaypointImages>(
+        WaypointImages{camera, std::move(view).value(), current.image});
   }();
   return images.get();
 }
@@ -141,15 +144,21 @@ void BM_WaypointEstimate2048x1088(benchmark::State& state) {
     options.estimator.ransac = false;
   }
   for (auto _ : state) {
-    const PairResult result = EstimatePair(images->camera, images->reference, images->current, options);
+    const PairResult result =
+        EstimatePair(images->camera, images->reference, images->current, options);
     benchmark::DoNotOptimize(result.estimate.current_from_reference);
     state.counters["matches"] = result.matches;
     state.counters["t_error_mm"] =
-        1e3 * (result.estimate.current_from_reference.translation() - Deviation().translation()).norm();
+        1e3 *
+        (result.estimate.current_from_reference.translation() - Deviation().translation()).norm();
   }
   state.SetLabel(thesis_way ? "thesis way (demo, x0 = 0, no RANSAC)" : "vilc (ml, RANSAC)");
 }
-BENCHMARK(BM_WaypointEstimate2048x1088)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_WaypointEstimate2048x1088)
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_QuickSnrStudy(benchmark::State& state) {
   const StudyPreset preset = MakeStudyPreset("quick").value();

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 #include <tbb/parallel_for.h>
+#include <nlohmann/json.hpp>
 
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/so3.h"
@@ -88,21 +88,24 @@ int Run(int argc, char** argv) {
     }
   });
   PairOptions options;
-  options.estimator.solver.residuals = residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
+  options.estimator.solver.residuals =
+      residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
 
   const std::vector<Level> levels = {{0.0005, 0.0005}, {0.001, 0.001}, {0.005, 0.005}, {0.01, 0.01},
                                      {0.05, 0.05},     {0.1, 0.1},     {0.25, 0.3}};
   nlohmann::ordered_json report = nlohmann::ordered_json::array();
-  std::printf("residuals %s; errors of the estimate (or of the fallback) against the truth\n", residuals.c_str());
-  std::printf("%-18s %5s %6s %12s %12s %12s %12s %8s\n", "level |t| / angle", "ok", "fallbk", "med t [mm]",
-              "max t [mm]", "med r [mrad]", "max r [mrad]", "matches");
+  std::printf("residuals %s; errors of the estimate (or of the fallback) against the truth\n",
+              residuals.c_str());
+  std::printf("%-18s %5s %6s %12s %12s %12s %12s %8s\n", "level |t| / angle", "ok", "fallbk",
+              "med t [mm]", "max t [mm]", "med r [mrad]", "max r [mrad]", "matches");
   for (const Level& level : levels) {
     std::vector<Pose> truth(n);
     std::vector<cv::Mat> current(n);
     std::vector<std::string> render_status(n);
     for (int i = 0; i < n; ++i) {
       DeterministicRandom random(1000 + static_cast<uint64_t>(i));
-      truth[i] = MakePose(ExpSO3(level.rotation * RandomUnit(&random)), level.translation * RandomUnit(&random));
+      truth[i] = MakePose(ExpSO3(level.rotation * RandomUnit(&random)),
+                          level.translation * RandomUnit(&random));
       const RenderResult r = (*renderer)->Render(world_from_reference[i] * truth[i].inverse());
       render_status[i] = r.status.ok() ? "ok" : r.status.message();
       current[i] = r.image;
@@ -128,8 +131,10 @@ int Run(int argc, char** argv) {
     for (int i = 0; i < n; ++i) {
       const PoseEstimate& e = estimates[i];
       const bool has_estimate = e.ok() || e.fallback;
-      const double t_error = (e.current_from_reference.translation() - truth[i].translation()).norm();
-      const double r_error = RotationAngle(e.current_from_reference.linear().transpose() * truth[i].linear());
+      const double t_error =
+          (e.current_from_reference.translation() - truth[i].translation()).norm();
+      const double r_error =
+          RotationAngle(e.current_from_reference.linear().transpose() * truth[i].linear());
       if (has_estimate) {
         t_errors.push_back(t_error);
         r_errors.push_back(r_error);
@@ -150,8 +155,8 @@ int Run(int argc, char** argv) {
                         {"translation_error_m", has_estimate ? t_error : -1.0},
                         {"rotation_error_rad", has_estimate ? r_error : -1.0}});
     }
-    std::printf("%7.4f m %6.4f rad %5d %6d %12.3f %12.3f %12.3f %12.3f %8.0f\n", level.translation, level.rotation,
-                ok, fallback, 1e3 * Median(t_errors),
+    std::printf("%7.4f m %6.4f rad %5d %6d %12.3f %12.3f %12.3f %12.3f %8.0f\n", level.translation,
+                level.rotation, ok, fallback, 1e3 * Median(t_errors),
                 t_errors.empty() ? 0.0 : 1e3 * *std::max_element(t_errors.begin(), t_errors.end()),
                 1e3 * Median(r_errors),
                 r_errors.empty() ? 0.0 : 1e3 * *std::max_element(r_errors.begin(), r_errors.end()),

@@ -126,7 +126,8 @@ int RunEstimatePair(const PairArgs& args, std::ostream& out, std::ostream& err) 
     err << "warning: " << w << "\n";
   }
   PairOptions options;
-  options.estimator.solver.residuals = args.residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
+  options.estimator.solver.residuals =
+      args.residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
   options.estimator.solver.pixel_sigma = args.sigma;
   options.estimator.solver.reference_pixel_sigma = args.sigma;
   options.estimator.ransac = !args.no_ransac;
@@ -141,7 +142,8 @@ int RunEstimatePair(const PairArgs& args, std::ostream& out, std::ostream& err) 
     out << json.dump(2) << "\n";
   }
   if (!result.estimate.ok()) {
-    err << "error: " << OdometryStatusName(result.estimate.status) << ": " << result.estimate.message << "\n";
+    err << "error: " << OdometryStatusName(result.estimate.status) << ": "
+        << result.estimate.message << "\n";
     return kExitNotSolved;
   }
   return kExitOk;
@@ -164,7 +166,8 @@ int RunSnrStudy(const StudyArgs& args, std::ostream& out, std::ostream& err) {
   }
   const auto start = std::chrono::steady_clock::now();
   const std::vector<StudyResult> results = RunStudy(*preset, *camera);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string summary =
       StudySummary(*preset, results) + fmt::format("\nwall time: {:.1f} s\n", seconds);
   const std::filesystem::path dir(args.out);
@@ -179,10 +182,11 @@ int RunSnrStudy(const StudyArgs& args, std::ostream& out, std::ostream& err) {
   out << summary;
   if (!args.no_plots) {
     // Plots by gnuplot (scripts/install-deps installs it); the script stays for later use.
-    const std::string command =
-        fmt::format("cd '{}' && gnuplot plots.gp > /dev/null 2>&1", std::filesystem::absolute(dir).string());
+    const std::string command = fmt::format("cd '{}' && gnuplot plots.gp > /dev/null 2>&1",
+                                            std::filesystem::absolute(dir).string());
     if (std::system(command.c_str()) != 0) {  // NOLINT(cert-env33-c): fixed command, quoted path
-      err << "warning: gnuplot failed or is not installed; run 'gnuplot plots.gp' in " << args.out << "\n";
+      err << "warning: gnuplot failed or is not installed; run 'gnuplot plots.gp' in " << args.out
+          << "\n";
     }
   }
   return kExitOk;
@@ -193,23 +197,32 @@ int RunSnrStudy(const StudyArgs& args, std::ostream& out, std::ostream& err) {
 void RegisterOdometryCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
   auto pair = std::make_shared<PairArgs>();
   CLI::App* estimate = app.add_subcommand(
-      "estimate-pair", "Pose deviation (R, t) = T_Cj_Cgt between a reference image with depth and a current image");
-  estimate->add_option("--camera", pair->camera, "camera file (ROS camera_info or OpenCV)")->required();
+      "estimate-pair",
+      "Pose deviation (R, t) = T_Cj_Cgt between a reference image with depth and a current image");
+  estimate->add_option("--camera", pair->camera, "camera file (ROS camera_info or OpenCV)")
+      ->required();
   estimate->add_option("--reference", pair->reference, "reference image")->required();
   estimate->add_option("--reference-depth", pair->reference_depth,
                        "16-bit depth PNG of the reference image (0 = no depth)");
-  estimate->add_option("--depth-scale", pair->depth_scale, "metres per depth unit (TUM: 1/5000, mm: 0.001)")
+  estimate
+      ->add_option("--depth-scale", pair->depth_scale,
+                   "metres per depth unit (TUM: 1/5000, mm: 0.001)")
       ->capture_default_str();
   estimate->add_option("--current", pair->current, "current image")->required();
-  estimate->add_option("--residuals", pair->residuals, "demo (thesis) or ml")->capture_default_str();
+  estimate->add_option("--residuals", pair->residuals, "demo (thesis) or ml")
+      ->capture_default_str();
   estimate->add_option("--sigma", pair->sigma, "keypoint noise, pixels")->capture_default_str();
-  estimate->add_flag("--no-ransac", pair->no_ransac, "start at zero motion without outlier rejection (thesis)");
+  estimate->add_flag("--no-ransac", pair->no_ransac,
+                     "start at zero motion without outlier rejection (thesis)");
   estimate->add_flag("--json", pair->json, "one line of JSON");
-  estimate->callback([pair, &out, &err, exit_code] { *exit_code = RunEstimatePair(*pair, out, err); });
+  estimate->callback(
+      [pair, &out, &err, exit_code] { *exit_code = RunEstimatePair(*pair, out, err); });
 
   auto study = std::make_shared<StudyArgs>();
-  CLI::App* snr = app.add_subcommand("snr-study", "The SNR study of thesis 4.1.4 with both residual forms and the CRLB");
-  snr->add_option("--preset", study->preset, "thesis (Table 4.3, 100 trials) or quick")->capture_default_str();
+  CLI::App* snr = app.add_subcommand(
+      "snr-study", "The SNR study of thesis 4.1.4 with both residual forms and the CRLB");
+  snr->add_option("--preset", study->preset, "thesis (Table 4.3, 100 trials) or quick")
+      ->capture_default_str();
   snr->add_option("--out", study->out, "output directory (CSV, summary, plots)")->required();
   snr->add_option("--camera", study->camera, "camera file")->capture_default_str();
   snr->add_option("--seed", study->seed, "random seed")->capture_default_str();

@@ -65,14 +65,15 @@ TEST_F(EstimatePairCommand, PrintsTheMotionOfAWarpedPlane) {
   for (const char* residuals : {"ml", "demo"}) {
     const testing::CommandRun run =
         Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png",
-              "--reference-depth", dir_ / "depth.png", "--depth-scale", "0.001", "--current", current,
-              "--residuals", residuals, "--json"});
+              "--reference-depth", dir_ / "depth.png", "--depth-scale", "0.001", "--current",
+              current, "--residuals", residuals, "--json"});
     ASSERT_EQ(run.code, 0) << run.err << run.out;
     const nlohmann::json json = nlohmann::json::parse(run.out);
     EXPECT_EQ(json["status"], "ok");
     const Eigen::Vector3d r_hat(json["rotation_vector"][0], json["rotation_vector"][1],
                                 json["rotation_vector"][2]);
-    const Eigen::Vector3d t_hat(json["translation"][0], json["translation"][1], json["translation"][2]);
+    const Eigen::Vector3d t_hat(json["translation"][0], json["translation"][1],
+                                json["translation"][2]);
     EXPECT_LT((t_hat - t).norm(), 2e-3) << residuals << "\n" << run.out;
     EXPECT_LT((r_hat - theta).norm(), 1e-3) << residuals;
     EXPECT_GT(json["inliers"].get<int>(), 50);
@@ -86,13 +87,15 @@ TEST_F(EstimatePairCommand, BadInputExitsWithAMessage) {
   cv::Mat small;
   cv::resize(reference_, small, cv::Size(320, 240));
   ASSERT_TRUE(cv::imwrite(dir_ / "small.png", small));
-  testing::CommandRun run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png",
-                                  "--reference-depth", dir_ / "depth.png", "--current", dir_ / "small.png"});
+  testing::CommandRun run =
+      Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png",
+            "--reference-depth", dir_ / "depth.png", "--current", dir_ / "small.png"});
   EXPECT_EQ(run.code, 2);
   EXPECT_NE(run.err.find("320x240"), std::string::npos) << run.err;
   // An empty (unreadable) image file.
   const std::string empty = dir_.Write("empty.png", "");
-  run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png", "--current", empty});
+  run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png",
+              "--current", empty});
   EXPECT_EQ(run.code, 2);
   EXPECT_NE(run.err.find("cannot read"), std::string::npos) << run.err;
   // A textureless current image: no matches, status in the JSON and exit code 3.
@@ -102,8 +105,8 @@ TEST_F(EstimatePairCommand, BadInputExitsWithAMessage) {
   EXPECT_EQ(run.code, 3);
   EXPECT_EQ(nlohmann::json::parse(run.out)["status"], "too_few_matches");
   // Unknown residual form.
-  run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png", "--current",
-              dir_ / "reference.png", "--residuals", "pixels"});
+  run = Vilc({"estimate-pair", "--camera", camera_file_, "--reference", dir_ / "reference.png",
+              "--current", dir_ / "reference.png", "--residuals", "pixels"});
   EXPECT_EQ(run.code, 2);
 }
 

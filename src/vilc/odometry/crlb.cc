@@ -19,10 +19,9 @@ Matrix6d PoseFisherInformation(const Eigen::Matrix3d& camera_matrix,
                                double sigma_reference) {
   const Eigen::Matrix3d& rotation = current_from_reference.linear();
   const Eigen::Matrix3d kinv = camera_matrix.inverse();
-  const Eigen::Vector4d weights(1.0 / (sigma_reference * sigma_reference),
-                                1.0 / (sigma_reference * sigma_reference),
-                                1.0 / (sigma_current * sigma_current),
-                                1.0 / (sigma_current * sigma_current));
+  const Eigen::Vector4d weights(
+      1.0 / (sigma_reference * sigma_reference), 1.0 / (sigma_reference * sigma_reference),
+      1.0 / (sigma_current * sigma_current), 1.0 / (sigma_current * sigma_current));
   Matrix6d information = Matrix6d::Zero();
   for (const CrlbFeature& f : features) {
     const Eigen::Vector3d rx = rotation * f.point;
@@ -30,7 +29,8 @@ Matrix6d PoseFisherInformation(const Eigen::Matrix3d& camera_matrix,
     const Eigen::Matrix<double, 2, 3> d_cur = PinholeProjectionJacobian(camera_matrix, q);
     // Rows: u_ref (2), u_cur (2); columns: t (3), delta (3), nuisance (2 or 3).
     const int nuisance = f.has_depth ? 2 : 3;
-    Eigen::Matrix<double, 4, Eigen::Dynamic> j = Eigen::Matrix<double, 4, Eigen::Dynamic>::Zero(4, 6 + nuisance);
+    Eigen::Matrix<double, 4, Eigen::Dynamic> j =
+        Eigen::Matrix<double, 4, Eigen::Dynamic>::Zero(4, 6 + nuisance);
     j.block<2, 3>(2, 0) = d_cur;
     j.block<2, 3>(2, 3) = -d_cur * Hat(rx);
     if (f.has_depth) {
@@ -69,11 +69,13 @@ StatusOr<Matrix6d> CramerRaoBound(const Eigen::Matrix3d& camera_matrix,
                                   const std::vector<CrlbFeature>& features, double sigma_current,
                                   double sigma_reference) {
   if (!(sigma_current > 0.0) || !(sigma_reference > 0.0)) {
-    return InvalidArgument("pixel noise must be positive (got {}, {})", sigma_current, sigma_reference);
+    return InvalidArgument("pixel noise must be positive (got {}, {})", sigma_current,
+                           sigma_reference);
   }
-  const Matrix6d information = PoseFisherInformation(camera_matrix, current_from_reference, features,
-                                                     sigma_current, sigma_reference);
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(0.5 * (information + information.transpose()));
+  const Matrix6d information = PoseFisherInformation(camera_matrix, current_from_reference,
+                                                     features, sigma_current, sigma_reference);
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(0.5 *
+                                                      (information + information.transpose()));
   const double largest = eigen.eigenvalues().maxCoeff();
   if (!(eigen.eigenvalues().minCoeff() > 1e-12 * largest)) {
     return Status(StatusCode::kFailedPrecondition,

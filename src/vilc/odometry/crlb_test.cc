@@ -24,7 +24,8 @@ using testing::SimultaneousMotion;
 template <typename T>
 void PixelResidual(const Eigen::Matrix3d& k, const T* q, const Eigen::Vector2d& u, double sigma,
                    T* residual) {
-  residual[0] = (T(k(0, 0)) * q[0] / q[2] + T(k(0, 1)) * q[1] / q[2] + T(k(0, 2)) - T(u.x())) / T(sigma);
+  residual[0] =
+      (T(k(0, 0)) * q[0] / q[2] + T(k(0, 1)) * q[1] / q[2] + T(k(0, 2)) - T(u.x())) / T(sigma);
   residual[1] = (T(k(1, 1)) * q[1] / q[2] + T(k(1, 2)) - T(u.y())) / T(sigma);
 }
 
@@ -130,7 +131,8 @@ TEST(CramerRaoBound, WithoutDepthTheScaleIsNotObservable) {
   options.depth_ratio = 0.0;
   const Pose truth = SimultaneousMotion(0.01, 0.01);
   const SyntheticFeatures features = MakeSyntheticFeatures(camera, truth, options, &random);
-  const StatusOr<Matrix6d> bound = CramerRaoBound(camera.CameraMatrix(), truth, features.truth, 1.0, 1.0);
+  const StatusOr<Matrix6d> bound =
+      CramerRaoBound(camera.CameraMatrix(), truth, features.truth, 1.0, 1.0);
   EXPECT_FALSE(bound.ok());
 }
 
@@ -152,7 +154,8 @@ TEST(CramerRaoBound, MaximumLikelihoodEstimateIsEfficientWithFullDepth) {
     const SyntheticFeatures features = MakeSyntheticFeatures(camera, truth, scene, &random);
     const PoseEstimate estimate = EstimatePose(k, features.matches, options);
     ASSERT_TRUE(estimate.ok()) << estimate.message;
-    squared_error += (estimate.current_from_reference.translation() - truth.translation()).squaredNorm();
+    squared_error +=
+        (estimate.current_from_reference.translation() - truth.translation()).squaredNorm();
     const StatusOr<Matrix6d> bound = CramerRaoBound(k, truth, features.truth, 1.0, 1.0);
     ASSERT_TRUE(bound.ok());
     bound_trace += bound->topLeftCorner<3, 3>().trace();

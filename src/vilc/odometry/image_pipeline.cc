@@ -40,11 +40,12 @@ StatusOr<ReferenceView> MakeReferenceView(const CameraModel& camera, const cv::M
   }
   if (!depth.empty()) {
     if (depth.cols != image.cols || depth.rows != image.rows) {
-      return InvalidArgument("the depth image is {}x{}, the reference image {}x{}", depth.cols, depth.rows,
-                             image.cols, image.rows);
+      return InvalidArgument("the depth image is {}x{}, the reference image {}x{}", depth.cols,
+                             depth.rows, image.cols, image.rows);
     }
     if (depth.type() != CV_16UC1 && depth.type() != CV_32FC1) {
-      return InvalidArgument("the depth image must be 16-bit (with a depth scale) or 32-bit float metres");
+      return InvalidArgument(
+          "the depth image must be 16-bit (with a depth scale) or 32-bit float metres");
     }
     if (depth.type() == CV_16UC1 && !(depth_scale > 0.0 && std::isfinite(depth_scale))) {
       return InvalidArgument("the depth scale must be positive (got {})", depth_scale);
@@ -83,9 +84,9 @@ StatusOr<ReferenceView> MakeReferenceView(const CameraModel& camera, const cv::M
     view.undistorted_pixels.push_back(undistorted);
   }
   if (invalid_depth > 0) {
-    view.warnings.push_back(
-        fmt::format("{} keypoints have a NaN, infinite or negative depth; they are used without depth",
-                    invalid_depth));
+    view.warnings.push_back(fmt::format(
+        "{} keypoints have a NaN, infinite or negative depth; they are used without depth",
+        invalid_depth));
   }
   if (undistortion_failures > 0) {
     view.warnings.push_back(fmt::format("{} keypoints could not be undistorted and are not used",
@@ -100,7 +101,8 @@ Correspondences MakeCorrespondences(const CameraModel& camera, const ReferenceVi
   const Eigen::Matrix3d k = camera.Undistorted().CameraMatrix();
   Correspondences out;
   for (const FeatureMatch& m : matches) {
-    const StatusOr<Eigen::Vector3d> ray = camera.Unproject(current.keypoints[static_cast<size_t>(m.query)].pixel);
+    const StatusOr<Eigen::Vector3d> ray =
+        camera.Unproject(current.keypoints[static_cast<size_t>(m.query)].pixel);
     const auto train = static_cast<size_t>(m.train);
     if (!ray.ok() || !reference.undistorted_pixels[train].allFinite()) {
       continue;
@@ -143,7 +145,8 @@ PairResult EstimatePair(const CameraModel& camera, const ReferenceView& referenc
     return result;
   }
   result.matches = static_cast<int>(matches->size());
-  const Correspondences correspondences = MakeCorrespondences(camera, reference, *current, *matches);
+  const Correspondences correspondences =
+      MakeCorrespondences(camera, reference, *current, *matches);
   result.estimate =
       EstimatePose(camera.Undistorted().CameraMatrix(), correspondences, options.estimator);
   return result;

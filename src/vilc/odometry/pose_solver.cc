@@ -8,9 +8,9 @@
 #include <ceres/ceres.h>
 #include <ceres/sphere_manifold.h>
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
-#include <tbb/parallel_for.h>
 
 #include "vilc/geometry/so3.h"
 #include "vilc/odometry/residuals.h"
@@ -91,12 +91,14 @@ void FillErrorStatistics(const Eigen::Matrix3d& k, const Correspondences& matche
   const size_t m = matches.with_depth.size();
   for (size_t i = 0; i < m; ++i) {
     if (inlier[i]) {
-      errors.push_back(ReprojectionErrorPx(k, estimate->current_from_reference, matches.with_depth[i]));
+      errors.push_back(
+          ReprojectionErrorPx(k, estimate->current_from_reference, matches.with_depth[i]));
     }
   }
   for (size_t i = 0; i < matches.without_depth.size(); ++i) {
     if (inlier[m + i]) {
-      errors.push_back(SampsonErrorPx(k, estimate->current_from_reference, matches.without_depth[i]));
+      errors.push_back(
+          SampsonErrorPx(k, estimate->current_from_reference, matches.without_depth[i]));
     }
   }
   if (errors.empty()) {
@@ -108,7 +110,8 @@ void FillErrorStatistics(const Eigen::Matrix3d& k, const Correspondences& matche
   }
   estimate->rms_error_px = std::sqrt(sum / static_cast<double>(errors.size()));
   estimate->max_error_px = *std::max_element(errors.begin(), errors.end());
-  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2), errors.end());
+  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2),
+                   errors.end());
   estimate->median_error_px = errors[errors.size() / 2];
 }
 
@@ -120,8 +123,8 @@ Correspondences WithoutScale(const Eigen::Matrix3d& k, const Correspondences& ma
   new_inlier->clear();
   const size_t m = matches.with_depth.size();
   for (size_t i = 0; i < m; ++i) {
-    out.without_depth.push_back(
-        {ProjectPinhole(k, matches.with_depth[i].reference_point), matches.with_depth[i].current_pixel});
+    out.without_depth.push_back({ProjectPinhole(k, matches.with_depth[i].reference_point),
+                                 matches.with_depth[i].current_pixel});
     new_inlier->push_back(inlier[i]);
   }
   for (size_t i = 0; i < matches.without_depth.size(); ++i) {
@@ -133,7 +136,9 @@ Correspondences WithoutScale(const Eigen::Matrix3d& k, const Correspondences& ma
 
 }  // namespace
 
-const char* ResidualFormName(ResidualForm form) { return form == ResidualForm::kDemo ? "demo" : "ml"; }
+const char* ResidualFormName(ResidualForm form) {
+  return form == ResidualForm::kDemo ? "demo" : "ml";
+}
 
 const char* OdometryStatusName(OdometryStatus status) {
   switch (status) {
@@ -198,14 +203,16 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   const int used = static_cast<int>(std::count(inlier.begin(), inlier.end(), true));
   if (used < options.min_matches) {
     return Failed(OdometryStatus::kTooFewMatches,
-                  fmt::format("{} matches, at least {} are needed", used, options.min_matches), matches);
+                  fmt::format("{} matches, at least {} are needed", used, options.min_matches),
+                  matches);
   }
   // Too little depth: the scale of t is not observable. Solve for R and the direction of t
   // with |t| = 1 (all matches as bearing matches).
   const bool scale_free = depth_used < options.min_depth_matches;
   std::vector<bool> scale_free_inlier;
   const Correspondences scale_free_matches =
-      scale_free ? WithoutScale(camera_matrix, matches, inlier, &scale_free_inlier) : Correspondences{};
+      scale_free ? WithoutScale(camera_matrix, matches, inlier, &scale_free_inlier)
+                 : Correspondences{};
   const Correspondences& problem_matches = scale_free ? scale_free_matches : matches;
   const std::vector<bool>& problem_inlier = scale_free ? scale_free_inlier : inlier;
 
@@ -214,7 +221,8 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   // The Sampson distance (M35) is undefined at t = 0 and jumps to its full size for any
   // t != 0, so a kMl solve does not start there: the thesis form (whose M30 vanishes
   // continuously) gives the start instead.
-  if (options.residuals == ResidualForm::kMl && !scale_free && used > depth_used && !(t.norm() > 1e-12)) {
+  if (options.residuals == ResidualForm::kMl && !scale_free && used > depth_used &&
+      !(t.norm() > 1e-12)) {
     SolverOptions demo = options;
     demo.residuals = ResidualForm::kDemo;
     const PoseEstimate start = SolvePose(camera_matrix, matches, initial, demo, inlier);
@@ -265,15 +273,17 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
         // these residuals (normalised coordinates times depth).
         auto* cost = new ceres::AutoDiffCostFunction<DemoDepthResidual, 2, 3, 3>(
             new DemoDepthResidual{m.reference_point, Ray(kinv, m.current_pixel).head<2>(), 1.0});
-        const double scale = options.loss_scale * sigma_reprojection / f_mean * m.reference_point.z();
+        const double scale =
+            options.loss_scale * sigma_reprojection / f_mean * m.reference_point.z();
         problem->AddResidualBlock(cost, MakeLoss(options.loss, scale), t.data(), theta.data());
       } else {
-        const Eigen::Matrix2d sqrt_information = ReprojectionSqrtInformation(
-            camera_matrix, whitening_pose, m.reference_point, options.pixel_sigma,
-            options.reference_pixel_sigma);
-        problem->AddResidualBlock(
-            new ReprojectionCost(camera_matrix, m.reference_point, m.current_pixel, sqrt_information),
-            MakeLoss(options.loss, options.loss_scale), t.data(), theta.data());
+        const Eigen::Matrix2d sqrt_information =
+            ReprojectionSqrtInformation(camera_matrix, whitening_pose, m.reference_point,
+                                        options.pixel_sigma, options.reference_pixel_sigma);
+        problem->AddResidualBlock(new ReprojectionCost(camera_matrix, m.reference_point,
+                                                       m.current_pixel, sqrt_information),
+                                  MakeLoss(options.loss, options.loss_scale), t.data(),
+                                  theta.data());
       }
       residual_count += 2;
     }
@@ -334,8 +344,8 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
 
   if (summary.termination_type != ceres::CONVERGENCE || !t.allFinite() || !theta.allFinite()) {
     estimate.status = OdometryStatus::kNoConvergence;
-    estimate.message = fmt::format("the solver stopped after {} iterations: {}", estimate.iterations,
-                                   summary.message);
+    estimate.message = fmt::format("the solver stopped after {} iterations: {}",
+                                   estimate.iterations, summary.message);
     return estimate;
   }
 
@@ -381,7 +391,8 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
     estimate.message = fmt::format(
         "the estimate is not determined: sigma(t) = {:.3g} m (limit {:.3g}), sigma(R) = {:.3g} rad "
         "(limit {:.3g})",
-        translation_sigma, options.max_translation_sigma, rotation_sigma, options.max_rotation_sigma);
+        translation_sigma, options.max_translation_sigma, rotation_sigma,
+        options.max_rotation_sigma);
     return estimate;
   }
   estimate.status = OdometryStatus::kOk;
@@ -425,7 +436,8 @@ Initialisation InitialiseWithPnp(const Eigen::Matrix3d& k, const Correspondences
   bool found = false;
   try {
     found = cv::solvePnPRansac(object, ToCv(image), k_cv, cv::noArray(), rvec, tvec, false,
-                               options.ransac_iterations, static_cast<float>(options.ransac_threshold_px),
+                               options.ransac_iterations,
+                               static_cast<float>(options.ransac_threshold_px),
                                options.ransac_confidence, inliers, cv::SOLVEPNP_P3P);
   } catch (const cv::Exception& e) {
     init.message = fmt::format("PnP RANSAC failed: {}", e.what());
@@ -483,8 +495,9 @@ Initialisation InitialiseWithEssential(const Eigen::Matrix3d& k, const Correspon
   cv::Mat t_cv;
   int good = 0;
   try {
-    const cv::Mat e = cv::findEssentialMat(ref_cv, cur_cv, k_cv, cv::RANSAC, options.ransac_confidence,
-                                           options.ransac_threshold_px, mask);
+    const cv::Mat e =
+        cv::findEssentialMat(ref_cv, cur_cv, k_cv, cv::RANSAC, options.ransac_confidence,
+                             options.ransac_threshold_px, mask);
     if (e.rows != 3 || e.cols != 3) {
       init.message = "no essential matrix found";
       return init;
@@ -534,7 +547,8 @@ Initialisation InitialiseWithEssential(const Eigen::Matrix3d& k, const Correspon
 std::vector<bool> SelectInliers(const Eigen::Matrix3d& k, const Correspondences& matches,
                                 const Pose& pose, const EstimatorOptions& options) {
   const SolverOptions& solver = options.solver;
-  const double sigma_sampson = std::hypot(solver.pixel_sigma, solver.reference_pixel_sigma) / std::sqrt(2.0);
+  const double sigma_sampson =
+      std::hypot(solver.pixel_sigma, solver.reference_pixel_sigma) / std::sqrt(2.0);
   std::vector<bool> inlier;
   inlier.reserve(matches.with_depth.size() + matches.without_depth.size());
   for (const DepthCorrespondence& m : matches.with_depth) {
@@ -545,7 +559,8 @@ std::vector<bool> SelectInliers(const Eigen::Matrix3d& k, const Correspondences&
     }
     const Eigen::Matrix2d l = odometry_internal::ReprojectionSqrtInformation(
         k, pose, m.reference_point, solver.pixel_sigma, solver.reference_pixel_sigma);
-    inlier.push_back((l * (ProjectPinhole(k, q) - m.current_pixel)).norm() < options.inlier_threshold_sigma);
+    inlier.push_back((l * (ProjectPinhole(k, q) - m.current_pixel)).norm() <
+                     options.inlier_threshold_sigma);
   }
   for (const BearingCorrespondence& m : matches.without_depth) {
     inlier.push_back(SampsonErrorPx(k, pose, m) / sigma_sampson < options.inlier_threshold_sigma);
@@ -565,9 +580,10 @@ PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspond
   }
   const int total = static_cast<int>(matches.with_depth.size() + matches.without_depth.size());
   if (total < options.solver.min_matches) {
-    return Failed(OdometryStatus::kTooFewMatches,
-                  fmt::format("{} matches, at least {} are needed", total, options.solver.min_matches),
-                  matches);
+    return Failed(
+        OdometryStatus::kTooFewMatches,
+        fmt::format("{} matches, at least {} are needed", total, options.solver.min_matches),
+        matches);
   }
   if (!options.ransac) {
     if (static_cast<int>(matches.with_depth.size()) >= options.solver.min_depth_matches) {
@@ -581,7 +597,8 @@ PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspond
     return SolvePose(camera_matrix, matches, init.current_from_reference, options.solver);
   }
   Initialisation init;
-  if (static_cast<int>(matches.with_depth.size()) >= std::max(6, options.solver.min_depth_matches)) {
+  if (static_cast<int>(matches.with_depth.size()) >=
+      std::max(6, options.solver.min_depth_matches)) {
     init = InitialiseWithPnp(camera_matrix, matches, options);
   }
   if (!init.ok) {
@@ -595,7 +612,8 @@ PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspond
     PoseEstimate failed = Failed(OdometryStatus::kTooFewMatches, init.message, matches);
     return failed;
   }
-  std::vector<bool> inlier = SelectInliers(camera_matrix, matches, init.current_from_reference, options);
+  std::vector<bool> inlier =
+      SelectInliers(camera_matrix, matches, init.current_from_reference, options);
   PoseEstimate estimate =
       SolvePose(camera_matrix, matches, init.current_from_reference, options.solver, inlier);
   for (int round = 0; round < options.refine_rounds && estimate.ok(); ++round) {
@@ -605,7 +623,8 @@ PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspond
       break;
     }
     inlier = std::move(refined);
-    estimate = SolvePose(camera_matrix, matches, estimate.current_from_reference, options.solver, inlier);
+    estimate =
+        SolvePose(camera_matrix, matches, estimate.current_from_reference, options.solver, inlier);
   }
   return estimate;
 }

@@ -52,11 +52,11 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 
 enum class OdometryStatus {
   kOk,
-  kInvalidInput,         // NaN, non-positive depth, bad camera matrix
-  kTooFewMatches,        // fewer than min_matches correspondences or inliers
+  kInvalidInput,       // NaN, non-positive depth, bad camera matrix
+  kTooFewMatches,      // fewer than min_matches correspondences or inliers
   kScaleUnobservable,  // fewer than min_depth_matches with depth: R and the direction of t only
-  kDegenerate,           // the estimate is not determined (covariance above the limits)
-  kNoConvergence,        // the solver stopped without convergence
+  kDegenerate,         // the estimate is not determined (covariance above the limits)
+  kNoConvergence,      // the solver stopped without convergence
 };
 const char* OdometryStatusName(OdometryStatus status);
 

@@ -43,7 +43,8 @@ class ExactRecovery : public ::testing::TestWithParam<std::tuple<ResidualForm, d
 // without depth only R and the direction of t (|t| = 1, status scale_unobservable).
 TEST_P(ExactRecovery, NoiseFreeDataGiveTheMotion) {
   const auto [form, depth_ratio] = GetParam();
-  const Pose truth = MakePose(ExpSO3(Eigen::Vector3d(0.01, -0.02, 0.005)), Eigen::Vector3d(0.02, -0.01, 0.03));
+  const Pose truth =
+      MakePose(ExpSO3(Eigen::Vector3d(0.01, -0.02, 0.005)), Eigen::Vector3d(0.02, -0.01, 0.03));
   const SyntheticFeatures features = Features(truth, depth_ratio, 0.0, 600, 11);
   ASSERT_GT(features.projected, 100);
   const PoseEstimate estimate = EstimatePose(kK, features.matches, Options(form));
@@ -62,7 +63,8 @@ TEST_P(ExactRecovery, NoiseFreeDataGiveTheMotion) {
 }
 
 INSTANTIATE_TEST_SUITE_P(FormsAndDepth, ExactRecovery,
-                         ::testing::Combine(::testing::Values(ResidualForm::kDemo, ResidualForm::kMl),
+                         ::testing::Combine(::testing::Values(ResidualForm::kDemo,
+                                                              ResidualForm::kMl),
                                             ::testing::Values(0.0, 0.2, 1.0)));
 
 // Without RANSAC the solve starts at x0 = 0 as in the thesis and still converges.
@@ -86,7 +88,8 @@ TEST(EstimatePose, NoisyEstimateAgreesWithItsCovariance) {
   const PoseEstimate estimate = EstimatePose(kK, features.matches, Options(ResidualForm::kMl));
   ASSERT_TRUE(estimate.ok()) << estimate.message;
   const Eigen::Vector3d dt = estimate.current_from_reference.translation() - truth.translation();
-  const Eigen::Vector3d dr = LogSO3(estimate.current_from_reference.linear() * truth.linear().transpose());
+  const Eigen::Vector3d dr =
+      LogSO3(estimate.current_from_reference.linear() * truth.linear().transpose());
   Vector6d error;
   error << dt, dr;
   const double mahalanobis = error.dot(estimate.covariance.inverse() * error);
@@ -102,17 +105,21 @@ TEST(EstimatePose, RejectsOutliers) {
   DeterministicRandom random(15);
   int outliers = 0;
   for (size_t i = 0; i < features.matches.with_depth.size(); i += 5, ++outliers) {
-    features.matches.with_depth[i].current_pixel = {random.Uniform(0, 2047), random.Uniform(0, 1087)};
+    features.matches.with_depth[i].current_pixel = {random.Uniform(0, 2047),
+                                                    random.Uniform(0, 1087)};
   }
   for (size_t i = 0; i < features.matches.without_depth.size(); i += 5, ++outliers) {
-    features.matches.without_depth[i].current_pixel = {random.Uniform(0, 2047), random.Uniform(0, 1087)};
+    features.matches.without_depth[i].current_pixel = {random.Uniform(0, 2047),
+                                                       random.Uniform(0, 1087)};
   }
   for (ResidualForm form : {ResidualForm::kDemo, ResidualForm::kMl}) {
     const PoseEstimate estimate = EstimatePose(kK, features.matches, Options(form));
     ASSERT_TRUE(estimate.ok()) << estimate.message;
-    EXPECT_LT(TranslationError(estimate.current_from_reference, truth), 2e-3) << ResidualFormName(form);
+    EXPECT_LT(TranslationError(estimate.current_from_reference, truth), 2e-3)
+        << ResidualFormName(form);
     EXPECT_LT(RotationError(estimate.current_from_reference, truth), 5e-4);
-    EXPECT_LE(estimate.depth_inliers + estimate.bearing_inliers, features.projected - outliers + 10);
+    EXPECT_LE(estimate.depth_inliers + estimate.bearing_inliers,
+              features.projected - outliers + 10);
   }
 }
 
@@ -120,7 +127,8 @@ TEST(EstimatePose, RejectsOutliers) {
 TEST(EstimatePose, FewerThanSixMatchesIsTooFew) {
   const SyntheticFeatures features = Features(SimultaneousMotion(0.01, 0.01), 1.0, 0.0, 600, 16);
   Correspondences five;
-  five.with_depth.assign(features.matches.with_depth.begin(), features.matches.with_depth.begin() + 5);
+  five.with_depth.assign(features.matches.with_depth.begin(),
+                         features.matches.with_depth.begin() + 5);
   const PoseEstimate estimate = EstimatePose(kK, five, Options(ResidualForm::kMl));
   EXPECT_EQ(estimate.status, OdometryStatus::kTooFewMatches);
   EXPECT_FALSE(estimate.message.empty());

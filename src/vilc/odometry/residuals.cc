@@ -34,8 +34,8 @@ Eigen::Matrix2d ReprojectionSqrtInformation(const Eigen::Matrix3d& camera_matrix
                                             const Eigen::Vector3d& reference_point,
                                             double sigma_current, double sigma_reference) {
   const Eigen::Vector3d q = current_from_reference * reference_point;
-  Eigen::Matrix2d covariance =
-      (sigma_current * sigma_current + sigma_reference * sigma_reference) * Eigen::Matrix2d::Identity();
+  Eigen::Matrix2d covariance = (sigma_current * sigma_current + sigma_reference * sigma_reference) *
+                               Eigen::Matrix2d::Identity();
   if (q.z() > 0.0) {
     const Eigen::Matrix<double, 3, 2> d_point =
         reference_point.z() * camera_matrix.inverse().leftCols<2>();
@@ -64,8 +64,7 @@ bool RotationVectorManifold::PlusJacobian(const double* x, double* jacobian) con
 bool RotationVectorManifold::Minus(const double* y, const double* x, double* y_minus_x) const {
   const Eigen::Map<const Eigen::Vector3d> theta_y(y);
   const Eigen::Map<const Eigen::Vector3d> theta_x(x);
-  Eigen::Map<Eigen::Vector3d>{y_minus_x} =
-      LogSO3(ExpSO3(theta_y) * ExpSO3(theta_x).transpose());
+  Eigen::Map<Eigen::Vector3d>{y_minus_x} = LogSO3(ExpSO3(theta_y) * ExpSO3(theta_x).transpose());
   return true;
 }
 
@@ -138,10 +137,11 @@ bool SampsonCost::Evaluate(double const* const* parameters, double* residuals,
   if (!degenerate) {
     for (int k = 0; k < 6; ++k) {
       const Eigen::Matrix3d unit_hat = Hat(Eigen::Vector3d::Unit(k % 3));
-      const Eigen::Matrix3d de_matrix =
-          k < 3 ? Eigen::Matrix3d(unit_hat * rotation) : Eigen::Matrix3d(Hat(t) * unit_hat * rotation);
+      const Eigen::Matrix3d de_matrix = k < 3 ? Eigen::Matrix3d(unit_hat * rotation)
+                                              : Eigen::Matrix3d(Hat(t) * unit_hat * rotation);
       const double de = b.dot(de_matrix * a);
-      const double dd = 2.0 * pl.dot(p * (de_matrix * a)) + 2.0 * pm.dot(p * (de_matrix.transpose() * b));
+      const double dd =
+          2.0 * pl.dot(p * (de_matrix * a)) + 2.0 * pm.dot(p * (de_matrix.transpose() * b));
       grad[k] = (de / sqrt_d - 0.5 * e * dd / (d * sqrt_d)) / sigma_;
     }
   }

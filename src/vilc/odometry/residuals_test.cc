@@ -45,8 +45,10 @@ Evaluation Evaluate(const ceres::CostFunction& cost, const Eigen::Vector3d& t,
 }
 
 void ExpectSameEvaluation(const Evaluation& analytic, const Evaluation& reference) {
-  const double scale = 1.0 + reference.d_t.cwiseAbs().maxCoeff() + reference.d_theta.cwiseAbs().maxCoeff();
-  EXPECT_MATRIX_NEAR(analytic.residual, reference.residual, 1e-10 * (1.0 + reference.residual.norm()));
+  const double scale =
+      1.0 + reference.d_t.cwiseAbs().maxCoeff() + reference.d_theta.cwiseAbs().maxCoeff();
+  EXPECT_MATRIX_NEAR(analytic.residual, reference.residual,
+                     1e-10 * (1.0 + reference.residual.norm()));
   EXPECT_MATRIX_NEAR(analytic.d_t, reference.d_t, 1e-9 * scale);
   EXPECT_MATRIX_NEAR(analytic.d_theta, reference.d_theta, 1e-9 * scale);
 }
@@ -57,7 +59,8 @@ TEST(ReprojectionCost, AnalyticJacobianMatchesAutodiff) {
   for (int trial = 0; trial < 50; ++trial) {
     const Eigen::Vector3d t = RandomVector(&random, 0.3);
     const Eigen::Vector3d theta = RandomVector(&random, 0.3);
-    const Eigen::Vector3d point(random.Uniform(-2, 2), random.Uniform(-2, 2), random.Uniform(3, 10));
+    const Eigen::Vector3d point(random.Uniform(-2, 2), random.Uniform(-2, 2),
+                                random.Uniform(3, 10));
     const Eigen::Vector2d pixel(random.Uniform(0, 2000), random.Uniform(0, 1000));
     const ReprojectionCost analytic(k, point, pixel, Eigen::Matrix2d::Identity() / 1.7);
     const ceres::AutoDiffCostFunction<ReprojectionFunctor, 2, 3, 3> reference(
@@ -93,13 +96,15 @@ TEST(SampsonCost, ValueMatchesOpenCv) {
         k.inverse().transpose() * Hat(pose.translation()) * pose.linear() * k.inverse();
     cv::Mat f_cv;
     cv::eigen2cv(f, f_cv);
-    const double expected = std::sqrt(cv::sampsonDistance(cv::Mat(cv::Vec3d(ref.x(), ref.y(), 1.0)),
-                                                          cv::Mat(cv::Vec3d(cur.x(), cur.y(), 1.0)), f_cv));
+    const double expected =
+        std::sqrt(cv::sampsonDistance(cv::Mat(cv::Vec3d(ref.x(), ref.y(), 1.0)),
+                                      cv::Mat(cv::Vec3d(cur.x(), cur.y(), 1.0)), f_cv));
     EXPECT_NEAR(SampsonErrorPx(k, pose, {ref, cur}), expected, 1e-9 * (1.0 + expected));
     const SampsonCost cost(k.inverse(), ref, cur, 2.0);
     const Eigen::Vector3d t = pose.translation();
     const Eigen::Vector3d theta = LogSO3(pose.linear());
-    EXPECT_NEAR(std::abs(Evaluate(cost, t, theta).residual[0]) * 2.0, expected, 1e-9 * (1.0 + expected));
+    EXPECT_NEAR(std::abs(Evaluate(cost, t, theta).residual[0]) * 2.0, expected,
+                1e-9 * (1.0 + expected));
   }
 }
 

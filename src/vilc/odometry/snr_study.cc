@@ -83,7 +83,8 @@ TrialOutcome RunTrial(const CameraModel& camera, const StudyConfig& config, uint
   out.projected = features.projected;
   const Eigen::Matrix3d k = camera.Undistorted().CameraMatrix();
   if (config.noise > 0.0) {
-    const StatusOr<Matrix6d> bound = CramerRaoBound(k, truth, features.truth, config.noise, config.noise);
+    const StatusOr<Matrix6d> bound =
+        CramerRaoBound(k, truth, features.truth, config.noise, config.noise);
     if (bound.ok()) {
       out.crlb_t2 = bound->topLeftCorner<3, 3>().trace();
       out.crlb_r2 = bound->bottomRightCorner<3, 3>().trace();
@@ -102,10 +103,12 @@ TrialOutcome RunTrial(const CameraModel& camera, const StudyConfig& config, uint
     const PoseEstimate e = EstimatePose(k, features.matches, options);
     out.status[form] = e.status;
     if (e.ok()) {
-      out.error_t2[form] = (e.current_from_reference.translation() - truth.translation()).squaredNorm();
+      out.error_t2[form] =
+          (e.current_from_reference.translation() - truth.translation()).squaredNorm();
     }
     if (e.ok() || e.status == OdometryStatus::kScaleUnobservable) {
-      const double angle = RotationAngle(e.current_from_reference.linear().transpose() * truth.linear());
+      const double angle =
+          RotationAngle(e.current_from_reference.linear().transpose() * truth.linear());
       out.error_r2[form] = angle * angle;
     }
   }
@@ -132,8 +135,10 @@ FormStatistics Reduce(const std::vector<TrialOutcome>& trials, int form, const S
   s.rms_translation = s.estimated > 0 ? std::sqrt(sum_t / s.estimated) : kNan;
   s.rms_rotation = s.rotation_estimated > 0 ? std::sqrt(sum_r / s.rotation_estimated) : kNan;
   const Pose truth = TrueMotion(config);
-  s.snr_translation = std::isnan(s.rms_translation) ? 0.0 : Ratio(truth.translation().norm(), s.rms_translation);
-  s.snr_rotation = std::isnan(s.rms_rotation) ? 0.0 : Ratio(RotationAngle(truth.linear()), s.rms_rotation);
+  s.snr_translation =
+      std::isnan(s.rms_translation) ? 0.0 : Ratio(truth.translation().norm(), s.rms_translation);
+  s.snr_rotation =
+      std::isnan(s.rms_rotation) ? 0.0 : Ratio(RotationAngle(truth.linear()), s.rms_rotation);
   s.crlb_ratio_translation = std::isnan(s.rms_translation) ? 0.0 : Ratio(s.rms_translation, crlb_t);
   s.crlb_ratio_rotation = std::isnan(s.rms_rotation) ? 0.0 : Ratio(s.rms_rotation, crlb_r);
   return s;
@@ -150,7 +155,8 @@ std::string Number(double v) {
 }
 
 const StudyResult* Find(const std::vector<StudyResult>& results, const std::string& sweep,
-                        StudyMotion motion, double magnitude, double depth, int points, double noise) {
+                        StudyMotion motion, double magnitude, double depth, int points,
+                        double noise) {
   for (const StudyResult& r : results) {
     const StudyConfig& c = r.config;
     if (c.sweep == sweep && c.motion == motion && std::abs(c.magnitude - magnitude) < 1e-12 &&
@@ -215,8 +221,9 @@ std::vector<StudyResult> RunStudy(const StudyPreset& preset, const CameraModel& 
   std::vector<StudyResult> results;
   results.reserve(n_configs);
   for (size_t c = 0; c < n_configs; ++c) {
-    const std::vector<TrialOutcome> trial_outcomes(outcomes.begin() + static_cast<long>(c * trials),
-                                                   outcomes.begin() + static_cast<long>((c + 1) * trials));
+    const std::vector<TrialOutcome> trial_outcomes(
+        outcomes.begin() + static_cast<long>(c * trials),
+        outcomes.begin() + static_cast<long>((c + 1) * trials));
     StudyResult r;
     r.config = preset.configs[c];
     double projected = 0.0;
@@ -243,24 +250,27 @@ std::vector<StudyResult> RunStudy(const StudyPreset& preset, const CameraModel& 
 
 std::string StudyCsv(const std::vector<StudyResult>& results) {
   std::ostringstream out;
-  out << "sweep,motion,magnitude,depth_ratio,points,noise_px,mean_projected,crlb_rms_t_m,crlb_rms_r_rad";
+  out << "sweep,motion,magnitude,depth_ratio,points,noise_px,mean_projected,crlb_rms_t_m,crlb_rms_"
+         "r_rad";
   for (const char* form : {"demo", "ml"}) {
     out << fmt::format(
-        ",{0}_ok,{0}_rotation_ok,{0}_rms_t_m,{0}_rms_r_rad,{0}_snr_t,{0}_snr_r,{0}_crlb_ratio_t,{0}_crlb_"
+        ",{0}_ok,{0}_rotation_ok,{0}_rms_t_m,{0}_rms_r_rad,{0}_snr_t,{0}_snr_r,{0}_crlb_ratio_t,{0}"
+        "_crlb_"
         "ratio_r",
         form);
   }
   out << "\n";
   for (const StudyResult& r : results) {
     const StudyConfig& c = r.config;
-    out << fmt::format("{},{},{},{},{},{},{},{},{}", c.sweep, StudyMotionName(c.motion), Number(c.magnitude),
-                       Number(c.depth_ratio), c.num_points, Number(c.noise), Number(r.mean_projected),
-                       Number(r.crlb_translation), Number(r.crlb_rotation));
+    out << fmt::format("{},{},{},{},{},{},{},{},{}", c.sweep, StudyMotionName(c.motion),
+                       Number(c.magnitude), Number(c.depth_ratio), c.num_points, Number(c.noise),
+                       Number(r.mean_projected), Number(r.crlb_translation),
+                       Number(r.crlb_rotation));
     for (const FormStatistics* s : {&r.demo, &r.ml}) {
       out << fmt::format(",{},{},{},{},{},{},{},{}", s->estimated, s->rotation_estimated,
-                         Number(s->rms_translation), Number(s->rms_rotation), Number(s->snr_translation),
-                         Number(s->snr_rotation), Number(s->crlb_ratio_translation),
-                         Number(s->crlb_ratio_rotation));
+                         Number(s->rms_translation), Number(s->rms_rotation),
+                         Number(s->snr_translation), Number(s->snr_rotation),
+                         Number(s->crlb_ratio_translation), Number(s->crlb_ratio_rotation));
     }
     out << "\n";
   }
@@ -275,15 +285,17 @@ std::string StudySummary(const StudyPreset& preset, const std::vector<StudyResul
          "Cramer-Rao RMS\n\n";
 
   // Efficiency at 1 px, 100 % depth, 1000 points.
-  out << "1. Efficiency at noise 1 px, 100 % depth, 1000 points (RMS / CRLB, translation | rotation):\n";
+  out << "1. Efficiency at noise 1 px, 100 % depth, 1000 points (RMS / CRLB, translation | "
+         "rotation):\n";
   double worst_ml = 0.0;
   for (const StudyResult& r : results) {
     const StudyConfig& c = r.config;
     if (c.sweep != "noise" || std::abs(c.noise - 1.0) > 1e-12) {
       continue;
     }
-    out << fmt::format("   {:<11} {:>7} : demo {:.3f} | {:.3f}   ml {:.3f} | {:.3f}\n", StudyMotionName(c.motion),
-                       Number(c.magnitude), r.demo.crlb_ratio_translation, r.demo.crlb_ratio_rotation,
+    out << fmt::format("   {:<11} {:>7} : demo {:.3f} | {:.3f}   ml {:.3f} | {:.3f}\n",
+                       StudyMotionName(c.motion), Number(c.magnitude),
+                       r.demo.crlb_ratio_translation, r.demo.crlb_ratio_rotation,
                        r.ml.crlb_ratio_translation, r.ml.crlb_ratio_rotation);
     if (c.motion != StudyMotion::kRotation) {
       worst_ml = std::max(worst_ml, r.ml.crlb_ratio_translation);
@@ -306,24 +318,28 @@ std::string StudySummary(const StudyPreset& preset, const std::vector<StudyResul
     }
     std::sort(ratios.begin(), ratios.end());
     if (!ratios.empty()) {
-      out << fmt::format("   across the study, {}: RMS/CRLB min {:.3f}, median {:.3f}, 90 % {:.3f}, max {:.3f}\n",
-                         form == 0 ? "demo" : "ml", ratios.front(), ratios[ratios.size() / 2],
-                         ratios[ratios.size() * 9 / 10], ratios.back());
+      out << fmt::format(
+          "   across the study, {}: RMS/CRLB min {:.3f}, median {:.3f}, 90 % {:.3f}, max {:.3f}\n",
+          form == 0 ? "demo" : "ml", ratios.front(), ratios[ratios.size() / 2],
+          ratios[ratios.size() * 9 / 10], ratios.back());
     }
   }
 
-  out << "\n2. Side by side at 1 px, 20 % depth, 0.5 mm / 0.5 mrad on every axis (combined motion):\n";
-  if (const StudyResult* r = Find(results, "depth", StudyMotion::kCombined, 0.0005, 0.2, kDefaultPoints, 1.0)) {
+  out << "\n2. Side by side at 1 px, 20 % depth, 0.5 mm / 0.5 mrad on every axis (combined "
+         "motion):\n";
+  if (const StudyResult* r =
+          Find(results, "depth", StudyMotion::kCombined, 0.0005, 0.2, kDefaultPoints, 1.0)) {
     out << fmt::format("   demo: SNR_t {:.3f}, SNR_r {:.3f}\n   ml:   SNR_t {:.3f}, SNR_r {:.3f}\n",
                        r->demo.snr_translation, r->demo.snr_rotation, r->ml.snr_translation,
                        r->ml.snr_rotation);
     out << fmt::format("   ml / demo: translation {:.2f}x, rotation {:.2f}x (goal >= 2x)\n",
                        Ratio(r->ml.snr_translation, r->demo.snr_translation),
                        Ratio(r->ml.snr_rotation, r->demo.snr_rotation));
-    out << fmt::format("   thesis 'SNR > 1 there': demo {} (t {:.2f}, r {:.2f}), ml {} (t {:.2f}, r {:.2f})\n",
-                       Holds(r->demo.snr_translation > 1 && r->demo.snr_rotation > 1), r->demo.snr_translation,
-                       r->demo.snr_rotation, Holds(r->ml.snr_translation > 1 && r->ml.snr_rotation > 1),
-                       r->ml.snr_translation, r->ml.snr_rotation);
+    out << fmt::format(
+        "   thesis 'SNR > 1 there': demo {} (t {:.2f}, r {:.2f}), ml {} (t {:.2f}, r {:.2f})\n",
+        Holds(r->demo.snr_translation > 1 && r->demo.snr_rotation > 1), r->demo.snr_translation,
+        r->demo.snr_rotation, Holds(r->ml.snr_translation > 1 && r->ml.snr_rotation > 1),
+        r->ml.snr_translation, r->ml.snr_rotation);
   } else {
     out << "   (not in this preset)\n";
   }
@@ -331,18 +347,21 @@ std::string StudySummary(const StudyPreset& preset, const std::vector<StudyResul
   out << "\n3. Thesis 4.2.1 statements, per formulation:\n";
   for (int form = 0; form < 2; ++form) {
     const char* name = form == 0 ? "demo" : "ml";
-    auto stats = [form](const StudyResult& r) -> const FormStatistics& { return form == 0 ? r.demo : r.ml; };
+    auto stats = [form](const StudyResult& r) -> const FormStatistics& {
+      return form == 0 ? r.demo : r.ml;
+    };
     // sigma > 2 px drives the translation SNR below 1 under 1 mm (100 % depth).
     bool below = true;
     bool any = false;
     std::string values;
     for (const StudyResult& r : results) {
       const StudyConfig& c = r.config;
-      if (c.sweep == "noise" && c.motion == StudyMotion::kTranslation && c.magnitude <= 0.001 + 1e-12 &&
-          c.noise > 2.0) {
+      if (c.sweep == "noise" && c.motion == StudyMotion::kTranslation &&
+          c.magnitude <= 0.001 + 1e-12 && c.noise > 2.0) {
         any = true;
         below = below && stats(r).snr_translation < 1.0;
-        values += fmt::format(" {}px/{}m:{:.2f}", Number(c.noise), Number(c.magnitude), stats(r).snr_translation);
+        values += fmt::format(" {}px/{}m:{:.2f}", Number(c.noise), Number(c.magnitude),
+                              stats(r).snr_translation);
       }
     }
     out << fmt::format("   {}: 'noise > 2 px gives translation SNR < 1 below 1 mm' {}:{}\n", name,
@@ -354,10 +373,13 @@ std::string StudySummary(const StudyPreset& preset, const std::vector<StudyResul
         fewest = std::min(fewest, r.config.num_points);
       }
     }
-    if (const StudyResult* r = Find(results, "points", StudyMotion::kRotation, 0.0005, kDefaultDepth, fewest, 1.0)) {
-      out << fmt::format("   {}: '45 projected features suffice for 0.5 mrad' {}: {} points, {:.0f} projected, SNR_r {:.2f}\n",
-                         name, Holds(stats(*r).snr_rotation > 1.0), fewest, r->mean_projected,
-                         stats(*r).snr_rotation);
+    if (const StudyResult* r =
+            Find(results, "points", StudyMotion::kRotation, 0.0005, kDefaultDepth, fewest, 1.0)) {
+      out << fmt::format(
+          "   {}: '45 projected features suffice for 0.5 mrad' {}: {} points, {:.0f} projected, "
+          "SNR_r {:.2f}\n",
+          name, Holds(stats(*r).snr_rotation > 1.0), fewest, r->mean_projected,
+          stats(*r).snr_rotation);
     }
     // Crosstalk at small motions (1 px, 100 % depth, 1000 points).
     double t_cross = 0.0;
@@ -373,11 +395,13 @@ std::string StudySummary(const StudyPreset& preset, const std::vector<StudyResul
       }
     }
     out << fmt::format(
-        "   {}: crosstalk up to 5 mm / 5 mrad: translation error in pure rotation {:.3f} mm (thesis ~0.6), "
+        "   {}: crosstalk up to 5 mm / 5 mrad: translation error in pure rotation {:.3f} mm "
+        "(thesis ~0.6), "
         "rotation error in pure translation {:.3f} mrad (thesis ~5)\n",
         name, t_cross * 1e3, r_cross * 1e3);
   }
-  out << "\nA trial counts for the translation when the solver status is ok; without depth (0 %) the "
+  out << "\nA trial counts for the translation when the solver status is ok; without depth (0 %) "
+         "the "
          "scale is not observable and only the rotation is counted.\n";
   return out.str();
 }
@@ -413,9 +437,10 @@ std::string StudyGnuplotScript(const std::vector<StudyResult>& results) {
         if (c.sweep != fig.sweep || c.motion != panel.motion) {
           continue;
         }
-        const std::string value = fig.sweep == "noise"   ? fmt::format("noise {} px", Number(c.noise))
-                                  : fig.sweep == "depth" ? fmt::format("depth {:.0f} %", 100 * c.depth_ratio)
-                                                         : fmt::format("{} points", c.num_points);
+        const std::string value = fig.sweep == "noise" ? fmt::format("noise {} px", Number(c.noise))
+                                  : fig.sweep == "depth"
+                                      ? fmt::format("depth {:.0f} %", 100 * c.depth_ratio)
+                                      : fmt::format("{} points", c.num_points);
         for (int form = 0; form < 2; ++form) {
           const FormStatistics& s = form == 0 ? r.demo : r.ml;
           const std::string title = fmt::format("{} {}", form == 0 ? "demo" : "ml", value);
@@ -439,7 +464,8 @@ std::string StudyGnuplotScript(const std::vector<StudyResult>& results) {
         }
         out << "EOD\n";
         const bool demo = title.rfind("demo", 0) == 0;
-        plots.push_back(fmt::format("$d{} with linespoints dt {} title '{}'", block, demo ? 2 : 1, title));
+        plots.push_back(
+            fmt::format("$d{} with linespoints dt {} title '{}'", block, demo ? 2 : 1, title));
         ++block;
       }
       if (plots.empty()) {
@@ -447,8 +473,9 @@ std::string StudyGnuplotScript(const std::vector<StudyResult>& results) {
       }
       out << fmt::format("set output 'fig{}{}.svg'\n", fig.number, panel.file);
       out << fmt::format("set title 'Fig {} ({} sweep), {}'\n", fig.number, fig.sweep, panel.title);
-      out << fmt::format("set xlabel 'magnitude per axis [{}]'\nset ylabel 'SNR'\n",
-                         panel.motion == StudyMotion::kRotation ? "rad" : (panel.translation ? "m" : "rad"));
+      out << fmt::format(
+          "set xlabel 'magnitude per axis [{}]'\nset ylabel 'SNR'\n",
+          panel.motion == StudyMotion::kRotation ? "rad" : (panel.translation ? "m" : "rad"));
       out << "plot 1 with lines lc 'black' dt 3 title 'SNR = 1', ";
       for (size_t i = 0; i < plots.size(); ++i) {
         out << plots[i] << (i + 1 < plots.size() ? ", \\\n  " : "\n");
@@ -472,15 +499,17 @@ std::string StudyGnuplotScript(const std::vector<StudyResult>& results) {
         }
       }
       out << "EOD\n";
-      plots.push_back(fmt::format("$d{} with linespoints dt {} title '{}'", block, form == 0 ? 2 : 1,
-                                  form == 0 ? "demo" : "ml"));
+      plots.push_back(fmt::format("$d{} with linespoints dt {} title '{}'", block,
+                                  form == 0 ? 2 : 1, form == 0 ? "demo" : "ml"));
       ++block;
     }
-    out << fmt::format("set output 'fig4_8{}.svg'\n", panel == 0 ? "a_translation_error_in_rotation"
-                                                                  : "b_rotation_error_in_translation");
-    out << fmt::format("set title 'Fig 4.8{}: {} error in pure {} (1 px, 100 % depth, 1000 points)'\n",
-                       panel == 0 ? "a" : "b", panel == 0 ? "translation" : "rotation",
-                       panel == 0 ? "rotation" : "translation");
+    out << fmt::format("set output 'fig4_8{}.svg'\n", panel == 0
+                                                          ? "a_translation_error_in_rotation"
+                                                          : "b_rotation_error_in_translation");
+    out << fmt::format(
+        "set title 'Fig 4.8{}: {} error in pure {} (1 px, 100 % depth, 1000 points)'\n",
+        panel == 0 ? "a" : "b", panel == 0 ? "translation" : "rotation",
+        panel == 0 ? "rotation" : "translation");
     out << fmt::format("set xlabel 'magnitude per axis [{}]'\nset ylabel 'RMS error [{}]'\n",
                        panel == 0 ? "rad" : "m", panel == 0 ? "m" : "rad");
     out << "plot " << plots[0] << ", \\\n  " << plots[1] << "\n";

@@ -38,8 +38,8 @@ struct StudyPreset {
 StatusOr<StudyPreset> MakeStudyPreset(const std::string& name);
 
 struct FormStatistics {
-  int estimated = 0;  // trials with status ok (translation) ...
-  int rotation_estimated = 0;  // ... or ok / scale_unobservable (rotation)
+  int estimated = 0;             // trials with status ok (translation) ...
+  int rotation_estimated = 0;    // ... or ok / scale_unobservable (rotation)
   double rms_translation = 0.0;  // m, over the estimated trials
   double rms_rotation = 0.0;     // rad
   double snr_translation = 0.0;  // |t| / rms (0 when there is no translation signal)

@@ -4,8 +4,10 @@
 
 namespace vilc {
 
-SyntheticFeatures MakeSyntheticFeatures(const CameraModel& camera, const Pose& current_from_reference,
-                                        const SyntheticOptions& options, DeterministicRandom* random) {
+SyntheticFeatures MakeSyntheticFeatures(const CameraModel& camera,
+                                        const Pose& current_from_reference,
+                                        const SyntheticOptions& options,
+                                        DeterministicRandom* random) {
   const CameraModel pinhole = camera.Undistorted();
   const Eigen::Matrix3d kinv = pinhole.CameraMatrix().inverse();
   struct Visible {

@@ -22,8 +22,8 @@ struct SyntheticOptions {
   // Thesis Table 4.3: X, Y in [-5, 5] m, Z in [0, 10] m.
   Eigen::Vector3d box_min{-5.0, -5.0, 0.0};
   Eigen::Vector3d box_max{5.0, 5.0, 10.0};
-  double depth_ratio = 1.0;   // share of the projected features with depth, [0, 1]
-  double pixel_sigma = 0.0;   // px, on both images
+  double depth_ratio = 1.0;  // share of the projected features with depth, [0, 1]
+  double pixel_sigma = 0.0;  // px, on both images
 };
 
 struct SyntheticFeatures {
@@ -35,7 +35,9 @@ struct SyntheticFeatures {
 
 // A feature with depth gets the point z K^-1 [u_ref; 1]: its true depth on the observed
 // (noisy) reference ray, as a map built from the reference image has (docs/method.md M25).
-SyntheticFeatures MakeSyntheticFeatures(const CameraModel& camera, const Pose& current_from_reference,
-                                        const SyntheticOptions& options, DeterministicRandom* random);
+SyntheticFeatures MakeSyntheticFeatures(const CameraModel& camera,
+                                        const Pose& current_from_reference,
+                                        const SyntheticOptions& options,
+                                        DeterministicRandom* random);
 
 }  // namespace vilc

@@ -3,7 +3,7 @@
 // known deviations (R, t) = T_Cj_Cgt from 0.5 mm / 0.5 mrad up to 0.25 m / 0.3 rad. For
 // every deviation level and waypoint: the estimate against the truth, the status and the
 // run-level fallback. Prints a table and writes JSON (--json FILE).
-//   odometry_sim_report [--residuals ml|demo] [--json FILE]
+//   odometry_sim_report [--residuals ml|demo] [--levels t:r,t:r,...] [--json FILE]
 
 #include <algorithm>
 #include <cstdio>
@@ -52,11 +52,29 @@ double Median(std::vector<double> v) {
 int Run(int argc, char** argv) {
   std::string residuals = "ml";
   std::string json_path;
+  std::vector<Level> levels = {{0.0005, 0.0005}, {0.001, 0.001}, {0.005, 0.005}, {0.01, 0.01},
+                               {0.05, 0.05},     {0.1, 0.1},     {0.25, 0.3}};
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--residuals") == 0) {
       residuals = argv[i + 1];
     } else if (std::strcmp(argv[i], "--json") == 0) {
       json_path = argv[i + 1];
+    } else if (std::strcmp(argv[i], "--levels") == 0) {
+      // "t:r,t:r,..." in m and rad
+      levels.clear();
+      std::string list = argv[i + 1];
+      size_t start = 0;
+      while (start < list.size()) {
+        const size_t end = std::min(list.find(',', start), list.size());
+        const std::string item = list.substr(start, end - start);
+        const size_t colon = item.find(':');
+        if (colon == std::string::npos) {
+          std::fprintf(stderr, "--levels: expected t:r, got '%s'\n", item.c_str());
+          return 2;
+        }
+        levels.push_back({std::stod(item.substr(0, colon)), std::stod(item.substr(colon + 1))});
+        start = end + 1;
+      }
     }
   }
   StatusOr<Scene> scene = LoadScene(kSource + "/configs/scenes/thesis_cell.yaml");
@@ -91,8 +109,6 @@ int Run(int argc, char** argv) {
   options.estimator.solver.residuals =
       residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
 
-  const std::vector<Level> levels = {{0.0005, 0.0005}, {0.001, 0.001}, {0.005, 0.005}, {0.01, 0.01},
-                                     {0.05, 0.05},     {0.1, 0.1},     {0.25, 0.3}};
   nlohmann::ordered_json report = nlohmann::ordered_json::array();
   std::printf("residuals %s; errors of the estimate (or of the fallback) against the truth\n",
               residuals.c_str());

@@ -50,7 +50,7 @@ Matrix6d PoseFisherInformation(const Eigen::Matrix3d& camera_matrix,
     // depth does not affect any pixel, and B vanishes along that direction too), so the
     // Schur complement uses the pseudo-inverse of C.
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> c_eigen(c);
-    const Eigen::VectorXd values = c_eigen.eigenvalues();
+    const Eigen::VectorXd& values = c_eigen.eigenvalues();
     Eigen::VectorXd inverse_values = Eigen::VectorXd::Zero(values.size());
     for (int k = 0; k < values.size(); ++k) {
       if (values[k] > 1e-12 * values.maxCoeff()) {

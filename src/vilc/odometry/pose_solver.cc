@@ -626,6 +626,14 @@ PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspond
     estimate =
         SolvePose(camera_matrix, matches, estimate.current_from_reference, options.solver, inlier);
   }
+  const int inliers = estimate.depth_inliers + estimate.bearing_inliers;
+  if (estimate.ok() && (inliers < options.min_inliers ||
+                        inliers < options.min_inlier_ratio * static_cast<double>(total))) {
+    estimate.status = OdometryStatus::kTooFewMatches;
+    estimate.message =
+        fmt::format("{} inliers of {} matches (at least {} and {:.0f} % needed)", inliers, total,
+                    options.min_inliers, 100.0 * options.min_inlier_ratio);
+  }
   return estimate;
 }
 

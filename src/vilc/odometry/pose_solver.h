@@ -126,6 +126,11 @@ struct EstimatorOptions {
   // is repeated while the inlier set changes (at most refine_rounds times).
   double inlier_threshold_sigma = 4.0;
   int refine_rounds = 3;
+  // A RANSAC solution is trusted only with at least this many inliers and this share of
+  // the matches; otherwise the status is kTooFewMatches. On rendered thesis images, wrong
+  // solutions had 7-65 inliers out of 87-1517 matches (docs/odometry_results.md).
+  int min_inliers = 20;
+  double min_inlier_ratio = 0.1;
 };
 
 // Validation, initialisation and outlier rejection, then SolvePose on the inliers:

@@ -257,11 +257,17 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   int residual_count = 0;
   int iterations = 0;
   double initial_cost = 0.0;
+  // The problems do not own their losses: they live here, as long as `problem`.
+  std::vector<std::unique_ptr<ceres::LossFunction>> losses;
   for (int pass = 0; pass < passes; ++pass) {
     const Pose whitening_pose = MakePose(ExpSO3(theta), t);
     ceres::Problem::Options problem_options;
     problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem = std::make_unique<ceres::Problem>(problem_options);
+    // One loss object for every whitened (kMl) residual; kDemo's M28 scales per match.
+    ceres::LossFunction* ml_loss = MakeLoss(options.loss, options.loss_scale);
+    losses.emplace_back(ml_loss);
     residual_count = 0;
     for (size_t i = 0; i < problem_matches.with_depth.size(); ++i) {
       if (!problem_inlier[i]) {
@@ -275,15 +281,15 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
             new DemoDepthResidual{m.reference_point, Ray(kinv, m.current_pixel).head<2>(), 1.0});
         const double scale =
             options.loss_scale * sigma_reprojection / f_mean * m.reference_point.z();
-        problem->AddResidualBlock(cost, MakeLoss(options.loss, scale), t.data(), theta.data());
+        losses.emplace_back(MakeLoss(options.loss, scale));
+        problem->AddResidualBlock(cost, losses.back().get(), t.data(), theta.data());
       } else {
         const Eigen::Matrix2d sqrt_information =
             ReprojectionSqrtInformation(camera_matrix, whitening_pose, m.reference_point,
                                         options.pixel_sigma, options.reference_pixel_sigma);
         problem->AddResidualBlock(new ReprojectionCost(camera_matrix, m.reference_point,
                                                        m.current_pixel, sqrt_information),
-                                  MakeLoss(options.loss, options.loss_scale), t.data(),
-                                  theta.data());
+                                  ml_loss, t.data(), theta.data());
       }
       residual_count += 2;
     }
@@ -301,8 +307,8 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
         problem->AddResidualBlock(cost, nullptr, t.data(), theta.data());
       } else {
         problem->AddResidualBlock(
-            new SampsonCost(kinv, m.reference_pixel, m.current_pixel, sigma_sampson),
-            MakeLoss(options.loss, options.loss_scale), t.data(), theta.data());
+            new SampsonCost(kinv, m.reference_pixel, m.current_pixel, sigma_sampson), ml_loss,
+            t.data(), theta.data());
       }
       residual_count += 1;
     }
@@ -314,7 +320,7 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
     ceres::Solver::Options solver_options;
     solver_options.minimizer_type = ceres::TRUST_REGION;
     solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     solver_options.function_tolerance = options.function_tolerance;
     solver_options.gradient_tolerance = options.gradient_tolerance;
     solver_options.parameter_tolerance = options.parameter_tolerance;
@@ -327,6 +333,14 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
       initial_cost = summary.initial_cost;
     }
     if (summary.termination_type != ceres::CONVERGENCE) {
+      break;
+    }
+    // The whitening depends on the pose through G (about |dt| / z + |dtheta|); when the
+    // solution is that close to the pose it was computed at, it changes the weights by
+    // less than 1 % and the second pass is skipped.
+    const Pose solved = MakePose(ExpSO3(theta), t);
+    if ((solved.translation() - whitening_pose.translation()).norm() < 1e-3 &&
+        RotationAngle(solved.linear() * whitening_pose.linear().transpose()) < 1e-2) {
       break;
     }
   }

@@ -5,9 +5,10 @@
 #include <exception>
 
 #include "vilc/app/camera_commands.h"
-#include "vilc/app/map_commands.h"
 #include "vilc/app/ilc_commands.h"
+#include "vilc/app/map_commands.h"
 #include "vilc/app/metrics_commands.h"
+#include "vilc/app/odometry_commands.h"
 #include "vilc/app/robot_commands.h"
 #include "vilc/app/sim_commands.h"
 
@@ -24,6 +25,7 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   RegisterMapCommands(app, out, err, &exit_code);
   RegisterMetricsCommands(app, out, err, &exit_code);
   RegisterIlcCommands(app, out, err, &exit_code);
+  RegisterOdometryCommands(app, out, err, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

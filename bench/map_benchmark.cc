@@ -21,6 +21,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -246,4 +247,11 @@ int Run(int argc, char** argv) {
 }  // namespace
 }  // namespace vilc
 
-int main(int argc, char** argv) { return vilc::Run(argc, argv); }
+int main(int argc, char** argv) {
+  try {
+    return vilc::Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "map_benchmark: " << e.what() << "\n";
+    return 1;
+  }
+}

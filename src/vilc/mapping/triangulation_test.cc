@@ -18,6 +18,7 @@ CameraModel TestCamera() { return CameraModel::Pinhole(640, 340, 340.9, 340.9); 
 // Cameras on a line along world x, all looking along +z (camera = world axes).
 std::vector<Pose> LineOfCameras(int n, double spacing) {
   std::vector<Pose> world_from_camera;
+  world_from_camera.reserve(n);
   for (int i = 0; i < n; ++i) {
     world_from_camera.push_back(MakePose(Eigen::Matrix3d::Identity(), {spacing * i, 0.0, 0.0}));
   }

@@ -31,6 +31,7 @@ JointVector ToJoints(const std::vector<double>& values) {
 
 std::vector<double> Column(const std::vector<IlcStudyRun>& runs, double IlcStudyRun::*field) {
   std::vector<double> out;
+  out.reserve(runs.size());
   for (const IlcStudyRun& r : runs) {
     out.push_back(r.*field);
   }
@@ -56,6 +57,7 @@ StatusOr<IlcStudyLaw> RunLaw(const std::string& law, const IlcStudyOptions& opti
   IlcController controller = std::move(created).value();
   const JointErrorEstimator estimator(nominal, flange_from_camera);
   std::vector<Pose> reference_cameras;
+  reference_cameras.reserve(reference.size());
   for (const JointVector& q : reference) {
     reference_cameras.push_back(estimator.WorldFromReferenceCamera(q));
   }

@@ -320,7 +320,7 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
     ceres::Solver::Options solver_options;
     solver_options.minimizer_type = ceres::TRUST_REGION;
     solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    solver_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    solver_options.linear_solver_type = ceres::DENSE_QR;  // robust to a rank-deficient step
     solver_options.function_tolerance = options.function_tolerance;
     solver_options.gradient_tolerance = options.gradient_tolerance;
     solver_options.parameter_tolerance = options.parameter_tolerance;

@@ -25,13 +25,13 @@ bool SameConfiguration(const ArmConfiguration& a, const ArmConfiguration& b) {
 
 }  // namespace
 
-const char* OdometryStatusName(OdometryStatus status) {
+const char* ObservationStatusName(ObservationStatus status) {
   switch (status) {
-    case OdometryStatus::kOk:
+    case ObservationStatus::kOk:
       return "ok";
-    case OdometryStatus::kFallback:
+    case ObservationStatus::kFallback:
       return "fallback";
-    case OdometryStatus::kFailed:
+    case ObservationStatus::kFailed:
       return "failed";
   }
   return "unknown";
@@ -160,7 +160,7 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
                                                              int iteration) const {
   Single out;
   out.q_hat = reference_joints;
-  if (observation.status == OdometryStatus::kFailed) {
+  if (observation.status == ObservationStatus::kFailed) {
     out.status = WaypointErrorStatus::kOdometryFailed;
     out.message = "odometry failed";
     return out;
@@ -204,7 +204,7 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
     return out;
   }
   out.q_hat = solution.q;
-  if (observation.status == OdometryStatus::kFallback) {
+  if (observation.status == ObservationStatus::kFallback) {
     out.status = WaypointErrorStatus::kOdometryFallback;
     out.message = "odometry fell back";
   }

@@ -32,12 +32,12 @@ namespace vilc {
 
 // What the odometry reports for one waypoint. Kept minimal on purpose: the
 // odometry module's result is adapted to this struct.
-enum class OdometryStatus {
+enum class ObservationStatus {
   kOk,        // a regular estimate
   kFallback,  // the odometry used its fallback (e.g. fewer features); the estimate is usable
   kFailed,    // no estimate; rotation and translation are meaningless
 };
-const char* OdometryStatusName(OdometryStatus status);
+const char* ObservationStatusName(ObservationStatus status);
 
 struct OdometryObservation {
   // p_current = rotation * p_reference + translation (thesis eq. 3.6), i.e.
@@ -47,7 +47,7 @@ struct OdometryObservation {
   // Covariance of the odometry parameters x = [t; theta] with
   // rotation = Exp(theta) (docs/method.md M31), translation first. Optional.
   std::optional<Matrix6d> covariance;
-  OdometryStatus status = OdometryStatus::kOk;
+  ObservationStatus status = ObservationStatus::kOk;
 
   Pose CurrentFromReference() const { return MakePose(rotation, translation); }
 };

@@ -161,8 +161,8 @@ TEST_F(JointErrorTest, TargetFlangePoseFollowsMethodEquation37) {
 TEST_F(JointErrorTest, FailedAndFallbackWaypointsCarryTheirStatus) {
   const JointVector offset = Vec({0.01, 0.01, -0.01, 0.02, 0.01, -0.02});
   std::vector<OdometryObservation> observations = Observe(TruthWithJointOffsets(offset));
-  observations[3].status = OdometryStatus::kFailed;
-  observations[4].status = OdometryStatus::kFallback;
+  observations[3].status = ObservationStatus::kFailed;
+  observations[4].status = ObservationStatus::kFallback;
   observations[6].translation.x() = std::nan("");
   observations[7].translation = Eigen::Vector3d(10.0, 0.0, 0.0);  // unreachable
   const JointErrorEstimator keep(model_, FlangeFromCamera());

@@ -8,7 +8,8 @@
 // BM_SimulatedThesisRun: one whole later run of the `thesis` scenario, 23
 // waypoints with motion blur (render, blur sub-frames, sensor), at both
 // resolutions; the counter renders_per_image is the mean number of renders
-// per image (1 + blur sub-frames), setup_s the one-off cell creation.
+// per image (1 + blur sub-frames), setup_s the one-off cell creation (scene,
+// truth models, texture generation and upload).
 
 #include <benchmark/benchmark.h>
 
@@ -115,6 +116,10 @@ void BM_SimulatedThesisRun(benchmark::State& state) {
   scenario->camera_file = camera_file;
   const auto start = std::chrono::steady_clock::now();
   StatusOr<std::unique_ptr<SimulatedCell>> cell = SimulatedCell::Create(*scenario);
+  if (cell.ok() && !(*cell)->GetRenderer().ok()) {  // texture generation and upload
+    state.SkipWithError("cannot create the renderer");
+    return;
+  }
   const double setup =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::filesystem::remove(camera_file);

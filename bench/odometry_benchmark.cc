@@ -26,12 +26,6 @@
 #include "vilc/sim/scene.h"
 #include "vilc/sim/thesis_trajectory.h"
 
-#ifdef VILC_SANITIZED
-extern "C" const char* __lsan_default_suppressions() {  // NOLINT
-  return "leak:libOSMesa.so\n";
-}
-#endif
-
 namespace vilc {
 namespace {
 

@@ -21,13 +21,6 @@
 #include "vilc/util/file_io.h"
 #include "vilc/util/temp_dir_testing.h"
 
-#ifdef VILC_SANITIZED
-// libOSMesa leaks its context bookkeeping internally (see renderer_test.cc).
-extern "C" const char* __lsan_default_suppressions() {  // NOLINT
-  return "leak:libOSMesa.so\n";
-}
-#endif
-
 namespace vilc {
 namespace {
 

@@ -197,6 +197,16 @@ StatusOr<Scenario> ResolveScenario(const ScenarioArgs& args) {
   return result;
 }
 
+// The simulated cell of the scenario the arguments name (its scenario() has
+// the overrides applied).
+StatusOr<std::unique_ptr<SimulatedCell>> CellFor(const ScenarioArgs& args, bool render) {
+  StatusOr<Scenario> scenario = ResolveScenario(args);
+  if (!scenario.ok()) {
+    return scenario.status();
+  }
+  return SimulatedCell::Create(*scenario, render);
+}
+
 void AddScenarioOptions(CLI::App* command, ScenarioArgs* args) {
   command->add_option("--scenario", args->scenario, "preset name (thesis, cobot) or scenario YAML")
       ->capture_default_str();
@@ -274,14 +284,11 @@ int RunSimRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
   if (!staged.ok()) {
     return Fail(err, staged.status());
   }
-  StatusOr<Scenario> scenario = ResolveScenario(args.scenario);
-  if (!scenario.ok()) {
-    return Fail(err, scenario.status());
-  }
-  StatusOr<std::unique_ptr<SimulatedCell>> cell = SimulatedCell::Create(*scenario);
+  StatusOr<std::unique_ptr<SimulatedCell>> cell = CellFor(args.scenario, true);
   if (!cell.ok()) {
     return Fail(err, cell.status());
   }
+  const Scenario& scenario = (*cell)->scenario();
   std::vector<JointVector> commanded = (*cell)->nominal_waypoints();
   if (!args.commanded.empty()) {
     StatusOr<JointTable> table = ReadJointTable(args.commanded, (*cell)->rig().robot.num_joints());
@@ -302,12 +309,12 @@ int RunSimRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
   for (const std::string& warning : run->warnings) {
     err << "warning: " << warning << "\n";
   }
-  if (Status s = WriteRun(*staged, *scenario, commanded, *run); !s.ok()) {
+  if (Status s = WriteRun(*staged, scenario, commanded, *run); !s.ok()) {
     return Fail(err, s);
   }
   if (args.json) {
     const nlohmann::ordered_json json = {{"out", args.out},
-                                         {"scenario", scenario->name},
+                                         {"scenario", scenario.name},
                                          {"run", run->run},
                                          {"waypoints", run->waypoints.size()},
                                          {"duration_s", run->duration},
@@ -315,17 +322,13 @@ int RunSimRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
     out << json.dump() << "\n";
   } else {
     out << fmt::format("run {} of scenario '{}': {} waypoints in {:.2f} s, written to {}\n",
-                       run->run, scenario->name, run->waypoints.size(), run->duration, args.out);
+                       run->run, scenario.name, run->waypoints.size(), run->duration, args.out);
   }
   return kExitOk;
 }
 
 int RunSimPath(const PathArgs& args, std::ostream& out, std::ostream& err) {
-  StatusOr<Scenario> scenario = ResolveScenario(args.scenario);
-  if (!scenario.ok()) {
-    return Fail(err, scenario.status());
-  }
-  StatusOr<std::unique_ptr<SimulatedCell>> cell = SimulatedCell::Create(*scenario, false);
+  StatusOr<std::unique_ptr<SimulatedCell>> cell = CellFor(args.scenario, false);
   if (!cell.ok()) {
     return Fail(err, cell.status());
   }
@@ -342,11 +345,7 @@ nlohmann::ordered_json AteJson(double position, double rotation) {
 }
 
 int RunSimReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
-  StatusOr<Scenario> scenario = ResolveScenario(args.scenario);
-  if (!scenario.ok()) {
-    return Fail(err, scenario.status());
-  }
-  StatusOr<std::unique_ptr<SimulatedCell>> cell = SimulatedCell::Create(*scenario, false);
+  StatusOr<std::unique_ptr<SimulatedCell>> cell = CellFor(args.scenario, false);
   if (!cell.ok()) {
     return Fail(err, cell.status());
   }
@@ -354,6 +353,7 @@ int RunSimReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
   if (!errors.ok()) {
     return Fail(err, errors.status());
   }
+  const Scenario& scenario = (*cell)->scenario();
   const ScenarioErrors::Point& last = errors->drift.back();
   if (args.json) {
     nlohmann::ordered_json drift = nlohmann::ordered_json::array();
@@ -361,16 +361,16 @@ int RunSimReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
       drift.push_back({{"run", p.run}, {"ate", AteJson(p.ate_position, p.ate_rotation)}});
     }
     const nlohmann::ordered_json json = {
-        {"scenario", scenario->name},
-        {"speed", scenario->timing.speed_override},
+        {"scenario", scenario.name},
+        {"speed", scenario.timing.speed_override},
         {"initial_ate", AteJson(errors->initial.ate_position, errors->initial.ate_rotation)},
         {"drift_end", AteJson(last.ate_position, last.ate_rotation)},
         {"drift", drift}};
     out << json.dump() << "\n";
     return kExitOk;
   }
-  out << fmt::format("scenario '{}' at {:.0f} % speed\n", scenario->name,
-                     100.0 * scenario->timing.speed_override);
+  out << fmt::format("scenario '{}' at {:.0f} % speed\n", scenario.name,
+                     100.0 * scenario.timing.speed_override);
   out << fmt::format("initial ATE (run 1 vs reference): {:.4f} m / {:.4f} rad\n",
                      errors->initial.ate_position, errors->initial.ate_rotation);
   out << fmt::format("drift without learning (run {} vs run 1): {:.4f} m / {:.4f} rad\n", last.run,

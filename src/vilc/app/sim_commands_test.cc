@@ -13,16 +13,9 @@
 #include "vilc/geometry/pose_io.h"
 #include "vilc/robot/joint_table.h"
 #include "vilc/robot/rig.h"
+#include "vilc/sim/sim_testing.h"
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/util/temp_dir_testing.h"
-
-#ifdef VILC_SANITIZED
-// libOSMesa (Mesa 22) leaks a few hundred bytes per context inside
-// OSMesaMakeCurrent; the leak is in the library, not in vilc.
-extern "C" const char* __lsan_default_suppressions() {  // NOLINT
-  return "leak:libOSMesa.so\n";
-}
-#endif
 
 namespace vilc {
 namespace {
@@ -32,20 +25,9 @@ using ::testing::HasSubstr;
 using testing::TempDir;
 using testing::Vilc;
 
-// The Photonfocus camera scaled down 8x (fx = 1090.9 / 8), to keep the test fast.
-constexpr char kSmallCamera[] = R"(image_width: 256
-image_height: 136
-camera_name: small
-camera_matrix: {rows: 3, cols: 3, data: [136.36, 0, 127.5, 0, 136.36, 67.5, 0, 0, 1]}
-distortion_model: plumb_bob
-distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}
-rectification_matrix: {rows: 3, cols: 3, data: [1, 0, 0, 0, 1, 0, 0, 0, 1]}
-projection_matrix: {rows: 3, cols: 4, data: [136.36, 0, 127.5, 0, 0, 136.36, 67.5, 0, 0, 0, 1, 0]}
-)";
-
 TEST(SimCommands, RendersAThesisWaypointWithDepth) {
   const TempDir dir;
-  const std::string camera = dir.Write("small.yaml", kSmallCamera);
+  const std::string camera = dir.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
   const CommandRun run = Vilc({"sim", "render", "--camera", camera, "--waypoint", "8", "--out",
                                dir / "wp8.png", "--depth", dir / "wp8_depth.png", "--json"});
   ASSERT_EQ(run.code, kExitOk) << run.err;
@@ -79,7 +61,7 @@ TEST(SimCommands, RendersAThesisWaypointWithDepth) {
 
 TEST(SimCommands, ClearErrorsAndNoImageForBadViews) {
   const TempDir dir;
-  const std::string camera = dir.Write("small.yaml", kSmallCamera);
+  const std::string camera = dir.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
   CommandRun run = Vilc({"sim", "render", "--camera", camera, "--waypoint", "3", "--pose",
                          "0,0,1,0,0,0", "--out", dir / "x.png"});
   EXPECT_EQ(run.code, kExitInvalidInput);
@@ -102,7 +84,7 @@ TEST(SimCommands, ClearErrorsAndNoImageForBadViews) {
 // parse back and agree with each other.
 TEST(SimCommands, RunRecordsImagesJointsAndTruth) {
   const TempDir dir;
-  const std::string camera = dir.Write("small.yaml", kSmallCamera);
+  const std::string camera = dir.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
   const std::string commanded = dir / "commanded.csv";
   CommandRun path = Vilc({"sim", "path", "--out", commanded});
   ASSERT_EQ(path.code, kExitOk) << path.err;

@@ -13,13 +13,6 @@
 #include "vilc/sim/scene.h"
 #include "vilc/sim/thesis_trajectory.h"
 
-#ifdef VILC_SANITIZED
-// libOSMesa leaks a few hundred bytes per context inside OSMesaMakeCurrent.
-extern "C" const char* __lsan_default_suppressions() {  // NOLINT
-  return "leak:libOSMesa.so\n";
-}
-#endif
-
 namespace vilc {
 namespace {
 

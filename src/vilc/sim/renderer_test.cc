@@ -14,14 +14,6 @@
 
 #include "vilc/geometry/so3.h"
 
-#ifdef VILC_SANITIZED
-// libOSMesa (Mesa 22) leaks a few hundred bytes of framebuffer bookkeeping per
-// context inside OSMesaMakeCurrent; the leak is in the library, not in vilc.
-extern "C" const char* __lsan_default_suppressions() {  // NOLINT
-  return "leak:libOSMesa.so\n";
-}
-#endif
-
 namespace vilc {
 namespace {
 

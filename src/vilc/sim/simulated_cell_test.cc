@@ -11,15 +11,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "vilc/sim/sim_testing.h"
 #include "vilc/util/eigen_testing.h"
-
-#ifdef VILC_SANITIZED
-// libOSMesa (Mesa 22) leaks a few hundred bytes per context inside
-// OSMesaMakeCurrent; the leak is in the library, not in vilc.
-extern "C" const char* __lsan_default_suppressions() {  // NOLINT
-  return "leak:libOSMesa.so\n";
-}
-#endif
 
 namespace vilc {
 namespace {
@@ -27,17 +20,6 @@ namespace {
 using ::testing::HasSubstr;
 
 const std::string kConfigs = std::string(VILC_SOURCE_DIR) + "/configs";
-
-// The Photonfocus camera scaled down 8x, to keep the tests fast.
-constexpr char kSmallCamera[] = R"(image_width: 256
-image_height: 136
-camera_name: small
-camera_matrix: {rows: 3, cols: 3, data: [136.36, 0, 127.5, 0, 136.36, 67.5, 0, 0, 1]}
-distortion_model: plumb_bob
-distortion_coefficients: {rows: 1, cols: 5, data: [0, 0, 0, 0, 0]}
-rectification_matrix: {rows: 3, cols: 3, data: [1, 0, 0, 0, 1, 0, 0, 0, 1]}
-projection_matrix: {rows: 3, cols: 4, data: [136.36, 0, 127.5, 0, 0, 136.36, 67.5, 0, 0, 0, 1, 0]}
-)";
 
 // One rendered cell for the whole suite (texture generation takes seconds):
 // the same robot in every run, so images differ only by the sensor effects
@@ -50,7 +32,7 @@ class SimulatedCellTest : public ::testing::Test {
                                      fmt::format("vilc_simulated_cell_{}", ::getpid()));
     std::filesystem::create_directories(*dir_);
     const std::string camera = (*dir_ / "small.yaml").string();
-    std::ofstream(camera) << kSmallCamera;
+    std::ofstream(camera) << testing::kSmallPhotonfocusCameraInfo;
     StatusOr<Scenario> scenario = ParseScenario(
         "scene: scenes/thesis_cell.yaml\ncamera: " + camera +
             "\nrig: rigs/irb120_photonfocus.yaml\nseed: 4\n"

@@ -1,0 +1,259 @@
+#include "vilc/session/experiment_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "vilc/geometry/pose_yaml.h"
+#include "vilc/ilc/learning_law.h"
+#include "vilc/util/file_io.h"
+
+namespace vilc {
+namespace {
+
+bool IsPresetName(const std::string& value) {
+  return value.find('/') == std::string::npos &&
+         std::filesystem::path(value).extension() != ".yaml";
+}
+
+std::string Resolve(const std::string& path, const std::string& base_dir) {
+  if (path.empty() || std::filesystem::path(path).is_absolute() || base_dir.empty()) {
+    return path;
+  }
+  return (std::filesystem::path(base_dir) / path).lexically_normal().string();
+}
+
+// Reads node[key] into *value when present; a wrong type is an error naming
+// the key.
+template <typename T>
+Status Read(const YAML::Node& node, const std::string& key, const std::string& where, T* value) {
+  if (!node || !node.IsMap()) {
+    return Status::Ok();
+  }
+  const YAML::Node child = node[key];
+  if (!child) {
+    return Status::Ok();
+  }
+  try {
+    *value = child.as<T>();
+  } catch (const YAML::Exception&) {
+    return ParseError("{}: '{}' has the wrong type", where, key);
+  }
+  return Status::Ok();
+}
+
+Status ReadSection(const YAML::Node& root, const std::string& section,
+                   const std::set<std::string>& keys, const std::string& source,
+                   YAML::Node* out) {
+  const YAML::Node child = root[section];
+  if (!child) {
+    return Status::Ok();  // *out stays an empty node
+  }
+  *out = child;
+  if (!out->IsMap()) {
+    return ParseError("{}: '{}' must be a map", source, section);
+  }
+  return CheckYamlKeys(*out, keys, source + ": " + section);
+}
+
+Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
+  YAML::Node gains, norm, safety, stop;
+  for (const Status& s :
+       {ReadSection(root, "gains", {"kp", "kd", "alpha"}, source, &gains),
+        ReadSection(root, "norm_optimal", {"change_weight", "correction_weight"}, source, &norm),
+        ReadSection(root, "safety", {"max_step", "limit_margin"}, source, &safety),
+        ReadSection(root, "stop", {"position_ate", "rotation_ate", "max_runs"}, source, &stop)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  ThesisLawOptions& thesis = config->ilc.laws.thesis;
+  NormOptimalLawOptions& norm_optimal = config->ilc.laws.norm_optimal;
+  for (const Status& s : {Read(root, "law", source, &config->ilc.law),
+                          Read(gains, "kp", source + ": gains", &thesis.kp),
+                          Read(gains, "kd", source + ": gains", &thesis.kd),
+                          Read(gains, "alpha", source + ": gains", &thesis.alpha),
+                          Read(norm, "change_weight", source + ": norm_optimal",
+                               &norm_optimal.change_weight),
+                          Read(norm, "correction_weight", source + ": norm_optimal",
+                               &norm_optimal.correction_weight),
+                          Read(safety, "max_step", source + ": safety",
+                               &config->ilc.safety.max_step),
+                          Read(safety, "limit_margin", source + ": safety",
+                               &config->ilc.safety.limit_margin),
+                          Read(stop, "position_ate", source + ": stop", &config->stop.position_ate),
+                          Read(stop, "rotation_ate", source + ": stop", &config->stop.rotation_ate),
+                          Read(stop, "max_runs", source + ": stop", &config->stop.max_runs)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
+Status ReadEstimation(const YAML::Node& root, const std::string& source,
+                      ExperimentConfig* config) {
+  YAML::Node map, odometry;
+  for (const Status& s :
+       {ReadSection(root, "map", {"method", "max_features"}, source, &map),
+        ReadSection(root, "odometry", {"residuals", "pixel_sigma"}, source, &odometry)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  for (const Status& s :
+       {Read(map, "method", source + ": map", &config->map_method),
+        Read(map, "max_features", source + ": map", &config->max_features),
+        Read(odometry, "residuals", source + ": odometry", &config->residuals),
+        Read(odometry, "pixel_sigma", source + ": odometry", &config->pixel_sigma)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status ExperimentConfig::Validate() const {
+  if (driver != "sim" && driver != "files") {
+    return InvalidArgument("driver '{}' is unknown (sim | files)", driver);
+  }
+  if (driver == "files" && (camera.empty() || rig.empty() || trajectory.empty())) {
+    return InvalidArgument("the files driver needs 'camera', 'rig' and 'trajectory'");
+  }
+  if (driver == "sim" && scenario.empty()) {
+    return InvalidArgument("the sim driver needs a 'scenario'");
+  }
+  if (!(speed == 0.0 || (speed > 0.0 && speed <= 1.0))) {
+    return InvalidArgument("speed {} is outside (0, 1] (0 = the scenario's)", speed);
+  }
+  if (map_method != "strong" && map_method != "thesis") {
+    return InvalidArgument("map.method '{}' is unknown (strong | thesis)", map_method);
+  }
+  if (max_features < 0) {
+    return InvalidArgument("map.max_features must be >= 0, not {}", max_features);
+  }
+  if (residuals != "ml" && residuals != "demo") {
+    return InvalidArgument("odometry.residuals '{}' is unknown (ml | demo)", residuals);
+  }
+  if (!(pixel_sigma > 0.0 && std::isfinite(pixel_sigma))) {
+    return InvalidArgument("odometry.pixel_sigma must be positive, not {}", pixel_sigma);
+  }
+  // Gains beyond the stability range of the thesis law on a constant error
+  // (docs/method.md M43a: 0 < alpha kp < 2 (1 + ... ); kp <= 1 keeps every mode
+  // contracting) are refused rather than left to diverge on a real robot.
+  const ThesisLawOptions& thesis = ilc.laws.thesis;
+  if (!(thesis.kp > 0.0 && thesis.kp <= 1.0)) {
+    return InvalidArgument("gains.kp {} is outside (0, 1]", thesis.kp);
+  }
+  if (!(thesis.kd >= 0.0 && thesis.kd <= 0.1)) {
+    return InvalidArgument("gains.kd {} is outside [0, 0.1] s", thesis.kd);
+  }
+  if (!(thesis.alpha > 0.0 && thesis.alpha <= 1.0)) {
+    return InvalidArgument("gains.alpha {} is outside (0, 1]", thesis.alpha);
+  }
+  if (Status s = ilc.Validate(); !s.ok()) {
+    return s;
+  }
+  return stop.Validate();
+}
+
+StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const std::string& source,
+                                                 const std::string& base_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return ParseError("{}: {}", source, e.what());
+  }
+  if (!root.IsMap()) {
+    return ParseError("{}: an experiment configuration must be a YAML map", source);
+  }
+  const std::set<std::string> keys = {
+      "driver", "scenario", "camera",       "rig",    "trajectory", "speed", "static_mount",
+      "learning", "law",    "gains",        "norm_optimal", "safety", "stop", "map",
+      "odometry", "session"};
+  if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
+    return s;
+  }
+  ExperimentConfig config;
+  for (const Status& s : {Read(root, "driver", source, &config.driver),
+                          Read(root, "scenario", source, &config.scenario),
+                          Read(root, "camera", source, &config.camera),
+                          Read(root, "rig", source, &config.rig),
+                          Read(root, "trajectory", source, &config.trajectory),
+                          Read(root, "speed", source, &config.speed),
+                          Read(root, "static_mount", source, &config.static_mount),
+                          Read(root, "learning", source, &config.learning),
+                          ReadIlc(root, source, &config), ReadEstimation(root, source, &config)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  if (!IsPresetName(config.scenario)) {
+    config.scenario = Resolve(config.scenario, base_dir);
+  }
+  config.camera = Resolve(config.camera, base_dir);
+  config.rig = Resolve(config.rig, base_dir);
+  config.trajectory = Resolve(config.trajectory, base_dir);
+  if (Status s = config.Validate(); !s.ok()) {
+    return Status(s.code(), fmt::format("{}: {}", source, s.message()));
+  }
+  return config;
+}
+
+StatusOr<ExperimentConfig> LoadExperimentConfig(const std::string& path) {
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  const std::string base = std::filesystem::absolute(path).parent_path().string();
+  return ParseExperimentConfig(*text, path, base);
+}
+
+std::string FormatExperimentConfig(const ExperimentConfig& config) {
+  const ThesisLawOptions& thesis = config.ilc.laws.thesis;
+  const NormOptimalLawOptions& norm = config.ilc.laws.norm_optimal;
+  YAML::Emitter yaml;
+  yaml.SetDoublePrecision(17);
+  yaml << YAML::BeginMap;
+  yaml << YAML::Key << "driver" << YAML::Value << config.driver;
+  yaml << YAML::Key << "scenario" << YAML::Value << config.scenario;
+  for (const auto& [key, value] : {std::pair<const char*, const std::string*>{"camera", &config.camera},
+                                   {"rig", &config.rig},
+                                   {"trajectory", &config.trajectory}}) {
+    if (!value->empty()) {
+      yaml << YAML::Key << key << YAML::Value << *value;
+    }
+  }
+  yaml << YAML::Key << "speed" << YAML::Value << config.speed;
+  yaml << YAML::Key << "static_mount" << YAML::Value << config.static_mount;
+  yaml << YAML::Key << "learning" << YAML::Value << config.learning;
+  yaml << YAML::Key << "law" << YAML::Value << config.ilc.law;
+  yaml << YAML::Key << "gains" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "kp"
+       << YAML::Value << thesis.kp << YAML::Key << "kd" << YAML::Value << thesis.kd << YAML::Key
+       << "alpha" << YAML::Value << thesis.alpha << YAML::EndMap;
+  yaml << YAML::Key << "norm_optimal" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+       << "change_weight" << YAML::Value << norm.change_weight << YAML::Key << "correction_weight"
+       << YAML::Value << norm.correction_weight << YAML::EndMap;
+  yaml << YAML::Key << "safety" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+       << "max_step" << YAML::Value << config.ilc.safety.max_step << YAML::Key << "limit_margin"
+       << YAML::Value << config.ilc.safety.limit_margin << YAML::EndMap;
+  yaml << YAML::Key << "stop" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+       << "position_ate" << YAML::Value << config.stop.position_ate << YAML::Key << "rotation_ate"
+       << YAML::Value << config.stop.rotation_ate << YAML::Key << "max_runs" << YAML::Value
+       << config.stop.max_runs << YAML::EndMap;
+  yaml << YAML::Key << "map" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+       << "method" << YAML::Value << config.map_method << YAML::Key << "max_features"
+       << YAML::Value << config.max_features << YAML::EndMap;
+  yaml << YAML::Key << "odometry" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+       << "residuals" << YAML::Value << config.residuals << YAML::Key << "pixel_sigma"
+       << YAML::Value << config.pixel_sigma << YAML::EndMap;
+  yaml << YAML::EndMap;
+  return std::string(yaml.c_str()) + "\n";
+}
+
+}  // namespace vilc

@@ -1,0 +1,62 @@
+#pragma once
+
+// The configuration of one learning experiment (`vilc run --config FILE`),
+// stored resolved in SESSION/session.yaml (docs/session.md):
+//
+//   driver: sim                  # sim (the simulated cell) | files (a real cell, file exchange)
+//   scenario: thesis             # sim: preset name or scenario file
+//   camera: cam.yaml             # camera file; sim: overrides the scenario's; files: required
+//   rig: rig.yaml                # files: robot and hand-eye (sim: the scenario's)
+//   trajectory: commanded.csv    # the task's waypoints (files: required; sim: the thesis path)
+//   speed: 0.4                   # sim: speed override in (0, 1]; 0 = the scenario's
+//   static_mount: false          # sim: later runs keep the reference mount (thesis Table 4.5)
+//   learning: true               # false: every run repeats the first command (thesis Fig. 4.9)
+//   law: thesis                  # thesis | norm-optimal | adaptive
+//   gains: {kp: 0.2, kd: 0.002, alpha: 0.75}           # thesis law (Table 4.4)
+//   norm_optimal: {change_weight: 0.25, correction_weight: 0.0}
+//   safety: {max_step: 0.05, limit_margin: 0.01}        # rad per run; rad
+//   stop: {position_ate: 0.003, rotation_ate: 0.004, max_runs: 100}
+//   map: {method: strong, max_features: 0}
+//   odometry: {residuals: ml, pixel_sigma: 1.0}
+//
+// Every key is optional except where the driver needs it; unknown keys and
+// out-of-range values are errors naming the key.
+
+#include <string>
+
+#include "vilc/ilc/controller.h"
+#include "vilc/util/status.h"
+
+namespace vilc {
+
+struct ExperimentConfig {
+  std::string driver = "sim";
+  std::string scenario = "thesis";
+  std::string camera;
+  std::string rig;
+  std::string trajectory;
+  double speed = 0.0;
+  bool static_mount = false;
+  bool learning = true;
+  IlcOptions ilc;
+  StopCriteria stop;
+  std::string map_method = "strong";
+  int max_features = 0;
+  std::string residuals = "ml";
+  double pixel_sigma = 1.0;
+
+  // Ranges and names (the ILC options and stop criteria validate themselves).
+  Status Validate() const;
+};
+
+// `source` names the text in errors. Relative file paths are resolved
+// against `base_dir` (the directory of the file); preset names stay names.
+StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const std::string& source,
+                                                 const std::string& base_dir);
+StatusOr<ExperimentConfig> LoadExperimentConfig(const std::string& path);
+
+// The YAML that ParseExperimentConfig reads back to the same configuration
+// (17 significant digits), without the session id.
+std::string FormatExperimentConfig(const ExperimentConfig& config);
+
+}  // namespace vilc

@@ -1,0 +1,458 @@
+#include "vilc/session/session.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "vilc/geometry/pose_io.h"
+#include "vilc/geometry/pose_yaml.h"
+#include "vilc/geometry/so3.h"
+#include "vilc/util/file_io.h"
+#include "vilc/util/parse.h"
+
+namespace vilc {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::array<RunStep, 5> kAllSteps = {RunStep::kCommanded, RunStep::kExecuted,
+                                              RunStep::kMapped, RunStep::kEstimated,
+                                              RunStep::kUpdated};
+
+StatusOr<RunStep> ParseRunStep(const std::string& name) {
+  for (RunStep step : kAllSteps) {
+    if (name == RunStepName(step)) {
+      return step;
+    }
+  }
+  return ParseError("unknown step '{}'", name);
+}
+
+// 128 random bits from the OS, as hex: unique enough to tell sessions apart.
+std::string NewSessionId() {
+  std::random_device device;
+  std::string id;
+  for (int i = 0; i < 4; ++i) {
+    id += fmt::format("{:08x}", device());
+  }
+  return id;
+}
+
+std::string ImageName(int index) { return fmt::format("{:04d}.png", index); }
+
+Status WritePng(const std::string& path, const cv::Mat& image) {
+  std::vector<uchar> buffer;
+  if (image.empty() || !cv::imencode(".png", image, buffer)) {
+    return IoError("cannot encode '{}' as PNG", path);
+  }
+  return WriteFileAtomic(path, std::string(buffer.begin(), buffer.end()));
+}
+
+// deviations.csv: one row per waypoint.
+constexpr const char* kDeviationHeader =
+    "waypoint,status,usable,fallback,matches,inliers,tx,ty,tz,rx,ry,rz,cov[21 upper triangle of "
+    "[t;theta], row-major]";
+
+std::string FormatDeviation(int index, const Deviation& d) {
+  const Eigen::Vector3d& t = d.translation;
+  const Eigen::Vector3d& r = d.rotation_vector;
+  std::string line = fmt::format("{},{},{},{},{},{}", index, d.status, d.usable ? 1 : 0,
+                                 d.fallback ? 1 : 0, d.matches, d.inliers);
+  for (int k = 0; k < 3; ++k) {
+    line += fmt::format(",{:.17g}", t[k]);
+  }
+  for (int k = 0; k < 3; ++k) {
+    line += fmt::format(",{:.17g}", r[k]);
+  }
+  for (int a = 0; a < 6; ++a) {
+    for (int b = a; b < 6; ++b) {
+      line += fmt::format(",{:.17g}", d.covariance(a, b));
+    }
+  }
+  return line;
+}
+
+StatusOr<Deviation> ParseDeviation(const std::string& line, int expected_index,
+                                   const std::string& where) {
+  std::vector<std::string> fields;
+  std::stringstream stream(line);
+  for (std::string field; std::getline(stream, field, ',');) {
+    fields.push_back(field);
+  }
+  if (fields.size() != 6 + 6 + 21) {
+    return ParseError("{}: {} fields, expected 33", where, fields.size());
+  }
+  if (fields[0] != std::to_string(expected_index)) {
+    return ParseError("{}: waypoint '{}', expected {}", where, fields[0], expected_index);
+  }
+  Deviation d;
+  d.status = fields[1];
+  d.usable = fields[2] == "1";
+  d.fallback = fields[3] == "1";
+  std::vector<double> numbers;
+  for (size_t i = 4; i < fields.size(); ++i) {
+    StatusOr<double> value = ParseDouble(fields[i]);
+    if (!value.ok()) {
+      return ParseError("{}: field {}: {}", where, i + 1, value.status().message());
+    }
+    numbers.push_back(*value);
+  }
+  d.matches = static_cast<int>(numbers[0]);
+  d.inliers = static_cast<int>(numbers[1]);
+  d.translation = Eigen::Vector3d(numbers[2], numbers[3], numbers[4]);
+  d.rotation_vector = Eigen::Vector3d(numbers[5], numbers[6], numbers[7]);
+  size_t k = 8;
+  for (int a = 0; a < 6; ++a) {
+    for (int b = a; b < 6; ++b) {
+      d.covariance(a, b) = d.covariance(b, a) = numbers[k++];
+    }
+  }
+  return d;
+}
+
+// Lines without comments and blank lines.
+std::vector<std::string> DataLines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream stream(text);
+  for (std::string line; std::getline(stream, line);) {
+    if (!line.empty() && line.back() == '\r') {
+      line.pop_back();
+    }
+    if (!line.empty() && line[0] != '#') {
+      lines.push_back(line);
+    }
+  }
+  return lines;
+}
+
+}  // namespace
+
+const char* RunStepName(RunStep step) {
+  switch (step) {
+    case RunStep::kCommanded:
+      return "commanded";
+    case RunStep::kExecuted:
+      return "executed";
+    case RunStep::kMapped:
+      return "mapped";
+    case RunStep::kEstimated:
+      return "estimated";
+    case RunStep::kUpdated:
+      return "updated";
+  }
+  return "unknown";
+}
+
+Pose Deviation::CurrentFromReference() const {
+  return MakePose(ExpSO3(rotation_vector), translation);
+}
+
+bool RunStatus::Has(RunStep step) const {
+  return std::find(completed.begin(), completed.end(), step) != completed.end();
+}
+
+StatusOr<Session> Session::Create(const std::string& dir, const ExperimentConfig& config) {
+  if (Status s = config.Validate(); !s.ok()) {
+    return s;
+  }
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_empty(dir, ec)) {
+    return InvalidArgument("'{}' exists and is not empty: a new session needs a new directory",
+                           dir);
+  }
+  fs::create_directories(dir, ec);
+  if (ec) {
+    return IoError("cannot create '{}': {}", dir, ec.message());
+  }
+  const std::string id = NewSessionId();
+  const std::string text = fmt::format("# vilc session (docs/session.md)\nsession: {{id: {}}}\n{}",
+                                       id, FormatExperimentConfig(config));
+  if (Status s = WriteFileAtomic(dir + "/session.yaml", text); !s.ok()) {
+    return s;
+  }
+  return Session(dir, id, config);
+}
+
+StatusOr<Session> Session::Open(const std::string& dir) {
+  const std::string path = dir + "/session.yaml";
+  if (!fs::exists(path)) {
+    return NotFound("'{}' is not a vilc session: it has no session.yaml", dir);
+  }
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  std::string id;
+  try {
+    const YAML::Node root = YAML::Load(*text);
+    id = root["session"]["id"].as<std::string>();
+  } catch (const YAML::Exception&) {
+    return ParseError("{}: no session id ('session: {{id: ...}}')", path);
+  }
+  StatusOr<ExperimentConfig> config = ParseExperimentConfig(*text, path, dir);
+  if (!config.ok()) {
+    return config.status();
+  }
+  return Session(dir, id, std::move(config).value());
+}
+
+std::string Session::RunDir(int run) const {
+  return run == 0 ? dir_ + "/reference" : fmt::format("{}/iter_{:04d}", dir_, run);
+}
+
+std::string Session::MapPath() const { return RunDir(0) + "/map/map.vmap"; }
+
+std::string Session::ReportDir() const { return dir_ + "/report"; }
+
+std::vector<int> Session::ExistingRuns() const {
+  std::vector<int> runs;
+  for (int run = 1; fs::exists(RunDir(run)); ++run) {
+    runs.push_back(run);
+  }
+  return runs;
+}
+
+std::string Session::StatusPath(int run) const { return RunDir(run) + "/status.yaml"; }
+
+StatusOr<RunStatus> Session::ReadStatus(int run) const {
+  RunStatus status;
+  status.session_id = id_;
+  status.run = run;
+  const std::string path = StatusPath(run);
+  if (!fs::exists(path)) {
+    return status;
+  }
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  try {
+    const YAML::Node root = YAML::Load(*text);
+    if (Status s = CheckYamlKeys(root, {"session", "run", "completed", "stopped", "stop_reason"},
+                                 path);
+        !s.ok()) {
+      return s;
+    }
+    const std::string id = root["session"].as<std::string>();
+    if (id != id_) {
+      return InvalidArgument(
+          "{} belongs to session {}, not to this session ({}): a run directory from another "
+          "session cannot be used",
+          path, id, id_);
+    }
+    if (root["run"].as<int>() != run) {
+      return InvalidArgument("{} is the status of run {}, expected run {}", path,
+                             root["run"].as<int>(), run);
+    }
+    for (const YAML::Node& step : root["completed"]) {
+      StatusOr<RunStep> parsed = ParseRunStep(step.as<std::string>());
+      if (!parsed.ok()) {
+        return ParseError("{}: {}", path, parsed.status().message());
+      }
+      status.completed.push_back(*parsed);
+    }
+    status.stopped = root["stopped"] && root["stopped"].as<bool>();
+    if (root["stop_reason"]) {
+      status.stop_reason = root["stop_reason"].as<std::string>();
+    }
+  } catch (const YAML::Exception& e) {
+    return ParseError("{}: {}", path, e.what());
+  }
+  return status;
+}
+
+Status Session::WriteStatus(const RunStatus& status) const {
+  YAML::Emitter yaml;
+  yaml << YAML::BeginMap;
+  yaml << YAML::Key << "session" << YAML::Value << status.session_id;
+  yaml << YAML::Key << "run" << YAML::Value << status.run;
+  yaml << YAML::Key << "completed" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (RunStep step : status.completed) {
+    yaml << RunStepName(step);
+  }
+  yaml << YAML::EndSeq;
+  yaml << YAML::Key << "stopped" << YAML::Value << status.stopped;
+  if (!status.stop_reason.empty()) {
+    yaml << YAML::Key << "stop_reason" << YAML::Value << status.stop_reason;
+  }
+  yaml << YAML::EndMap;
+  return WriteFileAtomic(StatusPath(status.run), std::string(yaml.c_str()) + "\n");
+}
+
+Status Session::MarkComplete(int run, RunStep step, const std::string& stop_reason) const {
+  StatusOr<RunStatus> status = ReadStatus(run);
+  if (!status.ok()) {
+    return status.status();
+  }
+  if (!status->Has(step)) {
+    status->completed.push_back(step);
+  }
+  if (!stop_reason.empty()) {
+    status->stopped = true;
+    status->stop_reason = stop_reason;
+  }
+  return WriteStatus(*status);
+}
+
+Status Session::ResetFrom(int run, RunStep step) const {
+  StatusOr<RunStatus> status = ReadStatus(run);
+  if (!status.ok()) {
+    return status.status();
+  }
+  std::erase_if(status->completed, [step](RunStep s) { return s >= step; });
+  status->stopped = false;
+  status->stop_reason.clear();
+  return WriteStatus(*status);
+}
+
+Status Session::WriteCommand(int run, const std::vector<JointVector>& command) const {
+  std::error_code ec;
+  fs::create_directories(RunDir(run), ec);
+  if (ec) {
+    return IoError("cannot create '{}': {}", RunDir(run), ec.message());
+  }
+  if (Status s = WriteJointTable(RunDir(run) + "/commanded.csv", JointTable{command, {}}); !s.ok()) {
+    return s;
+  }
+  const std::string name = run == 0 ? "vilc_reference" : fmt::format("vilc_run_{:04d}", run);
+  return WriteFileAtomic(RunDir(run) + "/commanded.mod", FormatRapidModule(command, name));
+}
+
+StatusOr<std::vector<JointVector>> Session::ReadCommand(int run, int joints) const {
+  StatusOr<JointTable> table = ReadJointTable(RunDir(run) + "/commanded.csv", joints);
+  if (!table.ok()) {
+    return table.status();
+  }
+  return table->joints;
+}
+
+Status Session::WriteRecord(int run, const RunRecord& record) const {
+  const std::string dir = RunDir(run);
+  std::error_code ec;
+  // A directory of images left by an interrupted execute step of this run
+  // (the status does not list kExecuted yet) is replaced as a whole.
+  fs::remove_all(dir + "/images", ec);
+  StatusOr<StagedDirectory> images = StagedDirectory::Create(dir + "/images");
+  if (!images.ok()) {
+    return images.status();
+  }
+  for (size_t i = 0; i < record.images.size(); ++i) {
+    if (Status s = WritePng(images->path() + "/" + ImageName(static_cast<int>(i)), record.images[i]);
+        !s.ok()) {
+      return s;
+    }
+  }
+  if (Status s = images->Commit(); !s.ok()) {
+    return s;
+  }
+  if (!record.true_camera_poses.empty()) {
+    fs::create_directories(dir + "/truth", ec);
+    if (Status s = WriteTumTrajectory(dir + "/truth/camera_poses.tum", record.true_camera_poses);
+        !s.ok()) {
+      return s;
+    }
+  }
+  return WriteJointTable(dir + "/joints.csv", record.joints);
+}
+
+StatusOr<RunRecord> Session::ReadRecord(int run, int waypoints, int joints) const {
+  const std::string dir = RunDir(run);
+  RunRecord record;
+  const std::string joints_path = dir + "/joints.csv";
+  if (!fs::exists(joints_path)) {
+    return NotFound("{} is missing: the joint log of the run (waypoint,time,q1..q{})", joints_path,
+                    joints);
+  }
+  StatusOr<JointTable> table = ReadJointTable(joints_path, joints);
+  if (!table.ok()) {
+    return table.status();
+  }
+  if (static_cast<int>(table->joints.size()) != waypoints) {
+    return InvalidArgument("{} has {} waypoints, the command has {} (truncated log?)", joints_path,
+                           table->joints.size(), waypoints);
+  }
+  if (!table->has_times()) {
+    return InvalidArgument("{} has no time column: the time each waypoint was reached is needed",
+                           joints_path);
+  }
+  record.joints = std::move(table).value();
+  for (int i = 0; i < waypoints; ++i) {
+    const std::string path = dir + "/images/" + ImageName(i);
+    if (!fs::exists(path)) {
+      return NotFound("{} is missing: one image per waypoint is needed", path);
+    }
+    cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    if (image.empty()) {
+      return ParseError("{} is not a readable image", path);
+    }
+    record.images.push_back(std::move(image));
+  }
+  const std::string truth = dir + "/truth/camera_poses.tum";
+  if (fs::exists(truth)) {
+    StatusOr<std::vector<StampedPose>> poses = ReadTumTrajectory(truth);
+    if (!poses.ok()) {
+      return poses.status();
+    }
+    record.true_camera_poses = std::move(poses).value();
+  }
+  return record;
+}
+
+Status Session::WriteDeviations(int run, const std::vector<Deviation>& deviations) const {
+  std::string text = std::string("# ") + kDeviationHeader + "\n";
+  for (size_t i = 0; i < deviations.size(); ++i) {
+    text += FormatDeviation(static_cast<int>(i), deviations[i]) + "\n";
+  }
+  return WriteFileAtomic(RunDir(run) + "/deviations.csv", text);
+}
+
+StatusOr<std::vector<Deviation>> Session::ReadDeviations(int run, int waypoints) const {
+  const std::string path = RunDir(run) + "/deviations.csv";
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  const std::vector<std::string> lines = DataLines(*text);
+  if (static_cast<int>(lines.size()) != waypoints) {
+    return ParseError("{} has {} rows, expected {}", path, lines.size(), waypoints);
+  }
+  std::vector<Deviation> out;
+  for (int i = 0; i < waypoints; ++i) {
+    StatusOr<Deviation> d = ParseDeviation(lines[i], i, fmt::format("{}: row {}", path, i + 1));
+    if (!d.ok()) {
+      return d.status();
+    }
+    out.push_back(*d);
+  }
+  return out;
+}
+
+std::string FormatRapidModule(const std::vector<JointVector>& command, const std::string& name) {
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  std::string text = fmt::format(
+      "MODULE {}\n  ! Commanded waypoints written by vilc (degrees). Run them with MoveAbsJ\n"
+      "  ! and record an image and the joint values at each one.\n"
+      "  CONST num waypoint_count := {};\n  CONST jointtarget waypoints{{{}}} := [\n",
+      name, command.size(), command.size());
+  for (size_t i = 0; i < command.size(); ++i) {
+    std::string joints;
+    for (Eigen::Index k = 0; k < 6; ++k) {
+      const double value = k < command[i].size() ? command[i][k] * kDeg : 0.0;
+      joints += fmt::format("{}{:.6f}", k == 0 ? "" : ",", value);
+    }
+    text += fmt::format("    [[{}],[9E9,9E9,9E9,9E9,9E9,9E9]]{}\n", joints,
+                        i + 1 < command.size() ? "," : "");
+  }
+  return text + "  ];\nENDMODULE\n";
+}
+
+}  // namespace vilc

@@ -1,0 +1,133 @@
+#pragma once
+
+// The on-disk session of one task (docs/design.md "The on-disk session",
+// docs/session.md; thesis 3.3, where rosbags play this part):
+//
+//   SESSION/
+//     session.yaml      the experiment configuration, resolved, and the session id
+//     reference/        run 0: commanded.csv, images/NNNN.png, joints.csv,
+//                       camera_poses.tum, map/map.vmap, status.yaml
+//     iter_0001/        run 1: commanded.csv (+ commanded.mod), images/, joints.csv,
+//                       deviations.csv, update.csv, result.json, status.yaml
+//     ...
+//     report/           summary.json, report.html
+//
+// Every file is written to a temporary name and renamed (util/file_io.h),
+// and a run's status.yaml lists the steps that are complete, so an
+// interruption at any moment leaves complete files only and `vilc resume`
+// knows where to continue. Each status.yaml carries the session id: a run
+// directory copied from another session is refused.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vilc/geometry/pose_io.h"
+#include "vilc/geometry/se3.h"
+#include "vilc/robot/joint_table.h"
+#include "vilc/robot/kinematic_model.h"
+#include "vilc/session/experiment_config.h"
+#include "vilc/util/status.h"
+
+namespace vilc {
+
+// The steps of a run, in order (thesis Fig. 3.7). Run 0, the reference run,
+// has kCommanded, kExecuted and kMapped; runs >= 1 have the others.
+enum class RunStep { kCommanded, kExecuted, kMapped, kEstimated, kUpdated };
+const char* RunStepName(RunStep step);
+
+struct RunStatus {
+  std::string session_id;
+  int run = 0;
+  std::vector<RunStep> completed;
+  bool stopped = false;     // the stop criteria ended learning after this run
+  std::string stop_reason;  // "converged", "max_runs"
+
+  bool Has(RunStep step) const;
+};
+
+// What a run recorded: per waypoint the measured joints, the time the
+// waypoint was reached (the image time) and the image. The simulator also
+// knows the true camera poses (for metrics only).
+struct RunRecord {
+  JointTable joints;  // with times
+  std::vector<cv::Mat> images;
+  std::vector<StampedPose> true_camera_poses;  // empty for a real cell
+};
+
+// One waypoint's odometry result, as stored in deviations.csv.
+struct Deviation {
+  std::string status = "failed";  // OdometryStatus name, or "failed"
+  bool usable = false;            // an estimate (possibly a fallback) exists
+  bool fallback = false;
+  // T_Cj_Cgt = (Exp(rotation_vector), translation) (eq. 3.6). Stored as the
+  // rotation vector, so what is read back is exactly what was written.
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rotation_vector = Eigen::Vector3d::Zero();
+  Matrix6d covariance = Matrix6d::Zero();  // of [t; theta]
+
+  Pose CurrentFromReference() const;
+  int matches = 0;
+  int inliers = 0;
+};
+
+class Session {
+ public:
+  // A new session in `dir` (which must not exist or be empty): writes
+  // session.yaml with a new id. Invalid configurations are refused.
+  static StatusOr<Session> Create(const std::string& dir, const ExperimentConfig& config);
+  // An existing session: reads and validates session.yaml.
+  static StatusOr<Session> Open(const std::string& dir);
+
+  const std::string& dir() const { return dir_; }
+  const std::string& id() const { return id_; }
+  const ExperimentConfig& config() const { return config_; }
+
+  // SESSION/reference for run 0, SESSION/iter_NNNN for run >= 1.
+  std::string RunDir(int run) const;
+  std::string MapPath() const;  // SESSION/reference/map/map.vmap
+  std::string ReportDir() const;
+  // Runs >= 1 whose directory exists, in order.
+  std::vector<int> ExistingRuns() const;
+
+  // The status of a run: an empty status when the run has none yet; an error
+  // when status.yaml is malformed or belongs to another session (naming it).
+  StatusOr<RunStatus> ReadStatus(int run) const;
+  // Marks `step` complete (atomically rewrites status.yaml).
+  Status MarkComplete(int run, RunStep step, const std::string& stop_reason = "") const;
+  // Forgets the steps of `run` from `step` on (a step is being redone).
+  Status ResetFrom(int run, RunStep step) const;
+
+  // commanded.csv, and commanded.mod for the robot program (ABB RAPID).
+  Status WriteCommand(int run, const std::vector<JointVector>& command) const;
+  StatusOr<std::vector<JointVector>> ReadCommand(int run, int joints) const;
+
+  // images/ (written as a whole), joints.csv and, when known,
+  // truth/camera_poses.tum.
+  Status WriteRecord(int run, const RunRecord& record) const;
+  // Reads what a run recorded and checks it against the command: one image
+  // per waypoint (images/NNNN.png, any size check is the caller's), a
+  // joints.csv with times and one row per waypoint. Errors name the file.
+  StatusOr<RunRecord> ReadRecord(int run, int waypoints, int joints) const;
+
+  Status WriteDeviations(int run, const std::vector<Deviation>& deviations) const;
+  StatusOr<std::vector<Deviation>> ReadDeviations(int run, int waypoints) const;
+
+ private:
+  Session(std::string dir, std::string id, ExperimentConfig config)
+      : dir_(std::move(dir)), id_(std::move(id)), config_(std::move(config)) {}
+  std::string StatusPath(int run) const;
+  Status WriteStatus(const RunStatus& status) const;
+
+  std::string dir_;
+  std::string id_;
+  ExperimentConfig config_;
+};
+
+// ABB RAPID module with the waypoints as jointtargets (degrees), for a robot
+// program that runs them with MoveAbsJ.
+std::string FormatRapidModule(const std::vector<JointVector>& command, const std::string& name);
+
+}  // namespace vilc

@@ -1,0 +1,208 @@
+#include "vilc/session/session.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "vilc/geometry/so3.h"
+#include "vilc/util/file_io.h"
+#include "vilc/util/temp_dir_testing.h"
+
+namespace vilc {
+namespace {
+
+using ::testing::HasSubstr;
+
+ExperimentConfig SimConfig() {
+  ExperimentConfig config;
+  config.scenario = "thesis";
+  config.speed = 0.3;
+  config.ilc.law = "norm-optimal";
+  config.stop.max_runs = 7;
+  return config;
+}
+
+TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
+  ExperimentConfig config = SimConfig();
+  config.ilc.laws.thesis.kp = 0.1234567890123;
+  config.ilc.safety.max_step = 0.02;
+  config.stop.position_ate = 1.5e-4;
+  config.learning = false;
+  StatusOr<ExperimentConfig> back = ParseExperimentConfig(FormatExperimentConfig(config), "t", "");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->ilc.law, "norm-optimal");
+  EXPECT_EQ(back->ilc.laws.thesis.kp, 0.1234567890123);
+  EXPECT_EQ(back->ilc.safety.max_step, 0.02);
+  EXPECT_EQ(back->stop.position_ate, 1.5e-4);
+  EXPECT_EQ(back->stop.max_runs, 7);
+  EXPECT_EQ(back->speed, 0.3);
+  EXPECT_FALSE(back->learning);
+}
+
+TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
+  StatusOr<ExperimentConfig> unknown = ParseExperimentConfig("law: thesis\nspeeed: 0.4\n", "e.yaml", "");
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_THAT(unknown.status().message(), HasSubstr("e.yaml"));
+  EXPECT_THAT(unknown.status().message(), HasSubstr("speeed"));
+  StatusOr<ExperimentConfig> nested =
+      ParseExperimentConfig("gains: {kp: 0.2, kpp: 1}\n", "e.yaml", "");
+  ASSERT_FALSE(nested.ok());
+  EXPECT_THAT(nested.status().message(), HasSubstr("kpp"));
+  StatusOr<ExperimentConfig> gain = ParseExperimentConfig("gains: {kp: 3.0}\n", "e.yaml", "");
+  ASSERT_FALSE(gain.ok());
+  EXPECT_THAT(gain.status().message(), HasSubstr("gains.kp 3"));
+  StatusOr<ExperimentConfig> alpha = ParseExperimentConfig("gains: {alpha: -1}\n", "e.yaml", "");
+  EXPECT_FALSE(alpha.ok());
+  StatusOr<ExperimentConfig> law = ParseExperimentConfig("law: pid\n", "e.yaml", "");
+  EXPECT_FALSE(law.ok());
+  StatusOr<ExperimentConfig> files = ParseExperimentConfig("driver: files\n", "e.yaml", "");
+  ASSERT_FALSE(files.ok());
+  EXPECT_THAT(files.status().message(), HasSubstr("camera"));
+}
+
+TEST(ExperimentConfig, RelativePathsResolveAgainstTheFile) {
+  StatusOr<ExperimentConfig> config = ParseExperimentConfig(
+      "driver: files\ncamera: cam.yaml\nrig: ../rigs/r.yaml\ntrajectory: /abs/t.csv\n", "e.yaml",
+      "/data/cell");
+  ASSERT_TRUE(config.ok()) << config.status().ToString();
+  EXPECT_EQ(config->camera, "/data/cell/cam.yaml");
+  EXPECT_EQ(config->rig, "/data/rigs/r.yaml");
+  EXPECT_EQ(config->trajectory, "/abs/t.csv");
+}
+
+TEST(Session, CreateOpenAndStepStatus) {
+  testing::TempDir tmp;
+  const std::string dir = tmp / "s";
+  StatusOr<Session> created = Session::Create(dir, SimConfig());
+  ASSERT_TRUE(created.ok()) << created.status().ToString();
+  EXPECT_EQ(created->id().size(), 32U);
+  StatusOr<Session> opened = Session::Open(dir);
+  ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+  EXPECT_EQ(opened->id(), created->id());
+  EXPECT_EQ(opened->config().ilc.law, "norm-optimal");
+  EXPECT_EQ(opened->RunDir(3), dir + "/iter_0003");
+
+  ASSERT_TRUE(opened->WriteCommand(1, {JointVector::Constant(6, 0.1)}).ok());
+  ASSERT_TRUE(opened->MarkComplete(1, RunStep::kCommanded).ok());
+  ASSERT_TRUE(opened->MarkComplete(1, RunStep::kExecuted).ok());
+  ASSERT_TRUE(opened->MarkComplete(1, RunStep::kEstimated).ok());
+  StatusOr<RunStatus> status = created->ReadStatus(1);
+  ASSERT_TRUE(status.ok());
+  EXPECT_TRUE(status->Has(RunStep::kExecuted));
+  EXPECT_FALSE(status->Has(RunStep::kUpdated));
+  ASSERT_TRUE(opened->ResetFrom(1, RunStep::kExecuted).ok());
+  status = created->ReadStatus(1);
+  EXPECT_TRUE(status->Has(RunStep::kCommanded));
+  EXPECT_FALSE(status->Has(RunStep::kEstimated));
+  EXPECT_EQ(opened->ExistingRuns(), std::vector<int>{1});
+  // The command reads back bit-identical, and the robot program has it in degrees.
+  StatusOr<std::vector<JointVector>> command = opened->ReadCommand(1, 6);
+  ASSERT_TRUE(command.ok());
+  EXPECT_EQ((*command)[0][3], 0.1);
+  StatusOr<std::string> rapid = ReadTextFile(dir + "/iter_0001/commanded.mod");
+  ASSERT_TRUE(rapid.ok());
+  EXPECT_THAT(*rapid, HasSubstr("[[5.729578,5.729578,5.729578,5.729578,5.729578,5.729578]"));
+}
+
+TEST(Session, ExistingDirectoryIsNotOverwritten) {
+  testing::TempDir tmp;
+  tmp.Write("keep.txt", "data");
+  StatusOr<Session> s = Session::Create(tmp.path().string(), SimConfig());
+  ASSERT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(), HasSubstr("not empty"));
+  EXPECT_TRUE(std::filesystem::exists(tmp / "keep.txt"));
+  EXPECT_FALSE(std::filesystem::exists(tmp / "session.yaml"));
+}
+
+TEST(Session, RunDirectoryFromAnotherSessionIsRefused) {
+  testing::TempDir tmp;
+  StatusOr<Session> a = Session::Create(tmp / "a", SimConfig());
+  StatusOr<Session> b = Session::Create(tmp / "b", SimConfig());
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_TRUE(a->WriteCommand(1, {JointVector::Zero(6)}).ok());
+  ASSERT_TRUE(a->MarkComplete(1, RunStep::kCommanded).ok());
+  std::filesystem::copy(tmp / "a/iter_0001", tmp / "b/iter_0001",
+                        std::filesystem::copy_options::recursive);
+  StatusOr<RunStatus> status = b->ReadStatus(1);
+  ASSERT_FALSE(status.ok());
+  EXPECT_THAT(status.status().message(), HasSubstr("iter_0001/status.yaml"));
+  EXPECT_THAT(status.status().message(), HasSubstr("another session"));
+}
+
+TEST(Session, DeviationsReadBackBitIdentical) {
+  testing::TempDir tmp;
+  StatusOr<Session> s = Session::Create(tmp / "s", SimConfig());
+  ASSERT_TRUE(s.ok());
+  Deviation d;
+  d.status = "ok";
+  d.usable = true;
+  d.matches = 812;
+  d.inliers = 790;
+  d.rotation_vector = Eigen::Vector3d(0.1, -0.2, 1.0 / 3.0);
+  d.translation = Eigen::Vector3d(0.01, 2e-5, -0.3);
+  for (int a = 0; a < 6; ++a) {
+    for (int b = 0; b < 6; ++b) {
+      d.covariance(a, b) = 1e-8 * (1 + a + b) + (a == b ? 1e-6 : 0.0);
+    }
+  }
+  Deviation failed;
+  failed.status = "too_few_matches";
+  ASSERT_TRUE(s->WriteCommand(1, {JointVector::Zero(6)}).ok());
+  ASSERT_TRUE(s->WriteDeviations(1, {d, failed}).ok());
+  StatusOr<std::vector<Deviation>> back = s->ReadDeviations(1, 2);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ((*back)[0].status, "ok");
+  EXPECT_TRUE((*back)[0].usable);
+  EXPECT_EQ((*back)[0].inliers, 790);
+  EXPECT_EQ((*back)[0].covariance, d.covariance);
+  EXPECT_EQ((*back)[0].translation, d.translation);
+  EXPECT_EQ((*back)[0].rotation_vector, d.rotation_vector);
+  EXPECT_EQ((*back)[0].CurrentFromReference().matrix(), d.CurrentFromReference().matrix());
+  EXPECT_FALSE((*back)[1].usable);
+  EXPECT_EQ((*back)[1].status, "too_few_matches");
+  EXPECT_FALSE(s->ReadDeviations(1, 3).ok());
+}
+
+TEST(Session, MissingImageAndTruncatedJointLogAreErrorsNamingTheFile) {
+  testing::TempDir tmp;
+  StatusOr<Session> s = Session::Create(tmp / "s", SimConfig());
+  ASSERT_TRUE(s.ok());
+  RunRecord record;
+  for (int i = 0; i < 3; ++i) {
+    record.joints.joints.push_back(JointVector::Constant(6, 0.01 * i));
+    record.joints.times.push_back(0.5 * i);
+    record.images.push_back(cv::Mat(8, 8, CV_8UC1, cv::Scalar(40 * i)));
+  }
+  ASSERT_TRUE(s->WriteCommand(2, record.joints.joints).ok());
+  ASSERT_TRUE(s->WriteRecord(2, record).ok());
+  StatusOr<RunRecord> back = s->ReadRecord(2, 3, 6);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->images[2].at<uint8_t>(4, 4), 80);
+  EXPECT_EQ(back->joints.times[2], 1.0);
+
+  std::filesystem::remove(tmp / "s/iter_0002/images/0001.png");
+  StatusOr<RunRecord> missing = s->ReadRecord(2, 3, 6);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_THAT(missing.status().message(), HasSubstr("iter_0002/images/0001.png is missing"));
+
+  // A joint log cut off in the middle of its last row.
+  StatusOr<std::string> log = ReadTextFile(tmp / "s/iter_0002/joints.csv");
+  ASSERT_TRUE(log.ok());
+  tmp.Write("s/iter_0002/joints.csv", log->substr(0, log->size() - 30));
+  StatusOr<RunRecord> truncated = s->ReadRecord(2, 3, 6);
+  ASSERT_FALSE(truncated.ok());
+  EXPECT_THAT(truncated.status().message(), HasSubstr("joints.csv"));
+  // A log with a row missing.
+  record.joints.joints.pop_back();
+  record.joints.times.pop_back();
+  ASSERT_TRUE(WriteJointTable(tmp / "s/iter_0002/joints.csv", record.joints).ok());
+  StatusOr<RunRecord> short_log = s->ReadRecord(2, 3, 6);
+  ASSERT_FALSE(short_log.ok());
+  EXPECT_THAT(short_log.status().message(), HasSubstr("has 2 waypoints, the command has 3"));
+}
+
+}  // namespace
+}  // namespace vilc

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -154,6 +155,10 @@ Status ExperimentConfig::Validate() const {
   }
   if (!(thesis.alpha > 0.0 && thesis.alpha <= 1.0)) {
     return InvalidArgument("gains.alpha {} is outside (0, 1]", thesis.alpha);
+  }
+  const std::vector<std::string> laws = LearningLawNames();
+  if (std::find(laws.begin(), laws.end(), ilc.law) == laws.end()) {
+    return InvalidArgument("law '{}' is unknown (thesis | norm-optimal | adaptive)", ilc.law);
   }
   if (Status s = ilc.Validate(); !s.ok()) {
     return s;

@@ -10,6 +10,7 @@
 #include "vilc/app/metrics_commands.h"
 #include "vilc/app/odometry_commands.h"
 #include "vilc/app/robot_commands.h"
+#include "vilc/app/session_commands.h"
 #include "vilc/app/sim_commands.h"
 
 namespace vilc {
@@ -26,6 +27,7 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   RegisterMetricsCommands(app, out, err, &exit_code);
   RegisterIlcCommands(app, out, err, &exit_code);
   RegisterOdometryCommands(app, out, err, &exit_code);
+  RegisterSessionCommands(app, out, err, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

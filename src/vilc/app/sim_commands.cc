@@ -170,17 +170,8 @@ struct ReportArgs {
   bool json = false;
 };
 
-// A shipped preset by name (configs/scenarios/NAME.yaml) or a file path.
 StatusOr<Scenario> ResolveScenario(const ScenarioArgs& args) {
-  const bool is_name = args.scenario.find('/') == std::string::npos &&
-                       std::filesystem::path(args.scenario).extension() != ".yaml";
-  const std::string path =
-      is_name ? kConfigDir + "/scenarios/" + args.scenario + ".yaml" : args.scenario;
-  if (is_name && !std::filesystem::exists(path)) {
-    return NotFound("no scenario preset '{}' (shipped: thesis, cobot; or give a YAML file)",
-                    args.scenario);
-  }
-  StatusOr<Scenario> scenario = LoadScenario(path);
+  StatusOr<Scenario> scenario = LoadScenarioByName(args.scenario);
   if (!scenario.ok()) {
     return scenario.status();
   }
@@ -379,6 +370,20 @@ int RunSimReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
 }
 
 }  // namespace
+
+std::string ShippedConfigDir() { return kConfigDir; }
+
+StatusOr<Scenario> LoadScenarioByName(const std::string& name_or_path) {
+  const bool is_name = name_or_path.find('/') == std::string::npos &&
+                       std::filesystem::path(name_or_path).extension() != ".yaml";
+  const std::string path =
+      is_name ? kConfigDir + "/scenarios/" + name_or_path + ".yaml" : name_or_path;
+  if (is_name && !std::filesystem::exists(path)) {
+    return NotFound("no scenario preset '{}' (shipped: thesis, cobot; or give a YAML file)",
+                    name_or_path);
+  }
+  return LoadScenario(path);
+}
 
 void RegisterSimCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
   CLI::App* sim = app.add_subcommand("sim", "The simulated robot cell");

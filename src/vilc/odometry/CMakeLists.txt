@@ -1,8 +1,8 @@
 find_package(TBB REQUIRED)
 
 vilc_add_library(NAME vilc_odometry
-  SRCS residuals.cc pose_solver.cc crlb.cc image_pipeline.cc
-  DEPS vilc_features vilc_camera vilc_geometry vilc_util Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS}
+  SRCS residuals.cc pose_solver.cc crlb.cc image_pipeline.cc map_reference.cc
+  DEPS vilc_mapping vilc_features vilc_camera vilc_geometry vilc_util Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS}
   PRIVATE_DEPS TBB::tbb)
 
 # The SNR study (thesis 4.1.4) draws its scenes with the simulator's deterministic

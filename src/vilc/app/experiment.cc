@@ -1,0 +1,773 @@
+#include "vilc/app/experiment.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+
+#include <fmt/format.h>
+
+#include "vilc/geometry/pose_io.h"
+#include "vilc/geometry/so3.h"
+#include "vilc/ilc/safety.h"
+#include "vilc/metrics/trajectory_error.h"
+#include "vilc/metrics/trajectory_metrics.h"
+#include "vilc/odometry/map_reference.h"
+#include "vilc/util/file_io.h"
+
+namespace vilc {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+// Waypoints of highest TCP acceleration that the dynamic ATE isolates: the
+// thesis takes the four peaks of its Fig. 4.4 (waypoints 7, 8, 14, 15).
+constexpr int kHighAccelerationWaypoints = 4;
+// Final ATE: mean and standard deviation over the last runs (thesis Table 4.6).
+constexpr int kFinalRuns = 5;
+
+Json AteJson(double position, double rotation) {
+  return {{"position_m", position}, {"rotation_rad", rotation}};
+}
+
+std::vector<Pose> Poses(const std::vector<StampedPose>& stamped) {
+  std::vector<Pose> poses;
+  poses.reserve(stamped.size());
+  for (const StampedPose& p : stamped) {
+    poses.push_back(p.pose);
+  }
+  return poses;
+}
+
+// |a_i| from the TCP positions by central differences of the M56 velocities.
+std::vector<double> TcpAccelerations(const std::vector<Pose>& poses,
+                                     const std::vector<double>& times) {
+  StatusOr<std::vector<Eigen::Vector3d>> v = FiniteDifferenceVelocities(poses, times);
+  std::vector<double> a(poses.size(), 0.0);
+  if (!v.ok()) {
+    return a;
+  }
+  const size_t n = poses.size();
+  for (size_t i = 0; i < n; ++i) {
+    const size_t lo = i == 0 ? 0 : i - 1;
+    const size_t hi = i + 1 == n ? n - 1 : i + 1;
+    if (hi > lo && times[hi] > times[lo]) {
+      a[i] = ((*v)[hi] - (*v)[lo]).norm() / (times[hi] - times[lo]);
+    }
+  }
+  return a;
+}
+
+std::pair<double, double> MeanStd(const std::vector<double>& values) {
+  if (values.empty()) {
+    return {0.0, 0.0};
+  }
+  const double mean = std::accumulate(values.begin(), values.end(), 0.0) / values.size();
+  double sq = 0.0;
+  for (double v : values) {
+    sq += (v - mean) * (v - mean);
+  }
+  return {mean, values.size() > 1 ? std::sqrt(sq / (values.size() - 1)) : 0.0};
+}
+
+Deviation DeviationOf(const PoseEstimate& estimate, int matches) {
+  Deviation d;
+  d.status = OdometryStatusName(estimate.status);
+  d.usable = estimate.ok() || estimate.fallback;
+  d.fallback = estimate.fallback;
+  d.matches = matches;
+  d.inliers = estimate.depth_inliers + estimate.bearing_inliers;
+  if (d.usable) {
+    d.translation = estimate.current_from_reference.translation();
+    d.rotation_vector = LogSO3(estimate.current_from_reference.rotation());
+    d.covariance = estimate.covariance;
+  }
+  return d;
+}
+
+OdometryObservation ObservationOf(const Deviation& d) {
+  OdometryObservation o;
+  o.status = !d.usable    ? ObservationStatus::kFailed
+             : d.fallback ? ObservationStatus::kFallback
+                          : ObservationStatus::kOk;
+  if (d.usable) {
+    o.rotation = ExpSO3(d.rotation_vector);
+    o.translation = d.translation;
+    if (d.covariance.allFinite() && d.covariance.trace() > 0.0) {
+      o.covariance = d.covariance;
+    }
+  }
+  return o;
+}
+
+Status WriteJson(const std::string& path, const Json& json) {
+  return WriteFileAtomic(path, json.dump(2) + "\n");
+}
+
+StatusOr<Json> ReadJson(const std::string& path) {
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  try {
+    return Json::parse(*text);
+  } catch (const nlohmann::json::exception& e) {
+    return ParseError("{}: {}", path, e.what());
+  }
+}
+
+int CountClamps(const std::vector<uint32_t>& flags) {
+  constexpr uint32_t kClamp =
+      kFlagClampedStep | kFlagClampedLimit | kFlagScaledVelocity | kFlagScaledAcceleration;
+  return static_cast<int>(
+      std::count_if(flags.begin(), flags.end(), [](uint32_t f) { return (f & kClamp) != 0; }));
+}
+
+Json JointMeans(const JointErrors& errors) {
+  std::vector<JointVector> usable;
+  for (size_t i = 0; i < errors.error.size(); ++i) {
+    if (errors.usable[i]) {
+      usable.push_back(errors.error[i]);
+    }
+  }
+  StatusOr<JointErrorStatistics> stats = ComputeJointErrorStatistics(usable);
+  if (!stats.ok()) {
+    return nullptr;
+  }
+  return std::vector<double>(stats->mean.data(), stats->mean.data() + stats->mean.size());
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<Experiment>> Experiment::Open(Session session, CellModel cell,
+                                                       RobotDriver* robot, CameraDriver* camera) {
+  if (cell.task.size() < 2) {
+    return InvalidArgument("the task needs at least 2 waypoints, it has {}", cell.task.size());
+  }
+  const int n = cell.rig.robot.num_joints();
+  for (size_t i = 0; i < cell.task.size(); ++i) {
+    if (cell.task[i].size() != n || !cell.task[i].allFinite()) {
+      return InvalidArgument("task waypoint {} is not {} finite joint values", i, n);
+    }
+    const JointVector& lo = cell.rig.robot.lower_limits();
+    const JointVector& hi = cell.rig.robot.upper_limits();
+    if ((cell.task[i].array() < lo.array()).any() || (cell.task[i].array() > hi.array()).any()) {
+      return InvalidArgument("task waypoint {} is outside the joint limits", i);
+    }
+  }
+  if ((robot == nullptr) != (camera == nullptr)) {
+    return InvalidArgument("a cell needs both a robot and a camera driver, or neither");
+  }
+  return std::unique_ptr<Experiment>(
+      new Experiment(std::move(session), std::move(cell), robot, camera));
+}
+
+StatusOr<StepOutcome> Experiment::RunToEnd(const std::function<void(const Progress&)>& progress,
+                                           bool process_data) {
+  process_data_ = process_data;
+  while (true) {
+    StatusOr<StepOutcome> outcome = Step();
+    if (!outcome.ok() || *outcome != StepOutcome::kProgress) {
+      return outcome;
+    }
+    if (progress) {
+      progress(last_progress_);
+    }
+  }
+}
+
+StatusOr<StepOutcome> Experiment::Step() {
+  StatusOr<RunStatus> reference = session_.ReadStatus(0);
+  if (!reference.ok()) {
+    return reference.status();
+  }
+  if (!reference->Has(RunStep::kMapped)) {
+    return StepReference(*reference);
+  }
+  if (!prepared_) {
+    if (Status s = Prepare(); !s.ok()) {
+      return s;
+    }
+  }
+  if (stopped_) {
+    return StepOutcome::kDone;
+  }
+  StatusOr<RunStatus> status = session_.ReadStatus(next_run_);
+  if (!status.ok()) {
+    return status.status();
+  }
+  return StepRun(next_run_, *status);
+}
+
+void Experiment::Report(int run, const std::string& step, const std::string& message) {
+  last_progress_ = {run, session_.config().stop.max_runs, step, message};
+}
+
+StatusOr<StepOutcome> Experiment::StepReference(const RunStatus& status) {
+  const int n = cell_.rig.robot.num_joints();
+  if (!status.Has(RunStep::kCommanded)) {
+    if (Status s = session_.WriteCommand(0, cell_.task); !s.ok()) {
+      return s;
+    }
+    Report(0, "commanded", fmt::format("reference command of {} waypoints", cell_.task.size()));
+    return Mark(0, RunStep::kCommanded);
+  }
+  if (!status.Has(RunStep::kExecuted)) {
+    StatusOr<StepOutcome> executed = ExecuteOrWait(0);
+    if (!executed.ok() || *executed != StepOutcome::kProgress) {
+      return executed;
+    }
+    StatusOr<JointTable> joints = ReadJointTable(session_.RunDir(0) + "/joints.csv", n);
+    if (!joints.ok()) {
+      return joints.status();
+    }
+    std::vector<StampedPose> poses;
+    for (size_t i = 0; i < joints->joints.size(); ++i) {
+      poses.push_back({joints->times[i], cell_.rig.WorldFromCamera(joints->joints[i])});
+    }
+    if (Status s = WriteTumTrajectory(session_.RunDir(0) + "/camera_poses.tum", poses); !s.ok()) {
+      return s;
+    }
+    return Mark(0, RunStep::kExecuted);
+  }
+  return BuildMap();
+}
+
+StatusOr<StepOutcome> Experiment::BuildMap() {
+  const int n = cell_.rig.robot.num_joints();
+  StatusOr<RunRecord> record =
+      session_.ReadRecord(0, static_cast<int>(cell_.task.size()), n);
+  if (!record.ok()) {
+    return record.status();
+  }
+  std::vector<MapInputImage> inputs(record->images.size());
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    inputs[i].name = fmt::format("{:04d}.png", i);
+    inputs[i].image = record->images[i];
+    inputs[i].world_from_camera = cell_.rig.WorldFromCamera(record->joints.joints[i]);
+  }
+  MapOptions options;
+  StatusOr<TriangulationMethod> method = ParseTriangulationMethod(session_.config().map_method);
+  if (!method.ok()) {
+    return method.status();
+  }
+  options.triangulation.method = *method;
+  options.sift.max_features = session_.config().max_features;
+  MapBuildReport report;
+  StatusOr<FeatureMap> map = BuildFeatureMap(cell_.camera, inputs, options, &report);
+  if (!map.ok()) {
+    return Status(map.status().code(),
+                  fmt::format("the map of {}: {}", session_.RunDir(0), map.status().message()));
+  }
+  std::error_code ec;
+  fs::create_directories(fs::path(session_.MapPath()).parent_path(), ec);
+  if (Status s = SaveFeatureMap(*map, session_.MapPath()); !s.ok()) {
+    return s;
+  }
+  int with_depth = 0;
+  int features = 0;
+  for (const ReferenceImage& image : map->images) {
+    with_depth += image.NumWithDepth();
+    features += image.features.size();
+  }
+  const Json summary = {{"images", map->images.size()},
+                        {"features", features},
+                        {"with_depth", with_depth},
+                        {"tracks", map->tracks.size()},
+                        {"triangulated", map->NumTriangulated()},
+                        {"timing_s",
+                         {{"extraction", report.extraction_s},
+                          {"matching", report.matching_s},
+                          {"triangulation", report.triangulation_s}}},
+                        {"warnings", report.warnings}};
+  if (Status s = WriteJson(session_.RunDir(0) + "/map/summary.json", summary); !s.ok()) {
+    return s;
+  }
+  Report(0, "mapped",
+         fmt::format("map: {} features, {} with depth ({:.0f} %), {} triangulated points", features,
+                     with_depth, features > 0 ? 100.0 * with_depth / features : 0.0,
+                     map->NumTriangulated()));
+  return Mark(0, RunStep::kMapped);
+}
+
+StatusOr<StepOutcome> Experiment::Mark(int run, RunStep step, const std::string& stop_reason) {
+  if (Status s = session_.MarkComplete(run, step, stop_reason); !s.ok()) {
+    return s;
+  }
+  return StepOutcome::kProgress;
+}
+
+StatusOr<StepOutcome> Experiment::ExecuteOrWait(int run) {
+  const int n = cell_.rig.robot.num_joints();
+  const int waypoints = static_cast<int>(cell_.task.size());
+  if (robot_ == nullptr) {
+    // Files: the run is executed once its images and joint log are there.
+    const std::string dir = session_.RunDir(run);
+    if (!process_data_ || (!fs::exists(dir + "/joints.csv") && !fs::exists(dir + "/images"))) {
+      Report(run, "waiting", fmt::format("waiting for {}/images/ and {}/joints.csv", dir, dir));
+      return StepOutcome::kWaitingData;
+    }
+    StatusOr<RunRecord> record = session_.ReadRecord(run, waypoints, n);
+    if (!record.ok()) {
+      return record.status();
+    }
+    if (Status s = CheckImageSizes(run, record->images); !s.ok()) {
+      return s;
+    }
+    Report(run, "executed", fmt::format("recorded run {} read from {}", run, dir));
+    return StepOutcome::kProgress;
+  }
+  StatusOr<std::vector<JointVector>> command = session_.ReadCommand(run, n);
+  if (!command.ok()) {
+    return command.status();
+  }
+  StatusOr<RobotMotion> motion = robot_->Execute(*command, run);
+  if (!motion.ok()) {
+    return motion.status();
+  }
+  StatusOr<std::vector<cv::Mat>> images = camera_->Images(run, waypoints);
+  if (!images.ok()) {
+    return images.status();
+  }
+  RunRecord record{motion->measured, std::move(images).value(), motion->true_camera_poses};
+  if (Status s = session_.WriteRecord(run, record); !s.ok()) {
+    return s;
+  }
+  const double duration = record.joints.times.empty() ? 0.0 : record.joints.times.back();
+  Report(run, "executed", fmt::format("executed {} waypoints in {:.2f} s", waypoints, duration));
+  return StepOutcome::kProgress;
+}
+
+Status Experiment::CheckImageSizes(int run, const std::vector<cv::Mat>& images) const {
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (images[i].cols != cell_.camera.width || images[i].rows != cell_.camera.height) {
+      return InvalidArgument("{}/images/{:04d}.png is {}x{}, the camera is {}x{}",
+                             session_.RunDir(run), i, images[i].cols, images[i].rows,
+                             cell_.camera.width, cell_.camera.height);
+    }
+  }
+  return Status::Ok();
+}
+
+Status Experiment::Prepare() {
+  const int n = cell_.rig.robot.num_joints();
+  StatusOr<FeatureMap> map = LoadFeatureMap(session_.MapPath());
+  if (!map.ok()) {
+    return map.status();
+  }
+  map_ = std::move(map).value();
+  views_.clear();
+  for (int i = 0; i < static_cast<int>(map_->images.size()); ++i) {
+    StatusOr<ReferenceView> view = ReferenceViewFromMap(*map_, i);
+    // An image without features gives an empty view: its waypoint fails.
+    views_.push_back(view.ok() ? std::move(view).value() : ReferenceView{});
+  }
+  StatusOr<JointTable> joints = ReadJointTable(session_.RunDir(0) + "/joints.csv", n);
+  if (!joints.ok()) {
+    return joints.status();
+  }
+  if (joints->joints.size() != cell_.task.size() || views_.size() != cell_.task.size()) {
+    return InvalidArgument("{}: the reference run has {} waypoints and the map {} images, the task {}",
+                           session_.RunDir(0), joints->joints.size(), views_.size(),
+                           cell_.task.size());
+  }
+  reference_joints_ = joints->joints;
+  reference_cameras_.clear();
+  for (const JointVector& q : reference_joints_) {
+    reference_cameras_.push_back(cell_.rig.WorldFromCamera(q));
+  }
+  acceleration_ = TcpAccelerations(reference_cameras_, joints->times);
+  const std::string truth = session_.RunDir(0) + "/truth/camera_poses.tum";
+  reference_truth_.clear();
+  if (fs::exists(truth)) {
+    StatusOr<std::vector<StampedPose>> poses = ReadTumTrajectory(truth);
+    if (!poses.ok()) {
+      return poses.status();
+    }
+    reference_truth_ = std::move(poses).value();
+  }
+  estimator_.emplace(cell_.rig.robot, cell_.rig.flange_from_camera);
+  IlcOptions options = session_.config().ilc;
+  options.safety.max_velocity = cell_.rig.robot.max_velocities();
+  StatusOr<IlcController> controller =
+      IlcController::Create(cell_.task, joints->times, cell_.rig.robot.lower_limits(),
+                            cell_.rig.robot.upper_limits(), options);
+  if (!controller.ok()) {
+    return controller.status();
+  }
+  controller_.emplace(std::move(controller).value());
+  prepared_ = true;
+  // Replay the completed runs: the controller's memory as it was.
+  for (int run = 1;; ++run) {
+    StatusOr<RunStatus> status = session_.ReadStatus(run);
+    if (!status.ok()) {
+      return status.status();
+    }
+    if (!status->Has(RunStep::kUpdated)) {
+      break;
+    }
+    StatusOr<IlcUpdate> update = Learn(run);
+    if (!update.ok()) {
+      return update.status();
+    }
+    next_run_ = run + 1;
+    if (status->stopped) {
+      stopped_ = true;
+      break;
+    }
+  }
+  return Status::Ok();
+}
+
+StatusOr<StepOutcome> Experiment::StepRun(int run, const RunStatus& status) {
+  const int n = cell_.rig.robot.num_joints();
+  const std::vector<JointVector> expected = Command();
+  if (!status.Has(RunStep::kCommanded)) {
+    if (Status s = session_.WriteCommand(run, expected); !s.ok()) {
+      return s;
+    }
+    Report(run, "commanded", fmt::format("command of run {} written", run));
+    return Mark(run, RunStep::kCommanded);
+  }
+  StatusOr<std::vector<JointVector>> stored = session_.ReadCommand(run, n);
+  if (!stored.ok()) {
+    return stored.status();
+  }
+  for (size_t i = 0; i < expected.size(); ++i) {
+    if (i >= stored->size() || (*stored)[i] != expected[i]) {
+      return InvalidArgument(
+          "{}/commanded.csv differs from the command the controller computes for run {} "
+          "(waypoint {}): it was edited, or the run directory is not this session's",
+          session_.RunDir(run), run, i);
+    }
+  }
+  if (!status.Has(RunStep::kExecuted)) {
+    StatusOr<StepOutcome> executed = ExecuteOrWait(run);
+    if (!executed.ok() || *executed != StepOutcome::kProgress) {
+      return executed;
+    }
+    return Mark(run, RunStep::kExecuted);
+  }
+  if (!status.Has(RunStep::kEstimated)) {
+    if (Status s = Estimate(run); !s.ok()) {
+      return s;
+    }
+    return Mark(run, RunStep::kEstimated);
+  }
+  return UpdateAndCheck(run);
+}
+
+std::vector<JointVector> Experiment::Command() const {
+  return session_.config().learning ? controller_->command() : cell_.task;
+}
+
+Status Experiment::Estimate(int run) {
+  const int n = cell_.rig.robot.num_joints();
+  const int waypoints = static_cast<int>(cell_.task.size());
+  StatusOr<RunRecord> record = session_.ReadRecord(run, waypoints, n);
+  if (!record.ok()) {
+    return record.status();
+  }
+  if (Status s = CheckImageSizes(run, record->images); !s.ok()) {
+    return s;
+  }
+  PairOptions options;
+  options.estimator.solver.residuals =
+      session_.config().residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
+  options.estimator.solver.pixel_sigma = session_.config().pixel_sigma;
+  options.estimator.solver.reference_pixel_sigma = session_.config().pixel_sigma;
+  options.sift.max_features = session_.config().max_features;
+  std::vector<PoseEstimate> estimates(static_cast<size_t>(waypoints));
+  std::vector<int> matches(static_cast<size_t>(waypoints), 0);
+  // Every waypoint is independent (thesis 3.2.2); the fallback runs after.
+  tbb::parallel_for(0, waypoints, [&](int i) {
+    const size_t k = static_cast<size_t>(i);
+    if (views_[k].features.empty()) {
+      estimates[k].status = OdometryStatus::kTooFewMatches;
+      estimates[k].message = "the reference image has no features";
+      return;
+    }
+    PairResult result = EstimatePair(cell_.camera, views_[k], record->images[k], options);
+    estimates[k] = std::move(result.estimate);
+    matches[k] = result.matches;
+  });
+  ApplyFallback(&estimates);
+  std::vector<Deviation> deviations;
+  int ok = 0;
+  int fallback = 0;
+  for (size_t i = 0; i < estimates.size(); ++i) {
+    deviations.push_back(DeviationOf(estimates[i], matches[i]));
+    ok += estimates[i].ok() ? 1 : 0;
+    fallback += estimates[i].fallback ? 1 : 0;
+  }
+  if (Status s = session_.WriteDeviations(run, deviations); !s.ok()) {
+    return s;
+  }
+  Report(run, "estimated",
+         fmt::format("estimated {} waypoints: {} ok, {} fallback, {} failed", waypoints, ok,
+                     fallback, waypoints - ok - fallback));
+  return Status::Ok();
+}
+
+StatusOr<IlcUpdate> Experiment::Learn(int run) {
+  const int waypoints = static_cast<int>(cell_.task.size());
+  StatusOr<std::vector<Deviation>> deviations = session_.ReadDeviations(run, waypoints);
+  if (!deviations.ok()) {
+    return deviations.status();
+  }
+  observations_.clear();
+  for (const Deviation& d : *deviations) {
+    observations_.push_back(ObservationOf(d));
+  }
+  StatusOr<JointErrors> errors = estimator_->Estimate(reference_joints_, observations_, run);
+  if (!errors.ok()) {
+    return errors.status();
+  }
+  errors_ = std::move(errors).value();
+  if (!session_.config().learning) {
+    IlcUpdate update;
+    update.command = cell_.task;
+    update.flags.assign(cell_.task.size(), kFlagNone);
+    return update;
+  }
+  return controller_->Update(errors_);
+}
+
+StatusOr<StepOutcome> Experiment::UpdateAndCheck(int run) {
+  StatusOr<IlcUpdate> update = Learn(run);
+  if (!update.ok()) {
+    return update.status();
+  }
+  StatusOr<Json> metrics = RunMetrics(run, *update);
+  if (!metrics.ok()) {
+    return metrics.status();
+  }
+  if (Status s = WriteJson(session_.RunDir(run) + "/result.json", *metrics); !s.ok()) {
+    return s;
+  }
+  if (Status s = WriteJointTable(session_.RunDir(run) + "/update.csv",
+                                 JointTable{update->command, {}});
+      !s.ok()) {
+    return s;
+  }
+  next_run_ = run + 1;
+  const double position = (*metrics)["ate_estimated"]["position_m"].get<double>();
+  const double rotation = (*metrics)["ate_estimated"]["rotation_rad"].get<double>();
+  const StopReason reason = CheckStop(session_.config().stop, position, rotation, run);
+  std::string message = fmt::format("ATE estimated {:.3f} mm / {:.3f} mrad", 1e3 * position,
+                                    1e3 * rotation);
+  if ((*metrics).contains("ate_true")) {
+    message += fmt::format(", true {:.3f} mm / {:.3f} mrad",
+                           1e3 * (*metrics)["ate_true"]["position_m"].get<double>(),
+                           1e3 * (*metrics)["ate_true"]["rotation_rad"].get<double>());
+  }
+  if (update->rolled_back) {
+    message += " (rolled back)";
+  }
+  std::string stop;
+  if (reason != StopReason::kContinue) {
+    stop = StopReasonName(reason);
+    stopped_ = true;
+    message += fmt::format("; stopped: {}", stop);
+  }
+  Report(run, "updated", message);
+  return Mark(run, RunStep::kUpdated, stop);
+}
+
+StatusOr<Json> Experiment::RunMetrics(int run, const IlcUpdate& update) {
+  const int n = cell_.rig.robot.num_joints();
+  const std::string dir = session_.RunDir(run);
+  StatusOr<JointTable> joints = ReadJointTable(dir + "/joints.csv", n);
+  if (!joints.ok()) {
+    return joints.status();
+  }
+  // Estimated camera poses T_W_Cj = T_W_Cgt inverse(T_Cj_Cgt) (M37) at the
+  // waypoints with an estimate; failed ones keep the reference pose.
+  std::vector<Pose> reference_used;
+  std::vector<Pose> estimated_used;
+  std::vector<Pose> estimated_all = reference_cameras_;
+  int failed = 0;
+  int fallbacks = 0;
+  for (size_t i = 0; i < observations_.size(); ++i) {
+    if (observations_[i].status == ObservationStatus::kFailed) {
+      ++failed;
+      continue;
+    }
+    fallbacks += observations_[i].status == ObservationStatus::kFallback ? 1 : 0;
+    estimated_all[i] = reference_cameras_[i] * observations_[i].CurrentFromReference().inverse();
+    reference_used.push_back(reference_cameras_[i]);
+    estimated_used.push_back(estimated_all[i]);
+  }
+  Json json;
+  json["run"] = run;
+  if (estimated_used.empty()) {
+    return InvalidArgument("run {}: no waypoint could be estimated ({}/deviations.csv)", run, dir);
+  }
+  StatusOr<TrajectoryError> estimated = ComputeTrajectoryError(reference_used, estimated_used);
+  if (!estimated.ok()) {
+    return estimated.status();
+  }
+  json["ate_estimated"] = AteJson(estimated->ate_position, estimated->ate_rotation);
+  std::vector<double> sorted = acceleration_;
+  std::sort(sorted.rbegin(), sorted.rend());
+  const double threshold = sorted[std::min<size_t>(kHighAccelerationWaypoints, sorted.size()) - 1];
+  if (StatusOr<DynamicAte> dynamic =
+          ComputeDynamicAte(reference_cameras_, estimated_all, acceleration_, threshold);
+      dynamic.ok()) {
+    json["dynamic_ate_estimated"] = AteJson(dynamic->mean_position, dynamic->mean_rotation);
+  }
+  json["joint_error_mean_estimated"] = JointMeans(errors_);
+  if (Status s = TruthMetrics(run, threshold, &json); !s.ok()) {
+    return s;
+  }
+  std::vector<Pose> tcp;
+  for (const JointVector& q : joints->joints) {
+    tcp.push_back(cell_.rig.robot.FlangePose(q));
+  }
+  std::vector<double> speeds;
+  if (StatusOr<std::vector<Eigen::Vector3d>> v = FiniteDifferenceVelocities(tcp, joints->times);
+      v.ok()) {
+    for (const Eigen::Vector3d& vi : *v) {
+      speeds.push_back(vi.norm());
+    }
+  }
+  const auto [speed_mean, speed_std] = MeanStd(speeds);
+  json["tcp_velocity_mps"] = {{"mean", speed_mean}, {"std", speed_std}};
+  json["execution_time_s"] = joints->times.empty() ? 0.0 : joints->times.back();
+  json["failed_waypoints"] = failed;
+  json["fallbacks"] = fallbacks;
+  json["clamps"] = CountClamps(update.flags);
+  json["rolled_back"] = update.rolled_back;
+  json["error_rms_rad"] = update.error_rms;
+  return json;
+}
+
+Status Experiment::TruthMetrics(int run, double threshold, Json* json) {
+  const std::string path = session_.RunDir(run) + "/truth/camera_poses.tum";
+  if (reference_truth_.empty() || !fs::exists(path)) {
+    return Status::Ok();
+  }
+  StatusOr<std::vector<StampedPose>> truth = ReadTumTrajectory(path);
+  if (!truth.ok()) {
+    return truth.status();
+  }
+  if (truth->size() != reference_truth_.size()) {
+    return InvalidArgument("{} has {} poses, the reference truth {}", path, truth->size(),
+                           reference_truth_.size());
+  }
+  const std::vector<Pose> reference = Poses(reference_truth_);
+  const std::vector<Pose> current = Poses(*truth);
+  StatusOr<TrajectoryError> ate = ComputeTrajectoryError(reference, current);
+  if (!ate.ok()) {
+    return ate.status();
+  }
+  (*json)["ate_true"] = AteJson(ate->ate_position, ate->ate_rotation);
+  if (StatusOr<DynamicAte> dynamic = ComputeDynamicAte(reference, current, acceleration_, threshold);
+      dynamic.ok()) {
+    (*json)["dynamic_ate_true"] = AteJson(dynamic->mean_position, dynamic->mean_rotation);
+  }
+  // The joint error a perfect sensor would report (same IK, true deviations).
+  std::vector<OdometryObservation> perfect;
+  for (size_t i = 0; i < reference.size(); ++i) {
+    perfect.push_back(PerfectObservation(reference[i], current[i]));
+  }
+  if (StatusOr<JointErrors> errors = estimator_->Estimate(reference_joints_, perfect, run);
+      errors.ok()) {
+    (*json)["joint_error_mean_true"] = JointMeans(*errors);
+  }
+  return Status::Ok();
+}
+
+// --- summary -----------------------------------------------------------------
+
+namespace {
+
+Json FinalAte(const std::vector<double>& position, const std::vector<double>& rotation) {
+  const size_t k = std::min<size_t>(kFinalRuns, position.size());
+  const auto [p, ps] = MeanStd(std::vector<double>(position.end() - k, position.end()));
+  const auto [r, rs] = MeanStd(std::vector<double>(rotation.end() - k, rotation.end()));
+  return {{"position_m", p}, {"rotation_rad", r}, {"position_std_m", ps}, {"rotation_std_rad", rs}};
+}
+
+Json Converged(const std::vector<double>& position, const std::vector<double>& rotation,
+               const StopCriteria& stop) {
+  const std::optional<int> p = ConvergenceIteration(position, stop.position_ate);
+  const std::optional<int> r = ConvergenceIteration(rotation, stop.rotation_ate);
+  return {{"position", p ? Json(*p) : Json(nullptr)}, {"rotation", r ? Json(*r) : Json(nullptr)}};
+}
+
+}  // namespace
+
+StatusOr<Json> TrialSummary(const Session& session) {
+  const ExperimentConfig& config = session.config();
+  Json runs = Json::array();
+  std::vector<double> est_p, est_r, true_p, true_r, dyn_p, dyn_r;
+  Json counts = {{"clamps", 0}, {"rollbacks", 0}, {"fallbacks", 0}, {"failed_waypoints", 0}};
+  for (int run : session.ExistingRuns()) {
+    StatusOr<RunStatus> status = session.ReadStatus(run);
+    if (!status.ok()) {
+      return status.status();
+    }
+    if (!status->Has(RunStep::kUpdated)) {
+      break;
+    }
+    StatusOr<Json> result = ReadJson(session.RunDir(run) + "/result.json");
+    if (!result.ok()) {
+      return result.status();
+    }
+    est_p.push_back((*result)["ate_estimated"]["position_m"].get<double>());
+    est_r.push_back((*result)["ate_estimated"]["rotation_rad"].get<double>());
+    if (result->contains("ate_true")) {
+      true_p.push_back((*result)["ate_true"]["position_m"].get<double>());
+      true_r.push_back((*result)["ate_true"]["rotation_rad"].get<double>());
+    }
+    if (result->contains("dynamic_ate_estimated")) {
+      dyn_p.push_back((*result)["dynamic_ate_estimated"]["position_m"].get<double>());
+      dyn_r.push_back((*result)["dynamic_ate_estimated"]["rotation_rad"].get<double>());
+    }
+    counts["clamps"] = counts["clamps"].get<int>() + (*result)["clamps"].get<int>();
+    counts["rollbacks"] =
+        counts["rollbacks"].get<int>() + ((*result)["rolled_back"].get<bool>() ? 1 : 0);
+    counts["fallbacks"] = counts["fallbacks"].get<int>() + (*result)["fallbacks"].get<int>();
+    counts["failed_waypoints"] =
+        counts["failed_waypoints"].get<int>() + (*result)["failed_waypoints"].get<int>();
+    runs.push_back(*result);
+  }
+  if (runs.empty()) {
+    return InvalidArgument("{} has no completed run yet", session.dir());
+  }
+  Json trial;
+  trial["name"] = fmt::format("{}@{:.0f}%", config.learning ? config.ilc.law : "none",
+                              100.0 * config.speed);
+  trial["law"] = config.learning ? config.ilc.law : "none";
+  trial["speed"] = config.speed;
+  trial["session"] = session.dir();
+  trial["tcp_velocity_mps"] = runs[0]["tcp_velocity_mps"];
+  trial["initial_ate"] = runs[0].contains("ate_true") ? runs[0]["ate_true"] : runs[0]["ate_estimated"];
+  trial["initial_execution_time_s"] = runs[0]["execution_time_s"];
+  trial["runs"] = runs;
+  trial["converged_run"] = Converged(est_p, est_r, config.stop);
+  trial["final_ate_estimated"] = FinalAte(est_p, est_r);
+  if (!true_p.empty()) {
+    trial["converged_run_true"] = Converged(true_p, true_r, config.stop);
+    trial["final_ate_true"] = FinalAte(true_p, true_r);
+  }
+  if (!dyn_p.empty()) {
+    const auto [p, ps] = MeanStd(dyn_p);
+    const auto [r, rs] = MeanStd(dyn_r);
+    trial["dynamic_ate"] = {
+        {"position_m", p}, {"position_std_m", ps}, {"rotation_rad", r}, {"rotation_std_rad", rs}};
+  }
+  const auto at = [&runs](size_t run) {
+    return run <= runs.size() ? runs[run - 1]["execution_time_s"] : Json(nullptr);
+  };
+  trial["execution_time_s"] = {
+      {"initial", at(1)}, {"run_1", at(1)}, {"run_50", at(50)}, {"run_100", at(100)}};
+  trial["counts"] = counts;
+  return trial;
+}
+
+}  // namespace vilc

@@ -1,0 +1,150 @@
+#pragma once
+
+// The learning loop over an on-disk session as a small explicit state
+// machine (thesis Fig. 3.7, docs/session.md):
+//
+//   reference: command -> execute and record -> build the map
+//   run j >= 1: command u_j -> execute and record -> estimate every waypoint
+//               (parallel) -> joint errors, update u_{j+1} (safety projection)
+//               and metrics -> check the stop criteria
+//
+// Each step ends by marking itself complete in the run's status.yaml, after
+// its files are written atomically. Step() does the first incomplete step;
+// after an interruption at any moment, a new Experiment on the same session
+// continues with the step that was running. The controller's memory is
+// rebuilt by replaying the stored deviations of the completed runs through
+// the same (deterministic) joint-error estimation and update, and every step
+// uses what it reads back from disk, so a resumed session ends with exactly
+// the files of an uninterrupted one.
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "vilc/camera/camera_model.h"
+#include "vilc/ilc/controller.h"
+#include "vilc/ilc/joint_error.h"
+#include "vilc/mapping/feature_map.h"
+#include "vilc/odometry/image_pipeline.h"
+#include "vilc/robot/rig.h"
+#include "vilc/session/session.h"
+#include "vilc/util/status.h"
+
+namespace vilc {
+
+// What the robot did with a command: the joints it reports at each
+// waypoint and the time it reached them (s, from the start of the run).
+struct RobotMotion {
+  JointTable measured;                         // with times
+  std::vector<StampedPose> true_camera_poses;  // simulation only (metrics)
+};
+
+// The robot side of a cell.
+class RobotDriver {
+ public:
+  virtual ~RobotDriver() = default;
+  virtual StatusOr<RobotMotion> Execute(const std::vector<JointVector>& commanded, int run) = 0;
+};
+
+// The camera side: the image taken at each waypoint of the run just executed.
+class CameraDriver {
+ public:
+  virtual ~CameraDriver() = default;
+  virtual StatusOr<std::vector<cv::Mat>> Images(int run, int waypoints) = 0;
+};
+
+// What the loop knows of the cell.
+struct CellModel {
+  Rig rig;  // nominal kinematics and hand-eye
+  CameraModel camera;
+  std::vector<JointVector> task;  // the commanded waypoints of the task (u_1)
+};
+
+enum class StepOutcome {
+  kDone,         // learning has stopped (criteria met or run limit): nothing left
+  kProgress,     // a step was completed
+  kWaitingData,  // files driver: the run's images and joint log are not there yet
+};
+
+// One line of progress per completed step.
+struct Progress {
+  int run = 0;
+  int max_runs = 0;
+  std::string step;
+  std::string message;
+};
+
+class Experiment {
+ public:
+  // `robot` and `camera` may be null for a session whose runs arrive as files
+  // (a real cell: `vilc session next/update`); they must outlive the object.
+  static StatusOr<std::unique_ptr<Experiment>> Open(Session session, CellModel cell,
+                                                    RobotDriver* robot, CameraDriver* camera);
+
+  const Session& session() const { return session_; }
+
+  // The first incomplete step (see the top).
+  StatusOr<StepOutcome> Step();
+  // Steps until done (or until the data of a files-driven run is missing;
+  // without `process_data`, files-driven steps stop before reading a run).
+  StatusOr<StepOutcome> RunToEnd(const std::function<void(const Progress&)>& progress = {},
+                                 bool process_data = true);
+
+  // The run the next step belongs to (0 until the map exists).
+  int next_run() const { return prepared_ ? next_run_ : 0; }
+
+ private:
+  Experiment(Session session, CellModel cell, RobotDriver* robot, CameraDriver* camera)
+      : session_(std::move(session)), cell_(std::move(cell)), robot_(robot), camera_(camera) {}
+
+  StatusOr<StepOutcome> StepReference(const RunStatus& status);
+  StatusOr<StepOutcome> BuildMap();
+  StatusOr<StepOutcome> Mark(int run, RunStep step, const std::string& stop_reason = "");
+  // Sim: execute the stored command and record; files: check the dropped data.
+  StatusOr<StepOutcome> ExecuteOrWait(int run);
+  Status CheckImageSizes(int run, const std::vector<cv::Mat>& images) const;
+  Status Prepare();  // map, reference views, controller, replay of completed runs
+  StatusOr<StepOutcome> StepRun(int run, const RunStatus& status);
+  std::vector<JointVector> Command() const;  // u_run
+  Status Estimate(int run);
+  // Joint errors from the stored deviations of `run` and the controller update.
+  StatusOr<IlcUpdate> Learn(int run);
+  StatusOr<StepOutcome> UpdateAndCheck(int run);
+  StatusOr<nlohmann::ordered_json> RunMetrics(int run, const IlcUpdate& update);
+  Status TruthMetrics(int run, double threshold, nlohmann::ordered_json* json);
+  void Report(int run, const std::string& step, const std::string& message);
+
+  Session session_;
+  CellModel cell_;
+  RobotDriver* robot_;
+  CameraDriver* camera_;
+  // Prepared once the map exists.
+  bool prepared_ = false;
+  std::optional<FeatureMap> map_;
+  std::vector<ReferenceView> views_;
+  std::vector<JointVector> reference_joints_;      // q_gt: joints of the reference run
+  std::vector<Pose> reference_cameras_;            // FK(q_gt) * T_F_C
+  std::vector<StampedPose> reference_truth_;       // simulation: true reference camera poses
+  std::vector<double> acceleration_;               // TCP acceleration per waypoint (m/s^2)
+  std::optional<JointErrorEstimator> estimator_;
+  std::optional<IlcController> controller_;
+  bool stopped_ = false;
+  int next_run_ = 1;
+  bool process_data_ = true;
+  std::vector<OdometryObservation> observations_;  // of the last Learn()
+  JointErrors errors_;                             // of the last Learn()
+  Progress last_progress_;
+};
+
+// The session's completed runs as one trial of summary.json (docs/report.md):
+// per run the estimated and true ATE, joint errors, counts; the convergence
+// run (thesis Table 4.6), the final ATE over the last 5 runs, the dynamic ATE
+// (Table 4.7) and the execution times (Table 4.8).
+StatusOr<nlohmann::ordered_json> TrialSummary(const Session& session);
+
+}  // namespace vilc

@@ -1,0 +1,465 @@
+#include "vilc/app/session_commands.h"
+
+#include <chrono>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "vilc/app/cli.h"
+#include "vilc/app/experiment.h"
+#include "vilc/app/sim_commands.h"
+#include "vilc/camera/camera_io.h"
+#include "vilc/sim/simulated_cell.h"
+#include "vilc/util/file_io.h"
+
+namespace vilc {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+int Fail(std::ostream& err, const Status& status, int code = kExitInvalidInput) {
+  err << "error: " << status.message() << "\n";
+  return code;
+}
+
+// The simulated cell as both drivers: Execute() renders the run, Images()
+// hands out its images.
+class SimDriver : public RobotDriver, public CameraDriver {
+ public:
+  explicit SimDriver(std::unique_ptr<SimulatedCell> cell) : cell_(std::move(cell)) {}
+
+  StatusOr<RobotMotion> Execute(const std::vector<JointVector>& commanded, int run) override {
+    StatusOr<SimulatedRun> executed = cell_->Execute(commanded, run);
+    if (!executed.ok()) {
+      return executed.status();
+    }
+    RobotMotion motion;
+    for (const SimulatedWaypoint& w : executed->waypoints) {
+      motion.measured.joints.push_back(w.measured_joints);
+      motion.measured.times.push_back(w.time);
+      motion.true_camera_poses.push_back({w.time, w.world_from_camera});
+    }
+    images_ = std::move(executed->images);
+    run_ = run;
+    return motion;
+  }
+
+  StatusOr<std::vector<cv::Mat>> Images(int run, int waypoints) override {
+    if (run != run_ || static_cast<int>(images_.size()) != waypoints) {
+      return InvalidArgument("no images of run {} ({} waypoints) were taken", run, waypoints);
+    }
+    return std::move(images_);
+  }
+
+  const SimulatedCell& cell() const { return *cell_; }
+
+ private:
+  std::unique_ptr<SimulatedCell> cell_;
+  std::vector<cv::Mat> images_;
+  int run_ = -1;
+};
+
+// The experiment of a session with its drivers.
+struct Loaded {
+  std::unique_ptr<SimDriver> sim;  // null for the files driver
+  std::unique_ptr<Experiment> experiment;
+};
+
+StatusOr<Scenario> ScenarioOf(const ExperimentConfig& config) {
+  StatusOr<Scenario> scenario = LoadScenarioByName(config.scenario);
+  if (!scenario.ok()) {
+    return scenario.status();
+  }
+  if (!config.camera.empty()) {
+    scenario->camera_file = config.camera;
+  }
+  if (config.speed > 0.0) {
+    scenario->timing.speed_override = config.speed;
+  }
+  if (config.static_mount) {
+    // Thesis Table 4.5: the reference mount in every run, nothing moved.
+    scenario->runs = scenario->reference;
+    scenario->scene_changes.clear();
+  }
+  return scenario;
+}
+
+StatusOr<CellModel> FilesCell(const ExperimentConfig& config) {
+  StatusOr<Rig> rig = LoadRig(config.rig);
+  if (!rig.ok()) {
+    return rig.status();
+  }
+  StatusOr<CameraModel> camera = ReadCameraModel(config.camera);
+  if (!camera.ok()) {
+    return camera.status();
+  }
+  StatusOr<JointTable> task = ReadJointTable(config.trajectory, rig->robot.num_joints());
+  if (!task.ok()) {
+    return task.status();
+  }
+  return CellModel{std::move(rig).value(), std::move(camera).value(), task->joints};
+}
+
+StatusOr<Loaded> Load(Session session) {
+  const ExperimentConfig& config = session.config();
+  Loaded loaded;
+  std::optional<CellModel> cell;
+  if (config.driver == "sim") {
+    StatusOr<Scenario> scenario = ScenarioOf(config);
+    if (!scenario.ok()) {
+      return scenario.status();
+    }
+    StatusOr<std::unique_ptr<SimulatedCell>> sim = SimulatedCell::Create(*scenario);
+    if (!sim.ok()) {
+      return sim.status();
+    }
+    cell.emplace(CellModel{(*sim)->rig(), (*sim)->camera(), (*sim)->nominal_waypoints()});
+    if (!config.trajectory.empty()) {
+      StatusOr<JointTable> task = ReadJointTable(config.trajectory, cell->rig.robot.num_joints());
+      if (!task.ok()) {
+        return task.status();
+      }
+      cell->task = task->joints;
+    }
+    loaded.sim = std::make_unique<SimDriver>(std::move(sim).value());
+  } else {
+    StatusOr<CellModel> files = FilesCell(config);
+    if (!files.ok()) {
+      return files.status();
+    }
+    cell.emplace(std::move(files).value());
+  }
+  RobotDriver* robot = loaded.sim.get();
+  CameraDriver* camera = loaded.sim.get();
+  StatusOr<std::unique_ptr<Experiment>> experiment =
+      Experiment::Open(std::move(session), std::move(*cell), robot, camera);
+  if (!experiment.ok()) {
+    return experiment.status();
+  }
+  loaded.experiment = std::move(experiment).value();
+  return loaded;
+}
+
+// Progress lines with the time left, estimated from the mean time per run.
+class ProgressPrinter {
+ public:
+  ProgressPrinter(std::ostream& err, std::string label, bool quiet)
+      : err_(err), label_(std::move(label)), quiet_(quiet), start_(Clock::now()) {}
+
+  void operator()(const Progress& p) {
+    if (quiet_) {
+      return;
+    }
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    std::string left;
+    if (p.step == "updated" && p.run >= 1) {
+      const double per_run = elapsed / (p.run - first_run_ + 1);
+      left = fmt::format(" [{:.0f} s, about {:.0f} s left at most]", elapsed,
+                         per_run * std::max(0, p.max_runs - p.run));
+    }
+    if (p.step == "updated" || p.run == 0 || p.step == "waiting") {
+      err_ << fmt::format("{}run {}/{} {}: {}{}\n", label_, p.run, p.max_runs, p.step, p.message,
+                          left);
+    }
+    if (p.run == 0) {
+      first_run_ = 1;
+    }
+  }
+
+ private:
+  std::ostream& err_;
+  std::string label_;
+  bool quiet_;
+  Clock::time_point start_;
+  int first_run_ = 1;
+};
+
+Status WriteSummary(const std::string& dir, const Json& summary) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) {
+    return IoError("cannot create '{}': {}", dir, ec.message());
+  }
+  return WriteFileAtomic(dir + "/summary.json", summary.dump(2) + "\n");
+}
+
+Json SummaryOf(const std::string& mode, double wall_time, const Json& config, Json trials) {
+  return {{"schema", "vilc-summary/1"},
+          {"wall_time_s", wall_time},
+          {"mode", mode},
+          {"config", config},
+          {"trials", std::move(trials)}};
+}
+
+// Runs (or resumes) one session to its end and writes its report.
+int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err) {
+  const auto start = Clock::now();
+  const std::string label = fmt::format("[{}] ", session.config().ilc.law);
+  StatusOr<Loaded> loaded = Load(std::move(session));
+  if (!loaded.ok()) {
+    return Fail(err, loaded.status());
+  }
+  ProgressPrinter printer(err, label, quiet);
+  StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(std::ref(printer));
+  if (!outcome.ok()) {
+    return Fail(err, outcome.status(), kExitNotSolved);
+  }
+  const Session& s = loaded->experiment->session();
+  if (*outcome == StepOutcome::kWaitingData) {
+    out << fmt::format("waiting for the recording of run {}: see {}\n", loaded->experiment->next_run(),
+                       s.dir());
+    return kExitOk;
+  }
+  StatusOr<Json> trial = TrialSummary(s);
+  if (!trial.ok()) {
+    return Fail(err, trial.status(), kExitNotSolved);
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const Json summary = SummaryOf("session", wall, Json::parse(Json(s.config().ilc.law).dump()),
+                                 Json::array({*trial}));
+  if (Status st = WriteSummary(s.ReportDir(), summary); !st.ok()) {
+    return Fail(err, st);
+  }
+  out << fmt::format("session {} done: {} runs; report in {}\n", s.dir(),
+                     (*trial)["runs"].size(), s.ReportDir());
+  return kExitOk;
+}
+
+// --- vilc run / resume / report ------------------------------------------------
+
+struct RunArgs {
+  std::string config;
+  std::string out;
+  bool quiet = false;
+};
+
+int RunRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
+  StatusOr<ExperimentConfig> config = LoadExperimentConfig(args.config);
+  if (!config.ok()) {
+    return Fail(err, config.status());
+  }
+  StatusOr<Session> session = Session::Create(args.out, *config);
+  if (!session.ok()) {
+    return Fail(err, session.status());
+  }
+  return Drive(std::move(session).value(), args.quiet, out, err);
+}
+
+struct SessionArgs {
+  std::string session;
+  std::string out;
+  bool quiet = false;
+};
+
+int RunResume(const SessionArgs& args, std::ostream& out, std::ostream& err) {
+  StatusOr<Session> session = Session::Open(args.session);
+  if (!session.ok()) {
+    return Fail(err, session.status());
+  }
+  return Drive(std::move(session).value(), args.quiet, out, err);
+}
+
+int RunReport(const SessionArgs& args, std::ostream& out, std::ostream& err) {
+  StatusOr<Session> session = Session::Open(args.session);
+  if (!session.ok()) {
+    return Fail(err, session.status());
+  }
+  StatusOr<Json> trial = TrialSummary(*session);
+  if (!trial.ok()) {
+    return Fail(err, trial.status());
+  }
+  const std::string dir = args.out.empty() ? session->ReportDir() : args.out;
+  if (Status s = WriteSummary(dir, SummaryOf("session", 0.0, Json(session->config().ilc.law),
+                                             Json::array({*trial})));
+      !s.ok()) {
+    return Fail(err, s);
+  }
+  out << fmt::format("summary of {} written to {}/summary.json\n", args.session, dir);
+  return kExitOk;
+}
+
+// --- vilc session next / update (files driver) ---------------------------------
+
+int RunSessionStep(const SessionArgs& args, bool process_data, std::ostream& out,
+                   std::ostream& err) {
+  StatusOr<Session> session = Session::Open(args.session);
+  if (!session.ok()) {
+    return Fail(err, session.status());
+  }
+  if (session->config().driver != "files") {
+    return Fail(err, InvalidArgument("{} runs the '{}' driver: use `vilc resume`", args.session,
+                                     session->config().driver));
+  }
+  StatusOr<Loaded> loaded = Load(std::move(session).value());
+  if (!loaded.ok()) {
+    return Fail(err, loaded.status());
+  }
+  ProgressPrinter printer(err, "", args.quiet);
+  StatusOr<StepOutcome> outcome =
+      loaded->experiment->RunToEnd(std::ref(printer), process_data);
+  if (!outcome.ok()) {
+    return Fail(err, outcome.status(), kExitNotSolved);
+  }
+  const Session& s = loaded->experiment->session();
+  if (*outcome == StepOutcome::kDone) {
+    out << fmt::format("learning has stopped; `vilc report {}` writes the summary\n", s.dir());
+    return kExitOk;
+  }
+  const std::string dir = s.RunDir(loaded->experiment->next_run());
+  out << fmt::format(
+      "next: run the robot through {}/commanded.csv (RAPID: commanded.mod); put one image per "
+      "waypoint in {}/images/NNNN.png and the joint log in {}/joints.csv "
+      "(waypoint,time,q1..qn), then `vilc session update {}`\n",
+      dir, dir, dir, s.dir());
+  return kExitOk;
+}
+
+// --- vilc demo -------------------------------------------------------------------
+
+struct DemoArgs {
+  std::string out = "vilc_demo";
+  bool full = false;
+  bool quiet = false;
+};
+
+struct Trial {
+  std::string law;
+  double speed = 0.4;
+  int runs = 0;
+  bool learning = true;
+  bool static_mount = false;
+};
+
+ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
+  ExperimentConfig config;
+  config.driver = "sim";
+  config.scenario = "thesis";
+  config.camera = camera;
+  config.speed = trial.speed;
+  config.learning = trial.learning;
+  config.static_mount = trial.static_mount;
+  config.ilc.law = trial.law;
+  config.stop.max_runs = trial.runs;
+  // The demo shows the whole way down to the noise floor: no early stop.
+  config.stop.position_ate = 1e-9;
+  config.stop.rotation_ate = 1e-9;
+  return config;
+}
+
+int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
+  const auto start = Clock::now();
+  if (fs::exists(args.out) && !fs::is_empty(args.out)) {
+    return Fail(err, InvalidArgument("'{}' exists and is not empty", args.out));
+  }
+  // Default: half resolution (2x2 binning of the thesis camera) so the
+  // demo ends within minutes; --full: the thesis camera.
+  const std::string camera = args.full ? ShippedConfigDir() + "/cameras/photonfocus.yaml"
+                                       : ShippedConfigDir() + "/cameras/photonfocus_binned2.yaml";
+  std::vector<Trial> trials;
+  const std::string best = "norm-optimal";
+  if (args.full) {
+    for (double speed : {0.1, 0.2, 0.3, 0.4}) {
+      trials.push_back({"thesis", speed, 100});
+      trials.push_back({best, speed, 100});
+    }
+  } else {
+    trials.push_back({"thesis", 0.4, 30});
+    trials.push_back({best, 0.4, 12});
+  }
+  Json results = Json::array();
+  for (const Trial& trial : trials) {
+    const std::string dir =
+        fmt::format("{}/sessions/{}_{:02.0f}", args.out, trial.law, 100.0 * trial.speed);
+    StatusOr<Session> session = Session::Create(dir, TrialConfig(trial, camera));
+    if (!session.ok()) {
+      return Fail(err, session.status());
+    }
+    StatusOr<Loaded> loaded = Load(std::move(session).value());
+    if (!loaded.ok()) {
+      return Fail(err, loaded.status());
+    }
+    ProgressPrinter printer(err, fmt::format("[{} {:.0f} %] ", trial.law, 100.0 * trial.speed),
+                            args.quiet);
+    StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(std::ref(printer));
+    if (!outcome.ok()) {
+      return Fail(err, outcome.status(), kExitNotSolved);
+    }
+    StatusOr<Json> summary = TrialSummary(loaded->experiment->session());
+    if (!summary.ok()) {
+      return Fail(err, summary.status(), kExitNotSolved);
+    }
+    results.push_back(*summary);
+  }
+  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  const Json config = {{"scenario", "thesis"},
+                       {"camera", camera},
+                       {"laws", {"thesis", best}},
+                       {"mode", args.full ? "full" : "default"}};
+  if (Status s = WriteSummary(args.out, SummaryOf(args.full ? "full" : "default", wall, config,
+                                                  std::move(results)));
+      !s.ok()) {
+    return Fail(err, s);
+  }
+  out << fmt::format("demo done in {:.0f} s: {}/summary.json\n", wall, args.out);
+  return kExitOk;
+}
+
+}  // namespace
+
+void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
+  auto run_args = std::make_shared<RunArgs>();
+  CLI::App* run = app.add_subcommand("run", "Run a learning experiment into a new session");
+  run->add_option("--config", run_args->config, "experiment YAML (docs/session.md)")->required();
+  run->add_option("--out", run_args->out, "session directory (new)")->required();
+  run->add_flag("--quiet", run_args->quiet, "no progress on stderr");
+  run->callback([run_args, &out, &err, exit_code] { *exit_code = RunRun(*run_args, out, err); });
+
+  auto resume_args = std::make_shared<SessionArgs>();
+  CLI::App* resume = app.add_subcommand("resume", "Continue a session after an interruption");
+  resume->add_option("session", resume_args->session, "session directory")->required();
+  resume->add_flag("--quiet", resume_args->quiet, "no progress on stderr");
+  resume->callback(
+      [resume_args, &out, &err, exit_code] { *exit_code = RunResume(*resume_args, out, err); });
+
+  auto report_args = std::make_shared<SessionArgs>();
+  CLI::App* report = app.add_subcommand("report", "Write the summary of a session");
+  report->add_option("session", report_args->session, "session directory")->required();
+  report->add_option("--out", report_args->out, "output directory (default SESSION/report)");
+  report->callback(
+      [report_args, &out, &err, exit_code] { *exit_code = RunReport(*report_args, out, err); });
+
+  CLI::App* session = app.add_subcommand("session", "Drive a session of a real cell by files");
+  session->require_subcommand(1);
+  auto next_args = std::make_shared<SessionArgs>();
+  CLI::App* next = session->add_subcommand("next", "Write the command of the next run");
+  next->add_option("session", next_args->session, "session directory")->required();
+  next->add_flag("--quiet", next_args->quiet, "no progress on stderr");
+  next->callback([next_args, &out, &err, exit_code] {
+    *exit_code = RunSessionStep(*next_args, false, out, err);
+  });
+  auto update_args = std::make_shared<SessionArgs>();
+  CLI::App* update =
+      session->add_subcommand("update", "Estimate the recorded run and write the next command");
+  update->add_option("session", update_args->session, "session directory")->required();
+  update->add_flag("--quiet", update_args->quiet, "no progress on stderr");
+  update->callback([update_args, &out, &err, exit_code] {
+    *exit_code = RunSessionStep(*update_args, true, out, err);
+  });
+
+  auto demo_args = std::make_shared<DemoArgs>();
+  CLI::App* demo = app.add_subcommand("demo", "The thesis experiment in simulation");
+  demo->add_option("--out", demo_args->out, "output directory (new)")->capture_default_str();
+  demo->add_flag("--full", demo_args->full,
+                 "the whole thesis experiment (4 speeds x 100 runs, 2048x1088)");
+  demo->add_flag("--quiet", demo_args->quiet, "no progress on stderr");
+  demo->callback([demo_args, &out, &err, exit_code] { *exit_code = RunDemo(*demo_args, out, err); });
+}
+
+}  // namespace vilc

@@ -389,9 +389,18 @@ Status Experiment::Prepare() {
     }
     reference_truth_ = std::move(poses).value();
   }
-  estimator_.emplace(cell_.rig.robot, cell_.rig.flange_from_camera);
-  IlcOptions options = session_.config().ilc;
-  options.safety.max_velocity = cell_.rig.robot.max_velocities();
+  JointErrorOptions error_options;
+  StatusOr<JointErrorModel> model = ParseJointErrorModel(session_.config().error_model);
+  if (!model.ok()) {
+    return model.status();
+  }
+  error_options.model = *model;
+  estimator_.emplace(cell_.rig.robot, cell_.rig.flange_from_camera, error_options);
+  // The step and joint limits apply to every update. Waypoint velocities are
+  // not capped at the planned waypoint times: the cell's controller times
+  // the commanded path within its joint velocity and acceleration limits, so
+  // a larger correction makes the run longer (thesis Table 4.8), not faster.
+  const IlcOptions& options = session_.config().ilc;
   StatusOr<IlcController> controller =
       IlcController::Create(cell_.task, joints->times, cell_.rig.robot.lower_limits(),
                             cell_.rig.robot.upper_limits(), options);
@@ -522,7 +531,14 @@ StatusOr<IlcUpdate> Experiment::Learn(int run) {
   for (const Deviation& d : *deviations) {
     observations_.push_back(ObservationOf(d));
   }
-  StatusOr<JointErrors> errors = estimator_->Estimate(reference_joints_, observations_, run);
+  StatusOr<JointTable> joints =
+      ReadJointTable(session_.RunDir(run) + "/joints.csv", cell_.rig.robot.num_joints());
+  if (!joints.ok()) {
+    return joints.status();
+  }
+  run_joints_ = joints->joints;
+  StatusOr<JointErrors> errors =
+      estimator_->Estimate(reference_joints_, observations_, run, &run_joints_);
   if (!errors.ok()) {
     return errors.status();
   }
@@ -620,6 +636,15 @@ StatusOr<Json> Experiment::RunMetrics(int run, const IlcUpdate& update) {
     json["dynamic_ate_estimated"] = AteJson(dynamic->mean_position, dynamic->mean_rotation);
   }
   json["joint_error_mean_estimated"] = JointMeans(errors_);
+  Json statuses = Json::object();
+  for (size_t i = 0; i < errors_.status.size(); ++i) {
+    const std::string name = WaypointErrorStatusName(errors_.status[i]);
+    statuses[name] = statuses.value(name, 0) + 1;
+    if (errors_.status[i] != WaypointErrorStatus::kOk) {
+      json["waypoint_messages"][std::to_string(i)] = errors_.message[i];
+    }
+  }
+  json["waypoint_status"] = statuses;
   if (Status s = TruthMetrics(run, threshold, &json); !s.ok()) {
     return s;
   }
@@ -674,7 +699,8 @@ Status Experiment::TruthMetrics(int run, double threshold, Json* json) {
   for (size_t i = 0; i < reference.size(); ++i) {
     perfect.push_back(PerfectObservation(reference[i], current[i]));
   }
-  if (StatusOr<JointErrors> errors = estimator_->Estimate(reference_joints_, perfect, run);
+  if (StatusOr<JointErrors> errors =
+          estimator_->Estimate(reference_joints_, perfect, run, &run_joints_);
       errors.ok()) {
     (*json)["joint_error_mean_true"] = JointMeans(*errors);
   }

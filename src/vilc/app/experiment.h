@@ -138,6 +138,7 @@ class Experiment {
   bool process_data_ = true;
   std::vector<OdometryObservation> observations_;  // of the last Learn()
   JointErrors errors_;                             // of the last Learn()
+  std::vector<JointVector> run_joints_;            // joints reached in the last Learn()'s run
   Progress last_progress_;
 };
 

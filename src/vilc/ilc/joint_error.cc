@@ -155,9 +155,24 @@ std::optional<Eigen::MatrixXd> JointErrorEstimator::JointCovariance(
   return Eigen::MatrixXd(jacobian * (*observation.covariance) * jacobian.transpose());
 }
 
+const char* JointErrorModelName(JointErrorModel model) {
+  return model == JointErrorModel::kFlange ? "flange" : "thesis";
+}
+
+StatusOr<JointErrorModel> ParseJointErrorModel(const std::string& name) {
+  if (name == "thesis") {
+    return JointErrorModel::kThesis;
+  }
+  if (name == "flange") {
+    return JointErrorModel::kFlange;
+  }
+  return InvalidArgument("joint error model '{}' is unknown (thesis | flange)", name);
+}
+
 JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& reference_joints,
                                                              const OdometryObservation& observation,
-                                                             int iteration) const {
+                                                             int iteration,
+                                                             const JointVector* run_joints) const {
   Single out;
   out.q_hat = reference_joints;
   if (observation.status == ObservationStatus::kFailed) {
@@ -170,12 +185,30 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
     out.message = "odometry estimate is not finite or its rotation is not a rotation matrix";
     return out;
   }
+  // kFlange: T*_W_F = T_W_Cgt T_W_Cj^-1 FK(q_j) with T_W_Cj = T_W_Cgt T_Cj_Cgt^-1,
+  // i.e. T_W_Cgt T_Cj_Cgt T_W_Cgt^-1 FK(q_j), solved from q_j. The solution
+  // is the one the descent from q_j reaches: it may cross the wrist
+  // singularity (a continuous joint motion that changes the wrist's
+  // configuration label), and no eq. 3.20 window applies, since the mount can
+  // change by a large amount in any run. The controller's step limit bounds
+  // what the robot is asked to do.
+  const bool flange = run_joints != nullptr;
   IkOptions ik = options_.ik;
-  const double window = options_.shrink_window ? ShrinkingSearchWindow(iteration) : 0.0;
+  const double window =
+      options_.shrink_window && !flange ? ShrinkingSearchWindow(iteration) : 0.0;
   ik.search_window = window;
+  if (flange) {
+    ik.branch_policy = IkBranchPolicy::kPreferSeed;
+  }
   const IkSolver solver(model_, ik);
-  const IkResult solution =
-      solver.Solve(TargetFlangePose(reference_joints, observation), reference_joints);
+  const JointVector& seed = flange ? *run_joints : reference_joints;
+  Pose target = TargetFlangePose(reference_joints, observation);
+  if (flange) {
+    const Pose world_from_reference = WorldFromReferenceCamera(reference_joints);
+    target = world_from_reference * observation.CurrentFromReference() *
+             world_from_reference.inverse() * model_.FlangePose(seed);
+  }
+  const IkResult solution = solver.Solve(target, seed);
   if (!solution.ok()) {
     out.status = WaypointErrorStatus::kIkFailed;
     out.message = std::string("IK ") + IkStatusName(solution.status) + ": " + solution.message;
@@ -183,8 +216,8 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
   }
   if (window > 0.0) {
     for (int k = 0; k < model_.num_joints(); ++k) {
-      const double lower = reference_joints[k] - window;
-      const double upper = reference_joints[k] + window;
+      const double lower = seed[k] - window;
+      const double upper = seed[k] + window;
       const double tol = options_.window_boundary_tolerance;
       if ((lower > model_.lower_limits()[k] && solution.q[k] <= lower + tol) ||
           (upper < model_.upper_limits()[k] && solution.q[k] >= upper - tol)) {
@@ -197,13 +230,14 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
   }
   const auto before = SphericalWristConfiguration(model_, reference_joints);
   const auto after = SphericalWristConfiguration(model_, solution.q);
-  if (before && after && !SameConfiguration(*before, *after)) {
+  if (!flange && before && after && !SameConfiguration(*before, *after)) {
     out.status = WaypointErrorStatus::kConfigurationChanged;
     out.message = "arm configuration " + after->ToString() + " differs from the reference " +
                   before->ToString();
     return out;
   }
-  out.q_hat = solution.q;
+  // kFlange: e = q_j - IK(T*_W_F), reported as q_hat = q_gt + e.
+  out.q_hat = flange ? JointVector(reference_joints + (seed - solution.q)) : solution.q;
   if (observation.status == ObservationStatus::kFallback) {
     out.status = WaypointErrorStatus::kOdometryFallback;
     out.message = "odometry fell back";
@@ -213,10 +247,22 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
 
 StatusOr<JointErrors> JointErrorEstimator::Estimate(
     const std::vector<JointVector>& reference_joints,
-    const std::vector<OdometryObservation>& observations, int iteration) const {
+    const std::vector<OdometryObservation>& observations, int iteration,
+    const std::vector<JointVector>* run_joints) const {
   if (reference_joints.size() != observations.size() || reference_joints.empty()) {
     return InvalidArgument("{} reference waypoints but {} odometry results",
                            reference_joints.size(), observations.size());
+  }
+  const bool flange = options_.model == JointErrorModel::kFlange;
+  if (flange && (run_joints == nullptr || run_joints->size() != reference_joints.size())) {
+    return InvalidArgument("the flange error model needs the joints of the run at every waypoint");
+  }
+  if (flange) {
+    for (size_t i = 0; i < run_joints->size(); ++i) {
+      if (Status status = model_.CheckJoints((*run_joints)[i]); !status.ok()) {
+        return InvalidArgument("run waypoint {}: {}", i, status.message());
+      }
+    }
   }
   if (iteration < 1) {
     return InvalidArgument("iteration must be >= 1, got {}", iteration);
@@ -239,7 +285,8 @@ StatusOr<JointErrors> JointErrorEstimator::Estimate(
   result.covariance.assign(count, std::nullopt);
   result.message.assign(count, "");
   for (size_t i = 0; i < count; ++i) {
-    Single one = EstimateOne(reference_joints[i], observations[i], iteration);
+    Single one = EstimateOne(reference_joints[i], observations[i], iteration,
+                             flange ? &(*run_joints)[i] : nullptr);
     result.status[i] = one.status;
     result.message[i] = one.message;
     const bool estimated =

@@ -95,7 +95,24 @@ struct JointErrors {
 // seed q_gt[i] is close to the solution whenever one exists in the window.
 IkOptions JointErrorIkOptions();
 
+// How a camera deviation becomes a joint error.
+enum class JointErrorModel {
+  // Thesis M37-M40: the joints that put the nominally mounted camera where
+  // it was seen, minus q_gt. Exact for joint offsets.
+  kThesis,
+  // The deviation is a rigid change between flange and camera (a drooping
+  // mount, a bent tool) at the joints q_j the run reached: with the camera
+  // seen at T_W_Cj, the flange must go to T*_W_F = T_W_Cgt T_W_Cj^-1 FK(q_j)
+  // to put that camera at T_W_Cgt, and e = q_j - IK(T*_W_F; seed q_j). Exact
+  // for any constant mount error, however large; to first order the same as
+  // kThesis for joint offsets (docs/ilc.md).
+  kFlange,
+};
+const char* JointErrorModelName(JointErrorModel model);
+StatusOr<JointErrorModel> ParseJointErrorModel(const std::string& name);
+
 struct JointErrorOptions {
+  JointErrorModel model = JointErrorModel::kThesis;
   // Tolerances, step and restarts of the IK. The branch policy is always
   // kRequireSeed and the window is set per iteration.
   IkOptions ik = JointErrorIkOptions();
@@ -120,9 +137,12 @@ class JointErrorEstimator {
   // Invalid input (a Status): different numbers of waypoints and
   // observations, or a reference joint vector of the wrong size or outside
   // the limits. Per-waypoint problems are reported in the result.
+  // kFlange needs `run_joints`, the joints the run reached at each waypoint
+  // (within the limits).
   StatusOr<JointErrors> Estimate(const std::vector<JointVector>& reference_joints,
                                  const std::vector<OdometryObservation>& observations,
-                                 int iteration) const;
+                                 int iteration,
+                                 const std::vector<JointVector>* run_joints = nullptr) const;
 
   // T_W_Cgt[i] = FK(q_gt[i]) * T_F_C.
   Pose WorldFromReferenceCamera(const JointVector& reference_joints) const;
@@ -145,7 +165,7 @@ class JointErrorEstimator {
     std::string message;
   };
   Single EstimateOne(const JointVector& reference_joints, const OdometryObservation& observation,
-                     int iteration) const;
+                     int iteration, const JointVector* run_joints) const;
 
   const KinematicModel& model_;
   Pose flange_from_camera_;

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "vilc/geometry/pose_yaml.h"
+#include "vilc/ilc/joint_error.h"
 #include "vilc/ilc/learning_law.h"
 #include "vilc/util/file_io.h"
 
@@ -156,6 +157,9 @@ Status ExperimentConfig::Validate() const {
   if (!(thesis.alpha > 0.0 && thesis.alpha <= 1.0)) {
     return InvalidArgument("gains.alpha {} is outside (0, 1]", thesis.alpha);
   }
+  if (StatusOr<JointErrorModel> model = ParseJointErrorModel(error_model); !model.ok()) {
+    return model.status();
+  }
   const std::vector<std::string> laws = LearningLawNames();
   if (std::find(laws.begin(), laws.end(), ilc.law) == laws.end()) {
     return InvalidArgument("law '{}' is unknown (thesis | norm-optimal | adaptive)", ilc.law);
@@ -179,7 +183,7 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
   }
   const std::set<std::string> keys = {
       "driver", "scenario", "camera",       "rig",    "trajectory", "speed", "static_mount",
-      "learning", "law",    "gains",        "norm_optimal", "safety", "stop", "map",
+      "learning", "law", "error_model", "gains",        "norm_optimal", "safety", "stop", "map",
       "odometry", "session"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
@@ -193,6 +197,7 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
                           Read(root, "speed", source, &config.speed),
                           Read(root, "static_mount", source, &config.static_mount),
                           Read(root, "learning", source, &config.learning),
+                          Read(root, "error_model", source, &config.error_model),
                           ReadIlc(root, source, &config), ReadEstimation(root, source, &config)}) {
     if (!s.ok()) {
       return s;
@@ -238,6 +243,7 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
   yaml << YAML::Key << "static_mount" << YAML::Value << config.static_mount;
   yaml << YAML::Key << "learning" << YAML::Value << config.learning;
   yaml << YAML::Key << "law" << YAML::Value << config.ilc.law;
+  yaml << YAML::Key << "error_model" << YAML::Value << config.error_model;
   yaml << YAML::Key << "gains" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "kp"
        << YAML::Value << thesis.kp << YAML::Key << "kd" << YAML::Value << thesis.kd << YAML::Key
        << "alpha" << YAML::Value << thesis.alpha << YAML::EndMap;

@@ -12,6 +12,7 @@
 //   static_mount: false          # sim: later runs keep the reference mount (thesis Table 4.5)
 //   learning: true               # false: every run repeats the first command (thesis Fig. 4.9)
 //   law: thesis                  # thesis | norm-optimal | adaptive
+//   error_model: flange          # thesis (M37-M40) | flange (ilc/joint_error.h)
 //   gains: {kp: 0.2, kd: 0.002, alpha: 0.75}           # thesis law (Table 4.4)
 //   norm_optimal: {change_weight: 0.25, correction_weight: 0.0}
 //   safety: {max_step: 0.05, limit_margin: 0.01}        # rad per run; rad
@@ -39,6 +40,7 @@ struct ExperimentConfig {
   bool static_mount = false;
   bool learning = true;
   IlcOptions ilc;
+  std::string error_model = "flange";
   StopCriteria stop;
   std::string map_method = "strong";
   int max_features = 0;

@@ -1,6 +1,7 @@
 #include "vilc/app/session_commands.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -27,6 +28,15 @@ using Clock = std::chrono::steady_clock;
 int Fail(std::ostream& err, const Status& status, int code = kExitInvalidInput) {
   err << "error: " << status.message() << "\n";
   return code;
+}
+
+// Bad files and arguments are invalid input (2); anything else that stops
+// a step (a view that cannot be rendered, a map without baseline) is 3.
+int FailStep(std::ostream& err, const Status& status) {
+  const StatusCode code = status.code();
+  const bool input = code == StatusCode::kInvalidArgument || code == StatusCode::kNotFound ||
+                     code == StatusCode::kParseError;
+  return Fail(err, status, input ? kExitInvalidInput : kExitNotSolved);
 }
 
 // The simulated cell as both drivers: Execute() renders the run, Images()
@@ -181,6 +191,21 @@ class ProgressPrinter {
   int first_run_ = 1;
 };
 
+std::pair<double, double> MeanStd(const std::vector<double>& values) {
+  if (values.empty()) {
+    return {0.0, 0.0};
+  }
+  double mean = 0.0;
+  for (double v : values) {
+    mean += v / static_cast<double>(values.size());
+  }
+  double sq = 0.0;
+  for (double v : values) {
+    sq += (v - mean) * (v - mean);
+  }
+  return {mean, values.size() > 1 ? std::sqrt(sq / static_cast<double>(values.size() - 1)) : 0.0};
+}
+
 Status WriteSummary(const std::string& dir, const Json& summary) {
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -209,7 +234,7 @@ int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err) {
   ProgressPrinter printer(err, label, quiet);
   StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(std::ref(printer));
   if (!outcome.ok()) {
-    return Fail(err, outcome.status(), kExitNotSolved);
+    return FailStep(err, outcome.status());
   }
   const Session& s = loaded->experiment->session();
   if (*outcome == StepOutcome::kWaitingData) {
@@ -305,7 +330,7 @@ int RunSessionStep(const SessionArgs& args, bool process_data, std::ostream& out
   StatusOr<StepOutcome> outcome =
       loaded->experiment->RunToEnd(std::ref(printer), process_data);
   if (!outcome.ok()) {
-    return Fail(err, outcome.status(), kExitNotSolved);
+    return FailStep(err, outcome.status());
   }
   const Session& s = loaded->experiment->session();
   if (*outcome == StepOutcome::kDone) {
@@ -335,6 +360,7 @@ struct Trial {
   int runs = 0;
   bool learning = true;
   bool static_mount = false;
+  std::string kind = "learning";  // learning | static | drift
 };
 
 ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
@@ -346,6 +372,9 @@ ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
   config.learning = trial.learning;
   config.static_mount = trial.static_mount;
   config.ilc.law = trial.law;
+  // The thesis mount droops by 0.3 rad: near the wrist singularity of the
+  // path the wrist joints must move by more than 1 rad to compensate.
+  config.ilc.safety.max_step = 0.5;
   config.stop.max_runs = trial.runs;
   // The demo shows the whole way down to the noise floor: no early stop.
   config.stop.position_ate = 1e-9;
@@ -353,30 +382,64 @@ ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
   return config;
 }
 
+std::vector<Trial> DemoTrials(bool full, const std::string& best) {
+  std::vector<Trial> trials;
+  if (!full) {
+    trials.push_back({"thesis", 0.4, 35});
+    trials.push_back({best, 0.4, 15});
+    return trials;
+  }
+  for (double speed : {0.1, 0.2, 0.3, 0.4}) {
+    trials.push_back({"thesis", speed, 100});
+    trials.push_back({best, speed, 100});
+    // Thesis Table 4.5: the reference mount in every run, no learning.
+    trials.push_back({"thesis", speed, 20, false, true, "static"});
+  }
+  // Thesis Fig. 4.9: the flexible mount without learning, 200 runs at 40 %.
+  trials.push_back({"thesis", 0.4, 200, false, false, "drift"});
+  return trials;
+}
+
+// Table 4.5 (static) or Fig. 4.9 (drift) from a trial without learning.
+Json StaticEntry(const Json& trial) {
+  std::vector<double> ep, er, tp, tr;
+  for (const auto& r : trial["runs"]) {
+    ep.push_back(r["ate_estimated"]["position_m"].get<double>());
+    er.push_back(r["ate_estimated"]["rotation_rad"].get<double>());
+    if (r.contains("ate_true")) {
+      tp.push_back(r["ate_true"]["position_m"].get<double>());
+      tr.push_back(r["ate_true"]["rotation_rad"].get<double>());
+    }
+  }
+  const auto entry = [](const std::vector<double>& p, const std::vector<double>& r) {
+    const auto [pm, ps] = MeanStd(p);
+    const auto [rm, rs] = MeanStd(r);
+    return Json{{"position_m", pm}, {"position_std_m", ps}, {"rotation_rad", rm},
+                {"rotation_std_rad", rs}};
+  };
+  return {{"speed", trial["speed"]},
+          {"runs", trial["runs"].size()},
+          {"tcp_velocity_mps", trial["tcp_velocity_mps"]},
+          {"ate_estimated", entry(ep, er)},
+          {"ate_true", entry(tp, tr)}};
+}
+
 int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   const auto start = Clock::now();
   if (fs::exists(args.out) && !fs::is_empty(args.out)) {
     return Fail(err, InvalidArgument("'{}' exists and is not empty", args.out));
   }
-  // Default: half resolution (2x2 binning of the thesis camera) so the
-  // demo ends within minutes; --full: the thesis camera.
+  // Default: the thesis camera with 4x4 binning (512x272) so the demo ends
+  // within minutes; --full: the thesis camera at 2048x1088.
   const std::string camera = args.full ? ShippedConfigDir() + "/cameras/photonfocus.yaml"
-                                       : ShippedConfigDir() + "/cameras/photonfocus_binned2.yaml";
-  std::vector<Trial> trials;
+                                       : ShippedConfigDir() + "/cameras/photonfocus_binned4.yaml";
   const std::string best = "norm-optimal";
-  if (args.full) {
-    for (double speed : {0.1, 0.2, 0.3, 0.4}) {
-      trials.push_back({"thesis", speed, 100});
-      trials.push_back({best, speed, 100});
-    }
-  } else {
-    trials.push_back({"thesis", 0.4, 30});
-    trials.push_back({best, 0.4, 12});
-  }
-  Json results = Json::array();
-  for (const Trial& trial : trials) {
-    const std::string dir =
-        fmt::format("{}/sessions/{}_{:02.0f}", args.out, trial.law, 100.0 * trial.speed);
+  Json learning = Json::array();
+  Json baseline = Json::array();
+  Json drift;
+  for (const Trial& trial : DemoTrials(args.full, best)) {
+    const std::string dir = fmt::format("{}/sessions/{}_{}_{:02.0f}", args.out, trial.kind,
+                                        trial.law, 100.0 * trial.speed);
     StatusOr<Session> session = Session::Create(dir, TrialConfig(trial, camera));
     if (!session.ok()) {
       return Fail(err, session.status());
@@ -385,26 +448,46 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
     if (!loaded.ok()) {
       return Fail(err, loaded.status());
     }
-    ProgressPrinter printer(err, fmt::format("[{} {:.0f} %] ", trial.law, 100.0 * trial.speed),
-                            args.quiet);
+    ProgressPrinter printer(
+        err, fmt::format("[{} {} {:.0f} %] ", trial.kind, trial.law, 100.0 * trial.speed),
+        args.quiet);
     StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(std::ref(printer));
     if (!outcome.ok()) {
-      return Fail(err, outcome.status(), kExitNotSolved);
+      return FailStep(err, outcome.status());
     }
     StatusOr<Json> summary = TrialSummary(loaded->experiment->session());
     if (!summary.ok()) {
-      return Fail(err, summary.status(), kExitNotSolved);
+      return FailStep(err, summary.status());
     }
-    results.push_back(*summary);
+    if (trial.kind == "static") {
+      baseline.push_back(StaticEntry(*summary));
+    } else if (trial.kind == "drift") {
+      Json runs = Json::array();
+      for (const auto& r : (*summary)["runs"]) {
+        runs.push_back({{"run", r["run"]},
+                        {"ate_estimated", r["ate_estimated"]},
+                        {"ate_true", r.value("ate_true", Json(nullptr))}});
+      }
+      drift = {{"speed", trial.speed}, {"runs", runs}};
+    } else {
+      learning.push_back(*summary);
+    }
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
   const Json config = {{"scenario", "thesis"},
                        {"camera", camera},
                        {"laws", {"thesis", best}},
+                       {"error_model", "flange"},
+                       {"max_step_rad", 0.5},
                        {"mode", args.full ? "full" : "default"}};
-  if (Status s = WriteSummary(args.out, SummaryOf(args.full ? "full" : "default", wall, config,
-                                                  std::move(results)));
-      !s.ok()) {
+  Json summary = SummaryOf(args.full ? "full" : "default", wall, config, std::move(learning));
+  if (!baseline.empty()) {
+    summary["static_baseline"] = baseline;
+  }
+  if (!drift.is_null()) {
+    summary["drift"] = drift;
+  }
+  if (Status s = WriteSummary(args.out, summary); !s.ok()) {
     return Fail(err, s);
   }
   out << fmt::format("demo done in {:.0f} s: {}/summary.json\n", wall, args.out);

@@ -134,6 +134,29 @@ std::vector<std::string> DataLines(const std::string& text) {
   return lines;
 }
 
+// The temporary names of WriteFileAtomic and StagedDirectory: ".NAME.tmp.XXXXXX"
+// and ".NAME.partial.XXXXXX".
+bool IsLeftover(const fs::path& path) {
+  const std::string name = path.filename().string();
+  return name.size() > 1 && name[0] == '.' &&
+         (name.find(".tmp.") != std::string::npos || name.find(".partial.") != std::string::npos);
+}
+
+void RemoveLeftovers(const std::string& dir) {
+  std::error_code ec;
+  std::vector<fs::path> leftovers;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    if (IsLeftover(it->path())) {
+      leftovers.push_back(it->path());
+      it.disable_recursion_pending();
+    }
+  }
+  for (const fs::path& p : leftovers) {
+    fs::remove_all(p, ec);
+  }
+}
+
 }  // namespace
 
 const char* RunStepName(RunStep step) {
@@ -202,6 +225,7 @@ StatusOr<Session> Session::Open(const std::string& dir) {
   if (!config.ok()) {
     return config.status();
   }
+  RemoveLeftovers(dir);
   return Session(dir, id, std::move(config).value());
 }
 

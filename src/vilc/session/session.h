@@ -78,7 +78,9 @@ class Session {
   // A new session in `dir` (which must not exist or be empty): writes
   // session.yaml with a new id. Invalid configurations are refused.
   static StatusOr<Session> Create(const std::string& dir, const ExperimentConfig& config);
-  // An existing session: reads and validates session.yaml.
+  // An existing session: reads and validates session.yaml, and removes what
+  // an interrupted writer left behind (the hidden temporary files and staging
+  // directories of util/file_io.h). Only one process may work on a session.
   static StatusOr<Session> Open(const std::string& dir);
 
   const std::string& dir() const { return dir_; }

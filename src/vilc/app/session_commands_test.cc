@@ -1,0 +1,322 @@
+// End-to-end tests of sessions: the loop on a small simulated cell, kill -9
+// and resume, the file-based workflow of a real cell, and bad input.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fcntl.h>
+
+#include <chrono>
+#include <functional>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "vilc/app/cli_testing.h"
+#include "vilc/sim/sim_testing.h"
+#include "vilc/util/file_io.h"
+#include "vilc/util/temp_dir_testing.h"
+
+namespace vilc {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::Vilc;
+
+// The cobot cell (small errors) seen by the 8x smaller camera, three runs.
+std::string WriteSimConfig(const testing::TempDir& tmp, const std::string& extra = "") {
+  const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
+  return tmp.Write("experiment.yaml", fmt::format(R"(scenario: cobot
+camera: {}
+law: norm-optimal
+safety: {{max_step: 0.2}}
+stop: {{max_runs: 3, position_ate: 1.0e-9, rotation_ate: 1.0e-9}}
+map: {{max_features: 400}}
+{})",
+                                                  camera, extra));
+}
+
+std::string Read(const std::string& path) {
+  StatusOr<std::string> text = ReadTextFile(path);
+  return text.ok() ? *text : std::string("<missing ") + path + ">";
+}
+
+// Every file of a session by relative path, with its contents; session ids
+// are replaced, so two sessions of the same configuration compare equal.
+std::map<std::string, std::string> SessionFiles(const std::string& dir) {
+  std::map<std::string, std::string> files;
+  std::string id;
+  {
+    const std::string yaml = Read(dir + "/session.yaml");
+    const size_t at = yaml.find("id: ");
+    id = yaml.substr(at + 4, 32);
+  }
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (!entry.is_regular_file()) {
+      continue;
+    }
+    const std::string rel = fs::relative(entry.path(), dir).string();
+    if (rel.rfind("report/", 0) == 0) {
+      continue;  // wall times
+    }
+    std::string text = Read(entry.path().string());
+    for (size_t at = text.find(id); at != std::string::npos; at = text.find(id)) {
+      text.replace(at, id.size(), "ID");
+    }
+    files[rel] = text;
+  }
+  return files;
+}
+
+nlohmann::json TrialOf(const std::string& session) {
+  nlohmann::json summary = nlohmann::json::parse(Read(session + "/report/summary.json"));
+  nlohmann::json trial = summary["trials"][0];
+  trial.erase("session");
+  return trial;
+}
+
+TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNothing) {
+  testing::TempDir tmp;
+  const std::string config = WriteSimConfig(tmp);
+  const std::string session = tmp / "s";
+  const testing::CommandRun run = Vilc({"run", "--config", config, "--out", session, "--quiet"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const nlohmann::json trial = TrialOf(session);
+  ASSERT_EQ(trial["runs"].size(), 3U);
+  // The estimate follows the truth, and learning lowers the true error.
+  for (const auto& r : trial["runs"]) {
+    const double estimated = r["ate_estimated"]["position_m"].get<double>();
+    const double truth = r["ate_true"]["position_m"].get<double>();
+    EXPECT_NEAR(estimated, truth, 0.3 * truth + 2e-4) << r.dump();
+  }
+  const double first = trial["runs"][0]["ate_true"]["rotation_rad"].get<double>();
+  const double last = trial["runs"][2]["ate_true"]["rotation_rad"].get<double>();
+  EXPECT_LT(last, 0.6 * first);
+  for (const char* f : {"reference/map/map.vmap", "reference/camera_poses.tum",
+                        "iter_0001/commanded.mod", "iter_0003/deviations.csv",
+                        "iter_0003/update.csv", "iter_0003/result.json"}) {
+    EXPECT_TRUE(fs::exists(session + "/" + f)) << f;
+  }
+  const auto before = SessionFiles(session);
+  const testing::CommandRun resume = Vilc({"resume", session, "--quiet"});
+  ASSERT_EQ(resume.code, 0) << resume.err;
+  EXPECT_EQ(SessionFiles(session), before);
+}
+
+#ifndef VILC_SANITIZED
+// Starts `vilc args...`, waits until `ready` holds (polled) plus `extra`,
+// and kills it with SIGKILL. Returns false if the process ended first.
+bool KillWhen(const std::vector<std::string>& args, const std::function<bool()>& ready,
+              std::chrono::milliseconds extra) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    std::string binary = VILC_BINARY;
+    argv.push_back(binary.data());
+    std::vector<std::string> copy = args;
+    for (std::string& a : copy) {
+      argv.push_back(a.data());
+    }
+    argv.push_back(nullptr);
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    ::dup2(null, 2);
+    ::execv(binary.c_str(), argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  while (!ready()) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::this_thread::sleep_for(extra);
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  return WIFSIGNALED(status);
+}
+
+bool HasStep(const std::string& session, const std::string& run_dir, const std::string& step) {
+  const std::string status = session + "/" + run_dir + "/status.yaml";
+  return fs::exists(status) && Read(status).find(step) != std::string::npos;
+}
+
+TEST(SessionLoop, KillNineAtFiveStepsThenResumeGivesTheUninterruptedResult) {
+  testing::TempDir tmp;
+  const std::string config = WriteSimConfig(tmp);
+  const std::string clean = tmp / "clean";
+  ASSERT_EQ(Vilc({"run", "--config", config, "--out", clean, "--quiet"}).code, 0);
+
+  // Kill points: after these steps, plus a random delay that lands inside the
+  // next step (rendering, writing images, SIFT, the update).
+  const std::string s = tmp / "killed";
+  const std::vector<std::pair<std::string, std::string>> points = {
+      {"reference", "commanded"}, {"reference", "executed"}, {"iter_0001", "executed"},
+      {"iter_0001", "estimated"}, {"iter_0002", "updated"},  {"iter_0003", "executed"}};
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> delay_ms(0, 150);
+  int kills = 0;
+  for (size_t k = 0; k < points.size(); ++k) {
+    std::vector<std::string> args = k == 0 ? std::vector<std::string>{"run", "--config", config,
+                                                                      "--out", s, "--quiet"}
+                                           : std::vector<std::string>{"resume", s, "--quiet"};
+    const auto& [dir, step] = points[k];
+    if (KillWhen(args, [&] { return HasStep(s, dir, step); },
+                 std::chrono::milliseconds(delay_ms(rng)))) {
+      ++kills;
+    }
+  }
+  EXPECT_GE(kills, 5);
+  const testing::CommandRun resume = Vilc({"resume", s, "--quiet"});
+  ASSERT_EQ(resume.code, 0) << resume.err;
+  EXPECT_EQ(TrialOf(s), TrialOf(clean));
+  const auto killed = SessionFiles(s);
+  const auto reference = SessionFiles(clean);
+  EXPECT_EQ(killed.size(), reference.size());
+  for (const auto& [name, text] : reference) {
+    ASSERT_TRUE(killed.count(name)) << name;
+    EXPECT_TRUE(killed.at(name) == text) << name << " differs";
+  }
+  for (const auto& entry : fs::recursive_directory_iterator(s)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_FALSE(name.find(".tmp.") != std::string::npos ||
+                 name.find(".partial.") != std::string::npos)
+        << entry.path();
+  }
+}
+#endif
+
+// Copies what `vilc sim run` recorded into a session's run directory, as a
+// user of a real cell drops the robot's images and joint log there.
+void DropRecording(const std::string& recording, const std::string& run_dir) {
+  fs::copy(recording + "/images", run_dir + "/images", fs::copy_options::recursive);
+  fs::copy_file(recording + "/joints.csv", run_dir + "/joints.csv");
+}
+
+TEST(SessionFiles, TheFileWorkflowOfARealCellFromTheCommandLine) {
+  testing::TempDir tmp;
+  const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
+  const std::string rig = std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml";
+  ASSERT_EQ(Vilc({"sim", "path", "--scenario", "cobot", "--out", tmp / "task.csv"}).code, 0);
+  const std::string config = tmp.Write("cell.yaml", fmt::format(R"(driver: files
+camera: {}
+rig: {}
+trajectory: task.csv
+law: norm-optimal
+safety: {{max_step: 0.2}}
+stop: {{max_runs: 2, position_ate: 1.0e-9, rotation_ate: 1.0e-9}}
+map: {{max_features: 400}}
+)",
+                                                                camera, rig));
+  const std::string s = tmp / "cell_session";
+  const testing::CommandRun created = Vilc({"run", "--config", config, "--out", s, "--quiet"});
+  ASSERT_EQ(created.code, 0) << created.err;
+  EXPECT_THAT(created.out, HasSubstr("waiting for the recording of run 0"));
+  const testing::CommandRun next = Vilc({"session", "next", s, "--quiet"});
+  ASSERT_EQ(next.code, 0) << next.err;
+  EXPECT_THAT(next.out, HasSubstr(s + "/reference/commanded.csv"));
+  EXPECT_TRUE(fs::exists(s + "/reference/commanded.mod"));
+
+  // The "robot": the simulated cobot cell executes each command.
+  std::vector<std::string> recordings;
+  for (int run = 0; run <= 2; ++run) {
+    const std::string dir = run == 0 ? s + "/reference" : fmt::format("{}/iter_{:04d}", s, run);
+    const std::string recording = tmp / fmt::format("robot_run_{}", run);
+    ASSERT_EQ(Vilc({"sim", "run", "--scenario", "cobot", "--camera", camera, "--commanded",
+                    dir + "/commanded.csv", "--run", std::to_string(run), "--out", recording})
+                  .code,
+              0);
+    DropRecording(recording, dir);
+    recordings.push_back(recording);
+    const testing::CommandRun update = Vilc({"session", "update", s, "--quiet"});
+    ASSERT_EQ(update.code, 0) << update.err;
+    if (run < 2) {
+      EXPECT_THAT(update.out, HasSubstr(fmt::format("iter_{:04d}/commanded.csv", run + 1)));
+    } else {
+      EXPECT_THAT(update.out, HasSubstr("learning has stopped"));
+    }
+  }
+  // The estimated ATE of each run against the truth the simulator kept.
+  ASSERT_EQ(Vilc({"report", s}).code, 0);
+  const nlohmann::json trial = TrialOf(s);
+  ASSERT_EQ(trial["runs"].size(), 2U);
+  for (int run = 1; run <= 2; ++run) {
+    const testing::CommandRun ate =
+        Vilc({"metrics", "ate", "--reference", recordings[0] + "/truth/camera_poses.tum",
+              "--estimate", recordings[run] + "/truth/camera_poses.tum", "--json"});
+    ASSERT_EQ(ate.code, 0) << ate.err;
+    const double truth = nlohmann::json::parse(ate.out)["ate_position_m"].get<double>();
+    const double estimated = trial["runs"][run - 1]["ate_estimated"]["position_m"].get<double>();
+    EXPECT_NEAR(estimated, truth, 0.3 * truth + 2e-4) << "run " << run;
+  }
+}
+
+TEST(SessionFiles, BadInputIsAClearErrorAndNothingIsOverwritten) {
+  testing::TempDir tmp;
+  const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
+  const std::string rig = std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml";
+  ASSERT_EQ(Vilc({"sim", "path", "--scenario", "cobot", "--out", tmp / "task.csv"}).code, 0);
+  const std::string body =
+      fmt::format("driver: files\ncamera: {}\nrig: {}\ntrajectory: task.csv\n", camera, rig);
+  // Unknown keys and out-of-range gains: exit 2, no session.
+  const std::string unknown = tmp.Write("unknown.yaml", body + "lawz: thesis\n");
+  testing::CommandRun bad = Vilc({"run", "--config", unknown, "--out", tmp / "u"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("unknown.yaml"));
+  EXPECT_THAT(bad.err, HasSubstr("lawz"));
+  const std::string gain = tmp.Write("gain.yaml", body + "gains: {kp: 5}\n");
+  bad = Vilc({"run", "--config", gain, "--out", tmp / "g"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("gains.kp"));
+  EXPECT_FALSE(fs::exists(tmp / "u") || fs::exists(tmp / "g"));
+
+  const std::string config = tmp.Write("cell.yaml", body + "stop: {max_runs: 2}\n");
+  const std::string s = tmp / "s";
+  ASSERT_EQ(Vilc({"run", "--config", config, "--out", s, "--quiet"}).code, 0);
+  // An existing session is never overwritten by a new one.
+  bad = Vilc({"run", "--config", config, "--out", s});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("not empty"));
+  const std::string recording = tmp / "rec";
+  ASSERT_EQ(Vilc({"sim", "run", "--scenario", "cobot", "--camera", camera, "--run", "0", "--out",
+                  recording})
+                .code,
+            0);
+  DropRecording(recording, s + "/reference");
+  // A missing image names the file; the status stays as it was.
+  fs::remove(s + "/reference/images/0005.png");
+  const std::string status = Read(s + "/reference/status.yaml");
+  bad = Vilc({"session", "update", s});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("reference/images/0005.png is missing"));
+  EXPECT_EQ(Read(s + "/reference/status.yaml"), status);
+  fs::copy_file(recording + "/images/0005.png", s + "/reference/images/0005.png");
+  // A truncated joint log names the file.
+  const std::string log = Read(s + "/reference/joints.csv");
+  tmp.Write("s/reference/joints.csv", log.substr(0, log.size() / 2));
+  bad = Vilc({"session", "update", s});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("reference/joints.csv"));
+  EXPECT_EQ(Read(s + "/reference/status.yaml"), status);
+  // A run directory from another session is refused.
+  const std::string other = tmp / "other";
+  ASSERT_EQ(Vilc({"run", "--config", config, "--out", other, "--quiet"}).code, 0);
+  fs::remove_all(s + "/reference");
+  fs::copy(other + "/reference", s + "/reference", fs::copy_options::recursive);
+  bad = Vilc({"session", "update", s});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("another session"));
+}
+
+}  // namespace
+}  // namespace vilc

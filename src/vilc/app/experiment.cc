@@ -773,7 +773,11 @@ StatusOr<Json> TrialSummary(const Session& session) {
   trial["session"] = session.dir();
   trial["tcp_velocity_mps"] = runs[0]["tcp_velocity_mps"];
   trial["initial_ate"] = runs[0].contains("ate_true") ? runs[0]["ate_true"] : runs[0]["ate_estimated"];
-  trial["initial_execution_time_s"] = runs[0]["execution_time_s"];
+  // Table 4.8 "Initial": the reference run.
+  const StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
+  trial["initial_execution_time_s"] = reference.ok() && reference->has_times()
+                                          ? Json(reference->times.back())
+                                          : runs[0]["execution_time_s"];
   trial["runs"] = runs;
   trial["converged_run"] = Converged(est_p, est_r, config.stop);
   trial["final_ate_estimated"] = FinalAte(est_p, est_r);
@@ -790,8 +794,10 @@ StatusOr<Json> TrialSummary(const Session& session) {
   const auto at = [&runs](size_t run) {
     return run <= runs.size() ? runs[run - 1]["execution_time_s"] : Json(nullptr);
   };
-  trial["execution_time_s"] = {
-      {"initial", at(1)}, {"run_1", at(1)}, {"run_50", at(50)}, {"run_100", at(100)}};
+  trial["execution_time_s"] = {{"initial", trial["initial_execution_time_s"]},
+                               {"run_1", at(1)},
+                               {"run_50", at(50)},
+                               {"run_100", at(100)}};
   trial["counts"] = counts;
   return trial;
 }

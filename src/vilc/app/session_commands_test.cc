@@ -21,6 +21,8 @@
 #include <nlohmann/json.hpp>
 
 #include "vilc/app/cli_testing.h"
+#include "vilc/geometry/pose_io.h"
+#include "vilc/metrics/trajectory_error.h"
 #include "vilc/sim/sim_testing.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/temp_dir_testing.h"
@@ -65,7 +67,7 @@ std::map<std::string, std::string> SessionFiles(const std::string& dir) {
       continue;
     }
     const std::string rel = fs::relative(entry.path(), dir).string();
-    if (rel.rfind("report/", 0) == 0) {
+    if (rel.rfind("report/", 0) == 0 || rel == "reference/map/summary.json") {
       continue;  // wall times
     }
     std::string text = Read(entry.path().string());
@@ -84,7 +86,16 @@ nlohmann::json TrialOf(const std::string& session) {
   return trial;
 }
 
+// Whole learning runs (rendering, SIFT, odometry) take minutes under the
+// sanitizers; the sanitizer build runs the bad-input test only.
+#ifdef VILC_SANITIZED
+#define SKIP_WHEN_SANITIZED() GTEST_SKIP() << "whole runs are tested in the release build"
+#else
+#define SKIP_WHEN_SANITIZED() (void)0
+#endif
+
 TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNothing) {
+  SKIP_WHEN_SANITIZED();
   testing::TempDir tmp;
   const std::string config = WriteSimConfig(tmp);
   const std::string session = tmp / "s";
@@ -204,6 +215,7 @@ void DropRecording(const std::string& recording, const std::string& run_dir) {
 }
 
 TEST(SessionFiles, TheFileWorkflowOfARealCellFromTheCommandLine) {
+  SKIP_WHEN_SANITIZED();
   testing::TempDir tmp;
   const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
   const std::string rig = std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml";
@@ -251,11 +263,20 @@ map: {{max_features: 400}}
   const nlohmann::json trial = TrialOf(s);
   ASSERT_EQ(trial["runs"].size(), 2U);
   for (int run = 1; run <= 2; ++run) {
-    const testing::CommandRun ate =
-        Vilc({"metrics", "ate", "--reference", recordings[0] + "/truth/camera_poses.tum",
-              "--estimate", recordings[run] + "/truth/camera_poses.tum", "--json"});
-    ASSERT_EQ(ate.code, 0) << ate.err;
-    const double truth = nlohmann::json::parse(ate.out)["ate_position_m"].get<double>();
+    // Waypoint by waypoint (the runs' timestamps differ: no association).
+    StatusOr<std::vector<StampedPose>> reference =
+        ReadTumTrajectory(recordings[0] + "/truth/camera_poses.tum");
+    StatusOr<std::vector<StampedPose>> current =
+        ReadTumTrajectory(recordings[run] + "/truth/camera_poses.tum");
+    ASSERT_TRUE(reference.ok() && current.ok());
+    std::vector<Pose> a, b;
+    for (size_t i = 0; i < reference->size(); ++i) {
+      a.push_back((*reference)[i].pose);
+      b.push_back((*current)[i].pose);
+    }
+    StatusOr<TrajectoryError> ate = ComputeTrajectoryError(a, b);
+    ASSERT_TRUE(ate.ok());
+    const double truth = ate->ate_position;
     const double estimated = trial["runs"][run - 1]["ate_estimated"]["position_m"].get<double>();
     EXPECT_NEAR(estimated, truth, 0.3 * truth + 2e-4) << "run " << run;
   }

@@ -45,9 +45,7 @@ std::string Quote(const std::string& text) {
   return out + "'";
 }
 
-std::string Color(int index) {
-  return kPalette[static_cast<size_t>(index) % kPalette.size()];
-}
+std::string Color(int index) { return kPalette[static_cast<size_t>(index) % kPalette.size()]; }
 
 bool Keep(const Plot& plot, double y) { return std::isfinite(y) && (!plot.log_y || y > 0.0); }
 
@@ -151,11 +149,11 @@ std::vector<std::pair<std::string, std::string>> GnuplotFiles(const std::vector<
       }
       const std::string data = fmt::format("d{}.dat", block++);
       files.emplace_back(data, rows);
-      clauses.push_back(fmt::format(
-          "{} using 1:2 with {} lc rgb '{}' dt {} lw 1.5 {}", Quote(data),
-          series.points_marked ? "linespoints pt 7 ps 0.5" : "lines", Color(series.color),
-          series.dashed ? "(6,4)" : "1",
-          series.title.empty() ? "notitle" : "title " + Quote(series.title)));
+      clauses.push_back(
+          fmt::format("{} using 1:2 with {} lc rgb '{}' dt {} lw 1.5 {}", Quote(data),
+                      series.points_marked ? "linespoints pt 7 ps 0.5" : "lines",
+                      Color(series.color), series.dashed ? "(6,4)" : "1",
+                      series.title.empty() ? "notitle" : "title " + Quote(series.title)));
     }
     for (const HorizontalLine& line : plot.lines) {
       clauses.push_back(fmt::format("{:.9g} with lines lc rgb '#8B0000' dt (2,3) lw 1.5 title {}",

@@ -14,9 +14,9 @@
 namespace vilc::report {
 
 struct Series {
-  std::string title;                             // legend entry; empty for none
+  std::string title;                              // legend entry; empty for none
   std::vector<std::pair<double, double>> points;  // (x, y); non-finite y are dropped
-  int color = 0;                                 // index into the report palette
+  int color = 0;                                  // index into the report palette
   bool dashed = false;
   bool points_marked = false;  // draw a marker at each point as well
 };

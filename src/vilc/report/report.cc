@@ -55,14 +55,14 @@ class Table {
   // `header` cells are HTML (already escaped); `group` is an optional first header row of
   // (label, column span) pairs.
   explicit Table(std::vector<std::string> header,
-                 std::vector<std::pair<std::string, int>> group = {})
-      : header_(std::move(header)), group_(std::move(group)) {}
+                 std::vector<std::pair<std::string, int>> group = {}, int text_columns = 1)
+      : header_(std::move(header)), group_(std::move(group)), text_columns_(text_columns) {}
   void Row(std::vector<std::string> cells, const std::string& css_class = "") {
     rows_.emplace_back(std::move(cells), css_class);
   }
   std::string Html(const std::string& caption) const {
     std::ostringstream out;
-    out << "<table>\n<caption>" << caption << "</caption>\n<thead>\n";
+    out << "<div class=\"scroll\"><table>\n<caption>" << caption << "</caption>\n<thead>\n";
     if (!group_.empty()) {
       out << "<tr>";
       for (const auto& [label, span] : group_) {
@@ -77,12 +77,14 @@ class Table {
     out << "</tr>\n</thead>\n<tbody>\n";
     for (const auto& [cells, css_class] : rows_) {
       out << (css_class.empty() ? "<tr>" : fmt::format("<tr class=\"{}\">", css_class));
-      for (const std::string& cell : cells) {
-        out << "<td>" << cell << "</td>";
+      for (size_t i = 0; i < cells.size(); ++i) {
+        // Text columns (trial, law) are left-aligned, numbers right-aligned.
+        out << (static_cast<int>(i) < text_columns_ ? "<td class=\"text\">" : "<td>") << cells[i]
+            << "</td>";
       }
       out << "</tr>\n";
     }
-    out << "</tbody>\n</table>\n";
+    out << "</tbody>\n</table></div>\n";
     return out.str();
   }
 
@@ -90,6 +92,7 @@ class Table {
   std::vector<std::string> header_;
   std::vector<std::pair<std::string, int>> group_;
   std::vector<std::pair<std::vector<std::string>, std::string>> rows_;
+  int text_columns_;
 };
 
 std::string Note(const std::string& html) { return "<p class=\"note\">" + html + "</p>\n"; }
@@ -104,8 +107,10 @@ std::string InlineSvg(const std::string& svg, const std::string& prefix) {
   const size_t tag_end = out.find('>');
   out = std::regex_replace(out.substr(0, tag_end), kNamespace, "") + out.substr(tag_end);
   const std::vector<std::pair<std::string, std::string>> replacements = {
-      {"id='", "id='" + prefix},       {"id=\"", "id=\"" + prefix},
-      {"href='#", "href='#" + prefix}, {"href=\"#", "href=\"#" + prefix},
+      {"id='", "id='" + prefix},
+      {"id=\"", "id=\"" + prefix},
+      {"href='#", "href='#" + prefix},
+      {"href=\"#", "href=\"#" + prefix},
       {"url(#", "url(#" + prefix}};
   for (const auto& [from, to] : replacements) {
     for (size_t pos = out.find(from); pos != std::string::npos;
@@ -133,13 +138,13 @@ void FlattenConfig(const nlohmann::json& value, const std::string& key,
 struct Figure {
   std::string id;
   std::string heading;
-  std::string intro;          // HTML
-  std::vector<Plot> plots;    // drawn side by side
-  std::string missing_note;   // HTML shown instead when `plots` is empty
+  std::string intro;         // HTML
+  std::vector<Plot> plots;   // drawn side by side
+  std::string missing_note;  // HTML shown instead when `plots` is empty
 };
 
-std::vector<std::pair<double, double>> Points(const Trial& trial,
-                                              const std::function<std::optional<double>(const Run&)>& value) {
+std::vector<std::pair<double, double>> Points(
+    const Trial& trial, const std::function<std::optional<double>(const Run&)>& value) {
   std::vector<std::pair<double, double>> points;
   for (const Run& run : trial.runs) {
     if (const std::optional<double> y = value(run)) {
@@ -154,30 +159,33 @@ const std::vector<std::pair<std::string, bool>> kEstimatedTrueKeys = {{"estimate
 
 // Fig. 4.10: ATE against run, every trial; estimated solid, true dashed; log y.
 Figure AteFigure(const Summary& summary) {
-  Figure figure{"ate", "ATE against run (thesis Fig. 4.10)",
+  Figure figure{"ate",
+                "ATE against run (thesis Fig. 4.10)",
                 "Absolute trajectory error of each run's camera poses against the reference run: "
                 "estimated by visual odometry (solid) and from the simulation truth (dashed), one "
                 "colour per trial. Dotted: the thesis' convergence thresholds 3 mm / 4 mrad.",
-                {}, ""};
+                {},
+                ""};
   for (const bool position : {true, false}) {
-    Plot plot{position ? "fig4_10_position.svg" : "fig4_10_rotation.svg",
-              position ? "Position ATE" : "Rotation ATE",
-              "run",
-              position ? "ATE position [mm]" : "ATE rotation [mrad]",
-              true,
-              {},
-              {{position ? kPositionThresholdMm : kRotationThresholdMrad,
-                position ? "3 mm" : "4 mrad"}},
-              kEstimatedTrueKeys};
+    Plot plot{
+        position ? "fig4_10_position.svg" : "fig4_10_rotation.svg",
+        position ? "Position ATE" : "Rotation ATE",
+        "run",
+        position ? "ATE position [mm]" : "ATE rotation [mrad]",
+        true,
+        {},
+        {{position ? kPositionThresholdMm : kRotationThresholdMrad, position ? "3 mm" : "4 mrad"}},
+        kEstimatedTrueKeys};
     for (size_t i = 0; i < summary.trials.size(); ++i) {
       const Trial& trial = summary.trials[i];
       for (const bool truth : {false, true}) {
-        plot.series.push_back(
-            {truth ? "" : trial.name, Points(trial, [&](const Run& run) -> std::optional<double> {
-               const Ate& ate = truth ? run.ate_true : run.ate_estimated;
-               return 1e3 * (position ? ate.position_m : ate.rotation_rad);
-             }),
-             static_cast<int>(i), truth, false});
+        plot.series.push_back({truth ? "" : trial.name,
+                               Points(trial,
+                                      [&](const Run& run) -> std::optional<double> {
+                                        const Ate& ate = truth ? run.ate_true : run.ate_estimated;
+                                        return 1e3 * (position ? ate.position_m : ate.rotation_rad);
+                                      }),
+                               static_cast<int>(i), truth, false});
       }
     }
     figure.plots.push_back(std::move(plot));
@@ -218,11 +226,14 @@ std::vector<size_t> JointTrials(const Summary& summary) {
 
 // Fig. 4.11: signed mean joint error over the waypoints, per run, six joints.
 Figure JointFigure(const Summary& summary) {
-  Figure figure{"joints", "Per-joint mean error against run (thesis Fig. 4.11)",
-                "Signed mean over the waypoints of the joint error e = q&#770; &minus; q<sub>gt</sub> "
-                "that the update uses, in mrad: estimated (solid) and, where recorded, from the "
-                "simulation truth (dashed); one colour per joint.",
-                {}, "The summary has no per-joint errors (joint_error_mean_estimated)."};
+  Figure figure{
+      "joints",
+      "Per-joint mean error against run (thesis Fig. 4.11)",
+      "Signed mean over the waypoints of the joint error e = q&#770; &minus; q<sub>gt</sub> "
+      "that the update uses, in mrad: estimated (solid) and, where recorded, from the "
+      "simulation truth (dashed); one colour per joint.",
+      {},
+      "The summary has no per-joint errors (joint_error_mean_estimated)."};
   for (const size_t index : JointTrials(summary)) {
     const Trial& trial = summary.trials[index];
     Plot plot{fmt::format("fig4_11_joints_trial{}.svg", index + 1),
@@ -266,10 +277,13 @@ Figure JointFigure(const Summary& summary) {
 
 // Fig. 4.12: dynamic ATE (high-acceleration waypoints) against run, if recorded.
 Figure DynamicFigure(const Summary& summary) {
-  Figure figure{"dynamic", "Dynamic ATE against run (thesis Fig. 4.12)",
-                "ATE over the high-acceleration waypoints only: estimated (solid) and true "
-                "(dashed), one colour per trial.",
-                {}, "The summary has no dynamic ATE per run (dynamic_ate_estimated / dynamic_ate_true)."};
+  Figure figure{
+      "dynamic",
+      "Dynamic ATE against run (thesis Fig. 4.12)",
+      "ATE over the high-acceleration waypoints only: estimated (solid) and true "
+      "(dashed), one colour per trial.",
+      {},
+      "The summary has no dynamic ATE per run (dynamic_ate_estimated / dynamic_ate_true)."};
   for (const bool position : {true, false}) {
     Plot plot{position ? "fig4_12_position.svg" : "fig4_12_rotation.svg",
               position ? "Dynamic position ATE" : "Dynamic rotation ATE",
@@ -307,7 +321,10 @@ Figure DynamicFigure(const Summary& summary) {
 
 // Fig. 4.9: drift without learning, flexible and (if present) rigid mount.
 Figure DriftFigure(const Summary& summary) {
-  Figure figure{"drift", "Drift without learning (thesis Fig. 4.9)", "", {},
+  Figure figure{"drift",
+                "Drift without learning (thesis Fig. 4.9)",
+                "",
+                {},
                 "The summary has no drift experiment (run the full experiment for Fig. 4.9)."};
   if (!summary.drift) {
     return figure;
@@ -334,8 +351,7 @@ Figure DriftFigure(const Summary& summary) {
         Series series{truth ? "" : mounts[m].second, {}, static_cast<int>(m), truth, false};
         for (const DriftRun& run : *mounts[m].first) {
           const Ate& ate = truth ? run.ate_true : run.ate_estimated;
-          series.points.emplace_back(run.run,
-                                     1e3 * (position ? ate.position_m : ate.rotation_rad));
+          series.points.emplace_back(run.run, 1e3 * (position ? ate.position_m : ate.rotation_rad));
         }
         if (!series.points.empty()) {
           plot.series.push_back(std::move(series));
@@ -377,20 +393,24 @@ std::optional<thesis::PlusMinus> WindowAte(const Trial& trial, std::optional<int
 }
 
 std::string Table45(const Summary& summary) {
-  const std::string heading = "<h3>Table 4.5: ATE without induced deviations (static baseline)</h3>\n";
+  const std::string heading =
+      "<h3>Table 4.5: ATE without induced deviations (static baseline)</h3>\n";
   if (summary.static_baseline.empty()) {
-    return heading + Note("The summary has no static baseline (static_baseline; run the full "
-                          "experiment for Table 4.5).");
+    return heading + Note(
+                         "The summary has no static baseline (static_baseline; run the full "
+                         "experiment for Table 4.5).");
   }
   Table table({"Trial", "Runs", "TCP velocity (m/s)", "ATE position (mm)", "ATE rotation (mrad)",
                "true ATE position (mm)", "true ATE rotation (mrad)", "TCP velocity (m/s)",
                "ATE position (mm)", "ATE rotation (mrad)"},
-              {{"", 2}, {"this experiment (estimated by VO, then simulation truth)", 5},
+              {{"", 2},
+               {"this experiment (estimated by VO, then simulation truth)", 5},
                {"thesis Table 4.5", 3}});
   for (const StaticBaseline& row : summary.static_baseline) {
     const thesis::Table45Row* ref = thesis::FindRow(thesis::kTable45, row.speed);
     std::vector<std::string> cells = {
-        Percent(row.speed), row.runs ? std::to_string(*row.runs) : kMissing,
+        Percent(row.speed),
+        row.runs ? std::to_string(*row.runs) : kMissing,
         row.tcp_velocity_mps
             ? Pm(Fixed(row.tcp_velocity_mps->mean, 4), Fixed(row.tcp_velocity_mps->std, 4))
             : kMissing,
@@ -423,9 +443,10 @@ std::vector<double> Speeds(const Summary& summary) {
 }
 
 std::string Table46(const Summary& summary) {
-  Table table({"Trial", "Position run", "ATE (mm)", "Rotation run", "ATE (mrad)", "Position iteration",
-               "ATE (mm)", "Rotation iteration", "ATE (mrad)", "Other laws: position / rotation run"},
-              {{"", 1}, {"this experiment, thesis law", 4}, {"thesis Table 4.6", 4}, {"", 1}});
+  Table table(
+      {"Trial", "Position run", "ATE (mm)", "Rotation run", "ATE (mrad)", "Position iteration",
+       "ATE (mm)", "Rotation iteration", "ATE (mrad)", "Other laws: position / rotation run"},
+      {{"", 1}, {"this experiment, thesis law", 4}, {"thesis Table 4.6", 4}, {"", 1}});
   for (const double speed : Speeds(summary)) {
     std::vector<std::string> ours = {kMissing, kMissing, kMissing, kMissing};
     std::string others;
@@ -436,22 +457,20 @@ std::string Table46(const Summary& summary) {
       if (trial.law == "thesis") {
         const auto position = WindowAte(trial, trial.converged_run.position, true);
         const auto rotation = WindowAte(trial, trial.converged_run.rotation, false);
-        ours = {RunOrMissing(trial.converged_run.position),
-                position ? Pm(*position, 3) : kMissing,
-                RunOrMissing(trial.converged_run.rotation),
-                rotation ? Pm(*rotation, 3) : kMissing};
+        ours = {RunOrMissing(trial.converged_run.position), position ? Pm(*position, 3) : kMissing,
+                RunOrMissing(trial.converged_run.rotation), rotation ? Pm(*rotation, 3) : kMissing};
       } else {
-        others += fmt::format("{}{}: {} / {}", others.empty() ? "" : "<br>",
-                              EscapeHtml(trial.law), RunOrMissing(trial.converged_run.position),
+        others += fmt::format("{}{}: {} / {}", others.empty() ? "" : "<br>", EscapeHtml(trial.law),
+                              RunOrMissing(trial.converged_run.position),
                               RunOrMissing(trial.converged_run.rotation));
       }
     }
     std::vector<std::string> cells = {Percent(speed)};
     cells.insert(cells.end(), ours.begin(), ours.end());
     if (const thesis::Table46Row* ref = thesis::FindRow(thesis::kTable46, speed)) {
-      cells.insert(cells.end(), {std::to_string(ref->position_iteration),
-                                 Pm(ref->position_mm, 2), std::to_string(ref->rotation_iteration),
-                                 Pm(ref->rotation_mrad, 2)});
+      cells.insert(cells.end(),
+                   {std::to_string(ref->position_iteration), Pm(ref->position_mm, 2),
+                    std::to_string(ref->rotation_iteration), Pm(ref->rotation_mrad, 2)});
     } else {
       cells.insert(cells.end(), {kMissing, kMissing, kMissing, kMissing});
     }
@@ -469,7 +488,7 @@ std::string Table47(const Summary& summary) {
   Table table({"Trial", "Law", "TCP acceleration (m/s&sup2;)", "Inertia (N)", "ATE position (mm)",
                "ATE rotation (mrad)", "TCP acceleration (m/s&sup2;)", "Inertia (N)",
                "ATE position (mm)", "ATE rotation (mrad)"},
-              {{"", 2}, {"this experiment", 4}, {"thesis Table 4.7", 4}});
+              {{"", 2}, {"this experiment", 4}, {"thesis Table 4.7", 4}}, 2);
   bool any = false;
   for (const Trial& trial : summary.trials) {
     if (!trial.dynamic_ate) {
@@ -478,8 +497,11 @@ std::string Table47(const Summary& summary) {
     any = true;
     const DynamicAte& dyn = *trial.dynamic_ate;
     std::vector<std::string> cells = {
-        EscapeHtml(trial.name), EscapeHtml(trial.law), OrMissing(dyn.tcp_acceleration_mps2, 2),
-        OrMissing(dyn.inertia_n, 2), Pm(Mm(dyn.ate.position_m), Mm(dyn.ate.position_std_m)),
+        EscapeHtml(trial.name),
+        EscapeHtml(trial.law),
+        OrMissing(dyn.tcp_acceleration_mps2, 2),
+        OrMissing(dyn.inertia_n, 2),
+        Pm(Mm(dyn.ate.position_m), Mm(dyn.ate.position_std_m)),
         Pm(Mrad(dyn.ate.rotation_rad), Mrad(dyn.ate.rotation_std_rad))};
     if (const thesis::Table47Row* ref = thesis::FindRow(thesis::kTable47, trial.speed)) {
       cells.insert(cells.end(), {Fixed(ref->tcp_acceleration_mps2, 2), Fixed(ref->inertia_n, 2),
@@ -499,7 +521,7 @@ std::string Table48(const Summary& summary) {
   const std::string heading = "<h3>Table 4.8: Trajectory execution times (s)</h3>\n";
   Table table({"Trial", "Law", "Initial", "Run 1", "Run 50", "Run 100", "Initial", "Iteration 1",
                "Iteration 50", "Iteration 100"},
-              {{"", 2}, {"this experiment", 4}, {"thesis Table 4.8", 4}});
+              {{"", 2}, {"this experiment", 4}, {"thesis Table 4.8", 4}}, 2);
   bool any = false;
   for (const Trial& trial : summary.trials) {
     if (!trial.execution_time_s) {
@@ -507,9 +529,9 @@ std::string Table48(const Summary& summary) {
     }
     any = true;
     const ExecutionTimes& t = *trial.execution_time_s;
-    std::vector<std::string> cells = {EscapeHtml(trial.name), EscapeHtml(trial.law),
+    std::vector<std::string> cells = {EscapeHtml(trial.name),  EscapeHtml(trial.law),
                                       OrMissing(t.initial, 2), OrMissing(t.run_1, 2),
-                                      OrMissing(t.run_50, 2), OrMissing(t.run_100, 2)};
+                                      OrMissing(t.run_50, 2),  OrMissing(t.run_100, 2)};
     if (const thesis::Table48Row* ref = thesis::FindRow(thesis::kTable48, trial.speed)) {
       cells.insert(cells.end(), {Fixed(ref->initial, 2), Fixed(ref->iteration_1, 2),
                                  Fixed(ref->iteration_50, 2), Fixed(ref->iteration_100, 2)});
@@ -525,32 +547,31 @@ std::string Table48(const Summary& summary) {
 }
 
 std::string TrialTable(const Summary& summary) {
-  Table table({"Trial", "Law", "Speed", "Initial ATE (mm / mrad)", "Position est / true",
-               "Rotation est / true", "Estimated position (mm)", "Estimated rotation (mrad)",
-               "True position (mm)", "True rotation (mrad)", "Clamps / rollbacks / fallbacks"},
-              {{"", 4}, {"converged run (3 mm / 4 mrad)", 2}, {"final ATE (last 5 runs)", 4},
-               {"", 1}});
+  Table table(
+      {"Trial", "Law", "Speed", "Initial ATE (mm / mrad)", "Position est / true",
+       "Rotation est / true", "Estimated position (mm)", "Estimated rotation (mrad)",
+       "True position (mm)", "True rotation (mrad)", "Clamps / rollbacks / fallbacks"},
+      {{"", 4}, {"converged run (3 mm / 4 mrad)", 2}, {"final ATE (last 5 runs)", 4}, {"", 1}}, 2);
   for (const Trial& trial : summary.trials) {
     const ConvergedRun& est = trial.converged_run;
     const std::optional<ConvergedRun>& truth = trial.converged_run_true;
     auto true_run = [&](bool position) -> std::string {
       return truth ? RunOrMissing(position ? truth->position : truth->rotation) : kMissing;
     };
-    table.Row({EscapeHtml(trial.name), EscapeHtml(trial.law), Percent(trial.speed),
-               fmt::format("{} / {}", Mm(trial.initial_ate.position_m),
-                           Mrad(trial.initial_ate.rotation_rad)),
-               fmt::format("{} / {}", RunOrMissing(est.position), true_run(true)),
-               fmt::format("{} / {}", RunOrMissing(est.rotation), true_run(false)),
-               Pm(Mm(trial.final_ate_estimated.position_m),
-                  Mm(trial.final_ate_estimated.position_std_m)),
-               Pm(Mrad(trial.final_ate_estimated.rotation_rad),
-                  Mrad(trial.final_ate_estimated.rotation_std_rad)),
-               Pm(Mm(trial.final_ate_true.position_m), Mm(trial.final_ate_true.position_std_m)),
-               Pm(Mrad(trial.final_ate_true.rotation_rad),
-                  Mrad(trial.final_ate_true.rotation_std_rad)),
-               trial.counts ? fmt::format("{} / {} / {}", trial.counts->clamps,
-                                          trial.counts->rollbacks, trial.counts->fallbacks)
-                            : kMissing});
+    table.Row(
+        {EscapeHtml(trial.name), EscapeHtml(trial.law), Percent(trial.speed),
+         fmt::format("{} / {}", Mm(trial.initial_ate.position_m),
+                     Mrad(trial.initial_ate.rotation_rad)),
+         fmt::format("{} / {}", RunOrMissing(est.position), true_run(true)),
+         fmt::format("{} / {}", RunOrMissing(est.rotation), true_run(false)),
+         Pm(Mm(trial.final_ate_estimated.position_m), Mm(trial.final_ate_estimated.position_std_m)),
+         Pm(Mrad(trial.final_ate_estimated.rotation_rad),
+            Mrad(trial.final_ate_estimated.rotation_std_rad)),
+         Pm(Mm(trial.final_ate_true.position_m), Mm(trial.final_ate_true.position_std_m)),
+         Pm(Mrad(trial.final_ate_true.rotation_rad), Mrad(trial.final_ate_true.rotation_std_rad)),
+         trial.counts ? fmt::format("{} / {} / {}", trial.counts->clamps, trial.counts->rollbacks,
+                                    trial.counts->fallbacks)
+                      : kMissing});
   }
   return "<h2 id=\"trials\">Per-trial summary</h2>\n" +
          table.Html(fmt::format("{} trial(s); initial ATE: true ATE of run 1 (nominal command); "
@@ -563,8 +584,8 @@ std::string Duration(double seconds) {
   if (total < 60) {
     return fmt::format("{:.1f} s", seconds);
   }
-  return fmt::format("{:.1f} s ({} h {:02} min {:02} s)", seconds, total / 3600,
-                     (total / 60) % 60, total % 60);
+  return fmt::format("{:.1f} s ({} h {:02} min {:02} s)", seconds, total / 3600, (total / 60) % 60,
+                     total % 60);
 }
 
 std::string Header(const Summary& summary, const std::string& title) {
@@ -579,7 +600,7 @@ std::string Header(const Summary& summary, const std::string& title) {
   if (rows.empty() || (rows.size() == 1 && rows[0].first.empty())) {
     out << Note("The configuration is empty.");
   } else {
-    Table config({"Setting", "Value"});
+    Table config({"Setting", "Value"}, {}, 2);
     for (const auto& [key, value] : rows) {
       config.Row({"<code>" + EscapeHtml(key) + "</code>", EscapeHtml(value)});
     }
@@ -599,8 +620,10 @@ p.note { color: #666; font-style: italic; }
 table { border-collapse: collapse; margin: 8px 0 16px; font-size: 13px; }
 caption { caption-side: bottom; text-align: left; color: #666; font-size: 12px; padding-top: 4px; }
 th, td { border: 1px solid #ccc; padding: 3px 8px; text-align: right; vertical-align: top; }
+td { white-space: nowrap; font-variant-numeric: tabular-nums; }
+div.scroll { overflow-x: auto; }
 th { background: #f0f0f0; text-align: center; }
-td:first-child { text-align: left; white-space: nowrap; }
+td.text { text-align: left; }
 tbody tr:nth-child(even) { background: #fafafa; }
 .plots { display: flex; flex-wrap: wrap; gap: 12px; }
 .plot { flex: 1 1 600px; max-width: 620px; }
@@ -616,12 +639,23 @@ std::string EscapeHtml(const std::string& text) {
   out.reserve(text.size());
   for (const char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -651,13 +685,16 @@ Status WriteReport(const nlohmann::json& summary_json, const std::string& out_di
 
   std::ostringstream page;
   page << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
-       << EscapeHtml(options.title) << "</title>\n<style>" << kStyle << "</style>\n</head>\n<body>\n";
+       << EscapeHtml(options.title) << "</title>\n<style>" << kStyle
+       << "</style>\n</head>\n<body>\n";
   page << Header(summary, options.title);
   page << "<nav>";
   for (const Figure& figure : figures) {
-    page << fmt::format("<a href=\"#{}\">{}</a>", figure.id, figure.heading.substr(0, figure.heading.find(" (")));
+    page << fmt::format("<a href=\"#{}\">{}</a>", figure.id,
+                        figure.heading.substr(0, figure.heading.find(" (")));
   }
-  page << "<a href=\"#tables\">Tables 4.5&ndash;4.8</a><a href=\"#trials\">Per-trial summary</a></nav>\n";
+  page << "<a href=\"#tables\">Tables 4.5&ndash;4.8</a><a href=\"#trials\">Per-trial "
+          "summary</a></nav>\n";
   int plot_index = 0;
   for (const Figure& figure : figures) {
     page << fmt::format("<h2 id=\"{}\">{}</h2>\n", figure.id, figure.heading);

@@ -76,12 +76,9 @@ json Trial(const std::string& law, double speed, int converged_position, int con
        {{"initial", 3.19}, {"run_1", 3.2}, {"run_50", nullptr}, {"run_100", nullptr}}},
       {"counts", {{"clamps", 2}, {"rollbacks", 1}, {"fallbacks", 3}, {"failed_waypoints", 0}}}};
   if (dynamic) {
-    trial["dynamic_ate"] = {{"tcp_acceleration_mps2", 1.23},
-                            {"inertia_n", 0.61},
-                            {"position_m", 0.00210},
-                            {"position_std_m", 0.00150},
-                            {"rotation_rad", 0.00310},
-                            {"rotation_std_rad", 0.00220}};
+    trial["dynamic_ate"] = {{"tcp_acceleration_mps2", 1.23}, {"inertia_n", 0.61},
+                            {"position_m", 0.00210},         {"position_std_m", 0.00150},
+                            {"rotation_rad", 0.00310},       {"rotation_std_rad", 0.00220}};
   }
   return trial;
 }
@@ -173,10 +170,10 @@ TEST(WriteReport, FullSummaryHasEveryPlotAndTable) {
   // Fig 4.10 (2), Fig 4.11 (one per trial: 2), Fig 4.12 (2), Fig 4.9 (2).
   EXPECT_EQ(Count(html, "<svg"), 8u);
   EXPECT_EQ(CountSvgFiles(dir.path() / "plots"), 8u);
-  for (const char* file : {"fig4_10_position.svg", "fig4_10_rotation.svg",
-                           "fig4_11_joints_trial1.svg", "fig4_11_joints_trial2.svg",
-                           "fig4_12_position.svg", "fig4_12_rotation.svg", "fig4_9_position.svg",
-                           "fig4_9_rotation.svg"}) {
+  for (const char* file :
+       {"fig4_10_position.svg", "fig4_10_rotation.svg", "fig4_11_joints_trial1.svg",
+        "fig4_11_joints_trial2.svg", "fig4_12_position.svg", "fig4_12_rotation.svg",
+        "fig4_9_position.svg", "fig4_9_rotation.svg"}) {
     EXPECT_TRUE(std::filesystem::exists(dir.path() / "plots" / file)) << file;
   }
   // Axis labels and units of the plots (gnuplot writes them as SVG text).
@@ -186,7 +183,7 @@ TEST(WriteReport, FullSummaryHasEveryPlotAndTable) {
 
   // Header: wall time, mode, flattened config with escaped strings.
   EXPECT_THAT(html, HasSubstr("812.3 s (0 h 13 min 32 s)"));
-  EXPECT_THAT(html, HasSubstr("<code>camera.width</code></td><td>512</td>"));
+  EXPECT_THAT(html, HasSubstr("<code>camera.width</code></td><td class=\"text\">512</td>"));
   EXPECT_THAT(html, HasSubstr("R&amp;D &lt;lab&gt;"));
   EXPECT_THAT(html, Not(HasSubstr("<lab>")));
 
@@ -220,9 +217,10 @@ TEST(WriteReport, FullSummaryHasEveryPlotAndTable) {
   EXPECT_THAT(html, HasSubstr("<td>1.20</td><td>0.59</td><td>1.99 &plusmn; 2.23</td>"));
   EXPECT_THAT(html, HasSubstr("<td>3.19</td><td>3.19</td><td>3.66</td><td>3.82</td>"));
   // This experiment's values in the same tables.
-  EXPECT_THAT(html, HasSubstr("<td>0.533 &plusmn; 0.041</td>"));                // 4.5
+  EXPECT_THAT(html, HasSubstr("<td>0.533 &plusmn; 0.041</td>"));                            // 4.5
   EXPECT_THAT(html, HasSubstr("<td>1.23</td><td>0.61</td><td>2.100 &plusmn; 1.500</td>"));  // 4.7
-  EXPECT_THAT(html, HasSubstr("<td>3.19</td><td>3.20</td><td>&ndash;</td><td>&ndash;</td>"));  // 4.8
+  EXPECT_THAT(html,
+              HasSubstr("<td>3.19</td><td>3.20</td><td>&ndash;</td><td>&ndash;</td>"));  // 4.8
 
   // Self-contained and offline.
   EXPECT_THAT(html, Not(HasSubstr("http://")));
@@ -340,10 +338,33 @@ TEST(WriteReport, SecondCallOverwritesAtomically) {
   }
 }
 
+// The example in docs/report.md is a valid summary and renders.
+TEST(WriteReport, DocumentedExampleIsValid) {
+  const StatusOr<std::string> doc = ReadTextFile(std::string(VILC_SOURCE_DIR) + "/docs/report.md");
+  ASSERT_TRUE(doc.ok()) << doc.status().ToString();
+  const size_t start = doc->find("```json\n");
+  ASSERT_NE(start, std::string::npos);
+  const size_t end = doc->find("```", start + 8);
+  const json example = json::parse(doc->substr(start + 8, end - start - 8));
+  const StatusOr<Summary> summary = ParseSummary(example);
+  ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+  EXPECT_EQ(summary->trials.at(0).converged_run.position, 7);
+  EXPECT_FALSE(summary->trials.at(0).converged_run_true->rotation.has_value());
+  testing::TempDir dir;
+  const Status status = WriteReport(example, dir.path().string());
+  ASSERT_TRUE(status.ok()) << status.ToString();
+  EXPECT_THAT(ReadReport(dir), HasSubstr("<td>0.412 &plusmn; 0.020</td>"));
+}
+
 TEST(GnuplotFiles, ScriptAndDataCarryThePlottedValues) {
-  Plot plot{"a.svg", "it's a title", "run", "ATE position [mm]", true,
+  Plot plot{"a.svg",
+            "it's a title",
+            "run",
+            "ATE position [mm]",
+            true,
             {{"trial", {{1, 250.0}, {2, -1.0}, {3, 0.5}}, 0, false, false}},
-            {{3.0, "3 mm"}}, {{"true", true}}};
+            {{3.0, "3 mm"}},
+            {{"true", true}}};
   const auto files = GnuplotFiles({plot});
   ASSERT_EQ(files.size(), 2u);
   EXPECT_EQ(files[0].first, "d0.dat");

@@ -43,7 +43,8 @@ const json& RequireObject(const json& object, const std::string& path, const std
 const json& RequireArray(const json& object, const std::string& path, const std::string& key) {
   const json& value = Require(object, path, key);
   if (!value.is_array()) {
-    throw FieldError(fmt::format("{}: expected an array, got {}", Join(path, key), TypeName(value)));
+    throw FieldError(
+        fmt::format("{}: expected an array, got {}", Join(path, key), TypeName(value)));
   }
   return value;
 }
@@ -83,8 +84,7 @@ std::optional<double> OptionalNonNegative(const json& object, const std::string&
 
 int AsCount(const json& value, const std::string& path, int min) {
   if (!value.is_number_integer() || value.get<long long>() < min) {
-    throw FieldError(
-        fmt::format("{}: expected an integer >= {}, got {}", path, min, value.dump()));
+    throw FieldError(fmt::format("{}: expected an integer >= {}, got {}", path, min, value.dump()));
   }
   return value.get<int>();
 }
@@ -96,7 +96,8 @@ int Count(const json& object, const std::string& path, const std::string& key, i
 std::string String(const json& object, const std::string& path, const std::string& key) {
   const json& value = Require(object, path, key);
   if (!value.is_string()) {
-    throw FieldError(fmt::format("{}: expected a string, got {}", Join(path, key), TypeName(value)));
+    throw FieldError(
+        fmt::format("{}: expected a string, got {}", Join(path, key), TypeName(value)));
   }
   return value.get<std::string>();
 }

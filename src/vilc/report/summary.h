@@ -86,7 +86,7 @@ struct Trial {
   Ate initial_ate;
   std::optional<double> initial_execution_time_s;
   std::vector<Run> runs;
-  ConvergedRun converged_run;                     // on the estimated ATE, like the thesis
+  ConvergedRun converged_run;                      // on the estimated ATE, like the thesis
   std::optional<ConvergedRun> converged_run_true;  // on the true ATE
   AteStats final_ate_estimated;
   AteStats final_ate_true;

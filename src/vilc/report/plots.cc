@@ -19,8 +19,6 @@
 
 #include "vilc/util/file_io.h"
 
-extern char** environ;
-
 namespace vilc::report {
 namespace {
 
@@ -52,13 +50,12 @@ bool Keep(const Plot& plot, double y) { return std::isfinite(y) && (!plot.log_y 
 // A fresh directory under the system temp dir, removed with its contents on destruction.
 class ScratchDir {
  public:
-  static StatusOr<std::string> Create(std::unique_ptr<ScratchDir>* out) {
+  static StatusOr<std::unique_ptr<ScratchDir>> Create() {
     std::string path = (std::filesystem::temp_directory_path() / "vilc_report.XXXXXX").string();
     if (::mkdtemp(path.data()) == nullptr) {
       return IoError("cannot create a temporary directory for gnuplot: {}", std::strerror(errno));
     }
-    *out = std::make_unique<ScratchDir>(path);
-    return path;
+    return std::make_unique<ScratchDir>(path);
   }
   explicit ScratchDir(std::string path) : path_(std::move(path)) {}
   ~ScratchDir() {
@@ -67,6 +64,8 @@ class ScratchDir {
   }
   ScratchDir(const ScratchDir&) = delete;
   ScratchDir& operator=(const ScratchDir&) = delete;
+
+  const std::string& path() const { return path_; }
 
  private:
   std::string path_;
@@ -185,29 +184,29 @@ std::vector<std::pair<std::string, std::string>> GnuplotFiles(const std::vector<
 
 StatusOr<std::vector<DrawnPlot>> DrawPlots(const std::vector<Plot>& plots,
                                            const std::string& gnuplot) {
-  std::unique_ptr<ScratchDir> scratch;
-  const StatusOr<std::string> dir = ScratchDir::Create(&scratch);
-  if (!dir.ok()) {
-    return dir.status();
+  const StatusOr<std::unique_ptr<ScratchDir>> scratch = ScratchDir::Create();
+  if (!scratch.ok()) {
+    return scratch.status();
   }
+  const std::string& dir = (*scratch)->path();
   for (const auto& [name, contents] : GnuplotFiles(plots)) {
-    const Status written = WriteFileAtomic(*dir + "/" + name, contents);
+    Status written = WriteFileAtomic(dir + "/" + name, contents);
     if (!written.ok()) {
       return written;
     }
   }
-  const StatusOr<int> exit_code = Spawn(gnuplot, "plots.gp", *dir, *dir + "/gnuplot.log");
+  const StatusOr<int> exit_code = Spawn(gnuplot, "plots.gp", dir, dir + "/gnuplot.log");
   if (!exit_code.ok()) {
     return exit_code.status();
   }
-  const StatusOr<std::string> log = ReadTextFile(*dir + "/gnuplot.log");
+  const StatusOr<std::string> log = ReadTextFile(dir + "/gnuplot.log");
   if (*exit_code != 0) {
     return IoError("gnuplot '{}' failed (exit code {}): {}", gnuplot, *exit_code,
                    Tail(log.ok() ? *log : std::string("(no output)")));
   }
   std::vector<DrawnPlot> drawn;
   for (const Plot& plot : plots) {
-    StatusOr<std::string> svg = ReadTextFile(*dir + "/" + plot.file);
+    StatusOr<std::string> svg = ReadTextFile(dir + "/" + plot.file);
     if (!svg.ok() || svg->find("<svg") == std::string::npos) {
       return IoError("gnuplot '{}' wrote no SVG '{}': {}", gnuplot, plot.file,
                      Tail(log.ok() ? *log : std::string("(no output)")));

@@ -103,9 +103,9 @@ std::string Note(const std::string& html) { return "<p class=\"note\">" + html +
 std::string InlineSvg(const std::string& svg, const std::string& prefix) {
   const size_t start = svg.find("<svg");
   std::string out = svg.substr(start == std::string::npos ? 0 : start);
-  static const std::regex kNamespace(R"(\s+xmlns(:\w+)?\s*=\s*"[^"]*")");
+  static const std::regex namespace_attribute(R"(\s+xmlns(:\w+)?\s*=\s*"[^"]*")");
   const size_t tag_end = out.find('>');
-  out = std::regex_replace(out.substr(0, tag_end), kNamespace, "") + out.substr(tag_end);
+  out = std::regex_replace(out.substr(0, tag_end), namespace_attribute, "") + out.substr(tag_end);
   const std::vector<std::pair<std::string, std::string>> replacements = {
       {"id='", "id='" + prefix},
       {"id=\"", "id=\"" + prefix},
@@ -119,18 +119,6 @@ std::string InlineSvg(const std::string& svg, const std::string& prefix) {
     }
   }
   return out;
-}
-
-// Flattens the free-form config into (dotted key, compact value) rows.
-void FlattenConfig(const nlohmann::json& value, const std::string& key,
-                   std::vector<std::pair<std::string, std::string>>* rows) {
-  if (value.is_object() && !value.empty()) {
-    for (const auto& [child_key, child] : value.items()) {
-      FlattenConfig(child, key.empty() ? child_key : key + "." + child_key, rows);
-    }
-    return;
-  }
-  rows->emplace_back(key, value.is_string() ? value.get<std::string>() : value.dump());
 }
 
 // ---- the page's sections ----------------------------------------------------------------------
@@ -595,9 +583,8 @@ std::string Header(const Summary& summary, const std::string& title) {
   facts.Row({Duration(summary.wall_time_s), EscapeHtml(summary.mode),
              std::to_string(summary.trials.size()), EscapeHtml(summary.schema)});
   out << facts.Html("Experiment");
-  std::vector<std::pair<std::string, std::string>> rows;
-  FlattenConfig(summary.config, "", &rows);
-  if (rows.empty() || (rows.size() == 1 && rows[0].first.empty())) {
+  const auto& rows = summary.config;
+  if (rows.empty()) {
     out << Note("The configuration is empty.");
   } else {
     Table config({"Setting", "Value"}, {}, 2);
@@ -730,7 +717,7 @@ Status WriteReport(const nlohmann::json& summary_json, const std::string& out_di
     return IoError("cannot create '{}': {}", plots_dir.string(), ec.message());
   }
   for (const DrawnPlot& plot : *drawn) {
-    const Status written = WriteFileAtomic((plots_dir / plot.file).string(), plot.svg);
+    Status written = WriteFileAtomic((plots_dir / plot.file).string(), plot.svg);
     if (!written.ok()) {
       return written;
     }

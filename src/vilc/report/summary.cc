@@ -273,6 +273,19 @@ std::vector<DriftRun> ReadDriftRuns(const json& object, const std::string& path,
   return out;
 }
 
+void FlattenConfig(const json& value, const std::string& key,
+                   std::vector<std::pair<std::string, std::string>>* rows) {
+  if (value.is_object() && !value.empty()) {
+    for (const auto& [child_key, child] : value.items()) {
+      FlattenConfig(child, key.empty() ? child_key : fmt::format("{}.{}", key, child_key), rows);
+    }
+    return;
+  }
+  if (!key.empty()) {  // an empty top-level config has no rows
+    rows->emplace_back(key, value.is_string() ? value.get<std::string>() : value.dump());
+  }
+}
+
 Summary Read(const json& value) {
   if (!value.is_object()) {
     throw FieldError(fmt::format("summary: expected an object, got {}", TypeName(value)));
@@ -285,7 +298,7 @@ Summary Read(const json& value) {
   }
   summary.wall_time_s = NonNegative(value, "", "wall_time_s");
   summary.mode = String(value, "", "mode");
-  summary.config = RequireObject(value, "", "config");
+  FlattenConfig(RequireObject(value, "", "config"), "", &summary.config);
   const json& trials = RequireArray(value, "", "trials");
   if (trials.empty()) {
     throw FieldError("trials: empty");

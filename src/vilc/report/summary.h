@@ -11,6 +11,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -121,7 +122,9 @@ struct Summary {
   std::string schema;
   double wall_time_s = 0.0;
   std::string mode;
-  nlohmann::json config;  // free-form object
+  // The free-form config object flattened into (dotted key, value) rows: strings as they are,
+  // other values as compact JSON ("camera.width" -> "512", "laws" -> "[\"thesis\"]").
+  std::vector<std::pair<std::string, std::string>> config;
   std::vector<Trial> trials;
   std::vector<StaticBaseline> static_baseline;  // empty if absent
   std::optional<Drift> drift;

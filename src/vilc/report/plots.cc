@@ -190,7 +190,7 @@ StatusOr<std::vector<DrawnPlot>> DrawPlots(const std::vector<Plot>& plots,
   }
   const std::string& dir = (*scratch)->path();
   for (const auto& [name, contents] : GnuplotFiles(plots)) {
-    Status written = WriteFileAtomic(dir + "/" + name, contents);
+    Status written = WriteFileAtomic(fmt::format("{}/{}", dir, name), contents);
     if (!written.ok()) {
       return written;
     }
@@ -206,7 +206,7 @@ StatusOr<std::vector<DrawnPlot>> DrawPlots(const std::vector<Plot>& plots,
   }
   std::vector<DrawnPlot> drawn;
   for (const Plot& plot : plots) {
-    StatusOr<std::string> svg = ReadTextFile(dir + "/" + plot.file);
+    StatusOr<std::string> svg = ReadTextFile(fmt::format("{}/{}", dir, plot.file));
     if (!svg.ok() || svg->find("<svg") == std::string::npos) {
       return IoError("gnuplot '{}' wrote no SVG '{}': {}", gnuplot, plot.file,
                      Tail(log.ok() ? *log : std::string("(no output)")));

@@ -6,7 +6,6 @@
 #include <functional>
 #include <map>
 #include <optional>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <utility>
@@ -103,9 +102,20 @@ std::string Note(const std::string& html) { return "<p class=\"note\">" + html +
 std::string InlineSvg(const std::string& svg, const std::string& prefix) {
   const size_t start = svg.find("<svg");
   std::string out = svg.substr(start == std::string::npos ? 0 : start);
-  static const std::regex namespace_attribute(R"(\s+xmlns(:\w+)?\s*=\s*"[^"]*")");
-  const size_t tag_end = out.find('>');
-  out = std::regex_replace(out.substr(0, tag_end), namespace_attribute, "") + out.substr(tag_end);
+  // Drop xmlns="..." and xmlns:xlink="..." from the start tag (gnuplot writes them with double
+  // quotes, one per line).
+  size_t tag_end = out.find('>');
+  for (size_t pos = out.find("xmlns"); pos != std::string::npos && pos < tag_end;
+       pos = out.find("xmlns", pos)) {
+    const size_t open_quote = out.find('"', pos);
+    const size_t close_quote =
+        open_quote == std::string::npos ? open_quote : out.find('"', open_quote + 1);
+    if (close_quote == std::string::npos || close_quote > tag_end) {
+      break;
+    }
+    out.erase(pos, close_quote + 1 - pos);
+    tag_end = out.find('>');
+  }
   const std::vector<std::pair<std::string, std::string>> replacements = {
       {"id='", "id='" + prefix},
       {"id=\"", "id=\"" + prefix},
@@ -731,6 +741,25 @@ Status WriteReport(const nlohmann::json& summary_json, const std::string& out_di
     }
   }
   return WriteFileAtomic((fs::path(out_dir) / "report.html").string(), page.str());
+}
+
+Status WriteReportFromFile(const std::string& summary_path, const std::string& out_dir,
+                           const ReportOptions& options) {
+  const StatusOr<std::string> text = ReadTextFile(summary_path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  nlohmann::json summary;
+  try {
+    summary = nlohmann::json::parse(*text);
+  } catch (const nlohmann::json::parse_error& error) {
+    return ParseError("'{}' is not valid JSON: {}", summary_path, error.what());
+  }
+  const Status status = WriteReport(summary, out_dir, options);
+  if (!status.ok()) {
+    return {status.code(), fmt::format("{} ({})", status.message(), summary_path)};
+  }
+  return status;
 }
 
 }  // namespace vilc::report

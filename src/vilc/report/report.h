@@ -27,6 +27,11 @@ struct ReportOptions {
 Status WriteReport(const nlohmann::json& summary, const std::string& out_dir,
                    const ReportOptions& options = {});
 
+// Reads and parses the JSON file `summary_path` (a ParseError naming the file
+// if it is not JSON), then WriteReport.
+Status WriteReportFromFile(const std::string& summary_path, const std::string& out_dir,
+                           const ReportOptions& options = {});
+
 // The page's HTML escaping of text (& < > " ').
 std::string EscapeHtml(const std::string& text);
 

@@ -356,6 +356,30 @@ TEST(WriteReport, DocumentedExampleIsValid) {
   EXPECT_THAT(ReadReport(dir), HasSubstr("<td>0.412 &plusmn; 0.020</td>"));
 }
 
+TEST(WriteReportFromFile, ReadsTheFileAndNamesItOnError) {
+  testing::TempDir dir;
+  const std::string good = dir.Write("summary.json", FullSummary().dump());
+  ASSERT_TRUE(WriteReportFromFile(good, (dir / "out")).ok());
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "out" / "report.html"));
+
+  const std::string truncated = dir.Write("truncated.json", FullSummary().dump().substr(0, 500));
+  Status status = WriteReportFromFile(truncated, (dir / "out2"));
+  EXPECT_EQ(status.code(), StatusCode::kParseError);
+  EXPECT_THAT(status.message(), HasSubstr("truncated.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "out2"));
+
+  json no_trials = FullSummary();
+  no_trials.erase("trials");
+  const std::string bad = dir.Write("bad.json", no_trials.dump());
+  status = WriteReportFromFile(bad, (dir / "out3"));
+  EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(status.message(), HasSubstr("trials: missing"));
+  EXPECT_THAT(status.message(), HasSubstr("bad.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "out3"));
+
+  EXPECT_EQ(WriteReportFromFile(dir / "none.json", (dir / "out4")).code(), StatusCode::kNotFound);
+}
+
 TEST(GnuplotFiles, ScriptAndDataCarryThePlottedValues) {
   Plot plot{"a.svg",
             "it's a title",

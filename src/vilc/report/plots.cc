@@ -45,6 +45,22 @@ std::string Quote(const std::string& text) {
 
 std::string Color(int index) { return kPalette[static_cast<size_t>(index) % kPalette.size()]; }
 
+// Series with at most this many points get a marker at each point (a line alone hides a single
+// run and makes short trials hard to read).
+constexpr int kMarkedUpTo = 30;
+
+// A tick step of 1, 2 or 5 times a power of ten giving at most about 10 ticks over `range`;
+// at least 1, since x is a run number.
+double NiceStep(double range) {
+  for (double power = 1.0;; power *= 10.0) {
+    for (const double mantissa : {1.0, 2.0, 5.0}) {
+      if (range / (mantissa * power) <= 10.0) {
+        return mantissa * power;
+      }
+    }
+  }
+}
+
 bool Keep(const Plot& plot, double y) { return std::isfinite(y) && (!plot.log_y || y > 0.0); }
 
 // A fresh directory under the system temp dir, removed with its contents on destruction.
@@ -136,8 +152,10 @@ std::vector<std::pair<std::string, std::string>> GnuplotFiles(const std::vector<
     std::vector<std::string> clauses;
     for (const Series& series : plot.series) {
       std::string rows;
+      int kept = 0;
       for (const auto& [x, y] : series.points) {
         if (std::isfinite(x) && Keep(plot, y)) {
+          ++kept;
           rows += fmt::format("{:.9g} {:.9g}\n", x, y);
           x_min = std::min(x_min, x);
           x_max = std::max(x_max, x);
@@ -148,11 +166,11 @@ std::vector<std::pair<std::string, std::string>> GnuplotFiles(const std::vector<
       }
       const std::string data = fmt::format("d{}.dat", block++);
       files.emplace_back(data, rows);
-      clauses.push_back(
-          fmt::format("{} using 1:2 with {} lc rgb '{}' dt {} lw 1.5 {}", Quote(data),
-                      series.points_marked ? "linespoints pt 7 ps 0.5" : "lines",
-                      Color(series.color), series.dashed ? "(6,4)" : "1",
-                      series.title.empty() ? "notitle" : "title " + Quote(series.title)));
+      clauses.push_back(fmt::format(
+          "{} using 1:2 with {} lc rgb '{}' dt {} lw 1.5 {}", Quote(data),
+          series.points_marked || kept <= kMarkedUpTo ? "linespoints pt 7 ps 0.5" : "lines",
+          Color(series.color), series.dashed ? "(6,4)" : "1",
+          series.title.empty() ? "notitle" : "title " + Quote(series.title)));
     }
     for (const HorizontalLine& line : plot.lines) {
       clauses.push_back(fmt::format("{:.9g} with lines lc rgb '#8B0000' dt (2,3) lw 1.5 title {}",
@@ -162,12 +180,13 @@ std::vector<std::pair<std::string, std::string>> GnuplotFiles(const std::vector<
       clauses.push_back(fmt::format("keyentry with lines lc rgb '#404040' dt {} lw 1.5 title {}",
                                     dashed ? "(6,4)" : "1", Quote(title)));
     }
-    if (x_min <= x_max) {
-      // A single run still gets a visible x range.
-      script << fmt::format("set xrange [{:.9g}:{:.9g}]\n", x_min,
-                            x_max > x_min ? x_max : x_min + 1.0);
+    if (x_min < x_max) {
+      script << fmt::format("set xrange [{:.9g}:{:.9g}]\nset xtics {:.9g}\n", x_min, x_max,
+                            NiceStep(x_max - x_min));
+    } else if (x_min == x_max) {  // a single run
+      script << fmt::format("set xrange [{:.9g}:{:.9g}]\nset xtics 1\n", x_min - 0.5, x_max + 0.5);
     } else {
-      script << "set xrange [0:1]\n";
+      script << "set xrange [0:1]\nset xtics autofreq\n";
     }
     if (clauses.empty()) {
       clauses.push_back("keyentry title 'no data'");

@@ -397,7 +397,8 @@ TEST(GnuplotFiles, ScriptAndDataCarryThePlottedValues) {
   EXPECT_THAT(files[1].second, HasSubstr("set terminal svg"));
   EXPECT_THAT(files[1].second, HasSubstr("set title 'it''s a title'"));
   EXPECT_THAT(files[1].second, HasSubstr("set logscale y"));
-  EXPECT_THAT(files[1].second, HasSubstr("set xrange [1:3]"));
+  EXPECT_THAT(files[1].second, HasSubstr("set xrange [1:3]\nset xtics 1\n"));
+  EXPECT_THAT(files[1].second, HasSubstr("'d0.dat' using 1:2 with linespoints"));  // 2 points
   EXPECT_THAT(files[1].second, HasSubstr("3 with lines"));
 }
 

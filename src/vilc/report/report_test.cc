@@ -83,6 +83,13 @@ json Trial(const std::string& law, double speed, int converged_position, int con
   return trial;
 }
 
+json NamedTrial(const std::string& law, double speed, int converged_position,
+                int converged_rotation, const std::string& name) {
+  json trial = Trial(law, speed, converged_position, converged_rotation, false);
+  trial["name"] = name;
+  return trial;
+}
+
 // Two trials at 40 % (the thesis law with dynamic ATE, and another law), a static baseline row
 // and a drift section without rigid runs.
 json FullSummary() {
@@ -100,7 +107,9 @@ json FullSummary() {
             {"camera", {{"width", 512}, {"height", 272}}},
             {"laws", {"thesis", "norm-optimal"}},
             {"operator", "R&D <lab>"}}},
-          {"trials", {Trial("thesis", 0.4, 6, 7, true), Trial("norm-optimal", 0.4, 4, 5, false)}},
+          {"trials",
+           {Trial("thesis", 0.4, 6, 7, true),
+            NamedTrial("norm-optimal", 0.4, 4, 5, "no <fast> & 'quoted'")}},
           {"static_baseline",
            {{{"speed", 0.4},
              {"runs", 20},
@@ -186,6 +195,10 @@ TEST(WriteReport, FullSummaryHasEveryPlotAndTable) {
   EXPECT_THAT(html, HasSubstr("<code>camera.width</code></td><td class=\"text\">512</td>"));
   EXPECT_THAT(html, HasSubstr("R&amp;D &lt;lab&gt;"));
   EXPECT_THAT(html, Not(HasSubstr("<lab>")));
+  // A trial name with markup: escaped in the tables (HTML) and in the plot legends (gnuplot's SVG).
+  EXPECT_THAT(html, HasSubstr("<td class=\"text\">no &lt;fast&gt; &amp; &#39;quoted&#39;</td>"));
+  EXPECT_THAT(html, HasSubstr("<text>no &lt;fast> &amp; 'quoted'</text>"));
+  EXPECT_THAT(html, Not(HasSubstr("<fast>")));
 
   // Per-trial table in mm / mrad: final ATE 0.000412 m -> 0.412 mm.
   EXPECT_THAT(html, HasSubstr("<td>0.412 &plusmn; 0.020</td>"));

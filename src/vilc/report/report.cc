@@ -755,7 +755,7 @@ Status WriteReportFromFile(const std::string& summary_path, const std::string& o
   } catch (const nlohmann::json::parse_error& error) {
     return ParseError("'{}' is not valid JSON: {}", summary_path, error.what());
   }
-  const Status status = WriteReport(summary, out_dir, options);
+  Status status = WriteReport(summary, out_dir, options);
   if (!status.ok()) {
     return {status.code(), fmt::format("{} ({})", status.message(), summary_path)};
   }

@@ -61,7 +61,9 @@ std::vector<double> TcpAccelerations(const std::vector<Pose>& poses,
   return a;
 }
 
-std::pair<double, double> MeanStd(const std::vector<double>& values) {
+}  // namespace
+
+std::pair<double, double> MeanAndStd(const std::vector<double>& values) {
   if (values.empty()) {
     return {0.0, 0.0};
   }
@@ -72,6 +74,8 @@ std::pair<double, double> MeanStd(const std::vector<double>& values) {
   }
   return {mean, values.size() > 1 ? std::sqrt(sq / (values.size() - 1)) : 0.0};
 }
+
+namespace {
 
 Deviation DeviationOf(const PoseEstimate& estimate, int matches) {
   Deviation d;
@@ -659,7 +663,7 @@ StatusOr<Json> Experiment::RunMetrics(int run, const IlcUpdate& update) {
       speeds.push_back(vi.norm());
     }
   }
-  const auto [speed_mean, speed_std] = MeanStd(speeds);
+  const auto [speed_mean, speed_std] = MeanAndStd(speeds);
   json["tcp_velocity_mps"] = {{"mean", speed_mean}, {"std", speed_std}};
   json["execution_time_s"] = joints->times.empty() ? 0.0 : joints->times.back();
   json["failed_waypoints"] = failed;
@@ -713,8 +717,8 @@ namespace {
 
 Json FinalAte(const std::vector<double>& position, const std::vector<double>& rotation) {
   const size_t k = std::min<size_t>(kFinalRuns, position.size());
-  const auto [p, ps] = MeanStd(std::vector<double>(position.end() - k, position.end()));
-  const auto [r, rs] = MeanStd(std::vector<double>(rotation.end() - k, rotation.end()));
+  const auto [p, ps] = MeanAndStd(std::vector<double>(position.end() - k, position.end()));
+  const auto [r, rs] = MeanAndStd(std::vector<double>(rotation.end() - k, rotation.end()));
   return {{"position_m", p}, {"rotation_rad", r}, {"position_std_m", ps}, {"rotation_std_rad", rs}};
 }
 
@@ -727,7 +731,7 @@ Json Converged(const std::vector<double>& position, const std::vector<double>& r
 
 }  // namespace
 
-StatusOr<Json> TrialSummary(const Session& session) {
+StatusOr<Json> TrialSummary(const Session& session, double speed) {
   const ExperimentConfig& config = session.config();
   Json runs = Json::array();
   std::vector<double> est_p, est_r, true_p, true_r, dyn_p, dyn_r;
@@ -767,9 +771,9 @@ StatusOr<Json> TrialSummary(const Session& session) {
   }
   Json trial;
   trial["name"] = fmt::format("{}@{:.0f}%", config.learning ? config.ilc.law : "none",
-                              100.0 * config.speed);
+                              100.0 * speed);
   trial["law"] = config.learning ? config.ilc.law : "none";
-  trial["speed"] = config.speed;
+  trial["speed"] = speed;
   trial["session"] = session.dir();
   trial["tcp_velocity_mps"] = runs[0]["tcp_velocity_mps"];
   trial["initial_ate"] = runs[0].contains("ate_true") ? runs[0]["ate_true"] : runs[0]["ate_estimated"];
@@ -786,8 +790,8 @@ StatusOr<Json> TrialSummary(const Session& session) {
     trial["final_ate_true"] = FinalAte(true_p, true_r);
   }
   if (!dyn_p.empty()) {
-    const auto [p, ps] = MeanStd(dyn_p);
-    const auto [r, rs] = MeanStd(dyn_r);
+    const auto [p, ps] = MeanAndStd(dyn_p);
+    const auto [r, rs] = MeanAndStd(dyn_r);
     trial["dynamic_ate"] = {
         {"position_m", p}, {"position_std_m", ps}, {"rotation_rad", r}, {"rotation_std_rad", rs}};
   }

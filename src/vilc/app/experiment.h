@@ -146,6 +146,10 @@ class Experiment {
 // per run the estimated and true ATE, joint errors, counts; the convergence
 // run (thesis Table 4.6), the final ATE over the last 5 runs, the dynamic ATE
 // (Table 4.7) and the execution times (Table 4.8).
-StatusOr<nlohmann::ordered_json> TrialSummary(const Session& session);
+// `speed` is the speed override the runs were made with.
+StatusOr<nlohmann::ordered_json> TrialSummary(const Session& session, double speed);
+
+// Mean and sample standard deviation (0 for fewer than 2 values).
+std::pair<double, double> MeanAndStd(const std::vector<double>& values);
 
 }  // namespace vilc

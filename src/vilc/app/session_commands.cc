@@ -15,6 +15,7 @@
 #include "vilc/app/experiment.h"
 #include "vilc/app/sim_commands.h"
 #include "vilc/camera/camera_io.h"
+#include "vilc/report/report.h"
 #include "vilc/sim/simulated_cell.h"
 #include "vilc/util/file_io.h"
 
@@ -80,6 +81,7 @@ class SimDriver : public RobotDriver, public CameraDriver {
 struct Loaded {
   std::unique_ptr<SimDriver> sim;  // null for the files driver
   std::unique_ptr<Experiment> experiment;
+  double speed = 1.0;  // the speed override of the runs
 };
 
 StatusOr<Scenario> ScenarioOf(const ExperimentConfig& config) {
@@ -138,6 +140,7 @@ StatusOr<Loaded> Load(Session session) {
       }
       cell->task = task->joints;
     }
+    loaded.speed = scenario->timing.speed_override;
     loaded.sim = std::make_unique<SimDriver>(std::move(sim).value());
   } else {
     StatusOr<CellModel> files = FilesCell(config);
@@ -145,6 +148,8 @@ StatusOr<Loaded> Load(Session session) {
       return files.status();
     }
     cell.emplace(std::move(files).value());
+    // A real cell: the configured speed override, if any, for the report.
+    loaded.speed = config.speed > 0.0 ? config.speed : 1.0;
   }
   RobotDriver* robot = loaded.sim.get();
   CameraDriver* camera = loaded.sim.get();
@@ -191,28 +196,26 @@ class ProgressPrinter {
   int first_run_ = 1;
 };
 
-std::pair<double, double> MeanStd(const std::vector<double>& values) {
-  if (values.empty()) {
-    return {0.0, 0.0};
-  }
-  double mean = 0.0;
-  for (double v : values) {
-    mean += v / static_cast<double>(values.size());
-  }
-  double sq = 0.0;
-  for (double v : values) {
-    sq += (v - mean) * (v - mean);
-  }
-  return {mean, values.size() > 1 ? std::sqrt(sq / static_cast<double>(values.size() - 1)) : 0.0};
-}
-
+// summary.json and the report page (report/report.h) in `dir`.
 Status WriteSummary(const std::string& dir, const Json& summary) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) {
     return IoError("cannot create '{}': {}", dir, ec.message());
   }
-  return WriteFileAtomic(dir + "/summary.json", summary.dump(2) + "\n");
+  if (Status s = WriteFileAtomic(dir + "/summary.json", summary.dump(2) + "\n"); !s.ok()) {
+    return s;
+  }
+  return report::WriteReport(nlohmann::json::parse(summary.dump()), dir);
+}
+
+Json SessionConfigJson(const ExperimentConfig& config) {
+  return {{"driver", config.driver},
+          {"scenario", config.driver == "sim" ? config.scenario : std::string("-")},
+          {"law", config.learning ? config.ilc.law : std::string("none")},
+          {"error_model", config.error_model},
+          {"max_step_rad", config.ilc.safety.max_step},
+          {"max_runs", config.stop.max_runs}};
 }
 
 Json SummaryOf(const std::string& mode, double wall_time, const Json& config, Json trials) {
@@ -242,13 +245,13 @@ int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err) {
                        s.dir());
     return kExitOk;
   }
-  StatusOr<Json> trial = TrialSummary(s);
+  StatusOr<Json> trial = TrialSummary(s, loaded->speed);
   if (!trial.ok()) {
     return Fail(err, trial.status(), kExitNotSolved);
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  const Json summary = SummaryOf("session", wall, Json::parse(Json(s.config().ilc.law).dump()),
-                                 Json::array({*trial}));
+  const Json summary =
+      SummaryOf("session", wall, SessionConfigJson(s.config()), Json::array({*trial}));
   if (Status st = WriteSummary(s.ReportDir(), summary); !st.ok()) {
     return Fail(err, st);
   }
@@ -296,17 +299,26 @@ int RunReport(const SessionArgs& args, std::ostream& out, std::ostream& err) {
   if (!session.ok()) {
     return Fail(err, session.status());
   }
-  StatusOr<Json> trial = TrialSummary(*session);
+  double speed = session->config().speed > 0.0 ? session->config().speed : 1.0;
+  if (session->config().driver == "sim") {
+    StatusOr<Scenario> scenario = ScenarioOf(session->config());
+    if (!scenario.ok()) {
+      return Fail(err, scenario.status());
+    }
+    speed = scenario->timing.speed_override;
+  }
+  StatusOr<Json> trial = TrialSummary(*session, speed);
   if (!trial.ok()) {
     return Fail(err, trial.status());
   }
   const std::string dir = args.out.empty() ? session->ReportDir() : args.out;
-  if (Status s = WriteSummary(dir, SummaryOf("session", 0.0, Json(session->config().ilc.law),
+  if (Status s = WriteSummary(dir, SummaryOf("session", 0.0, SessionConfigJson(session->config()),
                                              Json::array({*trial})));
       !s.ok()) {
     return Fail(err, s);
   }
-  out << fmt::format("summary of {} written to {}/summary.json\n", args.session, dir);
+  out << fmt::format("summary of {} written to {}/summary.json and report.html\n", args.session,
+                     dir);
   return kExitOk;
 }
 
@@ -412,8 +424,8 @@ Json StaticEntry(const Json& trial) {
     }
   }
   const auto entry = [](const std::vector<double>& p, const std::vector<double>& r) {
-    const auto [pm, ps] = MeanStd(p);
-    const auto [rm, rs] = MeanStd(r);
+    const auto [pm, ps] = MeanAndStd(p);
+    const auto [rm, rs] = MeanAndStd(r);
     return Json{{"position_m", pm}, {"position_std_m", ps}, {"rotation_rad", rm},
                 {"rotation_std_rad", rs}};
   };
@@ -455,7 +467,7 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
     if (!outcome.ok()) {
       return FailStep(err, outcome.status());
     }
-    StatusOr<Json> summary = TrialSummary(loaded->experiment->session());
+    StatusOr<Json> summary = TrialSummary(loaded->experiment->session(), loaded->speed);
     if (!summary.ok()) {
       return FailStep(err, summary.status());
     }
@@ -490,7 +502,8 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   if (Status s = WriteSummary(args.out, summary); !s.ok()) {
     return Fail(err, s);
   }
-  out << fmt::format("demo done in {:.0f} s: {}/summary.json\n", wall, args.out);
+  out << fmt::format("demo done in {:.0f} s: {}/summary.json, {}/report.html\n", wall, args.out,
+                     args.out);
   return kExitOk;
 }
 

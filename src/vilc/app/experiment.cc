@@ -242,8 +242,7 @@ StatusOr<StepOutcome> Experiment::StepReference(const RunStatus& status) {
 
 StatusOr<StepOutcome> Experiment::BuildMap() {
   const int n = cell_.rig.robot.num_joints();
-  StatusOr<RunRecord> record =
-      session_.ReadRecord(0, static_cast<int>(cell_.task.size()), n);
+  StatusOr<RunRecord> record = session_.ReadRecord(0, static_cast<int>(cell_.task.size()), n);
   if (!record.ok()) {
     return record.status();
   }
@@ -374,9 +373,9 @@ Status Experiment::Prepare() {
     return joints.status();
   }
   if (joints->joints.size() != cell_.task.size() || views_.size() != cell_.task.size()) {
-    return InvalidArgument("{}: the reference run has {} waypoints and the map {} images, the task {}",
-                           session_.RunDir(0), joints->joints.size(), views_.size(),
-                           cell_.task.size());
+    return InvalidArgument(
+        "{}: the reference run has {} waypoints and the map {} images, the task {}",
+        session_.RunDir(0), joints->joints.size(), views_.size(), cell_.task.size());
   }
   reference_joints_ = joints->joints;
   reference_cameras_.clear();
@@ -568,8 +567,8 @@ StatusOr<StepOutcome> Experiment::UpdateAndCheck(int run) {
   if (Status s = WriteJson(session_.RunDir(run) + "/result.json", *metrics); !s.ok()) {
     return s;
   }
-  if (Status s = WriteJointTable(session_.RunDir(run) + "/update.csv",
-                                 JointTable{update->command, {}});
+  if (Status s =
+          WriteJointTable(session_.RunDir(run) + "/update.csv", JointTable{update->command, {}});
       !s.ok()) {
     return s;
   }
@@ -577,8 +576,8 @@ StatusOr<StepOutcome> Experiment::UpdateAndCheck(int run) {
   const double position = (*metrics)["ate_estimated"]["position_m"].get<double>();
   const double rotation = (*metrics)["ate_estimated"]["rotation_rad"].get<double>();
   const StopReason reason = CheckStop(session_.config().stop, position, rotation, run);
-  std::string message = fmt::format("ATE estimated {:.3f} mm / {:.3f} mrad", 1e3 * position,
-                                    1e3 * rotation);
+  std::string message =
+      fmt::format("ATE estimated {:.3f} mm / {:.3f} mrad", 1e3 * position, 1e3 * rotation);
   if ((*metrics).contains("ate_true")) {
     message += fmt::format(", true {:.3f} mm / {:.3f} mrad",
                            1e3 * (*metrics)["ate_true"]["position_m"].get<double>(),
@@ -694,7 +693,8 @@ Status Experiment::TruthMetrics(int run, double threshold, Json* json) {
     return ate.status();
   }
   (*json)["ate_true"] = AteJson(ate->ate_position, ate->ate_rotation);
-  if (StatusOr<DynamicAte> dynamic = ComputeDynamicAte(reference, current, acceleration_, threshold);
+  if (StatusOr<DynamicAte> dynamic =
+          ComputeDynamicAte(reference, current, acceleration_, threshold);
       dynamic.ok()) {
     (*json)["dynamic_ate_true"] = AteJson(dynamic->mean_position, dynamic->mean_rotation);
   }
@@ -770,13 +770,14 @@ StatusOr<Json> TrialSummary(const Session& session, double speed) {
     return InvalidArgument("{} has no completed run yet", session.dir());
   }
   Json trial;
-  trial["name"] = fmt::format("{}@{:.0f}%", config.learning ? config.ilc.law : "none",
-                              100.0 * speed);
+  trial["name"] =
+      fmt::format("{}@{:.0f}%", config.learning ? config.ilc.law : "none", 100.0 * speed);
   trial["law"] = config.learning ? config.ilc.law : "none";
   trial["speed"] = speed;
   trial["session"] = session.dir();
   trial["tcp_velocity_mps"] = runs[0]["tcp_velocity_mps"];
-  trial["initial_ate"] = runs[0].contains("ate_true") ? runs[0]["ate_true"] : runs[0]["ate_estimated"];
+  trial["initial_ate"] =
+      runs[0].contains("ate_true") ? runs[0]["ate_true"] : runs[0]["ate_estimated"];
   // Table 4.8 "Initial": the reference run.
   const StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
   trial["initial_execution_time_s"] = reference.ok() && reference->has_times()

@@ -127,10 +127,10 @@ class Experiment {
   bool prepared_ = false;
   std::optional<FeatureMap> map_;
   std::vector<ReferenceView> views_;
-  std::vector<JointVector> reference_joints_;      // q_gt: joints of the reference run
-  std::vector<Pose> reference_cameras_;            // FK(q_gt) * T_F_C
-  std::vector<StampedPose> reference_truth_;       // simulation: true reference camera poses
-  std::vector<double> acceleration_;               // TCP acceleration per waypoint (m/s^2)
+  std::vector<JointVector> reference_joints_;  // q_gt: joints of the reference run
+  std::vector<Pose> reference_cameras_;        // FK(q_gt) * T_F_C
+  std::vector<StampedPose> reference_truth_;   // simulation: true reference camera poses
+  std::vector<double> acceleration_;           // TCP acceleration per waypoint (m/s^2)
   std::optional<JointErrorEstimator> estimator_;
   std::optional<IlcController> controller_;
   bool stopped_ = false;

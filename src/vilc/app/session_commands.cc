@@ -241,8 +241,8 @@ int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err) {
   }
   const Session& s = loaded->experiment->session();
   if (*outcome == StepOutcome::kWaitingData) {
-    out << fmt::format("waiting for the recording of run {}: see {}\n", loaded->experiment->next_run(),
-                       s.dir());
+    out << fmt::format("waiting for the recording of run {}: see {}\n",
+                       loaded->experiment->next_run(), s.dir());
     return kExitOk;
   }
   StatusOr<Json> trial = TrialSummary(s, loaded->speed);
@@ -255,8 +255,8 @@ int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err) {
   if (Status st = WriteSummary(s.ReportDir(), summary); !st.ok()) {
     return Fail(err, st);
   }
-  out << fmt::format("session {} done: {} runs; report in {}\n", s.dir(),
-                     (*trial)["runs"].size(), s.ReportDir());
+  out << fmt::format("session {} done: {} runs; report in {}\n", s.dir(), (*trial)["runs"].size(),
+                     s.ReportDir());
   return kExitOk;
 }
 
@@ -339,8 +339,7 @@ int RunSessionStep(const SessionArgs& args, bool process_data, std::ostream& out
     return Fail(err, loaded.status());
   }
   ProgressPrinter printer(err, "", args.quiet);
-  StatusOr<StepOutcome> outcome =
-      loaded->experiment->RunToEnd(std::ref(printer), process_data);
+  StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(std::ref(printer), process_data);
   if (!outcome.ok()) {
     return FailStep(err, outcome.status());
   }
@@ -426,8 +425,8 @@ Json StaticEntry(const Json& trial) {
   const auto entry = [](const std::vector<double>& p, const std::vector<double>& r) {
     const auto [pm, ps] = MeanAndStd(p);
     const auto [rm, rs] = MeanAndStd(r);
-    return Json{{"position_m", pm}, {"position_std_m", ps}, {"rotation_rad", rm},
-                {"rotation_std_rad", rs}};
+    return Json{
+        {"position_m", pm}, {"position_std_m", ps}, {"rotation_rad", rm}, {"rotation_std_rad", rs}};
   };
   return {{"speed", trial["speed"]},
           {"runs", trial["runs"].size()},
@@ -486,12 +485,9 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
     }
   }
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  const Json config = {{"scenario", "thesis"},
-                       {"camera", camera},
-                       {"laws", {"thesis", best}},
-                       {"error_model", "flange"},
-                       {"max_step_rad", 0.5},
-                       {"mode", args.full ? "full" : "default"}};
+  const Json config = {{"scenario", "thesis"},     {"camera", camera},
+                       {"laws", {"thesis", best}}, {"error_model", "flange"},
+                       {"max_step_rad", 0.5},      {"mode", args.full ? "full" : "default"}};
   Json summary = SummaryOf(args.full ? "full" : "default", wall, config, std::move(learning));
   if (!baseline.empty()) {
     summary["static_baseline"] = baseline;
@@ -555,7 +551,8 @@ void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err
   demo->add_flag("--full", demo_args->full,
                  "the whole thesis experiment (4 speeds x 100 runs, 2048x1088)");
   demo->add_flag("--quiet", demo_args->quiet, "no progress on stderr");
-  demo->callback([demo_args, &out, &err, exit_code] { *exit_code = RunDemo(*demo_args, out, err); });
+  demo->callback(
+      [demo_args, &out, &err, exit_code] { *exit_code = RunDemo(*demo_args, out, err); });
 }
 
 }  // namespace vilc

@@ -6,8 +6,8 @@
 //   vilc resume SESSION [--quiet]
 //   vilc report SESSION [--out DIR]
 //   vilc session next SESSION       (files driver: write the next command)
-//   vilc session update SESSION     (files driver: estimate the dropped run, write the next command)
-//   vilc demo [--out DIR] [--full] [--quiet]
+//   vilc session update SESSION     (files driver: estimate the dropped run, write the next
+//   command) vilc demo [--out DIR] [--full] [--quiet]
 //
 // Progress (run, step, current ATE, time left) goes to stderr unless --quiet.
 

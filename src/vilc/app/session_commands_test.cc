@@ -10,9 +10,9 @@
 #include <fcntl.h>
 
 #include <chrono>
-#include <functional>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <random>
 #include <thread>
@@ -112,9 +112,9 @@ TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNoth
   const double first = trial["runs"][0]["ate_true"]["rotation_rad"].get<double>();
   const double last = trial["runs"][2]["ate_true"]["rotation_rad"].get<double>();
   EXPECT_LT(last, 0.6 * first);
-  for (const char* f : {"reference/map/map.vmap", "reference/camera_poses.tum",
-                        "iter_0001/commanded.mod", "iter_0003/deviations.csv",
-                        "iter_0003/update.csv", "iter_0003/result.json"}) {
+  for (const char* f :
+       {"reference/map/map.vmap", "reference/camera_poses.tum", "iter_0001/commanded.mod",
+        "iter_0003/deviations.csv", "iter_0003/update.csv", "iter_0003/result.json"}) {
     EXPECT_TRUE(fs::exists(session + "/" + f)) << f;
   }
   const auto before = SessionFiles(session);
@@ -178,12 +178,13 @@ TEST(SessionLoop, KillNineAtFiveStepsThenResumeGivesTheUninterruptedResult) {
   std::uniform_int_distribution<int> delay_ms(0, 150);
   int kills = 0;
   for (size_t k = 0; k < points.size(); ++k) {
-    std::vector<std::string> args = k == 0 ? std::vector<std::string>{"run", "--config", config,
-                                                                      "--out", s, "--quiet"}
-                                           : std::vector<std::string>{"resume", s, "--quiet"};
+    std::vector<std::string> args =
+        k == 0 ? std::vector<std::string>{"run", "--config", config, "--out", s, "--quiet"}
+               : std::vector<std::string>{"resume", s, "--quiet"};
     const auto& [dir, step] = points[k];
-    if (KillWhen(args, [&] { return HasStep(s, dir, step); },
-                 std::chrono::milliseconds(delay_ms(rng)))) {
+    if (KillWhen(
+            args, [&] { return HasStep(s, dir, step); },
+            std::chrono::milliseconds(delay_ms(rng)))) {
       ++kills;
     }
   }

@@ -194,8 +194,7 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
   // what the robot is asked to do.
   const bool flange = run_joints != nullptr;
   IkOptions ik = options_.ik;
-  const double window =
-      options_.shrink_window && !flange ? ShrinkingSearchWindow(iteration) : 0.0;
+  const double window = options_.shrink_window && !flange ? ShrinkingSearchWindow(iteration) : 0.0;
   ik.search_window = window;
   if (flange) {
     ik.branch_policy = IkBranchPolicy::kPreferSeed;

@@ -47,8 +47,7 @@ Status Read(const YAML::Node& node, const std::string& key, const std::string& w
 }
 
 Status ReadSection(const YAML::Node& root, const std::string& section,
-                   const std::set<std::string>& keys, const std::string& source,
-                   YAML::Node* out) {
+                   const std::set<std::string>& keys, const std::string& source, YAML::Node* out) {
   const YAML::Node child = root[section];
   if (!child) {
     return Status::Ok();  // *out stays an empty node
@@ -73,21 +72,18 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
   }
   ThesisLawOptions& thesis = config->ilc.laws.thesis;
   NormOptimalLawOptions& norm_optimal = config->ilc.laws.norm_optimal;
-  for (const Status& s : {Read(root, "law", source, &config->ilc.law),
-                          Read(gains, "kp", source + ": gains", &thesis.kp),
-                          Read(gains, "kd", source + ": gains", &thesis.kd),
-                          Read(gains, "alpha", source + ": gains", &thesis.alpha),
-                          Read(norm, "change_weight", source + ": norm_optimal",
-                               &norm_optimal.change_weight),
-                          Read(norm, "correction_weight", source + ": norm_optimal",
-                               &norm_optimal.correction_weight),
-                          Read(safety, "max_step", source + ": safety",
-                               &config->ilc.safety.max_step),
-                          Read(safety, "limit_margin", source + ": safety",
-                               &config->ilc.safety.limit_margin),
-                          Read(stop, "position_ate", source + ": stop", &config->stop.position_ate),
-                          Read(stop, "rotation_ate", source + ": stop", &config->stop.rotation_ate),
-                          Read(stop, "max_runs", source + ": stop", &config->stop.max_runs)}) {
+  for (const Status& s :
+       {Read(root, "law", source, &config->ilc.law),
+        Read(gains, "kp", source + ": gains", &thesis.kp),
+        Read(gains, "kd", source + ": gains", &thesis.kd),
+        Read(gains, "alpha", source + ": gains", &thesis.alpha),
+        Read(norm, "change_weight", source + ": norm_optimal", &norm_optimal.change_weight),
+        Read(norm, "correction_weight", source + ": norm_optimal", &norm_optimal.correction_weight),
+        Read(safety, "max_step", source + ": safety", &config->ilc.safety.max_step),
+        Read(safety, "limit_margin", source + ": safety", &config->ilc.safety.limit_margin),
+        Read(stop, "position_ate", source + ": stop", &config->stop.position_ate),
+        Read(stop, "rotation_ate", source + ": stop", &config->stop.rotation_ate),
+        Read(stop, "max_runs", source + ": stop", &config->stop.max_runs)}) {
     if (!s.ok()) {
       return s;
     }
@@ -95,8 +91,7 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
   return Status::Ok();
 }
 
-Status ReadEstimation(const YAML::Node& root, const std::string& source,
-                      ExperimentConfig* config) {
+Status ReadEstimation(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
   YAML::Node map, odometry;
   for (const Status& s :
        {ReadSection(root, "map", {"method", "max_features"}, source, &map),
@@ -181,24 +176,24 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
   if (!root.IsMap()) {
     return ParseError("{}: an experiment configuration must be a YAML map", source);
   }
-  const std::set<std::string> keys = {
-      "driver", "scenario", "camera",       "rig",    "trajectory", "speed", "static_mount",
-      "learning", "law", "error_model", "gains",        "norm_optimal", "safety", "stop", "map",
-      "odometry", "session"};
+  const std::set<std::string> keys = {"driver",   "scenario",     "camera",   "rig",  "trajectory",
+                                      "speed",    "static_mount", "learning", "law",  "error_model",
+                                      "gains",    "norm_optimal", "safety",   "stop", "map",
+                                      "odometry", "session"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
   }
   ExperimentConfig config;
-  for (const Status& s : {Read(root, "driver", source, &config.driver),
-                          Read(root, "scenario", source, &config.scenario),
-                          Read(root, "camera", source, &config.camera),
-                          Read(root, "rig", source, &config.rig),
-                          Read(root, "trajectory", source, &config.trajectory),
-                          Read(root, "speed", source, &config.speed),
-                          Read(root, "static_mount", source, &config.static_mount),
-                          Read(root, "learning", source, &config.learning),
-                          Read(root, "error_model", source, &config.error_model),
-                          ReadIlc(root, source, &config), ReadEstimation(root, source, &config)}) {
+  for (const Status& s :
+       {Read(root, "driver", source, &config.driver),
+        Read(root, "scenario", source, &config.scenario),
+        Read(root, "camera", source, &config.camera), Read(root, "rig", source, &config.rig),
+        Read(root, "trajectory", source, &config.trajectory),
+        Read(root, "speed", source, &config.speed),
+        Read(root, "static_mount", source, &config.static_mount),
+        Read(root, "learning", source, &config.learning),
+        Read(root, "error_model", source, &config.error_model), ReadIlc(root, source, &config),
+        ReadEstimation(root, source, &config)}) {
     if (!s.ok()) {
       return s;
     }
@@ -232,9 +227,10 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
   yaml << YAML::BeginMap;
   yaml << YAML::Key << "driver" << YAML::Value << config.driver;
   yaml << YAML::Key << "scenario" << YAML::Value << config.scenario;
-  for (const auto& [key, value] : {std::pair<const char*, const std::string*>{"camera", &config.camera},
-                                   {"rig", &config.rig},
-                                   {"trajectory", &config.trajectory}}) {
+  for (const auto& [key, value] :
+       {std::pair<const char*, const std::string*>{"camera", &config.camera},
+        {"rig", &config.rig},
+        {"trajectory", &config.trajectory}}) {
     if (!value->empty()) {
       yaml << YAML::Key << key << YAML::Value << *value;
     }
@@ -257,9 +253,9 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
        << "position_ate" << YAML::Value << config.stop.position_ate << YAML::Key << "rotation_ate"
        << YAML::Value << config.stop.rotation_ate << YAML::Key << "max_runs" << YAML::Value
        << config.stop.max_runs << YAML::EndMap;
-  yaml << YAML::Key << "map" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
-       << "method" << YAML::Value << config.map_method << YAML::Key << "max_features"
-       << YAML::Value << config.max_features << YAML::EndMap;
+  yaml << YAML::Key << "map" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "method"
+       << YAML::Value << config.map_method << YAML::Key << "max_features" << YAML::Value
+       << config.max_features << YAML::EndMap;
   yaml << YAML::Key << "odometry" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "residuals" << YAML::Value << config.residuals << YAML::Key << "pixel_sigma"
        << YAML::Value << config.pixel_sigma << YAML::EndMap;

@@ -261,8 +261,8 @@ StatusOr<RunStatus> Session::ReadStatus(int run) const {
   }
   try {
     const YAML::Node root = YAML::Load(*text);
-    if (Status s = CheckYamlKeys(root, {"session", "run", "completed", "stopped", "stop_reason"},
-                                 path);
+    if (Status s =
+            CheckYamlKeys(root, {"session", "run", "completed", "stopped", "stop_reason"}, path);
         !s.ok()) {
       return s;
     }
@@ -344,7 +344,8 @@ Status Session::WriteCommand(int run, const std::vector<JointVector>& command) c
   if (ec) {
     return IoError("cannot create '{}': {}", RunDir(run), ec.message());
   }
-  if (Status s = WriteJointTable(RunDir(run) + "/commanded.csv", JointTable{command, {}}); !s.ok()) {
+  if (Status s = WriteJointTable(RunDir(run) + "/commanded.csv", JointTable{command, {}});
+      !s.ok()) {
     return s;
   }
   const std::string name = run == 0 ? "vilc_reference" : fmt::format("vilc_run_{:04d}", run);
@@ -370,7 +371,8 @@ Status Session::WriteRecord(int run, const RunRecord& record) const {
     return images.status();
   }
   for (size_t i = 0; i < record.images.size(); ++i) {
-    if (Status s = WritePng(images->path() + "/" + ImageName(static_cast<int>(i)), record.images[i]);
+    if (Status s =
+            WritePng(images->path() + "/" + ImageName(static_cast<int>(i)), record.images[i]);
         !s.ok()) {
       return s;
     }

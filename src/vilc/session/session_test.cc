@@ -43,7 +43,8 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
 }
 
 TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
-  StatusOr<ExperimentConfig> unknown = ParseExperimentConfig("law: thesis\nspeeed: 0.4\n", "e.yaml", "");
+  StatusOr<ExperimentConfig> unknown =
+      ParseExperimentConfig("law: thesis\nspeeed: 0.4\n", "e.yaml", "");
   ASSERT_FALSE(unknown.ok());
   EXPECT_THAT(unknown.status().message(), HasSubstr("e.yaml"));
   EXPECT_THAT(unknown.status().message(), HasSubstr("speeed"));

@@ -5,6 +5,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
+#include "vilc/geometry/so3.h"
 #include "vilc/robot/arm_configuration.h"
 #include "vilc/robot/irb120.h"
 #include "vilc/sim/robot_truth.h"
@@ -226,6 +227,59 @@ TEST_F(JointErrorTest, PropagatesOdometryCovariance) {
             -1e-15);
   observation.covariance.reset();
   EXPECT_FALSE(estimator.JointCovariance(path_.joints[2], observation));
+}
+
+// The flange model: a large rigid change of the mount (0.3 rad droop, 6 cm)
+// is removed exactly in one step, u' = q_j - e, at every waypoint of the thesis
+// path, also near its wrist singularity; the thesis model (M37-M40) is not
+// exact for it.
+TEST_F(JointErrorTest, FlangeModelRemovesAMountChangeInOneStep) {
+  const Pose mount_change = PoseFromPositionRotationVector(Eigen::Vector3d(0.005, 0.0, -0.06),
+                                                           Eigen::Vector3d(0.0, 0.3, 0.0));
+  const Pose flange_from_camera = FlangeFromCamera();
+  std::vector<OdometryObservation> observations;
+  for (const JointVector& q : path_.joints) {
+    const Pose reference = model_.FlangePose(q) * flange_from_camera;
+    const Pose current = model_.FlangePose(q) * flange_from_camera * mount_change;
+    observations.push_back(PerfectObservation(reference, current));
+  }
+  JointErrorOptions options;
+  options.model = JointErrorModel::kFlange;
+  const JointErrorEstimator flange(model_, flange_from_camera, options);
+  StatusOr<JointErrors> errors = flange.Estimate(path_.joints, observations, 1, &path_.joints);
+  ASSERT_TRUE(errors.ok()) << errors.status().ToString();
+  const JointErrorEstimator thesis(model_, flange_from_camera);
+  StatusOr<JointErrors> thesis_errors = thesis.Estimate(path_.joints, observations, 1);
+  ASSERT_TRUE(thesis_errors.ok());
+  double worst_thesis = 0.0;
+  for (size_t i = 0; i < path_.joints.size(); ++i) {
+    ASSERT_TRUE(errors->usable[i]) << i << ": " << errors->message[i];
+    const Pose target = model_.FlangePose(path_.joints[i]) * flange_from_camera;
+    const JointVector corrected = path_.joints[i] - errors->error[i];
+    const Pose reached = model_.FlangePose(corrected) * flange_from_camera * mount_change;
+    EXPECT_LT((reached.translation() - target.translation()).norm(), 1e-9) << i;
+    EXPECT_LT(RotationAngle(reached.linear() * target.linear().transpose()), 1e-9) << i;
+    if (thesis_errors->usable[i]) {
+      const JointVector by_thesis = path_.joints[i] - thesis_errors->error[i];
+      const Pose thesis_reached = model_.FlangePose(by_thesis) * flange_from_camera * mount_change;
+      worst_thesis = std::max(worst_thesis,
+                              (thesis_reached.translation() - target.translation()).norm());
+    }
+  }
+  EXPECT_GT(worst_thesis, 1e-3);
+}
+
+TEST(JointErrorModel, NamesAndTheFlangeModelNeedsTheRunJoints) {
+  EXPECT_EQ(*ParseJointErrorModel("flange"), JointErrorModel::kFlange);
+  EXPECT_STREQ(JointErrorModelName(JointErrorModel::kThesis), "thesis");
+  EXPECT_FALSE(ParseJointErrorModel("joint").ok());
+  const KinematicModel model = Irb120Model();
+  JointErrorOptions options;
+  options.model = JointErrorModel::kFlange;
+  const JointErrorEstimator estimator(model, FlangeFromCamera(), options);
+  const std::vector<JointVector> q = {JointVector::Zero(6)};
+  const std::vector<OdometryObservation> observation(1);
+  EXPECT_FALSE(estimator.Estimate(q, observation, 1).ok());
 }
 
 }  // namespace

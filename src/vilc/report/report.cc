@@ -180,7 +180,10 @@ Figure AteFigure(const Summary& summary) {
         plot.series.push_back({truth ? "" : trial.name,
                                Points(trial,
                                       [&](const Run& run) -> std::optional<double> {
-                                        const Ate& ate = truth ? run.ate_true : run.ate_estimated;
+                                        if (truth && !run.ate_true) {
+                                          return std::nullopt;
+                                        }
+                                        const Ate& ate = truth ? *run.ate_true : run.ate_estimated;
                                         return 1e3 * (position ? ate.position_m : ate.rotation_rad);
                                       }),
                                static_cast<int>(i), truth, false});
@@ -565,8 +568,12 @@ std::string TrialTable(const Summary& summary) {
          Pm(Mm(trial.final_ate_estimated.position_m), Mm(trial.final_ate_estimated.position_std_m)),
          Pm(Mrad(trial.final_ate_estimated.rotation_rad),
             Mrad(trial.final_ate_estimated.rotation_std_rad)),
-         Pm(Mm(trial.final_ate_true.position_m), Mm(trial.final_ate_true.position_std_m)),
-         Pm(Mrad(trial.final_ate_true.rotation_rad), Mrad(trial.final_ate_true.rotation_std_rad)),
+         trial.final_ate_true ? Pm(Mm(trial.final_ate_true->position_m),
+                                   Mm(trial.final_ate_true->position_std_m))
+                              : kMissing,
+         trial.final_ate_true ? Pm(Mrad(trial.final_ate_true->rotation_rad),
+                                   Mrad(trial.final_ate_true->rotation_std_rad))
+                              : kMissing,
          trial.counts ? fmt::format("{} / {} / {}", trial.counts->clamps, trial.counts->rollbacks,
                                     trial.counts->fallbacks)
                       : kMissing});

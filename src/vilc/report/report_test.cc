@@ -273,14 +273,32 @@ void ExpectRejected(const json& summary, const std::string& field) {
   EXPECT_FALSE(std::filesystem::exists(dir / "plots"));
 }
 
+// A real cell has no truth: the page shows the estimates and dashes for
+// the true figures.
+TEST(WriteReport, ASummaryWithoutTruthIsAPageWithoutTrueCurves) {
+  testing::TempDir dir;
+  nlohmann::json summary = FullSummary();
+  for (auto& trial : summary["trials"]) {
+    trial.erase("final_ate_true");
+    for (auto& run : trial["runs"]) {
+      run.erase("ate_true");
+    }
+  }
+  const Status status = WriteReport(summary, dir.path().string());
+  ASSERT_TRUE(status.ok()) << status.ToString();
+  const std::string html = ReadReport(dir);
+  EXPECT_NE(html.find("Fig. 4.10"), std::string::npos);
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+}
+
 TEST(WriteReport, BadInputNamesTheField) {
   json summary = FullSummary();
   summary.erase("trials");
   ExpectRejected(summary, "trials: missing");
 
   summary = FullSummary();
-  summary["trials"][0]["runs"][2].erase("ate_true");
-  ExpectRejected(summary, "trials[0].runs[2].ate_true: missing");
+  summary["trials"][0]["runs"][2].erase("ate_estimated");
+  ExpectRejected(summary, "trials[0].runs[2].ate_estimated: missing");
 
   summary = FullSummary();
   summary["trials"][1]["runs"][0]["ate_estimated"]["position_m"] =

@@ -174,7 +174,7 @@ Run ReadRun(const json& value, const std::string& at) {
   Run run;
   run.run = Count(value, at, "run", 1);
   run.ate_estimated = ReadAte(value, at, "ate_estimated");
-  run.ate_true = ReadAte(value, at, "ate_true");
+  run.ate_true = ReadOptionalAte(value, at, "ate_true");
   run.dynamic_ate_estimated = ReadOptionalAte(value, at, "dynamic_ate_estimated");
   run.dynamic_ate_true = ReadOptionalAte(value, at, "dynamic_ate_true");
   run.execution_time_s = OptionalNonNegative(value, at, "execution_time_s");
@@ -228,7 +228,9 @@ Trial ReadTrial(const json& value, const std::string& at) {
     trial.converged_run_true = ReadConverged(value, at, "converged_run_true");
   }
   trial.final_ate_estimated = ReadAteStats(value, at, "final_ate_estimated");
-  trial.final_ate_true = ReadAteStats(value, at, "final_ate_true");
+  if (value.contains("final_ate_true") && !value["final_ate_true"].is_null()) {
+    trial.final_ate_true = ReadAteStats(value, at, "final_ate_true");
+  }
   if (value.contains("dynamic_ate") && !value["dynamic_ate"].is_null()) {
     const json& dynamic = RequireObject(value, at, "dynamic_ate");
     const std::string dyn_at = Join(at, "dynamic_ate");

@@ -49,7 +49,7 @@ struct ConvergedRun {
 struct Run {
   int run = 0;
   Ate ate_estimated;
-  Ate ate_true;
+  std::optional<Ate> ate_true;  // absent for a real cell (no truth)
   std::optional<Ate> dynamic_ate_estimated;
   std::optional<Ate> dynamic_ate_true;
   std::optional<double> execution_time_s;
@@ -90,7 +90,7 @@ struct Trial {
   ConvergedRun converged_run;                      // on the estimated ATE, like the thesis
   std::optional<ConvergedRun> converged_run_true;  // on the true ATE
   AteStats final_ate_estimated;
-  AteStats final_ate_true;
+  std::optional<AteStats> final_ate_true;  // absent for a real cell
   std::optional<DynamicAte> dynamic_ate;
   std::optional<ExecutionTimes> execution_time_s;
   std::optional<Counts> counts;
@@ -132,8 +132,8 @@ struct Summary {
 
 // Validates and converts. Required: schema (= kSummarySchema), wall_time_s,
 // mode, config (object), trials (non-empty); per trial law, speed, initial_ate,
-// runs (non-empty, each with run, ate_estimated and ate_true),
-// converged_run, final_ate_estimated, final_ate_true. Everything else is
+// runs (non-empty, each with run and ate_estimated; ate_true when the truth is known),
+// converged_run, final_ate_estimated (final_ate_true with the truth). Everything else is
 // optional but checked when present. Numbers must be finite.
 StatusOr<Summary> ParseSummary(const nlohmann::json& summary);
 

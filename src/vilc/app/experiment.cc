@@ -28,6 +28,9 @@ using Json = nlohmann::ordered_json;
 constexpr int kHighAccelerationWaypoints = 4;
 // Final ATE: mean and standard deviation over the last runs (thesis Table 4.6).
 constexpr int kFinalRuns = 5;
+// The convergence thresholds of thesis Table 4.6 (whatever the stop criteria).
+constexpr double kConvergedPosition = 3e-3;  // m
+constexpr double kConvergedRotation = 4e-3;  // rad
 
 Json AteJson(double position, double rotation) {
   return {{"position_m", position}, {"rotation_rad", rotation}};
@@ -722,10 +725,9 @@ Json FinalAte(const std::vector<double>& position, const std::vector<double>& ro
   return {{"position_m", p}, {"rotation_rad", r}, {"position_std_m", ps}, {"rotation_std_rad", rs}};
 }
 
-Json Converged(const std::vector<double>& position, const std::vector<double>& rotation,
-               const StopCriteria& stop) {
-  const std::optional<int> p = ConvergenceIteration(position, stop.position_ate);
-  const std::optional<int> r = ConvergenceIteration(rotation, stop.rotation_ate);
+Json Converged(const std::vector<double>& position, const std::vector<double>& rotation) {
+  const std::optional<int> p = ConvergenceIteration(position, kConvergedPosition);
+  const std::optional<int> r = ConvergenceIteration(rotation, kConvergedRotation);
   return {{"position", p ? Json(*p) : Json(nullptr)}, {"rotation", r ? Json(*r) : Json(nullptr)}};
 }
 
@@ -784,10 +786,10 @@ StatusOr<Json> TrialSummary(const Session& session, double speed) {
                                           ? Json(reference->times.back())
                                           : runs[0]["execution_time_s"];
   trial["runs"] = runs;
-  trial["converged_run"] = Converged(est_p, est_r, config.stop);
+  trial["converged_run"] = Converged(est_p, est_r);
   trial["final_ate_estimated"] = FinalAte(est_p, est_r);
   if (!true_p.empty()) {
-    trial["converged_run_true"] = Converged(true_p, true_r, config.stop);
+    trial["converged_run_true"] = Converged(true_p, true_r);
     trial["final_ate_true"] = FinalAte(true_p, true_r);
   }
   if (!dyn_p.empty()) {

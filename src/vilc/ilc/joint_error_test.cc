@@ -262,8 +262,8 @@ TEST_F(JointErrorTest, FlangeModelRemovesAMountChangeInOneStep) {
     if (thesis_errors->usable[i]) {
       const JointVector by_thesis = path_.joints[i] - thesis_errors->error[i];
       const Pose thesis_reached = model_.FlangePose(by_thesis) * flange_from_camera * mount_change;
-      worst_thesis = std::max(worst_thesis,
-                              (thesis_reached.translation() - target.translation()).norm());
+      worst_thesis =
+          std::max(worst_thesis, (thesis_reached.translation() - target.translation()).norm());
     }
   }
   EXPECT_GT(worst_thesis, 1e-3);

@@ -568,9 +568,9 @@ std::string TrialTable(const Summary& summary) {
          Pm(Mm(trial.final_ate_estimated.position_m), Mm(trial.final_ate_estimated.position_std_m)),
          Pm(Mrad(trial.final_ate_estimated.rotation_rad),
             Mrad(trial.final_ate_estimated.rotation_std_rad)),
-         trial.final_ate_true ? Pm(Mm(trial.final_ate_true->position_m),
-                                   Mm(trial.final_ate_true->position_std_m))
-                              : kMissing,
+         trial.final_ate_true
+             ? Pm(Mm(trial.final_ate_true->position_m), Mm(trial.final_ate_true->position_std_m))
+             : kMissing,
          trial.final_ate_true ? Pm(Mrad(trial.final_ate_true->rotation_rad),
                                    Mrad(trial.final_ate_true->rotation_std_rad))
                               : kMissing,

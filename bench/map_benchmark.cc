@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -87,10 +88,145 @@ nlohmann::ordered_json DepthJson(const DepthErrorStats& s, double triangulation_
           {"triangulation_s", triangulation_s}};
 }
 
+double DepthRange(const cv::Mat& depth, const Eigen::Vector2d& pixel, double radius) {
+  const int r = static_cast<int>(std::ceil(radius));
+  const int u = static_cast<int>(std::lround(pixel.x()));
+  const int v = static_cast<int>(std::lround(pixel.y()));
+  float lo = 1e9f, hi = 0.0f;
+  for (int y = std::max(0, v - r); y <= std::min(depth.rows - 1, v + r); ++y) {
+    for (int x = std::max(0, u - r); x <= std::min(depth.cols - 1, u + r); ++x) {
+      const float d = depth.at<float>(y, x);
+      if (d > 0) {
+        lo = std::min(lo, d);
+        hi = std::max(hi, d);
+      }
+    }
+  }
+  return hi > 0 ? hi / lo - 1.0 : -1.0;
+}
+
+// The keypoint of image b nearest to where a's truth point projects.
+nlohmann::ordered_json TrueCorrespondent(const FeatureMap& map, const std::vector<cv::Mat>& truth,
+                                         const Observation& oa, const Observation& ob) {
+  const ReferenceImage& ia = map.images[oa.image];
+  const ReferenceImage& ib = map.images[ob.image];
+  const Keypoint& ka = ia.features.keypoints[oa.keypoint];
+  const std::optional<double> d = TruthDepthAt(truth[oa.image], ka.pixel);
+  if (!d) return nullptr;
+  const Eigen::Vector3d p = ia.world_from_camera * (*map.camera.Unproject(ka.pixel) * *d);
+  const std::optional<Eigen::Vector2d> proj =
+      map.camera.Project(ib.world_from_camera.inverse() * p);
+  if (!proj) return nullptr;
+  int best = -1;
+  double bd = 1e9;
+  for (int k = 0; k < ib.features.size(); ++k) {
+    const double dd = (ib.features.keypoints[k].pixel - *proj).norm();
+    if (dd < bd) {
+      bd = dd;
+      best = k;
+    }
+  }
+  const cv::Mat qa = ia.features.descriptors.row(oa.keypoint);
+  const int tb = ib.track[best];
+  return {{"kp", best},
+          {"px", bd},
+          {"track", tb},
+          {"track_n", map.tracks[tb].observations.size()},
+          {"desc_to_a", cv::norm(qa, ib.features.descriptors.row(best), cv::NORM_L2)},
+          {"wrong_desc_to_a", cv::norm(qa, ib.features.descriptors.row(ob.keypoint), cv::NORM_L2)},
+          {"size", ib.features.keypoints[best].size}};
+}
+
+void DumpWrong(const FeatureMap& map, const std::vector<cv::Mat>& truth, const std::string& path) {
+  std::ofstream out(path);
+  const double focal = 0.5 * (map.camera.fx + map.camera.fy);
+  for (size_t t = 0; t < map.tracks.size(); ++t) {
+    const Track& track = map.tracks[t];
+    if (track.observations.size() < 2) continue;
+    nlohmann::ordered_json obs = nlohmann::ordered_json::array();
+    std::vector<Eigen::Vector3d> pts;
+    std::vector<double> rad;
+    std::vector<int> idx;
+    for (size_t k = 0; k < track.observations.size(); ++k) {
+      const Observation& o = track.observations[k];
+      const ReferenceImage& image = map.images[o.image];
+      const Keypoint& kp = image.features.keypoints[o.keypoint];
+      const std::optional<double> d = TruthDepthAt(truth[o.image], kp.pixel);
+      nlohmann::ordered_json j = {
+          {"image", o.image},
+          {"kp", o.keypoint},
+          {"u", kp.pixel.x()},
+          {"v", kp.pixel.y()},
+          {"size", kp.size},
+          {"depth", image.depth[o.keypoint]},
+          {"edge1", DepthRange(truth[o.image], kp.pixel, 1.5)},
+          {"edge_region", DepthRange(truth[o.image], kp.pixel, std::max(2.0, kp.size / 2))}};
+      if (d) {
+        StatusOr<Eigen::Vector3d> ray = map.camera.Unproject(kp.pixel);
+        const Eigen::Vector3d p = image.world_from_camera * (*ray * *d);
+        j["truth_depth"] = *d;
+        j["truth"] = {p.x(), p.y(), p.z()};
+        pts.push_back(p);
+        rad.push_back(0.5 * kp.size * *d / focal);
+        idx.push_back(static_cast<int>(k));
+      }
+      obs.push_back(j);
+    }
+    if (pts.size() < 2) continue;
+    double worst = 0;
+    int wa = -1, wb = -1;
+    bool mixed = false;
+    for (size_t a = 0; a < pts.size(); ++a)
+      for (size_t b = a + 1; b < pts.size(); ++b) {
+        const double dist = (pts[a] - pts[b]).norm();
+        const double allowed = std::max(0.005, std::max(rad[a], rad[b]));
+        if (dist > allowed) mixed = true;
+        if (dist - allowed > worst || wa < 0) {
+          worst = dist - allowed;
+          wa = idx[a];
+          wb = idx[b];
+        }
+      }
+    if (!mixed) continue;
+    // Pixel offset in image a between a's keypoint and the projection of b's truth point.
+    const Observation& oa = track.observations[wa];
+    const Observation& ob = track.observations[wb];
+    const Keypoint& ka = map.images[oa.image].features.keypoints[oa.keypoint];
+    const std::optional<double> db =
+        TruthDepthAt(truth[ob.image], map.images[ob.image].features.keypoints[ob.keypoint].pixel);
+    const Eigen::Vector3d pb =
+        map.images[ob.image].world_from_camera *
+        (*map.camera.Unproject(map.images[ob.image].features.keypoints[ob.keypoint].pixel) * *db);
+    const std::optional<Eigen::Vector2d> proj =
+        map.camera.Project(map.images[oa.image].world_from_camera.inverse() * pb);
+    nlohmann::ordered_json j = {
+        {"track", t},
+        {"n", track.observations.size()},
+        {"triangulated", track.triangulated},
+        {"reproj", track.mean_reprojection_px},
+        {"excess_m", worst},
+        {"a", oa.image},
+        {"b", ob.image},
+        {"baseline", (map.images[oa.image].world_from_camera.translation() -
+                      map.images[ob.image].world_from_camera.translation())
+                         .norm()},
+        {"offset_px_in_a", proj ? (*proj - ka.pixel).norm() : -1.0},
+        {"true_in_b", TrueCorrespondent(map, truth, oa, ob)},
+        {"true_in_a", TrueCorrespondent(map, truth, ob, oa)},
+        {"point", {track.point_in_world.x(), track.point_in_world.y(), track.point_in_world.z()}},
+        {"obs", obs}};
+    out << j.dump() << "\n";
+  }
+}
+
 int Run(int argc, char** argv) {
   int threads = 2;
   double scale = 1.0;
   bool baseline = true;
+  bool skip_thesis = false;
+  double support_radius = MapOptions{}.depth_support_radius_px;
+  double support_tolerance = MapOptions{}.depth_support_tolerance;
+  std::string dump_wrong;
   int match_views = MapOptions{}.match_views;
   double ratio = MapOptions{}.match.ratio;
   double epipolar = MapOptions{}.max_epipolar_px;
@@ -114,6 +250,14 @@ int Run(int argc, char** argv) {
       checks = std::atoi(argv[++i]);
     } else if (a == "--no-baseline") {
       baseline = false;
+    } else if (a == "--support-radius" && i + 1 < argc) {
+      support_radius = std::atof(argv[++i]);
+    } else if (a == "--support-tolerance" && i + 1 < argc) {
+      support_tolerance = std::atof(argv[++i]);
+    } else if (a == "--skip-thesis") {
+      skip_thesis = true;
+    } else if (a == "--dump-wrong" && i + 1 < argc) {
+      dump_wrong = argv[++i];
     } else {
       std::cerr << "usage: map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R] "
                    "[--max-epipolar-px E] [--flann-trees T] [--flann-checks C] [--no-baseline]\n";
@@ -169,6 +313,8 @@ int Run(int argc, char** argv) {
   options.max_epipolar_px = epipolar;
   options.match.flann_trees = trees;
   options.match.flann_checks = checks;
+  options.depth_support_radius_px = support_radius;
+  options.depth_support_tolerance = support_tolerance;
   MapBuildReport report;
   FeatureMap map = OrDie(BuildFeatureMap(camera, inputs, options, &report), "map");
   const double total_s = report.extraction_s + report.matching_s + report.triangulation_s;
@@ -191,6 +337,17 @@ int Run(int argc, char** argv) {
         {"triangulated_wrong", a.triangulated_wrong}};
   }
 
+  if (!dump_wrong.empty()) {
+    DumpWrong(map, truth, dump_wrong);
+  }
+  if (skip_thesis) {
+    std::cout << "split " << report.split_inconsistent << " " << report.split_unsupported
+              << " tracks " << map.tracks.size() << " multi " << map.NumMultiView()
+              << " triangulated " << map.NumTriangulated() << "\n";
+    std::cout << associations.dump(2) << "\n"
+              << DepthJson(strong, strong_triangulation_s).dump(2) << "\n";
+    return 0;
+  }
   // The thesis method on the same features: matching again, then its own
   // triangulation and outlier removal.
   std::vector<ImageFeatures> features_again;

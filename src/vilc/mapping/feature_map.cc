@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <unordered_map>
 #include <utility>
 
 #include <fmt/format.h>
@@ -33,6 +34,9 @@ Eigen::Matrix<uint8_t, 3, 1> SampleColor(const cv::Mat& image, const Eigen::Vect
   const cv::Vec3b bgr = image.at<cv::Vec3b>(v, u);
   return {bgr[2], bgr[1], bgr[0]};
 }
+
+std::vector<TriangulationStatus> TriangulateAll(const TriangulationOptions& options, uint64_t seed,
+                                                FeatureMap* map, MapBuildReport* report);
 
 // Per image, precomputed for matching and triangulation.
 struct ImageGeometry {
@@ -297,6 +301,111 @@ class MatchingState {
   std::vector<TrackPoint> track_point_;  // per track, for the geometric gate
 };
 
+// True if the camera centres of the track's inlier observations lie on one
+// line: every centre within 5 % of the longest baseline from the line through
+// the two farthest-apart centres (two views always do).
+bool InlierCentresCollinear(const FeatureMap& map, const Track& track) {
+  std::vector<Eigen::Vector3d> centres;
+  for (size_t k = 0; k < track.observations.size(); ++k) {
+    if (track.inlier[k]) {
+      centres.push_back(map.images[track.observations[k].image].world_from_camera.translation());
+    }
+  }
+  double longest = 0.0;
+  Eigen::Vector3d a = Eigen::Vector3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < centres.size(); ++i) {
+    for (size_t j = i + 1; j < centres.size(); ++j) {
+      if (const double d = (centres[i] - centres[j]).norm(); d > longest) {
+        longest = d;
+        a = centres[i];
+        b = centres[j];
+      }
+    }
+  }
+  if (longest <= 0.0) {
+    return true;
+  }
+  const Eigen::Vector3d direction = (b - a) / longest;
+  return std::all_of(centres.begin(), centres.end(), [&](const Eigen::Vector3d& c) {
+    return (c - a).cross(direction).norm() <= 0.05 * longest;
+  });
+}
+
+// The features with a depth of one image in square cells of the support
+// radius, for neighbour queries.
+class DepthGrid {
+ public:
+  DepthGrid(const ReferenceImage& image, double cell) : image_(image), cell_(cell) {
+    for (int k = 0; k < image.features.size(); ++k) {
+      if (image.depth[k] != kNoDepth) {
+        cells_[Key(image.features.keypoints[k].pixel)].push_back(k);
+      }
+    }
+  }
+
+  // Depths of the features of other tracks within `radius` of keypoint k.
+  void Neighbours(int k, double radius, std::vector<float>* depths) const {
+    depths->clear();
+    const Eigen::Vector2d& p = image_.features.keypoints[k].pixel;
+    const auto [cx, cy] = Cell(p);
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const auto it = cells_.find(Pack(cx + dx, cy + dy));
+        if (it == cells_.end()) {
+          continue;
+        }
+        for (int j : it->second) {
+          if (image_.track[j] != image_.track[k] &&
+              (image_.features.keypoints[j].pixel - p).norm() <= radius) {
+            depths->push_back(image_.depth[j]);
+          }
+        }
+      }
+    }
+  }
+
+ private:
+  std::pair<int, int> Cell(const Eigen::Vector2d& p) const {
+    return {static_cast<int>(std::floor(p.x() / cell_)),
+            static_cast<int>(std::floor(p.y() / cell_))};
+  }
+  static int64_t Pack(int x, int y) { return (static_cast<int64_t>(x) << 32) ^ (y & 0xffffffffLL); }
+  int64_t Key(const Eigen::Vector2d& p) const {
+    const auto [x, y] = Cell(p);
+    return Pack(x, y);
+  }
+
+  const ReferenceImage& image_;
+  double cell_;
+  std::unordered_map<int64_t, std::vector<int>> cells_;
+};
+
+// Every observation of track t but the first becomes a track of its own;
+// none keeps a depth.
+void SplitTrack(int t, FeatureMap* map) {
+  const std::vector<Observation> observations = map->tracks[t].observations;
+  const Eigen::Matrix<uint8_t, 3, 1> color = map->tracks[t].color;
+  for (size_t k = 0; k < observations.size(); ++k) {
+    const Observation& o = observations[k];
+    map->images[o.image].depth[o.keypoint] = kNoDepth;
+    if (k == 0) {
+      continue;  // the first observation stays in track t
+    }
+    Track single;
+    single.observations = {o};
+    single.inlier = {false};
+    single.color = color;
+    map->images[o.image].track[o.keypoint] = static_cast<int>(map->tracks.size());
+    map->tracks.push_back(std::move(single));
+  }
+  Track& track = map->tracks[t];
+  track.observations.resize(1);
+  track.inlier = {false};
+  track.triangulated = false;
+  track.mean_reprojection_px = 0.0;
+}
+
 // Largest distance between two camera centres of usable images (m).
 double LargestBaseline(const FeatureMap& map) {
   double best = 0.0;
@@ -388,10 +497,25 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
   }
   report->matching_s = SecondsSince(matching_start);
 
-  TriangulateFeatureMap(options.triangulation, options.seed, &map, report);
+  const std::vector<TriangulationStatus> status =
+      TriangulateAll(options.triangulation, options.seed, &map, report);
+  if (options.split_inconsistent) {
+    // No point in front of all cameras, or none within the reprojection
+    // tolerance of two observations: the observations are not of one
+    // scene point.
+    for (size_t t = 0; t < status.size(); ++t) {
+      if (status[t] == TriangulationStatus::kBehindCamera ||
+          status[t] == TriangulationStatus::kReprojection ||
+          status[t] == TriangulationStatus::kNoConsensus) {
+        SplitTrack(static_cast<int>(t), &map);
+        ++report->split_inconsistent;
+      }
+    }
+  }
   if (options.detach_outliers) {
     DetachOutliers(&map);
   }
+  report->split_unsupported = SplitUnsupportedTracks(options, &map);
   return map;
 }
 
@@ -419,6 +543,13 @@ Status MapOptions::Validate() const {
     return InvalidArgument("map match_views must be >= 0 (0 = all earlier images), got {}",
                            match_views);
   }
+  if (!(depth_support_radius_px >= 0.0) || !(depth_support_tolerance > 0.0) ||
+      depth_support_min < 1) {
+    return InvalidArgument(
+        "map depth support: radius must be >= 0 (0 disables), tolerance > 0 and min >= 1, got "
+        "{}, {}, {}",
+        depth_support_radius_px, depth_support_tolerance, depth_support_min);
+  }
   if (!(min_baseline >= 0.0)) {
     return InvalidArgument("map min_baseline must be >= 0, got {}", min_baseline);
   }
@@ -442,6 +573,14 @@ int FeatureMap::NumMultiView() const {
 
 void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, FeatureMap* map,
                            MapBuildReport* report) {
+  TriangulateAll(options, seed, map, report);
+}
+
+namespace {
+
+// Triangulates every track; returns the status per track.
+std::vector<TriangulationStatus> TriangulateAll(const TriangulationOptions& options, uint64_t seed,
+                                                FeatureMap* map, MapBuildReport* report) {
   const auto start = std::chrono::steady_clock::now();
   map->method = options.method;
   std::vector<ImageGeometry> geometry(map->images.size());
@@ -494,7 +633,10 @@ void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, F
       }
     }
   }
+  return status;
 }
+
+}  // namespace
 
 void DetachOutliers(FeatureMap* map) {
   const size_t n = map->tracks.size();
@@ -525,6 +667,52 @@ void DetachOutliers(FeatureMap* map) {
     map->tracks[t].inlier.assign(kept.size(), true);
     map->tracks[t].observations = std::move(kept);
   }
+}
+
+int SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map) {
+  const double radius = options.depth_support_radius_px;
+  if (radius <= 0.0) {
+    return 0;
+  }
+  std::vector<std::unique_ptr<DepthGrid>> grids(map->images.size());
+  tbb::parallel_for(0, static_cast<int>(map->images.size()),
+                    [&](int i) { grids[i] = std::make_unique<DepthGrid>(map->images[i], radius); });
+  // Decided on the map before any split, in parallel; applied in track order.
+  const int n = static_cast<int>(map->tracks.size());
+  std::vector<char> split(n, 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, n, 256), [&](const tbb::blocked_range<int>& r) {
+    std::vector<float> depths;
+    for (int t = r.begin(); t < r.end(); ++t) {
+      const Track& track = map->tracks[t];
+      if (!track.triangulated || !InlierCentresCollinear(*map, track)) {
+        continue;
+      }
+      for (size_t k = 0; k < track.observations.size() && split[t] == 0; ++k) {
+        const Observation& o = track.observations[k];
+        const float depth = map->images[o.image].depth[o.keypoint];
+        if (!track.inlier[k] || depth == kNoDepth) {
+          continue;
+        }
+        grids[o.image]->Neighbours(o.keypoint, radius, &depths);
+        if (static_cast<int>(depths.size()) <= options.depth_support_min) {
+          continue;  // too few neighbours to judge
+        }
+        const auto agree = std::count_if(depths.begin(), depths.end(), [&](float d) {
+          return std::abs(d - depth) <= options.depth_support_tolerance * depth;
+        });
+        split[t] = agree < options.depth_support_min ? 1 : 0;
+      }
+    }
+  });
+  int count = 0;
+  for (int t = 0; t < n; ++t) {
+    if (split[t] == 0) {
+      continue;
+    }
+    ++count;
+    SplitTrack(t, map);
+  }
+  return count;
 }
 
 StatusOr<FeatureMap> BuildFeatureMapFromFeatures(const CameraModel& camera,

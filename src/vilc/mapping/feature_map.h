@@ -77,6 +77,23 @@ struct MapOptions {
   // After triangulation, observations the triangulation rejected leave
   // their track and become map features of their own (DetachOutliers).
   bool detach_outliers = true;
+  // Tracks whose triangulation finds no point in front of all their cameras
+  // or none within the reprojection tolerance of two observations
+  // (kBehindCamera, kReprojection, kNoConsensus) are split into
+  // single-observation tracks: their observations are not of one point.
+  bool split_inconsistent = true;
+  // Surface check of tracks whose inlier cameras lie on one line (two views,
+  // or views along one straight stretch of the path): along such a baseline
+  // a repeated texture element shifted along the epipolar line is
+  // geometrically consistent in every view, at a wrong depth. Such a track
+  // is split into single-observation tracks when, in one of its images, its
+  // depth disagrees (by more than depth_support_tolerance, relative) with
+  // all but fewer than depth_support_min of the depths of the other map
+  // features within depth_support_radius_px, and at least
+  // depth_support_min + 1 such neighbours exist. 0 radius disables it.
+  double depth_support_radius_px = 40.0;
+  double depth_support_tolerance = 0.04;
+  int depth_support_min = 2;
   // Camera centres closer than this (m) to each other all over the run give
   // no baseline: BuildFeatureMap fails.
   double min_baseline = 1e-3;
@@ -144,6 +161,10 @@ struct MapBuildReport {
   // Per triangulation status (index = TriangulationStatus) over tracks with
   // two or more observations.
   std::vector<int> triangulation_status_counts;
+  // Tracks split by the surface check (MapOptions::depth_support_radius_px).
+  int split_unsupported = 0;
+  // Tracks split because their triangulation failed (split_inconsistent).
+  int split_inconsistent = 0;
 };
 
 // Extraction, matching and triangulation (see above). Errors: invalid
@@ -171,6 +192,10 @@ void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, F
 // outlier into a new single-observation track, so every track of the map is
 // consistent with its point.
 void DetachOutliers(FeatureMap* map);
+
+// The surface check of MapOptions::depth_support_radius_px on a triangulated
+// map; returns the number of tracks split.
+int SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map);
 
 // Binary map file: the magic "VILCMAP\0", a uint32 format version
 // (kFeatureMapVersion), then the camera, images (name, pose, keypoints,

@@ -46,6 +46,12 @@ namespace {
 
 const std::string kSource = VILC_SOURCE_DIR;
 
+// The machine's 1-minute load average (the benchmark's machine may be shared).
+double LoadAverage() {
+  double load[1] = {0.0};
+  return getloadavg(load, 1) == 1 ? load[0] : -1.0;
+}
+
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -315,6 +321,7 @@ int Run(int argc, char** argv) {
   options.match.flann_checks = checks;
   options.depth_support_radius_px = support_radius;
   options.depth_support_tolerance = support_tolerance;
+  const double load_before = LoadAverage();
   MapBuildReport report;
   FeatureMap map = OrDie(BuildFeatureMap(camera, inputs, options, &report), "map");
   const double total_s = report.extraction_s + report.matching_s + report.triangulation_s;
@@ -341,9 +348,12 @@ int Run(int argc, char** argv) {
     DumpWrong(map, truth, dump_wrong);
   }
   if (skip_thesis) {
-    std::cout << "split " << report.split_inconsistent << " " << report.split_unsupported
-              << " tracks " << map.tracks.size() << " multi " << map.NumMultiView()
-              << " triangulated " << map.NumTriangulated() << "\n";
+    std::cout << "time " << report.extraction_s << " " << report.extraction_cpu_s << " "
+              << report.matching_s << " " << report.matching_cpu_s << " " << report.triangulation_s
+              << " " << report.triangulation_cpu_s << " load " << load_before << " "
+              << LoadAverage() << " split " << report.split_inconsistent << " "
+              << report.split_unsupported << " tracks " << map.tracks.size() << " multi "
+              << map.NumMultiView() << " triangulated " << map.NumTriangulated() << "\n";
     std::cout << associations.dump(2) << "\n"
               << DepthJson(strong, strong_triangulation_s).dump(2) << "\n";
     return 0;
@@ -387,6 +397,12 @@ int Run(int argc, char** argv) {
         {"matching", report.matching_s},
         {"triangulation", report.triangulation_s},
         {"total", total_s},
+        {"extraction_cpu", report.extraction_cpu_s},
+        {"matching_cpu", report.matching_cpu_s},
+        {"triangulation_cpu", report.triangulation_cpu_s},
+        {"total_cpu", report.extraction_cpu_s + report.matching_cpu_s + report.triangulation_cpu_s},
+        {"load_average_1min_before", load_before},
+        {"load_average_1min_after", LoadAverage()},
         {"baseline_sift_sequential_1_thread", baseline_s},
         {"total_over_baseline", baseline_s > 0.0 ? total_s / baseline_s : 0.0}}},
       {"strong", DepthJson(strong, strong_triangulation_s)},

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -19,6 +20,9 @@ namespace {
 double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
+
+// CPU time of the whole process (all threads), seconds.
+double ProcessCpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 std::string ImageLabel(int index, const std::string& name) {
   return name.empty() ? fmt::format("image {}", index) : fmt::format("image {} ({})", index, name);
@@ -469,6 +473,7 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
   }
 
   const auto matching_start = std::chrono::steady_clock::now();
+  const double matching_cpu_start = ProcessCpuSeconds();
   std::vector<ImageGeometry> geometry(map.images.size());
   tbb::parallel_for(0, static_cast<int>(map.images.size()),
                     [&](int i) { geometry[i] = MakeGeometry(camera, map.images[i]); });
@@ -496,6 +501,10 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
                               map.images[o.image].features.keypoints[o.keypoint].pixel);
   }
   report->matching_s = SecondsSince(matching_start);
+  report->matching_cpu_s = ProcessCpuSeconds() - matching_cpu_start;
+
+  const auto triangulation_start = std::chrono::steady_clock::now();
+  const double triangulation_cpu_start = ProcessCpuSeconds();
 
   const std::vector<TriangulationStatus> status =
       TriangulateAll(options.triangulation, options.seed, &map, report);
@@ -516,6 +525,9 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
     DetachOutliers(&map);
   }
   report->split_unsupported = SplitUnsupportedTracks(options, &map);
+  // The triangulation stage includes the track checks after it.
+  report->triangulation_s = SecondsSince(triangulation_start);
+  report->triangulation_cpu_s = ProcessCpuSeconds() - triangulation_cpu_start;
   return map;
 }
 
@@ -752,6 +764,7 @@ StatusOr<FeatureMap> BuildFeatureMap(const CameraModel& camera,
   MapBuildReport local;
   MapBuildReport* r = report != nullptr ? report : &local;
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
   const int n = static_cast<int>(inputs.size());
   std::vector<ImageFeatures> features(n);
   std::vector<std::string> skip(n);
@@ -774,6 +787,7 @@ StatusOr<FeatureMap> BuildFeatureMap(const CameraModel& camera,
     features[i] = std::move(f).value();
   });
   r->extraction_s = SecondsSince(start);
+  r->extraction_cpu_s = ProcessCpuSeconds() - cpu_start;
   return BuildFromFeatures(camera, inputs, std::move(features), std::move(skip), options, r);
 }
 

@@ -155,6 +155,10 @@ struct MapBuildReport {
   double extraction_s = 0.0;
   double matching_s = 0.0;
   double triangulation_s = 0.0;
+  // CPU time of the process (all threads) in each stage, seconds.
+  double extraction_cpu_s = 0.0;
+  double matching_cpu_s = 0.0;
+  double triangulation_cpu_s = 0.0;
   // Per-image problems that did not stop the build (unreadable image, no
   // features), in image order.
   std::vector<std::string> warnings;

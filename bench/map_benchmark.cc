@@ -14,9 +14,17 @@
 //   - wrong associations: tracks whose observations, back-projected with the
 //     true depth, lie farther apart than a threshold (several thresholds).
 //
+//   - the build's CPU time per stage and the load average around it (the
+//     machine may be shared: wall times alone say little then);
+//   --dump-wrong FILE writes one JSON line per wrong track (observations,
+//   truth points, depth range around each keypoint, the true correspondent
+//   of the farthest pair) for finding out why it is wrong; --skip-thesis
+//   leaves out the thesis method's second build.
+//
 //   map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R]
 //                 [--max-epipolar-px E] [--flann-trees T] [--flann-checks C]
-//                 [--no-baseline]
+//                 [--no-baseline] [--support-radius PX] [--support-tolerance F]
+//                 [--skip-thesis] [--dump-wrong FILE]
 
 #include <chrono>
 #include <cstdio>
@@ -36,6 +44,7 @@
 #include "vilc/features/features.h"
 #include "vilc/mapping/feature_map.h"
 #include "vilc/mapping/map_evaluation.h"
+#include "vilc/mapping/map_testing.h"
 #include "vilc/robot/rig.h"
 #include "vilc/sim/renderer.h"
 #include "vilc/sim/scene.h"
@@ -63,16 +72,6 @@ T OrDie(StatusOr<T> value, const char* what) {
     std::exit(1);
   }
   return std::move(value).value();
-}
-
-CameraModel Scaled(CameraModel c, double scale) {
-  c.width = static_cast<int>(c.width / scale);
-  c.height = static_cast<int>(c.height / scale);
-  c.fx /= scale;
-  c.fy /= scale;
-  c.cx = (c.cx + 0.5) / scale - 0.5;  // the same field of view, pixel centres kept
-  c.cy = (c.cy + 0.5) / scale - 0.5;
-  return c;
 }
 
 nlohmann::ordered_json DepthJson(const DepthErrorStats& s, double triangulation_s) {
@@ -266,12 +265,14 @@ int Run(int argc, char** argv) {
       dump_wrong = argv[++i];
     } else {
       std::cerr << "usage: map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R] "
-                   "[--max-epipolar-px E] [--flann-trees T] [--flann-checks C] [--no-baseline]\n";
+                   "[--max-epipolar-px E] [--flann-trees T] [--flann-checks C] [--no-baseline] "
+                   "[--support-radius PX] [--support-tolerance F] [--skip-thesis] "
+                   "[--dump-wrong FILE]\n";
       return 2;
     }
   }
   const Scene scene = OrDie(LoadScene(kSource + "/configs/scenes/thesis_cell.yaml"), "scene");
-  const CameraModel camera = Scaled(
+  const CameraModel camera = testing::ScaledCamera(
       OrDie(ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml"), "camera"), scale);
   const Rig rig = OrDie(LoadRig(kSource + "/configs/rigs/irb120_photonfocus.yaml"), "rig");
   const ThesisPath path = OrDie(MakeThesisPath(rig.robot), "thesis path");

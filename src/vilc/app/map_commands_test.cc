@@ -14,6 +14,7 @@
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/pose_io.h"
 #include "vilc/mapping/feature_map.h"
+#include "vilc/mapping/map_testing.h"
 #include "vilc/robot/rig.h"
 #include "vilc/sim/renderer.h"
 #include "vilc/sim/scene.h"
@@ -35,14 +36,7 @@ constexpr int kImages = 4;
 class MapCommandTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    CameraModel c = ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml").value();
-    const double s = 3.2;
-    c.width = 640;
-    c.height = 340;
-    c.fx /= s;
-    c.fy /= s;
-    c.cx = (c.cx + 0.5) / s - 0.5;
-    c.cy = (c.cy + 0.5) / s - 0.5;
+    const CameraModel c = testing::SmallPhotonfocusCamera(kSource);
     ASSERT_TRUE(WriteRosCameraInfo(dir_ / "camera.yaml", MakeCameraInfo(c, "small")).ok());
     const Scene scene = LoadScene(kSource + "/configs/scenes/thesis_cell.yaml").value();
     const Rig rig = LoadRig(kSource + "/configs/rigs/irb120_photonfocus.yaml").value();

@@ -11,8 +11,8 @@
 #include <tbb/global_control.h>
 #include <opencv2/core.hpp>
 
-#include "vilc/camera/camera_io.h"
 #include "vilc/mapping/map_evaluation.h"
+#include "vilc/mapping/map_testing.h"
 #include "vilc/robot/rig.h"
 #include "vilc/sim/renderer.h"
 #include "vilc/sim/scene.h"
@@ -27,19 +27,6 @@ using ::testing::HasSubstr;
 
 const std::string kSource = VILC_SOURCE_DIR;
 
-// The Photonfocus camera scaled to 640x340 (same field of view).
-CameraModel SmallCamera() {
-  CameraModel c = ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml").value();
-  const double s = 3.2;
-  c.width = 640;
-  c.height = 340;
-  c.fx /= s;
-  c.fy /= s;
-  c.cx = (c.cx + 0.5) / s - 0.5;
-  c.cy = (c.cy + 0.5) / s - 0.5;
-  return c;
-}
-
 // The first kViews waypoints of the thesis path, rendered once per test
 // program with 1 grey level of noise, with their depth buffers.
 constexpr int kViews = 6;
@@ -53,7 +40,7 @@ struct SimulatedRun {
 const SimulatedRun& Simulated() {
   static const SimulatedRun* run = [] {
     auto* r = new SimulatedRun;
-    r->camera = SmallCamera();
+    r->camera = testing::SmallPhotonfocusCamera(kSource);
     const Scene scene = LoadScene(kSource + "/configs/scenes/thesis_cell.yaml").value();
     const Rig rig = LoadRig(kSource + "/configs/rigs/irb120_photonfocus.yaml").value();
     const ThesisPath path = MakeThesisPath(rig.robot).value();

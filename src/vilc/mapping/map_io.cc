@@ -110,6 +110,90 @@ Status Truncated(const std::string& path, const Reader& r, const char* what) {
                     r.offset());
 }
 
+// Reads one image record; false names what was truncated.
+const char* ReadImage(Reader* r, ReferenceImage* image) {
+  uint8_t usable = 0;
+  uint32_t n = 0;
+  if (!r->GetString(&image->name) || !GetPose(r, &image->world_from_camera) || !r->Get(&usable) ||
+      !r->Get(&n) || !r->Fits(n, kKeypointBytes + kSiftDescriptorSize * sizeof(float))) {
+    return "an image header";
+  }
+  image->usable = usable != 0;
+  image->features.keypoints.resize(n);
+  image->track.resize(n);
+  image->depth.resize(n);
+  for (uint32_t k = 0; k < n; ++k) {
+    Keypoint& kp = image->features.keypoints[k];
+    int32_t octave = 0;
+    int32_t track = 0;
+    if (!(r->Get(&kp.pixel.x()) && r->Get(&kp.pixel.y()) && r->Get(&kp.size) &&
+          r->Get(&kp.orientation) && r->Get(&kp.response) && r->Get(&octave) && r->Get(&track) &&
+          r->Get(&image->depth[k]))) {
+      return "a keypoint";
+    }
+    kp.octave = octave;
+    image->track[k] = track;
+  }
+  image->features.descriptors = cv::Mat(static_cast<int>(n), kSiftDescriptorSize, CV_32FC1);
+  if (n > 0 && !r->GetBytes(image->features.descriptors.data,
+                            static_cast<size_t>(n) * kSiftDescriptorSize * sizeof(float))) {
+    return "descriptors";
+  }
+  return nullptr;
+}
+
+// Reads one track record (its observations must refer to keypoints of
+// map.images); nullptr on success, else what was truncated.
+const char* ReadTrack(Reader* r, const FeatureMap& map, Track* track) {
+  uint8_t triangulated = 0;
+  uint32_t n = 0;
+  bool good = r->Get(&triangulated);
+  for (int i = 0; i < 3 && good; ++i) {
+    good = r->Get(&track->point_in_world[i]);
+  }
+  good = good && r->Get(&track->mean_reprojection_px) && r->GetBytes(track->color.data(), 3) &&
+         r->Get(&n) && r->Fits(n, 9);
+  if (!good) {
+    return "a track";
+  }
+  track->triangulated = triangulated != 0;
+  track->observations.resize(n);
+  track->inlier.resize(n);
+  for (uint32_t k = 0; k < n; ++k) {
+    int32_t image = 0;
+    int32_t keypoint = 0;
+    uint8_t inlier = 0;
+    if (!(r->Get(&image) && r->Get(&keypoint) && r->Get(&inlier))) {
+      return "an observation";
+    }
+    if (image < 0 || image >= static_cast<int32_t>(map.images.size()) || keypoint < 0 ||
+        keypoint >= map.images[image].features.size()) {
+      return "an observation (outside the images)";
+    }
+    track->observations[k] = {image, keypoint};
+    track->inlier[k] = inlier != 0;
+  }
+  return nullptr;
+}
+
+// A uint32 count, guarded against the bytes left (each record takes at
+// least min_bytes), then that many records read by read_one.
+template <typename T, typename ReadOne>
+Status ReadList(Reader* r, const std::string& path, const char* what, uint64_t min_bytes,
+                std::vector<T>* out, const ReadOne& read_one) {
+  uint32_t count = 0;
+  if (!r->Get(&count) || !r->Fits(count, min_bytes)) {
+    return Truncated(path, *r, fmt::format("the {} count", what).c_str());
+  }
+  out->resize(count);
+  for (T& item : *out) {
+    if (const char* problem = read_one(r, &item); problem != nullptr) {
+      return Truncated(path, *r, problem);
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status SaveFeatureMap(const FeatureMap& map, const std::string& path) {
@@ -209,76 +293,18 @@ StatusOr<FeatureMap> LoadFeatureMap(const std::string& path) {
     return ParseError("map file '{}': unknown triangulation method {}", path, method);
   }
   map.method = static_cast<TriangulationMethod>(method);
-  uint32_t num_images = 0;
-  if (!r.Get(&num_images) || !r.Fits(num_images, 4 + 56 + 1 + 4)) {
-    return Truncated(path, r, "the image count");
+  // Smallest records: an image with an empty name and no keypoints, a track
+  // without observations.
+  if (Status s = ReadList(&r, path, "image", 4 + 56 + 1 + 4, &map.images, ReadImage); !s.ok()) {
+    return s;
   }
-  map.images.resize(num_images);
-  for (ReferenceImage& image : map.images) {
-    uint8_t usable = 0;
-    uint32_t n = 0;
-    if (!r.GetString(&image.name) || !GetPose(&r, &image.world_from_camera) || !r.Get(&usable) ||
-        !r.Get(&n) || !r.Fits(n, kKeypointBytes + kSiftDescriptorSize * sizeof(float))) {
-      return Truncated(path, r, "an image header");
-    }
-    image.usable = usable != 0;
-    image.features.keypoints.resize(n);
-    image.track.resize(n);
-    image.depth.resize(n);
-    for (uint32_t k = 0; k < n; ++k) {
-      Keypoint& kp = image.features.keypoints[k];
-      int32_t octave = 0;
-      int32_t track = 0;
-      if (!(r.Get(&kp.pixel.x()) && r.Get(&kp.pixel.y()) && r.Get(&kp.size) &&
-            r.Get(&kp.orientation) && r.Get(&kp.response) && r.Get(&octave) && r.Get(&track) &&
-            r.Get(&image.depth[k]))) {
-        return Truncated(path, r, "a keypoint");
-      }
-      kp.octave = octave;
-      image.track[k] = track;
-    }
-    image.features.descriptors = cv::Mat(static_cast<int>(n), kSiftDescriptorSize, CV_32FC1);
-    if (n > 0 && !r.GetBytes(image.features.descriptors.data,
-                             static_cast<size_t>(n) * kSiftDescriptorSize * sizeof(float))) {
-      return Truncated(path, r, "descriptors");
-    }
+  const auto read_track = [&map](Reader* reader, Track* track) {
+    return ReadTrack(reader, map, track);
+  };
+  if (Status s = ReadList(&r, path, "track", 1 + 32 + 3 + 4, &map.tracks, read_track); !s.ok()) {
+    return s;
   }
-  uint32_t num_tracks = 0;
-  if (!r.Get(&num_tracks) || !r.Fits(num_tracks, 1 + 32 + 3 + 4)) {
-    return Truncated(path, r, "the track count");
-  }
-  map.tracks.resize(num_tracks);
-  for (Track& track : map.tracks) {
-    uint8_t triangulated = 0;
-    uint32_t n = 0;
-    bool good = r.Get(&triangulated);
-    for (int i = 0; i < 3 && good; ++i) {
-      good = r.Get(&track.point_in_world[i]);
-    }
-    good = good && r.Get(&track.mean_reprojection_px) && r.GetBytes(track.color.data(), 3) &&
-           r.Get(&n) && r.Fits(n, 9);
-    if (!good) {
-      return Truncated(path, r, "a track");
-    }
-    track.triangulated = triangulated != 0;
-    track.observations.resize(n);
-    track.inlier.resize(n);
-    for (uint32_t k = 0; k < n; ++k) {
-      int32_t image = 0;
-      int32_t keypoint = 0;
-      uint8_t inlier = 0;
-      if (!(r.Get(&image) && r.Get(&keypoint) && r.Get(&inlier))) {
-        return Truncated(path, r, "an observation");
-      }
-      if (image < 0 || image >= static_cast<int32_t>(num_images) || keypoint < 0 ||
-          keypoint >= map.images[image].features.size()) {
-        return ParseError("map file '{}': observation ({}, {}) outside the images", path, image,
-                          keypoint);
-      }
-      track.observations[k] = {image, keypoint};
-      track.inlier[k] = inlier != 0;
-    }
-  }
+  const uint32_t num_tracks = map.tracks.size();
   if (!r.AtEnd()) {
     return ParseError("map file '{}': {} unexpected bytes after the tracks", path,
                       data->size() - r.offset());

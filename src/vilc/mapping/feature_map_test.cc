@@ -69,6 +69,91 @@ MapOptions Options(TriangulationMethod method) {
 // Acceptance 1 and 2 at test scale (the full-resolution numbers come from
 // bench/map_benchmark): depth errors against the depth buffer and tracks
 // mixing scene points, for both triangulation methods.
+// Two views 10 cm apart along x, both looking along +z, of a 7x7 grid of
+// points on the plane z = 1 m (20 px apart in the image) with one
+// distinct random descriptor per point, the same in both views. Two extra
+// features sit in the middle of the grid: one whose second-view pixel has
+// the disparity of a point at 0.6 m (a repeated texture element shifted
+// along the epipolar line: consistent in both views, off the surface its
+// neighbours see), one whose second view lies on the wrong side (no point
+// in front of both cameras).
+struct TwoViewScene {
+  CameraModel camera = CameraModel::Pinhole(640, 480, 500.0, 500.0);
+  std::vector<MapInputImage> inputs;
+  std::vector<ImageFeatures> features;
+  int off_surface = -1;  // keypoint index of the two extra features
+  int behind = -1;
+};
+
+TwoViewScene MakeTwoViewScene() {
+  TwoViewScene scene;
+  const Eigen::Vector3d baseline(0.1, 0.0, 0.0);
+  for (int view = 0; view < 2; ++view) {
+    scene.inputs.push_back({"view_" + std::to_string(view), cv::Mat(480, 640, CV_8UC1, 128),
+                            MakePose(Eigen::Matrix3d::Identity(), view * baseline)});
+  }
+  cv::RNG rng(7);
+  std::vector<std::pair<Eigen::Vector2d, double>> pixel_and_disparity;  // in view 0
+  for (int i = 0; i < 7; ++i) {
+    for (int j = 0; j < 7; ++j) {
+      pixel_and_disparity.push_back({{260.0 + 20.0 * i, 180.0 + 20.0 * j}, 500.0 * 0.1 / 1.0});
+    }
+  }
+  scene.off_surface = static_cast<int>(pixel_and_disparity.size());
+  pixel_and_disparity.push_back({{330.0, 250.0}, 500.0 * 0.1 / 0.6});
+  scene.behind = static_cast<int>(pixel_and_disparity.size());
+  pixel_and_disparity.push_back({{310.0, 230.0}, -30.0});
+  const int n = static_cast<int>(pixel_and_disparity.size());
+  cv::Mat descriptors(n, kSiftDescriptorSize, CV_32FC1);
+  rng.fill(descriptors, cv::RNG::UNIFORM, 0.0, 100.0);
+  for (int view = 0; view < 2; ++view) {
+    ImageFeatures f;
+    for (const auto& [pixel, disparity] : pixel_and_disparity) {
+      Keypoint k;
+      // A camera moved by +x sees the point shifted by -disparity.
+      k.pixel = pixel - Eigen::Vector2d(view * disparity, 0.0);
+      k.size = 3.0;
+      f.keypoints.push_back(k);
+    }
+    f.descriptors = descriptors.clone();
+    scene.features.push_back(f);
+  }
+  return scene;
+}
+
+TEST(FeatureMapTest, SplitsTracksWithoutAPointInFrontOrOffTheirNeighboursSurface) {
+  const TwoViewScene scene = MakeTwoViewScene();
+  MapBuildReport report;
+  const FeatureMap map = BuildFeatureMapFromFeatures(scene.camera, scene.inputs, scene.features,
+                                                     Options(TriangulationMethod::kStrong), &report)
+                             .value();
+  EXPECT_EQ(report.split_inconsistent, 1);
+  EXPECT_EQ(report.split_unsupported, 1);
+  for (int view = 0; view < 2; ++view) {
+    const ReferenceImage& image = map.images[view];
+    for (int k = 0; k < image.features.size(); ++k) {
+      const Track& track = map.tracks[image.track[k]];
+      if (k == scene.off_surface || k == scene.behind) {
+        EXPECT_EQ(track.observations.size(), 1u) << "view " << view << " keypoint " << k;
+        EXPECT_EQ(image.depth[k], kNoDepth);
+      } else {
+        ASSERT_EQ(track.observations.size(), 2u) << "view " << view << " keypoint " << k;
+        EXPECT_NEAR(image.depth[k], 1.0, 1e-6);
+      }
+    }
+  }
+  // Without the checks both wrong tracks stay: the first triangulates at
+  // 0.6 m, the second is kept as an untriangulated two-view track.
+  MapOptions off = Options(TriangulationMethod::kStrong);
+  off.split_inconsistent = false;
+  off.depth_support_radius_px = 0.0;
+  const FeatureMap unchecked =
+      BuildFeatureMapFromFeatures(scene.camera, scene.inputs, scene.features, off).value();
+  EXPECT_NEAR(unchecked.images[0].depth[scene.off_surface], 0.6, 1e-6);
+  EXPECT_EQ(unchecked.tracks[unchecked.images[0].track[scene.behind]].observations.size(), 2u);
+  EXPECT_FALSE(unchecked.tracks[unchecked.images[0].track[scene.behind]].triangulated);
+}
+
 TEST(FeatureMapTest, DepthsAgreeWithTheRenderedDepth) {
   const SimulatedRun& run = Simulated();
   MapBuildReport report;

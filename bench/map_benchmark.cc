@@ -345,6 +345,17 @@ int Run(int argc, char** argv) {
         {"triangulated_wrong", a.triangulated_wrong}};
   }
 
+  // In the images: 1, 2 px or the SIFT region radius.
+  for (const double tolerance : {1.0, 2.0}) {
+    const AssociationStats a = EvaluateAssociationsInImage(map, truth, tolerance, 1.0);
+    associations["image_" + std::to_string(static_cast<int>(tolerance)) + "px_or_region_radius"] = {
+        {"tracks_multi_view", a.tracks},
+        {"verifiable", a.verifiable},
+        {"wrong", a.wrong},
+        {"wrong_fraction", a.wrong_fraction()},
+        {"triangulated_verifiable", a.triangulated_verifiable},
+        {"triangulated_wrong", a.triangulated_wrong}};
+  }
   if (!dump_wrong.empty()) {
     DumpWrong(map, truth, dump_wrong);
   }

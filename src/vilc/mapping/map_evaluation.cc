@@ -116,4 +116,57 @@ AssociationStats EvaluateAssociations(const FeatureMap& map, const std::vector<c
   return stats;
 }
 
+AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
+                                             const std::vector<cv::Mat>& truth, double tolerance_px,
+                                             double region_fraction) {
+  VILC_CHECK(truth.size() == map.images.size(), "one truth depth image per map image");
+  struct Seen {
+    const ReferenceImage* image;
+    const Keypoint* keypoint;
+    Eigen::Vector3d point_in_world;
+  };
+  // True if `point` projects within the tolerance of the keypoint of `to`.
+  const auto lands_on = [&](const Eigen::Vector3d& point, const Seen& to) {
+    const std::optional<Eigen::Vector2d> p =
+        map.camera.Project(to.image->world_from_camera.inverse() * point);
+    const double allowed = std::max(tolerance_px, region_fraction * 0.5 * to.keypoint->size);
+    return p && (*p - to.keypoint->pixel).norm() <= allowed;
+  };
+  AssociationStats stats;
+  std::vector<Seen> seen;
+  for (const Track& track : map.tracks) {
+    if (track.observations.size() < 2) {
+      continue;
+    }
+    ++stats.tracks;
+    seen.clear();
+    for (const Observation& o : track.observations) {
+      const ReferenceImage& image = map.images[o.image];
+      const Keypoint& keypoint = image.features.keypoints[o.keypoint];
+      const std::optional<double> d = TruthDepthAt(truth[o.image], keypoint.pixel);
+      StatusOr<Eigen::Vector3d> ray = map.camera.Unproject(keypoint.pixel);
+      if (d && ray.ok()) {
+        seen.push_back({&image, &keypoint, image.world_from_camera * (*ray * *d)});
+      }
+    }
+    if (seen.size() < 2) {
+      continue;
+    }
+    ++stats.verifiable;
+    stats.triangulated_verifiable += track.triangulated ? 1 : 0;
+    bool mixed = false;
+    for (size_t a = 0; a < seen.size() && !mixed; ++a) {
+      for (size_t b = a + 1; b < seen.size() && !mixed; ++b) {
+        mixed = !lands_on(seen[a].point_in_world, seen[b]) &&
+                !lands_on(seen[b].point_in_world, seen[a]);
+      }
+    }
+    if (mixed) {
+      ++stats.wrong;
+      stats.triangulated_wrong += track.triangulated ? 1 : 0;
+    }
+  }
+  return stats;
+}
+
 }  // namespace vilc

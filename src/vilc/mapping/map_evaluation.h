@@ -56,4 +56,18 @@ struct AssociationStats {
 AssociationStats EvaluateAssociations(const FeatureMap& map, const std::vector<cv::Mat>& truth,
                                       double threshold_m, double region_fraction = 0.0);
 
+// The same question asked in the images, where SIFT localises a feature:
+// observations a and b are of one scene point if the truth point of one of
+// them (its pixel back-projected with the depth buffer) projects into the
+// other image within max(tolerance_px, region_fraction * size / 2) of the
+// other keypoint, where size is that keypoint's SIFT size. Either direction
+// suffices: at a depth edge the depth buffer under a keypoint may belong to
+// the surface behind the point the other view sees, while the other
+// direction is exact. A track is wrong if any pair fails. Repeated texture
+// matched along the epipolar line fails in both directions (the offset is
+// the texture's period).
+AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
+                                             const std::vector<cv::Mat>& truth, double tolerance_px,
+                                             double region_fraction = 1.0);
+
 }  // namespace vilc

@@ -143,6 +143,8 @@ nlohmann::ordered_json TrueCorrespondent(const FeatureMap& map, const std::vecto
 }
 
 void DumpWrong(const FeatureMap& map, const std::vector<cv::Mat>& truth, const std::string& path) {
+  std::vector<int> image_wrong;
+  EvaluateAssociationsInImage(map, truth, 2.0, 1.0, &image_wrong);
   std::ofstream out(path);
   const double focal = 0.5 * (map.camera.fx + map.camera.fy);
   for (size_t t = 0; t < map.tracks.size(); ++t) {
@@ -192,7 +194,9 @@ void DumpWrong(const FeatureMap& map, const std::vector<cv::Mat>& truth, const s
           wb = idx[b];
         }
       }
-    if (!mixed) continue;
+    const bool in_image =
+        std::binary_search(image_wrong.begin(), image_wrong.end(), static_cast<int>(t));
+    if (!mixed && !in_image) continue;
     // Pixel offset in image a between a's keypoint and the projection of b's truth point.
     const Observation& oa = track.observations[wa];
     const Observation& ob = track.observations[wb];
@@ -206,6 +210,8 @@ void DumpWrong(const FeatureMap& map, const std::vector<cv::Mat>& truth, const s
         map.camera.Project(map.images[oa.image].world_from_camera.inverse() * pb);
     nlohmann::ordered_json j = {
         {"track", t},
+        {"metric_wrong", mixed},
+        {"image_wrong", in_image},
         {"n", track.observations.size()},
         {"triangulated", track.triangulated},
         {"reproj", track.mean_reprojection_px},

@@ -118,7 +118,8 @@ AssociationStats EvaluateAssociations(const FeatureMap& map, const std::vector<c
 
 AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
                                              const std::vector<cv::Mat>& truth, double tolerance_px,
-                                             double region_fraction) {
+                                             double region_fraction,
+                                             std::vector<int>* wrong_tracks) {
   VILC_CHECK(truth.size() == map.images.size(), "one truth depth image per map image");
   struct Seen {
     const ReferenceImage* image;
@@ -134,7 +135,8 @@ AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
   };
   AssociationStats stats;
   std::vector<Seen> seen;
-  for (const Track& track : map.tracks) {
+  for (size_t t = 0; t < map.tracks.size(); ++t) {
+    const Track& track = map.tracks[t];
     if (track.observations.size() < 2) {
       continue;
     }
@@ -164,6 +166,9 @@ AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
     if (mixed) {
       ++stats.wrong;
       stats.triangulated_wrong += track.triangulated ? 1 : 0;
+      if (wrong_tracks != nullptr) {
+        wrong_tracks->push_back(static_cast<int>(t));
+      }
     }
   }
   return stats;

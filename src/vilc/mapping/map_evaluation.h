@@ -65,9 +65,11 @@ AssociationStats EvaluateAssociations(const FeatureMap& map, const std::vector<c
 // the surface behind the point the other view sees, while the other
 // direction is exact. A track is wrong if any pair fails. Repeated texture
 // matched along the epipolar line fails in both directions (the offset is
-// the texture's period).
+// the texture's period). `wrong_tracks`, if given, receives the indices of
+// the wrong tracks.
 AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
                                              const std::vector<cv::Mat>& truth, double tolerance_px,
-                                             double region_fraction = 1.0);
+                                             double region_fraction = 1.0,
+                                             std::vector<int>* wrong_tracks = nullptr);
 
 }  // namespace vilc

@@ -56,14 +56,16 @@ struct MapOptions {
   SiftOptions sift;
   // Matcher and the single-descriptor ratio (match.ratio); cross_check is
   // not used by the map (a map feature has many descriptors). One k-d tree
-  // and 32 checks: the map queries a new index per image, and OpenCV's tree
-  // construction dominates otherwise (docs/mapping.md, measurements).
+  // and 16 checks: the map queries a new index per image, and OpenCV's tree
+  // construction dominates otherwise; 16 instead of 32 checks and 4 instead
+  // of 6 reference views cut the matching's CPU time by a third at the same
+  // accuracy (docs/mapping.md, measurements).
   MatchOptions match = {.matcher = MatcherType::kFlannKdTree,
                         .ratio = 0.7,
                         .cross_check = false,
                         .max_distance = 1e9,
                         .flann_trees = 1,
-                        .flann_checks = 32,
+                        .flann_checks = 16,
                         .flann_seed = 1};
   // The thesis' adapted test for map features with several descriptors.
   double multi_descriptor_ratio = 0.7;
@@ -72,7 +74,7 @@ struct MapOptions {
   // Match each image against the map features seen in this many earlier
   // images with the most similar viewpoints; 0 = all earlier images (the
   // whole map, as in the thesis).
-  int match_views = 6;
+  int match_views = 4;
   TriangulationOptions triangulation;
   // After triangulation, observations the triangulation rejected leave
   // their track and become map features of their own (DetachOutliers).

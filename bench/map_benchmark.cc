@@ -93,11 +93,14 @@ nlohmann::ordered_json DepthJson(const DepthErrorStats& s, double triangulation_
           {"triangulation_s", triangulation_s}};
 }
 
+// Largest over smallest depth minus one in a square of the given radius
+// around a pixel (how much the surface varies under a keypoint), -1 if none.
 double DepthRange(const cv::Mat& depth, const Eigen::Vector2d& pixel, double radius) {
   const int r = static_cast<int>(std::ceil(radius));
   const int u = static_cast<int>(std::lround(pixel.x()));
   const int v = static_cast<int>(std::lround(pixel.y()));
-  float lo = 1e9f, hi = 0.0f;
+  float lo = 1e9f;
+  float hi = 0.0f;
   for (int y = std::max(0, v - r); y <= std::min(depth.rows - 1, v + r); ++y) {
     for (int x = std::max(0, u - r); x <= std::min(depth.cols - 1, u + r); ++x) {
       const float d = depth.at<float>(y, x);
@@ -117,11 +120,15 @@ nlohmann::ordered_json TrueCorrespondent(const FeatureMap& map, const std::vecto
   const ReferenceImage& ib = map.images[ob.image];
   const Keypoint& ka = ia.features.keypoints[oa.keypoint];
   const std::optional<double> d = TruthDepthAt(truth[oa.image], ka.pixel);
-  if (!d) return nullptr;
+  if (!d) {
+    return nullptr;
+  }
   const Eigen::Vector3d p = ia.world_from_camera * (*map.camera.Unproject(ka.pixel) * *d);
   const std::optional<Eigen::Vector2d> proj =
       map.camera.Project(ib.world_from_camera.inverse() * p);
-  if (!proj) return nullptr;
+  if (!proj) {
+    return nullptr;
+  }
   int best = -1;
   double bd = 1e9;
   for (int k = 0; k < ib.features.size(); ++k) {
@@ -142,6 +149,8 @@ nlohmann::ordered_json TrueCorrespondent(const FeatureMap& map, const std::vecto
           {"size", ib.features.keypoints[best].size}};
 }
 
+// --dump-wrong: one JSON line per track that either association check
+// rejects, with what is needed to see why (see the header comment).
 void DumpWrong(const FeatureMap& map, const std::vector<cv::Mat>& truth, const std::string& path) {
   std::vector<int> image_wrong;
   EvaluateAssociationsInImage(map, truth, 2.0, 1.0, &image_wrong);
@@ -149,7 +158,9 @@ void DumpWrong(const FeatureMap& map, const std::vector<cv::Mat>& truth, const s
   const double focal = 0.5 * (map.camera.fx + map.camera.fy);
   for (size_t t = 0; t < map.tracks.size(); ++t) {
     const Track& track = map.tracks[t];
-    if (track.observations.size() < 2) continue;
+    if (track.observations.size() < 2) {
+      continue;
+    }
     nlohmann::ordered_json obs = nlohmann::ordered_json::array();
     std::vector<Eigen::Vector3d> pts;
     std::vector<double> rad;
@@ -179,24 +190,30 @@ void DumpWrong(const FeatureMap& map, const std::vector<cv::Mat>& truth, const s
       }
       obs.push_back(j);
     }
-    if (pts.size() < 2) continue;
+    if (pts.size() < 2) {
+      continue;
+    }
     double worst = 0;
-    int wa = -1, wb = -1;
+    int wa = -1;
+    int wb = -1;
     bool mixed = false;
-    for (size_t a = 0; a < pts.size(); ++a)
+    for (size_t a = 0; a < pts.size(); ++a) {
       for (size_t b = a + 1; b < pts.size(); ++b) {
         const double dist = (pts[a] - pts[b]).norm();
         const double allowed = std::max(0.005, std::max(rad[a], rad[b]));
-        if (dist > allowed) mixed = true;
+        mixed = mixed || dist > allowed;
         if (dist - allowed > worst || wa < 0) {
           worst = dist - allowed;
           wa = idx[a];
           wb = idx[b];
         }
       }
+    }
     const bool in_image =
         std::binary_search(image_wrong.begin(), image_wrong.end(), static_cast<int>(t));
-    if (!mixed && !in_image) continue;
+    if (!mixed && !in_image) {
+      continue;
+    }
     // Pixel offset in image a between a's keypoint and the projection of b's truth point.
     const Observation& oa = track.observations[wa];
     const Observation& ob = track.observations[wb];

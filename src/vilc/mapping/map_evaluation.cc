@@ -71,70 +71,25 @@ DepthErrorStats EvaluateDepths(const FeatureMap& map, const std::vector<cv::Mat>
   return stats;
 }
 
-AssociationStats EvaluateAssociations(const FeatureMap& map, const std::vector<cv::Mat>& truth,
-                                      double threshold_m, double region_fraction) {
-  VILC_CHECK(truth.size() == map.images.size(), "one truth depth image per map image");
-  AssociationStats stats;
-  std::vector<Eigen::Vector3d> points;
-  std::vector<double> radius;
-  const double focal = 0.5 * (map.camera.fx + map.camera.fy);
-  for (const Track& track : map.tracks) {
-    if (track.observations.size() < 2) {
-      continue;
-    }
-    ++stats.tracks;
-    points.clear();
-    radius.clear();
-    for (const Observation& o : track.observations) {
-      const ReferenceImage& image = map.images[o.image];
-      const Eigen::Vector2d& pixel = image.features.keypoints[o.keypoint].pixel;
-      const std::optional<double> d = TruthDepthAt(truth[o.image], pixel);
-      StatusOr<Eigen::Vector3d> ray = map.camera.Unproject(pixel);
-      if (d && ray.ok()) {
-        points.push_back(image.world_from_camera * (*ray * *d));  // ray has z = 1
-        radius.push_back(0.5 * image.features.keypoints[o.keypoint].size * *d / focal);
-      }
-    }
-    if (points.size() < 2) {
-      continue;
-    }
-    ++stats.verifiable;
-    stats.triangulated_verifiable += track.triangulated ? 1 : 0;
-    bool mixed = false;
-    for (size_t a = 0; a < points.size() && !mixed; ++a) {
-      for (size_t b = a + 1; b < points.size() && !mixed; ++b) {
-        const double allowed =
-            std::max(threshold_m, region_fraction * std::max(radius[a], radius[b]));
-        mixed = (points[a] - points[b]).norm() > allowed;
-      }
-    }
-    if (mixed) {
-      ++stats.wrong;
-      stats.triangulated_wrong += track.triangulated ? 1 : 0;
-    }
-  }
-  return stats;
-}
+namespace {
 
-AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
-                                             const std::vector<cv::Mat>& truth, double tolerance_px,
-                                             double region_fraction,
-                                             std::vector<int>* wrong_tracks) {
+// An observation of a track with its truth point: the keypoint
+// back-projected with the depth buffer.
+struct TruthObservation {
+  const ReferenceImage* image = nullptr;
+  const Keypoint* keypoint = nullptr;
+  Eigen::Vector3d point_in_world = Eigen::Vector3d::Zero();
+  double depth = 0.0;
+};
+
+// Counts the tracks with two or more truth observations of which some pair
+// is `mixed` (a predicate on two TruthObservations).
+template <typename Mixed>
+AssociationStats CountMixedTracks(const FeatureMap& map, const std::vector<cv::Mat>& truth,
+                                  const Mixed& mixed, std::vector<int>* wrong_tracks) {
   VILC_CHECK(truth.size() == map.images.size(), "one truth depth image per map image");
-  struct Seen {
-    const ReferenceImage* image;
-    const Keypoint* keypoint;
-    Eigen::Vector3d point_in_world;
-  };
-  // True if `point` projects within the tolerance of the keypoint of `to`.
-  const auto lands_on = [&](const Eigen::Vector3d& point, const Seen& to) {
-    const std::optional<Eigen::Vector2d> p =
-        map.camera.Project(to.image->world_from_camera.inverse() * point);
-    const double allowed = std::max(tolerance_px, region_fraction * 0.5 * to.keypoint->size);
-    return p && (*p - to.keypoint->pixel).norm() <= allowed;
-  };
   AssociationStats stats;
-  std::vector<Seen> seen;
+  std::vector<TruthObservation> seen;
   for (size_t t = 0; t < map.tracks.size(); ++t) {
     const Track& track = map.tracks[t];
     if (track.observations.size() < 2) {
@@ -148,7 +103,8 @@ AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
       const std::optional<double> d = TruthDepthAt(truth[o.image], keypoint.pixel);
       StatusOr<Eigen::Vector3d> ray = map.camera.Unproject(keypoint.pixel);
       if (d && ray.ok()) {
-        seen.push_back({&image, &keypoint, image.world_from_camera * (*ray * *d)});
+        // The ray has z = 1.
+        seen.push_back({&image, &keypoint, image.world_from_camera * (*ray * *d), *d});
       }
     }
     if (seen.size() < 2) {
@@ -156,14 +112,13 @@ AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
     }
     ++stats.verifiable;
     stats.triangulated_verifiable += track.triangulated ? 1 : 0;
-    bool mixed = false;
-    for (size_t a = 0; a < seen.size() && !mixed; ++a) {
-      for (size_t b = a + 1; b < seen.size() && !mixed; ++b) {
-        mixed = !lands_on(seen[a].point_in_world, seen[b]) &&
-                !lands_on(seen[b].point_in_world, seen[a]);
+    bool wrong = false;
+    for (size_t a = 0; a < seen.size() && !wrong; ++a) {
+      for (size_t b = a + 1; b < seen.size() && !wrong; ++b) {
+        wrong = mixed(seen[a], seen[b]);
       }
     }
-    if (mixed) {
+    if (wrong) {
       ++stats.wrong;
       stats.triangulated_wrong += track.triangulated ? 1 : 0;
       if (wrong_tracks != nullptr) {
@@ -172,6 +127,39 @@ AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
     }
   }
   return stats;
+}
+
+}  // namespace
+
+AssociationStats EvaluateAssociations(const FeatureMap& map, const std::vector<cv::Mat>& truth,
+                                      double threshold_m, double region_fraction) {
+  const double focal = 0.5 * (map.camera.fx + map.camera.fy);
+  // Radius of the keypoint's SIFT region on the surface.
+  const auto radius = [focal](const TruthObservation& o) {
+    return 0.5 * o.keypoint->size * o.depth / focal;
+  };
+  const auto mixed = [&](const TruthObservation& a, const TruthObservation& b) {
+    const double allowed = std::max(threshold_m, region_fraction * std::max(radius(a), radius(b)));
+    return (a.point_in_world - b.point_in_world).norm() > allowed;
+  };
+  return CountMixedTracks(map, truth, mixed, nullptr);
+}
+
+AssociationStats EvaluateAssociationsInImage(const FeatureMap& map,
+                                             const std::vector<cv::Mat>& truth, double tolerance_px,
+                                             double region_fraction,
+                                             std::vector<int>* wrong_tracks) {
+  // True if `point` projects within the tolerance of the keypoint of `to`.
+  const auto lands_on = [&](const Eigen::Vector3d& point, const TruthObservation& to) {
+    const std::optional<Eigen::Vector2d> p =
+        map.camera.Project(to.image->world_from_camera.inverse() * point);
+    const double allowed = std::max(tolerance_px, region_fraction * 0.5 * to.keypoint->size);
+    return p && (*p - to.keypoint->pixel).norm() <= allowed;
+  };
+  const auto mixed = [&](const TruthObservation& a, const TruthObservation& b) {
+    return !lands_on(a.point_in_world, b) && !lands_on(b.point_in_world, a);
+  };
+  return CountMixedTracks(map, truth, mixed, wrong_tracks);
 }
 
 }  // namespace vilc

@@ -14,14 +14,23 @@
 //   - wrong associations: tracks whose observations, back-projected with the
 //     true depth, lie farther apart than a threshold (several thresholds).
 //
+//   - the build's CPU time per stage and the load average around it (the
+//     machine may be shared: wall times alone say little then);
+//   --dump-wrong FILE writes one JSON line per wrong track (observations,
+//   truth points, depth range around each keypoint, the true correspondent
+//   of the farthest pair) for finding out why it is wrong; --skip-thesis
+//   leaves out the thesis method's second build.
+//
 //   map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R]
 //                 [--max-epipolar-px E] [--flann-trees T] [--flann-checks C]
-//                 [--no-baseline]
+//                 [--no-baseline] [--support-radius PX] [--support-tolerance F]
+//                 [--skip-thesis] [--dump-wrong FILE]
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -35,6 +44,7 @@
 #include "vilc/features/features.h"
 #include "vilc/mapping/feature_map.h"
 #include "vilc/mapping/map_evaluation.h"
+#include "vilc/mapping/map_testing.h"
 #include "vilc/robot/rig.h"
 #include "vilc/sim/renderer.h"
 #include "vilc/sim/scene.h"
@@ -44,6 +54,12 @@ namespace vilc {
 namespace {
 
 const std::string kSource = VILC_SOURCE_DIR;
+
+// The machine's 1-minute load average (the benchmark's machine may be shared).
+double LoadAverage() {
+  double load[1] = {0.0};
+  return getloadavg(load, 1) == 1 ? load[0] : -1.0;
+}
 
 double Seconds(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -56,16 +72,6 @@ T OrDie(StatusOr<T> value, const char* what) {
     std::exit(1);
   }
   return std::move(value).value();
-}
-
-CameraModel Scaled(CameraModel c, double scale) {
-  c.width = static_cast<int>(c.width / scale);
-  c.height = static_cast<int>(c.height / scale);
-  c.fx /= scale;
-  c.fy /= scale;
-  c.cx = (c.cx + 0.5) / scale - 0.5;  // the same field of view, pixel centres kept
-  c.cy = (c.cy + 0.5) / scale - 0.5;
-  return c;
 }
 
 nlohmann::ordered_json DepthJson(const DepthErrorStats& s, double triangulation_s) {
@@ -87,10 +93,168 @@ nlohmann::ordered_json DepthJson(const DepthErrorStats& s, double triangulation_
           {"triangulation_s", triangulation_s}};
 }
 
+// Largest over smallest depth minus one in a square of the given radius
+// around a pixel (how much the surface varies under a keypoint), -1 if none.
+double DepthRange(const cv::Mat& depth, const Eigen::Vector2d& pixel, double radius) {
+  const int r = static_cast<int>(std::ceil(radius));
+  const int u = static_cast<int>(std::lround(pixel.x()));
+  const int v = static_cast<int>(std::lround(pixel.y()));
+  float lo = 1e9f;
+  float hi = 0.0f;
+  for (int y = std::max(0, v - r); y <= std::min(depth.rows - 1, v + r); ++y) {
+    for (int x = std::max(0, u - r); x <= std::min(depth.cols - 1, u + r); ++x) {
+      const float d = depth.at<float>(y, x);
+      if (d > 0) {
+        lo = std::min(lo, d);
+        hi = std::max(hi, d);
+      }
+    }
+  }
+  return hi > 0 ? hi / lo - 1.0 : -1.0;
+}
+
+// The keypoint of image b nearest to where a's truth point projects.
+nlohmann::ordered_json TrueCorrespondent(const FeatureMap& map, const std::vector<cv::Mat>& truth,
+                                         const Observation& oa, const Observation& ob) {
+  const ReferenceImage& ia = map.images[oa.image];
+  const ReferenceImage& ib = map.images[ob.image];
+  const Keypoint& ka = ia.features.keypoints[oa.keypoint];
+  const std::optional<double> d = TruthDepthAt(truth[oa.image], ka.pixel);
+  if (!d) {
+    return nullptr;
+  }
+  const Eigen::Vector3d p = ia.world_from_camera * (*map.camera.Unproject(ka.pixel) * *d);
+  const std::optional<Eigen::Vector2d> proj =
+      map.camera.Project(ib.world_from_camera.inverse() * p);
+  if (!proj) {
+    return nullptr;
+  }
+  int best = -1;
+  double bd = 1e9;
+  for (int k = 0; k < ib.features.size(); ++k) {
+    const double dd = (ib.features.keypoints[k].pixel - *proj).norm();
+    if (dd < bd) {
+      bd = dd;
+      best = k;
+    }
+  }
+  const cv::Mat qa = ia.features.descriptors.row(oa.keypoint);
+  const int tb = ib.track[best];
+  return {{"kp", best},
+          {"px", bd},
+          {"track", tb},
+          {"track_n", map.tracks[tb].observations.size()},
+          {"desc_to_a", cv::norm(qa, ib.features.descriptors.row(best), cv::NORM_L2)},
+          {"wrong_desc_to_a", cv::norm(qa, ib.features.descriptors.row(ob.keypoint), cv::NORM_L2)},
+          {"size", ib.features.keypoints[best].size}};
+}
+
+// --dump-wrong: one JSON line per track that either association check
+// rejects, with what is needed to see why (see the header comment).
+void DumpWrong(const FeatureMap& map, const std::vector<cv::Mat>& truth, const std::string& path) {
+  std::vector<int> image_wrong;
+  EvaluateAssociationsInImage(map, truth, 2.0, 1.0, &image_wrong);
+  std::ofstream out(path);
+  const double focal = 0.5 * (map.camera.fx + map.camera.fy);
+  for (size_t t = 0; t < map.tracks.size(); ++t) {
+    const Track& track = map.tracks[t];
+    if (track.observations.size() < 2) {
+      continue;
+    }
+    nlohmann::ordered_json obs = nlohmann::ordered_json::array();
+    std::vector<Eigen::Vector3d> pts;
+    std::vector<double> rad;
+    std::vector<int> idx;
+    for (size_t k = 0; k < track.observations.size(); ++k) {
+      const Observation& o = track.observations[k];
+      const ReferenceImage& image = map.images[o.image];
+      const Keypoint& kp = image.features.keypoints[o.keypoint];
+      const std::optional<double> d = TruthDepthAt(truth[o.image], kp.pixel);
+      nlohmann::ordered_json j = {
+          {"image", o.image},
+          {"kp", o.keypoint},
+          {"u", kp.pixel.x()},
+          {"v", kp.pixel.y()},
+          {"size", kp.size},
+          {"depth", image.depth[o.keypoint]},
+          {"edge1", DepthRange(truth[o.image], kp.pixel, 1.5)},
+          {"edge_region", DepthRange(truth[o.image], kp.pixel, std::max(2.0, kp.size / 2))}};
+      if (d) {
+        StatusOr<Eigen::Vector3d> ray = map.camera.Unproject(kp.pixel);
+        const Eigen::Vector3d p = image.world_from_camera * (*ray * *d);
+        j["truth_depth"] = *d;
+        j["truth"] = {p.x(), p.y(), p.z()};
+        pts.push_back(p);
+        rad.push_back(0.5 * kp.size * *d / focal);
+        idx.push_back(static_cast<int>(k));
+      }
+      obs.push_back(j);
+    }
+    if (pts.size() < 2) {
+      continue;
+    }
+    double worst = 0;
+    int wa = -1;
+    int wb = -1;
+    bool mixed = false;
+    for (size_t a = 0; a < pts.size(); ++a) {
+      for (size_t b = a + 1; b < pts.size(); ++b) {
+        const double dist = (pts[a] - pts[b]).norm();
+        const double allowed = std::max(0.005, std::max(rad[a], rad[b]));
+        mixed = mixed || dist > allowed;
+        if (dist - allowed > worst || wa < 0) {
+          worst = dist - allowed;
+          wa = idx[a];
+          wb = idx[b];
+        }
+      }
+    }
+    const bool in_image =
+        std::binary_search(image_wrong.begin(), image_wrong.end(), static_cast<int>(t));
+    if (!mixed && !in_image) {
+      continue;
+    }
+    // Pixel offset in image a between a's keypoint and the projection of b's truth point.
+    const Observation& oa = track.observations[wa];
+    const Observation& ob = track.observations[wb];
+    const Keypoint& ka = map.images[oa.image].features.keypoints[oa.keypoint];
+    const std::optional<double> db =
+        TruthDepthAt(truth[ob.image], map.images[ob.image].features.keypoints[ob.keypoint].pixel);
+    const Eigen::Vector3d pb =
+        map.images[ob.image].world_from_camera *
+        (*map.camera.Unproject(map.images[ob.image].features.keypoints[ob.keypoint].pixel) * *db);
+    const std::optional<Eigen::Vector2d> proj =
+        map.camera.Project(map.images[oa.image].world_from_camera.inverse() * pb);
+    nlohmann::ordered_json j = {
+        {"track", t},
+        {"metric_wrong", mixed},
+        {"image_wrong", in_image},
+        {"n", track.observations.size()},
+        {"triangulated", track.triangulated},
+        {"reproj", track.mean_reprojection_px},
+        {"excess_m", worst},
+        {"a", oa.image},
+        {"b", ob.image},
+        {"baseline", (map.images[oa.image].world_from_camera.translation() -
+                      map.images[ob.image].world_from_camera.translation())
+                         .norm()},
+        {"offset_px_in_a", proj ? (*proj - ka.pixel).norm() : -1.0},
+        {"true_in_b", TrueCorrespondent(map, truth, oa, ob)},
+        {"true_in_a", TrueCorrespondent(map, truth, ob, oa)},
+        {"point", {track.point_in_world.x(), track.point_in_world.y(), track.point_in_world.z()}},
+        {"obs", obs}};
+    out << j.dump() << "\n";
+  }
+}
+
 int Run(int argc, char** argv) {
   int threads = 2;
   double scale = 1.0;
   bool baseline = true;
+  bool skip_thesis = false;
+  double support_radius = MapOptions{}.depth_support_radius_px;
+  double support_tolerance = MapOptions{}.depth_support_tolerance;
+  std::string dump_wrong;
   int match_views = MapOptions{}.match_views;
   double ratio = MapOptions{}.match.ratio;
   double epipolar = MapOptions{}.max_epipolar_px;
@@ -114,14 +278,24 @@ int Run(int argc, char** argv) {
       checks = std::atoi(argv[++i]);
     } else if (a == "--no-baseline") {
       baseline = false;
+    } else if (a == "--support-radius" && i + 1 < argc) {
+      support_radius = std::atof(argv[++i]);
+    } else if (a == "--support-tolerance" && i + 1 < argc) {
+      support_tolerance = std::atof(argv[++i]);
+    } else if (a == "--skip-thesis") {
+      skip_thesis = true;
+    } else if (a == "--dump-wrong" && i + 1 < argc) {
+      dump_wrong = argv[++i];
     } else {
       std::cerr << "usage: map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R] "
-                   "[--max-epipolar-px E] [--flann-trees T] [--flann-checks C] [--no-baseline]\n";
+                   "[--max-epipolar-px E] [--flann-trees T] [--flann-checks C] [--no-baseline] "
+                   "[--support-radius PX] [--support-tolerance F] [--skip-thesis] "
+                   "[--dump-wrong FILE]\n";
       return 2;
     }
   }
   const Scene scene = OrDie(LoadScene(kSource + "/configs/scenes/thesis_cell.yaml"), "scene");
-  const CameraModel camera = Scaled(
+  const CameraModel camera = testing::ScaledCamera(
       OrDie(ReadCameraModel(kSource + "/configs/cameras/photonfocus.yaml"), "camera"), scale);
   const Rig rig = OrDie(LoadRig(kSource + "/configs/rigs/irb120_photonfocus.yaml"), "rig");
   const ThesisPath path = OrDie(MakeThesisPath(rig.robot), "thesis path");
@@ -169,6 +343,9 @@ int Run(int argc, char** argv) {
   options.max_epipolar_px = epipolar;
   options.match.flann_trees = trees;
   options.match.flann_checks = checks;
+  options.depth_support_radius_px = support_radius;
+  options.depth_support_tolerance = support_tolerance;
+  const double load_before = LoadAverage();
   MapBuildReport report;
   FeatureMap map = OrDie(BuildFeatureMap(camera, inputs, options, &report), "map");
   const double total_s = report.extraction_s + report.matching_s + report.triangulation_s;
@@ -191,6 +368,31 @@ int Run(int argc, char** argv) {
         {"triangulated_wrong", a.triangulated_wrong}};
   }
 
+  // In the images: 1, 2 px or the SIFT region radius.
+  for (const double tolerance : {1.0, 2.0}) {
+    const AssociationStats a = EvaluateAssociationsInImage(map, truth, tolerance, 1.0);
+    associations["image_" + std::to_string(static_cast<int>(tolerance)) + "px_or_region_radius"] = {
+        {"tracks_multi_view", a.tracks},
+        {"verifiable", a.verifiable},
+        {"wrong", a.wrong},
+        {"wrong_fraction", a.wrong_fraction()},
+        {"triangulated_verifiable", a.triangulated_verifiable},
+        {"triangulated_wrong", a.triangulated_wrong}};
+  }
+  if (!dump_wrong.empty()) {
+    DumpWrong(map, truth, dump_wrong);
+  }
+  if (skip_thesis) {
+    std::cout << "time " << report.extraction_s << " " << report.extraction_cpu_s << " "
+              << report.matching_s << " " << report.matching_cpu_s << " " << report.triangulation_s
+              << " " << report.triangulation_cpu_s << " load " << load_before << " "
+              << LoadAverage() << " split " << report.split_inconsistent << " "
+              << report.split_unsupported << " tracks " << map.tracks.size() << " multi "
+              << map.NumMultiView() << " triangulated " << map.NumTriangulated() << "\n";
+    std::cout << associations.dump(2) << "\n"
+              << DepthJson(strong, strong_triangulation_s).dump(2) << "\n";
+    return 0;
+  }
   // The thesis method on the same features: matching again, then its own
   // triangulation and outlier removal.
   std::vector<ImageFeatures> features_again;
@@ -230,6 +432,12 @@ int Run(int argc, char** argv) {
         {"matching", report.matching_s},
         {"triangulation", report.triangulation_s},
         {"total", total_s},
+        {"extraction_cpu", report.extraction_cpu_s},
+        {"matching_cpu", report.matching_cpu_s},
+        {"triangulation_cpu", report.triangulation_cpu_s},
+        {"total_cpu", report.extraction_cpu_s + report.matching_cpu_s + report.triangulation_cpu_s},
+        {"load_average_1min_before", load_before},
+        {"load_average_1min_after", LoadAverage()},
         {"baseline_sift_sequential_1_thread", baseline_s},
         {"total_over_baseline", baseline_s > 0.0 ? total_s / baseline_s : 0.0}}},
       {"strong", DepthJson(strong, strong_triangulation_s)},

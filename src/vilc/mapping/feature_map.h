@@ -56,14 +56,16 @@ struct MapOptions {
   SiftOptions sift;
   // Matcher and the single-descriptor ratio (match.ratio); cross_check is
   // not used by the map (a map feature has many descriptors). One k-d tree
-  // and 32 checks: the map queries a new index per image, and OpenCV's tree
-  // construction dominates otherwise (docs/mapping.md, measurements).
+  // and 16 checks: the map queries a new index per image, and OpenCV's tree
+  // construction dominates otherwise; 16 instead of 32 checks and 4 instead
+  // of 6 reference views cut the matching's CPU time by a third at the same
+  // accuracy (docs/mapping.md, measurements).
   MatchOptions match = {.matcher = MatcherType::kFlannKdTree,
                         .ratio = 0.7,
                         .cross_check = false,
                         .max_distance = 1e9,
                         .flann_trees = 1,
-                        .flann_checks = 32,
+                        .flann_checks = 16,
                         .flann_seed = 1};
   // The thesis' adapted test for map features with several descriptors.
   double multi_descriptor_ratio = 0.7;
@@ -72,11 +74,28 @@ struct MapOptions {
   // Match each image against the map features seen in this many earlier
   // images with the most similar viewpoints; 0 = all earlier images (the
   // whole map, as in the thesis).
-  int match_views = 6;
+  int match_views = 4;
   TriangulationOptions triangulation;
   // After triangulation, observations the triangulation rejected leave
   // their track and become map features of their own (DetachOutliers).
   bool detach_outliers = true;
+  // Tracks whose triangulation finds no point in front of all their cameras
+  // or none within the reprojection tolerance of two observations
+  // (kBehindCamera, kReprojection, kNoConsensus) are split into
+  // single-observation tracks: their observations are not of one point.
+  bool split_inconsistent = true;
+  // Surface check of tracks whose inlier cameras lie on one line (two views,
+  // or views along one straight stretch of the path): along such a baseline
+  // a repeated texture element shifted along the epipolar line is
+  // geometrically consistent in every view, at a wrong depth. Such a track
+  // is split into single-observation tracks when, in one of its images, its
+  // depth disagrees (by more than depth_support_tolerance, relative) with
+  // all but fewer than depth_support_min of the depths of the other map
+  // features within depth_support_radius_px, and at least
+  // depth_support_min + 1 such neighbours exist. 0 radius disables it.
+  double depth_support_radius_px = 40.0;
+  double depth_support_tolerance = 0.04;
+  int depth_support_min = 2;
   // Camera centres closer than this (m) to each other all over the run give
   // no baseline: BuildFeatureMap fails.
   double min_baseline = 1e-3;
@@ -138,12 +157,20 @@ struct MapBuildReport {
   double extraction_s = 0.0;
   double matching_s = 0.0;
   double triangulation_s = 0.0;
+  // CPU time of the process (all threads) in each stage, seconds.
+  double extraction_cpu_s = 0.0;
+  double matching_cpu_s = 0.0;
+  double triangulation_cpu_s = 0.0;
   // Per-image problems that did not stop the build (unreadable image, no
   // features), in image order.
   std::vector<std::string> warnings;
   // Per triangulation status (index = TriangulationStatus) over tracks with
   // two or more observations.
   std::vector<int> triangulation_status_counts;
+  // Tracks split by the surface check (MapOptions::depth_support_radius_px).
+  int split_unsupported = 0;
+  // Tracks split because their triangulation failed (split_inconsistent).
+  int split_inconsistent = 0;
 };
 
 // Extraction, matching and triangulation (see above). Errors: invalid
@@ -171,6 +198,10 @@ void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, F
 // outlier into a new single-observation track, so every track of the map is
 // consistent with its point.
 void DetachOutliers(FeatureMap* map);
+
+// The surface check of MapOptions::depth_support_radius_px on a triangulated
+// map; returns the number of tracks split.
+int SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map);
 
 // Binary map file: the magic "VILCMAP\0", a uint32 format version
 // (kFeatureMapVersion), then the camera, images (name, pose, keypoints,

@@ -21,10 +21,11 @@ namespace {
 
 using odometry_internal::DemoDepthResidual;
 using odometry_internal::DemoEpipolarResidual;
-using odometry_internal::ReprojectionCost;
+using odometry_internal::MlBatchCost;
 using odometry_internal::ReprojectionSqrtInformation;
+using odometry_internal::ReprojectionTerm;
 using odometry_internal::RotationVectorManifold;
-using odometry_internal::SampsonCost;
+using odometry_internal::SampsonTerm;
 
 Eigen::Vector3d Ray(const Eigen::Matrix3d& kinv, const Eigen::Vector2d& pixel) {
   const Eigen::Vector3d ray = kinv * Eigen::Vector3d(pixel.x(), pixel.y(), 1.0);
@@ -259,16 +260,25 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   double initial_cost = 0.0;
   // The problems do not own their losses: they live here, as long as `problem`.
   std::vector<std::unique_ptr<ceres::LossFunction>> losses;
+  MlBatchCost* ml_cost = nullptr;  // owned by `problem`
   for (int pass = 0; pass < passes; ++pass) {
     const Pose whitening_pose = MakePose(ExpSO3(theta), t);
     ceres::Problem::Options problem_options;
     problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
     problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem = std::make_unique<ceres::Problem>(problem_options);
-    // One loss object for every whitened (kMl) residual; kDemo's M28 scales per match.
+    // One loss object for every whitened (kMl) residual, applied per term by MlBatchCost;
+    // kDemo's M28 scales per match.
     ceres::LossFunction* ml_loss = MakeLoss(options.loss, options.loss_scale);
     losses.emplace_back(ml_loss);
     residual_count = 0;
+    // kMl: every residual in one batched cost (the per-term loss is applied inside it).
+    std::vector<ReprojectionTerm> reprojection_terms;
+    std::vector<SampsonTerm> sampson_terms;
+    if (options.residuals == ResidualForm::kMl) {
+      reprojection_terms.reserve(problem_matches.with_depth.size());
+      sampson_terms.reserve(problem_matches.without_depth.size());
+    }
     for (size_t i = 0; i < problem_matches.with_depth.size(); ++i) {
       if (!problem_inlier[i]) {
         continue;
@@ -284,12 +294,10 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
         losses.emplace_back(MakeLoss(options.loss, scale));
         problem->AddResidualBlock(cost, losses.back().get(), t.data(), theta.data());
       } else {
-        const Eigen::Matrix2d sqrt_information =
-            ReprojectionSqrtInformation(camera_matrix, whitening_pose, m.reference_point,
-                                        options.pixel_sigma, options.reference_pixel_sigma);
-        problem->AddResidualBlock(new ReprojectionCost(camera_matrix, m.reference_point,
-                                                       m.current_pixel, sqrt_information),
-                                  ml_loss, t.data(), theta.data());
+        reprojection_terms.push_back(
+            {m.reference_point, m.current_pixel,
+             ReprojectionSqrtInformation(camera_matrix, whitening_pose, m.reference_point,
+                                         options.pixel_sigma, options.reference_pixel_sigma)});
       }
       residual_count += 2;
     }
@@ -306,11 +314,15 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
             new DemoEpipolarResidual{Ray(kinv, m.reference_pixel), Ray(kinv, m.current_pixel)});
         problem->AddResidualBlock(cost, nullptr, t.data(), theta.data());
       } else {
-        problem->AddResidualBlock(
-            new SampsonCost(kinv, m.reference_pixel, m.current_pixel, sigma_sampson), ml_loss,
-            t.data(), theta.data());
+        sampson_terms.push_back({m.reference_pixel, m.current_pixel, sigma_sampson});
       }
       residual_count += 1;
+    }
+    ml_cost = nullptr;
+    if (options.residuals == ResidualForm::kMl) {
+      ml_cost = new MlBatchCost(camera_matrix, std::move(reprojection_terms),
+                                std::move(sampson_terms), ml_loss);
+      problem->AddResidualBlock(ml_cost, nullptr, t.data(), theta.data());
     }
     problem->SetManifold(theta.data(), new RotationVectorManifold);
     if (scale_free) {
@@ -366,6 +378,9 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   // Covariance (M36) from the Jacobian at the solution, in the tangent space [t; delta].
   ceres::Problem::EvaluateOptions evaluate_options;
   evaluate_options.apply_loss_function = false;
+  if (ml_cost != nullptr) {
+    ml_cost->set_apply_loss(false);
+  }
   ceres::CRSMatrix crs;
   double cost = 0.0;
   problem->Evaluate(evaluate_options, &cost, nullptr, nullptr, &crs);

@@ -9,6 +9,8 @@
 //   d(R p)/d delta = -[R p]x,   and   d/d theta = d/d delta * J_l(theta)
 // because Exp(theta + d) = Exp(J_l(theta) d) Exp(theta) (so3.h).
 
+#include <vector>
+
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
@@ -30,6 +32,16 @@ class RotationVectorManifold : public ceres::Manifold {
   bool MinusJacobian(const double* x, double* jacobian) const override;
 };
 
+// q = R p + t with R = Exp(theta), the transform every depth residual starts from.
+template <typename T>
+void TransformPoint(const T* t, const T* theta, const Eigen::Vector3d& point, T* q) {
+  const T p[3] = {T(point.x()), T(point.y()), T(point.z())};
+  ceres::AngleAxisRotatePoint(theta, p, q);
+  for (int k = 0; k < 3; ++k) {
+    q[k] += t[k];
+  }
+}
+
 // ---- thesis form (templated, differentiated by ceres::AutoDiffCostFunction) ----
 
 // Thesis eqs. 3.8-3.9 (M28): with q = R p + t and the observed ray (x, y, 1),
@@ -40,12 +52,8 @@ struct DemoDepthResidual {
   double scale = 1.0;          // residuals are divided by it (1 in the thesis)
   template <typename T>
   bool operator()(const T* t, const T* theta, T* residual) const {
-    const T p[3] = {T(point.x()), T(point.y()), T(point.z())};
     T q[3];
-    ceres::AngleAxisRotatePoint(theta, p, q);
-    for (int k = 0; k < 3; ++k) {
-      q[k] += t[k];
-    }
+    TransformPoint(t, theta, point, q);
     residual[0] = (q[0] - T(normalized.x()) * q[2]) / T(scale);
     residual[1] = (q[1] - T(normalized.y()) * q[2]) / T(scale);
     return true;
@@ -69,7 +77,7 @@ struct DemoEpipolarResidual {
   }
 };
 
-// ---- maximum-likelihood form: templated references (used in tests) ----
+// ---- maximum-likelihood form: templated references (autodiff, used in tests) ----
 
 // M34 divided by sigma: (K pi(R p + t) - u) / sigma.
 struct ReprojectionFunctor {
@@ -79,12 +87,8 @@ struct ReprojectionFunctor {
   double sigma = 1.0;
   template <typename T>
   bool operator()(const T* t, const T* theta, T* residual) const {
-    const T p[3] = {T(point.x()), T(point.y()), T(point.z())};
     T q[3];
-    ceres::AngleAxisRotatePoint(theta, p, q);
-    for (int k = 0; k < 3; ++k) {
-      q[k] += t[k];
-    }
+    TransformPoint(t, theta, point, q);
     const T x = q[0] / q[2];
     const T y = q[1] / q[2];
     const Eigen::Matrix3d& k = camera_matrix;
@@ -136,38 +140,54 @@ Eigen::Matrix2d ReprojectionSqrtInformation(const Eigen::Matrix3d& camera_matrix
                                             const Eigen::Vector3d& reference_point,
                                             double sigma_current, double sigma_reference);
 
-// L (K pi(R p + t) - u) with L^T L the inverse covariance of the residual.
-class ReprojectionCost : public ceres::SizedCostFunction<2, 3, 3> {
+// One M34 term: the reprojection residual L (K pi(R p + t) - u) of a point with depth.
+struct ReprojectionTerm {
+  Eigen::Vector3d point;  // reference-camera coordinates
+  Eigen::Vector2d pixel;  // current image
+  Eigen::Matrix2d sqrt_information;
+};
+
+// One M35 term: the Sampson distance of a match without depth, divided by sigma.
+struct SampsonTerm {
+  Eigen::Vector2d reference_pixel;
+  Eigen::Vector2d current_pixel;
+  double sigma = 1.0;
+};
+
+// All kMl residuals of a problem in one cost function with the blocks (t, theta): the
+// reprojection terms (2 rows each) first, then the Sampson terms (1 row each). Exp(theta),
+// J_l(theta) and, for M35, E = [t]x R and its six derivatives are computed once per
+// evaluation rather than once per correspondence.
+//
+// The robust loss rho is applied per term, as a Ceres LossFunction on a block of its own
+// would be: with s = |r|^2 of the term, the function returns
+//   r' = g(s) r,   g = sqrt(rho(s) / s),   dr'/dx = g J + 2 g'(s) r r^T J,
+// g' = (rho'(s) s - rho(s)) / (2 s^2 g). Then |r'|^2 = rho(s), so the cost is exactly
+// sum rho(s_i) / 2, and J'^T r' = (g^2 + 2 g g' s) J^T r = rho'(s) J^T r is its exact
+// gradient: the objective, its minimiser and the stopping tests are those of the
+// per-term blocks. Only the Gauss-Newton approximation of the Hessian of terms in the
+// robust part (rho'' != 0) differs from Ceres' corrector; for Huber inside the threshold
+// (rho = s) r' = r and J' = J exactly. Without a loss (or with set_apply_loss(false),
+// for the covariance) the plain residuals are returned.
+class MlBatchCost : public ceres::CostFunction {
  public:
-  ReprojectionCost(const Eigen::Matrix3d& camera_matrix, const Eigen::Vector3d& point,
-                   const Eigen::Vector2d& pixel, const Eigen::Matrix2d& sqrt_information)
-      : k_(camera_matrix), point_(point), pixel_(pixel), sqrt_information_(sqrt_information) {}
+  // `loss` is not owned and may be null; it must outlive the cost.
+  MlBatchCost(const Eigen::Matrix3d& camera_matrix, std::vector<ReprojectionTerm> reprojection,
+              std::vector<SampsonTerm> sampson, const ceres::LossFunction* loss);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
+  void set_apply_loss(bool apply) { apply_loss_ = apply; }
 
  private:
   Eigen::Matrix3d k_;
-  Eigen::Vector3d point_;
-  Eigen::Vector2d pixel_;
-  Eigen::Matrix2d sqrt_information_;
-};
-
-class SampsonCost : public ceres::SizedCostFunction<1, 3, 3> {
- public:
-  SampsonCost(const Eigen::Matrix3d& camera_matrix_inverse, const Eigen::Vector2d& reference_pixel,
-              const Eigen::Vector2d& current_pixel, double sigma)
-      : kinv_(camera_matrix_inverse),
-        reference_(reference_pixel.x(), reference_pixel.y(), 1.0),
-        current_(current_pixel.x(), current_pixel.y(), 1.0),
-        sigma_(sigma) {}
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override;
-
- private:
   Eigen::Matrix3d kinv_;
-  Eigen::Vector3d reference_;
-  Eigen::Vector3d current_;
-  double sigma_;
+  std::vector<ReprojectionTerm> reprojection_;
+  // Sampson terms as the normalised rays a = K^-1 x_ref, b = K^-1 x_cur.
+  std::vector<Eigen::Vector3d> sampson_reference_;
+  std::vector<Eigen::Vector3d> sampson_current_;
+  std::vector<double> sampson_sigma_;
+  const ceres::LossFunction* loss_;
+  bool apply_loss_ = true;
 };
 
 }  // namespace vilc::odometry_internal

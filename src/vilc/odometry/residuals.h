@@ -169,11 +169,20 @@ struct SampsonTerm {
 // robust part (rho'' != 0) differs from Ceres' corrector; for Huber inside the threshold
 // (rho = s) r' = r and J' = J exactly. Without a loss (or with set_apply_loss(false),
 // for the covariance) the plain residuals are returned.
+//
+// Output kTerms returns these rows. kSquareRoot (the solver's) returns 7 rows that carry
+// the same least-squares problem for a 6-parameter solver: with H = J'^T J', g = J'^T r'
+// and c = |r'|^2 summed over the terms, R = [R6; rest] and the Jacobian [U; 0] with
+// U^T U = H, U^T R6 = g, |R|^2 = c. Then the cost, the gradient J^T r = g and the
+// Gauss-Newton matrix J^T J = H, hence every LM step and stopping test, are those of the
+// full rows, while Ceres' linear algebra works on 7 rows instead of thousands.
 class MlBatchCost : public ceres::CostFunction {
  public:
+  enum class Output { kTerms, kSquareRoot };
   // `loss` is not owned and may be null; it must outlive the cost.
   MlBatchCost(const Eigen::Matrix3d& camera_matrix, std::vector<ReprojectionTerm> reprojection,
-              std::vector<SampsonTerm> sampson, const ceres::LossFunction* loss);
+              std::vector<SampsonTerm> sampson, const ceres::LossFunction* loss,
+              Output output = Output::kTerms);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
   void set_apply_loss(bool apply) { apply_loss_ = apply; }
@@ -187,6 +196,7 @@ class MlBatchCost : public ceres::CostFunction {
   std::vector<Eigen::Vector3d> sampson_current_;
   std::vector<double> sampson_sigma_;
   const ceres::LossFunction* loss_;
+  Output output_;
   bool apply_loss_ = true;
 };
 

@@ -164,12 +164,12 @@ ceres::Problem::Options ProblemOptions() {
 // `loss` (may be null) is not owned.
 struct TwoProblems {
   TwoProblems(const Eigen::Matrix3d& k, const NoisyTerms& terms, const ceres::LossFunction* loss,
-              const Pose& start)
+              const Pose& start, MlBatchCost::Output output)
       : batched(ProblemOptions()), per_term(ProblemOptions()) {
     t_batched = t_per_term = start.translation();
     theta_batched = theta_per_term = LogSO3(start.linear());
-    batched.AddResidualBlock(new MlBatchCost(k, terms.reprojection, terms.sampson, loss), nullptr,
-                             t_batched.data(), theta_batched.data());
+    batched.AddResidualBlock(new MlBatchCost(k, terms.reprojection, terms.sampson, loss, output),
+                             nullptr, t_batched.data(), theta_batched.data());
     // Ceres takes a non-const loss but only evaluates it.
     auto* block_loss = const_cast<ceres::LossFunction*>(loss);  // NOLINT
     for (const ReprojectionTerm& term : terms.reprojection) {
@@ -199,6 +199,9 @@ std::vector<std::unique_ptr<ceres::LossFunction>> Losses() {
   return losses;
 }
 
+constexpr MlBatchCost::Output kOutputs[] = {MlBatchCost::Output::kTerms,
+                                             MlBatchCost::Output::kSquareRoot};
+
 const Pose kNoisyTruth = MakePose(ExpSO3(Eigen::Vector3d(0.01, -0.02, 0.005)),
                                   Eigen::Vector3d(0.05, -0.02, 0.03));
 
@@ -209,10 +212,10 @@ TEST(MlBatchCost, PerTermLossGivesTheCostAndGradientOfPerTermBlocks) {
   const Eigen::Matrix3d k = TestCameraMatrix();
   const NoisyTerms terms = MakeNoisyTerms(k, kNoisyTruth, &random);
   for (const std::unique_ptr<ceres::LossFunction>& loss : Losses()) {
-    for (int trial = 0; trial < 5; ++trial) {
+    for (int trial = 0; trial < 6; ++trial) {
       const Pose at = MakePose(ExpSO3(RandomVector(&random, 0.003)) * kNoisyTruth.linear(),
                                kNoisyTruth.translation() + RandomVector(&random, 0.01));
-      TwoProblems p(k, terms, loss.get(), at);
+      TwoProblems p(k, terms, loss.get(), at, kOutputs[trial % 2]);
       double cost_batched = 0.0;
       double cost_per_term = 0.0;
       std::vector<double> gradient_batched;
@@ -246,8 +249,10 @@ TEST(MlBatchCost, SolveEqualsPerTermBlocksOnNoisyDataWithOutliers) {
   options.parameter_tolerance = 1e-20;
   options.max_num_iterations = 200;
   for (const std::unique_ptr<ceres::LossFunction>& loss : Losses()) {
+    for (const MlBatchCost::Output output : kOutputs) {
     // Sampson terms are undefined at t = 0: start from a small translation.
-    TwoProblems p(k, terms, loss.get(), MakePose(Eigen::Matrix3d::Identity(), {0.01, 0.0, 0.0}));
+    TwoProblems p(k, terms, loss.get(), MakePose(Eigen::Matrix3d::Identity(), {0.01, 0.0, 0.0}),
+                  output);
     ceres::Solver::Summary batched;
     ceres::Solver::Summary per_term;
     ceres::Solve(options, &p.batched, &batched);
@@ -260,6 +265,7 @@ TEST(MlBatchCost, SolveEqualsPerTermBlocksOnNoisyDataWithOutliers) {
     if (loss != nullptr) {  // the robust estimate is the motion, the outliers notwithstanding
       EXPECT_MATRIX_NEAR(p.t_batched, kNoisyTruth.translation(), 2e-3);
       EXPECT_LT(RotationAngle(ExpSO3(p.theta_batched) * kNoisyTruth.linear().transpose()), 1e-3);
+    }
     }
   }
 }

@@ -20,11 +20,11 @@ target_link_libraries(map_benchmark PRIVATE vilc_mapping vilc_sim nlohmann_json:
 target_compile_definitions(map_benchmark PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
 vilc_set_warnings(map_benchmark)
 add_executable(odometry_benchmark odometry_benchmark.cc)
-target_link_libraries(odometry_benchmark PRIVATE vilc_odometry_study vilc_odometry vilc_sim vilc_robot benchmark::benchmark)
+target_link_libraries(odometry_benchmark PRIVATE vilc_sim_study vilc_odometry vilc_sim vilc_robot benchmark::benchmark)
 target_compile_definitions(odometry_benchmark PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
 vilc_set_warnings(odometry_benchmark)
 
 add_executable(odometry_sim_report odometry_sim_report.cc)
-target_link_libraries(odometry_sim_report PRIVATE vilc_odometry_study vilc_odometry vilc_sim vilc_robot TBB::tbb nlohmann_json::nlohmann_json)
+target_link_libraries(odometry_sim_report PRIVATE vilc_sim_study vilc_odometry vilc_sim vilc_robot TBB::tbb nlohmann_json::nlohmann_json)
 target_compile_definitions(odometry_sim_report PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
 vilc_set_warnings(odometry_sim_report)

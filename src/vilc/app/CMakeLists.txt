@@ -1,7 +1,7 @@
 vilc_add_library(NAME vilc_app
   SRCS cli.cc robot_commands.cc camera_commands.cc sim_commands.cc map_commands.cc
        metrics_commands.cc ilc_commands.cc odometry_commands.cc
-  DEPS vilc_mapping vilc_metrics vilc_ilc vilc_odometry_study vilc_odometry vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
+  DEPS vilc_mapping vilc_metrics vilc_ilc vilc_sim_study vilc_odometry vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE_DEPS yaml-cpp TBB::tbb)
 target_compile_definitions(vilc_app PRIVATE VILC_CONFIG_DIR="${VILC_SOURCE_ROOT}/configs")
 

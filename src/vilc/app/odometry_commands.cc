@@ -14,7 +14,7 @@
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/so3.h"
 #include "vilc/odometry/image_pipeline.h"
-#include "vilc/odometry/snr_study.h"
+#include "vilc/sim/snr_study.h"
 #include "vilc/util/file_io.h"
 
 namespace vilc {
@@ -221,7 +221,7 @@ void RegisterOdometryCommands(CLI::App& app, std::ostream& out, std::ostream& er
   auto study = std::make_shared<StudyArgs>();
   CLI::App* snr = app.add_subcommand(
       "snr-study", "The SNR study of thesis 4.1.4 with both residual forms and the CRLB");
-  snr->add_option("--preset", study->preset, "thesis (Table 4.3, 100 trials) or quick")
+  snr->add_option("--preset", study->preset, "thesis (Table 4.3, 100 trials), quick or efficiency")
       ->capture_default_str();
   snr->add_option("--out", study->out, "output directory (CSV, summary, plots)")->required();
   snr->add_option("--camera", study->camera, "camera file")->capture_default_str();

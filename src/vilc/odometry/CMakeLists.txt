@@ -5,13 +5,6 @@ vilc_add_library(NAME vilc_odometry
   DEPS vilc_features vilc_camera vilc_geometry vilc_util Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS}
   PRIVATE_DEPS TBB::tbb)
 
-# The SNR study (thesis 4.1.4) draws its scenes with the simulator's deterministic
-# random numbers, so it sits on top of vilc_sim.
-vilc_add_library(NAME vilc_odometry_study
-  SRCS synthetic.cc snr_study.cc
-  DEPS vilc_odometry vilc_sim vilc_camera
-  PRIVATE_DEPS TBB::tbb)
-
 vilc_add_test(NAME vilc_odometry_test
   SRCS residuals_test.cc pose_solver_test.cc crlb_test.cc image_pipeline_test.cc
-  DEPS vilc_odometry vilc_odometry_study)
+  DEPS vilc_odometry vilc_sim_study)

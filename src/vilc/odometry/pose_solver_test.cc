@@ -8,7 +8,7 @@
 
 #include "vilc/geometry/so3.h"
 #include "vilc/odometry/odometry_testing.h"
-#include "vilc/odometry/synthetic.h"
+#include "vilc/sim/synthetic.h"
 #include "vilc/sim/random.h"
 
 namespace vilc {

@@ -4,6 +4,13 @@ vilc_add_library(NAME vilc_sim
   DEPS vilc_metrics vilc_camera vilc_robot vilc_geometry vilc_util Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE_DEPS yaml-cpp PkgConfig::OSMESA)
 
+# The SNR study (thesis 4.1.4, DESIGN.md: sim): synthetic two-view features and the
+# study of both odometry residual forms on them.
+vilc_add_library(NAME vilc_sim_study
+  SRCS synthetic.cc snr_study.cc
+  DEPS vilc_odometry vilc_sim vilc_camera
+  PRIVATE_DEPS TBB::tbb)
+
 vilc_add_test(NAME vilc_sim_test
   SRCS texture_test.cc scene_test.cc renderer_test.cc
        trajectory_test.cc thesis_trajectory_test.cc robot_truth_test.cc

@@ -34,7 +34,9 @@ struct StudyPreset {
   uint64_t seed = 1;
 };
 
-// "thesis": every value of Table 4.3, 100 trials; "quick": a subset, 20 trials.
+// "thesis": every value of Table 4.3, 100 trials; "quick": a subset, 20 trials;
+// "efficiency": the 12 efficiency configurations of "quick" (1 px, 100 % depth, 1000
+// points), 400 trials.
 StatusOr<StudyPreset> MakeStudyPreset(const std::string& name);
 
 struct FormStatistics {
@@ -46,6 +48,10 @@ struct FormStatistics {
   double snr_rotation = 0.0;
   double crlb_ratio_translation = 0.0;  // rms / CRLB rms
   double crlb_ratio_rotation = 0.0;
+  // One standard error of the ratios from the sampling over the trials (the bound is
+  // taken as exact): SE(RMS) = sd(e^2) / (2 RMS sqrt(n)).
+  double crlb_ratio_translation_se = 0.0;
+  double crlb_ratio_rotation_se = 0.0;
 };
 
 struct StudyResult {

@@ -1,4 +1,4 @@
-#include "vilc/odometry/synthetic.h"
+#include "vilc/sim/synthetic.h"
 
 #include <cmath>
 

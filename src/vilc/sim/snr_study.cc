@@ -1,4 +1,4 @@
-#include "vilc/odometry/snr_study.h"
+#include "vilc/sim/snr_study.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,7 +12,7 @@
 
 #include "vilc/geometry/so3.h"
 #include "vilc/odometry/crlb.h"
-#include "vilc/odometry/synthetic.h"
+#include "vilc/sim/synthetic.h"
 #include "vilc/sim/random.h"
 
 namespace vilc {
@@ -141,6 +141,30 @@ FormStatistics Reduce(const std::vector<TrialOutcome>& trials, int form, const S
       std::isnan(s.rms_rotation) ? 0.0 : Ratio(RotationAngle(truth.linear()), s.rms_rotation);
   s.crlb_ratio_translation = std::isnan(s.rms_translation) ? 0.0 : Ratio(s.rms_translation, crlb_t);
   s.crlb_ratio_rotation = std::isnan(s.rms_rotation) ? 0.0 : Ratio(s.rms_rotation, crlb_r);
+  // Sampling error of RMS = sqrt(m), m the mean of the n squared errors: SE(m) = sd / sqrt(n)
+  // and, to first order, SE(RMS) = SE(m) / (2 RMS).
+  const auto rms_standard_error = [&](auto squared_error, double rms, int n) {
+    if (n < 2 || !(rms > 0.0)) {
+      return 0.0;
+    }
+    const double mean = rms * rms;
+    double sum = 0.0;
+    for (const TrialOutcome& t : trials) {
+      const double e2 = squared_error(t);
+      if (!std::isnan(e2)) {
+        sum += (e2 - mean) * (e2 - mean);
+      }
+    }
+    return std::sqrt(sum / (n - 1) / n) / (2.0 * rms);
+  };
+  s.crlb_ratio_translation_se = Ratio(
+      rms_standard_error([form](const TrialOutcome& t) { return t.error_t2[form]; },
+                         s.rms_translation, s.estimated),
+      crlb_t);
+  s.crlb_ratio_rotation_se = Ratio(
+      rms_standard_error([form](const TrialOutcome& t) { return t.error_r2[form]; },
+                         s.rms_rotation, s.rotation_estimated),
+      crlb_r);
   return s;
 }
 
@@ -201,8 +225,14 @@ StatusOr<StudyPreset> MakeStudyPreset(const std::string& name) {
     values.depths = {0.0, 0.2, 0.9, 1.0};
     values.points = {100, 500, 1000, 2000};
     preset.trials = 20;
+  } else if (name == "efficiency") {
+    // The efficiency rows of `quick` (1 px, 100 % depth, 1000 points) with enough trials
+    // to measure RMS / CRLB to about 2 % (one standard error).
+    values.magnitudes = {0.0005, 0.002, 0.01, 0.05};
+    values.noises = {1.0};
+    preset.trials = 400;
   } else {
-    return InvalidArgument("unknown preset '{}' (thesis or quick)", name);
+    return InvalidArgument("unknown preset '{}' (thesis, quick or efficiency)", name);
   }
   preset.configs = MakeConfigs(values);
   return preset;
@@ -255,8 +285,7 @@ std::string StudyCsv(const std::vector<StudyResult>& results) {
   for (const char* form : {"demo", "ml"}) {
     out << fmt::format(
         ",{0}_ok,{0}_rotation_ok,{0}_rms_t_m,{0}_rms_r_rad,{0}_snr_t,{0}_snr_r,{0}_crlb_ratio_t,{0}"
-        "_crlb_"
-        "ratio_r",
+        "_crlb_ratio_r,{0}_crlb_ratio_t_se,{0}_crlb_ratio_r_se",
         form);
   }
   out << "\n";
@@ -267,10 +296,11 @@ std::string StudyCsv(const std::vector<StudyResult>& results) {
                        Number(r.mean_projected), Number(r.crlb_translation),
                        Number(r.crlb_rotation));
     for (const FormStatistics* s : {&r.demo, &r.ml}) {
-      out << fmt::format(",{},{},{},{},{},{},{},{}", s->estimated, s->rotation_estimated,
+      out << fmt::format(",{},{},{},{},{},{},{},{},{},{}", s->estimated, s->rotation_estimated,
                          Number(s->rms_translation), Number(s->rms_rotation),
                          Number(s->snr_translation), Number(s->snr_rotation),
-                         Number(s->crlb_ratio_translation), Number(s->crlb_ratio_rotation));
+                         Number(s->crlb_ratio_translation), Number(s->crlb_ratio_rotation),
+                         Number(s->crlb_ratio_translation_se), Number(s->crlb_ratio_rotation_se));
     }
     out << "\n";
   }
@@ -286,25 +316,32 @@ std::string StudySummary(const StudyPreset& preset, const std::vector<StudyResul
 
   // Efficiency at 1 px, 100 % depth, 1000 points.
   out << "1. Efficiency at noise 1 px, 100 % depth, 1000 points (RMS / CRLB, translation | "
-         "rotation):\n";
+         "rotation, +- one standard error of the sampling):\n";
   double worst_ml = 0.0;
+  double worst_ml_se = 0.0;
   for (const StudyResult& r : results) {
     const StudyConfig& c = r.config;
     if (c.sweep != "noise" || std::abs(c.noise - 1.0) > 1e-12) {
       continue;
     }
-    out << fmt::format("   {:<11} {:>7} : demo {:.3f} | {:.3f}   ml {:.3f} | {:.3f}\n",
-                       StudyMotionName(c.motion), Number(c.magnitude),
-                       r.demo.crlb_ratio_translation, r.demo.crlb_ratio_rotation,
-                       r.ml.crlb_ratio_translation, r.ml.crlb_ratio_rotation);
-    if (c.motion != StudyMotion::kRotation) {
-      worst_ml = std::max(worst_ml, r.ml.crlb_ratio_translation);
+    out << fmt::format(
+        "   {:<11} {:>7} : demo {:.3f}+-{:.3f} | {:.3f}+-{:.3f}   ml {:.3f}+-{:.3f} | "
+        "{:.3f}+-{:.3f}\n",
+        StudyMotionName(c.motion), Number(c.magnitude), r.demo.crlb_ratio_translation,
+        r.demo.crlb_ratio_translation_se, r.demo.crlb_ratio_rotation, r.demo.crlb_ratio_rotation_se,
+        r.ml.crlb_ratio_translation, r.ml.crlb_ratio_translation_se, r.ml.crlb_ratio_rotation,
+        r.ml.crlb_ratio_rotation_se);
+    if (c.motion != StudyMotion::kRotation && r.ml.crlb_ratio_translation > worst_ml) {
+      worst_ml = r.ml.crlb_ratio_translation;
+      worst_ml_se = r.ml.crlb_ratio_translation_se;
     }
-    if (c.motion != StudyMotion::kTranslation) {
-      worst_ml = std::max(worst_ml, r.ml.crlb_ratio_rotation);
+    if (c.motion != StudyMotion::kTranslation && r.ml.crlb_ratio_rotation > worst_ml) {
+      worst_ml = r.ml.crlb_ratio_rotation;
+      worst_ml_se = r.ml.crlb_ratio_rotation_se;
     }
   }
-  out << fmt::format("   worst ML ratio there: {:.3f} (goal <= 1.1)\n", worst_ml);
+  out << fmt::format("   worst ML ratio there: {:.3f} +- {:.3f} (goal <= 1.1)\n", worst_ml,
+                     worst_ml_se);
   for (int form = 0; form < 2; ++form) {
     std::vector<double> ratios;
     for (const StudyResult& r : results) {

@@ -19,11 +19,11 @@
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/so3.h"
 #include "vilc/odometry/image_pipeline.h"
-#include "vilc/sim/snr_study.h"
-#include "vilc/sim/synthetic.h"
 #include "vilc/robot/rig.h"
 #include "vilc/sim/renderer.h"
 #include "vilc/sim/scene.h"
+#include "vilc/sim/snr_study.h"
+#include "vilc/sim/synthetic.h"
 #include "vilc/sim/thesis_trajectory.h"
 
 namespace vilc {

@@ -10,8 +10,8 @@
 #include "vilc/geometry/so3.h"
 #include "vilc/odometry/odometry_testing.h"
 #include "vilc/odometry/residuals.h"
-#include "vilc/sim/synthetic.h"
 #include "vilc/sim/random.h"
+#include "vilc/sim/synthetic.h"
 #include "vilc/util/eigen_testing.h"
 
 namespace vilc {

@@ -8,8 +8,8 @@
 
 #include "vilc/geometry/so3.h"
 #include "vilc/odometry/odometry_testing.h"
-#include "vilc/sim/synthetic.h"
 #include "vilc/sim/random.h"
+#include "vilc/sim/synthetic.h"
 
 namespace vilc {
 namespace {

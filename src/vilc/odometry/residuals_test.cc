@@ -125,11 +125,13 @@ struct NoisyTerms {
   std::vector<SampsonTerm> sampson;
 };
 
-NoisyTerms MakeNoisyTerms(const Eigen::Matrix3d& k, const Pose& truth, DeterministicRandom* random) {
+NoisyTerms MakeNoisyTerms(const Eigen::Matrix3d& k, const Pose& truth,
+                          DeterministicRandom* random) {
   NoisyTerms terms;
   const auto observe = [&](const Eigen::Vector3d& point) {
     const Eigen::Vector3d h = k * (truth * point);
-    Eigen::Vector2d pixel = h.head<2>() / h.z() + Eigen::Vector2d(random->Normal(), random->Normal());
+    Eigen::Vector2d pixel =
+        h.head<2>() / h.z() + Eigen::Vector2d(random->Normal(), random->Normal());
     if (random->Uniform(0.0, 1.0) < 0.05) {
       const double angle = random->Uniform(0.0, 2.0 * M_PI);
       pixel += random->Uniform(10.0, 30.0) * Eigen::Vector2d(std::cos(angle), std::sin(angle));
@@ -200,10 +202,10 @@ std::vector<std::unique_ptr<ceres::LossFunction>> Losses() {
 }
 
 constexpr MlBatchCost::Output kOutputs[] = {MlBatchCost::Output::kTerms,
-                                             MlBatchCost::Output::kSquareRoot};
+                                            MlBatchCost::Output::kSquareRoot};
 
-const Pose kNoisyTruth = MakePose(ExpSO3(Eigen::Vector3d(0.01, -0.02, 0.005)),
-                                  Eigen::Vector3d(0.05, -0.02, 0.03));
+const Pose kNoisyTruth =
+    MakePose(ExpSO3(Eigen::Vector3d(0.01, -0.02, 0.005)), Eigen::Vector3d(0.05, -0.02, 0.03));
 
 // The loss applied inside the batch gives exactly the cost and the gradient of one Ceres
 // loss per term, at points with many terms in the robust part of the loss.
@@ -250,22 +252,22 @@ TEST(MlBatchCost, SolveEqualsPerTermBlocksOnNoisyDataWithOutliers) {
   options.max_num_iterations = 200;
   for (const std::unique_ptr<ceres::LossFunction>& loss : Losses()) {
     for (const MlBatchCost::Output output : kOutputs) {
-    // Sampson terms are undefined at t = 0: start from a small translation.
-    TwoProblems p(k, terms, loss.get(), MakePose(Eigen::Matrix3d::Identity(), {0.01, 0.0, 0.0}),
-                  output);
-    ceres::Solver::Summary batched;
-    ceres::Solver::Summary per_term;
-    ceres::Solve(options, &p.batched, &batched);
-    ceres::Solve(options, &p.per_term, &per_term);
-    ASSERT_EQ(batched.termination_type, ceres::CONVERGENCE) << batched.BriefReport();
-    ASSERT_EQ(per_term.termination_type, ceres::CONVERGENCE) << per_term.BriefReport();
-    EXPECT_NEAR(batched.final_cost, per_term.final_cost, 1e-9 * per_term.final_cost);
-    EXPECT_MATRIX_NEAR(p.t_batched, p.t_per_term, 1e-9);
-    EXPECT_MATRIX_NEAR(p.theta_batched, p.theta_per_term, 1e-9);
-    if (loss != nullptr) {  // the robust estimate is the motion, the outliers notwithstanding
-      EXPECT_MATRIX_NEAR(p.t_batched, kNoisyTruth.translation(), 2e-3);
-      EXPECT_LT(RotationAngle(ExpSO3(p.theta_batched) * kNoisyTruth.linear().transpose()), 1e-3);
-    }
+      // Sampson terms are undefined at t = 0: start from a small translation.
+      TwoProblems p(k, terms, loss.get(), MakePose(Eigen::Matrix3d::Identity(), {0.01, 0.0, 0.0}),
+                    output);
+      ceres::Solver::Summary batched;
+      ceres::Solver::Summary per_term;
+      ceres::Solve(options, &p.batched, &batched);
+      ceres::Solve(options, &p.per_term, &per_term);
+      ASSERT_EQ(batched.termination_type, ceres::CONVERGENCE) << batched.BriefReport();
+      ASSERT_EQ(per_term.termination_type, ceres::CONVERGENCE) << per_term.BriefReport();
+      EXPECT_NEAR(batched.final_cost, per_term.final_cost, 1e-9 * per_term.final_cost);
+      EXPECT_MATRIX_NEAR(p.t_batched, p.t_per_term, 1e-9);
+      EXPECT_MATRIX_NEAR(p.theta_batched, p.theta_per_term, 1e-9);
+      if (loss != nullptr) {  // the robust estimate is the motion, the outliers notwithstanding
+        EXPECT_MATRIX_NEAR(p.t_batched, kNoisyTruth.translation(), 2e-3);
+        EXPECT_LT(RotationAngle(ExpSO3(p.theta_batched) * kNoisyTruth.linear().transpose()), 1e-3);
+      }
     }
   }
 }

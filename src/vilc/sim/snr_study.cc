@@ -12,8 +12,8 @@
 
 #include "vilc/geometry/so3.h"
 #include "vilc/odometry/crlb.h"
-#include "vilc/sim/synthetic.h"
 #include "vilc/sim/random.h"
+#include "vilc/sim/synthetic.h"
 
 namespace vilc {
 namespace {
@@ -157,14 +157,14 @@ FormStatistics Reduce(const std::vector<TrialOutcome>& trials, int form, const S
     }
     return std::sqrt(sum / (n - 1) / n) / (2.0 * rms);
   };
-  s.crlb_ratio_translation_se = Ratio(
-      rms_standard_error([form](const TrialOutcome& t) { return t.error_t2[form]; },
-                         s.rms_translation, s.estimated),
-      crlb_t);
-  s.crlb_ratio_rotation_se = Ratio(
-      rms_standard_error([form](const TrialOutcome& t) { return t.error_r2[form]; },
-                         s.rms_rotation, s.rotation_estimated),
-      crlb_r);
+  s.crlb_ratio_translation_se =
+      Ratio(rms_standard_error([form](const TrialOutcome& t) { return t.error_t2[form]; },
+                               s.rms_translation, s.estimated),
+            crlb_t);
+  s.crlb_ratio_rotation_se =
+      Ratio(rms_standard_error([form](const TrialOutcome& t) { return t.error_r2[form]; },
+                               s.rms_rotation, s.rotation_estimated),
+            crlb_r);
   return s;
 }
 

@@ -320,9 +320,8 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
     }
     ml_cost = nullptr;
     if (options.residuals == ResidualForm::kMl) {
-      ml_cost =
-          new MlBatchCost(camera_matrix, std::move(reprojection_terms), std::move(sampson_terms),
-                          ml_loss, MlBatchCost::Output::kSquareRoot);
+      ml_cost = new MlBatchCost(camera_matrix, std::move(reprojection_terms), sampson_terms,
+                                ml_loss, MlBatchCost::Output::kSquareRoot);
       problem->AddResidualBlock(ml_cost, nullptr, t.data(), theta.data());
     }
     problem->SetManifold(theta.data(), new RotationVectorManifold);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
@@ -84,7 +85,7 @@ bool RotationVectorManifold::MinusJacobian(const double* x, double* jacobian) co
 
 MlBatchCost::MlBatchCost(const Eigen::Matrix3d& camera_matrix,
                          std::vector<ReprojectionTerm> reprojection,
-                         std::vector<SampsonTerm> sampson, const ceres::LossFunction* loss,
+                         const std::vector<SampsonTerm>& sampson, const ceres::LossFunction* loss,
                          Output output)
     : k_(camera_matrix),
       kinv_(camera_matrix.inverse()),
@@ -219,7 +220,7 @@ class TermSink {
   double* residuals_;
   double** jacobians_;
   bool want_jacobians_;
-  int row_ = 0;
+  std::ptrdiff_t row_ = 0;
   double squared_norm_ = 0.0;
   Eigen::Matrix<double, 6, 6> hessian_ = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> gradient_ = Eigen::Matrix<double, 6, 1>::Zero();

@@ -181,7 +181,7 @@ class MlBatchCost : public ceres::CostFunction {
   enum class Output { kTerms, kSquareRoot };
   // `loss` is not owned and may be null; it must outlive the cost.
   MlBatchCost(const Eigen::Matrix3d& camera_matrix, std::vector<ReprojectionTerm> reprojection,
-              std::vector<SampsonTerm> sampson, const ceres::LossFunction* loss,
+              const std::vector<SampsonTerm>& sampson, const ceres::LossFunction* loss,
               Output output = Output::kTerms);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;

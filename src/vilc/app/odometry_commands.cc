@@ -13,7 +13,9 @@
 #include "vilc/app/cli.h"
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/so3.h"
+#include "vilc/mapping/feature_map.h"
 #include "vilc/odometry/image_pipeline.h"
+#include "vilc/odometry/map_reference.h"
 #include "vilc/sim/snr_study.h"
 #include "vilc/util/file_io.h"
 
@@ -26,6 +28,8 @@ struct PairArgs {
   std::string camera;
   std::string reference;
   std::string reference_depth;
+  std::string reference_map;  // a map directory (vilc map --out, SESSION/reference/map)
+  int waypoint = -1;
   double depth_scale = 0.001;
   std::string current;
   std::string residuals = "ml";
@@ -88,40 +92,87 @@ nlohmann::ordered_json EstimateJson(const PairResult& result) {
           {"iterations", e.iterations}};
 }
 
-int RunEstimatePair(const PairArgs& args, std::ostream& out, std::ostream& err) {
+// The reference side: an image with an optional depth image, or one
+// reference image of a map (its features with the map's depths).
+struct Reference {
+  CameraModel camera;
+  ReferenceView view;
+};
+
+StatusOr<Reference> LoadReference(const PairArgs& args) {
+  if (args.reference.empty() == args.reference_map.empty()) {
+    return InvalidArgument("give either --reference (with --reference-depth) or --reference-map");
+  }
+  if (!args.reference_map.empty()) {
+    if (args.waypoint < 0) {
+      return InvalidArgument("--reference-map needs --waypoint N (the reference image's index)");
+    }
+    StatusOr<FeatureMap> map = LoadFeatureMap(args.reference_map + "/map.vmap");
+    if (!map.ok()) {
+      return map.status();
+    }
+    if (!args.camera.empty()) {
+      StatusOr<CameraModel> camera = ReadCameraModel(args.camera);
+      if (!camera.ok()) {
+        return camera.status();
+      }
+      if (camera->width != map->camera.width || camera->height != map->camera.height) {
+        return InvalidArgument("--camera is {}x{}, the map's camera {}x{}", camera->width,
+                               camera->height, map->camera.width, map->camera.height);
+      }
+    }
+    StatusOr<ReferenceView> view = ReferenceViewFromMap(*map, args.waypoint);
+    if (!view.ok()) {
+      return view.status();
+    }
+    return Reference{map->camera, std::move(view).value()};
+  }
+  if (args.camera.empty()) {
+    return InvalidArgument("--reference needs --camera");
+  }
   StatusOr<CameraModel> camera = ReadCameraModel(args.camera);
   if (!camera.ok()) {
-    return Fail(err, camera.status());
+    return camera.status();
   }
+  StatusOr<cv::Mat> reference = ReadImage(args.reference, cv::IMREAD_GRAYSCALE, "reference image");
+  if (!reference.ok()) {
+    return reference.status();
+  }
+  cv::Mat depth;
+  if (!args.reference_depth.empty()) {
+    StatusOr<cv::Mat> d = ReadImage(args.reference_depth, cv::IMREAD_ANYDEPTH, "reference depth");
+    if (!d.ok()) {
+      return d.status();
+    }
+    depth = *d;
+    if (depth.type() != CV_16UC1) {
+      return InvalidArgument("the reference depth must be a 16-bit single-channel PNG");
+    }
+  }
+  StatusOr<ReferenceView> view = MakeReferenceView(*camera, *reference, depth, args.depth_scale);
+  if (!view.ok()) {
+    return view.status();
+  }
+  return Reference{*camera, std::move(view).value()};
+}
+
+int RunEstimatePair(const PairArgs& args, std::ostream& out, std::ostream& err) {
   if (args.residuals != "ml" && args.residuals != "demo") {
     return Fail(err, InvalidArgument("--residuals must be demo or ml, not '{}'", args.residuals));
   }
   if (!(args.sigma > 0.0)) {
     return Fail(err, InvalidArgument("--sigma must be positive"));
   }
-  StatusOr<cv::Mat> reference = ReadImage(args.reference, cv::IMREAD_GRAYSCALE, "reference image");
-  if (!reference.ok()) {
-    return Fail(err, reference.status());
-  }
-  cv::Mat depth;
-  if (!args.reference_depth.empty()) {
-    StatusOr<cv::Mat> d = ReadImage(args.reference_depth, cv::IMREAD_ANYDEPTH, "reference depth");
-    if (!d.ok()) {
-      return Fail(err, d.status());
-    }
-    depth = *d;
-    if (depth.type() != CV_16UC1) {
-      return Fail(err, InvalidArgument("the reference depth must be a 16-bit single-channel PNG"));
-    }
+  StatusOr<Reference> ref = LoadReference(args);
+  if (!ref.ok()) {
+    return Fail(err, ref.status());
   }
   StatusOr<cv::Mat> current = ReadImage(args.current, cv::IMREAD_GRAYSCALE, "current image");
   if (!current.ok()) {
     return Fail(err, current.status());
   }
-  StatusOr<ReferenceView> view = MakeReferenceView(*camera, *reference, depth, args.depth_scale);
-  if (!view.ok()) {
-    return Fail(err, view.status());
-  }
+  const CameraModel* camera = &ref->camera;
+  const ReferenceView* view = &ref->view;
   for (const std::string& w : view->warnings) {
     err << "warning: " << w << "\n";
   }
@@ -199,9 +250,13 @@ void RegisterOdometryCommands(CLI::App& app, std::ostream& out, std::ostream& er
   CLI::App* estimate = app.add_subcommand(
       "estimate-pair",
       "Pose deviation (R, t) = T_Cj_Cgt between a reference image with depth and a current image");
-  estimate->add_option("--camera", pair->camera, "camera file (ROS camera_info or OpenCV)")
-      ->required();
-  estimate->add_option("--reference", pair->reference, "reference image")->required();
+  estimate->add_option("--camera", pair->camera,
+                       "camera file (ROS camera_info or OpenCV); with --reference-map the map's");
+  estimate->add_option("--reference", pair->reference, "reference image");
+  estimate->add_option(
+      "--reference-map", pair->reference_map,
+      "map directory (vilc map --out, SESSION/reference/map) instead of --reference");
+  estimate->add_option("--waypoint", pair->waypoint, "with --reference-map: the reference image");
   estimate->add_option("--reference-depth", pair->reference_depth,
                        "16-bit depth PNG of the reference image (0 = no depth)");
   estimate

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <string>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -8,6 +9,7 @@
 
 #include "vilc/app/cli_testing.h"
 #include "vilc/camera/camera_io.h"
+#include "vilc/geometry/pose_io.h"
 #include "vilc/geometry/so3.h"
 #include "vilc/util/temp_dir_testing.h"
 
@@ -115,6 +117,64 @@ TEST(SnrStudyCommand, RejectsAnUnknownPreset) {
   const testing::CommandRun run = Vilc({"snr-study", "--preset", "huge", "--out", dir / "study"});
   EXPECT_EQ(run.code, 2);
   EXPECT_NE(run.err.find("huge"), std::string::npos);
+}
+
+// The reference side from a map: the reference run of the simulated thesis
+// cell at 512x272 (configs/cameras/photonfocus_binned4.yaml), its map from the
+// recorded camera poses, and the first learning run, whose camera is 0.25 m /
+// 0.3 rad off at every waypoint. The estimate is checked against the
+// simulator's true deviation T_Cj_Cgt = T_W_Cj^-1 T_W_Cgt.
+TEST(EstimatePairFromMap, RecoversTheTrueDeviationOfASimulatedRun) {
+#ifdef VILC_SANITIZED
+  GTEST_SKIP() << "renders and maps a whole run: tested in the release build";
+#endif
+  testing::TempDir dir;
+  const std::string camera =
+      std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_binned4.yaml";
+  for (int run = 0; run <= 1; ++run) {
+    ASSERT_EQ(Vilc({"sim", "run", "--scenario", "thesis", "--camera", camera, "--run",
+                    std::to_string(run), "--out", dir / ("run" + std::to_string(run))})
+                  .code,
+              0);
+  }
+  std::string list;
+  for (int i = 0; i < 23; ++i) {
+    list += fmt::format("run0/images/{:04d}.png\n", i);
+  }
+  dir.Write("images.txt", list);
+  ASSERT_EQ(Vilc({"map", "--camera", camera, "--images", dir / "images.txt", "--poses",
+                  dir / "run0/truth/camera_poses.tum", "--out", dir / "map"})
+                .code,
+            0);
+  StatusOr<std::vector<StampedPose>> reference =
+      ReadTumTrajectory(dir / "run0/truth/camera_poses.tum");
+  StatusOr<std::vector<StampedPose>> current =
+      ReadTumTrajectory(dir / "run1/truth/camera_poses.tum");
+  ASSERT_TRUE(reference.ok() && current.ok());
+  for (int waypoint : {3, 12}) {
+    const testing::CommandRun run = Vilc(
+        {"estimate-pair", "--reference-map", dir / "map", "--waypoint", std::to_string(waypoint),
+         "--current", dir / fmt::format("run1/images/{:04d}.png", waypoint), "--json"});
+    ASSERT_EQ(run.code, 0) << run.err;
+    const nlohmann::json json = nlohmann::json::parse(run.out);
+    const Pose truth = (*current)[static_cast<size_t>(waypoint)].pose.inverse() *
+                       (*reference)[static_cast<size_t>(waypoint)].pose;
+    Eigen::Vector3d t;
+    Eigen::Vector3d r;
+    for (int k = 0; k < 3; ++k) {
+      t[k] = json["translation"][k].get<double>();
+      r[k] = json["rotation_vector"][k].get<double>();
+    }
+    EXPECT_GT(truth.translation().norm(), 0.05);
+    EXPECT_LT((t - truth.translation()).norm(), 3e-3) << "waypoint " << waypoint;
+    EXPECT_LT(RotationAngle(ExpSO3(r) * truth.linear().transpose()), 3e-3)
+        << "waypoint " << waypoint;
+  }
+  // A map needs the reference image's index.
+  const testing::CommandRun missing = Vilc(
+      {"estimate-pair", "--reference-map", dir / "map", "--current", dir / "run1/images/0003.png"});
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("--waypoint"), std::string::npos);
 }
 
 }  // namespace

@@ -154,15 +154,9 @@ StatusOr<std::unique_ptr<Experiment>> Experiment::Open(Session session, CellMode
   if (cell.task.size() < 2) {
     return InvalidArgument("the task needs at least 2 waypoints, it has {}", cell.task.size());
   }
-  const int n = cell.rig.robot.num_joints();
   for (size_t i = 0; i < cell.task.size(); ++i) {
-    if (cell.task[i].size() != n || !cell.task[i].allFinite()) {
-      return InvalidArgument("task waypoint {} is not {} finite joint values", i, n);
-    }
-    const JointVector& lo = cell.rig.robot.lower_limits();
-    const JointVector& hi = cell.rig.robot.upper_limits();
-    if ((cell.task[i].array() < lo.array()).any() || (cell.task[i].array() > hi.array()).any()) {
-      return InvalidArgument("task waypoint {} is outside the joint limits", i);
+    if (Status s = cell.rig.robot.CheckLimits(cell.task[i]); !s.ok()) {
+      return InvalidArgument("task waypoint {}: {}", i, s.message());
     }
   }
   if ((robot == nullptr) != (camera == nullptr)) {

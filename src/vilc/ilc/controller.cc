@@ -6,10 +6,11 @@
 namespace vilc {
 
 Status DivergenceOptions::Validate() const {
-  if (growth_runs < 1 || !(jump_factor > 1.0) || !(jump_sigmas >= 0.0) ||
+  if (growth_runs < 1 || !(growth_factor >= 1.0) || !(jump_factor > 1.0) || !(jump_sigmas >= 0.0) ||
       !(gain_reduction > 0.0 && gain_reduction <= 1.0) || !(error_floor >= 0.0)) {
     return InvalidArgument(
-        "divergence needs growth_runs >= 1, jump_factor > 1, jump_sigmas >= 0, gain_reduction in "
+        "divergence needs growth_runs >= 1, growth_factor >= 1, jump_factor > 1, jump_sigmas >= 0, "
+        "gain_reduction in "
         "(0, 1] and error_floor >= 0");
   }
   return Status::Ok();
@@ -43,9 +44,9 @@ StopReason CheckStop(const StopCriteria& criteria, double position_ate, double r
 }
 
 Status IlcOptions::Validate() const {
-  for (const Status& status :
-       {laws.thesis.Validate(), laws.norm_optimal.Validate(), laws.adaptive.Validate(),
-        q_filter.Validate(), safety.Validate(), divergence.Validate()}) {
+  for (const Status& status : {laws.thesis.Validate(), laws.norm_optimal.Validate(),
+                               laws.adaptive.Validate(), laws.predictive.Validate(),
+                               q_filter.Validate(), safety.Validate(), divergence.Validate()}) {
     if (!status.ok()) {
       return status;
     }
@@ -113,9 +114,11 @@ bool IlcController::Diverging(double error_rms, double noise_rms) const {
   }
   const bool jump = error_rms > d.jump_factor * best_error_ + d.jump_sigmas * noise_rms &&
                     error_rms - best_error_ > d.error_floor;
-  bool growing = history_.size() > static_cast<size_t>(d.growth_runs);
-  for (size_t r = history_.size() - std::min(history_.size(), static_cast<size_t>(d.growth_runs));
-       growing && r < history_.size(); ++r) {
+  const size_t runs = static_cast<size_t>(d.growth_runs);
+  bool growing = history_.size() > runs &&
+                 history_.back() >= d.growth_factor * history_[history_.size() - 1 - runs];
+  for (size_t r = history_.size() - std::min(history_.size(), runs); growing && r < history_.size();
+       ++r) {
     growing = history_[r] > history_[r - 1];
   }
   return jump || growing;

@@ -11,7 +11,7 @@
 // and reports per waypoint what happened (safety.h SafetyFlag). A waypoint
 // without a usable error (failed estimate, NaN, wrong joint count) keeps its
 // command. Divergence: when the RMS joint error grew in `growth_runs`
-// consecutive runs, or jumped above `jump_factor` times the best error by
+// consecutive runs by `growth_factor` in all, or jumped above `jump_factor` times the best error by
 // more than `jump_sigmas` measurement standard deviations, the next command
 // is the best one so far (the command whose run had the smallest error), the
 // law forgets its memory and its gain is multiplied by `gain_reduction`.
@@ -31,7 +31,11 @@ namespace vilc {
 
 struct DivergenceOptions {
   bool enabled = true;
-  int growth_runs = 2;          // consecutive runs with a growing error
+  int growth_runs = 2;  // consecutive runs with a growing error ...
+  // ... that grew to at least this factor times the error before them: at
+  // the noise floor the error also grows twice in a row now and then, and a
+  // rollback to an old command there would undo the correction of a drift.
+  double growth_factor = 1.5;
   double jump_factor = 3.0;     // error / best error that counts as a jump ...
   double jump_sigmas = 5.0;     // ... if also this many noise standard deviations above it
   double gain_reduction = 0.5;  // gain factor after a rollback
@@ -55,7 +59,7 @@ StopReason CheckStop(const StopCriteria& criteria, double position_ate, double r
                      int run);
 
 struct IlcOptions {
-  std::string law = "thesis";  // "thesis", "norm-optimal" or "adaptive"
+  std::string law = "thesis";  // LearningLawNames()
   LearningLawOptions laws;
   QFilterOptions q_filter;
   SafetyOptions safety;

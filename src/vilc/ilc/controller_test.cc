@@ -117,6 +117,24 @@ TEST_F(ControllerTest, DivergenceRollsBackAndLowersTheGain) {
   EXPECT_TRUE(rolled_back);
 }
 
+// At the noise floor the error grows twice in a row now and then. That is
+// not divergence unless it grew by growth_factor (1.5) in all: errors 1.0,
+// 1.1, 1.2 (x 1e-3) go on learning, 1.0, 1.3, 1.6 roll back.
+TEST_F(ControllerTest, SmallGrowthAtTheNoiseFloorIsNotDivergence) {
+  for (const auto& [sequence, expect_rollback] :
+       {std::pair{std::vector<double>{1.0, 1.1, 1.2}, false},
+        std::pair{std::vector<double>{1.0, 1.3, 1.6}, true}}) {
+    IlcOptions options;
+    options.law = "norm-optimal";
+    IlcController controller = Make(options);
+    bool rolled_back = false;
+    for (const double scale : sequence) {
+      rolled_back = controller.Update(JointErrors::FromErrors(Constant(1e-3 * scale))).rolled_back;
+    }
+    EXPECT_EQ(rolled_back, expect_rollback) << sequence[1];
+  }
+}
+
 TEST_F(ControllerTest, StopCriteria) {
   const StopCriteria criteria;  // 3 mm, 4 mrad, 100 runs
   EXPECT_EQ(CheckStop(criteria, 2.9e-3, 3.9e-3, 10), StopReason::kConverged);

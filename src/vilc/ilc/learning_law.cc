@@ -179,6 +179,111 @@ class AdaptiveLaw final : public LearningLaw {
   std::vector<Eigen::MatrixXd> covariance_;  // S per waypoint (n x n)
 };
 
+// The adaptive law's filter with the disturbance's change per run as a
+// second state (M49d-M49f). Per waypoint, x = [d; r] (2n), the plant y = u + d
+// and the measurement z_j = e_j - c_j = H x_j + v, H = [I 0]:
+//   run model:  x_{j+1} = F x_j + w,  F = [I I; 0 I],  w ~ N(0, diag(s_q^2 I, s_r^2 I))
+//   update:     nu = z_j - H x^-,  K = P^- H^T (H P^- H^T + R)^-1,  x = x^- + K nu
+//               (the gate inflates the disturbance block, P^-_dd += nu nu^T, when
+//               nu^T (H P^- H^T + R)^-1 nu > gate: a jump, not a drift)
+//   predict:    x^-_{j+1} = F x_j,  P^-_{j+1} = F P_j F^T + Q
+//   command:    c_{j+1} = -H x^-_{j+1} = -(d^_j + r^_j).
+class PredictiveLaw final : public LearningLaw {
+ public:
+  explicit PredictiveLaw(PredictiveLawOptions options) : options_(options) {}
+  std::string name() const override { return "predictive"; }
+
+  Eigen::MatrixXd Update(const LawInput& input) override {
+    VILC_CHECK(CheckSizes(input).ok(), "predictive law: input sizes do not match");
+    const Eigen::Index count = input.error.rows();
+    const Eigen::Index n = input.error.cols();
+    if (state_.rows() != count || state_.cols() != 2 * n) {
+      Initialise(count, n, Eigen::MatrixXd::Zero(count, n));
+    } else if (reseed_) {
+      // After a rollback: the disturbance the current command cancels, no drift.
+      Initialise(count, n, -input.correction);
+    }
+    Eigen::MatrixXd delta = Eigen::MatrixXd::Zero(count, n);
+    for (Eigen::Index i = 0; i < count; ++i) {
+      if (input.usable[i]) {
+        const Eigen::VectorXd z = (input.error.row(i) - input.correction.row(i)).transpose();
+        Correct(z, MeasurementCovariance(input, i, n), i);
+      }
+      Predict(i, n);
+      if (input.usable[i]) {
+        delta.row(i) = -state_.row(i).head(n) - input.correction.row(i);
+      }
+    }
+    return delta;
+  }
+  void ScaleGain(double factor) override { gain_scale_ *= factor; }
+  void Reset() override { reseed_ = true; }
+
+ private:
+  void Initialise(Eigen::Index count, Eigen::Index n, const Eigen::MatrixXd& disturbance) {
+    state_ = Eigen::MatrixXd::Zero(count, 2 * n);
+    state_.leftCols(n) = disturbance;
+    Eigen::VectorXd prior(2 * n);
+    prior << Eigen::VectorXd::Constant(n, std::pow(options_.initial_disturbance_std, 2)),
+        Eigen::VectorXd::Constant(n, std::pow(options_.initial_rate_std, 2));
+    covariance_.assign(count, Eigen::MatrixXd(prior.asDiagonal()));
+    reseed_ = false;
+  }
+
+  Eigen::MatrixXd MeasurementCovariance(const LawInput& input, Eigen::Index i,
+                                        Eigen::Index n) const {
+    Eigen::MatrixXd R =
+        Eigen::MatrixXd::Identity(n, n) * std::pow(options_.default_measurement_std, 2);
+    if (!input.covariance.empty() && input.covariance[i] && input.covariance[i]->rows() == n &&
+        input.covariance[i]->allFinite()) {
+      R = std::pow(options_.covariance_scale, 2) * *input.covariance[i];
+    }
+    // The floor: R + s_min^2 I.
+    R.diagonal().array() += std::pow(options_.min_measurement_std, 2);
+    return R;
+  }
+
+  // The measurement update of waypoint i with z = H x + v, v ~ N(0, R).
+  void Correct(const Eigen::VectorXd& z, const Eigen::MatrixXd& R, Eigen::Index i) {
+    const Eigen::Index n = z.size();
+    Eigen::MatrixXd& P = covariance_[i];
+    const Eigen::VectorXd innovation = z - state_.row(i).head(n).transpose();
+    if (innovation.dot((P.topLeftCorner(n, n) + R).ldlt().solve(innovation)) >
+        options_.innovation_gate) {
+      P.topLeftCorner(n, n) += innovation * innovation.transpose();
+    }
+    // K = P H^T (H P H^T + R)^-1, with P H^T = P.leftCols(n) and H P H^T = P_dd.
+    Eigen::MatrixXd K =
+        (P.topLeftCorner(n, n) + R).ldlt().solve(P.leftCols(n).transpose()).transpose();
+    const double largest = Eigen::JacobiSVD<Eigen::MatrixXd>(K.topRows(n)).singularValues()(0);
+    if (largest > options_.max_gain) {
+      K *= options_.max_gain / largest;
+    }
+    K *= gain_scale_;
+    state_.row(i) += (K * innovation).transpose();
+    Eigen::MatrixXd A = Eigen::MatrixXd::Identity(2 * n, 2 * n);
+    A.leftCols(n) -= K;  // I - K H
+    P = A * P * A.transpose() + K * R * K.transpose();
+  }
+
+  // x = F x, P = F P F^T + Q with F = [I I; 0 I].
+  void Predict(Eigen::Index i, Eigen::Index n) {
+    state_.row(i).head(n) += state_.row(i).tail(n);
+    Eigen::MatrixXd F = Eigen::MatrixXd::Identity(2 * n, 2 * n);
+    F.topRightCorner(n, n).setIdentity();
+    Eigen::MatrixXd& P = covariance_[i];
+    P = F * P * F.transpose();
+    P.diagonal().head(n).array() += std::pow(options_.process_noise_std, 2);
+    P.diagonal().tail(n).array() += std::pow(options_.rate_noise_std, 2);
+  }
+
+  PredictiveLawOptions options_;
+  double gain_scale_ = 1.0;
+  bool reseed_ = false;
+  Eigen::MatrixXd state_;  // [d^ r^] per waypoint, predicted for the next run (N x 2n)
+  std::vector<Eigen::MatrixXd> covariance_;  // P^- per waypoint (2n x 2n)
+};
+
 }  // namespace
 
 Status ThesisLawOptions::Validate() const {
@@ -216,7 +321,31 @@ Status AdaptiveLawOptions::Validate() const {
   return Status::Ok();
 }
 
-std::vector<std::string> LearningLawNames() { return {"thesis", "norm-optimal", "adaptive"}; }
+Status PredictiveLawOptions::Validate() const {
+  const double values[] = {
+      initial_disturbance_std, initial_rate_std,    process_noise_std, rate_noise_std,
+      default_measurement_std, min_measurement_std, covariance_scale,  max_gain,
+      innovation_gate};
+  for (const double v : values) {
+    if (!std::isfinite(v)) {
+      return InvalidArgument("predictive law options must be finite");
+    }
+  }
+  if (!(initial_disturbance_std > 0.0) || !(initial_rate_std > 0.0) ||
+      !(process_noise_std >= 0.0) || !(rate_noise_std >= 0.0) || !(default_measurement_std > 0.0) ||
+      !(min_measurement_std > 0.0) || !(covariance_scale > 0.0) ||
+      !(max_gain > 0.0 && max_gain <= 1.0) || !(innovation_gate > 0.0)) {
+    return InvalidArgument(
+        "predictive law needs a positive covariance_scale, positive prior and measurement standard "
+        "deviations, non-negative "
+        "process noises and max_gain in (0, 1]");
+  }
+  return Status::Ok();
+}
+
+std::vector<std::string> LearningLawNames() {
+  return {"thesis", "norm-optimal", "adaptive", "predictive"};
+}
 
 StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(const std::string& name,
                                                        const LearningLawOptions& options) {
@@ -231,8 +360,12 @@ StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(const std::string& name,
   } else if (name == "adaptive") {
     status = options.adaptive.Validate();
     law = std::make_unique<AdaptiveLaw>(options.adaptive);
+  } else if (name == "predictive") {
+    status = options.predictive.Validate();
+    law = std::make_unique<PredictiveLaw>(options.predictive);
   } else {
-    return InvalidArgument("unknown learning law '{}' (thesis, norm-optimal, adaptive)", name);
+    return InvalidArgument("unknown learning law '{}' (thesis, norm-optimal, adaptive, predictive)",
+                           name);
   }
   if (!status.ok()) {
     return status;

@@ -21,6 +21,13 @@
 //    the measurement noise (an innovation gate inflates the filter covariance
 //    when the innovation is inconsistent with it) and shrinks as the estimate
 //    averages the noise down.
+//  - "predictive": the adaptive law's filter with a second state per waypoint,
+//    the disturbance's change from one run to the next (a constant-velocity
+//    model in the run domain, M49d-M49f). It commands the disturbance it
+//    predicts for the next run, so a disturbance that drifts at a steady rate
+//    (the creep of a flexible mount, thesis Fig. 4.9) is cancelled without the
+//    lag of a law that only holds its last estimate (internal-model principle:
+//    a ramp needs a double integrator in the run domain).
 
 #include <memory>
 #include <optional>
@@ -86,13 +93,36 @@ struct AdaptiveLawOptions {
   Status Validate() const;
 };
 
-// The laws by name: "thesis", "norm-optimal", "adaptive".
+struct PredictiveLawOptions {
+  double initial_disturbance_std = 0.5;  // rad: prior of the disturbance
+  double initial_rate_std = 0.005;       // rad per run: prior of its change per run
+  double process_noise_std = 1e-5;       // rad: random change of the disturbance per run
+  // rad per run: how much the drift rate may change from one run to the next
+  // (the logarithmic creep of the thesis mount slows by 4-9 % per run).
+  double rate_noise_std = 2e-4;
+  double default_measurement_std = 1e-4;  // rad, where the odometry gives no covariance
+  // Floor of the measurement standard deviation per joint (rad). The
+  // odometry's covariance holds the pixel noise only; the errors of the map
+  // and of the feature positions between viewpoints are larger, and a filter
+  // that believed the covariance would extrapolate their run-to-run changes.
+  double min_measurement_std = 5e-4;
+  // The odometry's joint covariance is multiplied by this factor squared:
+  // its shape (the direction near a wrist singularity where IK amplifies the
+  // noise) is right, its size is the pixel noise's only.
+  double covariance_scale = 1.0;
+  double max_gain = 1.0;          // cap on the largest singular value of the disturbance gain
+  double innovation_gate = 50.0;  // as in AdaptiveLawOptions
+  Status Validate() const;
+};
+
+// The laws by name: "thesis", "norm-optimal", "adaptive", "predictive".
 std::vector<std::string> LearningLawNames();
 
 struct LearningLawOptions {
   ThesisLawOptions thesis;
   NormOptimalLawOptions norm_optimal;
   AdaptiveLawOptions adaptive;
+  PredictiveLawOptions predictive;
 };
 
 // Invalid input: an unknown name or invalid options for the chosen law.

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <map>
 #include <random>
 
 #include "vilc/ilc/controller.h"
@@ -62,8 +63,12 @@ TEST(LearningLaw, EveryLawShrinksAConstantOffsetEveryRun) {
   for (const std::string& name : LearningLawNames()) {
     const std::vector<double> rms = RunOffsetPlant(name, 120, 0.0);
     int runs_to_1e9 = -1;
+    // The predictive law's drift state makes it overshoot by a little once
+    // the error is 1e-8 of the start: its rate estimate is the last
+    // residual's (second-order dynamics in the run domain).
+    const double floor = name == "predictive" ? 1e-7 * rms[0] : 1e-13;
     for (size_t j = 1; j < rms.size(); ++j) {
-      if (rms[j - 1] > 1e-13) {
+      if (rms[j - 1] > floor) {
         EXPECT_LT(rms[j], rms[j - 1]) << name << " run " << j + 1;
       }
       if (runs_to_1e9 < 0 && rms[j] < 1e-9 * rms[0]) {
@@ -121,6 +126,13 @@ TEST(LearningLaw, SteadyStateErrorUnderMeasurementNoise) {
         EXPECT_NEAR(ratio, std::sqrt(0.8 / 1.2), 0.08);
       } else if (name == "thesis") {
         EXPECT_LT(ratio, 0.6);
+      } else if (name == "predictive") {
+        // A drift state pays for following a ramp with noise: the filter
+        // assumes a measurement error of at least 5e-4 rad and a drift rate
+        // that changes by 2e-4 rad per run, a tracking index of 0.4 or less,
+        // which leaves about the noise of a gain-0.8 law.
+        EXPECT_LT(ratio, 1.0);
+        EXPECT_GT(ratio, 0.5);
       } else {
         // Below the thesis law's sqrt(0.2 / 1.8) ~ 0.33 (its alpha filter
         // lowers that slightly) once the process noise is small against sigma.
@@ -196,6 +208,73 @@ TEST(LearningLaw, AdaptiveGainShrinksToTheNoiseFloor) {
   EXPECT_LT(std::abs(correction(0, 0) + 0.1), 1e-5);
 }
 
+// A disturbance that drifts by r per run, d_j = b + r (j - 1), seen by a
+// perfect sensor (plant P = I). The norm-optimal law with gain g lags it by
+// r / g for ever (e_{j+1} = (1 - g) e_j + r); the predictive law estimates the
+// rate and cancels the drift (a type-2 loop in the run domain).
+TEST(LearningLaw, PredictiveLawCancelsASteadyDrift) {
+  const double r = 1e-3;  // rad per run: the thesis mount's creep at run 10 is 1.5e-3
+  Eigen::VectorXd b(kJoints);
+  b << 0.05, -0.03, 0.04, 0.08, -0.06, 0.07;
+  const Eigen::VectorXd rate = Eigen::VectorXd::LinSpaced(kJoints, -r, r);
+  std::map<std::string, double> final_error;
+  for (const std::string name : {"norm-optimal", "adaptive", "predictive"}) {
+    LearningLawOptions options;
+    std::unique_ptr<LearningLaw> law = std::move(MakeLearningLaw(name, options)).value();
+    Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(kWaypoints, kJoints);
+    Eigen::MatrixXd error;
+    for (int j = 1; j <= 40; ++j) {
+      const Eigen::VectorXd d = b + rate * (j - 1);
+      error = correction.rowwise() + d.transpose();
+      correction += law->Update(MakeInput(error, correction, 0.4));
+    }
+    final_error[name] = error.cwiseAbs().maxCoeff();
+  }
+  std::cout << "ramp of 1e-3 rad/run, largest error at run 40: norm-optimal "
+            << final_error["norm-optimal"] << ", adaptive " << final_error["adaptive"]
+            << ", predictive " << final_error["predictive"] << " rad\n";
+  EXPECT_NEAR(final_error["norm-optimal"], r / 0.8, 1e-9);  // r / g, g = 1 / 1.25
+  EXPECT_GT(final_error["adaptive"], 0.1 * r);
+  EXPECT_LT(final_error["predictive"], 1e-3 * r);
+}
+
+// Logarithmic creep of the thesis mount (sim/robot_truth.h), d_j = b (1 + c
+// ln(1 + j / tau)) with c = 0.26, tau = 10 runs, measured with 2e-4 rad of
+// noise: the predictive law follows it more closely than a law without a
+// drift state from run 5 on.
+TEST(LearningLaw, PredictiveLawFollowsLogarithmicCreep) {
+  Eigen::VectorXd b(kJoints);
+  b << 0.05, -0.03, 0.04, 0.08, -0.06, 0.07;
+  const double sigma = 2e-4;
+  std::map<std::string, double> late_rms;
+  for (const std::string name : {"norm-optimal", "adaptive", "predictive"}) {
+    LearningLawOptions options;
+    std::unique_ptr<LearningLaw> law = std::move(MakeLearningLaw(name, options)).value();
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> normal(0.0, sigma);
+    Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(kWaypoints, kJoints);
+    double sum_sq = 0.0;
+    for (int j = 1; j <= 15; ++j) {
+      const Eigen::VectorXd d = b * (1.0 + 0.26 * std::log(1.0 + j / 10.0));
+      const Eigen::MatrixXd error = correction.rowwise() + d.transpose();
+      if (j >= 5) {
+        sum_sq += error.squaredNorm() / error.size();
+      }
+      const Eigen::MatrixXd measured = error.unaryExpr([&](double x) { return x + normal(rng); });
+      LawInput input = MakeInput(measured, correction, 0.4);
+      input.covariance.assign(
+          kWaypoints, Eigen::MatrixXd(Eigen::MatrixXd::Identity(kJoints, kJoints) * sigma * sigma));
+      correction += law->Update(input);
+    }
+    late_rms[name] = std::sqrt(sum_sq / 11.0);
+  }
+  std::cout << "log creep, RMS error of runs 5-15: norm-optimal " << late_rms["norm-optimal"]
+            << ", adaptive " << late_rms["adaptive"] << ", predictive " << late_rms["predictive"]
+            << " rad\n";
+  EXPECT_LT(late_rms["predictive"], 0.5 * late_rms["norm-optimal"]);
+  EXPECT_LT(late_rms["predictive"], 0.5 * late_rms["adaptive"]);
+}
+
 TEST(LearningLaw, UnknownNameAndInvalidOptions) {
   LearningLawOptions options;
   auto law = MakeLearningLaw("pid", options);
@@ -205,6 +284,13 @@ TEST(LearningLaw, UnknownNameAndInvalidOptions) {
   law = MakeLearningLaw("thesis", options);
   ASSERT_FALSE(law.ok());
   EXPECT_NE(law.status().message().find("alpha"), std::string::npos);
+  options.predictive.max_gain = 1.5;
+  law = MakeLearningLaw("predictive", options);
+  ASSERT_FALSE(law.ok());
+  EXPECT_NE(law.status().message().find("max_gain"), std::string::npos);
+  options.predictive.max_gain = 1.0;
+  options.predictive.rate_noise_std = std::nan("");
+  EXPECT_FALSE(MakeLearningLaw("predictive", options).ok());
 }
 
 // Zero phase: a symmetric kernel leaves constants and (in the interior)

@@ -60,10 +60,13 @@ Status ReadSection(const YAML::Node& root, const std::string& section,
 }
 
 Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
-  YAML::Node gains, norm, safety, stop;
+  YAML::Node gains, norm, predictive, safety, stop;
   for (const Status& s :
        {ReadSection(root, "gains", {"kp", "kd", "alpha"}, source, &gains),
         ReadSection(root, "norm_optimal", {"change_weight", "correction_weight"}, source, &norm),
+        ReadSection(root, "predictive",
+                    {"rate_noise_std", "measurement_std", "initial_rate_std", "covariance_scale"},
+                    source, &predictive),
         ReadSection(root, "safety", {"max_step", "limit_margin"}, source, &safety),
         ReadSection(root, "stop", {"position_ate", "rotation_ate", "max_runs"}, source, &stop)}) {
     if (!s.ok()) {
@@ -72,6 +75,8 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
   }
   ThesisLawOptions& thesis = config->ilc.laws.thesis;
   NormOptimalLawOptions& norm_optimal = config->ilc.laws.norm_optimal;
+  PredictiveLawOptions& drift = config->ilc.laws.predictive;
+  const std::string in_predictive = source + ": predictive";
   for (const Status& s :
        {Read(root, "law", source, &config->ilc.law),
         Read(gains, "kp", source + ": gains", &thesis.kp),
@@ -79,6 +84,10 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
         Read(gains, "alpha", source + ": gains", &thesis.alpha),
         Read(norm, "change_weight", source + ": norm_optimal", &norm_optimal.change_weight),
         Read(norm, "correction_weight", source + ": norm_optimal", &norm_optimal.correction_weight),
+        Read(predictive, "rate_noise_std", in_predictive, &drift.rate_noise_std),
+        Read(predictive, "measurement_std", in_predictive, &drift.min_measurement_std),
+        Read(predictive, "initial_rate_std", in_predictive, &drift.initial_rate_std),
+        Read(predictive, "covariance_scale", in_predictive, &drift.covariance_scale),
         Read(safety, "max_step", source + ": safety", &config->ilc.safety.max_step),
         Read(safety, "limit_margin", source + ": safety", &config->ilc.safety.limit_margin),
         Read(stop, "position_ate", source + ": stop", &config->stop.position_ate),
@@ -157,7 +166,8 @@ Status ExperimentConfig::Validate() const {
   }
   const std::vector<std::string> laws = LearningLawNames();
   if (std::find(laws.begin(), laws.end(), ilc.law) == laws.end()) {
-    return InvalidArgument("law '{}' is unknown (thesis | norm-optimal | adaptive)", ilc.law);
+    return InvalidArgument("law '{}' is unknown (thesis | norm-optimal | adaptive | predictive)",
+                           ilc.law);
   }
   if (Status s = ilc.Validate(); !s.ok()) {
     return s;
@@ -176,10 +186,10 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
   if (!root.IsMap()) {
     return ParseError("{}: an experiment configuration must be a YAML map", source);
   }
-  const std::set<std::string> keys = {"driver",   "scenario",     "camera",   "rig",  "trajectory",
-                                      "speed",    "static_mount", "learning", "law",  "error_model",
-                                      "gains",    "norm_optimal", "safety",   "stop", "map",
-                                      "odometry", "session"};
+  const std::set<std::string> keys = {
+      "driver",       "scenario", "camera", "rig",         "trajectory", "speed",
+      "static_mount", "learning", "law",    "error_model", "gains",      "norm_optimal",
+      "safety",       "stop",     "map",    "odometry",    "session",    "predictive"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
   }
@@ -246,6 +256,12 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
   yaml << YAML::Key << "norm_optimal" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "change_weight" << YAML::Value << norm.change_weight << YAML::Key << "correction_weight"
        << YAML::Value << norm.correction_weight << YAML::EndMap;
+  const PredictiveLawOptions& drift = config.ilc.laws.predictive;
+  yaml << YAML::Key << "predictive" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+       << "rate_noise_std" << YAML::Value << drift.rate_noise_std << YAML::Key << "measurement_std"
+       << YAML::Value << drift.min_measurement_std << YAML::Key << "initial_rate_std" << YAML::Value
+       << drift.initial_rate_std << YAML::Key << "covariance_scale" << YAML::Value
+       << drift.covariance_scale << YAML::EndMap;
   yaml << YAML::Key << "safety" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "max_step" << YAML::Value << config.ilc.safety.max_step << YAML::Key << "limit_margin"
        << YAML::Value << config.ilc.safety.limit_margin << YAML::EndMap;

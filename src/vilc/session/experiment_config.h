@@ -11,10 +11,11 @@
 //   speed: 0.4                   # sim: speed override in (0, 1]; 0 = the scenario's
 //   static_mount: false          # sim: later runs keep the reference mount (thesis Table 4.5)
 //   learning: true               # false: every run repeats the first command (thesis Fig. 4.9)
-//   law: thesis                  # thesis | norm-optimal | adaptive
+//   law: thesis                  # thesis | norm-optimal | adaptive | predictive
 //   error_model: flange          # thesis (M37-M40) | flange (ilc/joint_error.h)
 //   gains: {kp: 0.2, kd: 0.002, alpha: 0.75}           # thesis law (Table 4.4)
 //   norm_optimal: {change_weight: 0.25, correction_weight: 0.0}
+//   predictive: {rate_noise_std: 2.0e-4, measurement_std: 5.0e-4, initial_rate_std: 0.005}  # rad
 //   safety: {max_step: 0.05, limit_margin: 0.01}        # rad per run; rad
 //   stop: {position_ate: 0.003, rotation_ate: 0.004, max_runs: 100}
 //   map: {method: strong, max_features: 0}

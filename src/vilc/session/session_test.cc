@@ -31,6 +31,9 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   config.ilc.safety.max_step = 0.02;
   config.stop.position_ate = 1.5e-4;
   config.learning = false;
+  config.ilc.laws.predictive.rate_noise_std = 3.25e-4;
+  config.ilc.laws.predictive.min_measurement_std = 1.5e-3;
+  config.ilc.laws.predictive.covariance_scale = 7.0;
   StatusOr<ExperimentConfig> back = ParseExperimentConfig(FormatExperimentConfig(config), "t", "");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->ilc.law, "norm-optimal");
@@ -40,6 +43,9 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   EXPECT_EQ(back->stop.max_runs, 7);
   EXPECT_EQ(back->speed, 0.3);
   EXPECT_FALSE(back->learning);
+  EXPECT_EQ(back->ilc.laws.predictive.rate_noise_std, 3.25e-4);
+  EXPECT_EQ(back->ilc.laws.predictive.min_measurement_std, 1.5e-3);
+  EXPECT_EQ(back->ilc.laws.predictive.covariance_scale, 7.0);
 }
 
 TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
@@ -59,6 +65,10 @@ TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
   EXPECT_FALSE(alpha.ok());
   StatusOr<ExperimentConfig> law = ParseExperimentConfig("law: pid\n", "e.yaml", "");
   EXPECT_FALSE(law.ok());
+  StatusOr<ExperimentConfig> scale =
+      ParseExperimentConfig("law: predictive\npredictive: {covariance_scale: -1}\n", "e.yaml", "");
+  ASSERT_FALSE(scale.ok());
+  EXPECT_THAT(scale.status().message(), HasSubstr("covariance_scale"));
   StatusOr<ExperimentConfig> files = ParseExperimentConfig("driver: files\n", "e.yaml", "");
   ASSERT_FALSE(files.ok());
   EXPECT_THAT(files.status().message(), HasSubstr("camera"));

@@ -281,7 +281,9 @@ StatusOr<StepOutcome> Experiment::BuildMap() {
                         {"timing_s",
                          {{"extraction", report.extraction_s},
                           {"matching", report.matching_s},
-                          {"triangulation", report.triangulation_s}}},
+                          {"triangulation", report.triangulation_s},
+                          {"adjustment", report.adjustment_s}}},
+                        {"adjustment", report.adjustment.message},
                         {"warnings", report.warnings}};
   if (Status s = WriteJson(session_.RunDir(0) + "/map/summary.json", summary); !s.ok()) {
     return s;

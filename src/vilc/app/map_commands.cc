@@ -137,7 +137,9 @@ nlohmann::ordered_json Summary(const FeatureMap& map, const MapBuildReport& repo
           {"timing_s",
            {{"extraction", report.extraction_s},
             {"matching", report.matching_s},
-            {"triangulation", report.triangulation_s}}},
+            {"triangulation", report.triangulation_s},
+            {"adjustment", report.adjustment_s}}},
+          {"adjustment", report.adjustment.message},
           {"warnings", report.warnings},
           {"per_image", per_image}};
 }
@@ -151,9 +153,14 @@ void PrintSummary(const nlohmann::ordered_json& s, const std::string& dir, std::
   out << fmt::format("  median reprojection error {:.3f} px\n",
                      s["median_reprojection_px"].get<double>());
   const auto& t = s["timing_s"];
-  out << fmt::format("  time: extraction {:.2f} s, matching {:.2f} s, triangulation {:.2f} s\n",
-                     t["extraction"].get<double>(), t["matching"].get<double>(),
-                     t["triangulation"].get<double>());
+  out << fmt::format(
+      "  time: extraction {:.2f} s, matching {:.2f} s, triangulation {:.2f} s, adjustment {:.2f} "
+      "s\n",
+      t["extraction"].get<double>(), t["matching"].get<double>(), t["triangulation"].get<double>(),
+      t["adjustment"].get<double>());
+  if (!s["adjustment"].get<std::string>().empty()) {
+    out << "  bundle adjustment: " << s["adjustment"].get<std::string>() << "\n";
+  }
   out << "  depth coverage per image:\n";
   for (const auto& image : s["per_image"]) {
     out << fmt::format("    {:<32} {:>6} features {:>6.1f} % with depth{}\n",

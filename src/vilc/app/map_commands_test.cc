@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -79,7 +80,13 @@ TEST_F(MapCommandTest, BuildsTheMapAndPrintsASummary) {
   EXPECT_EQ(map.images.size(), 4u);
   EXPECT_EQ(map.camera.width, 640);
   EXPECT_GT(map.NumTriangulated(), 300);
-  EXPECT_TRUE(map.images[2].world_from_camera.isApprox(poses_[2].pose, 1e-9));
+  // The poses are the given ones, refined by the bundle adjustment: these
+  // are exact, so it moves them by the noise of the features only.
+  const Pose& refined = map.images[2].world_from_camera;
+  EXPECT_LT((refined.translation() - poses_[2].pose.translation()).norm(), 2e-4);
+  EXPECT_LT(Eigen::AngleAxisd(refined.linear().transpose() * poses_[2].pose.linear()).angle(),
+            5e-4);
+  EXPECT_THAT(run.out, HasSubstr("bundle adjustment: 4 cameras"));
   const nlohmann::json summary =
       nlohmann::json::parse(ReadTextFile(dir_ / "map/summary.json").value());
   EXPECT_EQ(summary["triangulated"].get<int>(), map.NumTriangulated());

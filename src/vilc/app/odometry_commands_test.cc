@@ -1,4 +1,5 @@
 #include <cmath>
+#include <iostream>
 #include <string>
 
 #include <fmt/format.h>
@@ -169,6 +170,43 @@ TEST(EstimatePairFromMap, RecoversTheTrueDeviationOfASimulatedRun) {
     EXPECT_LT((t - truth.translation()).norm(), 3e-3) << "waypoint " << waypoint;
     EXPECT_LT(RotationAngle(ExpSO3(r) * truth.linear().transpose()), 3e-3)
         << "waypoint " << waypoint;
+  }
+  // A small deviation, where the ILC works near convergence: the camera 2 mm
+  // beside the reference pose. Matches without depth would tilt the
+  // translation here (SolverOptions::bearing_only_below_depth_matches): at
+  // waypoint 12 they gave an error of 0.49 mm / 0.60 mrad.
+  for (int waypoint : {3, 12}) {
+    const Pose& world_from_reference = (*reference)[static_cast<size_t>(waypoint)].pose;
+    Pose world_from_current = world_from_reference;
+    world_from_current.translation() += Eigen::Vector3d(0.002, 0.0, 0.0);
+    const Eigen::Vector3d rotation = LogSO3(world_from_current.linear());
+    const std::string pose =
+        fmt::format("{:.12f},{:.12f},{:.12f},{:.12f},{:.12f},{:.12f}",
+                    world_from_current.translation().x(), world_from_current.translation().y(),
+                    world_from_current.translation().z(), rotation.x(), rotation.y(), rotation.z());
+    const std::string image = dir / fmt::format("offset_{}.png", waypoint);
+    ASSERT_EQ(Vilc({"sim", "render", "--camera", camera, "--pose", pose, "--noise", "2", "--seed",
+                    "7", "--out", image})
+                  .code,
+              0);
+    const testing::CommandRun run =
+        Vilc({"estimate-pair", "--reference-map", dir / "map", "--waypoint",
+              std::to_string(waypoint), "--current", image, "--json"});
+    ASSERT_EQ(run.code, 0) << run.err;
+    const nlohmann::json json = nlohmann::json::parse(run.out);
+    const Pose truth = world_from_current.inverse() * world_from_reference;
+    Eigen::Vector3d t;
+    Eigen::Vector3d r;
+    for (int k = 0; k < 3; ++k) {
+      t[k] = json["translation"][k].get<double>();
+      r[k] = json["rotation_vector"][k].get<double>();
+    }
+    const double position_error = (t - truth.translation()).norm();
+    const double rotation_error = RotationAngle(ExpSO3(r) * truth.linear().transpose());
+    std::cout << "2 mm deviation at waypoint " << waypoint << ": error " << 1e3 * position_error
+              << " mm / " << 1e3 * rotation_error << " mrad\n";
+    EXPECT_LT(position_error, 2.5e-4) << "waypoint " << waypoint;
+    EXPECT_LT(rotation_error, 3.5e-4) << "waypoint " << waypoint;
   }
   // A map needs the reference image's index.
   const testing::CommandRun missing = Vilc(

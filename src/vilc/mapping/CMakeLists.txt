@@ -1,7 +1,7 @@
 vilc_add_library(NAME vilc_mapping
-  SRCS triangulation.cc feature_map.cc map_io.cc map_evaluation.cc
+  SRCS triangulation.cc bundle_adjustment.cc feature_map.cc map_io.cc map_evaluation.cc
   DEPS vilc_features vilc_camera vilc_geometry vilc_util Eigen3::Eigen ${OpenCV_LIBS}
-  PRIVATE_DEPS TBB::tbb fmt::fmt)
+  PRIVATE_DEPS TBB::tbb fmt::fmt Ceres::ceres)
 
 vilc_add_test(NAME vilc_mapping_test
   SRCS triangulation_test.cc feature_map_test.cc

@@ -528,6 +528,16 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
   // The triangulation stage includes the track checks after it.
   report->triangulation_s = SecondsSince(triangulation_start);
   report->triangulation_cpu_s = ProcessCpuSeconds() - triangulation_cpu_start;
+  if (options.adjustment.enabled) {
+    const auto adjustment_start = std::chrono::steady_clock::now();
+    const double adjustment_cpu_start = ProcessCpuSeconds();
+    // A failed adjustment leaves the map as triangulated, with a warning.
+    if (Status s = AdjustFeatureMap(options.adjustment, &map, &report->adjustment); !s.ok()) {
+      report->warnings.push_back(s.message() + "; the map keeps the known poses");
+    }
+    report->adjustment_s = SecondsSince(adjustment_start);
+    report->adjustment_cpu_s = ProcessCpuSeconds() - adjustment_cpu_start;
+  }
   return map;
 }
 
@@ -541,6 +551,9 @@ Status MapOptions::Validate() const {
     return s;
   }
   if (Status s = triangulation.Validate(); !s.ok()) {
+    return s;
+  }
+  if (Status s = adjustment.Validate(); adjustment.enabled && !s.ok()) {
     return s;
   }
   if (!(multi_descriptor_ratio > 0.0 && multi_descriptor_ratio <= 1.0)) {

@@ -36,6 +36,9 @@
 //  3. Triangulation of every track with two or more observations
 //     (triangulation.h; parallel over tracks, per-track seeds); observations
 //     rejected by it leave their track (detach_outliers).
+//  4. Bundle adjustment of the poses and points with the known poses as
+//     priors (bundle_adjustment.h; not in the thesis), which makes the
+//     depths consistent with the images where the robot's poses are not.
 
 #include <cstdint>
 #include <string>
@@ -47,6 +50,7 @@
 #include "vilc/camera/camera_model.h"
 #include "vilc/features/features.h"
 #include "vilc/geometry/se3.h"
+#include "vilc/mapping/bundle_adjustment.h"
 #include "vilc/mapping/triangulation.h"
 #include "vilc/util/status.h"
 
@@ -76,6 +80,9 @@ struct MapOptions {
   // whole map, as in the thesis).
   int match_views = 4;
   TriangulationOptions triangulation;
+  // Step 4; adjustment.enabled = false gives the thesis' map (points from
+  // the known poses as they are).
+  BundleAdjustmentOptions adjustment;
   // After triangulation, observations the triangulation rejected leave
   // their track and become map features of their own (DetachOutliers).
   bool detach_outliers = true;
@@ -130,6 +137,7 @@ inline constexpr float kNoDepth = 0.0f;
 
 struct ReferenceImage {
   std::string name;
+  // The known pose, refined by the bundle adjustment when it ran.
   Pose world_from_camera = Pose::Identity();
   ImageFeatures features;
   // Per keypoint: its track and its depth in this camera (m, the z
@@ -161,6 +169,9 @@ struct MapBuildReport {
   double extraction_cpu_s = 0.0;
   double matching_cpu_s = 0.0;
   double triangulation_cpu_s = 0.0;
+  double adjustment_s = 0.0;  // step 4, wall and CPU
+  double adjustment_cpu_s = 0.0;
+  BundleAdjustmentReport adjustment;
   // Per-image problems that did not stop the build (unreadable image, no
   // features), in image order.
   std::vector<std::string> warnings;

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iostream>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -183,6 +185,44 @@ TEST(FeatureMapTest, DepthsAgreeWithTheRenderedDepth) {
   EXPECT_GT(thesis.with_depth, strong.with_depth * 9 / 10);
   // The strong method is the more accurate one.
   EXPECT_LT(strong.median_relative, thesis.median_relative);
+}
+
+// The reference run's poses come from the nominal robot model, which is
+// off by about a millimetre and a milliradian at every waypoint. Triangulated
+// from such poses the depths are off by a few tenths of a percent; the bundle
+// adjustment with those poses as priors makes them consistent with the
+// images again.
+TEST(BundleAdjustmentTest, RestoresTheDepthsWhenTheKnownPosesAreOff) {
+  const SimulatedRun& run = Simulated();
+  std::vector<MapInputImage> inputs = run.inputs;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal(0.0, 1e-3);  // 1 mm, 1 mrad per axis
+  for (MapInputImage& input : inputs) {
+    const Eigen::Vector3d rotation(normal(rng), normal(rng), normal(rng));
+    const Eigen::Vector3d translation(normal(rng), normal(rng), normal(rng));
+    input.world_from_camera =
+        input.world_from_camera * PoseFromPositionRotationVector(translation, rotation);
+  }
+  MapOptions options = Options(TriangulationMethod::kStrong);
+  options.adjustment.enabled = false;
+  const FeatureMap plain = BuildFeatureMap(run.camera, inputs, options).value();
+  options.adjustment.enabled = true;
+  MapBuildReport report;
+  const FeatureMap adjusted = BuildFeatureMap(run.camera, inputs, options, &report).value();
+  ASSERT_TRUE(report.adjustment.ran) << report.adjustment.message;
+  EXPECT_EQ(report.adjustment.cameras, kViews);
+  EXPECT_LT(report.adjustment.final_rms_px, report.adjustment.initial_rms_px);
+  const DepthErrorStats before = EvaluateDepths(plain, run.depth);
+  const DepthErrorStats after = EvaluateDepths(adjusted, run.depth);
+  std::cout << report.adjustment.message << "; median depth error " << before.median_relative
+            << " -> " << after.median_relative << ", 95th percentile " << before.p95_relative
+            << " -> " << after.p95_relative << ", with depth " << before.with_depth << " -> "
+            << after.with_depth << "\n";
+  EXPECT_LT(after.median_relative, 0.5 * before.median_relative);
+  EXPECT_LT(after.p95_relative, before.p95_relative);
+  EXPECT_GT(after.with_depth, before.with_depth * 9 / 10);
+  // Close to the map from the true poses (DepthsAgreeWithTheRenderedDepth).
+  EXPECT_LT(after.median_relative, 0.003);
 }
 
 // Acceptance 4: the same map with 1 and 2 threads, bit for bit.

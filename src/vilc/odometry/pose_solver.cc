@@ -214,15 +214,26 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   const Correspondences scale_free_matches =
       scale_free ? WithoutScale(camera_matrix, matches, inlier, &scale_free_inlier)
                  : Correspondences{};
+  // With enough depth the matches without depth stay out of a kMl solve
+  // (SolverOptions::bearing_only_below_depth_matches).
+  std::vector<bool> solve_inlier = inlier;
+  const bool without_bearing = options.residuals == ResidualForm::kMl && !scale_free &&
+                               options.bearing_only_below_depth_matches > 0 &&
+                               depth_used >= options.bearing_only_below_depth_matches;
+  if (without_bearing) {
+    std::fill(solve_inlier.begin() + static_cast<std::ptrdiff_t>(matches.with_depth.size()),
+              solve_inlier.end(), false);
+  }
+  const int solve_used = without_bearing ? depth_used : used;
   const Correspondences& problem_matches = scale_free ? scale_free_matches : matches;
-  const std::vector<bool>& problem_inlier = scale_free ? scale_free_inlier : inlier;
+  const std::vector<bool>& problem_inlier = scale_free ? scale_free_inlier : solve_inlier;
 
   Eigen::Vector3d t = initial.translation();
   Eigen::Vector3d theta = LogSO3(initial.linear());
   // The Sampson distance (M35) is undefined at t = 0 and jumps to its full size for any
   // t != 0, so a kMl solve does not start there: the thesis form (whose M30 vanishes
   // continuously) gives the start instead.
-  if (options.residuals == ResidualForm::kMl && !scale_free && used > depth_used &&
+  if (options.residuals == ResidualForm::kMl && !scale_free && solve_used > depth_used &&
       !(t.norm() > 1e-12)) {
     SolverOptions demo = options;
     demo.residuals = ResidualForm::kDemo;

@@ -74,6 +74,15 @@ struct SolverOptions {
   double gradient_tolerance = 1e-11;
   double parameter_tolerance = 1e-8;
   int max_iterations = 100;
+  // kMl: matches without depth enter the solve only while fewer than this
+  // many matches with depth are inliers (0 = always). With enough depth they
+  // add little, and at a small motion their Sampson terms (M35, homogeneous
+  // of degree 0 in t) let a few unstable features tilt the direction of t,
+  // traded against the rotation: on the thesis cell a 2 mm deviation came
+  // out 0.49 mm / 0.60 mrad off with them and 0.12 mm / 0.18 mrad without
+  // (docs/odometry.md). They are still classified as inliers or outliers at
+  // the solution.
+  int bearing_only_below_depth_matches = 30;
   // Minimum sizes (docs/method.md 5.2): the scale needs depth.
   int min_matches = 6;
   int min_depth_matches = 3;

@@ -30,6 +30,9 @@ struct ReprojectionResidual {
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> translation(t);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> point(x);
     const Eigen::Matrix<T, 3, 1> p = rotation * point + translation;
+    if (p.z() < T(1e-6)) {
+      return false;  // behind the camera: Ceres rejects the step
+    }
     residual[0] = T(fx_over_sigma) * (p.x() / p.z() - T(ray.x()));
     residual[1] = T(fy_over_sigma) * (p.y() / p.z() - T(ray.y()));
     return true;
@@ -94,10 +97,14 @@ std::vector<ObservationRef> CollectObservations(const FeatureMap& map) {
         continue;
       }
       const Eigen::Vector2d pixel = map.images[o.image].features.keypoints[o.keypoint].pixel;
+      // The triangulation's ray (feature_map.cc MakeGeometry): the pinhole
+      // ray where the undistortion fails far outside the calibrated field.
       StatusOr<Eigen::Vector3d> ray = map.camera.Unproject(pixel);
-      if (ray.ok()) {
-        out.push_back({t, k, ray->head<2>()});
-      }
+      const Eigen::Vector3d pinhole =
+          map.camera.CameraMatrix().inverse() * Eigen::Vector3d(pixel.x(), pixel.y(), 1.0);
+      const Eigen::Vector2d normalised =
+          ray.ok() ? Eigen::Vector2d(ray->head<2>()) : Eigen::Vector2d(pinhole.head<2>());
+      out.push_back({t, k, normalised});
     }
   }
   return out;
@@ -105,13 +112,18 @@ std::vector<ObservationRef> CollectObservations(const FeatureMap& map) {
 
 double RmsPx(const FeatureMap& map, const std::vector<CameraBlock>& cameras,
              const std::vector<Eigen::Vector3d>& points, const std::vector<ObservationRef>& refs) {
+  // Over the observations in front of their camera.
   double sum = 0.0;
+  int count = 0;
   for (const ObservationRef& r : refs) {
     const int image = map.tracks[r.track].observations[r.index].image;
     const double e = ReprojectionPx(map.camera, cameras[image], points[r.track], r.ray);
-    sum += std::isfinite(e) ? e * e : 0.0;
+    if (std::isfinite(e)) {
+      sum += e * e;
+      ++count;
+    }
   }
-  return refs.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(refs.size()));
+  return count > 0 ? std::sqrt(sum / count) : 0.0;
 }
 
 // Writes the refined poses, points and depths back; observations above the
@@ -165,6 +177,7 @@ int WriteBack(const BundleAdjustmentOptions& options, const std::vector<CameraBl
       track.triangulated = false;
       for (size_t k = 0; k < track.observations.size(); ++k) {
         const Observation& o = track.observations[k];
+        removed += map->images[o.image].depth[o.keypoint] != kNoDepth ? 1 : 0;
         map->images[o.image].depth[o.keypoint] = kNoDepth;
         track.inlier[k] = false;
       }
@@ -257,7 +270,7 @@ Status AdjustFeatureMap(const BundleAdjustmentOptions& options, FeatureMap* map,
   solver_options.parameter_tolerance = 1e-10;
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
-  out.iterations = static_cast<int>(summary.iterations.size());
+  out.iterations = static_cast<int>(summary.iterations.size()) - 1;  // without iteration 0
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   if (!summary.IsSolutionUsable()) {
     out.message = summary.message;

@@ -60,7 +60,9 @@ struct BundleAdjustmentReport {
   double final_rms_px = 0.0;
   double largest_position_change = 0.0;  // m, over the cameras
   double largest_rotation_change = 0.0;  // rad
-  int depths_removed = 0;                // observations above max_reprojection_px afterwards
+  // Depths removed: observations above max_reprojection_px afterwards, and
+  // those of tracks left with fewer than two observations within it.
+  int depths_removed = 0;
   std::string message;
 };
 

@@ -534,6 +534,8 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
     // A failed adjustment leaves the map as triangulated, with a warning.
     if (Status s = AdjustFeatureMap(options.adjustment, &map, &report->adjustment); !s.ok()) {
       report->warnings.push_back(s.message() + "; the map keeps the known poses");
+    } else if (options.detach_outliers) {
+      DetachOutliers(&map);  // the observations the adjustment rejected
     }
     report->adjustment_s = SecondsSince(adjustment_start);
     report->adjustment_cpu_s = ProcessCpuSeconds() - adjustment_cpu_start;

@@ -18,6 +18,26 @@ Status CheckSizes(const LawInput& input) {
   return Status::Ok();
 }
 
+// The measurement covariance of waypoint i for the Kalman laws: the
+// odometry's joint covariance times scale^2 where it is given (default_std^2 I
+// otherwise), plus the floor min_std^2 I.
+Eigen::MatrixXd MeasurementCovariance(const LawInput& input, Eigen::Index i, Eigen::Index n,
+                                      double default_std, double scale, double min_std) {
+  Eigen::MatrixXd R = Eigen::MatrixXd::Identity(n, n) * std::pow(default_std, 2);
+  if (!input.covariance.empty() && input.covariance[i] && input.covariance[i]->rows() == n &&
+      input.covariance[i]->allFinite()) {
+    R = std::pow(scale, 2) * *input.covariance[i];
+  }
+  R.diagonal().array() += std::pow(min_std, 2);
+  return R;
+}
+
+// The factor (<= 1) that caps the largest singular value of `gain` at max_gain.
+double GainCapFactor(const Eigen::MatrixXd& gain, double max_gain) {
+  const double largest = Eigen::JacobiSVD<Eigen::MatrixXd>(gain).singularValues()(0);
+  return largest > max_gain ? max_gain / largest : 1.0;
+}
+
 // Thesis 3.21-3.22 (M41-M42).
 class ThesisLaw final : public LearningLaw {
  public:
@@ -133,12 +153,8 @@ class AdaptiveLaw final : public LearningLaw {
       if (!input.usable[i]) {
         continue;
       }
-      Eigen::MatrixXd R = identity * std::pow(options_.default_measurement_std, 2);
-      if (!input.covariance.empty() && input.covariance[i] && input.covariance[i]->rows() == n &&
-          input.covariance[i]->allFinite()) {
-        R = *input.covariance[i];
-      }
-      R.diagonal().array() += std::pow(options_.min_measurement_std, 2);
+      const Eigen::MatrixXd R = MeasurementCovariance(input, i, n, options_.default_measurement_std,
+                                                      1.0, options_.min_measurement_std);
       Eigen::MatrixXd& S = covariance_[i];
       S.diagonal().array() += std::pow(options_.process_noise_std, 2);
       const Eigen::VectorXd z = (input.error.row(i) - input.correction.row(i)).transpose();
@@ -151,11 +167,7 @@ class AdaptiveLaw final : public LearningLaw {
       }
       // K = S (S + R)^-1 = ((S + R)^-T S^T)^T with S, R symmetric.
       Eigen::MatrixXd K = (S + R).ldlt().solve(S).transpose();
-      const double largest = Eigen::JacobiSVD<Eigen::MatrixXd>(K).singularValues()(0);
-      if (largest > options_.max_gain) {
-        K *= options_.max_gain / largest;
-      }
-      K *= gain_scale_;
+      K *= GainCapFactor(K, options_.max_gain) * gain_scale_;
       estimate_.row(i) += (K * innovation).transpose();
       const Eigen::MatrixXd A = identity - K;
       S = A * S * A.transpose() + K * R * K.transpose();
@@ -207,7 +219,10 @@ class PredictiveLaw final : public LearningLaw {
     for (Eigen::Index i = 0; i < count; ++i) {
       if (input.usable[i]) {
         const Eigen::VectorXd z = (input.error.row(i) - input.correction.row(i)).transpose();
-        Correct(z, MeasurementCovariance(input, i, n), i);
+        Correct(z,
+                MeasurementCovariance(input, i, n, options_.default_measurement_std,
+                                      options_.covariance_scale, options_.min_measurement_std),
+                i);
       }
       Predict(i, n);
       if (input.usable[i]) {
@@ -230,19 +245,6 @@ class PredictiveLaw final : public LearningLaw {
     reseed_ = false;
   }
 
-  Eigen::MatrixXd MeasurementCovariance(const LawInput& input, Eigen::Index i,
-                                        Eigen::Index n) const {
-    Eigen::MatrixXd R =
-        Eigen::MatrixXd::Identity(n, n) * std::pow(options_.default_measurement_std, 2);
-    if (!input.covariance.empty() && input.covariance[i] && input.covariance[i]->rows() == n &&
-        input.covariance[i]->allFinite()) {
-      R = std::pow(options_.covariance_scale, 2) * *input.covariance[i];
-    }
-    // The floor: R + s_min^2 I.
-    R.diagonal().array() += std::pow(options_.min_measurement_std, 2);
-    return R;
-  }
-
   // The measurement update of waypoint i with z = H x + v, v ~ N(0, R).
   void Correct(const Eigen::VectorXd& z, const Eigen::MatrixXd& R, Eigen::Index i) {
     const Eigen::Index n = z.size();
@@ -255,11 +257,7 @@ class PredictiveLaw final : public LearningLaw {
     // K = P H^T (H P H^T + R)^-1, with P H^T = P.leftCols(n) and H P H^T = P_dd.
     Eigen::MatrixXd K =
         (P.topLeftCorner(n, n) + R).ldlt().solve(P.leftCols(n).transpose()).transpose();
-    const double largest = Eigen::JacobiSVD<Eigen::MatrixXd>(K.topRows(n)).singularValues()(0);
-    if (largest > options_.max_gain) {
-      K *= options_.max_gain / largest;
-    }
-    K *= gain_scale_;
+    K *= GainCapFactor(K.topRows(n), options_.max_gain) * gain_scale_;
     state_.row(i) += (K * innovation).transpose();
     Eigen::MatrixXd A = Eigen::MatrixXd::Identity(2 * n, 2 * n);
     A.leftCols(n) -= K;  // I - K H

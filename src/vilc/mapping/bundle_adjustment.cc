@@ -86,6 +86,7 @@ double ReprojectionPx(const CameraModel& camera, const CameraBlock& c, const Eig
 
 std::vector<ObservationRef> CollectObservations(const FeatureMap& map) {
   std::vector<ObservationRef> out;
+  const Eigen::Matrix3d k_inverse = map.camera.CameraMatrix().inverse();
   for (int t = 0; t < static_cast<int>(map.tracks.size()); ++t) {
     const Track& track = map.tracks[t];
     if (!track.triangulated) {
@@ -100,8 +101,7 @@ std::vector<ObservationRef> CollectObservations(const FeatureMap& map) {
       // The triangulation's ray (feature_map.cc MakeGeometry): the pinhole
       // ray where the undistortion fails far outside the calibrated field.
       StatusOr<Eigen::Vector3d> ray = map.camera.Unproject(pixel);
-      const Eigen::Vector3d pinhole =
-          map.camera.CameraMatrix().inverse() * Eigen::Vector3d(pixel.x(), pixel.y(), 1.0);
+      const Eigen::Vector3d pinhole = k_inverse * Eigen::Vector3d(pixel.x(), pixel.y(), 1.0);
       const Eigen::Vector2d normalised =
           ray.ok() ? Eigen::Vector2d(ray->head<2>()) : Eigen::Vector2d(pinhole.head<2>());
       out.push_back({t, k, normalised});

@@ -19,12 +19,14 @@
 //   --dump-wrong FILE writes one JSON line per wrong track (observations,
 //   truth points, depth range around each keypoint, the true correspondent
 //   of the farthest pair) for finding out why it is wrong; --skip-thesis
-//   leaves out the thesis method's second build.
+//   leaves out the thesis method's second build; --no-double-image starts
+//   SIFT at the image's own resolution (SiftOptions::double_image).
 //
 //   map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R]
 //                 [--max-epipolar-px E] [--flann-trees T] [--flann-checks C]
 //                 [--no-baseline] [--support-radius PX] [--support-tolerance F]
-//                 [--skip-thesis] [--dump-wrong FILE]
+//                 [--contrast-threshold C] [--no-double-image] [--skip-thesis]
+//                 [--dump-wrong FILE]
 
 #include <chrono>
 #include <cstdio>
@@ -260,6 +262,8 @@ int Run(int argc, char** argv) {
   double epipolar = MapOptions{}.max_epipolar_px;
   int trees = MapOptions{}.match.flann_trees;
   int checks = MapOptions{}.match.flann_checks;
+  bool double_image = MapOptions{}.sift.double_image;
+  double contrast = MapOptions{}.sift.contrast_threshold;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc) {
@@ -282,6 +286,10 @@ int Run(int argc, char** argv) {
       support_radius = std::atof(argv[++i]);
     } else if (a == "--support-tolerance" && i + 1 < argc) {
       support_tolerance = std::atof(argv[++i]);
+    } else if (a == "--contrast-threshold" && i + 1 < argc) {
+      contrast = std::atof(argv[++i]);
+    } else if (a == "--no-double-image") {
+      double_image = false;
     } else if (a == "--skip-thesis") {
       skip_thesis = true;
     } else if (a == "--dump-wrong" && i + 1 < argc) {
@@ -289,8 +297,9 @@ int Run(int argc, char** argv) {
     } else {
       std::cerr << "usage: map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R] "
                    "[--max-epipolar-px E] [--flann-trees T] [--flann-checks C] [--no-baseline] "
-                   "[--support-radius PX] [--support-tolerance F] [--skip-thesis] "
-                   "[--dump-wrong FILE]\n";
+                   "[--support-radius PX] [--support-tolerance F] [--contrast-threshold C] "
+                   "[--no-double-image] "
+                   "[--skip-thesis] [--dump-wrong FILE]\n";
       return 2;
     }
   }
@@ -338,6 +347,8 @@ int Run(int argc, char** argv) {
   MapOptions options;
   options.triangulation.method = TriangulationMethod::kStrong;
   options.match_views = match_views;
+  options.sift.double_image = double_image;
+  options.sift.contrast_threshold = contrast;
   options.match.ratio = ratio;
   options.multi_descriptor_ratio = ratio;  // the same ratio for both tests
   options.max_epipolar_px = epipolar;
@@ -348,7 +359,8 @@ int Run(int argc, char** argv) {
   const double load_before = LoadAverage();
   MapBuildReport report;
   FeatureMap map = OrDie(BuildFeatureMap(camera, inputs, options, &report), "map");
-  const double total_s = report.extraction_s + report.matching_s + report.triangulation_s;
+  const double total_s =
+      report.extraction_s + report.matching_s + report.triangulation_s + report.adjustment_s;
   const DepthErrorStats strong = EvaluateDepths(map, truth);
   const double strong_triangulation_s = report.triangulation_s;
 
@@ -423,6 +435,8 @@ int Run(int argc, char** argv) {
       {"max_epipolar_px", epipolar},
       {"flann_trees", trees},
       {"flann_checks", checks},
+      {"sift_double_image", double_image},
+      {"sift_contrast_threshold", contrast},
       {"render_s", render_s},
       {"features", features},
       {"tracks", map.tracks.size()},

@@ -256,6 +256,7 @@ StatusOr<StepOutcome> Experiment::BuildMap() {
   }
   options.triangulation.method = *method;
   options.sift.max_features = session_.config().max_features;
+  options.sift.double_image = session_.config().sift_double_image;
   MapBuildReport report;
   StatusOr<FeatureMap> map = BuildFeatureMap(cell_.camera, inputs, options, &report);
   if (!map.ok()) {
@@ -491,6 +492,7 @@ Status Experiment::Estimate(int run) {
   options.estimator.solver.pixel_sigma = session_.config().pixel_sigma;
   options.estimator.solver.reference_pixel_sigma = session_.config().pixel_sigma;
   options.sift.max_features = session_.config().max_features;
+  options.sift.double_image = session_.config().sift_double_image;
   std::vector<PoseEstimate> estimates(static_cast<size_t>(waypoints));
   std::vector<int> matches(static_cast<size_t>(waypoints), 0);
   // Every waypoint is independent (thesis 3.2.2); the fallback runs after.

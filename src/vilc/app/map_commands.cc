@@ -35,6 +35,7 @@ struct MapArgs {
   double ratio = MapOptions{}.match.ratio;
   double max_epipolar_px = MapOptions{}.max_epipolar_px;
   int match_views = MapOptions{}.match_views;
+  bool no_double_image = false;
   bool json = false;
 };
 
@@ -86,6 +87,7 @@ StatusOr<MapOptions> MakeOptions(const MapArgs& args) {
   }
   options.sift.max_features = args.max_features;
   options.sift.contrast_threshold = args.contrast_threshold;
+  options.sift.double_image = !args.no_double_image;
   options.match.ratio = args.ratio;
   options.multi_descriptor_ratio = args.ratio;
   options.max_epipolar_px = args.max_epipolar_px;
@@ -255,6 +257,8 @@ void RegisterMapCommands(CLI::App& app, std::ostream& out, std::ostream& err, in
   map->add_option("--max-features", args->max_features, "SIFT features per image (0 = all)");
   map->add_option("--contrast-threshold", args->contrast_threshold, "SIFT contrast threshold")
       ->capture_default_str();
+  map->add_flag("--no-double-image", args->no_double_image,
+                "SIFT from the image's own resolution (about 4x faster, half the features)");
   map->add_option("--ratio", args->ratio, "ratio of the matching tests")->capture_default_str();
   map->add_option("--max-epipolar-px", args->max_epipolar_px,
                   "geometric gate on the known poses, pixels (0 = off)")

@@ -96,6 +96,28 @@ TEST_F(MapCommandTest, BuildsTheMapAndPrintsASummary) {
   EXPECT_THAT(ply, HasSubstr("element vertex " + std::to_string(map.NumTriangulated()) + "\n"));
 }
 
+// --no-double-image starts SIFT at the image's own resolution: no keypoint
+// of the doubled octave (sizes 1.6-3.2 px) is left, and fewer features.
+TEST_F(MapCommandTest, NoDoubleImageLeavesOutTheFinestOctave) {
+  ASSERT_EQ(Vilc(Args()).code, kExitOk);
+  std::vector<std::string> args = Args();
+  args.back() = dir_ / "map_native";
+  args.emplace_back("--no-double-image");
+  const testing::CommandRun run = Vilc(args);
+  ASSERT_EQ(run.code, kExitOk) << run.err;
+  const FeatureMap doubled = LoadFeatureMap(dir_ / "map/map.vmap").value();
+  const FeatureMap native = LoadFeatureMap(dir_ / "map_native/map.vmap").value();
+  for (int i = 0; i < kImages; ++i) {
+    const ImageFeatures& f = native.images[i].features;
+    EXPECT_LT(f.size(), doubled.images[i].features.size() * 3 / 4);
+    for (const Keypoint& k : f.keypoints) {
+      // An octave-0 keypoint is at least sigma * 2^(-0.5 / 3) * 2 px wide.
+      ASSERT_GT(k.size, 2.8) << "image " << i;
+    }
+  }
+  EXPECT_GT(native.NumTriangulated(), 150);
+}
+
 TEST_F(MapCommandTest, UnreadableAndBlankImagesAreSkippedWithWarnings) {
   dir_.Write("img1.png", "not a png");
   ASSERT_TRUE(cv::imwrite(dir_ / "img2.png", cv::Mat(340, 640, CV_8UC1, cv::Scalar(128))));

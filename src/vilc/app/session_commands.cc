@@ -361,6 +361,7 @@ int RunSessionStep(const SessionArgs& args, bool process_data, std::ostream& out
 
 struct DemoArgs {
   std::string out = "vilc_demo";
+  std::string camera;  // empty: the binned camera, or the full one with --full
   bool full = false;
   bool quiet = false;
 };
@@ -442,8 +443,10 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   }
   // Default: the thesis camera with 4x4 binning (512x272) so the demo ends
   // within minutes; --full: the thesis camera at 2048x1088.
-  const std::string camera = args.full ? ShippedConfigDir() + "/cameras/photonfocus.yaml"
-                                       : ShippedConfigDir() + "/cameras/photonfocus_binned4.yaml";
+  const std::string camera =
+      !args.camera.empty() ? fs::absolute(args.camera).string()
+                           : ShippedConfigDir() + (args.full ? "/cameras/photonfocus.yaml"
+                                                             : "/cameras/photonfocus_binned4.yaml");
   const std::string best = "norm-optimal";
   Json learning = Json::array();
   Json baseline = Json::array();
@@ -550,6 +553,10 @@ void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err
   demo->add_option("--out", demo_args->out, "output directory (new)")->capture_default_str();
   demo->add_flag("--full", demo_args->full,
                  "the whole thesis experiment (4 speeds x 100 runs, 2048x1088)");
+  demo->add_option("--camera", demo_args->camera,
+                   "camera file (default: the thesis camera binned 4x4, or at 2048x1088 with "
+                   "--full)")
+      ->check(CLI::ExistingFile);
   demo->add_flag("--quiet", demo_args->quiet, "no progress on stderr");
   demo->callback(
       [demo_args, &out, &err, exit_code] { *exit_code = RunDemo(*demo_args, out, err); });

@@ -37,6 +37,36 @@ void SortNeighbors(std::vector<Neighbor>* neighbors) {
 // FLANN wrapper is negligible.
 constexpr int kQueryGrain = 64;
 
+// The input of OpenCV's SIFT for first octave 0: OpenCV always doubles its
+// input, so it gets the image halved by area averaging and its octave -1 is
+// then the image's own resolution. Little is lost: the base octave is blurred
+// to sigma = 1.6 px, which leaves 4 % of the amplitude at the halved image's
+// Nyquist frequency (exp(-2 pi^2 sigma^2 / 16)).
+struct HalvedInput {
+  cv::Mat image;
+  cv::Mat mask;
+};
+
+HalvedInput Halve(const cv::Mat& grey, const cv::Mat& mask) {
+  HalvedInput out;
+  const cv::Size half(std::max(1, grey.cols / 2), std::max(1, grey.rows / 2));
+  cv::resize(grey, out.image, half, 0.0, 0.0, cv::INTER_AREA);
+  if (!mask.empty()) {
+    // A halved pixel is searched only where all four of its pixels are.
+    const cv::Mat binary = mask != 0;
+    cv::Mat area;
+    cv::resize(binary, area, half, 0.0, 0.0, cv::INTER_AREA);
+    cv::threshold(area, out.mask, 254.0, 255.0, cv::THRESH_BINARY);
+  }
+  return out;
+}
+
+// A keypoint of the halved image in the camera-model convention of the full
+// image. Halved pixel i averages pixels 2i and 2i + 1, so its centre is at
+// 2 i + 0.5; OpenCV reports halved positions kSiftPixelOffset too large:
+// 2 (pt - 0.25) + 0.5 = 2 pt.
+Eigen::Vector2d HalvedToImage(const cv::Point2f& pt) { return {2.0 * pt.x, 2.0 * pt.y}; }
+
 }  // namespace
 
 Status SiftOptions::Validate() const {
@@ -101,12 +131,15 @@ StatusOr<ImageFeatures> ExtractSift(const cv::Mat& image, const SiftOptions& opt
                        options.edge_threshold, options.sigma);
   std::vector<cv::KeyPoint> cv_keypoints;
   ImageFeatures features;
-  sift->detectAndCompute(grey, mask, cv_keypoints, features.descriptors);
+  const HalvedInput input = options.double_image ? HalvedInput{grey, mask} : Halve(grey, mask);
+  sift->detectAndCompute(input.image, input.mask, cv_keypoints, features.descriptors);
   features.keypoints.reserve(cv_keypoints.size());
   for (const cv::KeyPoint& k : cv_keypoints) {
     Keypoint keypoint;
-    keypoint.pixel = Eigen::Vector2d(k.pt.x - kSiftPixelOffset, k.pt.y - kSiftPixelOffset);
-    keypoint.size = k.size;
+    keypoint.pixel = options.double_image
+                         ? Eigen::Vector2d(k.pt.x - kSiftPixelOffset, k.pt.y - kSiftPixelOffset)
+                         : HalvedToImage(k.pt);
+    keypoint.size = options.double_image ? k.size : 2.0 * k.size;
     keypoint.orientation = k.angle * M_PI / 180.0;
     keypoint.response = k.response;
     keypoint.octave = k.octave;

@@ -46,6 +46,11 @@ struct SiftOptions {
   double edge_threshold = 10.0;
   // Gaussian blur of the base octave, pixels.
   double sigma = 1.6;
+  // Lowe's first octave: true starts at the image doubled (octave -1,
+  // OpenCV's only mode), false at the image's own resolution (octave 0).
+  // Octave -1 adds the finest-scale keypoints (scales 0.8-1.6 px) at four
+  // times the pixels of every later octave, so about 4x the cost.
+  bool double_image = true;
 
   // Non-negative max_features, octave_layers >= 1, positive thresholds and sigma.
   Status Validate() const;

@@ -167,6 +167,55 @@ TEST(ExtractSiftTest, PositionsFollowTheCameraModelPixelConvention) {
   EXPECT_NEAR(Median(diff_y), 0.0, 0.05);
 }
 
+// First octave 0 (the image not doubled): the keypoints it finds are the
+// default's keypoints of octave 0 and up, at the same positions and sizes,
+// and they keep the image geometry (a known homography) to sub-pixel.
+TEST(ExtractSiftTest, FirstOctaveZeroFindsTheCoarserKeypointsAtTheirPositions) {
+  const cv::Mat image = LoadSample("left01.jpg");
+  REQUIRE_SAMPLE(image);
+  SiftOptions native;
+  native.double_image = false;
+  StatusOr<ImageFeatures> doubled = ExtractSift(image);
+  StatusOr<ImageFeatures> single = ExtractSift(image, native);
+  ASSERT_TRUE(doubled.ok() && single.ok());
+  ASSERT_GT(single->size(), 100);
+  EXPECT_LT(single->size(), doubled->size() * 3 / 4);
+  std::vector<double> offsets;
+  int found = 0;
+  for (const Keypoint& p : single->keypoints) {
+    double best = 1e9;
+    for (const Keypoint& q : doubled->keypoints) {
+      if (std::abs(q.size - p.size) < 0.1 * p.size) {
+        best = std::min(best, (q.pixel - p.pixel).norm());
+      }
+    }
+    found += best < 1.0 ? 1 : 0;
+    if (best < 1.0) {
+      offsets.push_back(best);
+    }
+  }
+  EXPECT_GT(found, 0.7 * single->size());
+  EXPECT_LT(Median(offsets), 0.15);
+
+  const cv::Matx33d H = TestHomography();
+  cv::Mat warped;
+  cv::warpPerspective(image, warped, cv::Mat(H), image.size(), cv::INTER_LINEAR,
+                      cv::BORDER_CONSTANT, cv::Scalar(0));
+  StatusOr<ImageFeatures> moved = ExtractSift(warped, native);
+  ASSERT_TRUE(moved.ok());
+  StatusOr<std::vector<FeatureMatch>> matches =
+      MatchFeatures(single->descriptors, moved->descriptors, {});
+  ASSERT_TRUE(matches.ok());
+  ASSERT_GT(matches->size(), 80u);
+  std::vector<double> errors;
+  for (const FeatureMatch& m : *matches) {
+    errors.push_back(
+        (ApplyHomography(H, single->keypoints[m.query].pixel) - moved->keypoints[m.train].pixel)
+            .norm());
+  }
+  EXPECT_LT(Median(errors), 0.3);
+}
+
 TEST(ExtractSiftTest, MaskRestrictsDetection) {
   const cv::Mat image = LoadSample("left01.jpg");
   REQUIRE_SAMPLE(image);
@@ -178,6 +227,14 @@ TEST(ExtractSiftTest, MaskRestrictsDetection) {
   ASSERT_GT(left->size(), 50);
   EXPECT_LT(left->size(), all->size());
   for (const Keypoint& k : left->keypoints) {
+    EXPECT_LT(k.pixel.x(), image.cols / 2.0 + 1.0);
+  }
+  SiftOptions native;
+  native.double_image = false;
+  StatusOr<ImageFeatures> native_left = ExtractSift(image, native, mask);
+  ASSERT_TRUE(native_left.ok());
+  ASSERT_GT(native_left->size(), 20);
+  for (const Keypoint& k : native_left->keypoints) {
     EXPECT_LT(k.pixel.x(), image.cols / 2.0 + 1.0);
   }
 }

@@ -103,7 +103,7 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
 Status ReadEstimation(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
   YAML::Node map, odometry;
   for (const Status& s :
-       {ReadSection(root, "map", {"method", "max_features"}, source, &map),
+       {ReadSection(root, "map", {"method", "max_features", "double_image"}, source, &map),
         ReadSection(root, "odometry", {"residuals", "pixel_sigma"}, source, &odometry)}) {
     if (!s.ok()) {
       return s;
@@ -112,6 +112,7 @@ Status ReadEstimation(const YAML::Node& root, const std::string& source, Experim
   for (const Status& s :
        {Read(map, "method", source + ": map", &config->map_method),
         Read(map, "max_features", source + ": map", &config->max_features),
+        Read(map, "double_image", source + ": map", &config->sift_double_image),
         Read(odometry, "residuals", source + ": odometry", &config->residuals),
         Read(odometry, "pixel_sigma", source + ": odometry", &config->pixel_sigma)}) {
     if (!s.ok()) {
@@ -271,7 +272,8 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
        << config.stop.max_runs << YAML::EndMap;
   yaml << YAML::Key << "map" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "method"
        << YAML::Value << config.map_method << YAML::Key << "max_features" << YAML::Value
-       << config.max_features << YAML::EndMap;
+       << config.max_features << YAML::Key << "double_image" << YAML::Value
+       << config.sift_double_image << YAML::EndMap;
   yaml << YAML::Key << "odometry" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "residuals" << YAML::Value << config.residuals << YAML::Key << "pixel_sigma"
        << YAML::Value << config.pixel_sigma << YAML::EndMap;

@@ -18,7 +18,7 @@
 //   predictive: {rate_noise_std: 2.0e-4, measurement_std: 5.0e-4, initial_rate_std: 0.005}  # rad
 //   safety: {max_step: 0.05, limit_margin: 0.01}        # rad per run; rad
 //   stop: {position_ate: 0.003, rotation_ate: 0.004, max_runs: 100}
-//   map: {method: strong, max_features: 0}
+//   map: {method: strong, max_features: 0, double_image: true}  # SIFT of map and odometry
 //   odometry: {residuals: ml, pixel_sigma: 1.0}
 //
 // Every key is optional except where the driver needs it; unknown keys and
@@ -45,6 +45,8 @@ struct ExperimentConfig {
   StopCriteria stop;
   std::string map_method = "strong";
   int max_features = 0;
+  // SiftOptions::double_image for the map and the odometry alike.
+  bool sift_double_image = true;
   std::string residuals = "ml";
   double pixel_sigma = 1.0;
 

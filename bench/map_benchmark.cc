@@ -20,13 +20,15 @@
 //   truth points, depth range around each keypoint, the true correspondent
 //   of the farthest pair) for finding out why it is wrong; --skip-thesis
 //   leaves out the thesis method's second build; --no-double-image starts
-//   SIFT at the image's own resolution (SiftOptions::double_image).
+//   SIFT at the image's own resolution (SiftOptions::double_image);
+//   --no-adjustment leaves out the bundle adjustment (the triangulated
+//   depths of each method as they are).
 //
 //   map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R]
 //                 [--max-epipolar-px E] [--flann-trees T] [--flann-checks C]
 //                 [--no-baseline] [--support-radius PX] [--support-tolerance F]
-//                 [--contrast-threshold C] [--no-double-image] [--skip-thesis]
-//                 [--dump-wrong FILE]
+//                 [--contrast-threshold C] [--no-double-image] [--no-adjustment]
+//                 [--skip-thesis] [--dump-wrong FILE]
 
 #include <chrono>
 #include <cstdio>
@@ -264,6 +266,7 @@ int Run(int argc, char** argv) {
   int checks = MapOptions{}.match.flann_checks;
   bool double_image = MapOptions{}.sift.double_image;
   double contrast = MapOptions{}.sift.contrast_threshold;
+  bool adjustment = MapOptions{}.adjustment.enabled;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc) {
@@ -288,6 +291,8 @@ int Run(int argc, char** argv) {
       support_tolerance = std::atof(argv[++i]);
     } else if (a == "--contrast-threshold" && i + 1 < argc) {
       contrast = std::atof(argv[++i]);
+    } else if (a == "--no-adjustment") {
+      adjustment = false;
     } else if (a == "--no-double-image") {
       double_image = false;
     } else if (a == "--skip-thesis") {
@@ -298,7 +303,7 @@ int Run(int argc, char** argv) {
       std::cerr << "usage: map_benchmark [--threads N] [--scale S] [--match-views M] [--ratio R] "
                    "[--max-epipolar-px E] [--flann-trees T] [--flann-checks C] [--no-baseline] "
                    "[--support-radius PX] [--support-tolerance F] [--contrast-threshold C] "
-                   "[--no-double-image] "
+                   "[--no-double-image] [--no-adjustment] "
                    "[--skip-thesis] [--dump-wrong FILE]\n";
       return 2;
     }
@@ -349,6 +354,7 @@ int Run(int argc, char** argv) {
   options.match_views = match_views;
   options.sift.double_image = double_image;
   options.sift.contrast_threshold = contrast;
+  options.adjustment.enabled = adjustment;
   options.match.ratio = ratio;
   options.multi_descriptor_ratio = ratio;  // the same ratio for both tests
   options.max_epipolar_px = epipolar;
@@ -437,6 +443,7 @@ int Run(int argc, char** argv) {
       {"flann_checks", checks},
       {"sift_double_image", double_image},
       {"sift_contrast_threshold", contrast},
+      {"adjustment", adjustment},
       {"render_s", render_s},
       {"features", features},
       {"tracks", map.tracks.size()},

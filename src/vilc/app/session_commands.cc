@@ -84,25 +84,6 @@ struct Loaded {
   double speed = 1.0;  // the speed override of the runs
 };
 
-StatusOr<Scenario> ScenarioOf(const ExperimentConfig& config) {
-  StatusOr<Scenario> scenario = LoadScenarioByName(config.scenario);
-  if (!scenario.ok()) {
-    return scenario.status();
-  }
-  if (!config.camera.empty()) {
-    scenario->camera_file = config.camera;
-  }
-  if (config.speed > 0.0) {
-    scenario->timing.speed_override = config.speed;
-  }
-  if (config.static_mount) {
-    // Thesis Table 4.5: the reference mount in every run, nothing moved.
-    scenario->runs = scenario->reference;
-    scenario->scene_changes.clear();
-  }
-  return scenario;
-}
-
 StatusOr<CellModel> FilesCell(const ExperimentConfig& config) {
   StatusOr<Rig> rig = LoadRig(config.rig);
   if (!rig.ok()) {
@@ -507,6 +488,29 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
 }
 
 }  // namespace
+
+StatusOr<Scenario> ScenarioOf(const ExperimentConfig& config) {
+  StatusOr<Scenario> scenario = LoadScenarioByName(config.scenario);
+  if (!scenario.ok()) {
+    return scenario.status();
+  }
+  if (!config.camera.empty()) {
+    scenario->camera_file = config.camera;
+  }
+  if (config.speed > 0.0) {
+    scenario->timing.speed_override = config.speed;
+  }
+  if (config.static_mount) {
+    // Thesis Table 4.5: the reference mount in every run, nothing moved.
+    scenario->runs = scenario->reference;
+    scenario->scene_changes.clear();
+  }
+  if (!config.creep) {
+    // A repeatable disturbance: the flexible mount sags the same in every run.
+    scenario->runs.mount.creep = 0.0;
+  }
+  return scenario;
+}
 
 void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
   auto run_args = std::make_shared<RunArgs>();

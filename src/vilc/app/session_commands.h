@@ -7,7 +7,7 @@
 //   vilc report SESSION [--out DIR]
 //   vilc session next SESSION       (files driver: write the next command)
 //   vilc session update SESSION     (files driver: estimate the dropped run, write the next
-//   command) vilc demo [--out DIR] [--full] [--quiet]
+//   command) vilc demo [--out DIR] [--full] [--camera FILE] [--quiet]
 //
 // Progress (run, step, current ATE, time left) goes to stderr unless --quiet.
 
@@ -15,7 +15,15 @@
 
 #include <ostream>
 
+#include "vilc/session/experiment_config.h"
+#include "vilc/sim/scenario.h"
+#include "vilc/util/status.h"
+
 namespace vilc {
+
+// The simulated cell of a `driver: sim` configuration: its scenario with the
+// configuration's camera, speed, static_mount and creep applied.
+StatusOr<Scenario> ScenarioOf(const ExperimentConfig& config);
 
 void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code);
 

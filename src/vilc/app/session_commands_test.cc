@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vilc/app/cli_testing.h"
+#include "vilc/app/session_commands.h"
 #include "vilc/geometry/pose_io.h"
 #include "vilc/metrics/trajectory_error.h"
 #include "vilc/sim/sim_testing.h"
@@ -93,6 +94,25 @@ nlohmann::json TrialOf(const std::string& session) {
 #else
 #define SKIP_WHEN_SANITIZED() (void)0
 #endif
+
+// `creep: false` makes the thesis mount's disturbance repeat from run to run;
+// `static_mount: true` gives every run the reference mount.
+TEST(SessionConfig, CreepAndStaticMountOverridesReachTheSimulatedCell) {
+  ExperimentConfig config;
+  config.scenario = "thesis";
+  const Scenario thesis = ScenarioOf(config).value();
+  EXPECT_EQ(thesis.runs.mount.creep, 0.26);
+  config.creep = false;
+  const Scenario repeatable = ScenarioOf(config).value();
+  EXPECT_EQ(repeatable.runs.mount.creep, 0.0);
+  EXPECT_EQ(repeatable.runs.mount.rotational_stiffness, thesis.runs.mount.rotational_stiffness);
+  EXPECT_EQ(repeatable.scene_changes.size(), thesis.scene_changes.size());
+  config.creep = true;
+  config.static_mount = true;
+  const Scenario rigid = ScenarioOf(config).value();
+  EXPECT_EQ(rigid.runs.mount.rotational_stiffness, thesis.reference.mount.rotational_stiffness);
+  EXPECT_TRUE(rigid.scene_changes.empty());
+}
 
 TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNothing) {
   SKIP_WHEN_SANITIZED();

@@ -188,9 +188,9 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
     return ParseError("{}: an experiment configuration must be a YAML map", source);
   }
   const std::set<std::string> keys = {
-      "driver",       "scenario", "camera", "rig",         "trajectory", "speed",
-      "static_mount", "learning", "law",    "error_model", "gains",      "norm_optimal",
-      "safety",       "stop",     "map",    "odometry",    "session",    "predictive"};
+      "driver",   "scenario", "camera",      "rig",        "trajectory",   "speed",  "static_mount",
+      "learning", "law",      "error_model", "gains",      "norm_optimal", "safety", "stop",
+      "map",      "odometry", "session",     "predictive", "creep"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
   }
@@ -202,6 +202,7 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
         Read(root, "trajectory", source, &config.trajectory),
         Read(root, "speed", source, &config.speed),
         Read(root, "static_mount", source, &config.static_mount),
+        Read(root, "creep", source, &config.creep),
         Read(root, "learning", source, &config.learning),
         Read(root, "error_model", source, &config.error_model), ReadIlc(root, source, &config),
         ReadEstimation(root, source, &config)}) {
@@ -248,6 +249,7 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
   }
   yaml << YAML::Key << "speed" << YAML::Value << config.speed;
   yaml << YAML::Key << "static_mount" << YAML::Value << config.static_mount;
+  yaml << YAML::Key << "creep" << YAML::Value << config.creep;
   yaml << YAML::Key << "learning" << YAML::Value << config.learning;
   yaml << YAML::Key << "law" << YAML::Value << config.ilc.law;
   yaml << YAML::Key << "error_model" << YAML::Value << config.error_model;

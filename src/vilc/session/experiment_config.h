@@ -10,8 +10,9 @@
 //   trajectory: commanded.csv    # the task's waypoints (files: required; sim: the thesis path)
 //   speed: 0.4                   # sim: speed override in (0, 1]; 0 = the scenario's
 //   static_mount: false          # sim: later runs keep the reference mount (thesis Table 4.5)
-//   learning: true               # false: every run repeats the first command (thesis Fig. 4.9)
-//   law: thesis                  # thesis | norm-optimal | adaptive | predictive
+//   creep: true                  # sim: false: the flexible mount does not creep (same sag every
+//   run) learning: true               # false: every run repeats the first command (thesis
+//   Fig. 4.9) law: thesis                  # thesis | norm-optimal | adaptive | predictive
 //   error_model: flange          # thesis (M37-M40) | flange (ilc/joint_error.h)
 //   gains: {kp: 0.2, kd: 0.002, alpha: 0.75}           # thesis law (Table 4.4)
 //   norm_optimal: {change_weight: 0.25, correction_weight: 0.0}
@@ -39,6 +40,7 @@ struct ExperimentConfig {
   std::string trajectory;
   double speed = 0.0;
   bool static_mount = false;
+  bool creep = true;
   bool learning = true;
   IlcOptions ilc;
   std::string error_model = "flange";

@@ -35,6 +35,7 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   config.ilc.laws.predictive.min_measurement_std = 1.5e-3;
   config.ilc.laws.predictive.covariance_scale = 7.0;
   config.sift_double_image = false;
+  config.creep = false;
   StatusOr<ExperimentConfig> back = ParseExperimentConfig(FormatExperimentConfig(config), "t", "");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->ilc.law, "norm-optimal");
@@ -48,6 +49,7 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   EXPECT_EQ(back->ilc.laws.predictive.min_measurement_std, 1.5e-3);
   EXPECT_EQ(back->ilc.laws.predictive.covariance_scale, 7.0);
   EXPECT_FALSE(back->sift_double_image);
+  EXPECT_FALSE(back->creep);
 }
 
 TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {

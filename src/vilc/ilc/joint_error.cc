@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "vilc/geometry/so3.h"
+#include "vilc/robot/arm_configuration.h"
 
 namespace vilc {
 namespace {
@@ -235,8 +236,30 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
                   before->ToString();
     return out;
   }
-  // kFlange: e = q_j - IK(T*_W_F), reported as q_hat = q_gt + e.
-  out.q_hat = flange ? JointVector(reference_joints + (seed - solution.q)) : solution.q;
+  // kFlange: e = q_j - IK(T*_W_F), reported as q_hat = q_gt + e. An IK
+  // that needed restarts may return a copy of the solution a whole turn or
+  // the flipped wrist away from q_j; the copy on q_j's branch nearest q_j is
+  // the motion the camera error asks for.
+  if (flange) {
+    const JointVector nearest = NearestOnSeedBranch(model_, solution.q, seed);
+    // A descent from q_j may cross the wrist singularity; a random restart
+    // that ends on another branch means the pose is out of reach on q_j's
+    // branch (typically a wrist joint at its limit). Commanding that branch
+    // would swing the wrist by pi, so the waypoint's error is not used.
+    const auto run_branch = SphericalWristConfiguration(model_, seed);
+    const auto branch = SphericalWristConfiguration(model_, nearest);
+    if (solution.restarts > 0 && run_branch && branch && !SameConfiguration(*run_branch, *branch)) {
+      out.status = WaypointErrorStatus::kConfigurationChanged;
+      out.message = fmt::format(
+          "the flange pose is reachable only on arm configuration {} (after {} IK restarts), not "
+          "on the run's {} within the joint limits",
+          branch->ToString(), solution.restarts, run_branch->ToString());
+      return out;
+    }
+    out.q_hat = reference_joints + (seed - nearest);
+  } else {
+    out.q_hat = solution.q;
+  }
   if (observation.status == ObservationStatus::kFallback) {
     out.status = WaypointErrorStatus::kOdometryFallback;
     out.message = "odometry fell back";

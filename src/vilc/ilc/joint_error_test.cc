@@ -269,6 +269,44 @@ TEST_F(JointErrorTest, FlangeModelRemovesAMountChangeInOneStep) {
   EXPECT_GT(worst_thesis, 1e-3);
 }
 
+// Waypoint 3 of the thesis path after many runs of the creeping mount: J4
+// sits at its limit (2.7925 rad minus the 0.01 margin). A camera error that
+// needs J4 beyond the limit is reachable only on the flipped wrist, which an
+// IK restart finds, pi away in J4 and J6; the waypoint is then not used.
+// The same error in the other direction is an ordinary correction.
+TEST(JointErrorFlange, APoseReachableOnlyOnTheFlippedWristIsNotUsed) {
+  const KinematicModel model = Irb120Model();
+  const Pose flange_from_camera = FlangeFromCamera();
+  const JointVector run = Vec({-0.1022, -0.0536, 0.4271, 2.7825, 0.2952, -2.8118});
+  JointErrorOptions options;
+  options.model = JointErrorModel::kFlange;
+  const JointErrorEstimator estimator(model, flange_from_camera, options);
+  const Pose world_from_reference = estimator.WorldFromReferenceCamera(run);
+  // The observation whose flange target T*_W_F is FK(q): inverting
+  // T*_W_F = A T_Cj_Cgt A^-1 FK(q_j) with A = T_W_Cgt.
+  const auto observe = [&](const JointVector& q) {
+    const Pose current_from_reference = world_from_reference.inverse() * model.FlangePose(q) *
+                                        model.FlangePose(run).inverse() * world_from_reference;
+    OdometryObservation o;
+    o.rotation = current_from_reference.linear();
+    o.translation = current_from_reference.translation();
+    return o;
+  };
+  const JointVector beyond = Vec({-0.1022, -0.0536, 0.4271, 2.8325, 0.2952, -2.8118});
+  const JointVector inside = Vec({-0.1022, -0.0536, 0.4271, 2.7325, 0.2952, -2.8118});
+  const std::vector<JointVector> reference = {run, run};
+  const std::vector<JointVector> reached = {run, run};
+  StatusOr<JointErrors> errors =
+      estimator.Estimate(reference, {observe(beyond), observe(inside)}, 50, &reached);
+  ASSERT_TRUE(errors.ok()) << errors.status().ToString();
+  EXPECT_FALSE(errors->usable[0]);
+  EXPECT_EQ(errors->status[0], WaypointErrorStatus::kConfigurationChanged) << errors->message[0];
+  EXPECT_EQ(errors->error[0].norm(), 0.0);
+  ASSERT_TRUE(errors->usable[1]) << errors->message[1];
+  EXPECT_LT((errors->error[1] - Vec({0, 0, 0, 0.05, 0, 0})).norm(), 1e-8)
+      << errors->error[1].transpose();
+}
+
 TEST(JointErrorModel, NamesAndTheFlangeModelNeedsTheRunJoints) {
   EXPECT_EQ(*ParseJointErrorModel("flange"), JointErrorModel::kFlange);
   EXPECT_STREQ(JointErrorModelName(JointErrorModel::kThesis), "thesis");

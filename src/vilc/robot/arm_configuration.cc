@@ -1,6 +1,11 @@
 #include "vilc/robot/arm_configuration.h"
 
 #include <cmath>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Geometry>
 
 #include <fmt/format.h>
 
@@ -71,6 +76,83 @@ std::optional<ArmConfiguration> SphericalWristConfiguration(const KinematicModel
   configuration.elbow = Sign(z[1].dot((o[2] - o[1]).cross(centre - o[2])));
   configuration.wrist = Sign(z[4].dot(z[3].cross(z[5])));
   return configuration;
+}
+
+namespace {
+
+constexpr double kSamePoseTolerance = 1e-9;  // m and rad
+
+// q with every revolute joint moved by the multiple of 2 pi that brings it
+// nearest the seed within the limits; empty if a joint has no such value.
+std::optional<JointVector> NearestTurns(const KinematicModel& model, JointVector q,
+                                        const JointVector& seed) {
+  constexpr double kTurn = 2.0 * M_PI;
+  for (int k = 0; k < model.num_joints(); ++k) {
+    if (model.joints()[k].type != JointType::kRevolute) {
+      continue;
+    }
+    std::optional<double> best;
+    const double nearest = std::round((seed[k] - q[k]) / kTurn);
+    for (const double n : {nearest, nearest - 1.0, nearest + 1.0}) {
+      const double v = q[k] + n * kTurn;
+      const bool inside = v >= model.lower_limits()[k] && v <= model.upper_limits()[k];
+      if (inside && (!best || std::abs(v - seed[k]) < std::abs(*best - seed[k]))) {
+        best = v;
+      }
+    }
+    if (!best) {
+      return std::nullopt;
+    }
+    q[k] = *best;
+  }
+  return q;
+}
+
+bool SamePose(const Pose& a, const Pose& b) {
+  return (a.translation() - b.translation()).norm() <= kSamePoseTolerance &&
+         Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() <= kSamePoseTolerance;
+}
+
+// Whether q is on the wrist branch of `seed` (always, for a singular seed
+// wrist or an arm without a spherical wrist).
+bool OnSeedWristBranch(const KinematicModel& model, const JointVector& q,
+                       const std::optional<ArmConfiguration>& seed) {
+  if (!seed || seed->wrist == 0) {
+    return true;
+  }
+  const std::optional<ArmConfiguration> c = SphericalWristConfiguration(model, q);
+  return c && c->wrist == seed->wrist;
+}
+
+}  // namespace
+
+JointVector NearestOnSeedBranch(const KinematicModel& model, const JointVector& q,
+                                const JointVector& seed) {
+  VILC_CHECK(q.size() == model.num_joints() && seed.size() == model.num_joints(),
+             "NearestOnSeedBranch: {} and {} joints for a {}-joint model", q.size(), seed.size(),
+             model.num_joints());
+  std::vector<JointVector> copies = {q};
+  const std::optional<ArmConfiguration> seed_branch = SphericalWristConfiguration(model, seed);
+  if (seed_branch) {
+    JointVector flip = q;
+    flip[3] += M_PI;
+    flip[4] = -flip[4];
+    flip[5] += M_PI;
+    copies.push_back(flip);
+  }
+  const Pose pose = model.FlangePose(q);
+  std::optional<JointVector> best;
+  for (const JointVector& copy : copies) {
+    const std::optional<JointVector> turned = NearestTurns(model, copy, seed);
+    if (!turned || !OnSeedWristBranch(model, *turned, seed_branch) ||
+        !SamePose(model.FlangePose(*turned), pose)) {
+      continue;
+    }
+    if (!best || (*turned - seed).norm() < (*best - seed).norm()) {
+      best = turned;
+    }
+  }
+  return best ? *best : q;
 }
 
 }  // namespace vilc

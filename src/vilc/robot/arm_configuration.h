@@ -37,4 +37,20 @@ inline constexpr double kConfigurationSingularTolerance = 1e-9;
 std::optional<ArmConfiguration> SphericalWristConfiguration(const KinematicModel& model,
                                                             const JointVector& q);
 
+// Among the joint vectors that put the flange exactly where q does, the one
+// nearest `seed` (Euclidean) that lies within the limits and, for a
+// spherical wrist, on the seed's wrist branch (unless the seed's wrist is
+// singular). The copies of q considered:
+//   - every revolute joint shifted by a multiple of 2 pi;
+//   - the wrist flip (q4 + pi, -q5, q6 + pi): Rot(z4, pi) Rot(z5, -q5)
+//     Rot(z6, pi) = Rot(z5, q5) when z4 and z6 are parallel at q5 = 0 and z5
+//     is perpendicular to them; used only if the flange pose agrees within
+//     1e-9 m / rad, so other wrists keep their q.
+// An IK from `seed` that needed random restarts may land on such a copy, a
+// whole turn or the flipped wrist away from the motion the pose change asks
+// for. Returns q when no copy qualifies.
+// Preconditions (contract): q and seed have num_joints() entries.
+JointVector NearestOnSeedBranch(const KinematicModel& model, const JointVector& q,
+                                const JointVector& seed);
+
 }  // namespace vilc

@@ -64,6 +64,14 @@ std::vector<double> TcpAccelerations(const std::vector<Pose>& poses,
   return a;
 }
 
+// The SIFT of a session, the same for its map and its odometry.
+SiftOptions SiftOf(const ExperimentConfig& config) {
+  SiftOptions sift;
+  sift.max_features = config.max_features;
+  sift.double_image = config.sift_double_image;
+  return sift;
+}
+
 }  // namespace
 
 std::pair<double, double> MeanAndStd(const std::vector<double>& values) {
@@ -255,8 +263,7 @@ StatusOr<StepOutcome> Experiment::BuildMap() {
     return method.status();
   }
   options.triangulation.method = *method;
-  options.sift.max_features = session_.config().max_features;
-  options.sift.double_image = session_.config().sift_double_image;
+  options.sift = SiftOf(session_.config());
   MapBuildReport report;
   StatusOr<FeatureMap> map = BuildFeatureMap(cell_.camera, inputs, options, &report);
   if (!map.ok()) {
@@ -491,8 +498,7 @@ Status Experiment::Estimate(int run) {
       session_.config().residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
   options.estimator.solver.pixel_sigma = session_.config().pixel_sigma;
   options.estimator.solver.reference_pixel_sigma = session_.config().pixel_sigma;
-  options.sift.max_features = session_.config().max_features;
-  options.sift.double_image = session_.config().sift_double_image;
+  options.sift = SiftOf(session_.config());
   std::vector<PoseEstimate> estimates(static_cast<size_t>(waypoints));
   std::vector<int> matches(static_cast<size_t>(waypoints), 0);
   // Every waypoint is independent (thesis 3.2.2); the fallback runs after.

@@ -180,8 +180,7 @@ TEST(ExtractSiftTest, FirstOctaveZeroFindsTheCoarserKeypointsAtTheirPositions) {
   ASSERT_TRUE(doubled.ok() && single.ok());
   ASSERT_GT(single->size(), 100);
   EXPECT_LT(single->size(), doubled->size() * 3 / 4);
-  std::vector<double> offsets;
-  int found = 0;
+  std::vector<double> offsets;  // to the nearest default keypoint of similar size, if < 1 px
   for (const Keypoint& p : single->keypoints) {
     double best = 1e9;
     for (const Keypoint& q : doubled->keypoints) {
@@ -189,12 +188,11 @@ TEST(ExtractSiftTest, FirstOctaveZeroFindsTheCoarserKeypointsAtTheirPositions) {
         best = std::min(best, (q.pixel - p.pixel).norm());
       }
     }
-    found += best < 1.0 ? 1 : 0;
     if (best < 1.0) {
       offsets.push_back(best);
     }
   }
-  EXPECT_GT(found, 0.7 * single->size());
+  EXPECT_GT(offsets.size(), 0.7 * single->size());
   EXPECT_LT(Median(offsets), 0.15);
 
   const cv::Matx33d H = TestHomography();

@@ -228,38 +228,30 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
       }
     }
   }
-  const auto before = SphericalWristConfiguration(model_, reference_joints);
-  const auto after = SphericalWristConfiguration(model_, solution.q);
-  if (!flange && before && after && !SameConfiguration(*before, *after)) {
+  // kFlange: of the copies of the IK's solution (whole turns, the flipped
+  // wrist) the one on q_j's branch nearest q_j is the motion the camera error
+  // asks for; a restart may have returned another.
+  const JointVector q = flange ? NearestOnSeedBranch(model_, solution.q, seed) : solution.q;
+  // kThesis never leaves q_gt's arm configuration. kFlange: a descent from
+  // q_j may cross the wrist singularity, but a random restart that ends on
+  // another configuration means the pose is out of reach on q_j's branch
+  // within the limits (typically a wrist joint at its limit); commanding it
+  // would swing the wrist by pi, so the waypoint's error is not used.
+  const auto before = SphericalWristConfiguration(model_, seed);
+  const auto after = SphericalWristConfiguration(model_, q);
+  if ((!flange || solution.restarts > 0) && before && after &&
+      !SameConfiguration(*before, *after)) {
     out.status = WaypointErrorStatus::kConfigurationChanged;
-    out.message = "arm configuration " + after->ToString() + " differs from the reference " +
-                  before->ToString();
+    out.message = flange ? fmt::format(
+                               "the flange pose is reachable only on arm configuration {} (after "
+                               "{} IK restarts), not on the run's {} within the joint limits",
+                               after->ToString(), solution.restarts, before->ToString())
+                         : "arm configuration " + after->ToString() +
+                               " differs from the reference " + before->ToString();
     return out;
   }
-  // kFlange: e = q_j - IK(T*_W_F), reported as q_hat = q_gt + e. An IK
-  // that needed restarts may return a copy of the solution a whole turn or
-  // the flipped wrist away from q_j; the copy on q_j's branch nearest q_j is
-  // the motion the camera error asks for.
-  if (flange) {
-    const JointVector nearest = NearestOnSeedBranch(model_, solution.q, seed);
-    // A descent from q_j may cross the wrist singularity; a random restart
-    // that ends on another branch means the pose is out of reach on q_j's
-    // branch (typically a wrist joint at its limit). Commanding that branch
-    // would swing the wrist by pi, so the waypoint's error is not used.
-    const auto run_branch = SphericalWristConfiguration(model_, seed);
-    const auto branch = SphericalWristConfiguration(model_, nearest);
-    if (solution.restarts > 0 && run_branch && branch && !SameConfiguration(*run_branch, *branch)) {
-      out.status = WaypointErrorStatus::kConfigurationChanged;
-      out.message = fmt::format(
-          "the flange pose is reachable only on arm configuration {} (after {} IK restarts), not "
-          "on the run's {} within the joint limits",
-          branch->ToString(), solution.restarts, run_branch->ToString());
-      return out;
-    }
-    out.q_hat = reference_joints + (seed - nearest);
-  } else {
-    out.q_hat = solution.q;
-  }
+  // kFlange: e = q_j - IK(T*_W_F), reported as q_hat = q_gt + e.
+  out.q_hat = flange ? JointVector(reference_joints + (seed - q)) : q;
   if (observation.status == ObservationStatus::kFallback) {
     out.status = WaypointErrorStatus::kOdometryFallback;
     out.message = "odometry fell back";

@@ -344,6 +344,8 @@ struct DemoArgs {
   std::string out = "vilc_demo";
   std::string camera;  // empty: the binned camera, or the full one with --full
   bool full = false;
+  int runs = 0;         // > 0: the runs of every trial, instead of the experiment's
+  bool resume = false;  // continue the demo in `out`, with the options it was started with
   bool quiet = false;
 };
 
@@ -375,22 +377,122 @@ ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
   return config;
 }
 
-std::vector<Trial> DemoTrials(bool full, const std::string& best) {
+std::vector<Trial> DemoTrials(bool full, const std::string& best, int runs) {
   std::vector<Trial> trials;
   if (!full) {
     trials.push_back({"thesis", 0.4, 35});
     trials.push_back({best, 0.4, 15});
-    return trials;
+  } else {
+    for (double speed : {0.1, 0.2, 0.3, 0.4}) {
+      trials.push_back({"thesis", speed, 100});
+      trials.push_back({best, speed, 100});
+      // Thesis Table 4.5: the reference mount in every run, no learning.
+      trials.push_back({"thesis", speed, 20, false, true, "static"});
+    }
+    // Thesis Fig. 4.9: the flexible mount without learning, 200 runs at 40 %.
+    trials.push_back({"thesis", 0.4, 200, false, false, "drift"});
   }
-  for (double speed : {0.1, 0.2, 0.3, 0.4}) {
-    trials.push_back({"thesis", speed, 100});
-    trials.push_back({best, speed, 100});
-    // Thesis Table 4.5: the reference mount in every run, no learning.
-    trials.push_back({"thesis", speed, 20, false, true, "static"});
+  if (runs > 0) {
+    for (Trial& trial : trials) {
+      trial.runs = runs;
+    }
   }
-  // Thesis Fig. 4.9: the flexible mount without learning, 200 runs at 40 %.
-  trials.push_back({"thesis", 0.4, 200, false, false, "drift"});
   return trials;
+}
+
+// OUT/demo.json: the options a demo was started with and the compute time
+// spent on it so far, so that `vilc demo --resume` continues it with the
+// same trials and reports the time of all its invocations together.
+struct DemoState {
+  bool full = false;
+  std::string camera;
+  int runs = 0;
+  double compute_time_s = 0.0;
+  int invocations = 0;
+};
+
+std::string DemoStatePath(const std::string& out) { return out + "/demo.json"; }
+
+Status WriteDemoState(const std::string& out, const DemoState& state) {
+  const Json json = {{"schema", "vilc-demo/1"},
+                     {"mode", state.full ? "full" : "default"},
+                     {"camera", state.camera},
+                     {"runs", state.runs},
+                     {"compute_time_s", state.compute_time_s},
+                     {"invocations", state.invocations}};
+  return WriteFileAtomic(DemoStatePath(out), json.dump(2) + "\n");
+}
+
+StatusOr<DemoState> ReadDemoState(const std::string& out) {
+  const std::string path = DemoStatePath(out);
+  if (!fs::exists(path)) {
+    return NotFound("'{}' holds no demo to resume: it has no demo.json", out);
+  }
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  try {
+    const Json json = Json::parse(*text);
+    DemoState state;
+    state.full = json.at("mode").get<std::string>() == "full";
+    state.camera = json.at("camera").get<std::string>();
+    state.runs = json.at("runs").get<int>();
+    state.compute_time_s = json.at("compute_time_s").get<double>();
+    state.invocations = json.at("invocations").get<int>();
+    return state;
+  } catch (const nlohmann::json::exception& e) {
+    return ParseError("{}: {}", path, e.what());
+  }
+}
+
+// The demo's options: from the arguments for a new demo, from demo.json for
+// --resume (which then takes no other options).
+StatusOr<DemoState> StartDemo(const DemoArgs& args) {
+  if (args.resume) {
+    if (args.full || !args.camera.empty() || args.runs != 0) {
+      return InvalidArgument(
+          "--resume continues the demo in '{}' with the options it was started with: give no "
+          "--full, --camera or --runs",
+          args.out);
+    }
+    return ReadDemoState(args.out);
+  }
+  if (fs::exists(args.out) && !fs::is_empty(args.out)) {
+    return InvalidArgument("'{}' exists and is not empty (--resume continues a demo there)",
+                           args.out);
+  }
+  if (args.runs < 0) {
+    return InvalidArgument("--runs must be > 0, got {}", args.runs);
+  }
+  DemoState state;
+  state.full = args.full;
+  state.runs = args.runs;
+  // Default: the thesis camera with 4x4 binning (512x272) so the demo ends
+  // within minutes; --full: the thesis camera at 2048x1088.
+  state.camera = !args.camera.empty()
+                     ? fs::absolute(args.camera).string()
+                     : ShippedConfigDir() + (args.full ? "/cameras/photonfocus.yaml"
+                                                       : "/cameras/photonfocus_binned4.yaml");
+  std::error_code ec;
+  fs::create_directories(args.out, ec);
+  if (ec) {
+    return IoError("cannot create '{}': {}", args.out, ec.message());
+  }
+  return state;
+}
+
+// The session of a trial: new, or the one an interrupted demo left, which
+// must have been made for this trial.
+StatusOr<Session> TrialSession(const std::string& dir, const ExperimentConfig& config) {
+  if (!fs::exists(dir + "/session.yaml")) {
+    return Session::Create(dir, config);
+  }
+  StatusOr<Session> session = Session::Open(dir);
+  if (session.ok() && FormatExperimentConfig(session->config()) != FormatExperimentConfig(config)) {
+    return InvalidArgument("{} is not a session of this demo: its session.yaml differs", dir);
+  }
+  return session;
 }
 
 // Table 4.5 (static) or Fig. 4.9 (drift) from a trial without learning.
@@ -419,23 +521,31 @@ Json StaticEntry(const Json& trial) {
 
 int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   const auto start = Clock::now();
-  if (fs::exists(args.out) && !fs::is_empty(args.out)) {
-    return Fail(err, InvalidArgument("'{}' exists and is not empty", args.out));
+  StatusOr<DemoState> started = StartDemo(args);
+  if (!started.ok()) {
+    return Fail(err, started.status());
   }
-  // Default: the thesis camera with 4x4 binning (512x272) so the demo ends
-  // within minutes; --full: the thesis camera at 2048x1088.
-  const std::string camera =
-      !args.camera.empty() ? fs::absolute(args.camera).string()
-                           : ShippedConfigDir() + (args.full ? "/cameras/photonfocus.yaml"
-                                                             : "/cameras/photonfocus_binned4.yaml");
+  DemoState state = std::move(started).value();
+  const double time_before = state.compute_time_s;
+  ++state.invocations;
+  // demo.json after every run: a killed demo loses at most one run's time.
+  const auto save_state = [&]() {
+    state.compute_time_s =
+        time_before + std::chrono::duration<double>(Clock::now() - start).count();
+    return WriteDemoState(args.out, state);
+  };
+  if (Status s = save_state(); !s.ok()) {
+    return Fail(err, s);
+  }
+  const std::string& camera = state.camera;
   const std::string best = "norm-optimal";
   Json learning = Json::array();
   Json baseline = Json::array();
   Json drift;
-  for (const Trial& trial : DemoTrials(args.full, best)) {
+  for (const Trial& trial : DemoTrials(state.full, best, state.runs)) {
     const std::string dir = fmt::format("{}/sessions/{}_{}_{:02.0f}", args.out, trial.kind,
                                         trial.law, 100.0 * trial.speed);
-    StatusOr<Session> session = Session::Create(dir, TrialConfig(trial, camera));
+    StatusOr<Session> session = TrialSession(dir, TrialConfig(trial, camera));
     if (!session.ok()) {
       return Fail(err, session.status());
     }
@@ -446,9 +556,19 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
     ProgressPrinter printer(
         err, fmt::format("[{} {} {:.0f} %] ", trial.kind, trial.law, 100.0 * trial.speed),
         args.quiet);
-    StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(std::ref(printer));
+    Status saved = Status::Ok();
+    const auto progress = [&](const Progress& p) {
+      printer(p);
+      if (p.step == "updated" && saved.ok()) {
+        saved = save_state();
+      }
+    };
+    StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(progress);
     if (!outcome.ok()) {
       return FailStep(err, outcome.status());
+    }
+    if (!saved.ok()) {
+      return Fail(err, saved);
     }
     StatusOr<Json> summary = TrialSummary(loaded->experiment->session(), loaded->speed);
     if (!summary.ok()) {
@@ -468,11 +588,17 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
       learning.push_back(*summary);
     }
   }
-  const double wall = std::chrono::duration<double>(Clock::now() - start).count();
+  if (Status s = save_state(); !s.ok()) {
+    return Fail(err, s);
+  }
   const Json config = {{"scenario", "thesis"},     {"camera", camera},
                        {"laws", {"thesis", best}}, {"error_model", "flange"},
-                       {"max_step_rad", 0.5},      {"mode", args.full ? "full" : "default"}};
-  Json summary = SummaryOf(args.full ? "full" : "default", wall, config, std::move(learning));
+                       {"max_step_rad", 0.5},      {"mode", state.full ? "full" : "default"}};
+  Json summary =
+      SummaryOf(state.full ? "full" : "default", state.compute_time_s, config, std::move(learning));
+  // Wall time of all invocations together: an interrupted and resumed demo
+  // reports the time it computed, not the time it was stopped.
+  summary["invocations"] = state.invocations;
   if (!baseline.empty()) {
     summary["static_baseline"] = baseline;
   }
@@ -482,8 +608,8 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   if (Status s = WriteSummary(args.out, summary); !s.ok()) {
     return Fail(err, s);
   }
-  out << fmt::format("demo done in {:.0f} s: {}/summary.json, {}/report.html\n", wall, args.out,
-                     args.out);
+  out << fmt::format("demo done in {:.0f} s: {}/summary.json, {}/report.html\n",
+                     state.compute_time_s, args.out, args.out);
   return kExitOk;
 }
 
@@ -554,13 +680,19 @@ void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err
 
   auto demo_args = std::make_shared<DemoArgs>();
   CLI::App* demo = app.add_subcommand("demo", "The thesis experiment in simulation");
-  demo->add_option("--out", demo_args->out, "output directory (new)")->capture_default_str();
+  demo->add_option("--out", demo_args->out, "output directory (new, or the one to --resume)")
+      ->capture_default_str();
   demo->add_flag("--full", demo_args->full,
                  "the whole thesis experiment (4 speeds x 100 runs, 2048x1088)");
   demo->add_option("--camera", demo_args->camera,
                    "camera file (default: the thesis camera binned 4x4, or at 2048x1088 with "
                    "--full)")
       ->check(CLI::ExistingFile);
+  demo->add_option("--runs", demo_args->runs,
+                   "runs of every trial (default: 35 and 15; with --full 100, 20 static, 200 "
+                   "drift)");
+  demo->add_flag("--resume", demo_args->resume,
+                 "continue the interrupted demo in --out with the options it was started with");
   demo->add_flag("--quiet", demo_args->quiet, "no progress on stderr");
   demo->callback(
       [demo_args, &out, &err, exit_code] { *exit_code = RunDemo(*demo_args, out, err); });

@@ -226,7 +226,111 @@ TEST(SessionLoop, KillNineAtFiveStepsThenResumeGivesTheUninterruptedResult) {
         << entry.path();
   }
 }
+
+// The trials of a demo's summary without what differs between two demos of
+// the same options: session paths and times.
+nlohmann::json DemoTrialsOf(const std::string& out) {
+  nlohmann::json trials = nlohmann::json::parse(Read(out + "/summary.json"))["trials"];
+  for (auto& trial : trials) {
+    trial.erase("session");
+  }
+  return trials;
+}
+
+// `vilc demo` with the 8x smaller camera and two runs per trial, killed with
+// SIGKILL inside four steps of both trials, then `vilc demo --resume`: the
+// same trials as an uninterrupted demo, and demo.json counts the invocations.
+TEST(Demo, KilledAndResumedGivesTheUninterruptedTrials) {
+  testing::TempDir tmp;
+  const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
+  const std::string clean = tmp / "clean";
+  const testing::CommandRun run =
+      Vilc({"demo", "--camera", camera, "--runs", "2", "--out", clean, "--quiet"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const nlohmann::json reference = DemoTrialsOf(clean);
+  ASSERT_EQ(reference.size(), 2U);
+  EXPECT_EQ(reference[0]["law"], "thesis");
+  EXPECT_EQ(reference[1]["runs"].size(), 2U);
+
+  const std::string out = tmp / "killed";
+  const std::string thesis = out + "/sessions/learning_thesis_40";
+  const std::string best = out + "/sessions/learning_norm-optimal_40";
+  const std::vector<std::pair<std::string, std::string>> points = {
+      {thesis + "/reference", "executed"},
+      {thesis + "/iter_0001", "estimated"},
+      {best + "/reference", "commanded"},
+      {best + "/iter_0001", "executed"}};
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> delay_ms(0, 100);
+  int kills = 0;
+  for (size_t k = 0; k < points.size(); ++k) {
+    std::vector<std::string> args = {"demo", "--out", out, "--quiet"};
+    if (k == 0) {
+      args.insert(args.end(), {"--camera", camera, "--runs", "2"});
+    } else {
+      args.push_back("--resume");
+    }
+    const auto& [dir, step] = points[k];
+    if (KillWhen(
+            args, [&] { return HasStep(dir, "", step); },
+            std::chrono::milliseconds(delay_ms(rng)))) {
+      ++kills;
+    }
+  }
+  EXPECT_GE(kills, 3);
+  const testing::CommandRun resume = Vilc({"demo", "--out", out, "--resume", "--quiet"});
+  ASSERT_EQ(resume.code, 0) << resume.err;
+  EXPECT_EQ(DemoTrialsOf(out), reference);
+  const nlohmann::json state = nlohmann::json::parse(Read(out + "/demo.json"));
+  EXPECT_EQ(state["invocations"].get<int>(), static_cast<int>(points.size()) + 1);
+  const nlohmann::json summary = nlohmann::json::parse(Read(out + "/summary.json"));
+  EXPECT_EQ(summary["invocations"], state["invocations"]);
+  EXPECT_DOUBLE_EQ(summary["wall_time_s"].get<double>(), state["compute_time_s"].get<double>());
+}
 #endif
+
+TEST(Demo, BadResumeAndOutputDirectoriesAreClearErrors) {
+  testing::TempDir tmp;
+  const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
+  // Nothing to resume.
+  const testing::CommandRun none = Vilc({"demo", "--out", tmp / "none", "--resume"});
+  EXPECT_EQ(none.code, 2);
+  EXPECT_THAT(none.err, HasSubstr("no demo.json"));
+  // --resume takes the options of the demo it continues.
+  const testing::CommandRun options =
+      Vilc({"demo", "--out", tmp / "none", "--resume", "--runs", "3"});
+  EXPECT_EQ(options.code, 2);
+  EXPECT_THAT(options.err, HasSubstr("give no --full, --camera or --runs"));
+  // A new demo never writes into a directory with files.
+  const std::string busy = tmp / "busy";
+  fs::create_directories(busy);
+  const std::string kept = tmp.Write("busy/notes.txt", "mine");
+  const testing::CommandRun fresh = Vilc({"demo", "--out", busy, "--camera", camera});
+  EXPECT_EQ(fresh.code, 2);
+  EXPECT_THAT(fresh.err, HasSubstr("--resume continues a demo there"));
+  EXPECT_EQ(Read(kept), "mine");
+  EXPECT_FALSE(fs::exists(busy + "/demo.json"));
+  // A trial directory that holds a session of another experiment is neither
+  // resumed nor touched.
+  const std::string other = tmp / "other";
+  fs::create_directories(other + "/sessions/learning_thesis_40");
+  tmp.Write("other/demo.json",
+            fmt::format(R"({{"schema": "vilc-demo/1", "mode": "default", "camera": "{}", "runs": 1,
+"compute_time_s": 1.0, "invocations": 1}})",
+                        camera));
+  const std::string yaml =
+      tmp.Write("other/sessions/learning_thesis_40/session.yaml",
+                fmt::format("session: {{id: 0123456789abcdef0123456789abcdef}}\ndriver: sim\n"
+                            "scenario: cobot\ncamera: {}\nlaw: thesis\n",
+                            camera));
+  const std::string before = Read(yaml);
+  const testing::CommandRun foreign = Vilc({"demo", "--out", other, "--resume", "--quiet"});
+  EXPECT_EQ(foreign.code, 2);
+  EXPECT_THAT(foreign.err, HasSubstr("learning_thesis_40 is not a session of this demo"));
+  EXPECT_EQ(Read(yaml), before);
+  EXPECT_EQ(fs::directory_iterator(other + "/sessions/learning_thesis_40")->path().filename(),
+            "session.yaml");
+}
 
 // Copies what `vilc sim run` recorded into a session's run directory, as a
 // user of a real cell drops the robot's images and joint log there.

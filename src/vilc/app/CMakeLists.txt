@@ -20,5 +20,7 @@ vilc_add_test(NAME vilc_app_test
 vilc_add_test(NAME vilc_session_e2e_test
   SRCS session_commands_test.cc
   DEPS vilc_app)
-target_compile_definitions(vilc_session_e2e_test PRIVATE VILC_BINARY="$<TARGET_FILE:vilc>")
-add_dependencies(vilc_session_e2e_test vilc)
+if(TARGET vilc_session_e2e_test)
+  target_compile_definitions(vilc_session_e2e_test PRIVATE VILC_BINARY="$<TARGET_FILE:vilc>")
+  add_dependencies(vilc_session_e2e_test vilc)
+endif()

@@ -741,7 +741,11 @@ StatusOr<Json> TrialSummary(const Session& session, double speed) {
   const ExperimentConfig& config = session.config();
   Json runs = Json::array();
   std::vector<double> est_p, est_r, true_p, true_r, dyn_p, dyn_r;
-  Json counts = {{"clamps", 0}, {"rollbacks", 0}, {"fallbacks", 0}, {"failed_waypoints", 0}};
+  Json counts = {{"clamps", 0},
+                 {"rollbacks", 0},
+                 {"fallbacks", 0},
+                 {"failed_waypoints", 0},
+                 {"waypoint_status", Json::object()}};
   for (int run : session.ExistingRuns()) {
     StatusOr<RunStatus> status = session.ReadStatus(run);
     if (!status.ok()) {
@@ -770,6 +774,14 @@ StatusOr<Json> TrialSummary(const Session& session, double speed) {
     counts["fallbacks"] = counts["fallbacks"].get<int>() + (*result)["fallbacks"].get<int>();
     counts["failed_waypoints"] =
         counts["failed_waypoints"].get<int>() + (*result)["failed_waypoints"].get<int>();
+    // Waypoints whose joint error was not "ok", by status over all runs: an
+    // arm configuration change or an IK failure keeps the waypoint's command.
+    const Json statuses = result->value("waypoint_status", Json::object());
+    for (const auto& [name, n] : statuses.items()) {
+      if (name != "ok") {
+        counts["waypoint_status"][name] = counts["waypoint_status"].value(name, 0) + n.get<int>();
+      }
+    }
     runs.push_back(*result);
   }
   if (runs.empty()) {

@@ -129,6 +129,17 @@ TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNoth
     const double truth = r["ate_true"]["position_m"].get<double>();
     EXPECT_NEAR(estimated, truth, 0.3 * truth + 2e-4) << r.dump();
   }
+  // The trial counts every waypoint status other than "ok" of its runs.
+  std::map<std::string, int> not_ok;
+  for (const auto& r : trial["runs"]) {
+    for (const auto& [name, n] : r["waypoint_status"].items()) {
+      if (name != "ok") {
+        not_ok[name] += n.get<int>();
+      }
+    }
+  }
+  using StatusCounts = std::map<std::string, int>;
+  EXPECT_EQ(trial["counts"]["waypoint_status"].get<StatusCounts>(), not_ok);
   const double first = trial["runs"][0]["ate_true"]["rotation_rad"].get<double>();
   const double last = trial["runs"][2]["ate_true"]["rotation_rad"].get<double>();
   EXPECT_LT(last, 0.6 * first);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "vilc/report/plots.h"
 #include "vilc/report/summary.h"
@@ -547,12 +548,24 @@ std::string Table48(const Summary& summary) {
   return heading + table.Html("Run 50 / run 100: &ndash; when the trial is shorter.");
 }
 
+// "configuration_changed 3, ik_failed 1" (waypoints of all runs), or "none".
+std::string WaypointStatusCell(const std::map<std::string, int>& statuses) {
+  std::vector<std::string> parts;
+  for (const auto& [name, n] : statuses) {
+    if (n > 0) {
+      parts.push_back(fmt::format("{} {}", EscapeHtml(name), n));
+    }
+  }
+  return parts.empty() ? std::string("none") : fmt::format("{}", fmt::join(parts, ", "));
+}
+
 std::string TrialTable(const Summary& summary) {
   Table table(
       {"Trial", "Law", "Speed", "Initial ATE (mm / mrad)", "Position est / true",
        "Rotation est / true", "Estimated position (mm)", "Estimated rotation (mrad)",
-       "True position (mm)", "True rotation (mrad)", "Clamps / rollbacks / fallbacks"},
-      {{"", 4}, {"converged run (3 mm / 4 mrad)", 2}, {"final ATE (last 5 runs)", 4}, {"", 1}}, 2);
+       "True position (mm)", "True rotation (mrad)", "Clamps / rollbacks / fallbacks",
+       "Waypoints not ok"},
+      {{"", 4}, {"converged run (3 mm / 4 mrad)", 2}, {"final ATE (last 5 runs)", 4}, {"", 2}}, 2);
   for (const Trial& trial : summary.trials) {
     const ConvergedRun& est = trial.converged_run;
     const std::optional<ConvergedRun>& truth = trial.converged_run_true;
@@ -576,7 +589,8 @@ std::string TrialTable(const Summary& summary) {
                               : kMissing,
          trial.counts ? fmt::format("{} / {} / {}", trial.counts->clamps, trial.counts->rollbacks,
                                     trial.counts->fallbacks)
-                      : kMissing});
+                      : kMissing,
+         trial.counts ? WaypointStatusCell(trial.counts->waypoint_status) : kMissing});
   }
   return "<h2 id=\"trials\">Per-trial summary</h2>\n" +
          table.Html(fmt::format("{} trial(s); initial ATE: true ATE of run 1 (nominal command); "

@@ -74,7 +74,12 @@ json Trial(const std::string& law, double speed, int converged_position, int con
         {"rotation_std_rad", 0.00004}}},
       {"execution_time_s",
        {{"initial", 3.19}, {"run_1", 3.2}, {"run_50", nullptr}, {"run_100", nullptr}}},
-      {"counts", {{"clamps", 2}, {"rollbacks", 1}, {"fallbacks", 3}, {"failed_waypoints", 0}}}};
+      {"counts",
+       {{"clamps", 2},
+        {"rollbacks", 1},
+        {"fallbacks", 3},
+        {"failed_waypoints", 0},
+        {"waypoint_status", {{"ik_failed", 1}, {"configuration_changed", 4}}}}}};
   if (dynamic) {
     trial["dynamic_ate"] = {{"tcp_acceleration_mps2", 1.23}, {"inertia_n", 0.61},
                             {"position_m", 0.00210},         {"position_std_m", 0.00150},
@@ -208,6 +213,7 @@ TEST(WriteReport, FullSummaryHasEveryPlotAndTable) {
   EXPECT_THAT(html, HasSubstr("<td>6 / 7</td>"));            // position est / true
   EXPECT_THAT(html, HasSubstr("<td>7 / not reached</td>"));  // rotation est / true
   EXPECT_THAT(html, HasSubstr("<td>2 / 1 / 3</td>"));        // clamps / rollbacks / fallbacks
+  EXPECT_THAT(html, HasSubstr("<td>configuration_changed 4, ik_failed 1</td>"));
 
   // Table 4.6: the +-5 window around run 6 is runs 1..11, mean and population std of the
   // estimated position ATE in mm.

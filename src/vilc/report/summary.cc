@@ -252,8 +252,15 @@ Trial ReadTrial(const json& value, const std::string& at) {
     auto count = [&](const char* key) {
       return counts.contains(key) ? Count(counts, counts_at, key, 0) : 0;
     };
-    trial.counts =
-        Counts{count("clamps"), count("rollbacks"), count("fallbacks"), count("failed_waypoints")};
+    trial.counts = Counts{
+        count("clamps"), count("rollbacks"), count("fallbacks"), count("failed_waypoints"), {}};
+    if (counts.contains("waypoint_status")) {
+      const json& statuses = RequireObject(counts, counts_at, "waypoint_status");
+      const std::string statuses_at = Join(counts_at, "waypoint_status");
+      for (const auto& [name, n] : statuses.items()) {
+        trial.counts->waypoint_status[name] = Count(statuses, statuses_at, name.c_str(), 0);
+      }
+    }
   }
   return trial;
 }

@@ -9,6 +9,7 @@
 // converts to mm / mrad for display.
 
 #include <array>
+#include <map>
 #include <optional>
 #include <string>
 #include <utility>
@@ -77,6 +78,8 @@ struct Counts {
   int rollbacks = 0;
   int fallbacks = 0;
   int failed_waypoints = 0;
+  // Waypoints of all runs whose joint error was not "ok", by status name.
+  std::map<std::string, int> waypoint_status;
 };
 
 struct Trial {

@@ -275,6 +275,74 @@ TEST(LearningLaw, PredictiveLawFollowsLogarithmicCreep) {
   EXPECT_LT(late_rms["predictive"], 0.5 * late_rms["adaptive"]);
 }
 
+// The norm-optimal law with the drift term (M49g) on a scalar plant
+// e_j = (1 + eps) c_j + d_j per joint, d_j = b + r (j - 1), perfect sensor.
+// Returns the largest error at run `runs`.
+double NormOptimalDriftError(double beta, double eps, double r, int runs) {
+  LearningLawOptions options;
+  options.norm_optimal.drift_gain = beta;
+  std::unique_ptr<LearningLaw> law = std::move(MakeLearningLaw("norm-optimal", options)).value();
+  Eigen::VectorXd b(kJoints);
+  b << 0.05, -0.03, 0.04, 0.08, -0.06, 0.07;
+  Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(kWaypoints, kJoints);
+  Eigen::MatrixXd error;
+  for (int j = 1; j <= runs; ++j) {
+    const Eigen::VectorXd d = b + Eigen::VectorXd::Constant(kJoints, r * (j - 1));
+    error = ((1.0 + eps) * correction).rowwise() + d.transpose();
+    correction += law->Update(MakeInput(error, correction, 0.4));
+  }
+  return error.cwiseAbs().maxCoeff();
+}
+
+// Hand-computed: with P = I the drift estimate is exactly r from run 2 on, so
+// e_{j+1} = (1 - g) e_j + (1 - beta) r, g = 0.8: the ramp's lag r / g becomes
+// (1 - beta) r / g. With P = 1 + eps the roots of
+// z^2 - (0.2 - 1.8 eps) z - eps (beta = 1) leave the unit circle at
+// eps = 3/7 (z = -1): 0.40 converges, 0.46 diverges.
+TEST(LearningLaw, NormOptimalDriftTermCancelsARampWithinItsStabilityBound) {
+  const double r = 1e-3;
+  EXPECT_NEAR(NormOptimalDriftError(0.0, 0.0, r, 40), r / 0.8, 1e-12);
+  EXPECT_NEAR(NormOptimalDriftError(0.5, 0.0, r, 40), 0.5 * r / 0.8, 1e-12);
+  EXPECT_LT(NormOptimalDriftError(1.0, 0.0, r, 40), 1e-12);
+  // The sag of the thesis mount makes eps about -0.2 (docs/ilc.md).
+  EXPECT_LT(NormOptimalDriftError(1.0, -0.2, r, 40), 1e-9);
+  EXPECT_LT(NormOptimalDriftError(1.0, 0.40, 0.0, 400), 1e-6);
+  EXPECT_GT(NormOptimalDriftError(1.0, 0.46, 0.0, 400), 1.0);
+  // Validation.
+  LearningLawOptions options;
+  options.norm_optimal.drift_gain = 1.5;
+  auto law = MakeLearningLaw("norm-optimal", options);
+  ASSERT_FALSE(law.ok());
+  EXPECT_NE(law.status().message().find("drift_gain must be in [0, 1]"), std::string::npos);
+}
+
+// With a joint covariance the drift estimate is shrunk by f = s^2 / (s^2 +
+// 2 sigma^2) per joint (a diagonal covariance), so the ramp's lag is
+// (1 - f) r / g: about 0 where the camera sees the joint well, r / g along a
+// direction it hardly sees.
+TEST(LearningLaw, NormOptimalDriftIsShrunkWhereTheCovarianceSaysNoise) {
+  const double r = 1e-3;
+  LearningLawOptions options;
+  options.norm_optimal.drift_gain = 1.0;
+  options.norm_optimal.drift_std = 2e-3;
+  std::unique_ptr<LearningLaw> law = std::move(MakeLearningLaw("norm-optimal", options)).value();
+  Eigen::VectorXd sigma(kJoints);
+  sigma << 1e-4, 1e-4, 1e-4, 2e-3, 1e-4, 0.1;
+  const Eigen::MatrixXd covariance = sigma.array().square().matrix().asDiagonal();
+  Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(kWaypoints, kJoints);
+  Eigen::MatrixXd error;
+  for (int j = 1; j <= 60; ++j) {
+    error = correction.rowwise() + Eigen::RowVectorXd::Constant(kJoints, 0.05 + r * (j - 1));
+    LawInput input = MakeInput(error, correction, 0.4);
+    input.covariance.assign(kWaypoints, covariance);
+    correction += law->Update(input);
+  }
+  for (int k = 0; k < kJoints; ++k) {
+    const double f = 4e-6 / (4e-6 + 2.0 * sigma[k] * sigma[k]);
+    EXPECT_NEAR(error(5, k), (1.0 - f) * r / 0.8, 1e-12) << "joint " << k;
+  }
+}
+
 TEST(LearningLaw, UnknownNameAndInvalidOptions) {
   LearningLawOptions options;
   auto law = MakeLearningLaw("pid", options);

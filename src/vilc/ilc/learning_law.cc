@@ -87,12 +87,7 @@ class NormOptimalLaw final : public LearningLaw {
     const double wdu = options_.change_weight;
     if (options_.plant.size() == 0) {
       // P = I: every waypoint and joint decouples.
-      Eigen::MatrixXd delta =
-          -gain_scale_ * (we * input.error + wc * input.correction) / (we + wc + wdu);
-      if (options_.drift_gain > 0.0) {
-        delta -= gain_scale_ * options_.drift_gain * DriftPerRun(input);
-      }
-      return delta;
+      return -gain_scale_ * (we * input.error + wc * input.correction) / (we + wc + wdu);
     }
     VILC_CHECK(options_.plant.rows() == count * n && options_.plant.cols() == count * n,
                "norm-optimal law: plant model is {}x{} for {} waypoints of {} joints",
@@ -113,57 +108,12 @@ class NormOptimalLaw final : public LearningLaw {
     return Eigen::Map<const Eigen::MatrixXd>(du.data(), n, count).transpose();
   }
   void ScaleGain(double factor) override { gain_scale_ *= factor; }
-  void Reset() override { previous_.reset(); }
+  void Reset() override {}
 
  private:
-  // M49g: with the plant e_j = c_j + d_j (P = I), the disturbance changed from
-  // run j-1 to run j by r_j = (e_j - e_{j-1}) - (c_j - c_{j-1}); 0 in the first
-  // run and at waypoints without an estimate in either run. A plant P = I + E
-  // adds E (c_j - c_{j-1}) to it, which is why the gain is a share beta: for
-  // a scalar plant 1 + eps the error then follows
-  // z^2 - (1 - g (1 + eps) - beta eps) z - beta eps = 0.
-  Eigen::MatrixXd DriftPerRun(const LawInput& input) {
-    Eigen::MatrixXd drift = Eigen::MatrixXd::Zero(input.error.rows(), input.error.cols());
-    if (previous_ && previous_->error.rows() == input.error.rows() &&
-        previous_->error.cols() == input.error.cols()) {
-      for (Eigen::Index i = 0; i < input.error.rows(); ++i) {
-        if (!input.usable[i] || !previous_->usable[i]) {
-          continue;
-        }
-        const Eigen::VectorXd r = ((input.error.row(i) - previous_->error.row(i)) -
-                                   (input.correction.row(i) - previous_->correction.row(i)))
-                                      .transpose();
-        drift.row(i) = ShrinkDrift(r, input, i).transpose();
-      }
-    }
-    previous_ = Previous{input.error, input.correction, input.usable};
-    return drift;
-  }
-
-  // MMSE estimate of the drift r ~ N(0, s^2 I) from the difference of two
-  // runs, r^ = r + v, v ~ N(0, 2 k^2 Sigma): s^2 (s^2 I + 2 k^2 Sigma)^-1 r^.
-  Eigen::VectorXd ShrinkDrift(const Eigen::VectorXd& r, const LawInput& input,
-                              Eigen::Index i) const {
-    const Eigen::Index n = r.size();
-    if (input.covariance.empty() || !input.covariance[i] || input.covariance[i]->rows() != n ||
-        !input.covariance[i]->allFinite()) {
-      return r;
-    }
-    const double s2 = std::pow(options_.drift_std, 2);
-    Eigen::MatrixXd M = 2.0 * std::pow(options_.drift_covariance_scale, 2) * *input.covariance[i];
-    M.diagonal().array() += s2;
-    return s2 * M.ldlt().solve(r);
-  }
-
-  struct Previous {
-    Eigen::MatrixXd error;       // e_{j-1}
-    Eigen::MatrixXd correction;  // c_{j-1}
-    std::vector<bool> usable;
-  };
   NormOptimalLawOptions options_;
   double gain_scale_ = 1.0;
   std::optional<Eigen::LDLT<Eigen::MatrixXd>> factor_;
-  std::optional<Previous> previous_;
 };
 
 // A Kalman filter per waypoint on the repeating joint disturbance d, with
@@ -352,16 +302,6 @@ Status NormOptimalLawOptions::Validate() const {
   }
   if (plant.size() != 0 && (plant.rows() != plant.cols() || !plant.allFinite())) {
     return InvalidArgument("norm-optimal plant model must be a finite square matrix");
-  }
-  if (!(drift_gain >= 0.0 && drift_gain <= 1.0)) {
-    return InvalidArgument("norm-optimal drift_gain must be in [0, 1], got {}", drift_gain);
-  }
-  if (!(drift_std > 0.0) || !(drift_covariance_scale > 0.0) || !std::isfinite(drift_std) ||
-      !std::isfinite(drift_covariance_scale)) {
-    return InvalidArgument("norm-optimal drift_std and drift_covariance_scale must be positive");
-  }
-  if (drift_gain > 0.0 && plant.size() != 0) {
-    return InvalidArgument("norm-optimal drift_gain needs the identity plant model");
   }
   return Status::Ok();
 }

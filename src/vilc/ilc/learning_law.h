@@ -75,17 +75,6 @@ struct NormOptimalLawOptions {
   double change_weight = 0.25;     // Wdu = change_weight I
   // Plant model P (nN x nN, row-major by waypoint: index i * n + k); empty = I.
   Eigen::MatrixXd plant;
-  // beta in [0, 1]: the share of the disturbance's last change per run that
-  // the update also commands (M49g), r_j = (e_j - e_{j-1}) - (c_j - c_{j-1}).
-  // 0 is the thesis' norm-optimal law; 1 cancels a steady drift (a ramp in
-  // the run domain) without lag. P = I only.
-  double drift_gain = 0.0;
-  // The drift estimate of a waypoint is shrunk where the joint covariance
-  // says it is noise (MMSE with a prior of drift_std per run): along the
-  // J4 - J6 direction near a wrist singularity, which the camera hardly sees,
-  // the difference of two runs' errors is mostly IK-amplified noise.
-  double drift_std = 2e-3;              // rad per run
-  double drift_covariance_scale = 1.0;  // the odometry's joint covariance times this squared
   Status Validate() const;
 };
 

@@ -63,10 +63,7 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
   YAML::Node gains, norm, predictive, safety, stop;
   for (const Status& s :
        {ReadSection(root, "gains", {"kp", "kd", "alpha"}, source, &gains),
-        ReadSection(root, "norm_optimal",
-                    {"change_weight", "correction_weight", "drift_gain", "drift_std",
-                     "drift_covariance_scale"},
-                    source, &norm),
+        ReadSection(root, "norm_optimal", {"change_weight", "correction_weight"}, source, &norm),
         ReadSection(root, "predictive",
                     {"rate_noise_std", "measurement_std", "initial_rate_std", "covariance_scale"},
                     source, &predictive),
@@ -87,10 +84,6 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
         Read(gains, "alpha", source + ": gains", &thesis.alpha),
         Read(norm, "change_weight", source + ": norm_optimal", &norm_optimal.change_weight),
         Read(norm, "correction_weight", source + ": norm_optimal", &norm_optimal.correction_weight),
-        Read(norm, "drift_gain", source + ": norm_optimal", &norm_optimal.drift_gain),
-        Read(norm, "drift_std", source + ": norm_optimal", &norm_optimal.drift_std),
-        Read(norm, "drift_covariance_scale", source + ": norm_optimal",
-             &norm_optimal.drift_covariance_scale),
         Read(predictive, "rate_noise_std", in_predictive, &drift.rate_noise_std),
         Read(predictive, "measurement_std", in_predictive, &drift.min_measurement_std),
         Read(predictive, "initial_rate_std", in_predictive, &drift.initial_rate_std),
@@ -265,9 +258,7 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
        << "alpha" << YAML::Value << thesis.alpha << YAML::EndMap;
   yaml << YAML::Key << "norm_optimal" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "change_weight" << YAML::Value << norm.change_weight << YAML::Key << "correction_weight"
-       << YAML::Value << norm.correction_weight << YAML::Key << "drift_gain" << YAML::Value
-       << norm.drift_gain << YAML::Key << "drift_std" << YAML::Value << norm.drift_std << YAML::Key
-       << "drift_covariance_scale" << YAML::Value << norm.drift_covariance_scale << YAML::EndMap;
+       << YAML::Value << norm.correction_weight << YAML::EndMap;
   const PredictiveLawOptions& drift = config.ilc.laws.predictive;
   yaml << YAML::Key << "predictive" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "rate_noise_std" << YAML::Value << drift.rate_noise_std << YAML::Key << "measurement_std"

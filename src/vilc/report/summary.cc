@@ -258,7 +258,7 @@ Trial ReadTrial(const json& value, const std::string& at) {
       const json& statuses = RequireObject(counts, counts_at, "waypoint_status");
       const std::string statuses_at = Join(counts_at, "waypoint_status");
       for (const auto& [name, n] : statuses.items()) {
-        trial.counts->waypoint_status[name] = Count(statuses, statuses_at, name.c_str(), 0);
+        trial.counts->waypoint_status[name] = Count(statuses, statuses_at, name, 0);
       }
     }
   }

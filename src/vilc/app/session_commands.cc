@@ -1,14 +1,18 @@
 #include "vilc/app/session_commands.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "vilc/app/cli.h"
@@ -346,6 +350,7 @@ struct DemoArgs {
   bool full = false;
   int runs = 0;         // > 0: the runs of every trial, instead of the experiment's
   bool resume = false;  // continue the demo in `out`, with the options it was started with
+  std::vector<std::string> trials;  // non-empty: run only these trials now
   bool quiet = false;
 };
 
@@ -357,6 +362,11 @@ struct Trial {
   bool static_mount = false;
   std::string kind = "learning";  // learning | static | drift
 };
+
+// The name of a trial's session directory and record: KIND_LAW_SPEED.
+std::string TrialName(const Trial& trial) {
+  return fmt::format("{}_{}_{:02.0f}", trial.kind, trial.law, 100.0 * trial.speed);
+}
 
 ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
   ExperimentConfig config;
@@ -401,17 +411,29 @@ std::vector<Trial> DemoTrials(bool full, const std::string& best, int runs) {
 }
 
 // OUT/demo.json: the options a demo was started with and the compute time
-// spent on it so far, so that `vilc demo --resume` continues it with the
-// same trials and reports the time of all its invocations together.
+// spent on it so far, in all and per trial, so that `vilc demo --resume`
+// continues it with the same trials and reports the time of all its
+// invocations together.
 struct DemoState {
   bool full = false;
-  std::string camera;
+  std::string camera;  // empty: the shipped camera of the mode
   int runs = 0;
   double compute_time_s = 0.0;
   int invocations = 0;
+  std::map<std::string, double> trial_time_s;
 };
 
 std::string DemoStatePath(const std::string& out) { return out + "/demo.json"; }
+
+// The camera file of a demo: the one it was given, or the shipped thesis
+// camera binned 4x4 (512x272, a demo within minutes) or at 2048x1088 (--full).
+std::string DemoCamera(const DemoState& state) {
+  if (!state.camera.empty()) {
+    return state.camera;
+  }
+  return ShippedConfigDir() +
+         (state.full ? "/cameras/photonfocus.yaml" : "/cameras/photonfocus_binned4.yaml");
+}
 
 Status WriteDemoState(const std::string& out, const DemoState& state) {
   const Json json = {{"schema", "vilc-demo/1"},
@@ -419,7 +441,8 @@ Status WriteDemoState(const std::string& out, const DemoState& state) {
                      {"camera", state.camera},
                      {"runs", state.runs},
                      {"compute_time_s", state.compute_time_s},
-                     {"invocations", state.invocations}};
+                     {"invocations", state.invocations},
+                     {"trial_time_s", state.trial_time_s}};
   return WriteFileAtomic(DemoStatePath(out), json.dump(2) + "\n");
 }
 
@@ -440,6 +463,9 @@ StatusOr<DemoState> ReadDemoState(const std::string& out) {
     state.runs = json.at("runs").get<int>();
     state.compute_time_s = json.at("compute_time_s").get<double>();
     state.invocations = json.at("invocations").get<int>();
+    if (json.contains("trial_time_s")) {
+      state.trial_time_s = json.at("trial_time_s").get<std::map<std::string, double>>();
+    }
     return state;
   } catch (const nlohmann::json::exception& e) {
     return ParseError("{}: {}", path, e.what());
@@ -468,18 +494,29 @@ StatusOr<DemoState> StartDemo(const DemoArgs& args) {
   DemoState state;
   state.full = args.full;
   state.runs = args.runs;
-  // Default: the thesis camera with 4x4 binning (512x272) so the demo ends
-  // within minutes; --full: the thesis camera at 2048x1088.
-  state.camera = !args.camera.empty()
-                     ? fs::absolute(args.camera).string()
-                     : ShippedConfigDir() + (args.full ? "/cameras/photonfocus.yaml"
-                                                       : "/cameras/photonfocus_binned4.yaml");
+  state.camera = args.camera.empty() ? std::string() : fs::absolute(args.camera).string();
   std::error_code ec;
   fs::create_directories(args.out, ec);
   if (ec) {
     return IoError("cannot create '{}': {}", args.out, ec.message());
   }
   return state;
+}
+
+// --trials must name trials of the demo.
+Status CheckTrialSelection(const std::vector<Trial>& trials,
+                           const std::vector<std::string>& selected) {
+  std::vector<std::string> names;
+  for (const Trial& trial : trials) {
+    names.push_back(TrialName(trial));
+  }
+  for (const std::string& name : selected) {
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      return InvalidArgument("--trials: this demo has no trial '{}' (its trials: {})", name,
+                             fmt::join(names, ", "));
+    }
+  }
+  return Status::Ok();
 }
 
 // The session of a trial: new, or the one an interrupted demo left, which
@@ -493,6 +530,68 @@ StatusOr<Session> TrialSession(const std::string& dir, const ExperimentConfig& c
     return InvalidArgument("{} is not a session of this demo: its session.yaml differs", dir);
   }
   return session;
+}
+
+// OUT/trials/NAME.json: a finished trial's summary with what identifies it
+// and its compute time. The records are the demo's result: a demo whose
+// trials ran in several places (each `--trials ...` into its own OUT) is
+// assembled by copying their records and demo.json into one OUT and
+// `vilc demo --resume` there.
+std::string TrialRecordPath(const std::string& out, const Trial& trial) {
+  return fmt::format("{}/trials/{}.json", out, TrialName(trial));
+}
+
+Json TrialIdentity(const Trial& trial, const std::string& camera) {
+  return {{"name", TrialName(trial)},
+          {"kind", trial.kind},
+          {"law", trial.law},
+          {"speed", trial.speed},
+          {"max_runs", trial.runs},
+          {"learning", trial.learning},
+          {"static_mount", trial.static_mount},
+          {"camera", fs::path(camera).filename().string()}};
+}
+
+// The record of a finished trial, or nullopt if it has not finished.
+StatusOr<std::optional<Json>> ReadTrialRecord(const std::string& out, const Trial& trial,
+                                              const std::string& camera) {
+  const std::string path = TrialRecordPath(out, trial);
+  if (!fs::exists(path)) {
+    return std::optional<Json>();
+  }
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  Json record;
+  try {
+    record = Json::parse(*text);
+    if (record.at("schema") != "vilc-demo-trial/1" || !record.at("summary").is_object() ||
+        !record.at("compute_time_s").is_number()) {
+      return ParseError("{}: not a vilc-demo-trial/1 record", path);
+    }
+  } catch (const nlohmann::json::exception& e) {
+    return ParseError("{}: {}", path, e.what());
+  }
+  if (record.at("trial") != TrialIdentity(trial, camera)) {
+    return InvalidArgument("{} is a trial of another demo: it was made for {}, this demo's is {}",
+                           path, record.at("trial").dump(), TrialIdentity(trial, camera).dump());
+  }
+  return std::optional<Json>(std::move(record));
+}
+
+Status WriteTrialRecord(const std::string& out, const Trial& trial, const std::string& camera,
+                        double compute_time_s, const Json& summary) {
+  std::error_code ec;
+  fs::create_directories(out + "/trials", ec);
+  if (ec) {
+    return IoError("cannot create '{}/trials': {}", out, ec.message());
+  }
+  const Json record = {{"schema", "vilc-demo-trial/1"},
+                       {"trial", TrialIdentity(trial, camera)},
+                       {"compute_time_s", compute_time_s},
+                       {"summary", summary}};
+  return WriteFileAtomic(TrialRecordPath(out, trial), record.dump(1) + "\n");
 }
 
 // Table 4.5 (static) or Fig. 4.9 (drift) from a trial without learning.
@@ -519,6 +618,68 @@ Json StaticEntry(const Json& trial) {
           {"ate_true", entry(tp, tr)}};
 }
 
+Json DriftEntry(const Trial& trial, const Json& summary) {
+  Json runs = Json::array();
+  for (const auto& r : summary["runs"]) {
+    runs.push_back({{"run", r["run"]},
+                    {"ate_estimated", r["ate_estimated"]},
+                    {"ate_true", r.value("ate_true", Json(nullptr))}});
+  }
+  return {{"speed", trial.speed}, {"runs", runs}};
+}
+
+// The finished trials' records, sorted into the summary's parts.
+struct DemoResults {
+  Json learning = Json::array();
+  Json baseline = Json::array();
+  Json drift;
+  double compute_time_s = 0.0;  // of the finished trials, wherever they ran
+  std::vector<std::string> pending;
+
+  void Add(const Trial& trial, const Json& record) {
+    const Json& summary = record.at("summary");
+    compute_time_s += record.at("compute_time_s").get<double>();
+    if (trial.kind == "static") {
+      baseline.push_back(StaticEntry(summary));
+    } else if (trial.kind == "drift") {
+      drift = DriftEntry(trial, summary);
+    } else {
+      learning.push_back(summary);
+    }
+  }
+};
+
+// Runs (or continues) the session of one trial to its end; its summary.
+// `on_run` is called after every run's update.
+StatusOr<Json> RunTrial(const std::string& dir, const Trial& trial, const std::string& camera,
+                        bool quiet, std::ostream& err, const std::function<Status()>& on_run) {
+  StatusOr<Session> session = TrialSession(dir, TrialConfig(trial, camera));
+  if (!session.ok()) {
+    return session.status();
+  }
+  StatusOr<Loaded> loaded = Load(std::move(session).value());
+  if (!loaded.ok()) {
+    return loaded.status();
+  }
+  ProgressPrinter printer(
+      err, fmt::format("[{} {} {:.0f} %] ", trial.kind, trial.law, 100.0 * trial.speed), quiet);
+  Status saved = Status::Ok();
+  const auto progress = [&](const Progress& p) {
+    printer(p);
+    if (p.step == "updated" && saved.ok()) {
+      saved = on_run();
+    }
+  };
+  StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(progress);
+  if (!outcome.ok()) {
+    return outcome.status();
+  }
+  if (!saved.ok()) {
+    return saved;
+  }
+  return TrialSummary(loaded->experiment->session(), loaded->speed);
+}
+
 int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   const auto start = Clock::now();
   StatusOr<DemoState> started = StartDemo(args);
@@ -526,67 +687,67 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
     return Fail(err, started.status());
   }
   DemoState state = std::move(started).value();
+  const std::string camera = DemoCamera(state);
+  const std::string best = "norm-optimal";
+  const std::vector<Trial> trials = DemoTrials(state.full, best, state.runs);
+  if (Status s = CheckTrialSelection(trials, args.trials); !s.ok()) {
+    return Fail(err, s);
+  }
   const double time_before = state.compute_time_s;
   ++state.invocations;
   // demo.json after every run: a killed demo loses at most one run's time.
+  std::string current;  // the running trial
+  double trial_time_before = 0.0;
+  auto trial_start = Clock::now();
   const auto save_state = [&]() {
-    state.compute_time_s =
-        time_before + std::chrono::duration<double>(Clock::now() - start).count();
+    const auto now = Clock::now();
+    state.compute_time_s = time_before + std::chrono::duration<double>(now - start).count();
+    if (!current.empty()) {
+      state.trial_time_s[current] =
+          trial_time_before + std::chrono::duration<double>(now - trial_start).count();
+    }
     return WriteDemoState(args.out, state);
   };
   if (Status s = save_state(); !s.ok()) {
     return Fail(err, s);
   }
-  const std::string& camera = state.camera;
-  const std::string best = "norm-optimal";
-  Json learning = Json::array();
-  Json baseline = Json::array();
-  Json drift;
-  for (const Trial& trial : DemoTrials(state.full, best, state.runs)) {
-    const std::string dir = fmt::format("{}/sessions/{}_{}_{:02.0f}", args.out, trial.kind,
-                                        trial.law, 100.0 * trial.speed);
-    StatusOr<Session> session = TrialSession(dir, TrialConfig(trial, camera));
-    if (!session.ok()) {
-      return Fail(err, session.status());
+  DemoResults results;
+  for (const Trial& trial : trials) {
+    const std::string name = TrialName(trial);
+    StatusOr<std::optional<Json>> record = ReadTrialRecord(args.out, trial, camera);
+    if (!record.ok()) {
+      return Fail(err, record.status());
     }
-    StatusOr<Loaded> loaded = Load(std::move(session).value());
-    if (!loaded.ok()) {
-      return Fail(err, loaded.status());
+    const bool selected = args.trials.empty() || std::find(args.trials.begin(), args.trials.end(),
+                                                           name) != args.trials.end();
+    if (!record->has_value() && !selected) {
+      results.pending.push_back(name);
+      continue;
     }
-    ProgressPrinter printer(
-        err, fmt::format("[{} {} {:.0f} %] ", trial.kind, trial.law, 100.0 * trial.speed),
-        args.quiet);
-    Status saved = Status::Ok();
-    const auto progress = [&](const Progress& p) {
-      printer(p);
-      if (p.step == "updated" && saved.ok()) {
-        saved = save_state();
+    if (!record->has_value()) {
+      current = name;
+      trial_time_before = state.trial_time_s.count(name) != 0 ? state.trial_time_s[name] : 0.0;
+      trial_start = Clock::now();
+      StatusOr<Json> summary =
+          RunTrial(args.out + "/sessions/" + name, trial, camera, args.quiet, err, save_state);
+      if (!summary.ok()) {
+        return FailStep(err, summary.status());
       }
-    };
-    StatusOr<StepOutcome> outcome = loaded->experiment->RunToEnd(progress);
-    if (!outcome.ok()) {
-      return FailStep(err, outcome.status());
-    }
-    if (!saved.ok()) {
-      return Fail(err, saved);
-    }
-    StatusOr<Json> summary = TrialSummary(loaded->experiment->session(), loaded->speed);
-    if (!summary.ok()) {
-      return FailStep(err, summary.status());
-    }
-    if (trial.kind == "static") {
-      baseline.push_back(StaticEntry(*summary));
-    } else if (trial.kind == "drift") {
-      Json runs = Json::array();
-      for (const auto& r : (*summary)["runs"]) {
-        runs.push_back({{"run", r["run"]},
-                        {"ate_estimated", r["ate_estimated"]},
-                        {"ate_true", r.value("ate_true", Json(nullptr))}});
+      if (Status s = save_state(); !s.ok()) {
+        return Fail(err, s);
       }
-      drift = {{"speed", trial.speed}, {"runs", runs}};
-    } else {
-      learning.push_back(*summary);
+      current.clear();
+      if (Status s = WriteTrialRecord(args.out, trial, camera, state.trial_time_s[name], *summary);
+          !s.ok()) {
+        return Fail(err, s);
+      }
+      record = ReadTrialRecord(args.out, trial, camera);
+      if (!record.ok() || !record->has_value()) {
+        return Fail(err, record.ok() ? IoError("{}: not written", TrialRecordPath(args.out, trial))
+                                     : record.status());
+      }
     }
+    results.Add(trial, **record);
   }
   if (Status s = save_state(); !s.ok()) {
     return Fail(err, s);
@@ -594,22 +755,33 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   const Json config = {{"scenario", "thesis"},     {"camera", camera},
                        {"laws", {"thesis", best}}, {"error_model", "flange"},
                        {"max_step_rad", 0.5},      {"mode", state.full ? "full" : "default"}};
-  Json summary =
-      SummaryOf(state.full ? "full" : "default", state.compute_time_s, config, std::move(learning));
-  // Wall time of all invocations together: an interrupted and resumed demo
-  // reports the time it computed, not the time it was stopped.
+  // Wall time: the compute time of the trials, over all invocations and
+  // wherever they ran, not the time the demo was stopped.
+  Json summary = SummaryOf(state.full ? "full" : "default", results.compute_time_s, config,
+                           std::move(results.learning));
   summary["invocations"] = state.invocations;
-  if (!baseline.empty()) {
-    summary["static_baseline"] = baseline;
+  if (!results.baseline.empty()) {
+    summary["static_baseline"] = results.baseline;
   }
-  if (!drift.is_null()) {
-    summary["drift"] = drift;
+  if (!results.drift.is_null()) {
+    summary["drift"] = results.drift;
+  }
+  if (!results.pending.empty()) {
+    summary["pending_trials"] = results.pending;
   }
   if (Status s = WriteSummary(args.out, summary); !s.ok()) {
     return Fail(err, s);
   }
+  if (!results.pending.empty()) {
+    out << fmt::format(
+        "demo: {} of {} trials done ({:.0f} s), {} to run ({}): `vilc demo --out {} --resume`; "
+        "{}/summary.json and report.html hold the finished ones\n",
+        trials.size() - results.pending.size(), trials.size(), results.compute_time_s,
+        results.pending.size(), fmt::join(results.pending, ", "), args.out, args.out);
+    return kExitOk;
+  }
   out << fmt::format("demo done in {:.0f} s: {}/summary.json, {}/report.html\n",
-                     state.compute_time_s, args.out, args.out);
+                     results.compute_time_s, args.out, args.out);
   return kExitOk;
 }
 
@@ -693,6 +865,10 @@ void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err
                    "drift)");
   demo->add_flag("--resume", demo_args->resume,
                  "continue the interrupted demo in --out with the options it was started with");
+  demo->add_option("--trials", demo_args->trials,
+                   "run only these trials now, by name (KIND_LAW_SPEED, e.g. learning_thesis_10, "
+                   "static_thesis_40, drift_thesis_40); the others stay pending")
+      ->delimiter(',');
   demo->add_flag("--quiet", demo_args->quiet, "no progress on stderr");
   demo->callback(
       [demo_args, &out, &err, exit_code] { *exit_code = RunDemo(*demo_args, out, err); });

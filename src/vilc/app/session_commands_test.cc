@@ -296,7 +296,56 @@ TEST(Demo, KilledAndResumedGivesTheUninterruptedTrials) {
   EXPECT_EQ(state["invocations"].get<int>(), static_cast<int>(points.size()) + 1);
   const nlohmann::json summary = nlohmann::json::parse(Read(out + "/summary.json"));
   EXPECT_EQ(summary["invocations"], state["invocations"]);
-  EXPECT_DOUBLE_EQ(summary["wall_time_s"].get<double>(), state["compute_time_s"].get<double>());
+  // The wall time is the trials' compute time over all invocations.
+  double trial_time = 0.0;
+  for (const auto& [name, seconds] : state["trial_time_s"].items()) {
+    trial_time += seconds.get<double>();
+  }
+  EXPECT_EQ(state["trial_time_s"].size(), 2U);
+  EXPECT_NEAR(summary["wall_time_s"].get<double>(), trial_time, 1e-9);
+  EXPECT_GT(trial_time, 0.0);
+  EXPECT_LE(trial_time, state["compute_time_s"].get<double>());
+  EXPECT_FALSE(summary.contains("pending_trials"));
+}
+
+// A demo split over two places: each runs one trial (--trials) into its own
+// directory; the second's record copied into the first completes it, and
+// `--resume` there runs nothing again.
+TEST(Demo, TrialsRunApartAreAssembledFromTheirRecords) {
+  testing::TempDir tmp;
+  const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
+  const std::string first = tmp / "first";
+  const std::string second = tmp / "second";
+  const testing::CommandRun a = Vilc({"demo", "--camera", camera, "--runs", "1", "--out", first,
+                                      "--trials", "learning_norm-optimal_40", "--quiet"});
+  ASSERT_EQ(a.code, 0) << a.err;
+  EXPECT_THAT(a.out, HasSubstr("1 of 2 trials done"));
+  nlohmann::json partial = nlohmann::json::parse(Read(first + "/summary.json"));
+  EXPECT_EQ(partial["pending_trials"], nlohmann::json::array({"learning_thesis_40"}));
+  ASSERT_EQ(partial["trials"].size(), 1U);
+  EXPECT_EQ(partial["trials"][0]["law"], "norm-optimal");
+  EXPECT_TRUE(fs::exists(first + "/report.html"));
+  EXPECT_FALSE(fs::exists(first + "/sessions/learning_thesis_40"));
+
+  const testing::CommandRun b = Vilc({"demo", "--camera", camera, "--runs", "1", "--out", second,
+                                      "--trials", "learning_thesis_40", "--quiet"});
+  ASSERT_EQ(b.code, 0) << b.err;
+  const std::string record = "/trials/learning_thesis_40.json";
+  fs::copy_file(second + record, first + record);
+  const testing::CommandRun resume = Vilc({"demo", "--out", first, "--resume", "--quiet"});
+  ASSERT_EQ(resume.code, 0) << resume.err;
+  EXPECT_THAT(resume.out, HasSubstr("demo done"));
+  EXPECT_FALSE(fs::exists(first + "/sessions/learning_thesis_40"));
+  const nlohmann::json whole = nlohmann::json::parse(Read(first + "/summary.json"));
+  EXPECT_FALSE(whole.contains("pending_trials"));
+  ASSERT_EQ(whole["trials"].size(), 2U);
+  const nlohmann::json thesis = nlohmann::json::parse(Read(second + record));
+  EXPECT_EQ(whole["trials"][0], thesis["summary"]);
+  EXPECT_EQ(whole["trials"][1], partial["trials"][0]);
+  const nlohmann::json other =
+      nlohmann::json::parse(Read(first + "/trials/learning_norm-optimal_40.json"));
+  EXPECT_NEAR(whole["wall_time_s"].get<double>(),
+              thesis["compute_time_s"].get<double>() + other["compute_time_s"].get<double>(), 1e-9);
 }
 #endif
 
@@ -341,6 +390,29 @@ TEST(Demo, BadResumeAndOutputDirectoriesAreClearErrors) {
   EXPECT_EQ(Read(yaml), before);
   EXPECT_EQ(fs::directory_iterator(other + "/sessions/learning_thesis_40")->path().filename(),
             "session.yaml");
+  // --trials names trials of the demo.
+  const testing::CommandRun unknown =
+      Vilc({"demo", "--out", tmp / "unknown", "--camera", camera, "--trials", "learning_x_40"});
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_THAT(unknown.err, HasSubstr("no trial 'learning_x_40' (its trials: learning_thesis_40, "
+                                     "learning_norm-optimal_40)"));
+  // A trial record made for other options is not taken as this demo's result.
+  const std::string records = tmp / "records";
+  fs::create_directories(records + "/trials");
+  tmp.Write("records/demo.json", Read(other + "/demo.json"));
+  const std::string foreign_record = tmp.Write(
+      "records/trials/learning_thesis_40.json",
+      R"({"schema": "vilc-demo-trial/1", "trial": {"name": "learning_thesis_40", "kind": "learning",
+"law": "thesis", "speed": 0.4, "max_runs": 100, "learning": true, "static_mount": false,
+"camera": "photonfocus.yaml"}, "compute_time_s": 1.0, "summary": {}})");
+  const testing::CommandRun mismatch = Vilc({"demo", "--out", records, "--resume", "--quiet"});
+  EXPECT_EQ(mismatch.code, 2);
+  EXPECT_THAT(mismatch.err, HasSubstr(foreign_record + " is a trial of another demo"));
+  EXPECT_FALSE(fs::exists(records + "/sessions"));
+  tmp.Write("records/trials/learning_thesis_40.json", "{\"schema\": \"vilc-demo-trial/1\"");
+  const testing::CommandRun truncated = Vilc({"demo", "--out", records, "--resume", "--quiet"});
+  EXPECT_EQ(truncated.code, 2);
+  EXPECT_THAT(truncated.err, HasSubstr(foreign_record));
 }
 
 // Copies what `vilc sim run` recorded into a session's run directory, as a

@@ -614,6 +614,13 @@ std::string Header(const Summary& summary, const std::string& title) {
   facts.Row({Duration(summary.wall_time_s), EscapeHtml(summary.mode),
              std::to_string(summary.trials.size()), EscapeHtml(summary.schema)});
   out << facts.Html("Experiment");
+  if (!summary.pending_trials.empty()) {
+    out << Note(
+        fmt::format("Not finished: {} trial(s) still to run ({}); the tables and plots "
+                    "show the finished ones.",
+                    summary.pending_trials.size(),
+                    EscapeHtml(fmt::format("{}", fmt::join(summary.pending_trials, ", ")))));
+  }
   const auto& rows = summary.config;
   if (rows.empty()) {
     out << Note("The configuration is empty.");

@@ -333,7 +333,28 @@ TEST(WriteReport, BadInputNamesTheField) {
 
   summary = FullSummary();
   summary["trials"] = json::array();
+  summary.erase("static_baseline");
+  summary.erase("drift");
   ExpectRejected(summary, "trials: empty");
+
+  summary = FullSummary();
+  summary["pending_trials"] = {"learning_thesis_10", 3};
+  ExpectRejected(summary, "pending_trials[1]: expected a string, got number");
+}
+
+// A demo with trials still to run: the page shows what has finished, even
+// only trials without learning, and names the rest.
+TEST(WriteReport, AnUnfinishedDemoShowsItsFinishedTrialsAndNamesTheRest) {
+  testing::TempDir dir;
+  json summary = FullSummary();
+  summary["trials"] = json::array();
+  summary["pending_trials"] = {"learning_thesis_10", "learning_norm-optimal_10"};
+  const Status status = WriteReport(summary, dir.path().string());
+  ASSERT_TRUE(status.ok()) << status.ToString();
+  const std::string html = ReadReport(dir);
+  EXPECT_THAT(html, HasSubstr("Not finished: 2 trial(s) still to run (learning_thesis_10, "
+                              "learning_norm-optimal_10)"));
+  EXPECT_THAT(html, HasSubstr("Fig. 4.9"));
 }
 
 TEST(WriteReport, MissingOrFailingGnuplotWritesNothing) {

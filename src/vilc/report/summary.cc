@@ -309,9 +309,6 @@ Summary Read(const json& value) {
   summary.mode = String(value, "", "mode");
   FlattenConfig(RequireObject(value, "", "config"), "", &summary.config);
   const json& trials = RequireArray(value, "", "trials");
-  if (trials.empty()) {
-    throw FieldError("trials: empty");
-  }
   for (size_t i = 0; i < trials.size(); ++i) {
     summary.trials.push_back(ReadTrial(trials[i], fmt::format("trials[{}]", i)));
   }
@@ -344,6 +341,21 @@ Summary Read(const json& value) {
       out.rigid = ReadDriftRuns(drift, "drift", "rigid");
     }
     summary.drift = std::move(out);
+  }
+  if (value.contains("pending_trials") && !value["pending_trials"].is_null()) {
+    const json& pending = RequireArray(value, "", "pending_trials");
+    for (size_t i = 0; i < pending.size(); ++i) {
+      if (!pending[i].is_string()) {
+        throw FieldError(
+            fmt::format("pending_trials[{}]: expected a string, got {}", i, TypeName(pending[i])));
+      }
+      summary.pending_trials.push_back(pending[i].get<std::string>());
+    }
+  }
+  // A demo with trials still to run may have finished only trials without
+  // learning; a summary with nothing at all is an error.
+  if (summary.trials.empty() && summary.static_baseline.empty() && !summary.drift) {
+    throw FieldError("trials: empty");
   }
   return summary;
 }

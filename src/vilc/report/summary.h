@@ -131,13 +131,16 @@ struct Summary {
   std::vector<Trial> trials;
   std::vector<StaticBaseline> static_baseline;  // empty if absent
   std::optional<Drift> drift;
+  std::vector<std::string> pending_trials;  // of a demo not yet finished
 };
 
 // Validates and converts. Required: schema (= kSummarySchema), wall_time_s,
-// mode, config (object), trials (non-empty); per trial law, speed, initial_ate,
+// mode, config (object), trials (non-empty unless static_baseline or drift
+// is given); per trial law, speed, initial_ate,
 // runs (non-empty, each with run and ate_estimated; ate_true when the truth is known),
 // converged_run, final_ate_estimated (final_ate_true with the truth). Everything else is
-// optional but checked when present. Numbers must be finite.
+// optional but checked when present (pending_trials: names of a demo's trials
+// still to run). Numbers must be finite.
 StatusOr<Summary> ParseSummary(const nlohmann::json& summary);
 
 }  // namespace vilc::report

@@ -495,11 +495,6 @@ StatusOr<DemoState> StartDemo(const DemoArgs& args) {
   state.full = args.full;
   state.runs = args.runs;
   state.camera = args.camera.empty() ? std::string() : fs::absolute(args.camera).string();
-  std::error_code ec;
-  fs::create_directories(args.out, ec);
-  if (ec) {
-    return IoError("cannot create '{}': {}", args.out, ec.message());
-  }
   return state;
 }
 
@@ -692,6 +687,11 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   const std::vector<Trial> trials = DemoTrials(state.full, best, state.runs);
   if (Status s = CheckTrialSelection(trials, args.trials); !s.ok()) {
     return Fail(err, s);
+  }
+  std::error_code ec;
+  fs::create_directories(args.out, ec);
+  if (ec) {
+    return Fail(err, IoError("cannot create '{}': {}", args.out, ec.message()));
   }
   const double time_before = state.compute_time_s;
   ++state.invocations;

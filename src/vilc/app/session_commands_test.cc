@@ -396,6 +396,7 @@ TEST(Demo, BadResumeAndOutputDirectoriesAreClearErrors) {
   EXPECT_EQ(unknown.code, 2);
   EXPECT_THAT(unknown.err, HasSubstr("no trial 'learning_x_40' (its trials: learning_thesis_40, "
                                      "learning_norm-optimal_40)"));
+  EXPECT_FALSE(fs::exists(tmp / "unknown"));
   // A trial record made for other options is not taken as this demo's result.
   const std::string records = tmp / "records";
   fs::create_directories(records + "/trials");

@@ -280,7 +280,8 @@ int RunResume(const SessionArgs& args, std::ostream& out, std::ostream& err) {
 }
 
 int RunReport(const SessionArgs& args, std::ostream& out, std::ostream& err) {
-  StatusOr<Session> session = Session::Open(args.session);
+  // Read only: a report of a session that another process is running.
+  StatusOr<Session> session = Session::Open(args.session, SessionAccess::kRead);
   if (!session.ok()) {
     return Fail(err, session.status());
   }
@@ -520,11 +521,15 @@ StatusOr<Session> TrialSession(const std::string& dir, const ExperimentConfig& c
   if (!fs::exists(dir + "/session.yaml")) {
     return Session::Create(dir, config);
   }
-  StatusOr<Session> session = Session::Open(dir);
-  if (session.ok() && FormatExperimentConfig(session->config()) != FormatExperimentConfig(config)) {
+  // Read first: a session of another experiment is left as it is.
+  StatusOr<Session> found = Session::Open(dir, SessionAccess::kRead);
+  if (!found.ok()) {
+    return found.status();
+  }
+  if (FormatExperimentConfig(found->config()) != FormatExperimentConfig(config)) {
     return InvalidArgument("{} is not a session of this demo: its session.yaml differs", dir);
   }
-  return session;
+  return Session::Open(dir);
 }
 
 // OUT/trials/NAME.json: a finished trial's summary with what identifies it
@@ -692,6 +697,12 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   fs::create_directories(args.out, ec);
   if (ec) {
     return Fail(err, IoError("cannot create '{}': {}", args.out, ec.message()));
+  }
+  // One invocation at a time in a demo directory (its trials' sessions are
+  // locked too).
+  StatusOr<DirectoryLock> lock = DirectoryLock::Acquire(args.out);
+  if (!lock.ok()) {
+    return Fail(err, lock.status());
   }
   const double time_before = state.compute_time_s;
   ++state.invocations;

@@ -390,6 +390,16 @@ TEST(Demo, BadResumeAndOutputDirectoriesAreClearErrors) {
   EXPECT_EQ(Read(yaml), before);
   EXPECT_EQ(fs::directory_iterator(other + "/sessions/learning_thesis_40")->path().filename(),
             "session.yaml");
+  // A directory another process works on is refused, and left as it is.
+  {
+    StatusOr<DirectoryLock> held = DirectoryLock::Acquire(other);
+    ASSERT_TRUE(held.ok()) << held.status().ToString();
+    const std::string state = Read(other + "/demo.json");
+    const testing::CommandRun busy_demo = Vilc({"demo", "--out", other, "--resume", "--quiet"});
+    EXPECT_EQ(busy_demo.code, 2);
+    EXPECT_THAT(busy_demo.err, HasSubstr("is in use by another vilc process"));
+    EXPECT_EQ(Read(other + "/demo.json"), state);
+  }
   // --trials names trials of the demo.
   const testing::CommandRun unknown =
       Vilc({"demo", "--out", tmp / "unknown", "--camera", camera, "--trials", "learning_x_40"});
@@ -538,6 +548,18 @@ TEST(SessionFiles, BadInputIsAClearErrorAndNothingIsOverwritten) {
   EXPECT_EQ(bad.code, 2);
   EXPECT_THAT(bad.err, HasSubstr("reference/joints.csv"));
   EXPECT_EQ(Read(s + "/reference/status.yaml"), status);
+  // A session another process works on is refused; a report may read it.
+  {
+    StatusOr<DirectoryLock> held = DirectoryLock::Acquire(s);
+    ASSERT_TRUE(held.ok()) << held.status().ToString();
+    bad = Vilc({"session", "update", s});
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_THAT(bad.err, HasSubstr("is in use by another vilc process"));
+    bad = Vilc({"resume", s});
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_THAT(bad.err, HasSubstr("is in use by another vilc process"));
+    EXPECT_EQ(Read(s + "/reference/status.yaml"), status);
+  }
   // A run directory from another session is refused.
   const std::string other = tmp / "other";
   ASSERT_EQ(Vilc({"run", "--config", config, "--out", other, "--quiet"}).code, 0);

@@ -196,16 +196,20 @@ StatusOr<Session> Session::Create(const std::string& dir, const ExperimentConfig
   if (ec) {
     return IoError("cannot create '{}': {}", dir, ec.message());
   }
+  StatusOr<DirectoryLock> lock = DirectoryLock::Acquire(dir);
+  if (!lock.ok()) {
+    return lock.status();
+  }
   const std::string id = NewSessionId();
   const std::string text = fmt::format("# vilc session (docs/session.md)\nsession: {{id: {}}}\n{}",
                                        id, FormatExperimentConfig(config));
   if (Status s = WriteFileAtomic(dir + "/session.yaml", text); !s.ok()) {
     return s;
   }
-  return Session(dir, id, config);
+  return Session(dir, id, config, std::make_shared<DirectoryLock>(std::move(lock).value()));
 }
 
-StatusOr<Session> Session::Open(const std::string& dir) {
+StatusOr<Session> Session::Open(const std::string& dir, SessionAccess access) {
   const std::string path = dir + "/session.yaml";
   if (!fs::exists(path)) {
     return NotFound("'{}' is not a vilc session: it has no session.yaml", dir);
@@ -225,8 +229,22 @@ StatusOr<Session> Session::Open(const std::string& dir) {
   if (!config.ok()) {
     return config.status();
   }
+  if (access == SessionAccess::kRead) {
+    return Session(dir, id, std::move(config).value(), nullptr);
+  }
+  // The lock before the clean-up: what looks left behind may be the
+  // temporary file of a writer that is still running.
+  StatusOr<DirectoryLock> lock = DirectoryLock::Acquire(dir);
+  if (!lock.ok()) {
+    return lock.status();
+  }
   RemoveLeftovers(dir);
-  return Session(dir, id, std::move(config).value());
+  return Session(dir, id, std::move(config).value(),
+                 std::make_shared<DirectoryLock>(std::move(lock).value()));
+}
+
+void Session::CheckWritable() const {
+  VILC_CHECK(lock_ != nullptr, "session {} was opened to read: it cannot be written", dir_);
 }
 
 std::string Session::RunDir(int run) const {
@@ -295,6 +313,7 @@ StatusOr<RunStatus> Session::ReadStatus(int run) const {
 }
 
 Status Session::WriteStatus(const RunStatus& status) const {
+  CheckWritable();
   YAML::Emitter yaml;
   yaml << YAML::BeginMap;
   yaml << YAML::Key << "session" << YAML::Value << status.session_id;
@@ -339,6 +358,7 @@ Status Session::ResetFrom(int run, RunStep step) const {
 }
 
 Status Session::WriteCommand(int run, const std::vector<JointVector>& command) const {
+  CheckWritable();
   std::error_code ec;
   fs::create_directories(RunDir(run), ec);
   if (ec) {
@@ -361,6 +381,7 @@ StatusOr<std::vector<JointVector>> Session::ReadCommand(int run, int joints) con
 }
 
 Status Session::WriteRecord(int run, const RunRecord& record) const {
+  CheckWritable();
   const std::string dir = RunDir(run);
   std::error_code ec;
   // A directory of images left by an interrupted execute step of this run
@@ -434,6 +455,7 @@ StatusOr<RunRecord> Session::ReadRecord(int run, int waypoints, int joints) cons
 }
 
 Status Session::WriteDeviations(int run, const std::vector<Deviation>& deviations) const {
+  CheckWritable();
   std::string text = std::string("# ") + kDeviationHeader + "\n";
   for (size_t i = 0; i < deviations.size(); ++i) {
     text += FormatDeviation(static_cast<int>(i), deviations[i]) + "\n";

@@ -18,6 +18,7 @@
 // knows where to continue. Each status.yaml carries the session id: a run
 // directory copied from another session is refused.
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +30,7 @@
 #include "vilc/robot/joint_table.h"
 #include "vilc/robot/kinematic_model.h"
 #include "vilc/session/experiment_config.h"
+#include "vilc/util/file_io.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
@@ -73,15 +75,22 @@ struct Deviation {
   int inliers = 0;
 };
 
+// How a session is opened: to work on it (one process at a time, holding
+// SESSION/.vilc.lock), or to read it, e.g. for a report while it runs.
+enum class SessionAccess { kWrite, kRead };
+
 class Session {
  public:
   // A new session in `dir` (which must not exist or be empty): writes
   // session.yaml with a new id. Invalid configurations are refused.
   static StatusOr<Session> Create(const std::string& dir, const ExperimentConfig& config);
-  // An existing session: reads and validates session.yaml, and removes what
-  // an interrupted writer left behind (the hidden temporary files and staging
-  // directories of util/file_io.h). Only one process may work on a session.
-  static StatusOr<Session> Open(const std::string& dir);
+  // An existing session: reads and validates session.yaml. kWrite takes the
+  // session's lock (an error while another process works on it) and removes
+  // what an interrupted writer left behind (the hidden temporary files and
+  // staging directories of util/file_io.h). kRead leaves the directory as it
+  // is; its write methods are a broken contract (they throw).
+  static StatusOr<Session> Open(const std::string& dir,
+                                SessionAccess access = SessionAccess::kWrite);
 
   const std::string& dir() const { return dir_; }
   const std::string& id() const { return id_; }
@@ -118,14 +127,20 @@ class Session {
   StatusOr<std::vector<Deviation>> ReadDeviations(int run, int waypoints) const;
 
  private:
-  Session(std::string dir, std::string id, ExperimentConfig config)
-      : dir_(std::move(dir)), id_(std::move(id)), config_(std::move(config)) {}
+  Session(std::string dir, std::string id, ExperimentConfig config,
+          std::shared_ptr<DirectoryLock> lock)
+      : dir_(std::move(dir)),
+        id_(std::move(id)),
+        config_(std::move(config)),
+        lock_(std::move(lock)) {}
   std::string StatusPath(int run) const;
+  void CheckWritable() const;
   Status WriteStatus(const RunStatus& status) const;
 
   std::string dir_;
   std::string id_;
   ExperimentConfig config_;
+  std::shared_ptr<DirectoryLock> lock_;  // null when opened to read
 };
 
 // ABB RAPID module with the waypoints as jointtargets (degrees), for a robot

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <optional>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -91,12 +92,29 @@ TEST(ExperimentConfig, RelativePathsResolveAgainstTheFile) {
 TEST(Session, CreateOpenAndStepStatus) {
   testing::TempDir tmp;
   const std::string dir = tmp / "s";
-  StatusOr<Session> created = Session::Create(dir, SimConfig());
-  ASSERT_TRUE(created.ok()) << created.status().ToString();
-  EXPECT_EQ(created->id().size(), 32U);
+  std::string id;
+  std::optional<Session> reader;
+  {
+    StatusOr<Session> created = Session::Create(dir, SimConfig());
+    ASSERT_TRUE(created.ok()) << created.status().ToString();
+    id = created->id();
+    EXPECT_EQ(id.size(), 32U);
+    // One writer at a time: the new session holds the lock.
+    StatusOr<Session> second = Session::Open(dir);
+    ASSERT_FALSE(second.ok());
+    EXPECT_EQ(second.status().code(), StatusCode::kFailedPrecondition);
+    EXPECT_THAT(second.status().message(), HasSubstr("is in use by another vilc process"));
+    // Reading needs no lock and cannot write.
+    StatusOr<Session> read = Session::Open(dir, SessionAccess::kRead);
+    ASSERT_TRUE(read.ok()) << read.status().ToString();
+    EXPECT_EQ(read->id(), id);
+    EXPECT_THROW((void)read->MarkComplete(1, RunStep::kCommanded), ContractViolation);
+    EXPECT_FALSE(std::filesystem::exists(dir + "/iter_0001"));
+    reader.emplace(std::move(read).value());
+  }  // the writer and its lock are gone
   StatusOr<Session> opened = Session::Open(dir);
   ASSERT_TRUE(opened.ok()) << opened.status().ToString();
-  EXPECT_EQ(opened->id(), created->id());
+  EXPECT_EQ(opened->id(), id);
   EXPECT_EQ(opened->config().ilc.law, "norm-optimal");
   EXPECT_EQ(opened->RunDir(3), dir + "/iter_0003");
 
@@ -104,12 +122,12 @@ TEST(Session, CreateOpenAndStepStatus) {
   ASSERT_TRUE(opened->MarkComplete(1, RunStep::kCommanded).ok());
   ASSERT_TRUE(opened->MarkComplete(1, RunStep::kExecuted).ok());
   ASSERT_TRUE(opened->MarkComplete(1, RunStep::kEstimated).ok());
-  StatusOr<RunStatus> status = created->ReadStatus(1);
+  StatusOr<RunStatus> status = reader->ReadStatus(1);
   ASSERT_TRUE(status.ok());
   EXPECT_TRUE(status->Has(RunStep::kExecuted));
   EXPECT_FALSE(status->Has(RunStep::kUpdated));
   ASSERT_TRUE(opened->ResetFrom(1, RunStep::kExecuted).ok());
-  status = created->ReadStatus(1);
+  status = reader->ReadStatus(1);
   EXPECT_TRUE(status->Has(RunStep::kCommanded));
   EXPECT_FALSE(status->Has(RunStep::kEstimated));
   EXPECT_EQ(opened->ExistingRuns(), std::vector<int>{1});

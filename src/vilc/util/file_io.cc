@@ -1,6 +1,7 @@
 #include "vilc/util/file_io.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -141,6 +142,32 @@ Status StagedDirectory::Commit() {
   }
   staging_.clear();
   return Status::Ok();
+}
+
+StatusOr<DirectoryLock> DirectoryLock::Acquire(const std::string& dir) {
+  const std::string path = dir + "/.vilc.lock";
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    return IoError("cannot open the lock {}: {}", path, std::strerror(errno));
+  }
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    ::close(fd);
+    if (error == EWOULDBLOCK) {
+      return FailedPrecondition(
+          "'{}' is in use by another vilc process (it holds {}); wait for it to end", dir, path);
+    }
+    return IoError("cannot lock {}: {}", path, std::strerror(error));
+  }
+  return DirectoryLock(fd);
+}
+
+DirectoryLock::DirectoryLock(DirectoryLock&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
+
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) {
+    ::close(fd_);  // releases the lock
+  }
 }
 
 }  // namespace vilc

@@ -44,4 +44,24 @@ class StagedDirectory {
   std::string staging_;  // empty once committed or moved from
 };
 
+// An exclusive advisory lock (flock) on DIR/.vilc.lock while the object
+// lives: one process at a time works on a session or a demo directory. The
+// kernel drops the lock when its process ends, however it ends, so a killed
+// run never leaves a directory locked. Not inherited by child processes.
+class DirectoryLock {
+ public:
+  // Fails (kFailedPrecondition) while another process, or another lock
+  // object of this one, holds the directory.
+  static StatusOr<DirectoryLock> Acquire(const std::string& dir);
+  DirectoryLock(DirectoryLock&& other) noexcept;
+  DirectoryLock& operator=(DirectoryLock&&) = delete;
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+  ~DirectoryLock();
+
+ private:
+  explicit DirectoryLock(int fd) : fd_(fd) {}
+  int fd_ = -1;
+};
+
 }  // namespace vilc

@@ -1,6 +1,9 @@
 #include "vilc/util/file_io.h"
 
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <filesystem>
 
@@ -93,6 +96,43 @@ TEST_F(FileIoTest, StagedDirectoryNeverOverwrites) {
   ASSERT_TRUE(WriteFileAtomic(late + "/other.txt", "o").ok());
   EXPECT_EQ(third->Commit().code(), StatusCode::kIoError);
   EXPECT_EQ(*ReadTextFile(late + "/other.txt"), "o");
+}
+
+// One holder at a time; a holder that dies, however it dies, frees the
+// directory.
+TEST_F(FileIoTest, DirectoryLockHasOneHolderAndDiesWithIt) {
+  const std::string dir = dir_.string();
+  {
+    StatusOr<DirectoryLock> first = DirectoryLock::Acquire(dir);
+    ASSERT_TRUE(first.ok()) << first.status().ToString();
+    StatusOr<DirectoryLock> second = DirectoryLock::Acquire(dir);
+    ASSERT_FALSE(second.ok());
+    EXPECT_EQ(second.status().code(), StatusCode::kFailedPrecondition);
+    EXPECT_NE(second.status().message().find("in use by another vilc process"), std::string::npos);
+  }
+  EXPECT_TRUE(DirectoryLock::Acquire(dir).ok());
+  // A child holds the lock and is killed with SIGKILL.
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    StatusOr<DirectoryLock> held = DirectoryLock::Acquire(dir);
+    const char byte = held.ok() ? 'y' : 'n';
+    (void)!write(ready[1], &byte, 1);
+    pause();
+    _exit(0);
+  }
+  char byte = 0;
+  ASSERT_EQ(read(ready[0], &byte, 1), 1);
+  ASSERT_EQ(byte, 'y');
+  EXPECT_FALSE(DirectoryLock::Acquire(dir).ok());
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  EXPECT_TRUE(DirectoryLock::Acquire(dir).ok());
+  close(ready[0]);
+  close(ready[1]);
 }
 
 }  // namespace

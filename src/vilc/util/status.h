@@ -58,6 +58,10 @@ Status IoError(fmt::format_string<Args...> format, Args&&... args) {
   return {StatusCode::kIoError, fmt::format(format, std::forward<Args>(args)...)};
 }
 template <typename... Args>
+Status FailedPrecondition(fmt::format_string<Args...> format, Args&&... args) {
+  return {StatusCode::kFailedPrecondition, fmt::format(format, std::forward<Args>(args)...)};
+}
+template <typename... Args>
 Status ParseError(fmt::format_string<Args...> format, Args&&... args) {
   return {StatusCode::kParseError, fmt::format(format, std::forward<Args>(args)...)};
 }

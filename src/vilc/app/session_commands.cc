@@ -503,6 +503,7 @@ StatusOr<DemoState> StartDemo(const DemoArgs& args) {
 Status CheckTrialSelection(const std::vector<Trial>& trials,
                            const std::vector<std::string>& selected) {
   std::vector<std::string> names;
+  names.reserve(trials.size());
   for (const Trial& trial : trials) {
     names.push_back(TrialName(trial));
   }

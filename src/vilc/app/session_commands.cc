@@ -581,18 +581,22 @@ StatusOr<std::optional<Json>> ReadTrialRecord(const std::string& out, const Tria
   return std::optional<Json>(std::move(record));
 }
 
-Status WriteTrialRecord(const std::string& out, const Trial& trial, const std::string& camera,
-                        double compute_time_s, const Json& summary) {
+// Writes the record of a finished trial; the record.
+StatusOr<Json> WriteTrialRecord(const std::string& out, const Trial& trial,
+                                const std::string& camera, double compute_time_s, Json summary) {
   std::error_code ec;
   fs::create_directories(out + "/trials", ec);
   if (ec) {
     return IoError("cannot create '{}/trials': {}", out, ec.message());
   }
-  const Json record = {{"schema", "vilc-demo-trial/1"},
-                       {"trial", TrialIdentity(trial, camera)},
-                       {"compute_time_s", compute_time_s},
-                       {"summary", summary}};
-  return WriteFileAtomic(TrialRecordPath(out, trial), record.dump(1) + "\n");
+  Json record = {{"schema", "vilc-demo-trial/1"},
+                 {"trial", TrialIdentity(trial, camera)},
+                 {"compute_time_s", compute_time_s},
+                 {"summary", std::move(summary)}};
+  if (Status s = WriteFileAtomic(TrialRecordPath(out, trial), record.dump(1) + "\n"); !s.ok()) {
+    return s;
+  }
+  return record;
 }
 
 // Table 4.5 (static) or Fig. 4.9 (drift) from a trial without learning.
@@ -738,7 +742,7 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
     }
     if (!record->has_value()) {
       current = name;
-      trial_time_before = state.trial_time_s.count(name) != 0 ? state.trial_time_s[name] : 0.0;
+      trial_time_before = state.trial_time_s[name];  // 0 for a trial not started before
       trial_start = Clock::now();
       StatusOr<Json> summary =
           RunTrial(args.out + "/sessions/" + name, trial, camera, args.quiet, err, save_state);
@@ -749,15 +753,13 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
         return Fail(err, s);
       }
       current.clear();
-      if (Status s = WriteTrialRecord(args.out, trial, camera, state.trial_time_s[name], *summary);
-          !s.ok()) {
-        return Fail(err, s);
+      StatusOr<Json> written = WriteTrialRecord(args.out, trial, camera, state.trial_time_s[name],
+                                                std::move(summary).value());
+      if (!written.ok()) {
+        return Fail(err, written.status());
       }
-      record = ReadTrialRecord(args.out, trial, camera);
-      if (!record.ok() || !record->has_value()) {
-        return Fail(err, record.ok() ? IoError("{}: not written", TrialRecordPath(args.out, trial))
-                                     : record.status());
-      }
+      results.Add(trial, *written);
+      continue;
     }
     results.Add(trial, **record);
   }

@@ -406,6 +406,10 @@ Status Experiment::Prepare() {
   }
   error_options.model = *model;
   estimator_.emplace(cell_.rig.robot, cell_.rig.flange_from_camera, error_options);
+  if (session_.config().learning && session_.config().drift_prediction.enabled()) {
+    predictor_.emplace(cell_.rig.robot, cell_.rig.flange_from_camera,
+                       session_.config().drift_prediction);
+  }
   // The step and joint limits apply to every update. Waypoint velocities are
   // not capped at the planned waypoint times: the cell's controller times
   // the commanded path within its joint velocity and acceleration limits, so
@@ -559,7 +563,22 @@ StatusOr<IlcUpdate> Experiment::Learn(int run) {
     update.flags.assign(cell_.task.size(), kFlagNone);
     return update;
   }
-  return controller_->Update(errors_);
+  if (!predictor_) {
+    return controller_->Update(errors_);
+  }
+  // The law learns from the deviation expected in the next run; the metrics
+  // keep the one observed (errors_).
+  StatusOr<std::vector<OdometryObservation>> expected =
+      predictor_->Predict(run, reference_joints_, observations_, run_joints_);
+  if (!expected.ok()) {
+    return expected.status();
+  }
+  StatusOr<JointErrors> expected_errors =
+      estimator_->Estimate(reference_joints_, *expected, run, &run_joints_);
+  if (!expected_errors.ok()) {
+    return expected_errors.status();
+  }
+  return controller_->Update(*expected_errors);
 }
 
 StatusOr<StepOutcome> Experiment::UpdateAndCheck(int run) {
@@ -788,9 +807,11 @@ StatusOr<Json> TrialSummary(const Session& session, double speed) {
     return InvalidArgument("{} has no completed run yet", session.dir());
   }
   Json trial;
-  trial["name"] =
-      fmt::format("{}@{:.0f}%", config.learning ? config.ilc.law : "none", 100.0 * speed);
-  trial["law"] = config.learning ? config.ilc.law : "none";
+  const std::string law = !config.learning                    ? std::string("none")
+                          : config.drift_prediction.enabled() ? config.ilc.law + "+drift-prediction"
+                                                              : config.ilc.law;
+  trial["name"] = fmt::format("{}@{:.0f}%", law, 100.0 * speed);
+  trial["law"] = law;
   trial["speed"] = speed;
   trial["session"] = session.dir();
   trial["tcp_velocity_mps"] = runs[0]["tcp_velocity_mps"];

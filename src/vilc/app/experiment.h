@@ -28,6 +28,7 @@
 
 #include "vilc/camera/camera_model.h"
 #include "vilc/ilc/controller.h"
+#include "vilc/ilc/drift_prediction.h"
 #include "vilc/ilc/joint_error.h"
 #include "vilc/mapping/feature_map.h"
 #include "vilc/odometry/image_pipeline.h"
@@ -133,6 +134,7 @@ class Experiment {
   std::vector<double> acceleration_;           // TCP acceleration per waypoint (m/s^2)
   std::optional<JointErrorEstimator> estimator_;
   std::optional<IlcController> controller_;
+  std::optional<DriftPredictor> predictor_;  // with drift_prediction on
   bool stopped_ = false;
   int next_run_ = 1;
   bool process_data_ = true;

@@ -362,11 +362,18 @@ struct Trial {
   bool learning = true;
   bool static_mount = false;
   std::string kind = "learning";  // learning | static | drift
+  bool drift_prediction = false;  // the law learns the mount's drift too (ilc/drift_prediction.h)
 };
+
+// The law as summary.json names it: "norm-optimal+drift-prediction" with the
+// drift prediction on.
+std::string LawLabel(const Trial& trial) {
+  return trial.drift_prediction ? trial.law + "+drift-prediction" : trial.law;
+}
 
 // The name of a trial's session directory and record: KIND_LAW_SPEED.
 std::string TrialName(const Trial& trial) {
-  return fmt::format("{}_{}_{:02.0f}", trial.kind, trial.law, 100.0 * trial.speed);
+  return fmt::format("{}_{}_{:02.0f}", trial.kind, LawLabel(trial), 100.0 * trial.speed);
 }
 
 ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
@@ -378,6 +385,9 @@ ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
   config.learning = trial.learning;
   config.static_mount = trial.static_mount;
   config.ilc.law = trial.law;
+  if (trial.drift_prediction) {
+    config.drift_prediction.gain = 1.0;
+  }
   // The thesis mount droops by 0.3 rad: near the wrist singularity of the
   // path the wrist joints must move by more than 1 rad to compensate.
   config.ilc.safety.max_step = 0.5;
@@ -393,6 +403,8 @@ std::vector<Trial> DemoTrials(bool full, const std::string& best, int runs) {
   if (!full) {
     trials.push_back({"thesis", 0.4, 35});
     trials.push_back({best, 0.4, 15});
+    // The same law with the creep of the mount predicted one run ahead.
+    trials.push_back({best, 0.4, 15, true, false, "learning", true});
   } else {
     for (double speed : {0.1, 0.2, 0.3, 0.4}) {
       trials.push_back({"thesis", speed, 100});
@@ -545,7 +557,7 @@ std::string TrialRecordPath(const std::string& out, const Trial& trial) {
 Json TrialIdentity(const Trial& trial, const std::string& camera) {
   return {{"name", TrialName(trial)},
           {"kind", trial.kind},
-          {"law", trial.law},
+          {"law", LawLabel(trial)},
           {"speed", trial.speed},
           {"max_runs", trial.runs},
           {"learning", trial.learning},
@@ -667,7 +679,8 @@ StatusOr<Json> RunTrial(const std::string& dir, const Trial& trial, const std::s
     return loaded.status();
   }
   ProgressPrinter printer(
-      err, fmt::format("[{} {} {:.0f} %] ", trial.kind, trial.law, 100.0 * trial.speed), quiet);
+      err, fmt::format("[{} {} {:.0f} %] ", trial.kind, LawLabel(trial), 100.0 * trial.speed),
+      quiet);
   Status saved = Status::Ok();
   const auto progress = [&](const Progress& p) {
     printer(p);
@@ -766,9 +779,15 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   if (Status s = save_state(); !s.ok()) {
     return Fail(err, s);
   }
-  const Json config = {{"scenario", "thesis"},     {"camera", camera},
-                       {"laws", {"thesis", best}}, {"error_model", "flange"},
-                       {"max_step_rad", 0.5},      {"mode", state.full ? "full" : "default"}};
+  Json laws = Json::array();
+  for (const Trial& trial : trials) {
+    if (trial.learning && std::find(laws.begin(), laws.end(), LawLabel(trial)) == laws.end()) {
+      laws.push_back(LawLabel(trial));
+    }
+  }
+  const Json config = {{"scenario", "thesis"}, {"camera", camera},
+                       {"laws", laws},         {"error_model", "flange"},
+                       {"max_step_rad", 0.5},  {"mode", state.full ? "full" : "default"}};
   // Wall time: the compute time of the trials, over all invocations and
   // wherever they ran, not the time the demo was stopped.
   Json summary = SummaryOf(state.full ? "full" : "default", results.compute_time_s, config,

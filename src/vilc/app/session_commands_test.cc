@@ -259,18 +259,23 @@ TEST(Demo, KilledAndResumedGivesTheUninterruptedTrials) {
       Vilc({"demo", "--camera", camera, "--runs", "2", "--out", clean, "--quiet"});
   ASSERT_EQ(run.code, 0) << run.err;
   const nlohmann::json reference = DemoTrialsOf(clean);
-  ASSERT_EQ(reference.size(), 2U);
+  ASSERT_EQ(reference.size(), 3U);
   EXPECT_EQ(reference[0]["law"], "thesis");
   EXPECT_EQ(reference[1]["runs"].size(), 2U);
+  EXPECT_EQ(reference[2]["law"], "norm-optimal+drift-prediction");
 
   const std::string out = tmp / "killed";
   const std::string thesis = out + "/sessions/learning_thesis_40";
   const std::string best = out + "/sessions/learning_norm-optimal_40";
+  // Run 2 is the first whose update uses the drift prediction: a resume there
+  // rebuilds the predictor from run 1.
+  const std::string predicted = out + "/sessions/learning_norm-optimal+drift-prediction_40";
   const std::vector<std::pair<std::string, std::string>> points = {
       {thesis + "/reference", "executed"},
       {thesis + "/iter_0001", "estimated"},
       {best + "/reference", "commanded"},
-      {best + "/iter_0001", "executed"}};
+      {best + "/iter_0001", "executed"},
+      {predicted + "/iter_0002", "estimated"}};
   std::mt19937 rng(11);
   std::uniform_int_distribution<int> delay_ms(0, 100);
   int kills = 0;
@@ -288,7 +293,7 @@ TEST(Demo, KilledAndResumedGivesTheUninterruptedTrials) {
       ++kills;
     }
   }
-  EXPECT_GE(kills, 3);
+  EXPECT_GE(kills, 4);
   const testing::CommandRun resume = Vilc({"demo", "--out", out, "--resume", "--quiet"});
   ASSERT_EQ(resume.code, 0) << resume.err;
   EXPECT_EQ(DemoTrialsOf(out), reference);
@@ -301,7 +306,7 @@ TEST(Demo, KilledAndResumedGivesTheUninterruptedTrials) {
   for (const auto& [name, seconds] : state["trial_time_s"].items()) {
     trial_time += seconds.get<double>();
   }
-  EXPECT_EQ(state["trial_time_s"].size(), 2U);
+  EXPECT_EQ(state["trial_time_s"].size(), 3U);
   EXPECT_NEAR(summary["wall_time_s"].get<double>(), trial_time, 1e-9);
   EXPECT_GT(trial_time, 0.0);
   EXPECT_LE(trial_time, state["compute_time_s"].get<double>());
@@ -316,14 +321,19 @@ TEST(Demo, TrialsRunApartAreAssembledFromTheirRecords) {
   const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
   const std::string first = tmp / "first";
   const std::string second = tmp / "second";
-  const testing::CommandRun a = Vilc({"demo", "--camera", camera, "--runs", "1", "--out", first,
-                                      "--trials", "learning_norm-optimal_40", "--quiet"});
+  const std::string predicted = "learning_norm-optimal+drift-prediction_40";
+  const testing::CommandRun a =
+      Vilc({"demo", "--camera", camera, "--runs", "1", "--out", first, "--trials",
+            "learning_norm-optimal_40," + predicted, "--quiet"});
   ASSERT_EQ(a.code, 0) << a.err;
-  EXPECT_THAT(a.out, HasSubstr("1 of 2 trials done"));
+  EXPECT_THAT(a.out, HasSubstr("2 of 3 trials done"));
   nlohmann::json partial = nlohmann::json::parse(Read(first + "/summary.json"));
   EXPECT_EQ(partial["pending_trials"], nlohmann::json::array({"learning_thesis_40"}));
-  ASSERT_EQ(partial["trials"].size(), 1U);
+  ASSERT_EQ(partial["trials"].size(), 2U);
   EXPECT_EQ(partial["trials"][0]["law"], "norm-optimal");
+  EXPECT_EQ(partial["trials"][1]["law"], "norm-optimal+drift-prediction");
+  EXPECT_EQ(partial["config"]["laws"],
+            nlohmann::json::array({"thesis", "norm-optimal", "norm-optimal+drift-prediction"}));
   EXPECT_TRUE(fs::exists(first + "/report.html"));
   EXPECT_FALSE(fs::exists(first + "/sessions/learning_thesis_40"));
 
@@ -338,14 +348,17 @@ TEST(Demo, TrialsRunApartAreAssembledFromTheirRecords) {
   EXPECT_FALSE(fs::exists(first + "/sessions/learning_thesis_40"));
   const nlohmann::json whole = nlohmann::json::parse(Read(first + "/summary.json"));
   EXPECT_FALSE(whole.contains("pending_trials"));
-  ASSERT_EQ(whole["trials"].size(), 2U);
+  ASSERT_EQ(whole["trials"].size(), 3U);
   const nlohmann::json thesis = nlohmann::json::parse(Read(second + record));
   EXPECT_EQ(whole["trials"][0], thesis["summary"]);
   EXPECT_EQ(whole["trials"][1], partial["trials"][0]);
-  const nlohmann::json other =
-      nlohmann::json::parse(Read(first + "/trials/learning_norm-optimal_40.json"));
-  EXPECT_NEAR(whole["wall_time_s"].get<double>(),
-              thesis["compute_time_s"].get<double>() + other["compute_time_s"].get<double>(), 1e-9);
+  EXPECT_EQ(whole["trials"][2], partial["trials"][1]);
+  double time = thesis["compute_time_s"].get<double>();
+  for (const std::string& name : {std::string("learning_norm-optimal_40"), predicted}) {
+    time += nlohmann::json::parse(Read(first + "/trials/" + name + ".json"))["compute_time_s"]
+                .get<double>();
+  }
+  EXPECT_NEAR(whole["wall_time_s"].get<double>(), time, 1e-9);
 }
 #endif
 
@@ -405,7 +418,8 @@ TEST(Demo, BadResumeAndOutputDirectoriesAreClearErrors) {
       Vilc({"demo", "--out", tmp / "unknown", "--camera", camera, "--trials", "learning_x_40"});
   EXPECT_EQ(unknown.code, 2);
   EXPECT_THAT(unknown.err, HasSubstr("no trial 'learning_x_40' (its trials: learning_thesis_40, "
-                                     "learning_norm-optimal_40)"));
+                                     "learning_norm-optimal_40, "
+                                     "learning_norm-optimal+drift-prediction_40)"));
   EXPECT_FALSE(fs::exists(tmp / "unknown"));
   // A trial record made for other options is not taken as this demo's result.
   const std::string records = tmp / "records";

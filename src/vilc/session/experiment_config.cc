@@ -60,7 +60,7 @@ Status ReadSection(const YAML::Node& root, const std::string& section,
 }
 
 Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
-  YAML::Node gains, norm, predictive, safety, stop;
+  YAML::Node gains, norm, predictive, safety, stop, prediction;
   for (const Status& s :
        {ReadSection(root, "gains", {"kp", "kd", "alpha"}, source, &gains),
         ReadSection(root, "norm_optimal", {"change_weight", "correction_weight"}, source, &norm),
@@ -68,6 +68,8 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
                     {"rate_noise_std", "measurement_std", "initial_rate_std", "covariance_scale"},
                     source, &predictive),
         ReadSection(root, "safety", {"max_step", "limit_margin"}, source, &safety),
+        ReadSection(root, "drift_prediction", {"gain", "run_smoothing", "waypoint_sigma"}, source,
+                    &prediction),
         ReadSection(root, "stop", {"position_ate", "rotation_ate", "max_runs"}, source, &stop)}) {
     if (!s.ok()) {
       return s;
@@ -77,6 +79,7 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
   NormOptimalLawOptions& norm_optimal = config->ilc.laws.norm_optimal;
   PredictiveLawOptions& drift = config->ilc.laws.predictive;
   const std::string in_predictive = source + ": predictive";
+  const std::string in_prediction = source + ": drift_prediction";
   for (const Status& s :
        {Read(root, "law", source, &config->ilc.law),
         Read(gains, "kp", source + ": gains", &thesis.kp),
@@ -88,6 +91,9 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
         Read(predictive, "measurement_std", in_predictive, &drift.min_measurement_std),
         Read(predictive, "initial_rate_std", in_predictive, &drift.initial_rate_std),
         Read(predictive, "covariance_scale", in_predictive, &drift.covariance_scale),
+        Read(prediction, "gain", in_prediction, &config->drift_prediction.gain),
+        Read(prediction, "run_smoothing", in_prediction, &config->drift_prediction.run_smoothing),
+        Read(prediction, "waypoint_sigma", in_prediction, &config->drift_prediction.waypoint_sigma),
         Read(safety, "max_step", source + ": safety", &config->ilc.safety.max_step),
         Read(safety, "limit_margin", source + ": safety", &config->ilc.safety.limit_margin),
         Read(stop, "position_ate", source + ": stop", &config->stop.position_ate),
@@ -170,6 +176,9 @@ Status ExperimentConfig::Validate() const {
     return InvalidArgument("law '{}' is unknown (thesis | norm-optimal | adaptive | predictive)",
                            ilc.law);
   }
+  if (Status s = drift_prediction.Validate(); !s.ok()) {
+    return s;
+  }
   if (Status s = ilc.Validate(); !s.ok()) {
     return s;
   }
@@ -188,9 +197,10 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
     return ParseError("{}: an experiment configuration must be a YAML map", source);
   }
   const std::set<std::string> keys = {
-      "driver",   "scenario", "camera",      "rig",        "trajectory",   "speed",  "static_mount",
-      "learning", "law",      "error_model", "gains",      "norm_optimal", "safety", "stop",
-      "map",      "odometry", "session",     "predictive", "creep"};
+      "driver",   "scenario",     "camera",     "rig",   "trajectory",
+      "speed",    "static_mount", "learning",   "law",   "error_model",
+      "gains",    "norm_optimal", "safety",     "stop",  "map",
+      "odometry", "session",      "predictive", "creep", "drift_prediction"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
   }
@@ -265,6 +275,13 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
        << YAML::Value << drift.min_measurement_std << YAML::Key << "initial_rate_std" << YAML::Value
        << drift.initial_rate_std << YAML::Key << "covariance_scale" << YAML::Value
        << drift.covariance_scale << YAML::EndMap;
+  if (config.drift_prediction.enabled()) {  // absent = off: older sessions read back the same
+    const DriftPredictionOptions& prediction = config.drift_prediction;
+    yaml << YAML::Key << "drift_prediction" << YAML::Value << YAML::Flow << YAML::BeginMap
+         << YAML::Key << "gain" << YAML::Value << prediction.gain << YAML::Key << "run_smoothing"
+         << YAML::Value << prediction.run_smoothing << YAML::Key << "waypoint_sigma" << YAML::Value
+         << prediction.waypoint_sigma << YAML::EndMap;
+  }
   yaml << YAML::Key << "safety" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "max_step" << YAML::Value << config.ilc.safety.max_step << YAML::Key << "limit_margin"
        << YAML::Value << config.ilc.safety.limit_margin << YAML::EndMap;

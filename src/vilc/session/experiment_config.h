@@ -10,14 +10,16 @@
 //   trajectory: commanded.csv    # the task's waypoints (files: required; sim: the thesis path)
 //   speed: 0.4                   # sim: speed override in (0, 1]; 0 = the scenario's
 //   static_mount: false          # sim: later runs keep the reference mount (thesis Table 4.5)
-//   creep: true                  # sim: false: the flexible mount does not creep (same sag every
-//   run) learning: true               # false: every run repeats the first command (thesis
-//   Fig. 4.9) law: thesis                  # thesis | norm-optimal | adaptive | predictive
+//   creep: true                  # sim: false: the flexible mount does not creep (same sag
+//                                #   every run)
+//   learning: true               # false: every run repeats the first command (thesis Fig. 4.9)
+//   law: thesis                  # thesis | norm-optimal | adaptive | predictive
 //   error_model: flange          # thesis (M37-M40) | flange (ilc/joint_error.h)
 //   gains: {kp: 0.2, kd: 0.002, alpha: 0.75}           # thesis law (Table 4.4)
 //   norm_optimal: {change_weight: 0.25, correction_weight: 0.0}
 //   predictive: {rate_noise_std: 2.0e-4, measurement_std: 5.0e-4, initial_rate_std: 0.005}  # rad
-//   safety: {max_step: 0.05, limit_margin: 0.01}        # rad per run; rad
+//   drift_prediction: {gain: 0.0, run_smoothing: 1.0, waypoint_sigma: 2.0}  #
+//   ilc/drift_prediction.h safety: {max_step: 0.05, limit_margin: 0.01}        # rad per run; rad
 //   stop: {position_ate: 0.003, rotation_ate: 0.004, max_runs: 100}
 //   map: {method: strong, max_features: 0, double_image: true}  # SIFT of map and odometry
 //   odometry: {residuals: ml, pixel_sigma: 1.0}
@@ -28,6 +30,7 @@
 #include <string>
 
 #include "vilc/ilc/controller.h"
+#include "vilc/ilc/drift_prediction.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
@@ -43,6 +46,8 @@ struct ExperimentConfig {
   bool creep = true;
   bool learning = true;
   IlcOptions ilc;
+  // Off (gain 0) unless given; feeds the law the deviation expected in the next run.
+  DriftPredictionOptions drift_prediction;
   std::string error_model = "flange";
   StopCriteria stop;
   std::string map_method = "strong";

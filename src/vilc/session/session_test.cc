@@ -51,6 +51,16 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   EXPECT_EQ(back->ilc.laws.predictive.covariance_scale, 7.0);
   EXPECT_FALSE(back->sift_double_image);
   EXPECT_FALSE(back->creep);
+  // Off, the drift prediction writes nothing (a session from before it reads
+  // back the same); on, its options come back.
+  EXPECT_EQ(FormatExperimentConfig(config).find("drift_prediction"), std::string::npos);
+  EXPECT_FALSE(back->drift_prediction.enabled());
+  config.drift_prediction = {0.75, 0.5, 3.25};
+  StatusOr<ExperimentConfig> drift = ParseExperimentConfig(FormatExperimentConfig(config), "t", "");
+  ASSERT_TRUE(drift.ok()) << drift.status().ToString();
+  EXPECT_EQ(drift->drift_prediction.gain, 0.75);
+  EXPECT_EQ(drift->drift_prediction.run_smoothing, 0.5);
+  EXPECT_EQ(drift->drift_prediction.waypoint_sigma, 3.25);
 }
 
 TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
@@ -74,6 +84,14 @@ TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
       ParseExperimentConfig("law: predictive\npredictive: {covariance_scale: -1}\n", "e.yaml", "");
   ASSERT_FALSE(scale.ok());
   EXPECT_THAT(scale.status().message(), HasSubstr("covariance_scale"));
+  StatusOr<ExperimentConfig> smoothing =
+      ParseExperimentConfig("drift_prediction: {gain: 1, run_smoothing: 0}\n", "e.yaml", "");
+  ASSERT_FALSE(smoothing.ok());
+  EXPECT_THAT(smoothing.status().message(), HasSubstr("run_smoothing must be in (0, 1], got 0"));
+  StatusOr<ExperimentConfig> sigma =
+      ParseExperimentConfig("drift_prediction: {gain: 1, sigma: 2}\n", "e.yaml", "");
+  ASSERT_FALSE(sigma.ok());
+  EXPECT_THAT(sigma.status().message(), HasSubstr("unknown key 'sigma'"));
   StatusOr<ExperimentConfig> files = ParseExperimentConfig("driver: files\n", "e.yaml", "");
   ASSERT_FALSE(files.ok());
   EXPECT_THAT(files.status().message(), HasSubstr("camera"));

@@ -807,9 +807,7 @@ StatusOr<Json> TrialSummary(const Session& session, double speed) {
     return InvalidArgument("{} has no completed run yet", session.dir());
   }
   Json trial;
-  const std::string law = !config.learning                    ? std::string("none")
-                          : config.drift_prediction.enabled() ? config.ilc.law + "+drift-prediction"
-                                                              : config.ilc.law;
+  const std::string law = LawLabel(config);
   trial["name"] = fmt::format("{}@{:.0f}%", law, 100.0 * speed);
   trial["law"] = law;
   trial["speed"] = speed;

@@ -214,7 +214,7 @@ Json SummaryOf(const std::string& mode, double wall_time, const Json& config, Js
 // Runs (or resumes) one session to its end and writes its report.
 int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err) {
   const auto start = Clock::now();
-  const std::string label = fmt::format("[{}] ", session.config().ilc.law);
+  const std::string label = fmt::format("[{}] ", LawLabel(session.config()));
   StatusOr<Loaded> loaded = Load(std::move(session));
   if (!loaded.ok()) {
     return Fail(err, loaded.status());
@@ -365,10 +365,16 @@ struct Trial {
   bool drift_prediction = false;  // the law learns the mount's drift too (ilc/drift_prediction.h)
 };
 
-// The law as summary.json names it: "norm-optimal+drift-prediction" with the
-// drift prediction on.
+// The demo's drift prediction: the whole change of the last run ahead.
+constexpr double kDemoDriftGain = 1.0;
+
+// The trial's law as LawLabel names it, also for the trials without learning
+// (static_thesis_10).
 std::string LawLabel(const Trial& trial) {
-  return trial.drift_prediction ? trial.law + "+drift-prediction" : trial.law;
+  ExperimentConfig config;
+  config.ilc.law = trial.law;
+  config.drift_prediction.gain = trial.drift_prediction ? kDemoDriftGain : 0.0;
+  return LawLabel(config);
 }
 
 // The name of a trial's session directory and record: KIND_LAW_SPEED.
@@ -386,7 +392,7 @@ ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
   config.static_mount = trial.static_mount;
   config.ilc.law = trial.law;
   if (trial.drift_prediction) {
-    config.drift_prediction.gain = 1.0;
+    config.drift_prediction.gain = kDemoDriftGain;
   }
   // The thesis mount droops by 0.3 rad: near the wrist singularity of the
   // path the wrist joints must move by more than 1 rad to compensate.

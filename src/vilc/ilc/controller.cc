@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
 namespace vilc {
 
 Status DivergenceOptions::Validate() const {
@@ -107,13 +109,13 @@ std::vector<JointVector> IlcController::ToVectors(const Eigen::MatrixXd& m) cons
 
 std::vector<JointVector> IlcController::command() const { return ToVectors(current_); }
 
-bool IlcController::Diverging(double error_rms, double noise_rms) const {
+bool IlcController::Diverging(double joint_rms, double error_rms, double noise_rms) const {
   const DivergenceOptions& d = options_.divergence;
-  if (!d.enabled || error_rms <= d.error_floor || best_error_ < 0.0) {
+  if (!d.enabled || joint_rms <= d.error_floor || best_error_ < 0.0) {
     return false;
   }
   const bool jump = error_rms > d.jump_factor * best_error_ + d.jump_sigmas * noise_rms &&
-                    error_rms - best_error_ > d.error_floor;
+                    error_rms > best_error_;
   const size_t runs = static_cast<size_t>(d.growth_runs);
   bool growing = history_.size() > runs &&
                  history_.back() >= d.growth_factor * history_[history_.size() - 1 - runs];
@@ -157,8 +159,10 @@ IlcUpdate IlcController::Update(const JointErrors& errors) {
   input.covariance.assign(expected, std::nullopt);
   double error_sq = 0.0;
   double noise_sq = 0.0;
+  double whitened_sq = 0.0;
   int usable_count = 0;
   int covariance_count = 0;
+  int whitened_count = 0;
   for (size_t i = 0; i < expected; ++i) {
     const Eigen::Index r = static_cast<Eigen::Index>(i);
     const JointVector& e = errors.error[i];
@@ -195,16 +199,30 @@ IlcUpdate IlcController::Update(const JointErrors& errors) {
       input.covariance[i] = errors.covariance[i];
       noise_sq += errors.covariance[i]->trace();
       ++covariance_count;
+      // e^T Sigma^-1 e, where Sigma is positive definite.
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(*errors.covariance[i]);
+      if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0.0).all()) {
+        whitened_sq += e.dot(ldlt.solve(e));
+        ++whitened_count;
+      }
     }
   }
   update.error_rms = usable_count > 0 ? std::sqrt(error_sq / usable_count) : 0.0;
-  const double noise_rms = covariance_count > 0 ? std::sqrt(noise_sq / covariance_count) : 0.0;
+  double divergence_error = update.error_rms;
+  double noise_rms = covariance_count > 0 ? std::sqrt(noise_sq / covariance_count) : 0.0;
+  if (options_.divergence.whiten && usable_count > 0 && whitened_count == usable_count) {
+    // In units of the noise: near a wrist singularity the joint error swings
+    // along the direction the camera hardly sees, and the plain RMS is then
+    // mostly that swing (docs/ilc.md "Safety"). Pure noise gives sqrt(n).
+    divergence_error = std::sqrt(whitened_sq / usable_count);
+    noise_rms = std::sqrt(static_cast<double>(n));
+  }
 
   Eigen::MatrixXd candidate = current_;
   if (usable_count > 0) {
-    history_.push_back(update.error_rms);
+    history_.push_back(divergence_error);
   }
-  if (usable_count > 0 && Diverging(update.error_rms, noise_rms)) {
+  if (usable_count > 0 && Diverging(update.error_rms, divergence_error, noise_rms)) {
     // Back to the best command, at most max_step per run (the projection).
     candidate = best_;
     law_->Reset();
@@ -215,11 +233,15 @@ IlcUpdate IlcController::Update(const JointErrors& errors) {
     for (uint32_t& f : update.flags) {
       f |= kFlagRolledBack;
     }
-    update.message = fmt::format("error {:.3g} rad diverging from the best {:.3g} rad: rolled back",
-                                 update.error_rms, best_error_);
+    update.message = fmt::format("error {:.3g} diverging from the best {:.3g}: rolled back",
+                                 divergence_error, best_error_);
+    // The run after the rollback is the new baseline. A disturbance that
+    // drifts makes the old best error unreachable, and comparing with it
+    // would roll back run after run while the command stands still.
+    best_error_ = -1.0;
   } else if (usable_count > 0) {
-    if (best_error_ < 0.0 || update.error_rms < best_error_) {
-      best_error_ = update.error_rms;
+    if (best_error_ < 0.0 || divergence_error < best_error_) {
+      best_error_ = divergence_error;
       best_ = current_;
     }
     Eigen::MatrixXd delta = law_->Update(input);

@@ -10,11 +10,14 @@
 //
 // and reports per waypoint what happened (safety.h SafetyFlag). A waypoint
 // without a usable error (failed estimate, NaN, wrong joint count) keeps its
-// command. Divergence: when the RMS joint error grew in `growth_runs`
-// consecutive runs by `growth_factor` in all, or jumped above `jump_factor` times the best error by
-// more than `jump_sigmas` measurement standard deviations, the next command
-// is the best one so far (the command whose run had the smallest error), the
-// law forgets its memory and its gain is multiplied by `gain_reduction`.
+// command. Divergence: when the error grew in `growth_runs` consecutive runs
+// by `growth_factor` in all, or jumped above `jump_factor` times the best
+// error by more than `jump_sigmas` measurement standard deviations, the next
+// command is the best one so far (the command whose run had the smallest
+// error), the law forgets its memory, its gain is multiplied by
+// `gain_reduction`, and the run after the rollback is the new baseline. The
+// error is the RMS of the joint errors whitened by their covariances when all
+// have one (`whiten`), else the plain RMS.
 
 #include <memory>
 #include <string>
@@ -39,6 +42,9 @@ struct DivergenceOptions {
   double jump_factor = 3.0;     // error / best error that counts as a jump ...
   double jump_sigmas = 5.0;     // ... if also this many noise standard deviations above it
   double gain_reduction = 0.5;  // gain factor after a rollback
+  // Measure the error in units of its noise, sqrt(e^T Sigma^-1 e) per
+  // waypoint, when every usable waypoint has a covariance; else the RMS.
+  bool whiten = true;
   // Errors below this (rad, RMS) never count as growing or jumping: the
   // numerical floor of a perfect sensor.
   double error_floor = 1e-9;
@@ -110,13 +116,15 @@ class IlcController {
         options_(std::move(options)),
         dt_(std::move(dt)) {}
   std::vector<JointVector> ToVectors(const Eigen::MatrixXd& m) const;
-  bool Diverging(double error_rms, double noise_rms) const;
+  // `joint_rms` the plain RMS (for the floor), `error_rms` and `noise_rms`
+  // the error and noise as measured for divergence.
+  bool Diverging(double joint_rms, double error_rms, double noise_rms) const;
 
   Eigen::MatrixXd reference_;    // u_1 = q_gt (N x n)
   Eigen::MatrixXd current_;      // u_j
   Eigen::MatrixXd best_;         // the command with the smallest error so far
-  double best_error_ = -1.0;     // its RMS error (< 0: none yet)
-  std::vector<double> history_;  // RMS error per run
+  double best_error_ = -1.0;     // its error for divergence (< 0: none yet, or after a rollback)
+  std::vector<double> history_;  // error for divergence per run
   int run_ = 1;
   double gain_scale_ = 1.0;
   std::unique_ptr<LearningLaw> law_;

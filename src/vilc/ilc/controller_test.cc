@@ -135,6 +135,64 @@ TEST_F(ControllerTest, SmallGrowthAtTheNoiseFloorIsNotDivergence) {
   }
 }
 
+// With covariances the error for divergence is whitened: an error that grows
+// only along a direction of large variance (the wrist swing near a
+// singularity) is not divergence, while the plain RMS would roll back. Per
+// waypoint 1e-3 rad on joints 1-5 (sigma 1e-3) and 0.01, 0.02, 0.04 rad on
+// joint 6 (sigma 0.1): whitened sum 5.01, 5.04, 5.16; plain RMS grows 3.6x.
+TEST_F(ControllerTest, GrowthAlongANoisyDirectionIsNotDivergenceWhenWhitened) {
+  Eigen::MatrixXd covariance = Eigen::MatrixXd::Identity(6, 6) * 1e-6;
+  covariance(5, 5) = 0.01;
+  for (const bool whiten : {true, false}) {
+    IlcOptions options;
+    options.law = "norm-optimal";
+    options.divergence.whiten = whiten;
+    IlcController controller = Make(options);
+    bool rolled_back = false;
+    for (const double swing : {0.01, 0.02, 0.04}) {
+      JointVector e = JointVector::Constant(6, 1e-3);
+      e[5] = swing;
+      JointErrors errors = JointErrors::FromErrors(std::vector<JointVector>(kCount, e));
+      errors.covariance.assign(kCount, covariance);
+      rolled_back = controller.Update(errors).rolled_back;
+    }
+    EXPECT_EQ(rolled_back, !whiten) << "whiten " << whiten;
+  }
+}
+
+// After a rollback the next run is the new baseline. Plant e = b + c: an
+// outlier at run 3 rolls back to the best command (run 2's), and the
+// disturbance has moved from 0.02 to 0.05 rad meanwhile. Compared with the
+// old best error (0.004) every later run would be a jump, and the command
+// would stand still while the error stays; instead the law learns again, at
+// half the gain.
+TEST_F(ControllerTest, AfterARollbackTheNextRunIsTheNewBaseline) {
+  IlcOptions options;
+  options.law = "norm-optimal";
+  options.safety.max_step = 1.0;
+  IlcController controller = Make(options);
+  const auto errors_for = [&](double b) {
+    std::vector<JointVector> errors;
+    const std::vector<JointVector> command = controller.command();
+    for (int i = 0; i < kCount; ++i) {
+      errors.emplace_back(JointVector::Constant(6, b) + (command[i] - reference_[i]));
+    }
+    return JointErrors::FromErrors(errors);
+  };
+  EXPECT_FALSE(controller.Update(errors_for(0.02)).rolled_back);  // 0.02 per joint
+  EXPECT_FALSE(controller.Update(errors_for(0.02)).rolled_back);  // 0.004: the best
+  const IlcUpdate outlier = controller.Update(JointErrors::FromErrors(Constant(0.2)));
+  ASSERT_TRUE(outlier.rolled_back);
+  // Run 4: e = 0.05 - 0.016 per joint; then the law at half its gain, g = 0.4,
+  // contracts it by 0.6 per run. error_rms is the RMS of |e| over waypoints.
+  for (int run = 4; run <= 10; ++run) {
+    const IlcUpdate update = controller.Update(errors_for(0.05));
+    EXPECT_FALSE(update.rolled_back) << "run " << run;
+    EXPECT_NEAR(update.error_rms, std::sqrt(6.0) * 0.034 * std::pow(0.6, run - 4), 1e-12)
+        << "run " << run;
+  }
+}
+
 TEST_F(ControllerTest, StopCriteria) {
   const StopCriteria criteria;  // 3 mm, 4 mrad, 100 runs
   EXPECT_EQ(CheckStop(criteria, 2.9e-3, 3.9e-3, 10), StopReason::kConverged);

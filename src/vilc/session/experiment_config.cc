@@ -241,6 +241,13 @@ StatusOr<ExperimentConfig> LoadExperimentConfig(const std::string& path) {
   return ParseExperimentConfig(*text, path, base);
 }
 
+std::string LawLabel(const ExperimentConfig& config) {
+  if (!config.learning) {
+    return "none";
+  }
+  return config.drift_prediction.enabled() ? config.ilc.law + "+drift-prediction" : config.ilc.law;
+}
+
 std::string FormatExperimentConfig(const ExperimentConfig& config) {
   const ThesisLawOptions& thesis = config.ilc.laws.thesis;
   const NormOptimalLawOptions& norm = config.ilc.laws.norm_optimal;

@@ -61,6 +61,10 @@ struct ExperimentConfig {
   Status Validate() const;
 };
 
+// The law as summaries name it: "none" without learning, and the law with
+// "+drift-prediction" when the drift prediction is on.
+std::string LawLabel(const ExperimentConfig& config);
+
 // `source` names the text in errors. Relative file paths are resolved
 // against `base_dir` (the directory of the file); preset names stay names.
 StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const std::string& source,

@@ -39,8 +39,10 @@ struct DriftPredictionOptions {
   // beta: the share of the estimated change per run that is predicted; 0 = off.
   double gain = 0.0;
   // gamma in (0, 1]: weight of the newest change in the rate (1 = the last
-  // change only).
-  double run_smoothing = 1.0;
+  // change only). Averaging damps the part of the change that the last
+  // correction caused; a creep's rate changes by a few % per run, so the lag
+  // of (1 - gamma) / gamma runs costs little.
+  double run_smoothing = 0.5;
   // Standard deviation of the Gaussian along the path, in waypoints (> 0).
   double waypoint_sigma = 2.0;
 

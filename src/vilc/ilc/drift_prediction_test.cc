@@ -164,6 +164,39 @@ TEST_F(DriftPredictionTest, TheSameRunAgainReplacesItAndGainZeroIsOff) {
   }
 }
 
+// M49h: the rate averages the changes over runs, r_j = gamma xi_j + (1 -
+// gamma) r_{j-1}, starting from the first change. Changes 1 and 3 mrad per run
+// (the same at every waypoint, so the smoothing along the path keeps them),
+// gamma 0.5: a rate of 2 mrad per run after run 3, and a gap of two runs
+// counts as two.
+TEST_F(DriftPredictionTest, TheRateIsAveragedOverRuns) {
+  DriftPredictionOptions options;
+  options.gain = 1.0;
+  options.run_smoothing = 0.5;
+  DriftPredictor predictor(model_, FlangeFromCamera(), options);
+  const auto mount_at = [&](double angle) {
+    return std::vector<Pose>(path_.joints.size(),
+                             FlangeFromCamera() * ExpSE3(Twist(0, 0, 0, 0, angle, 0)));
+  };
+  const std::vector<double> angle = {0.0, 1e-3, 4e-3};
+  for (int run = 1; run <= 3; ++run) {
+    ASSERT_TRUE(predictor
+                    .Predict(run, path_.joints, Observe(path_.joints, mount_at(angle[run - 1])),
+                             path_.joints)
+                    .ok());
+  }
+  for (const Vector6d& r : predictor.rate()) {
+    EXPECT_NEAR(r[4], 2e-3, 1e-15);
+  }
+  // Run 5 after run 3 (run 4 had no estimate): 6 mrad more in two runs.
+  ASSERT_TRUE(
+      predictor.Predict(5, path_.joints, Observe(path_.joints, mount_at(10e-3)), path_.joints)
+          .ok());
+  for (const Vector6d& r : predictor.rate()) {
+    EXPECT_NEAR(r[4], 0.5 * 3e-3 + 0.5 * 2e-3, 1e-15);
+  }
+}
+
 TEST_F(DriftPredictionTest, BadInputIsAClearError) {
   DriftPredictionOptions options;
   options.gain = 1.0;

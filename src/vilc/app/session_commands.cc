@@ -368,20 +368,6 @@ struct Trial {
 // The demo's drift prediction: the whole change of the last run ahead.
 constexpr double kDemoDriftGain = 1.0;
 
-// The trial's law as LawLabel names it, also for the trials without learning
-// (static_thesis_10).
-std::string LawLabel(const Trial& trial) {
-  ExperimentConfig config;
-  config.ilc.law = trial.law;
-  config.drift_prediction.gain = trial.drift_prediction ? kDemoDriftGain : 0.0;
-  return LawLabel(config);
-}
-
-// The name of a trial's session directory and record: KIND_LAW_SPEED.
-std::string TrialName(const Trial& trial) {
-  return fmt::format("{}_{}_{:02.0f}", trial.kind, LawLabel(trial), 100.0 * trial.speed);
-}
-
 ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
   ExperimentConfig config;
   config.driver = "sim";
@@ -402,6 +388,19 @@ ExperimentConfig TrialConfig(const Trial& trial, const std::string& camera) {
   config.stop.position_ate = 1e-9;
   config.stop.rotation_ate = 1e-9;
   return config;
+}
+
+// The trial's law as LawLabel names it, also for the trials without learning
+// (static_thesis_10).
+std::string LawLabel(const Trial& trial) {
+  ExperimentConfig config = TrialConfig(trial, "");
+  config.learning = true;
+  return LawLabel(config);
+}
+
+// The name of a trial's session directory and record: KIND_LAW_SPEED.
+std::string TrialName(const Trial& trial) {
+  return fmt::format("{}_{}_{:02.0f}", trial.kind, LawLabel(trial), 100.0 * trial.speed);
 }
 
 std::vector<Trial> DemoTrials(bool full, const std::string& best, int runs) {

@@ -114,8 +114,7 @@ bool IlcController::Diverging(double joint_rms, double error_rms, double noise_r
   if (!d.enabled || joint_rms <= d.error_floor || best_error_ < 0.0) {
     return false;
   }
-  const bool jump = error_rms > d.jump_factor * best_error_ + d.jump_sigmas * noise_rms &&
-                    error_rms > best_error_;
+  const bool jump = error_rms > d.jump_factor * best_error_ + d.jump_sigmas * noise_rms;
   const size_t runs = static_cast<size_t>(d.growth_runs);
   bool growing = history_.size() > runs &&
                  history_.back() >= d.growth_factor * history_[history_.size() - 1 - runs];

@@ -104,6 +104,25 @@ StatusOr<CellModel> FilesCell(const ExperimentConfig& config) {
   return CellModel{std::move(rig).value(), std::move(camera).value(), task->joints};
 }
 
+// The files a new session will be made from load: a bad camera, rig or
+// trajectory file is an error naming it, and no session is created.
+Status CheckInputs(const ExperimentConfig& config) {
+  if (config.driver == "files") {
+    return FilesCell(config).status();
+  }
+  StatusOr<Scenario> scenario = ScenarioOf(config);
+  if (!scenario.ok()) {
+    return scenario.status();
+  }
+  if (StatusOr<CameraModel> camera = ReadCameraModel(scenario->camera_file); !camera.ok()) {
+    return camera.status();
+  }
+  if (!config.trajectory.empty()) {
+    return ReadJointTable(config.trajectory).status();
+  }
+  return Status::Ok();
+}
+
 StatusOr<Loaded> Load(Session session) {
   const ExperimentConfig& config = session.config();
   Loaded loaded;
@@ -257,6 +276,9 @@ int RunRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
   StatusOr<ExperimentConfig> config = LoadExperimentConfig(args.config);
   if (!config.ok()) {
     return Fail(err, config.status());
+  }
+  if (Status s = CheckInputs(*config); !s.ok()) {
+    return Fail(err, s);
   }
   StatusOr<Session> session = Session::Create(args.out, *config);
   if (!session.ok()) {
@@ -544,7 +566,8 @@ StatusOr<Session> TrialSession(const std::string& dir, const ExperimentConfig& c
   if (!found.ok()) {
     return found.status();
   }
-  if (FormatExperimentConfig(found->config()) != FormatExperimentConfig(config)) {
+  // A session names its copies of the files (session/session_inputs.h): compare what it was given.
+  if (FormatExperimentConfig(ConfigAsGiven(found->config())) != FormatExperimentConfig(config)) {
     return InvalidArgument("{} is not a session of this demo: its session.yaml differs", dir);
   }
   return Session::Open(dir);
@@ -899,8 +922,8 @@ void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err
                    "--full)")
       ->check(CLI::ExistingFile);
   demo->add_option("--runs", demo_args->runs,
-                   "runs of every trial (default: 35 and 15; with --full 100, 20 static, 200 "
-                   "drift)");
+                   "runs of every trial (default: 35 for the thesis law, 15 for the others; with "
+                   "--full 100, 20 static, 200 drift)");
   demo->add_flag("--resume", demo_args->resume,
                  "continue the interrupted demo in --out with the options it was started with");
   demo->add_option("--trials", demo_args->trials,

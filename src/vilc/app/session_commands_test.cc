@@ -463,10 +463,16 @@ stop: {{max_runs: 2, position_ate: 1.0e-9, rotation_ate: 1.0e-9}}
 map: {{max_features: 400}}
 )",
                                                                 camera, rig));
-  const std::string s = tmp / "cell_session";
-  const testing::CommandRun created = Vilc({"run", "--config", config, "--out", s, "--quiet"});
+  const std::string created_in = tmp / "cell_session";
+  const testing::CommandRun created =
+      Vilc({"run", "--config", config, "--out", created_in, "--quiet"});
   ASSERT_EQ(created.code, 0) << created.err;
   EXPECT_THAT(created.out, HasSubstr("waiting for the recording of run 0"));
+  // The session keeps copies of its files: the task file may go, and the
+  // session may move (to the robot's PC, say) before the first recording.
+  fs::remove(tmp / "task.csv");
+  const std::string s = tmp / "moved_session";
+  fs::rename(created_in, s);
   const testing::CommandRun next = Vilc({"session", "next", s, "--quiet"});
   ASSERT_EQ(next.code, 0) << next.err;
   EXPECT_THAT(next.out, HasSubstr(s + "/reference/commanded.csv"));
@@ -532,7 +538,22 @@ TEST(SessionFiles, BadInputIsAClearErrorAndNothingIsOverwritten) {
   bad = Vilc({"run", "--config", gain, "--out", tmp / "g"});
   EXPECT_EQ(bad.code, 2);
   EXPECT_THAT(bad.err, HasSubstr("gains.kp"));
-  EXPECT_FALSE(fs::exists(tmp / "u") || fs::exists(tmp / "g"));
+  // A file that does not load names itself (a missing one, a broken one).
+  const std::string no_camera = tmp.Write(
+      "no_camera.yaml", fmt::format("driver: files\ncamera: {}\nrig: {}\ntrajectory: task.csv\n",
+                                    tmp / "none.yaml", rig));
+  bad = Vilc({"run", "--config", no_camera, "--out", tmp / "c"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr(tmp / "none.yaml"));
+  const std::string broken_task = tmp.Write("broken.csv", "t,q1\n0,0\n");
+  const std::string broken =
+      tmp.Write("broken.yaml", fmt::format("driver: files\ncamera: {}\nrig: {}\ntrajectory: {}\n",
+                                           camera, rig, broken_task));
+  bad = Vilc({"run", "--config", broken, "--out", tmp / "b"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr(broken_task));
+  EXPECT_FALSE(fs::exists(tmp / "u") || fs::exists(tmp / "g") || fs::exists(tmp / "c") ||
+               fs::exists(tmp / "b"));
 
   const std::string config = tmp.Write("cell.yaml", body + "stop: {max_runs: 2}\n");
   const std::string s = tmp / "s";

@@ -1,5 +1,5 @@
 vilc_add_library(NAME vilc_session
-  SRCS experiment_config.cc session.cc
+  SRCS experiment_config.cc session.cc session_inputs.cc
   DEPS vilc_ilc vilc_robot vilc_geometry vilc_util ${OpenCV_LIBS}
   PRIVATE_DEPS yaml-cpp)
 

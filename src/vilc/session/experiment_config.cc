@@ -128,6 +128,25 @@ Status ReadEstimation(const YAML::Node& root, const std::string& source, Experim
   return Status::Ok();
 }
 
+// Where a session's copies came from: absolute paths, written by the session
+// itself, so they are not resolved.
+Status ReadCopiedFrom(const YAML::Node& root, const std::string& source, ExperimentInputs* from) {
+  YAML::Node copied;
+  if (Status s = ReadSection(root, "copied_from", {"camera", "rig", "trajectory"}, source, &copied);
+      !s.ok()) {
+    return s;
+  }
+  const std::string where = source + ": copied_from";
+  for (const Status& s :
+       {Read(copied, "camera", where, &from->camera), Read(copied, "rig", where, &from->rig),
+        Read(copied, "trajectory", where, &from->trajectory)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status ExperimentConfig::Validate() const {
@@ -197,10 +216,11 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
     return ParseError("{}: an experiment configuration must be a YAML map", source);
   }
   const std::set<std::string> keys = {
-      "driver",   "scenario",     "camera",     "rig",   "trajectory",
-      "speed",    "static_mount", "learning",   "law",   "error_model",
-      "gains",    "norm_optimal", "safety",     "stop",  "map",
-      "odometry", "session",      "predictive", "creep", "drift_prediction"};
+      "driver",     "scenario",     "camera",     "rig",   "trajectory",
+      "speed",      "static_mount", "learning",   "law",   "error_model",
+      "gains",      "norm_optimal", "safety",     "stop",  "map",
+      "odometry",   "session",      "predictive", "creep", "drift_prediction",
+      "copied_from"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
   }
@@ -215,7 +235,7 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
         Read(root, "creep", source, &config.creep),
         Read(root, "learning", source, &config.learning),
         Read(root, "error_model", source, &config.error_model), ReadIlc(root, source, &config),
-        ReadEstimation(root, source, &config)}) {
+        ReadEstimation(root, source, &config), ReadCopiedFrom(root, source, &config.copied_from)}) {
     if (!s.ok()) {
       return s;
     }
@@ -248,6 +268,20 @@ std::string LawLabel(const ExperimentConfig& config) {
   return config.drift_prediction.enabled() ? config.ilc.law + "+drift-prediction" : config.ilc.law;
 }
 
+ExperimentConfig ConfigAsGiven(const ExperimentConfig& config) {
+  ExperimentConfig given = config;
+  for (const auto& [path, source] :
+       {std::pair<std::string*, const std::string*>{&given.camera, &config.copied_from.camera},
+        {&given.rig, &config.copied_from.rig},
+        {&given.trajectory, &config.copied_from.trajectory}}) {
+    if (!source->empty()) {
+      *path = *source;
+    }
+  }
+  given.copied_from = ExperimentInputs();
+  return given;
+}
+
 std::string FormatExperimentConfig(const ExperimentConfig& config) {
   const ThesisLawOptions& thesis = config.ilc.laws.thesis;
   const NormOptimalLawOptions& norm = config.ilc.laws.norm_optimal;
@@ -263,6 +297,18 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
     if (!value->empty()) {
       yaml << YAML::Key << key << YAML::Value << *value;
     }
+  }
+  if (!config.copied_from.empty()) {  // absent in an experiment file and in older sessions
+    yaml << YAML::Key << "copied_from" << YAML::Value << YAML::BeginMap;
+    for (const auto& [key, value] :
+         {std::pair<const char*, const std::string*>{"camera", &config.copied_from.camera},
+          {"rig", &config.copied_from.rig},
+          {"trajectory", &config.copied_from.trajectory}}) {
+      if (!value->empty()) {
+        yaml << YAML::Key << key << YAML::Value << *value;
+      }
+    }
+    yaml << YAML::EndMap;
   }
   yaml << YAML::Key << "speed" << YAML::Value << config.speed;
   yaml << YAML::Key << "static_mount" << YAML::Value << config.static_mount;

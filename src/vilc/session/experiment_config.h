@@ -18,14 +18,18 @@
 //   gains: {kp: 0.2, kd: 0.002, alpha: 0.75}           # thesis law (Table 4.4)
 //   norm_optimal: {change_weight: 0.25, correction_weight: 0.0}
 //   predictive: {rate_noise_std: 2.0e-4, measurement_std: 5.0e-4, initial_rate_std: 0.005}  # rad
-//   drift_prediction: {gain: 0.0, run_smoothing: 0.5, waypoint_sigma: 2.0}  #
-//   ilc/drift_prediction.h safety: {max_step: 0.05, limit_margin: 0.01}        # rad per run; rad
+//   drift_prediction: {gain: 0.0, run_smoothing: 0.5, waypoint_sigma: 2.0}  # off
+//   safety: {max_step: 0.05, limit_margin: 0.01}       # rad per run; rad
 //   stop: {position_ate: 0.003, rotation_ate: 0.004, max_runs: 100}
 //   map: {method: strong, max_features: 0, double_image: true}  # SIFT of map and odometry
 //   odometry: {residuals: ml, pixel_sigma: 1.0}
 //
 // Every key is optional except where the driver needs it; unknown keys and
 // out-of-range values are errors naming the key.
+//
+// A session keeps its own copies of the camera, rig and trajectory files
+// (session/session_inputs.h): its session.yaml names them relative to the
+// session directory, and `copied_from` says where they came from.
 
 #include <string>
 
@@ -35,12 +39,23 @@
 
 namespace vilc {
 
+// The files an experiment reads besides the scenario (empty: not given).
+struct ExperimentInputs {
+  std::string camera;
+  std::string rig;
+  std::string trajectory;
+
+  bool empty() const { return camera.empty() && rig.empty() && trajectory.empty(); }
+};
+
 struct ExperimentConfig {
   std::string driver = "sim";
   std::string scenario = "thesis";
   std::string camera;
   std::string rig;
   std::string trajectory;
+  // In a session: the files that camera, rig and trajectory were copied from.
+  ExperimentInputs copied_from;
   double speed = 0.0;
   bool static_mount = false;
   bool creep = true;
@@ -70,6 +85,11 @@ std::string LawLabel(const ExperimentConfig& config);
 StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const std::string& source,
                                                  const std::string& base_dir);
 StatusOr<ExperimentConfig> LoadExperimentConfig(const std::string& path);
+
+// The configuration as it was given to the session: camera, rig and
+// trajectory are the files they were copied from (the identity when nothing
+// was copied).
+ExperimentConfig ConfigAsGiven(const ExperimentConfig& config);
 
 // The YAML that ParseExperimentConfig reads back to the same configuration
 // (17 significant digits), without the session id.

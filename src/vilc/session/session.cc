@@ -16,6 +16,7 @@
 #include "vilc/geometry/pose_io.h"
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/geometry/so3.h"
+#include "vilc/session/session_inputs.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/parse.h"
 
@@ -192,6 +193,11 @@ StatusOr<Session> Session::Create(const std::string& dir, const ExperimentConfig
     return InvalidArgument("'{}' exists and is not empty: a new session needs a new directory",
                            dir);
   }
+  // Read before anything is made: a missing input leaves no directory behind.
+  StatusOr<SessionInputs> inputs = ReadSessionInputs(config);
+  if (!inputs.ok()) {
+    return inputs.status();
+  }
   fs::create_directories(dir, ec);
   if (ec) {
     return IoError("cannot create '{}': {}", dir, ec.message());
@@ -200,13 +206,23 @@ StatusOr<Session> Session::Create(const std::string& dir, const ExperimentConfig
   if (!lock.ok()) {
     return lock.status();
   }
-  const std::string id = NewSessionId();
-  const std::string text = fmt::format("# vilc session (docs/session.md)\nsession: {{id: {}}}\n{}",
-                                       id, FormatExperimentConfig(config));
-  if (Status s = WriteFileAtomic(dir + "/session.yaml", text); !s.ok()) {
+  if (Status s = WriteSessionInputs(*inputs, dir); !s.ok()) {
     return s;
   }
-  return Session(dir, id, config, std::make_shared<DirectoryLock>(std::move(lock).value()));
+  const std::string id = NewSessionId();
+  const std::string path = dir + "/session.yaml";
+  const std::string text = fmt::format("# vilc session (docs/session.md)\nsession: {{id: {}}}\n{}",
+                                       id, FormatExperimentConfig(inputs->config));
+  // What Open will read: the copies' paths resolved against the session.
+  StatusOr<ExperimentConfig> stored = ParseExperimentConfig(text, path, dir);
+  if (!stored.ok()) {
+    return stored.status();
+  }
+  if (Status s = WriteFileAtomic(path, text); !s.ok()) {
+    return s;
+  }
+  return Session(dir, id, std::move(stored).value(),
+                 std::make_shared<DirectoryLock>(std::move(lock).value()));
 }
 
 StatusOr<Session> Session::Open(const std::string& dir, SessionAccess access) {

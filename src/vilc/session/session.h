@@ -5,6 +5,8 @@
 //
 //   SESSION/
 //     session.yaml      the experiment configuration, resolved, and the session id
+//     inputs/           the session's copies of camera, rig and trajectory
+//                       (session_inputs.h)
 //     reference/        run 0: commanded.csv, images/NNNN.png, joints.csv,
 //                       camera_poses.tum, map/map.vmap, status.yaml
 //     iter_0001/        run 1: commanded.csv (+ commanded.mod), images/, joints.csv,
@@ -81,8 +83,10 @@ enum class SessionAccess { kWrite, kRead };
 
 class Session {
  public:
-  // A new session in `dir` (which must not exist or be empty): writes
-  // session.yaml with a new id. Invalid configurations are refused.
+  // A new session in `dir` (which must not exist or be empty): copies the
+  // files the configuration names into inputs/ and writes session.yaml with
+  // a new id. Invalid configurations and unreadable files are refused before
+  // anything is written.
   static StatusOr<Session> Create(const std::string& dir, const ExperimentConfig& config);
   // An existing session: reads and validates session.yaml. kWrite takes the
   // session's lock (an error while another process works on it) and removes

@@ -9,12 +9,15 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "vilc/geometry/so3.h"
+#include "vilc/robot/rig.h"
+#include "vilc/session/session_inputs.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
 namespace {
 
+namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 ExperimentConfig SimConfig() {
@@ -61,6 +64,17 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   EXPECT_EQ(drift->drift_prediction.gain, 0.75);
   EXPECT_EQ(drift->drift_prediction.run_smoothing, 0.5);
   EXPECT_EQ(drift->drift_prediction.waypoint_sigma, 3.25);
+  // Likewise the originals of a session's copies: absent unless there are copies.
+  EXPECT_EQ(FormatExperimentConfig(config).find("copied_from"), std::string::npos);
+  config.camera = "inputs/camera.yaml";
+  config.copied_from.camera = "/cell/cam.yaml";
+  StatusOr<ExperimentConfig> copied =
+      ParseExperimentConfig(FormatExperimentConfig(config), "t", "/s");
+  ASSERT_TRUE(copied.ok()) << copied.status().ToString();
+  EXPECT_EQ(copied->camera, "/s/inputs/camera.yaml");
+  EXPECT_EQ(copied->copied_from.camera, "/cell/cam.yaml");
+  EXPECT_TRUE(copied->copied_from.rig.empty());
+  EXPECT_EQ(ConfigAsGiven(*copied).camera, "/cell/cam.yaml");
 }
 
 TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
@@ -253,6 +267,102 @@ TEST(Session, MissingImageAndTruncatedJointLogAreErrorsNamingTheFile) {
   StatusOr<RunRecord> short_log = s->ReadRecord(2, 3, 6);
   ASSERT_FALSE(short_log.ok());
   EXPECT_THAT(short_log.status().message(), HasSubstr("has 2 waypoints, the command has 3"));
+}
+
+// A cell's files: camera, a rig naming a URDF and a hand-eye file, a task.
+struct CellFiles {
+  explicit CellFiles(const testing::TempDir& tmp) : dir(tmp / "cell") {
+    fs::create_directories(dir + "/calib");
+    camera = tmp.Write("cell/cam.yaml", "image_width: 64\nimage_height: 32\n");
+    fs::copy_file(std::string(VILC_SOURCE_DIR) + "/configs/robots/irb120.urdf",
+                  dir + "/calib/arm.urdf");
+    tmp.Write("cell/calib/he.yaml",
+              "flange_from_camera:\n  translation: [0.01, -0.02, 0.03]\n"
+              "  rotation_vector: [0.1, -0.2, 0.3]\n");
+    rig = tmp.Write("cell/rig.yaml",
+                    "# the cell\nrobot: calib/arm.urdf\ntip_link: tool0\nhand_eye: calib/he.yaml\n"
+                    "camera: cam.yaml\n");
+    trajectory = tmp.Write("cell/task.csv", "waypoint,q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0.5,0\n");
+  }
+  ExperimentConfig Config() const {
+    StatusOr<ExperimentConfig> config = ParseExperimentConfig(
+        "driver: files\ncamera: cam.yaml\nrig: rig.yaml\ntrajectory: task.csv\n", "cell.yaml", dir);
+    EXPECT_TRUE(config.ok()) << config.status().ToString();
+    return *config;
+  }
+  std::string dir, camera, rig, trajectory;
+};
+
+TEST(SessionInputs, TheSessionKeepsItsOwnCopiesAndCanBeMoved) {
+  testing::TempDir tmp;
+  const CellFiles cell(tmp);
+  const ExperimentConfig config = cell.Config();
+  StatusOr<Rig> original = LoadRig(cell.rig);
+  ASSERT_TRUE(original.ok()) << original.status().ToString();
+  const std::string dir = tmp / "s";
+  ASSERT_TRUE(Session::Create(dir, config).ok());
+  // session.yaml names the copies relative to itself and says where they came from.
+  const std::string yaml = *ReadTextFile(dir + "/session.yaml");
+  EXPECT_THAT(yaml, HasSubstr("camera: inputs/camera.yaml\n"));
+  EXPECT_THAT(yaml, HasSubstr("rig: inputs/rig.yaml\n"));
+  EXPECT_THAT(yaml, HasSubstr("trajectory: inputs/trajectory.csv\n"));
+  EXPECT_THAT(yaml, HasSubstr("  camera: " + cell.camera + "\n"));
+  // Copies byte for byte; the rig names its own copies and no camera.
+  EXPECT_EQ(*ReadTextFile(dir + "/inputs/camera.yaml"), *ReadTextFile(cell.camera));
+  EXPECT_EQ(*ReadTextFile(dir + "/inputs/trajectory.csv"), *ReadTextFile(cell.trajectory));
+  EXPECT_EQ(*ReadTextFile(dir + "/inputs/robot.urdf"), *ReadTextFile(cell.dir + "/calib/arm.urdf"));
+  EXPECT_EQ(*ReadTextFile(dir + "/inputs/hand_eye.yaml"),
+            *ReadTextFile(cell.dir + "/calib/he.yaml"));
+
+  // The user's files go away and the session moves: it reads the same rig.
+  fs::remove_all(cell.dir);
+  const std::string moved = tmp / "archive/s";
+  fs::create_directories(tmp / "archive");
+  fs::rename(dir, moved);
+  StatusOr<Session> opened = Session::Open(moved, SessionAccess::kRead);
+  ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+  EXPECT_EQ(opened->config().camera, moved + "/inputs/camera.yaml");
+  EXPECT_EQ(opened->config().trajectory, moved + "/inputs/trajectory.csv");
+  StatusOr<Rig> copy = LoadRig(opened->config().rig);
+  ASSERT_TRUE(copy.ok()) << copy.status().ToString();
+  EXPECT_TRUE(copy->camera_file.empty());
+  EXPECT_EQ(copy->flange_from_camera.matrix(), original->flange_from_camera.matrix());
+  const JointVector q = (JointVector(6) << 0.1, -0.4, 0.3, 1.2, -0.7, 2.0).finished();
+  EXPECT_EQ(copy->WorldFromCamera(q).matrix(), original->WorldFromCamera(q).matrix());
+  // As given, it is the configuration it was created from.
+  EXPECT_EQ(FormatExperimentConfig(ConfigAsGiven(opened->config())),
+            FormatExperimentConfig(config));
+}
+
+TEST(SessionInputs, ABuiltInRobotWithAnInlineHandEyeIsCopiedAsItIs) {
+  testing::TempDir tmp;
+  ExperimentConfig config = SimConfig();
+  config.rig = std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml";
+  ASSERT_TRUE(Session::Create(tmp / "s", config).ok());
+  EXPECT_FALSE(fs::exists(tmp / "s/inputs/robot.urdf"));
+  EXPECT_FALSE(fs::exists(tmp / "s/inputs/hand_eye.yaml"));
+  StatusOr<Rig> original = LoadRig(config.rig);
+  StatusOr<Rig> copy = LoadRig(tmp / "s/inputs/rig.yaml");
+  ASSERT_TRUE(original.ok() && copy.ok()) << copy.status().ToString();
+  EXPECT_EQ(copy->robot.name(), original->robot.name());
+  EXPECT_EQ(copy->flange_from_camera.matrix(), original->flange_from_camera.matrix());
+  // Nothing named, nothing copied.
+  ASSERT_TRUE(Session::Create(tmp / "t", SimConfig()).ok());
+  EXPECT_FALSE(fs::exists(tmp / "t/inputs"));
+}
+
+TEST(SessionInputs, AMissingFileIsAnErrorNamingItAndNoSessionIsMade) {
+  testing::TempDir tmp;
+  const CellFiles cell(tmp);
+  fs::remove(cell.dir + "/calib/he.yaml");
+  StatusOr<Session> s = Session::Create(tmp / "s", cell.Config());
+  EXPECT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(), HasSubstr(cell.dir + "/calib/he.yaml"));
+  fs::remove(cell.camera);
+  s = Session::Create(tmp / "s", cell.Config());
+  EXPECT_FALSE(s.ok());
+  EXPECT_THAT(s.status().message(), HasSubstr(cell.camera));
+  EXPECT_FALSE(fs::exists(tmp / "s"));
 }
 
 }  // namespace

@@ -559,6 +559,9 @@ Status CheckTrialSelection(const std::vector<Trial>& trials,
 // must have been made for this trial.
 StatusOr<Session> TrialSession(const std::string& dir, const ExperimentConfig& config) {
   if (!fs::exists(dir + "/session.yaml")) {
+    if (Status s = CheckInputs(config); !s.ok()) {
+      return s;
+    }
     return Session::Create(dir, config);
   }
   // Read first: a session of another experiment is left as it is.

@@ -450,27 +450,30 @@ void DropRecording(const std::string& recording, const std::string& run_dir) {
 TEST(SessionFiles, TheFileWorkflowOfARealCellFromTheCommandLine) {
   SKIP_WHEN_SANITIZED();
   testing::TempDir tmp;
+  // The simulated robot's camera, and the user's files of the cell.
   const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
-  const std::string rig = std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml";
-  ASSERT_EQ(Vilc({"sim", "path", "--scenario", "cobot", "--out", tmp / "task.csv"}).code, 0);
-  const std::string config = tmp.Write("cell.yaml", fmt::format(R"(driver: files
-camera: {}
-rig: {}
+  fs::create_directories(tmp / "cell");
+  tmp.Write("cell/cam.yaml", testing::kSmallPhotonfocusCameraInfo);
+  fs::copy_file(std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml",
+                tmp / "cell/rig.yaml");
+  ASSERT_EQ(Vilc({"sim", "path", "--scenario", "cobot", "--out", tmp / "cell/task.csv"}).code, 0);
+  const std::string config = tmp.Write("cell/cell.yaml", R"(driver: files
+camera: cam.yaml
+rig: rig.yaml
 trajectory: task.csv
 law: norm-optimal
-safety: {{max_step: 0.2}}
-stop: {{max_runs: 2, position_ate: 1.0e-9, rotation_ate: 1.0e-9}}
-map: {{max_features: 400}}
-)",
-                                                                camera, rig));
+safety: {max_step: 0.2}
+stop: {max_runs: 2, position_ate: 1.0e-9, rotation_ate: 1.0e-9}
+map: {max_features: 400}
+)");
   const std::string created_in = tmp / "cell_session";
   const testing::CommandRun created =
       Vilc({"run", "--config", config, "--out", created_in, "--quiet"});
   ASSERT_EQ(created.code, 0) << created.err;
   EXPECT_THAT(created.out, HasSubstr("waiting for the recording of run 0"));
-  // The session keeps copies of its files: the task file may go, and the
+  // The session keeps copies of its files: the user's may go, and the
   // session may move (to the robot's PC, say) before the first recording.
-  fs::remove(tmp / "task.csv");
+  fs::remove_all(tmp / "cell");
   const std::string s = tmp / "moved_session";
   fs::rename(created_in, s);
   const testing::CommandRun next = Vilc({"session", "next", s, "--quiet"});
@@ -552,8 +555,14 @@ TEST(SessionFiles, BadInputIsAClearErrorAndNothingIsOverwritten) {
   bad = Vilc({"run", "--config", broken, "--out", tmp / "b"});
   EXPECT_EQ(bad.code, 2);
   EXPECT_THAT(bad.err, HasSubstr(broken_task));
+  const std::string broken_camera = tmp.Write("broken_camera.yaml", "image_width: wide\n");
+  const std::string sim = tmp.Write(
+      "sim.yaml", fmt::format("driver: sim\nscenario: cobot\ncamera: {}\n", broken_camera));
+  bad = Vilc({"run", "--config", sim, "--out", tmp / "m"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr(broken_camera));
   EXPECT_FALSE(fs::exists(tmp / "u") || fs::exists(tmp / "g") || fs::exists(tmp / "c") ||
-               fs::exists(tmp / "b"));
+               fs::exists(tmp / "b") || fs::exists(tmp / "m"));
 
   const std::string config = tmp.Write("cell.yaml", body + "stop: {max_runs: 2}\n");
   const std::string s = tmp / "s";

@@ -158,6 +158,14 @@ void RemoveLeftovers(const std::string& dir) {
   }
 }
 
+// "s/" -> "s": the staging directory is named after the last component.
+std::string WithoutTrailingSlash(std::string dir) {
+  while (dir.size() > 1 && dir.back() == '/') {
+    dir.pop_back();
+  }
+  return dir;
+}
+
 }  // namespace
 
 const char* RunStepName(RunStep step) {
@@ -193,33 +201,38 @@ StatusOr<Session> Session::Create(const std::string& dir, const ExperimentConfig
     return InvalidArgument("'{}' exists and is not empty: a new session needs a new directory",
                            dir);
   }
-  // Read before anything is made: a missing input leaves no directory behind.
+  // Everything is read and checked before anything is written.
   StatusOr<SessionInputs> inputs = ReadSessionInputs(config);
   if (!inputs.ok()) {
     return inputs.status();
   }
-  fs::create_directories(dir, ec);
-  if (ec) {
-    return IoError("cannot create '{}': {}", dir, ec.message());
+  const std::string id = NewSessionId();
+  const std::string text = fmt::format("# vilc session (docs/session.md)\nsession: {{id: {}}}\n{}",
+                                       id, FormatExperimentConfig(inputs->config));
+  // What Open will read: the copies' paths resolved against the session.
+  StatusOr<ExperimentConfig> stored = ParseExperimentConfig(text, dir + "/session.yaml", dir);
+  if (!stored.ok()) {
+    return stored.status();
+  }
+  // The session appears whole or not at all: session.yaml and inputs/ are
+  // staged next to it and renamed onto it, so an interrupted Create leaves
+  // `dir` as it was (a second Create of the same directory fails there).
+  StatusOr<StagedDirectory> staged = StagedDirectory::Create(WithoutTrailingSlash(dir));
+  if (!staged.ok()) {
+    return staged.status();
+  }
+  if (Status s = WriteSessionInputs(*inputs, staged->path()); !s.ok()) {
+    return s;
+  }
+  if (Status s = WriteFileAtomic(staged->path() + "/session.yaml", text); !s.ok()) {
+    return s;
+  }
+  if (Status s = staged->Commit(); !s.ok()) {
+    return s;
   }
   StatusOr<DirectoryLock> lock = DirectoryLock::Acquire(dir);
   if (!lock.ok()) {
     return lock.status();
-  }
-  if (Status s = WriteSessionInputs(*inputs, dir); !s.ok()) {
-    return s;
-  }
-  const std::string id = NewSessionId();
-  const std::string path = dir + "/session.yaml";
-  const std::string text = fmt::format("# vilc session (docs/session.md)\nsession: {{id: {}}}\n{}",
-                                       id, FormatExperimentConfig(inputs->config));
-  // What Open will read: the copies' paths resolved against the session.
-  StatusOr<ExperimentConfig> stored = ParseExperimentConfig(text, path, dir);
-  if (!stored.ok()) {
-    return stored.status();
-  }
-  if (Status s = WriteFileAtomic(path, text); !s.ok()) {
-    return s;
   }
   return Session(dir, id, std::move(stored).value(),
                  std::make_shared<DirectoryLock>(std::move(lock).value()));

@@ -85,8 +85,10 @@ class Session {
  public:
   // A new session in `dir` (which must not exist or be empty): copies the
   // files the configuration names into inputs/ and writes session.yaml with
-  // a new id. Invalid configurations and unreadable files are refused before
-  // anything is written.
+  // a new id, both staged and renamed onto `dir`. Invalid configurations,
+  // files that cannot be read and rigs that do not load are refused before
+  // anything is written (whether a camera or trajectory file parses is the
+  // caller's check).
   static StatusOr<Session> Create(const std::string& dir, const ExperimentConfig& config);
   // An existing session: reads and validates session.yaml. kWrite takes the
   // session's lock (an error while another process works on it) and removes

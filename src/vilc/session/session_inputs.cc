@@ -79,6 +79,7 @@ StatusOr<SessionInputs> ReadSessionInputs(const ExperimentConfig& config) {
   inputs.config = config;
   ExperimentConfig& stored = inputs.config;
   ExperimentInputs& from = stored.copied_from;
+  from = ExperimentInputs();  // what an experiment file says here is not a copy
   if (!config.camera.empty()) {
     from.camera = Absolute(config.camera);
     StatusOr<std::string> copy = AddCopy(from.camera, "camera.yaml", &inputs);
@@ -87,7 +88,7 @@ StatusOr<SessionInputs> ReadSessionInputs(const ExperimentConfig& config) {
     }
     stored.camera = *copy;
   }
-  if (!config.rig.empty()) {
+  if (!config.rig.empty() && config.driver != "sim") {  // the simulator uses its scenario's rig
     from.rig = Absolute(config.rig);
     if (Status s = AddRig(from.rig, &inputs); !s.ok()) {
       return s;
@@ -106,21 +107,22 @@ StatusOr<SessionInputs> ReadSessionInputs(const ExperimentConfig& config) {
   return inputs;
 }
 
-Status WriteSessionInputs(const SessionInputs& inputs, const std::string& session_dir) {
+Status WriteSessionInputs(const SessionInputs& inputs, const std::string& dir) {
   if (inputs.files.empty()) {
     return Status::Ok();
   }
-  StatusOr<StagedDirectory> staged =
-      StagedDirectory::Create(fmt::format("{}/{}", session_dir, kInputsDir));
-  if (!staged.ok()) {
-    return staged.status();
+  const std::string inputs_dir = fmt::format("{}/{}", dir, kInputsDir);
+  std::error_code ec;
+  fs::create_directories(inputs_dir, ec);
+  if (ec) {
+    return IoError("cannot create '{}': {}", inputs_dir, ec.message());
   }
   for (const auto& [name, contents] : inputs.files) {
-    if (Status s = WriteFileAtomic(fmt::format("{}/{}", staged->path(), name), contents); !s.ok()) {
+    if (Status s = WriteFileAtomic(fmt::format("{}/{}", inputs_dir, name), contents); !s.ok()) {
       return s;
     }
   }
-  return staged->Commit();
+  return Status::Ok();
 }
 
 }  // namespace vilc

@@ -13,7 +13,8 @@
 //   SESSION/inputs/hand_eye.yaml    the rig's hand-eye file, when it names one
 //   SESSION/inputs/trajectory.csv   the task's waypoints (the file's own extension)
 //
-// A scenario file of the sim driver is not copied: the presets are shipped with vilc.
+// The sim driver's scenario is not copied, nor the files it names (its rig
+// among them: the sim driver ignores `rig`); the presets are shipped with vilc.
 
 #include <string>
 #include <utility>
@@ -36,7 +37,8 @@ struct SessionInputs {
 // unreadable file is an error naming it before any session exists.
 StatusOr<SessionInputs> ReadSessionInputs(const ExperimentConfig& config);
 
-// Writes SESSION/inputs/ as a whole (util/file_io.h StagedDirectory).
-Status WriteSessionInputs(const SessionInputs& inputs, const std::string& session_dir);
+// Writes the copies into DIR/inputs/ (Session::Create stages DIR and renames
+// it onto the session directory).
+Status WriteSessionInputs(const SessionInputs& inputs, const std::string& dir);
 
 }  // namespace vilc

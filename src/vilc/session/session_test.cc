@@ -336,19 +336,47 @@ TEST(SessionInputs, TheSessionKeepsItsOwnCopiesAndCanBeMoved) {
 
 TEST(SessionInputs, ABuiltInRobotWithAnInlineHandEyeIsCopiedAsItIs) {
   testing::TempDir tmp;
-  ExperimentConfig config = SimConfig();
-  config.rig = std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml";
+  const CellFiles cell(tmp);
+  fs::copy_file(std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml", cell.rig,
+                fs::copy_options::overwrite_existing);
+  ExperimentConfig config = cell.Config();
+  config.copied_from.rig = "/stale/rig.yaml";  // from an experiment file: not a copy
   ASSERT_TRUE(Session::Create(tmp / "s", config).ok());
   EXPECT_FALSE(fs::exists(tmp / "s/inputs/robot.urdf"));
   EXPECT_FALSE(fs::exists(tmp / "s/inputs/hand_eye.yaml"));
-  StatusOr<Rig> original = LoadRig(config.rig);
+  StatusOr<Rig> original = LoadRig(cell.rig);
   StatusOr<Rig> copy = LoadRig(tmp / "s/inputs/rig.yaml");
   ASSERT_TRUE(original.ok() && copy.ok()) << copy.status().ToString();
   EXPECT_EQ(copy->robot.name(), original->robot.name());
   EXPECT_EQ(copy->flange_from_camera.matrix(), original->flange_from_camera.matrix());
-  // Nothing named, nothing copied.
-  ASSERT_TRUE(Session::Create(tmp / "t", SimConfig()).ok());
+  StatusOr<Session> opened = Session::Open(tmp / "s", SessionAccess::kRead);
+  ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+  EXPECT_EQ(opened->config().copied_from.rig, cell.rig);
+  // Nothing named, nothing copied; the sim driver's rig is its scenario's.
+  ExperimentConfig sim = SimConfig();
+  sim.rig = cell.rig;
+  ASSERT_TRUE(Session::Create(tmp / "t", sim).ok());
   EXPECT_FALSE(fs::exists(tmp / "t/inputs"));
+  // The staging directories are gone.
+  for (const fs::directory_entry& entry : fs::directory_iterator(tmp.path())) {
+    EXPECT_NE(entry.path().filename().string()[0], '.') << entry.path();
+  }
+}
+
+TEST(SessionInputs, ASessionWithoutCopiesReadsBackAsItWas) {
+  // session.yaml as sessions from before inputs/ have it: absolute paths.
+  testing::TempDir tmp;
+  ExperimentConfig config = SimConfig();
+  config.camera = "/cell/cams/cam.yaml";
+  config.trajectory = "/cell/task.csv";
+  tmp.Write("session.yaml",
+            "session: {id: 0123456789abcdef0123456789abcdef}\n" + FormatExperimentConfig(config));
+  StatusOr<Session> opened = Session::Open(tmp.path().string(), SessionAccess::kRead);
+  ASSERT_TRUE(opened.ok()) << opened.status().ToString();
+  EXPECT_EQ(opened->config().camera, "/cell/cams/cam.yaml");
+  EXPECT_TRUE(opened->config().copied_from.empty());
+  EXPECT_EQ(FormatExperimentConfig(ConfigAsGiven(opened->config())),
+            FormatExperimentConfig(config));
 }
 
 TEST(SessionInputs, AMissingFileIsAnErrorNamingItAndNoSessionIsMade) {

@@ -225,7 +225,11 @@ StatusOr<StepOutcome> Experiment::StepReference(const RunStatus& status) {
     return Mark(0, RunStep::kCommanded);
   }
   if (!status.Has(RunStep::kExecuted)) {
-    StatusOr<StepOutcome> executed = ExecuteOrWait(0);
+    // The task was checked against the limits when the experiment opened.
+    if (Status s = session_.CheckCommand(0, cell_.task); !s.ok()) {
+      return s;
+    }
+    StatusOr<StepOutcome> executed = ExecuteOrWait(0, cell_.task);
     if (!executed.ok() || *executed != StepOutcome::kProgress) {
       return executed;
     }
@@ -310,7 +314,7 @@ StatusOr<StepOutcome> Experiment::Mark(int run, RunStep step, const std::string&
   return StepOutcome::kProgress;
 }
 
-StatusOr<StepOutcome> Experiment::ExecuteOrWait(int run) {
+StatusOr<StepOutcome> Experiment::ExecuteOrWait(int run, const std::vector<JointVector>& command) {
   const int n = cell_.rig.robot.num_joints();
   const int waypoints = static_cast<int>(cell_.task.size());
   if (robot_ == nullptr) {
@@ -330,11 +334,7 @@ StatusOr<StepOutcome> Experiment::ExecuteOrWait(int run) {
     Report(run, "executed", fmt::format("recorded run {} read from {}", run, dir));
     return StepOutcome::kProgress;
   }
-  StatusOr<std::vector<JointVector>> command = session_.ReadCommand(run, n);
-  if (!command.ok()) {
-    return command.status();
-  }
-  StatusOr<RobotMotion> motion = robot_->Execute(*command, run);
+  StatusOr<RobotMotion> motion = robot_->Execute(command, run);
   if (!motion.ok()) {
     return motion.status();
   }
@@ -446,7 +446,6 @@ Status Experiment::Prepare() {
 }
 
 StatusOr<StepOutcome> Experiment::StepRun(int run, const RunStatus& status) {
-  const int n = cell_.rig.robot.num_joints();
   const std::vector<JointVector> expected = Command();
   if (!status.Has(RunStep::kCommanded)) {
     if (Status s = session_.WriteCommand(run, expected); !s.ok()) {
@@ -455,20 +454,12 @@ StatusOr<StepOutcome> Experiment::StepRun(int run, const RunStatus& status) {
     Report(run, "commanded", fmt::format("command of run {} written", run));
     return Mark(run, RunStep::kCommanded);
   }
-  StatusOr<std::vector<JointVector>> stored = session_.ReadCommand(run, n);
-  if (!stored.ok()) {
-    return stored.status();
-  }
-  for (size_t i = 0; i < expected.size(); ++i) {
-    if (i >= stored->size() || (*stored)[i] != expected[i]) {
-      return InvalidArgument(
-          "{}/commanded.csv differs from the command the controller computes for run {} "
-          "(waypoint {}): it was edited, or the run directory is not this session's",
-          session_.RunDir(run), run, i);
-    }
+  // The controller's command passed the safety projection; the files must hold it.
+  if (Status s = session_.CheckCommand(run, expected); !s.ok()) {
+    return s;
   }
   if (!status.Has(RunStep::kExecuted)) {
-    StatusOr<StepOutcome> executed = ExecuteOrWait(run);
+    StatusOr<StepOutcome> executed = ExecuteOrWait(run, expected);
     if (!executed.ok() || *executed != StepOutcome::kProgress) {
       return executed;
     }

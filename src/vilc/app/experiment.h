@@ -106,8 +106,9 @@ class Experiment {
   StatusOr<StepOutcome> StepReference(const RunStatus& status);
   StatusOr<StepOutcome> BuildMap();
   StatusOr<StepOutcome> Mark(int run, RunStep step, const std::string& stop_reason = "");
-  // Sim: execute the stored command and record; files: check the dropped data.
-  StatusOr<StepOutcome> ExecuteOrWait(int run);
+  // Sim: execute `command` (checked, and equal to the stored one) and record;
+  // files: check the dropped data.
+  StatusOr<StepOutcome> ExecuteOrWait(int run, const std::vector<JointVector>& command);
   Status CheckImageSizes(int run, const std::vector<cv::Mat>& images) const;
   Status Prepare();  // map, reference views, controller, replay of completed runs
   StatusOr<StepOutcome> StepRun(int run, const RunStatus& status);

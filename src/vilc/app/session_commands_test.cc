@@ -585,6 +585,15 @@ TEST(SessionFiles, BadInputIsAClearErrorAndNothingIsOverwritten) {
   EXPECT_THAT(bad.err, HasSubstr("reference/images/0005.png is missing"));
   EXPECT_EQ(Read(s + "/reference/status.yaml"), status);
   fs::copy_file(recording + "/images/0005.png", s + "/reference/images/0005.png");
+  // An edited command (here the robot program) is refused: the recording
+  // would not be of the checked command.
+  const std::string program = Read(s + "/reference/commanded.mod");
+  tmp.Write("s/reference/commanded.mod", program + "! edited\n");
+  bad = Vilc({"session", "update", s});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_THAT(bad.err, HasSubstr("reference/commanded.mod differs"));
+  EXPECT_EQ(Read(s + "/reference/status.yaml"), status);
+  tmp.Write("s/reference/commanded.mod", program);
   // A truncated joint log names the file.
   const std::string log = Read(s + "/reference/joints.csv");
   tmp.Write("s/reference/joints.csv", log.substr(0, log.size() / 2));

@@ -158,6 +158,10 @@ void RemoveLeftovers(const std::string& dir) {
   }
 }
 
+std::string RapidModuleName(int run) {
+  return run == 0 ? "vilc_reference" : fmt::format("vilc_run_{:04d}", run);
+}
+
 // "s/" -> "s": the staging directory is named after the last component.
 std::string WithoutTrailingSlash(std::string dir) {
   while (dir.size() > 1 && dir.back() == '/') {
@@ -397,8 +401,46 @@ Status Session::WriteCommand(int run, const std::vector<JointVector>& command) c
       !s.ok()) {
     return s;
   }
-  const std::string name = run == 0 ? "vilc_reference" : fmt::format("vilc_run_{:04d}", run);
-  return WriteFileAtomic(RunDir(run) + "/commanded.mod", FormatRapidModule(command, name));
+  if (!HasRapidModule(command)) {
+    return Status::Ok();
+  }
+  return WriteFileAtomic(RunDir(run) + "/commanded.mod",
+                         FormatRapidModule(command, RapidModuleName(run)));
+}
+
+Status Session::CheckCommand(int run, const std::vector<JointVector>& command) const {
+  const std::string csv = RunDir(run) + "/commanded.csv";
+  const int joints = command.empty() ? -1 : static_cast<int>(command.front().size());
+  StatusOr<std::vector<JointVector>> stored = ReadCommand(run, joints);
+  if (!stored.ok()) {
+    return stored.status();
+  }
+  const auto differs = [&](const std::string& file, const std::string& what) {
+    return InvalidArgument(
+        "{} differs from the command computed for run {} ({}): it was edited, or the run "
+        "directory is not this session's",
+        file, run, what);
+  };
+  if (stored->size() != command.size()) {
+    return differs(csv, fmt::format("{} waypoints, not {}", stored->size(), command.size()));
+  }
+  for (size_t i = 0; i < command.size(); ++i) {
+    if ((*stored)[i] != command[i]) {
+      return differs(csv, fmt::format("waypoint {}", i));
+    }
+  }
+  if (!HasRapidModule(command)) {
+    return Status::Ok();
+  }
+  const std::string mod = RunDir(run) + "/commanded.mod";
+  StatusOr<std::string> rapid = ReadTextFile(mod);
+  if (!rapid.ok()) {
+    return rapid.status();
+  }
+  if (*rapid != FormatRapidModule(command, RapidModuleName(run))) {
+    return differs(mod, "the RAPID module");
+  }
+  return Status::Ok();
 }
 
 StatusOr<std::vector<JointVector>> Session::ReadCommand(int run, int joints) const {
@@ -513,7 +555,12 @@ StatusOr<std::vector<Deviation>> Session::ReadDeviations(int run, int waypoints)
   return out;
 }
 
+bool HasRapidModule(const std::vector<JointVector>& command) {
+  return !command.empty() && command.front().size() == 6;
+}
+
 std::string FormatRapidModule(const std::vector<JointVector>& command, const std::string& name) {
+  VILC_CHECK(HasRapidModule(command), "a RAPID jointtarget has 6 robot axes");
   constexpr double kDeg = 180.0 / 3.14159265358979323846;
   std::string text = fmt::format(
       "MODULE {}\n  ! Commanded waypoints written by vilc (degrees). Run them with MoveAbsJ\n"
@@ -523,8 +570,7 @@ std::string FormatRapidModule(const std::vector<JointVector>& command, const std
   for (size_t i = 0; i < command.size(); ++i) {
     std::string joints;
     for (Eigen::Index k = 0; k < 6; ++k) {
-      const double value = k < command[i].size() ? command[i][k] * kDeg : 0.0;
-      joints += fmt::format("{}{:.6f}", k == 0 ? "" : ",", value);
+      joints += fmt::format("{}{:.6f}", k == 0 ? "" : ",", command[i][k] * kDeg);
     }
     text += fmt::format("    [[{}],[9E9,9E9,9E9,9E9,9E9,9E9]]{}\n", joints,
                         i + 1 < command.size() ? "," : "");

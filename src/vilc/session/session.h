@@ -117,9 +117,16 @@ class Session {
   // Forgets the steps of `run` from `step` on (a step is being redone).
   Status ResetFrom(int run, RunStep step) const;
 
-  // commanded.csv, and commanded.mod for the robot program (ABB RAPID).
+  // commanded.csv, and commanded.mod for the robot program (ABB RAPID; for
+  // 6-joint robots only, since a jointtarget has six robot axes).
   Status WriteCommand(int run, const std::vector<JointVector>& command) const;
   StatusOr<std::vector<JointVector>> ReadCommand(int run, int joints) const;
+  // Whether the command files of `run` hold `command`, the one computed and
+  // checked against the limits: commanded.csv row for row and bit for bit
+  // (17 digits), commanded.mod as WriteCommand writes it. An error names
+  // the file that differs (edited, or from another session). What a robot
+  // executes is the checked command, never a second read of the file.
+  Status CheckCommand(int run, const std::vector<JointVector>& command) const;
 
   // images/ (written as a whole), joints.csv and, when known,
   // truth/camera_poses.tum.
@@ -150,7 +157,8 @@ class Session {
 };
 
 // ABB RAPID module with the waypoints as jointtargets (degrees), for a robot
-// program that runs them with MoveAbsJ.
+// program that runs them with MoveAbsJ. Only for 6 joints (HasRapidModule).
+bool HasRapidModule(const std::vector<JointVector>& command);
 std::string FormatRapidModule(const std::vector<JointVector>& command, const std::string& name);
 
 }  // namespace vilc

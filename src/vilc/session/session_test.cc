@@ -170,6 +170,23 @@ TEST(Session, CreateOpenAndStepStatus) {
   StatusOr<std::string> rapid = ReadTextFile(dir + "/iter_0001/commanded.mod");
   ASSERT_TRUE(rapid.ok());
   EXPECT_THAT(*rapid, HasSubstr("[[5.729578,5.729578,5.729578,5.729578,5.729578,5.729578]"));
+  // Only the command as written passes the check: no row more, no edit of either file.
+  const std::vector<JointVector> written = *command;
+  EXPECT_TRUE(opened->CheckCommand(1, written).ok());
+  const std::string csv = *ReadTextFile(dir + "/iter_0001/commanded.csv");
+  ASSERT_TRUE(WriteFileAtomic(dir + "/iter_0001/commanded.csv", csv + "1,0,0,0,0,0,0\n").ok());
+  Status extra = opened->CheckCommand(1, written);
+  EXPECT_THAT(extra.message(), HasSubstr("iter_0001/commanded.csv differs"));
+  EXPECT_THAT(extra.message(), HasSubstr("waypoints, not"));
+  ASSERT_TRUE(WriteFileAtomic(dir + "/iter_0001/commanded.csv", csv).ok());
+  ASSERT_TRUE(WriteFileAtomic(dir + "/iter_0001/commanded.mod", *rapid + "! edited\n").ok());
+  EXPECT_THAT(opened->CheckCommand(1, written).message(),
+              HasSubstr("iter_0001/commanded.mod differs"));
+  // A robot that is not 6-axis gets no RAPID module, and the CSV is checked alone.
+  const std::vector<JointVector> seven(2, JointVector::Constant(7, 0.25));
+  ASSERT_TRUE(opened->WriteCommand(2, seven).ok());
+  EXPECT_FALSE(fs::exists(dir + "/iter_0002/commanded.mod"));
+  EXPECT_TRUE(opened->CheckCommand(2, seven).ok());
 }
 
 TEST(Session, ExistingDirectoryIsNotOverwritten) {

@@ -45,23 +45,20 @@ std::vector<Pose> Poses(const std::vector<StampedPose>& stamped) {
   return poses;
 }
 
-// |a_i| from the TCP positions by central differences of the M56 velocities.
-std::vector<double> TcpAccelerations(const std::vector<Pose>& poses,
-                                     const std::vector<double>& times) {
-  StatusOr<std::vector<Eigen::Vector3d>> v = FiniteDifferenceVelocities(poses, times);
-  std::vector<double> a(poses.size(), 0.0);
-  if (!v.ok()) {
-    return a;
+// |a_i| of the poses' positions; zeros where the times do not allow it.
+std::vector<double> Accelerations(const std::vector<Pose>& poses,
+                                  const std::vector<double>& times) {
+  StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(poses, times);
+  return a.ok() ? *a : std::vector<double>(poses.size(), 0.0);
+}
+
+// The threshold that keeps the kHighAccelerationWaypoints largest of `a`.
+double HighAccelerationThreshold(std::vector<double> a) {
+  if (a.empty()) {
+    return 0.0;
   }
-  const size_t n = poses.size();
-  for (size_t i = 0; i < n; ++i) {
-    const size_t lo = i == 0 ? 0 : i - 1;
-    const size_t hi = i + 1 == n ? n - 1 : i + 1;
-    if (hi > lo && times[hi] > times[lo]) {
-      a[i] = ((*v)[hi] - (*v)[lo]).norm() / (times[hi] - times[lo]);
-    }
-  }
-  return a;
+  std::sort(a.rbegin(), a.rend());
+  return a[std::min<size_t>(kHighAccelerationWaypoints, a.size()) - 1];
 }
 
 // The SIFT of a session, the same for its map and its odometry.
@@ -389,7 +386,7 @@ Status Experiment::Prepare() {
   for (const JointVector& q : reference_joints_) {
     reference_cameras_.push_back(cell_.rig.WorldFromCamera(q));
   }
-  acceleration_ = TcpAccelerations(reference_cameras_, joints->times);
+  acceleration_ = Accelerations(reference_cameras_, joints->times);
   const std::string truth = session_.RunDir(0) + "/truth/camera_poses.tum";
   reference_truth_.clear();
   if (fs::exists(truth)) {
@@ -647,9 +644,7 @@ StatusOr<Json> Experiment::RunMetrics(int run, const IlcUpdate& update) {
     return estimated.status();
   }
   json["ate_estimated"] = AteJson(estimated->ate_position, estimated->ate_rotation);
-  std::vector<double> sorted = acceleration_;
-  std::sort(sorted.rbegin(), sorted.rend());
-  const double threshold = sorted[std::min<size_t>(kHighAccelerationWaypoints, sorted.size()) - 1];
+  const double threshold = HighAccelerationThreshold(acceleration_);
   if (StatusOr<DynamicAte> dynamic =
           ComputeDynamicAte(reference_cameras_, estimated_all, acceleration_, threshold);
       dynamic.ok()) {
@@ -745,9 +740,80 @@ Json Converged(const std::vector<double>& position, const std::vector<double>& r
   return {{"position", p ? Json(*p) : Json(nullptr)}, {"rotation", r ? Json(*r) : Json(nullptr)}};
 }
 
+// The flange's |a| at the high-acceleration waypoints of the reference run (the
+// waypoints of the dynamic ATE), by forward kinematics of a run's reported
+// joints and central differences (thesis Sec. 4.2: "numerical differentiation
+// of the end-effector's position, derived from forward kinematics").
+class PeakTcpAcceleration {
+ public:
+  // nullopt: the reference joint log has no times (nothing to differentiate).
+  static StatusOr<std::optional<PeakTcpAcceleration>> Of(const Session& session,
+                                                         const CellModel& cell) {
+    StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
+    if (!reference.ok()) {
+      return reference.status();
+    }
+    if (!reference->has_times() || reference->joints.size() < 2) {
+      return std::optional<PeakTcpAcceleration>();
+    }
+    std::vector<Pose> cameras;
+    for (const JointVector& q : reference->joints) {
+      cameras.push_back(cell.rig.WorldFromCamera(q));
+    }
+    const std::vector<double> a = Accelerations(cameras, reference->times);
+    const double threshold = HighAccelerationThreshold(a);
+    std::vector<size_t> peaks;
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (a[i] >= threshold) {
+        peaks.push_back(i);
+      }
+    }
+    return std::optional<PeakTcpAcceleration>(PeakTcpAcceleration(cell, std::move(peaks)));
+  }
+
+  // Mean |a| of the flange over the peak waypoints in `run` (m/s^2).
+  StatusOr<double> InRun(const Session& session, int run) const {
+    const std::string path = session.RunDir(run) + "/joints.csv";
+    StatusOr<JointTable> table = ReadJointTable(path, cell_.rig.robot.num_joints());
+    if (!table.ok()) {
+      return table.status();
+    }
+    if (!table->has_times() || table->joints.size() <= peaks_.back()) {
+      return InvalidArgument("{}: {} waypoints{}, the reference's peaks reach waypoint {}", path,
+                             table->joints.size(), table->has_times() ? "" : " without times",
+                             peaks_.back());
+    }
+    std::vector<Pose> flange;
+    for (const JointVector& q : table->joints) {
+      flange.push_back(cell_.rig.robot.FlangePose(q));
+    }
+    StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(flange, table->times);
+    if (!a.ok()) {
+      return Status(a.status().code(), fmt::format("{}: {}", path, a.status().message()));
+    }
+    double sum = 0.0;
+    for (const size_t i : peaks_) {
+      sum += (*a)[i];
+    }
+    return sum / static_cast<double>(peaks_.size());
+  }
+
+ private:
+  PeakTcpAcceleration(const CellModel& cell, std::vector<size_t> peaks)
+      : cell_(cell), peaks_(std::move(peaks)) {}
+
+  const CellModel& cell_;
+  std::vector<size_t> peaks_;  // never empty
+};
+
 }  // namespace
 
-StatusOr<Json> TrialSummary(const Session& session, double speed) {
+StatusOr<Json> TrialSummary(const Session& session, double speed, const CellModel& cell) {
+  StatusOr<std::optional<PeakTcpAcceleration>> peak = PeakTcpAcceleration::Of(session, cell);
+  if (!peak.ok()) {
+    return peak.status();
+  }
+  std::vector<double> tcp_acceleration;
   const ExperimentConfig& config = session.config();
   Json runs = Json::array();
   std::vector<double> est_p, est_r, true_p, true_r, dyn_p, dyn_r;
@@ -773,6 +839,13 @@ StatusOr<Json> TrialSummary(const Session& session, double speed) {
     if (result->contains("ate_true")) {
       true_p.push_back((*result)["ate_true"]["position_m"].get<double>());
       true_r.push_back((*result)["ate_true"]["rotation_rad"].get<double>());
+    }
+    if (peak->has_value()) {
+      StatusOr<double> a = (*peak)->InRun(session, run);
+      if (!a.ok()) {
+        return a.status();
+      }
+      tcp_acceleration.push_back(*a);
     }
     if (result->contains("dynamic_ate_estimated")) {
       dyn_p.push_back((*result)["dynamic_ate_estimated"]["position_m"].get<double>());
@@ -823,6 +896,15 @@ StatusOr<Json> TrialSummary(const Session& session, double speed) {
     const auto [r, rs] = MeanAndStd(dyn_r);
     trial["dynamic_ate"] = {
         {"position_m", p}, {"position_std_m", ps}, {"rotation_rad", r}, {"rotation_std_rad", rs}};
+    // Table 4.7: the mean peak acceleration over the runs, and the inertial
+    // force m a of the payload on the flange ("theoretical inertia").
+    if (!tcp_acceleration.empty()) {
+      const double a = MeanAndStd(tcp_acceleration).first;
+      trial["dynamic_ate"]["tcp_acceleration_mps2"] = a;
+      if (cell.payload_mass_kg > 0.0) {
+        trial["dynamic_ate"]["inertia_n"] = cell.payload_mass_kg * a;
+      }
+    }
   }
   const auto at = [&runs](size_t run) {
     return run <= runs.size() ? runs[run - 1]["execution_time_s"] : Json(nullptr);

@@ -64,6 +64,9 @@ struct CellModel {
   Rig rig;  // nominal kinematics and hand-eye
   CameraModel camera;
   std::vector<JointVector> task;  // the commanded waypoints of the task (u_1)
+  // Camera and mount on the flange (kg), for the inertial force of thesis
+  // Table 4.7; 0 = unknown.
+  double payload_mass_kg = 0.0;
 };
 
 enum class StepOutcome {
@@ -88,6 +91,7 @@ class Experiment {
                                                     RobotDriver* robot, CameraDriver* camera);
 
   const Session& session() const { return session_; }
+  const CellModel& cell() const { return cell_; }
 
   // The first incomplete step (see the top).
   StatusOr<StepOutcome> Step();
@@ -132,7 +136,7 @@ class Experiment {
   std::vector<JointVector> reference_joints_;  // q_gt: joints of the reference run
   std::vector<Pose> reference_cameras_;        // FK(q_gt) * T_F_C
   std::vector<StampedPose> reference_truth_;   // simulation: true reference camera poses
-  std::vector<double> acceleration_;           // TCP acceleration per waypoint (m/s^2)
+  std::vector<double> acceleration_;           // camera |a| per reference waypoint (m/s^2)
   std::optional<JointErrorEstimator> estimator_;
   std::optional<IlcController> controller_;
   std::optional<DriftPredictor> predictor_;  // with drift_prediction on
@@ -148,9 +152,12 @@ class Experiment {
 // The session's completed runs as one trial of summary.json (docs/report.md):
 // per run the estimated and true ATE, joint errors, counts; the convergence
 // run (thesis Table 4.6), the final ATE over the last 5 runs, the dynamic ATE
-// (Table 4.7) and the execution times (Table 4.8).
-// `speed` is the speed override the runs were made with.
-StatusOr<nlohmann::ordered_json> TrialSummary(const Session& session, double speed);
+// (Table 4.7, with the mean flange acceleration at the high-acceleration
+// waypoints and, with a payload mass, its inertial force) and the execution
+// times (Table 4.8). `speed` is the speed override the runs were made with;
+// `cell` gives the kinematics of the accelerations.
+StatusOr<nlohmann::ordered_json> TrialSummary(const Session& session, double speed,
+                                              const CellModel& cell);
 
 // Mean and sample standard deviation (0 for fewer than 2 values).
 std::pair<double, double> MeanAndStd(const std::vector<double>& values);

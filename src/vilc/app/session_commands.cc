@@ -136,7 +136,8 @@ StatusOr<Loaded> Load(Session session) {
     if (!sim.ok()) {
       return sim.status();
     }
-    cell.emplace(CellModel{(*sim)->rig(), (*sim)->camera(), (*sim)->nominal_waypoints()});
+    cell.emplace(CellModel{(*sim)->rig(), (*sim)->camera(), (*sim)->nominal_waypoints(),
+                           scenario->runs.mount.camera_mass});
     if (!config.trajectory.empty()) {
       StatusOr<JointTable> task = ReadJointTable(config.trajectory, cell->rig.robot.num_joints());
       if (!task.ok()) {
@@ -164,6 +165,26 @@ StatusOr<Loaded> Load(Session session) {
   }
   loaded.experiment = std::move(experiment).value();
   return loaded;
+}
+
+// The cell of a session for its report, without a simulator: the nominal rig
+// and camera, and the simulated payload's mass.
+StatusOr<CellModel> ReportCell(const ExperimentConfig& config) {
+  if (config.driver != "sim") {
+    return FilesCell(config);
+  }
+  StatusOr<Scenario> scenario = ScenarioOf(config);
+  if (!scenario.ok()) {
+    return scenario.status();
+  }
+  StatusOr<Rig> rig = LoadRig(scenario->rig_file);
+  StatusOr<CameraModel> camera = ReadCameraModel(scenario->camera_file);
+  for (const Status& s : {rig.status(), camera.status()}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  return CellModel{std::move(rig).value(), *camera, {}, scenario->runs.mount.camera_mass};
 }
 
 // Progress lines with the time left, estimated from the mean time per run.
@@ -249,7 +270,7 @@ int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err) {
                        loaded->experiment->next_run(), s.dir());
     return kExitOk;
   }
-  StatusOr<Json> trial = TrialSummary(s, loaded->speed);
+  StatusOr<Json> trial = TrialSummary(s, loaded->speed, loaded->experiment->cell());
   if (!trial.ok()) {
     return Fail(err, trial.status(), kExitNotSolved);
   }
@@ -315,7 +336,11 @@ int RunReport(const SessionArgs& args, std::ostream& out, std::ostream& err) {
     }
     speed = scenario->timing.speed_override;
   }
-  StatusOr<Json> trial = TrialSummary(*session, speed);
+  StatusOr<CellModel> cell = ReportCell(session->config());
+  if (!cell.ok()) {
+    return Fail(err, cell.status());
+  }
+  StatusOr<Json> trial = TrialSummary(*session, speed, *cell);
   if (!trial.ok()) {
     return Fail(err, trial.status());
   }
@@ -726,7 +751,7 @@ StatusOr<Json> RunTrial(const std::string& dir, const Trial& trial, const std::s
   if (!saved.ok()) {
     return saved;
   }
-  return TrialSummary(loaded->experiment->session(), loaded->speed);
+  return TrialSummary(loaded->experiment->session(), loaded->speed, loaded->experiment->cell());
 }
 
 int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {

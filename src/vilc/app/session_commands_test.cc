@@ -9,11 +9,13 @@
 
 #include <fcntl.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
+#include <numeric>
 #include <random>
 #include <thread>
 
@@ -24,6 +26,9 @@
 #include "vilc/app/session_commands.h"
 #include "vilc/geometry/pose_io.h"
 #include "vilc/metrics/trajectory_error.h"
+#include "vilc/metrics/trajectory_metrics.h"
+#include "vilc/robot/joint_table.h"
+#include "vilc/robot/rig.h"
 #include "vilc/sim/sim_testing.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/temp_dir_testing.h"
@@ -114,6 +119,41 @@ TEST(SessionConfig, CreepAndStaticMountOverridesReachTheSimulatedCell) {
   EXPECT_TRUE(rigid.scene_changes.empty());
 }
 
+// Table 4.7 from a session: the flange's |a| at the 4 waypoints where the
+// reference camera accelerates most, by FK of each run's joint log and central
+// differences, averaged over the runs; the inertia is the cobot's 0.3 kg
+// camera times it.
+void ExpectTcpAccelerationOfTable47(const std::string& session, const nlohmann::json& trial) {
+  ExperimentConfig config;
+  config.scenario = "cobot";
+  const Rig rig = LoadRig(ScenarioOf(config).value().rig_file).value();
+  const auto accelerations = [&](const std::string& run_dir, bool camera) {
+    const JointTable table = ReadJointTable(session + "/" + run_dir + "/joints.csv").value();
+    std::vector<Pose> poses;
+    for (const JointVector& q : table.joints) {
+      poses.push_back(camera ? rig.WorldFromCamera(q) : rig.robot.FlangePose(q));
+    }
+    return FiniteDifferenceAccelerations(poses, table.times).value();
+  };
+  const std::vector<double> reference = accelerations("reference", true);
+  std::vector<size_t> order(reference.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return reference[a] > reference[b]; });
+  double sum = 0.0;
+  const int runs = static_cast<int>(trial["runs"].size());
+  for (int run = 1; run <= runs; ++run) {
+    const std::vector<double> a = accelerations(fmt::format("iter_{:04d}", run), false);
+    for (size_t k = 0; k < 4; ++k) {
+      sum += a[order[k]] / (4.0 * runs);
+    }
+  }
+  const nlohmann::json& dynamic = trial["dynamic_ate"];
+  EXPECT_GT(sum, 0.01);
+  EXPECT_NEAR(dynamic["tcp_acceleration_mps2"].get<double>(), sum, 1e-9 * sum);
+  EXPECT_NEAR(dynamic["inertia_n"].get<double>(), 0.3 * sum, 1e-9 * sum);
+}
+
 TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNothing) {
   SKIP_WHEN_SANITIZED();
   testing::TempDir tmp;
@@ -140,6 +180,7 @@ TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNoth
   }
   using StatusCounts = std::map<std::string, int>;
   EXPECT_EQ(trial["counts"]["waypoint_status"].get<StatusCounts>(), not_ok);
+  ExpectTcpAccelerationOfTable47(session, trial);
   const double first = trial["runs"][0]["ate_true"]["rotation_rad"].get<double>();
   const double last = trial["runs"][2]["ate_true"]["rotation_rad"].get<double>();
   EXPECT_LT(last, 0.6 * first);

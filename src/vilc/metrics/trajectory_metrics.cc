@@ -71,6 +71,22 @@ StatusOr<std::vector<Eigen::Vector3d>> FiniteDifferenceVelocities(
   return velocity;
 }
 
+StatusOr<std::vector<double>> FiniteDifferenceAccelerations(const std::vector<Pose>& poses,
+                                                            const std::vector<double>& times) {
+  StatusOr<std::vector<Eigen::Vector3d>> v = FiniteDifferenceVelocities(poses, times);
+  if (!v.ok()) {
+    return v.status();
+  }
+  const size_t n = poses.size();
+  std::vector<double> a(n);
+  for (size_t i = 0; i < n; ++i) {
+    const size_t lo = i == 0 ? 0 : i - 1;
+    const size_t hi = i + 1 == n ? n - 1 : i + 1;
+    a[i] = ((*v)[hi] - (*v)[lo]).norm() / (times[hi] - times[lo]);
+  }
+  return a;
+}
+
 StatusOr<RelativeError> ComputeRelativeError(const std::vector<Pose>& truth,
                                              const std::vector<Pose>& estimate, int delta) {
   const int n = static_cast<int>(truth.size());

@@ -29,6 +29,14 @@ namespace vilc {
 StatusOr<std::vector<Eigen::Vector3d>> FiniteDifferenceVelocities(const std::vector<Pose>& poses,
                                                                   const std::vector<double>& times);
 
+// |a_i| of the positions of `poses`: central differences of the M56
+// velocities (one-sided at the ends), the numerical differentiation of the
+// end-effector position behind thesis Fig. 4.4 and Table 4.7. Exact inside
+// (indices 2..N-3) for a path quadratic in time sampled uniformly. Same
+// invalid input as FiniteDifferenceVelocities.
+StatusOr<std::vector<double>> FiniteDifferenceAccelerations(const std::vector<Pose>& poses,
+                                                            const std::vector<double>& times);
+
 struct RelativeError {
   int delta = 0;            // waypoints per sub-trajectory
   int pairs = 0;            // number of sub-trajectories (N - delta)

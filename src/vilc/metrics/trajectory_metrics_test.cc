@@ -21,6 +21,29 @@ TEST(FiniteDifferenceVelocities, CentralInsideOneSidedAtTheEnds) {
   EXPECT_FALSE(FiniteDifferenceVelocities({At(0, 0, 0), At(1, 0, 0)}, {1, 1}).ok());
 }
 
+// x = a t^2 / 2 along a tilted axis at t = 0, 0.5, ..., 3: |a| exact inside;
+// at the ends the one-sided velocities make it a / 2 (hand-computed: v_0 =
+// a h / 2, v_1 = a h, so (v_1 - v_0) / h = a / 2).
+TEST(FiniteDifferenceAccelerations, ExactForAUniformlySampledQuadraticPath) {
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, -2, 2) / 3.0;
+  const double accel = 1.2;  // m/s^2
+  std::vector<Pose> poses;
+  std::vector<double> times;
+  for (int i = 0; i <= 6; ++i) {
+    const double t = 0.5 * i;
+    const Eigen::Vector3d x = 0.5 * accel * t * t * axis;
+    poses.push_back(At(x.x(), x.y(), x.z()));
+    times.push_back(t);
+  }
+  const std::vector<double> a = *FiniteDifferenceAccelerations(poses, times);
+  ASSERT_EQ(a.size(), 7U);
+  for (size_t i = 2; i <= 4; ++i) {
+    EXPECT_NEAR(a[i], accel, 1e-12) << i;
+  }
+  EXPECT_NEAR(a[0], accel / 2.0, 1e-12);
+  EXPECT_FALSE(FiniteDifferenceAccelerations({At(0, 0, 0)}, {0}).ok());
+}
+
 TEST(RelativeError, HandComputedAndInvariantToAGlobalTransform) {
   const std::vector<Pose> truth = {At(0, 0, 0), At(1, 0, 0), At(2, 0, 0)};
   const std::vector<Pose> bumped = {At(0, 0, 0), At(1, 0.1, 0), At(2, 0, 0)};

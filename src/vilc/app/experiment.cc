@@ -746,10 +746,15 @@ Json Converged(const std::vector<double>& position, const std::vector<double>& r
 // of the end-effector's position, derived from forward kinematics").
 class PeakTcpAcceleration {
  public:
-  // nullopt: the reference joint log has no times (nothing to differentiate).
+  // nullopt: no reference joint log yet, or one without times (nothing to
+  // differentiate).
   static StatusOr<std::optional<PeakTcpAcceleration>> Of(const Session& session,
                                                          const CellModel& cell) {
-    StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
+    const std::string path = session.RunDir(0) + "/joints.csv";
+    if (!fs::exists(path)) {
+      return std::optional<PeakTcpAcceleration>();
+    }
+    StatusOr<JointTable> reference = ReadJointTable(path, cell.rig.robot.num_joints());
     if (!reference.ok()) {
       return reference.status();
     }
@@ -760,28 +765,30 @@ class PeakTcpAcceleration {
     for (const JointVector& q : reference->joints) {
       cameras.push_back(cell.rig.WorldFromCamera(q));
     }
-    const std::vector<double> a = Accelerations(cameras, reference->times);
-    const double threshold = HighAccelerationThreshold(a);
+    StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(cameras, reference->times);
+    if (!a.ok()) {
+      return std::optional<PeakTcpAcceleration>();  // times that do not increase
+    }
+    const double threshold = HighAccelerationThreshold(*a);
     std::vector<size_t> peaks;
-    for (size_t i = 0; i < a.size(); ++i) {
-      if (a[i] >= threshold) {
+    for (size_t i = 0; i < a->size(); ++i) {
+      if ((*a)[i] >= threshold) {
         peaks.push_back(i);
       }
     }
     return std::optional<PeakTcpAcceleration>(PeakTcpAcceleration(cell, std::move(peaks)));
   }
 
-  // Mean |a| of the flange over the peak waypoints in `run` (m/s^2).
-  StatusOr<double> InRun(const Session& session, int run) const {
+  // Mean |a| of the flange over the peak waypoints in `run` (m/s^2); nullopt
+  // when the run's joint log has no times or too few rows.
+  StatusOr<std::optional<double>> InRun(const Session& session, int run) const {
     const std::string path = session.RunDir(run) + "/joints.csv";
     StatusOr<JointTable> table = ReadJointTable(path, cell_.rig.robot.num_joints());
     if (!table.ok()) {
       return table.status();
     }
     if (!table->has_times() || table->joints.size() <= peaks_.back()) {
-      return InvalidArgument("{}: {} waypoints{}, the reference's peaks reach waypoint {}", path,
-                             table->joints.size(), table->has_times() ? "" : " without times",
-                             peaks_.back());
+      return std::optional<double>();
     }
     std::vector<Pose> flange;
     for (const JointVector& q : table->joints) {
@@ -789,13 +796,13 @@ class PeakTcpAcceleration {
     }
     StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(flange, table->times);
     if (!a.ok()) {
-      return Status(a.status().code(), fmt::format("{}: {}", path, a.status().message()));
+      return std::optional<double>();  // times that do not increase
     }
     double sum = 0.0;
     for (const size_t i : peaks_) {
       sum += (*a)[i];
     }
-    return sum / static_cast<double>(peaks_.size());
+    return std::optional<double>(sum / static_cast<double>(peaks_.size()));
   }
 
  private:
@@ -841,11 +848,13 @@ StatusOr<Json> TrialSummary(const Session& session, double speed, const CellMode
       true_r.push_back((*result)["ate_true"]["rotation_rad"].get<double>());
     }
     if (peak->has_value()) {
-      StatusOr<double> a = (*peak)->InRun(session, run);
+      StatusOr<std::optional<double>> a = (*peak)->InRun(session, run);
       if (!a.ok()) {
         return a.status();
       }
-      tcp_acceleration.push_back(*a);
+      if (a->has_value()) {
+        tcp_acceleration.push_back(**a);
+      }
     }
     if (result->contains("dynamic_ate_estimated")) {
       dyn_p.push_back((*result)["dynamic_ate_estimated"]["position_m"].get<double>());

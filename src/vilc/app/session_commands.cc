@@ -101,7 +101,13 @@ StatusOr<CellModel> FilesCell(const ExperimentConfig& config) {
   if (!task.ok()) {
     return task.status();
   }
-  return CellModel{std::move(rig).value(), std::move(camera).value(), task->joints};
+  return CellModel{std::move(rig).value(), std::move(camera).value(), task->joints,
+                   config.payload_mass};
+}
+
+// The payload on the flange: as configured, else the simulated camera's.
+double SimPayloadMass(const ExperimentConfig& config, const Scenario& scenario) {
+  return config.payload_mass > 0.0 ? config.payload_mass : scenario.runs.mount.camera_mass;
 }
 
 // The files a new session will be made from load: a bad camera, rig or
@@ -137,7 +143,7 @@ StatusOr<Loaded> Load(Session session) {
       return sim.status();
     }
     cell.emplace(CellModel{(*sim)->rig(), (*sim)->camera(), (*sim)->nominal_waypoints(),
-                           scenario->runs.mount.camera_mass});
+                           SimPayloadMass(config, *scenario)});
     if (!config.trajectory.empty()) {
       StatusOr<JointTable> task = ReadJointTable(config.trajectory, cell->rig.robot.num_joints());
       if (!task.ok()) {
@@ -168,7 +174,7 @@ StatusOr<Loaded> Load(Session session) {
 }
 
 // The cell of a session for its report, without a simulator: the nominal rig
-// and camera, and the simulated payload's mass.
+// and camera, and the payload's mass.
 StatusOr<CellModel> ReportCell(const ExperimentConfig& config) {
   if (config.driver != "sim") {
     return FilesCell(config);
@@ -184,7 +190,7 @@ StatusOr<CellModel> ReportCell(const ExperimentConfig& config) {
       return s;
     }
   }
-  return CellModel{std::move(rig).value(), *camera, {}, scenario->runs.mount.camera_mass};
+  return CellModel{std::move(rig).value(), *camera, {}, SimPayloadMass(config, *scenario)};
 }
 
 // Progress lines with the time left, estimated from the mean time per run.

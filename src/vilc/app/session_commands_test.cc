@@ -121,12 +121,10 @@ TEST(SessionConfig, CreepAndStaticMountOverridesReachTheSimulatedCell) {
 
 // Table 4.7 from a session: the flange's |a| at the 4 waypoints where the
 // reference camera accelerates most, by FK of each run's joint log and central
-// differences, averaged over the runs; the inertia is the cobot's 0.3 kg
-// camera times it.
-void ExpectTcpAccelerationOfTable47(const std::string& session, const nlohmann::json& trial) {
-  ExperimentConfig config;
-  config.scenario = "cobot";
-  const Rig rig = LoadRig(ScenarioOf(config).value().rig_file).value();
+// differences, averaged over the runs; the inertia is the payload mass times it.
+void ExpectTcpAccelerationOfTable47(const std::string& session, const std::string& rig_file,
+                                    double payload_mass, const nlohmann::json& trial) {
+  const Rig rig = LoadRig(rig_file).value();
   const auto accelerations = [&](const std::string& run_dir, bool camera) {
     const JointTable table = ReadJointTable(session + "/" + run_dir + "/joints.csv").value();
     std::vector<Pose> poses;
@@ -151,7 +149,7 @@ void ExpectTcpAccelerationOfTable47(const std::string& session, const nlohmann::
   const nlohmann::json& dynamic = trial["dynamic_ate"];
   EXPECT_GT(sum, 0.01);
   EXPECT_NEAR(dynamic["tcp_acceleration_mps2"].get<double>(), sum, 1e-9 * sum);
-  EXPECT_NEAR(dynamic["inertia_n"].get<double>(), 0.3 * sum, 1e-9 * sum);
+  EXPECT_NEAR(dynamic["inertia_n"].get<double>(), payload_mass * sum, 1e-9 * sum);
 }
 
 TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNothing) {
@@ -180,7 +178,10 @@ TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNoth
   }
   using StatusCounts = std::map<std::string, int>;
   EXPECT_EQ(trial["counts"]["waypoint_status"].get<StatusCounts>(), not_ok);
-  ExpectTcpAccelerationOfTable47(session, trial);
+  // The cobot scenario's camera: 0.3 kg.
+  ExperimentConfig cobot;
+  cobot.scenario = "cobot";
+  ExpectTcpAccelerationOfTable47(session, ScenarioOf(cobot).value().rig_file, 0.3, trial);
   const double first = trial["runs"][0]["ate_true"]["rotation_rad"].get<double>();
   const double last = trial["runs"][2]["ate_true"]["rotation_rad"].get<double>();
   EXPECT_LT(last, 0.6 * first);
@@ -502,6 +503,7 @@ TEST(SessionFiles, TheFileWorkflowOfARealCellFromTheCommandLine) {
 camera: cam.yaml
 rig: rig.yaml
 trajectory: task.csv
+payload_mass: 0.45
 law: norm-optimal
 safety: {max_step: 0.2}
 stop: {max_runs: 2, position_ate: 1.0e-9, rotation_ate: 1.0e-9}
@@ -563,6 +565,9 @@ map: {max_features: 400}
     const double estimated = trial["runs"][run - 1]["ate_estimated"]["position_m"].get<double>();
     EXPECT_NEAR(estimated, truth, 0.3 * truth + 2e-4) << "run " << run;
   }
+  // Table 4.7 with the configured payload, from the session's copy of the rig.
+  ExpectTcpAccelerationOfTable47(
+      s, std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml", 0.45, trial);
 }
 
 TEST(SessionFiles, BadInputIsAClearErrorAndNothingIsOverwritten) {

@@ -162,6 +162,9 @@ Status ExperimentConfig::Validate() const {
   if (!(speed == 0.0 || (speed > 0.0 && speed <= 1.0))) {
     return InvalidArgument("speed {} is outside (0, 1] (0 = the scenario's)", speed);
   }
+  if (!(payload_mass >= 0.0 && std::isfinite(payload_mass))) {
+    return InvalidArgument("payload_mass {} kg must be >= 0 (0 = unknown)", payload_mass);
+  }
   if (map_method != "strong" && map_method != "thesis") {
     return InvalidArgument("map.method '{}' is unknown (strong | thesis)", map_method);
   }
@@ -216,11 +219,11 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
     return ParseError("{}: an experiment configuration must be a YAML map", source);
   }
   const std::set<std::string> keys = {
-      "driver",     "scenario",     "camera",     "rig",   "trajectory",
-      "speed",      "static_mount", "learning",   "law",   "error_model",
-      "gains",      "norm_optimal", "safety",     "stop",  "map",
-      "odometry",   "session",      "predictive", "creep", "drift_prediction",
-      "copied_from"};
+      "driver",      "scenario",     "camera",     "rig",   "trajectory",
+      "speed",       "static_mount", "learning",   "law",   "error_model",
+      "gains",       "norm_optimal", "safety",     "stop",  "map",
+      "odometry",    "session",      "predictive", "creep", "drift_prediction",
+      "copied_from", "payload_mass"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
   }
@@ -231,6 +234,7 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
         Read(root, "camera", source, &config.camera), Read(root, "rig", source, &config.rig),
         Read(root, "trajectory", source, &config.trajectory),
         Read(root, "speed", source, &config.speed),
+        Read(root, "payload_mass", source, &config.payload_mass),
         Read(root, "static_mount", source, &config.static_mount),
         Read(root, "creep", source, &config.creep),
         Read(root, "learning", source, &config.learning),
@@ -311,6 +315,9 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
     yaml << YAML::EndMap;
   }
   yaml << YAML::Key << "speed" << YAML::Value << config.speed;
+  if (config.payload_mass > 0.0) {  // absent in older sessions
+    yaml << YAML::Key << "payload_mass" << YAML::Value << config.payload_mass;
+  }
   yaml << YAML::Key << "static_mount" << YAML::Value << config.static_mount;
   yaml << YAML::Key << "creep" << YAML::Value << config.creep;
   yaml << YAML::Key << "learning" << YAML::Value << config.learning;

@@ -9,6 +9,8 @@
 //   rig: rig.yaml                # files: robot and hand-eye (sim: the scenario's)
 //   trajectory: commanded.csv    # the task's waypoints (files: required; sim: the thesis path)
 //   speed: 0.4                   # sim: speed override in (0, 1]; 0 = the scenario's
+//   payload_mass: 0.5            # kg, camera and mount on the flange, for the inertia of
+//                                #   thesis Table 4.7; 0 = unknown (sim: the scenario's camera)
 //   static_mount: false          # sim: later runs keep the reference mount (thesis Table 4.5)
 //   creep: true                  # sim: false: the flexible mount does not creep (same sag
 //                                #   every run)
@@ -57,6 +59,7 @@ struct ExperimentConfig {
   // In a session: the files that camera, rig and trajectory were copied from.
   ExperimentInputs copied_from;
   double speed = 0.0;
+  double payload_mass = 0.0;  // kg; 0 = unknown
   bool static_mount = false;
   bool creep = true;
   bool learning = true;

@@ -40,6 +40,9 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   config.ilc.laws.predictive.covariance_scale = 7.0;
   config.sift_double_image = false;
   config.creep = false;
+  // Unknown (0), the payload mass writes nothing, as in older sessions.
+  EXPECT_EQ(FormatExperimentConfig(config).find("payload_mass"), std::string::npos);
+  config.payload_mass = 0.45;
   StatusOr<ExperimentConfig> back = ParseExperimentConfig(FormatExperimentConfig(config), "t", "");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->ilc.law, "norm-optimal");
@@ -54,6 +57,7 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   EXPECT_EQ(back->ilc.laws.predictive.covariance_scale, 7.0);
   EXPECT_FALSE(back->sift_double_image);
   EXPECT_FALSE(back->creep);
+  EXPECT_EQ(back->payload_mass, 0.45);
   // Off, the drift prediction writes nothing (a session from before it reads
   // back the same); on, its options come back.
   EXPECT_EQ(FormatExperimentConfig(config).find("drift_prediction"), std::string::npos);
@@ -92,6 +96,9 @@ TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
   EXPECT_THAT(gain.status().message(), HasSubstr("gains.kp 3"));
   StatusOr<ExperimentConfig> alpha = ParseExperimentConfig("gains: {alpha: -1}\n", "e.yaml", "");
   EXPECT_FALSE(alpha.ok());
+  StatusOr<ExperimentConfig> mass = ParseExperimentConfig("payload_mass: -0.5\n", "e.yaml", "");
+  ASSERT_FALSE(mass.ok());
+  EXPECT_THAT(mass.status().message(), HasSubstr("payload_mass -0.5 kg"));
   StatusOr<ExperimentConfig> law = ParseExperimentConfig("law: pid\n", "e.yaml", "");
   EXPECT_FALSE(law.ok());
   StatusOr<ExperimentConfig> scale =

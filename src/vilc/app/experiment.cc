@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <numeric>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -813,6 +814,100 @@ class PeakTcpAcceleration {
   std::vector<size_t> peaks_;  // never empty
 };
 
+// The camera poses of one run at the waypoints, estimated
+// (T_W_Cj = T_W_Cgt T_Cj_Cgt^-1, M37; nullopt where the odometry failed) and,
+// when the simulator recorded them, true.
+struct RunCameraPoses {
+  std::vector<std::optional<Pose>> estimated;
+  std::vector<Pose> truth;  // empty for a real cell
+};
+
+StatusOr<RunCameraPoses> ReadRunCameraPoses(const Session& session, int run,
+                                            const std::vector<Pose>& reference) {
+  StatusOr<std::vector<Deviation>> deviations =
+      session.ReadDeviations(run, static_cast<int>(reference.size()));
+  if (!deviations.ok()) {
+    return deviations.status();
+  }
+  RunCameraPoses poses;
+  for (size_t i = 0; i < reference.size(); ++i) {
+    const Deviation& d = (*deviations)[i];
+    poses.estimated.push_back(
+        d.usable ? std::optional<Pose>(reference[i] * d.CurrentFromReference().inverse())
+                 : std::nullopt);
+  }
+  const std::string truth = session.RunDir(run) + "/truth/camera_poses.tum";
+  if (fs::exists(truth)) {
+    StatusOr<std::vector<StampedPose>> stamped = ReadTumTrajectory(truth);
+    if (!stamped.ok()) {
+      return stamped.status();
+    }
+    if (stamped->size() != reference.size()) {
+      return InvalidArgument("{} has {} poses, the task {} waypoints", truth, stamped->size(),
+                             reference.size());
+    }
+    poses.truth = Poses(*stamped);
+  }
+  return poses;
+}
+
+// ATE (eqs. 2.39-2.40) of the estimated poses of `later` against those of
+// `first`, over the waypoints estimated in both.
+StatusOr<TrajectoryError> EstimatedAteBetween(const RunCameraPoses& first,
+                                              const RunCameraPoses& later) {
+  std::vector<Pose> a;
+  std::vector<Pose> b;
+  for (size_t i = 0; i < first.estimated.size(); ++i) {
+    if (first.estimated[i] && later.estimated[i]) {
+      a.push_back(*first.estimated[i]);
+      b.push_back(*later.estimated[i]);
+    }
+  }
+  return ComputeTrajectoryError(a, b);
+}
+
+// Thesis Fig. 4.9: how far each run of a trial without learning has drifted
+// from run 1, as the ATE of run j's camera poses against run 1's (estimated;
+// true when recorded). Run 1 is 0 by definition; the ATE against the reference
+// run (the runs' `ate_*`) adds the deviation that run 1 already had.
+StatusOr<Json> DriftFromFirstRun(const Session& session, const CellModel& cell,
+                                 const std::vector<int>& runs) {
+  StatusOr<JointTable> reference_joints =
+      ReadJointTable(session.RunDir(0) + "/joints.csv", cell.rig.robot.num_joints());
+  if (!reference_joints.ok()) {
+    return reference_joints.status();
+  }
+  std::vector<Pose> reference;
+  for (const JointVector& q : reference_joints->joints) {
+    reference.push_back(cell.rig.WorldFromCamera(q));
+  }
+  Json drift = Json::array();
+  std::optional<RunCameraPoses> first;
+  for (const int run : runs) {
+    StatusOr<RunCameraPoses> poses = ReadRunCameraPoses(session, run, reference);
+    if (!poses.ok()) {
+      return poses.status();
+    }
+    if (!first) {
+      first = *poses;
+    }
+    StatusOr<TrajectoryError> estimated = EstimatedAteBetween(*first, *poses);
+    if (!estimated.ok()) {
+      return InvalidArgument("run {}: no waypoint estimated in both it and run {}", run, runs[0]);
+    }
+    Json entry = {{"run", run},
+                  {"ate_estimated", AteJson(estimated->ate_position, estimated->ate_rotation)}};
+    if (!first->truth.empty() && !poses->truth.empty()) {
+      StatusOr<TrajectoryError> truth = ComputeTrajectoryError(first->truth, poses->truth);
+      if (!truth.ok()) {
+        return truth.status();
+      }
+      entry["ate_true"] = AteJson(truth->ate_position, truth->ate_rotation);
+    }
+    drift.push_back(std::move(entry));
+  }
+  return drift;
+}
 }  // namespace
 
 StatusOr<Json> TrialSummary(const Session& session, double speed, const CellModel& cell) {
@@ -823,6 +918,7 @@ StatusOr<Json> TrialSummary(const Session& session, double speed, const CellMode
   std::vector<double> tcp_acceleration;
   const ExperimentConfig& config = session.config();
   Json runs = Json::array();
+  std::vector<int> completed;
   std::vector<double> est_p, est_r, true_p, true_r, dyn_p, dyn_r;
   Json counts = {{"clamps", 0},
                  {"rollbacks", 0},
@@ -875,6 +971,7 @@ StatusOr<Json> TrialSummary(const Session& session, double speed, const CellMode
       }
     }
     runs.push_back(*result);
+    completed.push_back(run);
   }
   if (runs.empty()) {
     return InvalidArgument("{} has no completed run yet", session.dir());
@@ -923,6 +1020,13 @@ StatusOr<Json> TrialSummary(const Session& session, double speed, const CellMode
                                {"run_50", at(50)},
                                {"run_100", at(100)}};
   trial["counts"] = counts;
+  if (!config.learning) {
+    StatusOr<Json> drift = DriftFromFirstRun(session, cell, completed);
+    if (!drift.ok()) {
+      return drift.status();
+    }
+    trial["drift_from_first_run"] = std::move(drift).value();
+  }
   return trial;
 }
 

@@ -697,14 +697,16 @@ Json StaticEntry(const Json& trial) {
           {"ate_true", entry(tp, tr)}};
 }
 
-Json DriftEntry(const Trial& trial, const Json& summary) {
+// Fig. 4.9: the ATE of each run against run 1 (`drift_from_first_run` of a
+// trial without learning; docs/report.md).
+Json DriftRuns(const Json& summary) {
   Json runs = Json::array();
-  for (const auto& r : summary["runs"]) {
+  for (const auto& r : summary.value("drift_from_first_run", Json::array())) {
     runs.push_back({{"run", r["run"]},
                     {"ate_estimated", r["ate_estimated"]},
                     {"ate_true", r.value("ate_true", Json(nullptr))}});
   }
-  return {{"speed", trial.speed}, {"runs", runs}};
+  return runs;
 }
 
 // The finished trials' records, sorted into the summary's parts.
@@ -712,7 +714,8 @@ struct DemoResults {
   Json learning = Json::array();
   Json baseline = Json::array();
   Json drift;
-  double compute_time_s = 0.0;  // of the finished trials, wherever they ran
+  std::map<double, Json> rigid;  // Fig. 4.9's rigid mount: the static trials' drift, by speed
+  double compute_time_s = 0.0;   // of the finished trials, wherever they ran
   std::vector<std::string> pending;
 
   void Add(const Trial& trial, const Json& record) {
@@ -720,11 +723,30 @@ struct DemoResults {
     compute_time_s += record.at("compute_time_s").get<double>();
     if (trial.kind == "static") {
       baseline.push_back(StaticEntry(summary));
+      if (Json runs = DriftRuns(summary); !runs.empty()) {
+        rigid[trial.speed] = std::move(runs);
+      }
     } else if (trial.kind == "drift") {
-      drift = DriftEntry(trial, summary);
+      // A record without the field predates it: `vilc report` of its
+      // session gives the trial with it.
+      if (Json runs = DriftRuns(summary); !runs.empty()) {
+        drift = {{"speed", trial.speed}, {"runs", std::move(runs)}};
+      }
     } else {
       learning.push_back(summary);
     }
+  }
+
+  // The drift section, with the static trial at the drift's speed as the
+  // rigid mount (the thesis' reference); null without a drift trial.
+  Json Drift() const {
+    Json out = drift;
+    if (!out.is_null()) {
+      if (auto it = rigid.find(out["speed"].get<double>()); it != rigid.end()) {
+        out["rigid"] = it->second;
+      }
+    }
+    return out;
   }
 };
 
@@ -858,8 +880,8 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
   if (!results.baseline.empty()) {
     summary["static_baseline"] = results.baseline;
   }
-  if (!results.drift.is_null()) {
-    summary["drift"] = results.drift;
+  if (Json drift = results.Drift(); !drift.is_null()) {
+    summary["drift"] = std::move(drift);
   }
   if (!results.pending.empty()) {
     summary["pending_trials"] = results.pending;

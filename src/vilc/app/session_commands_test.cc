@@ -196,6 +196,62 @@ TEST(SessionLoop, LearnsOnTheSimulatedCellAndResumeOfAFinishedSessionChangesNoth
   EXPECT_EQ(SessionFiles(session), before);
 }
 
+// Fig. 4.9: without learning, the thesis cell's mount creeps from run to run
+// (1 + c ln(1 + j / tau) times its sag), and the trial reports the ATE of every
+// run against run 1: exactly 0 at run 1, the truth's to the last digit, and an
+// estimate that follows it.
+TEST(SessionLoop, WithoutLearningTheTrialHasTheDriftFromRunOne) {
+  SKIP_WHEN_SANITIZED();
+  testing::TempDir tmp;
+  // The demo's 512x272 camera: at 256x136 the odometry's error on a 0.3 rad
+  // deviation is of the size of one run's creep.
+  const std::string camera =
+      std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_binned4.yaml";
+  const std::string config = tmp.Write("experiment.yaml", fmt::format(R"(scenario: thesis
+camera: {}
+learning: false
+stop: {{max_runs: 3, position_ate: 1.0e-9, rotation_ate: 1.0e-9}}
+)",
+                                                                      camera));
+  const std::string session = tmp / "s";
+  const testing::CommandRun run = Vilc({"run", "--config", config, "--out", session, "--quiet"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const nlohmann::json trial = TrialOf(session);
+  const nlohmann::json& drift = trial["drift_from_first_run"];
+  ASSERT_EQ(drift.size(), 3U) << trial.dump();
+  const auto truth = [&](int j) {
+    const std::vector<StampedPose> stamped =
+        ReadTumTrajectory(fmt::format("{}/iter_{:04d}/truth/camera_poses.tum", session, j)).value();
+    std::vector<Pose> poses;
+    for (const StampedPose& p : stamped) {
+      poses.push_back(p.pose);
+    }
+    return poses;
+  };
+  for (const char* kind : {"ate_estimated", "ate_true"}) {
+    EXPECT_NEAR(drift[0][kind]["position_m"].get<double>(), 0.0, 1e-12);
+    EXPECT_NEAR(drift[0][kind]["rotation_rad"].get<double>(), 0.0, 1e-12);
+  }
+  for (int j = 2; j <= 3; ++j) {
+    const nlohmann::json& entry = drift[j - 1];
+    EXPECT_EQ(entry["run"], j);
+    const TrajectoryError expected = ComputeTrajectoryError(truth(1), truth(j)).value();
+    const double true_rotation = entry["ate_true"]["rotation_rad"].get<double>();
+    EXPECT_NEAR(true_rotation, expected.ate_rotation, 1e-12);
+    EXPECT_NEAR(entry["ate_true"]["position_m"].get<double>(), expected.ate_position, 1e-12);
+    // The creep turns the camera by about 3 mrad per run here, well above the
+    // odometry's error at this resolution; the ATE against the reference run
+    // (about 0.3 rad) is far from it.
+    EXPECT_GT(true_rotation, 2e-3);
+    EXPECT_NEAR(entry["ate_estimated"]["rotation_rad"].get<double>(), true_rotation,
+                0.1 * true_rotation);
+    const double true_position = entry["ate_true"]["position_m"].get<double>();
+    EXPECT_NEAR(entry["ate_estimated"]["position_m"].get<double>(), true_position,
+                0.1 * true_position);
+    EXPECT_GT(trial["runs"][j - 1]["ate_true"]["rotation_rad"].get<double>(), 20 * true_rotation);
+  }
+}
+
 #ifndef VILC_SANITIZED
 // Starts `vilc args...`, waits until `ready` holds (polled) plus `extra`,
 // and kills it with SIGKILL. Returns false if the process ended first.
@@ -401,6 +457,43 @@ TEST(Demo, TrialsRunApartAreAssembledFromTheirRecords) {
                 .get<double>();
   }
   EXPECT_NEAR(whole["wall_time_s"].get<double>(), time, 1e-9);
+}
+#endif
+
+#ifndef VILC_SANITIZED
+// Fig. 4.9 of `vilc demo --full`: the drift trial's ATE against its run 1, and
+// the static trial at the same speed as the rigid mount.
+TEST(Demo, FullDemoTakesFigure49FromTheDriftAndStaticTrials) {
+  testing::TempDir tmp;
+  const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
+  const std::string out = tmp / "full";
+  const testing::CommandRun run =
+      Vilc({"demo", "--full", "--camera", camera, "--runs", "2", "--out", out, "--trials",
+            "drift_thesis_40,static_thesis_40", "--quiet"});
+  ASSERT_EQ(run.code, 0) << run.err;
+  const nlohmann::json summary = nlohmann::json::parse(Read(out + "/summary.json"));
+  const nlohmann::json& drift = summary["drift"];
+  EXPECT_EQ(drift["speed"], 0.4);
+  for (const auto& [name, key] : {std::pair<std::string, std::string>{"drift_thesis_40", "runs"},
+                                  {"static_thesis_40", "rigid"}}) {
+    const nlohmann::json record =
+        nlohmann::json::parse(Read(out + "/trials/" + name + ".json"))["summary"];
+    const nlohmann::json& expected = record["drift_from_first_run"];
+    ASSERT_EQ(expected.size(), 2U) << name;
+    ASSERT_EQ(drift[key].size(), 2U) << key;
+    for (size_t i = 0; i < 2; ++i) {
+      EXPECT_EQ(drift[key][i]["run"], expected[i]["run"]);
+      EXPECT_EQ(drift[key][i]["ate_estimated"], expected[i]["ate_estimated"]);
+      EXPECT_EQ(drift[key][i]["ate_true"], expected[i]["ate_true"]);
+    }
+  }
+  // The flexible mount creeps (run 2 against run 1); the rigid one does not,
+  // and its run 2 differs from run 1 by the trigger jitter only.
+  const double flexible = drift["runs"][1]["ate_true"]["rotation_rad"].get<double>();
+  const double rigid = drift["rigid"][1]["ate_true"]["rotation_rad"].get<double>();
+  EXPECT_GT(flexible, 1e-3);
+  EXPECT_LT(rigid, 0.1 * flexible);
+  EXPECT_THAT(Read(out + "/report.html"), HasSubstr("and rigid reference mount"));
 }
 #endif
 

@@ -46,6 +46,25 @@ std::vector<Pose> Poses(const std::vector<StampedPose>& stamped) {
   return poses;
 }
 
+// The simulator's true camera poses at the waypoints of `run`
+// (truth/camera_poses.tum); empty when the run has none, as on a real cell.
+// A file with other than `waypoints` poses is an error.
+StatusOr<std::vector<Pose>> ReadTruePoses(const Session& session, int run, size_t waypoints) {
+  const std::string path = session.RunDir(run) + "/truth/camera_poses.tum";
+  if (!fs::exists(path)) {
+    return std::vector<Pose>{};
+  }
+  StatusOr<std::vector<StampedPose>> stamped = ReadTumTrajectory(path);
+  if (!stamped.ok()) {
+    return stamped.status();
+  }
+  if (stamped->size() != waypoints) {
+    return InvalidArgument("{} has {} poses, the task {} waypoints", path, stamped->size(),
+                           waypoints);
+  }
+  return Poses(*stamped);
+}
+
 // |a_i| of the poses' positions; zeros where the times do not allow it.
 std::vector<double> Accelerations(const std::vector<Pose>& poses,
                                   const std::vector<double>& times) {
@@ -388,15 +407,11 @@ Status Experiment::Prepare() {
     reference_cameras_.push_back(cell_.rig.WorldFromCamera(q));
   }
   acceleration_ = Accelerations(reference_cameras_, joints->times);
-  const std::string truth = session_.RunDir(0) + "/truth/camera_poses.tum";
-  reference_truth_.clear();
-  if (fs::exists(truth)) {
-    StatusOr<std::vector<StampedPose>> poses = ReadTumTrajectory(truth);
-    if (!poses.ok()) {
-      return poses.status();
-    }
-    reference_truth_ = std::move(poses).value();
+  StatusOr<std::vector<Pose>> truth = ReadTruePoses(session_, 0, cell_.task.size());
+  if (!truth.ok()) {
+    return truth.status();
   }
+  reference_truth_ = std::move(truth).value();
   JointErrorOptions error_options;
   StatusOr<JointErrorModel> model = ParseJointErrorModel(session_.config().error_model);
   if (!model.ok()) {
@@ -687,20 +702,15 @@ StatusOr<Json> Experiment::RunMetrics(int run, const IlcUpdate& update) {
 }
 
 Status Experiment::TruthMetrics(int run, double threshold, Json* json) {
-  const std::string path = session_.RunDir(run) + "/truth/camera_poses.tum";
-  if (reference_truth_.empty() || !fs::exists(path)) {
+  if (reference_truth_.empty()) {
     return Status::Ok();
   }
-  StatusOr<std::vector<StampedPose>> truth = ReadTumTrajectory(path);
-  if (!truth.ok()) {
+  StatusOr<std::vector<Pose>> truth = ReadTruePoses(session_, run, reference_truth_.size());
+  if (!truth.ok() || truth->empty()) {
     return truth.status();
   }
-  if (truth->size() != reference_truth_.size()) {
-    return InvalidArgument("{} has {} poses, the reference truth {}", path, truth->size(),
-                           reference_truth_.size());
-  }
-  const std::vector<Pose> reference = Poses(reference_truth_);
-  const std::vector<Pose> current = Poses(*truth);
+  const std::vector<Pose>& reference = reference_truth_;
+  const std::vector<Pose>& current = *truth;
   StatusOr<TrajectoryError> ate = ComputeTrajectoryError(reference, current);
   if (!ate.ok()) {
     return ate.status();
@@ -836,18 +846,11 @@ StatusOr<RunCameraPoses> ReadRunCameraPoses(const Session& session, int run,
         d.usable ? std::optional<Pose>(reference[i] * d.CurrentFromReference().inverse())
                  : std::nullopt);
   }
-  const std::string truth = session.RunDir(run) + "/truth/camera_poses.tum";
-  if (fs::exists(truth)) {
-    StatusOr<std::vector<StampedPose>> stamped = ReadTumTrajectory(truth);
-    if (!stamped.ok()) {
-      return stamped.status();
-    }
-    if (stamped->size() != reference.size()) {
-      return InvalidArgument("{} has {} poses, the task {} waypoints", truth, stamped->size(),
-                             reference.size());
-    }
-    poses.truth = Poses(*stamped);
+  StatusOr<std::vector<Pose>> truth = ReadTruePoses(session, run, reference.size());
+  if (!truth.ok()) {
+    return truth.status();
   }
+  poses.truth = std::move(truth).value();
   return poses;
 }
 

@@ -135,7 +135,7 @@ class Experiment {
   std::vector<ReferenceView> views_;
   std::vector<JointVector> reference_joints_;  // q_gt: joints of the reference run
   std::vector<Pose> reference_cameras_;        // FK(q_gt) * T_F_C
-  std::vector<StampedPose> reference_truth_;   // simulation: true reference camera poses
+  std::vector<Pose> reference_truth_;          // simulation: true reference camera poses
   std::vector<double> acceleration_;           // camera |a| per reference waypoint (m/s^2)
   std::optional<JointErrorEstimator> estimator_;
   std::optional<IlcController> controller_;

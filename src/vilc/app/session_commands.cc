@@ -193,7 +193,8 @@ StatusOr<CellModel> ReportCell(const ExperimentConfig& config) {
   return CellModel{std::move(rig).value(), *camera, {}, SimPayloadMass(config, *scenario)};
 }
 
-// Progress lines with the time left, estimated from the mean time per run.
+// Progress lines with the time left, estimated from the mean time per run of
+// this invocation (a resumed session counts from the first run it reports).
 class ProgressPrinter {
  public:
   ProgressPrinter(std::ostream& err, std::string label, bool quiet)
@@ -204,6 +205,9 @@ class ProgressPrinter {
       return;
     }
     const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    if (first_run_ == 0) {
+      first_run_ = std::max(p.run, 1);
+    }
     std::string left;
     if (p.step == "updated" && p.run >= 1) {
       const double per_run = elapsed / (p.run - first_run_ + 1);
@@ -214,9 +218,6 @@ class ProgressPrinter {
       err_ << fmt::format("{}run {}/{} {}: {}{}\n", label_, p.run, p.max_runs, p.step, p.message,
                           left);
     }
-    if (p.run == 0) {
-      first_run_ = 1;
-    }
   }
 
  private:
@@ -224,7 +225,7 @@ class ProgressPrinter {
   std::string label_;
   bool quiet_;
   Clock::time_point start_;
-  int first_run_ = 1;
+  int first_run_ = 0;  // the first run this invocation reported; 0 before any
 };
 
 // summary.json and the report page (report/report.h) in `dir`.

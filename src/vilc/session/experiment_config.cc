@@ -106,6 +106,27 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
   return Status::Ok();
 }
 
+// `q_filter: {sigma, radius}` switches the zero-phase Q-filter (M50,
+// ilc/q_filter.h) on; without the key it stays off.
+Status ReadQFilter(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
+  YAML::Node filter;
+  if (Status s = ReadSection(root, "q_filter", {"sigma", "radius"}, source, &filter); !s.ok()) {
+    return s;
+  }
+  if (!filter.IsMap()) {  // the key is absent
+    return Status::Ok();
+  }
+  QFilterOptions& options = config->ilc.q_filter;
+  options.enabled = true;
+  for (const Status& s : {Read(filter, "sigma", source + ": q_filter", &options.sigma),
+                          Read(filter, "radius", source + ": q_filter", &options.radius)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
 Status ReadEstimation(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
   YAML::Node map, odometry;
   for (const Status& s :
@@ -223,7 +244,7 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
       "speed",       "static_mount", "learning",   "law",   "error_model",
       "gains",       "norm_optimal", "safety",     "stop",  "map",
       "odometry",    "session",      "predictive", "creep", "drift_prediction",
-      "copied_from", "payload_mass"};
+      "copied_from", "payload_mass", "q_filter"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
   }
@@ -239,7 +260,8 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
         Read(root, "creep", source, &config.creep),
         Read(root, "learning", source, &config.learning),
         Read(root, "error_model", source, &config.error_model), ReadIlc(root, source, &config),
-        ReadEstimation(root, source, &config), ReadCopiedFrom(root, source, &config.copied_from)}) {
+        ReadQFilter(root, source, &config), ReadEstimation(root, source, &config),
+        ReadCopiedFrom(root, source, &config.copied_from)}) {
     if (!s.ok()) {
       return s;
     }
@@ -341,6 +363,11 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
          << YAML::Key << "gain" << YAML::Value << prediction.gain << YAML::Key << "run_smoothing"
          << YAML::Value << prediction.run_smoothing << YAML::Key << "waypoint_sigma" << YAML::Value
          << prediction.waypoint_sigma << YAML::EndMap;
+  }
+  if (config.ilc.q_filter.enabled) {  // absent = off, as in older sessions
+    yaml << YAML::Key << "q_filter" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+         << "sigma" << YAML::Value << config.ilc.q_filter.sigma << YAML::Key << "radius"
+         << YAML::Value << config.ilc.q_filter.radius << YAML::EndMap;
   }
   yaml << YAML::Key << "safety" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "max_step" << YAML::Value << config.ilc.safety.max_step << YAML::Key << "limit_margin"

@@ -21,6 +21,7 @@
 //   norm_optimal: {change_weight: 0.25, correction_weight: 0.0}
 //   predictive: {rate_noise_std: 2.0e-4, measurement_std: 5.0e-4, initial_rate_std: 0.005}  # rad
 //   drift_prediction: {gain: 0.0, run_smoothing: 0.5, waypoint_sigma: 2.0}  # off
+//   q_filter: {sigma: 1.0, radius: 0}                  # off unless given (M50, waypoints)
 //   safety: {max_step: 0.05, limit_margin: 0.01}       # rad per run; rad
 //   stop: {position_ate: 0.003, rotation_ate: 0.004, max_runs: 100}
 //   map: {method: strong, max_features: 0, double_image: true}  # SIFT of map and odometry

@@ -68,6 +68,22 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   EXPECT_EQ(drift->drift_prediction.gain, 0.75);
   EXPECT_EQ(drift->drift_prediction.run_smoothing, 0.5);
   EXPECT_EQ(drift->drift_prediction.waypoint_sigma, 3.25);
+  // The Q-filter (M50) likewise: off and absent unless given.
+  EXPECT_EQ(FormatExperimentConfig(config).find("q_filter"), std::string::npos);
+  EXPECT_FALSE(drift->ilc.q_filter.enabled);
+  config.ilc.q_filter = {true, 1.75, 4};
+  StatusOr<ExperimentConfig> filtered =
+      ParseExperimentConfig(FormatExperimentConfig(config), "t", "");
+  ASSERT_TRUE(filtered.ok()) << filtered.status().ToString();
+  EXPECT_TRUE(filtered->ilc.q_filter.enabled);
+  EXPECT_EQ(filtered->ilc.q_filter.sigma, 1.75);
+  EXPECT_EQ(filtered->ilc.q_filter.radius, 4);
+  StatusOr<ExperimentConfig> given = ParseExperimentConfig("q_filter: {sigma: 2}\n", "e.yaml", "");
+  ASSERT_TRUE(given.ok()) << given.status().ToString();
+  EXPECT_TRUE(given->ilc.q_filter.enabled);
+  EXPECT_EQ(given->ilc.q_filter.sigma, 2.0);
+  EXPECT_EQ(given->ilc.q_filter.radius, 0);
+  config.ilc.q_filter = {};
   // Likewise the originals of a session's copies: absent unless there are copies.
   EXPECT_EQ(FormatExperimentConfig(config).find("copied_from"), std::string::npos);
   config.camera = "inputs/camera.yaml";
@@ -113,6 +129,17 @@ TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
       ParseExperimentConfig("drift_prediction: {gain: 1, sigma: 2}\n", "e.yaml", "");
   ASSERT_FALSE(sigma.ok());
   EXPECT_THAT(sigma.status().message(), HasSubstr("unknown key 'sigma'"));
+  StatusOr<ExperimentConfig> q_sigma =
+      ParseExperimentConfig("q_filter: {sigma: 0}\n", "e.yaml", "");
+  ASSERT_FALSE(q_sigma.ok());
+  EXPECT_THAT(q_sigma.status().message(), HasSubstr("Q-filter needs sigma > 0"));
+  StatusOr<ExperimentConfig> q_key =
+      ParseExperimentConfig("q_filter: {sigma: 1, width: 3}\n", "e.yaml", "");
+  ASSERT_FALSE(q_key.ok());
+  EXPECT_THAT(q_key.status().message(), HasSubstr("unknown key 'width'"));
+  StatusOr<ExperimentConfig> q_map = ParseExperimentConfig("q_filter: 1.5\n", "e.yaml", "");
+  ASSERT_FALSE(q_map.ok());
+  EXPECT_THAT(q_map.status().message(), HasSubstr("'q_filter' must be a map"));
   StatusOr<ExperimentConfig> files = ParseExperimentConfig("driver: files\n", "e.yaml", "");
   ASSERT_FALSE(files.ok());
   EXPECT_THAT(files.status().message(), HasSubstr("camera"));

@@ -840,10 +840,12 @@ int RunDemo(const DemoArgs& args, std::ostream& out, std::ostream& err) {
     }
     if (!record->has_value()) {
       current = name;
-      trial_time_before = state.trial_time_s[name];  // 0 for a trial not started before
+      const std::string session_dir = args.out + "/sessions/" + name;
+      // A resumed trial adds to its time; one without a session starts anew
+      // (e.g. rerun after its record and session were removed).
+      trial_time_before = fs::exists(session_dir) ? state.trial_time_s[name] : 0.0;
       trial_start = Clock::now();
-      StatusOr<Json> summary =
-          RunTrial(args.out + "/sessions/" + name, trial, camera, args.quiet, err, save_state);
+      StatusOr<Json> summary = RunTrial(session_dir, trial, camera, args.quiet, err, save_state);
       if (!summary.ok()) {
         return FailStep(err, summary.status());
       }

@@ -457,6 +457,19 @@ TEST(Demo, TrialsRunApartAreAssembledFromTheirRecords) {
                 .get<double>();
   }
   EXPECT_NEAR(whole["wall_time_s"].get<double>(), time, 1e-9);
+
+  // Run again here, without its record or session, the trial's compute time
+  // starts anew: an earlier attempt's time in demo.json does not count.
+  fs::remove(first + record);
+  nlohmann::json state = nlohmann::json::parse(Read(first + "/demo.json"));
+  state["trial_time_s"]["learning_thesis_40"] = 1.0e6;
+  tmp.Write("first/demo.json", state.dump(2));
+  const testing::CommandRun again =
+      Vilc({"demo", "--out", first, "--resume", "--trials", "learning_thesis_40", "--quiet"});
+  ASSERT_EQ(again.code, 0) << again.err;
+  const double rerun = nlohmann::json::parse(Read(first + record))["compute_time_s"].get<double>();
+  EXPECT_GT(rerun, 0.0);
+  EXPECT_LT(rerun, 1.0e5);
 }
 #endif
 

@@ -5,6 +5,9 @@
 
 #include <filesystem>
 #include <optional>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -97,52 +100,38 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   EXPECT_EQ(ConfigAsGiven(*copied).camera, "/cell/cam.yaml");
 }
 
+// The message of the error that parsing `text` gives; nullopt when it parses.
+std::optional<std::string> ParseErrorOf(const std::string& text) {
+  StatusOr<ExperimentConfig> config = ParseExperimentConfig(text, "e.yaml", "");
+  if (config.ok()) {
+    return std::nullopt;
+  }
+  return std::string(config.status().message());
+}
+
 TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
-  StatusOr<ExperimentConfig> unknown =
-      ParseExperimentConfig("law: thesis\nspeeed: 0.4\n", "e.yaml", "");
-  ASSERT_FALSE(unknown.ok());
-  EXPECT_THAT(unknown.status().message(), HasSubstr("e.yaml"));
-  EXPECT_THAT(unknown.status().message(), HasSubstr("speeed"));
-  StatusOr<ExperimentConfig> nested =
-      ParseExperimentConfig("gains: {kp: 0.2, kpp: 1}\n", "e.yaml", "");
-  ASSERT_FALSE(nested.ok());
-  EXPECT_THAT(nested.status().message(), HasSubstr("kpp"));
-  StatusOr<ExperimentConfig> gain = ParseExperimentConfig("gains: {kp: 3.0}\n", "e.yaml", "");
-  ASSERT_FALSE(gain.ok());
-  EXPECT_THAT(gain.status().message(), HasSubstr("gains.kp 3"));
-  StatusOr<ExperimentConfig> alpha = ParseExperimentConfig("gains: {alpha: -1}\n", "e.yaml", "");
-  EXPECT_FALSE(alpha.ok());
-  StatusOr<ExperimentConfig> mass = ParseExperimentConfig("payload_mass: -0.5\n", "e.yaml", "");
-  ASSERT_FALSE(mass.ok());
-  EXPECT_THAT(mass.status().message(), HasSubstr("payload_mass -0.5 kg"));
-  StatusOr<ExperimentConfig> law = ParseExperimentConfig("law: pid\n", "e.yaml", "");
-  EXPECT_FALSE(law.ok());
-  StatusOr<ExperimentConfig> scale =
-      ParseExperimentConfig("law: predictive\npredictive: {covariance_scale: -1}\n", "e.yaml", "");
-  ASSERT_FALSE(scale.ok());
-  EXPECT_THAT(scale.status().message(), HasSubstr("covariance_scale"));
-  StatusOr<ExperimentConfig> smoothing =
-      ParseExperimentConfig("drift_prediction: {gain: 1, run_smoothing: 0}\n", "e.yaml", "");
-  ASSERT_FALSE(smoothing.ok());
-  EXPECT_THAT(smoothing.status().message(), HasSubstr("run_smoothing must be in (0, 1], got 0"));
-  StatusOr<ExperimentConfig> sigma =
-      ParseExperimentConfig("drift_prediction: {gain: 1, sigma: 2}\n", "e.yaml", "");
-  ASSERT_FALSE(sigma.ok());
-  EXPECT_THAT(sigma.status().message(), HasSubstr("unknown key 'sigma'"));
-  StatusOr<ExperimentConfig> q_sigma =
-      ParseExperimentConfig("q_filter: {sigma: 0}\n", "e.yaml", "");
-  ASSERT_FALSE(q_sigma.ok());
-  EXPECT_THAT(q_sigma.status().message(), HasSubstr("Q-filter needs sigma > 0"));
-  StatusOr<ExperimentConfig> q_key =
-      ParseExperimentConfig("q_filter: {sigma: 1, width: 3}\n", "e.yaml", "");
-  ASSERT_FALSE(q_key.ok());
-  EXPECT_THAT(q_key.status().message(), HasSubstr("unknown key 'width'"));
-  StatusOr<ExperimentConfig> q_map = ParseExperimentConfig("q_filter: 1.5\n", "e.yaml", "");
-  ASSERT_FALSE(q_map.ok());
-  EXPECT_THAT(q_map.status().message(), HasSubstr("'q_filter' must be a map"));
-  StatusOr<ExperimentConfig> files = ParseExperimentConfig("driver: files\n", "e.yaml", "");
-  ASSERT_FALSE(files.ok());
-  EXPECT_THAT(files.status().message(), HasSubstr("camera"));
+  // Each text is an error whose message holds the string beside it.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"law: thesis\nspeeed: 0.4\n", "e.yaml"},
+      {"law: thesis\nspeeed: 0.4\n", "speeed"},
+      {"gains: {kp: 0.2, kpp: 1}\n", "kpp"},
+      {"gains: {kp: 3.0}\n", "gains.kp 3"},
+      {"payload_mass: -0.5\n", "payload_mass -0.5 kg"},
+      {"law: predictive\npredictive: {covariance_scale: -1}\n", "covariance_scale"},
+      {"drift_prediction: {gain: 1, run_smoothing: 0}\n", "run_smoothing must be in (0, 1], got 0"},
+      {"drift_prediction: {gain: 1, sigma: 2}\n", "unknown key 'sigma'"},
+      {"q_filter: {sigma: 0}\n", "Q-filter needs sigma > 0"},
+      {"q_filter: {sigma: 1, width: 3}\n", "unknown key 'width'"},
+      {"q_filter: 1.5\n", "'q_filter' must be a map"},
+      {"driver: files\n", "camera"}};
+  for (const auto& [text, expected] : cases) {
+    const std::optional<std::string> error = ParseErrorOf(text);
+    ASSERT_TRUE(error.has_value()) << text;
+    EXPECT_THAT(*error, HasSubstr(expected)) << text;
+  }
+  for (const char* text : {"gains: {alpha: -1}\n", "law: pid\n"}) {
+    EXPECT_TRUE(ParseErrorOf(text).has_value()) << text;
+  }
 }
 
 TEST(ExperimentConfig, RelativePathsResolveAgainstTheFile) {

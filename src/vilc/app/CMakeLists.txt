@@ -4,7 +4,6 @@ vilc_add_library(NAME vilc_app
        experiment.cc session_commands.cc
   DEPS vilc_report vilc_session vilc_mapping vilc_metrics vilc_ilc vilc_sim_study vilc_odometry vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE_DEPS yaml-cpp TBB::tbb)
-target_compile_definitions(vilc_app PRIVATE VILC_CONFIG_DIR="${VILC_SOURCE_ROOT}/configs")
 
 add_executable(vilc main.cc)
 target_link_libraries(vilc PRIVATE vilc_app)

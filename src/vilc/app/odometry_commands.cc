@@ -17,12 +17,13 @@
 #include "vilc/odometry/image_pipeline.h"
 #include "vilc/odometry/map_reference.h"
 #include "vilc/sim/snr_study.h"
+#include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
 
 namespace vilc {
 namespace {
 
-const std::string kConfigDir = std::string(VILC_CONFIG_DIR);
+const std::string kConfigDir = ShippedConfigDir();
 
 struct PairArgs {
   std::string camera;

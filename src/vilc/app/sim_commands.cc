@@ -21,6 +21,7 @@
 #include "vilc/sim/scene.h"
 #include "vilc/sim/simulated_cell.h"
 #include "vilc/sim/thesis_trajectory.h"
+#include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/parse.h"
 
@@ -28,7 +29,7 @@ namespace vilc {
 namespace {
 
 // Shipped defaults (configs/ of the source tree this binary was built from).
-const std::string kConfigDir = std::string(VILC_CONFIG_DIR);
+const std::string kConfigDir = ShippedConfigDir();
 
 struct RenderArgs {
   std::string scene = kConfigDir + "/scenes/thesis_cell.yaml";
@@ -370,20 +371,6 @@ int RunSimReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
 }
 
 }  // namespace
-
-std::string ShippedConfigDir() { return kConfigDir; }
-
-StatusOr<Scenario> LoadScenarioByName(const std::string& name_or_path) {
-  const bool is_name = name_or_path.find('/') == std::string::npos &&
-                       std::filesystem::path(name_or_path).extension() != ".yaml";
-  const std::string path =
-      is_name ? kConfigDir + "/scenarios/" + name_or_path + ".yaml" : name_or_path;
-  if (is_name && !std::filesystem::exists(path)) {
-    return NotFound("no scenario preset '{}' (shipped: thesis, cobot; or give a YAML file)",
-                    name_or_path);
-  }
-  return LoadScenario(path);
-}
 
 void RegisterSimCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
   CLI::App* sim = app.add_subcommand("sim", "The simulated robot cell");

@@ -9,17 +9,11 @@
 #include <string>
 
 #include "vilc/sim/scenario.h"
+#include "vilc/util/config_dir.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
 
 void RegisterSimCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code);
-
-// The configs/ directory of the source tree this binary was built from.
-std::string ShippedConfigDir();
-
-// A shipped scenario preset by name (configs/scenarios/NAME.yaml: thesis,
-// cobot) or a scenario file.
-StatusOr<Scenario> LoadScenarioByName(const std::string& name_or_path);
 
 }  // namespace vilc

@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "vilc/geometry/pose_yaml.h"
+#include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
 
 namespace vilc {
@@ -370,6 +371,18 @@ StatusOr<Scenario> LoadScenario(const std::string& path) {
     return text.status();
   }
   return ParseScenario(*text, path, fs::path(path).parent_path().string());
+}
+
+StatusOr<Scenario> LoadScenarioByName(const std::string& name_or_path) {
+  const bool is_name = name_or_path.find('/') == std::string::npos &&
+                       std::filesystem::path(name_or_path).extension() != ".yaml";
+  const std::string path =
+      is_name ? ShippedConfigDir() + "/scenarios/" + name_or_path + ".yaml" : name_or_path;
+  if (is_name && !std::filesystem::exists(path)) {
+    return NotFound("no scenario preset '{}' (shipped: thesis, cobot; or give a YAML file)",
+                    name_or_path);
+  }
+  return LoadScenario(path);
 }
 
 }  // namespace vilc

@@ -80,6 +80,10 @@ StatusOr<Scenario> ParseScenario(const std::string& text, const std::string& sou
                                  const std::string& base_dir);
 StatusOr<Scenario> LoadScenario(const std::string& path);
 
+// A shipped scenario preset by name (configs/scenarios/NAME.yaml: thesis,
+// cobot) or a scenario file.
+StatusOr<Scenario> LoadScenarioByName(const std::string& name_or_path);
+
 // Profile names in scenario files: "fly-by", "stop-and-go", "stop-and-go-trapezoidal".
 StatusOr<TimingProfile> ParseTimingProfile(const std::string& name);
 const char* TimingProfileName(TimingProfile profile);

@@ -15,15 +15,7 @@
 
 #include <ostream>
 
-#include "vilc/session/experiment_config.h"
-#include "vilc/sim/scenario.h"
-#include "vilc/util/status.h"
-
 namespace vilc {
-
-// The simulated cell of a `driver: sim` configuration: its scenario with the
-// configuration's camera, speed, static_mount and creep applied.
-StatusOr<Scenario> ScenarioOf(const ExperimentConfig& config);
 
 void RegisterSessionCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code);
 

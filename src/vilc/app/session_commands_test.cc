@@ -24,6 +24,7 @@
 
 #include "vilc/app/cli_testing.h"
 #include "vilc/app/session_commands.h"
+#include "vilc/drivers/cell.h"
 #include "vilc/geometry/pose_io.h"
 #include "vilc/metrics/trajectory_error.h"
 #include "vilc/metrics/trajectory_metrics.h"

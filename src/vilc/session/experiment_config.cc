@@ -136,16 +136,106 @@ Status ReadEstimation(const YAML::Node& root, const std::string& source, Experim
       return s;
     }
   }
+  std::string method = TriangulationMethodName(config->map_method);
+  std::string residuals = ResidualFormName(config->residuals);
   for (const Status& s :
-       {Read(map, "method", source + ": map", &config->map_method),
+       {Read(map, "method", source + ": map", &method),
         Read(map, "max_features", source + ": map", &config->max_features),
         Read(map, "double_image", source + ": map", &config->sift_double_image),
-        Read(odometry, "residuals", source + ": odometry", &config->residuals),
+        Read(odometry, "residuals", source + ": odometry", &residuals),
         Read(odometry, "pixel_sigma", source + ": odometry", &config->pixel_sigma)}) {
     if (!s.ok()) {
       return s;
     }
   }
+  if (method != "strong" && method != "thesis") {
+    return InvalidArgument("{}: map.method '{}' is unknown (strong | thesis)", source, method);
+  }
+  config->map_method =
+      method == "thesis" ? TriangulationMethod::kThesis : TriangulationMethod::kStrong;
+  if (residuals != "ml" && residuals != "demo") {
+    return InvalidArgument("{}: odometry.residuals '{}' is unknown (ml | demo)", source, residuals);
+  }
+  config->residuals = residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
+  return Status::Ok();
+}
+
+// error_model: thesis | flange (ilc/joint_error.h).
+Status ReadErrorModel(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
+  std::string name = JointErrorModelName(config->error_model);
+  if (Status s = Read(root, "error_model", source, &name); !s.ok()) {
+    return s;
+  }
+  StatusOr<JointErrorModel> model = ParseJointErrorModel(name);
+  if (!model.ok()) {
+    return Status(model.status().code(), fmt::format("{}: {}", source, model.status().message()));
+  }
+  config->error_model = *model;
+  return Status::Ok();
+}
+
+// A driver section: `KEY: {driver: NAME, other: value, ...}`; the keys in
+// `own` (e.g. the camera's `file`) are returned in *own_values, every other
+// scalar is a setting of the driver.
+Status ReadDriverMap(const YAML::Node& node, const std::string& where,
+                     const std::set<std::string>& own, DriverConfig* driver,
+                     std::map<std::string, std::string>* own_values) {
+  if (!node["driver"]) {
+    return ParseError("{}: names no 'driver'", where);
+  }
+  for (const auto& item : node) {
+    const std::string key = item.first.as<std::string>();
+    if (!item.second.IsScalar()) {
+      return ParseError("{}: '{}' must be a single value", where, key);
+    }
+    const std::string value = item.second.as<std::string>();
+    if (key == "driver") {
+      driver->driver = value;
+    } else if (own.count(key) > 0) {
+      (*own_values)[key] = value;
+    } else {
+      driver->settings[key] = value;
+    }
+  }
+  return Status::Ok();
+}
+
+// The drivers: the older `driver: NAME` sets both; `robot: {driver: ...}`
+// and `camera: {driver: ..., file: ...}` set each (`camera: FILE` is the
+// camera model file alone).
+Status ReadDrivers(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
+  std::string both;
+  if (Status s = Read(root, "driver", source, &both); !s.ok()) {
+    return s;
+  }
+  if (!both.empty()) {
+    config->robot.driver = both;
+    config->camera_driver.driver = both;
+  }
+  if (const YAML::Node robot = root["robot"]; robot) {
+    if (!robot.IsMap()) {
+      return ParseError("{}: 'robot' must be a map such as {{driver: sim}}", source);
+    }
+    std::map<std::string, std::string> none;
+    config->robot = DriverConfig{};
+    if (Status s = ReadDriverMap(robot, source + ": robot", {}, &config->robot, &none); !s.ok()) {
+      return s;
+    }
+  }
+  const YAML::Node camera = root["camera"];
+  if (!camera || camera.IsScalar()) {
+    return Read(root, "camera", source, &config->camera);
+  }
+  if (!camera.IsMap()) {
+    return ParseError("{}: 'camera' must be a file or a map such as {{driver: sim}}", source);
+  }
+  std::map<std::string, std::string> own;
+  config->camera_driver = DriverConfig{};
+  if (Status s = ReadDriverMap(camera, source + ": camera", {"file"}, &config->camera_driver, &own);
+      !s.ok()) {
+    return s;
+  }
+  config->camera = own["file"];
   return Status::Ok();
 }
 
@@ -170,14 +260,29 @@ Status ReadCopiedFrom(const YAML::Node& root, const std::string& source, Experim
 
 }  // namespace
 
+std::string ExperimentConfig::DriverLabel() const {
+  return robot.driver == camera_driver.driver ? robot.driver
+                                              : robot.driver + "+" + camera_driver.driver;
+}
+
 Status ExperimentConfig::Validate() const {
-  if (driver != "sim" && driver != "files") {
-    return InvalidArgument("driver '{}' is unknown (sim | files)", driver);
+  if (robot.driver != "sim" && robot.driver != "files") {
+    return InvalidArgument("robot driver '{}' is unknown ({})", robot.driver, kRobotDrivers);
   }
-  if (driver == "files" && (camera.empty() || rig.empty() || trajectory.empty())) {
+  if (camera_driver.driver != "sim" && camera_driver.driver != "files") {
+    return InvalidArgument("camera driver '{}' is unknown ({})", camera_driver.driver,
+                           kCameraDrivers);
+  }
+  for (const DriverConfig* d : {&robot, &camera_driver}) {
+    if (!d->settings.empty()) {
+      return InvalidArgument("the {} driver takes no settings, got '{}'", d->driver,
+                             d->settings.begin()->first);
+    }
+  }
+  if (!Simulated() && (camera.empty() || rig.empty() || trajectory.empty())) {
     return InvalidArgument("the files driver needs 'camera', 'rig' and 'trajectory'");
   }
-  if (driver == "sim" && scenario.empty()) {
+  if (Simulated() && scenario.empty()) {
     return InvalidArgument("the sim driver needs a 'scenario'");
   }
   if (!(speed == 0.0 || (speed > 0.0 && speed <= 1.0))) {
@@ -186,14 +291,8 @@ Status ExperimentConfig::Validate() const {
   if (!(payload_mass >= 0.0 && std::isfinite(payload_mass))) {
     return InvalidArgument("payload_mass {} kg must be >= 0 (0 = unknown)", payload_mass);
   }
-  if (map_method != "strong" && map_method != "thesis") {
-    return InvalidArgument("map.method '{}' is unknown (strong | thesis)", map_method);
-  }
   if (max_features < 0) {
     return InvalidArgument("map.max_features must be >= 0, not {}", max_features);
-  }
-  if (residuals != "ml" && residuals != "demo") {
-    return InvalidArgument("odometry.residuals '{}' is unknown (ml | demo)", residuals);
   }
   if (!(pixel_sigma > 0.0 && std::isfinite(pixel_sigma))) {
     return InvalidArgument("odometry.pixel_sigma must be positive, not {}", pixel_sigma);
@@ -210,9 +309,6 @@ Status ExperimentConfig::Validate() const {
   }
   if (!(thesis.alpha > 0.0 && thesis.alpha <= 1.0)) {
     return InvalidArgument("gains.alpha {} is outside (0, 1]", thesis.alpha);
-  }
-  if (StatusOr<JointErrorModel> model = ParseJointErrorModel(error_model); !model.ok()) {
-    return model.status();
   }
   const std::vector<std::string> laws = LearningLawNames();
   if (std::find(laws.begin(), laws.end(), ilc.law) == laws.end()) {
@@ -244,24 +340,22 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
       "speed",       "static_mount", "learning",   "law",   "error_model",
       "gains",       "norm_optimal", "safety",     "stop",  "map",
       "odometry",    "session",      "predictive", "creep", "drift_prediction",
-      "copied_from", "payload_mass", "q_filter"};
+      "copied_from", "payload_mass", "q_filter",   "robot"};
   if (Status s = CheckYamlKeys(root, keys, source); !s.ok()) {
     return s;
   }
   ExperimentConfig config;
   for (const Status& s :
-       {Read(root, "driver", source, &config.driver),
-        Read(root, "scenario", source, &config.scenario),
-        Read(root, "camera", source, &config.camera), Read(root, "rig", source, &config.rig),
+       {ReadDrivers(root, source, &config), Read(root, "scenario", source, &config.scenario),
+        Read(root, "rig", source, &config.rig),
         Read(root, "trajectory", source, &config.trajectory),
         Read(root, "speed", source, &config.speed),
         Read(root, "payload_mass", source, &config.payload_mass),
         Read(root, "static_mount", source, &config.static_mount),
         Read(root, "creep", source, &config.creep),
-        Read(root, "learning", source, &config.learning),
-        Read(root, "error_model", source, &config.error_model), ReadIlc(root, source, &config),
-        ReadQFilter(root, source, &config), ReadEstimation(root, source, &config),
-        ReadCopiedFrom(root, source, &config.copied_from)}) {
+        Read(root, "learning", source, &config.learning), ReadErrorModel(root, source, &config),
+        ReadIlc(root, source, &config), ReadQFilter(root, source, &config),
+        ReadEstimation(root, source, &config), ReadCopiedFrom(root, source, &config.copied_from)}) {
     if (!s.ok()) {
       return s;
     }
@@ -308,18 +402,46 @@ ExperimentConfig ConfigAsGiven(const ExperimentConfig& config) {
   return given;
 }
 
+namespace {
+
+// `key: {driver: NAME, file: FILE, setting: value, ...}` in flow style.
+void EmitDriver(YAML::Emitter& yaml, const char* key, const DriverConfig& driver,
+                const std::string& file) {
+  yaml << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap;
+  yaml << YAML::Key << "driver" << YAML::Value << driver.driver;
+  if (!file.empty()) {
+    yaml << YAML::Key << "file" << YAML::Value << file;
+  }
+  for (const auto& [name, value] : driver.settings) {
+    yaml << YAML::Key << name << YAML::Value << value;
+  }
+  yaml << YAML::EndMap;
+}
+
+}  // namespace
+
 std::string FormatExperimentConfig(const ExperimentConfig& config) {
   const ThesisLawOptions& thesis = config.ilc.laws.thesis;
   const NormOptimalLawOptions& norm = config.ilc.laws.norm_optimal;
   YAML::Emitter yaml;
   yaml.SetDoublePrecision(17);
   yaml << YAML::BeginMap;
-  yaml << YAML::Key << "driver" << YAML::Value << config.driver;
+  const bool one_driver = config.robot.driver == config.camera_driver.driver &&
+                          config.robot.settings.empty() && config.camera_driver.settings.empty();
+  if (one_driver) {  // the older form, as sessions of one driver always had it
+    yaml << YAML::Key << "driver" << YAML::Value << config.robot.driver;
+  } else {
+    EmitDriver(yaml, "robot", config.robot, "");
+    EmitDriver(yaml, "camera", config.camera_driver, config.camera);
+  }
   yaml << YAML::Key << "scenario" << YAML::Value << config.scenario;
   for (const auto& [key, value] :
-       {std::pair<const char*, const std::string*>{"camera", &config.camera},
+       {std::pair<const char*, const std::string*>{"camera", one_driver ? &config.camera : nullptr},
         {"rig", &config.rig},
         {"trajectory", &config.trajectory}}) {
+    if (value == nullptr) {
+      continue;
+    }
     if (!value->empty()) {
       yaml << YAML::Key << key << YAML::Value << *value;
     }
@@ -344,7 +466,7 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
   yaml << YAML::Key << "creep" << YAML::Value << config.creep;
   yaml << YAML::Key << "learning" << YAML::Value << config.learning;
   yaml << YAML::Key << "law" << YAML::Value << config.ilc.law;
-  yaml << YAML::Key << "error_model" << YAML::Value << config.error_model;
+  yaml << YAML::Key << "error_model" << YAML::Value << JointErrorModelName(config.error_model);
   yaml << YAML::Key << "gains" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "kp"
        << YAML::Value << thesis.kp << YAML::Key << "kd" << YAML::Value << thesis.kd << YAML::Key
        << "alpha" << YAML::Value << thesis.alpha << YAML::EndMap;
@@ -377,12 +499,12 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
        << YAML::Value << config.stop.rotation_ate << YAML::Key << "max_runs" << YAML::Value
        << config.stop.max_runs << YAML::EndMap;
   yaml << YAML::Key << "map" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "method"
-       << YAML::Value << config.map_method << YAML::Key << "max_features" << YAML::Value
-       << config.max_features << YAML::Key << "double_image" << YAML::Value
+       << YAML::Value << TriangulationMethodName(config.map_method) << YAML::Key << "max_features"
+       << YAML::Value << config.max_features << YAML::Key << "double_image" << YAML::Value
        << config.sift_double_image << YAML::EndMap;
   yaml << YAML::Key << "odometry" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
-       << "residuals" << YAML::Value << config.residuals << YAML::Key << "pixel_sigma"
-       << YAML::Value << config.pixel_sigma << YAML::EndMap;
+       << "residuals" << YAML::Value << ResidualFormName(config.residuals) << YAML::Key
+       << "pixel_sigma" << YAML::Value << config.pixel_sigma << YAML::EndMap;
   yaml << YAML::EndMap;
   return std::string(yaml.c_str()) + "\n";
 }

@@ -3,9 +3,12 @@
 // The configuration of one learning experiment (`vilc run --config FILE`),
 // stored resolved in SESSION/session.yaml (docs/session.md):
 //
-//   driver: sim                  # sim (the simulated cell) | files (a real cell, file exchange)
+//   robot: {driver: sim}         # sim (the simulated cell) | files (a real cell, file exchange)
+//   camera: {driver: sim, file: cam.yaml}  # the camera driver and the camera model file;
+//                                # `camera: cam.yaml` gives the file alone (driver as the robot's)
+//   driver: sim                  # older form: the same driver for robot and camera
 //   scenario: thesis             # sim: preset name or scenario file
-//   camera: cam.yaml             # camera file; sim: overrides the scenario's; files: required
+//                                # camera file: sim: overrides the scenario's; files: required
 //   rig: rig.yaml                # files: robot and hand-eye (sim: the scenario's)
 //   trajectory: commanded.csv    # the task's waypoints (files: required; sim: the thesis path)
 //   speed: 0.4                   # sim: speed override in (0, 1]; 0 = the scenario's
@@ -34,10 +37,14 @@
 // (session/session_inputs.h): its session.yaml names them relative to the
 // session directory, and `copied_from` says where they came from.
 
+#include <map>
 #include <string>
 
 #include "vilc/ilc/controller.h"
 #include "vilc/ilc/drift_prediction.h"
+#include "vilc/ilc/joint_error.h"
+#include "vilc/mapping/triangulation.h"
+#include "vilc/odometry/pose_solver.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
@@ -51,8 +58,23 @@ struct ExperimentInputs {
   bool empty() const { return camera.empty() && rig.empty() && trajectory.empty(); }
 };
 
-struct ExperimentConfig {
+// A driver of the cell (drivers/driver.h) and its settings, e.g.
+// `robot: {driver: abb, host: 192.168.125.1}`: the driver's name and its
+// other keys as given; each driver reads and checks its own settings.
+struct DriverConfig {
   std::string driver = "sim";
+  std::map<std::string, std::string> settings;
+
+  bool operator==(const DriverConfig&) const = default;
+};
+
+// The drivers this version knows.
+inline constexpr const char* kRobotDrivers = "sim | files";
+inline constexpr const char* kCameraDrivers = "sim | files";
+
+struct ExperimentConfig {
+  DriverConfig robot;
+  DriverConfig camera_driver;
   std::string scenario = "thesis";
   std::string camera;
   std::string rig;
@@ -67,14 +89,19 @@ struct ExperimentConfig {
   IlcOptions ilc;
   // Off (gain 0) unless given; feeds the law the deviation expected in the next run.
   DriftPredictionOptions drift_prediction;
-  std::string error_model = "flange";
+  JointErrorModel error_model = JointErrorModel::kFlange;
   StopCriteria stop;
-  std::string map_method = "strong";
+  TriangulationMethod map_method = TriangulationMethod::kStrong;
   int max_features = 0;
   // SiftOptions::double_image for the map and the odometry alike.
   bool sift_double_image = true;
-  std::string residuals = "ml";
+  ResidualForm residuals = ResidualForm::kMl;
   double pixel_sigma = 1.0;
+
+  // A simulated driver takes part: the scenario is loaded.
+  bool Simulated() const { return robot.driver == "sim" || camera_driver.driver == "sim"; }
+  // "sim", or "ROBOT+CAMERA" when the two drivers differ.
+  std::string DriverLabel() const;
 
   // Ranges and names (the ILC options and stop criteria validate themselves).
   Status Validate() const;

@@ -452,38 +452,61 @@ StatusOr<std::vector<JointVector>> Session::ReadCommand(int run, int joints) con
 }
 
 Status Session::WriteRecord(int run, const RunRecord& record) const {
+  if (Status s = WriteImages(run, record.images); !s.ok()) {
+    return s;
+  }
+  return WriteMotion(run, record.joints, record.true_camera_poses);
+}
+
+Status Session::WriteImages(int run, const std::vector<cv::Mat>& images) const {
   CheckWritable();
   const std::string dir = RunDir(run);
   std::error_code ec;
   // A directory of images left by an interrupted execute step of this run
   // (the status does not list kExecuted yet) is replaced as a whole.
   fs::remove_all(dir + "/images", ec);
-  StatusOr<StagedDirectory> images = StagedDirectory::Create(dir + "/images");
-  if (!images.ok()) {
-    return images.status();
+  StatusOr<StagedDirectory> staged = StagedDirectory::Create(dir + "/images");
+  if (!staged.ok()) {
+    return staged.status();
   }
-  for (size_t i = 0; i < record.images.size(); ++i) {
-    if (Status s =
-            WritePng(images->path() + "/" + ImageName(static_cast<int>(i)), record.images[i]);
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (Status s = WritePng(staged->path() + "/" + ImageName(static_cast<int>(i)), images[i]);
         !s.ok()) {
       return s;
     }
   }
-  if (Status s = images->Commit(); !s.ok()) {
-    return s;
-  }
-  if (!record.true_camera_poses.empty()) {
+  return staged->Commit();
+}
+
+Status Session::WriteMotion(int run, const JointTable& joints,
+                            const std::vector<StampedPose>& true_camera_poses) const {
+  CheckWritable();
+  const std::string dir = RunDir(run);
+  if (!true_camera_poses.empty()) {
+    std::error_code ec;
     fs::create_directories(dir + "/truth", ec);
-    if (Status s = WriteTumTrajectory(dir + "/truth/camera_poses.tum", record.true_camera_poses);
+    if (Status s = WriteTumTrajectory(dir + "/truth/camera_poses.tum", true_camera_poses);
         !s.ok()) {
       return s;
     }
   }
-  return WriteJointTable(dir + "/joints.csv", record.joints);
+  return WriteJointTable(dir + "/joints.csv", joints);
 }
 
 StatusOr<RunRecord> Session::ReadRecord(int run, int waypoints, int joints) const {
-  const std::string dir = RunDir(run);
+  StatusOr<RunRecord> record = ReadRunMotion(RunDir(run), waypoints, joints);
+  if (!record.ok()) {
+    return record.status();
+  }
+  StatusOr<std::vector<cv::Mat>> images = ReadRunImages(RunDir(run), waypoints);
+  if (!images.ok()) {
+    return images.status();
+  }
+  record->images = std::move(images).value();
+  return record;
+}
+
+StatusOr<RunRecord> ReadRunMotion(const std::string& dir, int waypoints, int joints) {
   RunRecord record;
   const std::string joints_path = dir + "/joints.csv";
   if (!fs::exists(joints_path)) {
@@ -503,17 +526,6 @@ StatusOr<RunRecord> Session::ReadRecord(int run, int waypoints, int joints) cons
                            joints_path);
   }
   record.joints = std::move(table).value();
-  for (int i = 0; i < waypoints; ++i) {
-    const std::string path = dir + "/images/" + ImageName(i);
-    if (!fs::exists(path)) {
-      return NotFound("{} is missing: one image per waypoint is needed", path);
-    }
-    cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
-    if (image.empty()) {
-      return ParseError("{} is not a readable image", path);
-    }
-    record.images.push_back(std::move(image));
-  }
   const std::string truth = dir + "/truth/camera_poses.tum";
   if (fs::exists(truth)) {
     StatusOr<std::vector<StampedPose>> poses = ReadTumTrajectory(truth);
@@ -523,6 +535,22 @@ StatusOr<RunRecord> Session::ReadRecord(int run, int waypoints, int joints) cons
     record.true_camera_poses = std::move(poses).value();
   }
   return record;
+}
+
+StatusOr<std::vector<cv::Mat>> ReadRunImages(const std::string& dir, int waypoints) {
+  std::vector<cv::Mat> images;
+  for (int i = 0; i < waypoints; ++i) {
+    const std::string path = dir + "/images/" + ImageName(i);
+    if (!fs::exists(path)) {
+      return NotFound("{} is missing: one image per waypoint is needed", path);
+    }
+    cv::Mat image = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    if (image.empty()) {
+      return ParseError("{} is not a readable image", path);
+    }
+    images.push_back(std::move(image));
+  }
+  return images;
 }
 
 Status Session::WriteDeviations(int run, const std::vector<Deviation>& deviations) const {

@@ -129,8 +129,13 @@ class Session {
   Status CheckCommand(int run, const std::vector<JointVector>& command) const;
 
   // images/ (written as a whole), joints.csv and, when known,
-  // truth/camera_poses.tum.
+  // truth/camera_poses.tum: WriteImages, then WriteMotion.
   Status WriteRecord(int run, const RunRecord& record) const;
+  // images/NNNN.png, replacing the directory as a whole.
+  Status WriteImages(int run, const std::vector<cv::Mat>& images) const;
+  // truth/camera_poses.tum (when known), then joints.csv.
+  Status WriteMotion(int run, const JointTable& joints,
+                     const std::vector<StampedPose>& true_camera_poses) const;
   // Reads what a run recorded and checks it against the command: one image
   // per waypoint (images/NNNN.png, any size check is the caller's), a
   // joints.csv with times and one row per waypoint. Errors name the file.
@@ -155,6 +160,13 @@ class Session {
   ExperimentConfig config_;
   std::shared_ptr<DirectoryLock> lock_;  // null when opened to read
 };
+
+// The parts of a run directory's recording (Session::ReadRecord): the joint
+// log RUN_DIR/joints.csv with times and one row per waypoint, and the true
+// camera poses when the simulator recorded them; the images
+// RUN_DIR/images/NNNN.png as 8-bit grey. Errors name the file.
+StatusOr<RunRecord> ReadRunMotion(const std::string& run_dir, int waypoints, int joints);
+StatusOr<std::vector<cv::Mat>> ReadRunImages(const std::string& run_dir, int waypoints);
 
 // ABB RAPID module with the waypoints as jointtargets (degrees), for a robot
 // program that runs them with MoveAbsJ. Only for 6 joints (HasRapidModule).

@@ -88,7 +88,7 @@ StatusOr<SessionInputs> ReadSessionInputs(const ExperimentConfig& config) {
     }
     stored.camera = *copy;
   }
-  if (!config.rig.empty() && config.driver != "sim") {  // the simulator uses its scenario's rig
+  if (!config.rig.empty() && !config.Simulated()) {  // the simulator uses its scenario's rig
     from.rig = Absolute(config.rig);
     if (Status s = AddRig(from.rig, &inputs); !s.ok()) {
       return s;

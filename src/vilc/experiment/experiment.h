@@ -26,48 +26,17 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "vilc/camera/camera_model.h"
+#include "vilc/drivers/cell.h"
+#include "vilc/drivers/driver.h"
 #include "vilc/ilc/controller.h"
 #include "vilc/ilc/drift_prediction.h"
 #include "vilc/ilc/joint_error.h"
 #include "vilc/mapping/feature_map.h"
 #include "vilc/odometry/image_pipeline.h"
-#include "vilc/robot/rig.h"
 #include "vilc/session/session.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
-
-// What the robot did with a command: the joints it reports at each
-// waypoint and the time it reached them (s, from the start of the run).
-struct RobotMotion {
-  JointTable measured;                         // with times
-  std::vector<StampedPose> true_camera_poses;  // simulation only (metrics)
-};
-
-// The robot side of a cell.
-class RobotDriver {
- public:
-  virtual ~RobotDriver() = default;
-  virtual StatusOr<RobotMotion> Execute(const std::vector<JointVector>& commanded, int run) = 0;
-};
-
-// The camera side: the image taken at each waypoint of the run just executed.
-class CameraDriver {
- public:
-  virtual ~CameraDriver() = default;
-  virtual StatusOr<std::vector<cv::Mat>> Images(int run, int waypoints) = 0;
-};
-
-// What the loop knows of the cell.
-struct CellModel {
-  Rig rig;  // nominal kinematics and hand-eye
-  CameraModel camera;
-  std::vector<JointVector> task;  // the commanded waypoints of the task (u_1)
-  // Camera and mount on the flange (kg), for the inertial force of thesis
-  // Table 4.7; 0 = unknown.
-  double payload_mass_kg = 0.0;
-};
 
 enum class StepOutcome {
   kDone,         // learning has stopped (criteria met or run limit): nothing left
@@ -85,8 +54,7 @@ struct Progress {
 
 class Experiment {
  public:
-  // `robot` and `camera` may be null for a session whose runs arrive as files
-  // (a real cell: `vilc session next/update`); they must outlive the object.
+  // The drivers must outlive the object.
   static StatusOr<std::unique_ptr<Experiment>> Open(Session session, CellModel cell,
                                                     RobotDriver* robot, CameraDriver* camera);
 
@@ -110,9 +78,12 @@ class Experiment {
   StatusOr<StepOutcome> StepReference(const RunStatus& status);
   StatusOr<StepOutcome> BuildMap();
   StatusOr<StepOutcome> Mark(int run, RunStep step, const std::string& stop_reason = "");
-  // Sim: execute `command` (checked, and equal to the stored one) and record;
-  // files: check the dropped data.
+  // The drivers execute `command` (checked, and equal to the stored one) and
+  // what they deliver is recorded; what the files drivers find in the run's
+  // directory is checked instead.
   StatusOr<StepOutcome> ExecuteOrWait(int run, const std::vector<JointVector>& command);
+  StatusOr<StepOutcome> ReadDroppedRecording(int run);
+  StatusOr<StepOutcome> ExecuteAndRecord(int run, const std::vector<JointVector>& command);
   Status CheckImageSizes(int run, const std::vector<cv::Mat>& images) const;
   Status Prepare();  // map, reference views, controller, replay of completed runs
   StatusOr<StepOutcome> StepRun(int run, const RunStatus& status);
@@ -148,19 +119,5 @@ class Experiment {
   std::vector<JointVector> run_joints_;            // joints reached in the last Learn()'s run
   Progress last_progress_;
 };
-
-// The session's completed runs as one trial of summary.json (docs/report.md):
-// per run the estimated and true ATE, joint errors, counts; the convergence
-// run (thesis Table 4.6), the final ATE over the last 5 runs, the dynamic ATE
-// (Table 4.7, with the mean flange acceleration at the high-acceleration
-// waypoints and, with a payload mass, its inertial force) and the execution
-// times (Table 4.8), and for a trial without learning the ATE of every run
-// against run 1 (Fig. 4.9). `speed` is the speed override the runs were made
-// with; `cell` gives the kinematics of the accelerations and camera poses.
-StatusOr<nlohmann::ordered_json> TrialSummary(const Session& session, double speed,
-                                              const CellModel& cell);
-
-// Mean and sample standard deviation (0 for fewer than 2 values).
-std::pair<double, double> MeanAndStd(const std::vector<double>& values);
 
 }  // namespace vilc

@@ -1,4 +1,4 @@
-#include "vilc/app/experiment.h"
+#include "vilc/experiment/experiment.h"
 
 #include <tbb/parallel_for.h>
 
@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "vilc/experiment/run_metrics.h"
 #include "vilc/geometry/pose_io.h"
 #include "vilc/geometry/so3.h"
 #include "vilc/ilc/safety.h"
@@ -24,63 +25,6 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 
-// Waypoints of highest TCP acceleration that the dynamic ATE isolates: the
-// thesis takes the four peaks of its Fig. 4.4 (waypoints 7, 8, 14, 15).
-constexpr int kHighAccelerationWaypoints = 4;
-// Final ATE: mean and standard deviation over the last runs (thesis Table 4.6).
-constexpr int kFinalRuns = 5;
-// The convergence thresholds of thesis Table 4.6 (whatever the stop criteria).
-constexpr double kConvergedPosition = 3e-3;  // m
-constexpr double kConvergedRotation = 4e-3;  // rad
-
-Json AteJson(double position, double rotation) {
-  return {{"position_m", position}, {"rotation_rad", rotation}};
-}
-
-std::vector<Pose> Poses(const std::vector<StampedPose>& stamped) {
-  std::vector<Pose> poses;
-  poses.reserve(stamped.size());
-  for (const StampedPose& p : stamped) {
-    poses.push_back(p.pose);
-  }
-  return poses;
-}
-
-// The simulator's true camera poses at the waypoints of `run`
-// (truth/camera_poses.tum); empty when the run has none, as on a real cell.
-// A file with other than `waypoints` poses is an error.
-StatusOr<std::vector<Pose>> ReadTruePoses(const Session& session, int run, size_t waypoints) {
-  const std::string path = session.RunDir(run) + "/truth/camera_poses.tum";
-  if (!fs::exists(path)) {
-    return std::vector<Pose>{};
-  }
-  StatusOr<std::vector<StampedPose>> stamped = ReadTumTrajectory(path);
-  if (!stamped.ok()) {
-    return stamped.status();
-  }
-  if (stamped->size() != waypoints) {
-    return InvalidArgument("{} has {} poses, the task {} waypoints", path, stamped->size(),
-                           waypoints);
-  }
-  return Poses(*stamped);
-}
-
-// |a_i| of the poses' positions; zeros where the times do not allow it.
-std::vector<double> Accelerations(const std::vector<Pose>& poses,
-                                  const std::vector<double>& times) {
-  StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(poses, times);
-  return a.ok() ? *a : std::vector<double>(poses.size(), 0.0);
-}
-
-// The threshold that keeps the kHighAccelerationWaypoints largest of `a`.
-double HighAccelerationThreshold(std::vector<double> a) {
-  if (a.empty()) {
-    return 0.0;
-  }
-  std::sort(a.rbegin(), a.rend());
-  return a[std::min<size_t>(kHighAccelerationWaypoints, a.size()) - 1];
-}
-
 // The SIFT of a session, the same for its map and its odometry.
 SiftOptions SiftOf(const ExperimentConfig& config) {
   SiftOptions sift;
@@ -88,22 +32,6 @@ SiftOptions SiftOf(const ExperimentConfig& config) {
   sift.double_image = config.sift_double_image;
   return sift;
 }
-
-}  // namespace
-
-std::pair<double, double> MeanAndStd(const std::vector<double>& values) {
-  if (values.empty()) {
-    return {0.0, 0.0};
-  }
-  const double mean = std::accumulate(values.begin(), values.end(), 0.0) / values.size();
-  double sq = 0.0;
-  for (double v : values) {
-    sq += (v - mean) * (v - mean);
-  }
-  return {mean, values.size() > 1 ? std::sqrt(sq / (values.size() - 1)) : 0.0};
-}
-
-namespace {
 
 Deviation DeviationOf(const PoseEstimate& estimate, int matches) {
   Deviation d;
@@ -133,22 +61,6 @@ OdometryObservation ObservationOf(const Deviation& d) {
     }
   }
   return o;
-}
-
-Status WriteJson(const std::string& path, const Json& json) {
-  return WriteFileAtomic(path, json.dump(2) + "\n");
-}
-
-StatusOr<Json> ReadJson(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
-  if (!text.ok()) {
-    return text.status();
-  }
-  try {
-    return Json::parse(*text);
-  } catch (const nlohmann::json::exception& e) {
-    return ParseError("{}: {}", path, e.what());
-  }
 }
 
 int CountClamps(const std::vector<uint32_t>& flags) {
@@ -184,8 +96,8 @@ StatusOr<std::unique_ptr<Experiment>> Experiment::Open(Session session, CellMode
       return InvalidArgument("task waypoint {}: {}", i, s.message());
     }
   }
-  if ((robot == nullptr) != (camera == nullptr)) {
-    return InvalidArgument("a cell needs both a robot and a camera driver, or neither");
+  if (robot == nullptr || camera == nullptr) {
+    return InvalidArgument("a cell needs a robot and a camera driver");
   }
   return std::unique_ptr<Experiment>(
       new Experiment(std::move(session), std::move(cell), robot, camera));
@@ -279,11 +191,7 @@ StatusOr<StepOutcome> Experiment::BuildMap() {
     inputs[i].world_from_camera = cell_.rig.WorldFromCamera(record->joints.joints[i]);
   }
   MapOptions options;
-  StatusOr<TriangulationMethod> method = ParseTriangulationMethod(session_.config().map_method);
-  if (!method.ok()) {
-    return method.status();
-  }
-  options.triangulation.method = *method;
+  options.triangulation.method = session_.config().map_method;
   options.sift = SiftOf(session_.config());
   MapBuildReport report;
   StatusOr<FeatureMap> map = BuildFeatureMap(cell_.camera, inputs, options, &report);
@@ -332,38 +240,83 @@ StatusOr<StepOutcome> Experiment::Mark(int run, RunStep step, const std::string&
 }
 
 StatusOr<StepOutcome> Experiment::ExecuteOrWait(int run, const std::vector<JointVector>& command) {
+  if (robot_->RecordsInRunDir() && camera_->RecordsInRunDir()) {
+    return ReadDroppedRecording(run);
+  }
+  return ExecuteAndRecord(run, command);
+}
+
+// Files drivers: the run is executed once its images and joint log are there.
+StatusOr<StepOutcome> Experiment::ReadDroppedRecording(int run) {
   const int n = cell_.rig.robot.num_joints();
   const int waypoints = static_cast<int>(cell_.task.size());
-  if (robot_ == nullptr) {
-    // Files: the run is executed once its images and joint log are there.
-    const std::string dir = session_.RunDir(run);
-    if (!process_data_ || (!fs::exists(dir + "/joints.csv") && !fs::exists(dir + "/images"))) {
-      Report(run, "waiting", fmt::format("waiting for {}/images/ and {}/joints.csv", dir, dir));
-      return StepOutcome::kWaitingData;
-    }
-    StatusOr<RunRecord> record = session_.ReadRecord(run, waypoints, n);
-    if (!record.ok()) {
-      return record.status();
-    }
-    if (Status s = CheckImageSizes(run, record->images); !s.ok()) {
-      return s;
-    }
-    Report(run, "executed", fmt::format("recorded run {} read from {}", run, dir));
-    return StepOutcome::kProgress;
+  const std::string dir = session_.RunDir(run);
+  if (!process_data_ || (!fs::exists(dir + "/joints.csv") && !fs::exists(dir + "/images"))) {
+    Report(run, "waiting", fmt::format("waiting for {}/images/ and {}/joints.csv", dir, dir));
+    return StepOutcome::kWaitingData;
   }
-  StatusOr<RobotMotion> motion = robot_->Execute(command, run);
+  StatusOr<RunRecord> record = session_.ReadRecord(run, waypoints, n);
+  if (!record.ok()) {
+    return record.status();
+  }
+  if (Status s = CheckImageSizes(run, record->images); !s.ok()) {
+    return s;
+  }
+  Report(run, "executed", fmt::format("recorded run {} read from {}", run, dir));
+  return StepOutcome::kProgress;
+}
+
+// camera.Arm, robot.Execute, camera.Collect (drivers/driver.h); the parts
+// that a driver does not keep in the run's directory itself are written
+// there: the images first, the joint log last.
+StatusOr<StepOutcome> Experiment::ExecuteAndRecord(int run,
+                                                   const std::vector<JointVector>& command) {
+  const int waypoints = static_cast<int>(cell_.task.size());
+  const std::string dir = session_.RunDir(run);
+  const RunPlan plan{run, command, dir};
+  const auto waiting = [&]() {
+    Report(run, "waiting", fmt::format("waiting for the recording of run {} in {}", run, dir));
+    return StepOutcome::kWaitingData;
+  };
+  if ((robot_->RecordsInRunDir() || camera_->RecordsInRunDir()) && !process_data_) {
+    return waiting();
+  }
+  if (Status s = camera_->Arm(plan); !s.ok()) {
+    return s;
+  }
+  StatusOr<std::optional<RobotMotion>> motion = robot_->Execute(plan);
   if (!motion.ok()) {
     return motion.status();
   }
-  StatusOr<std::vector<cv::Mat>> images = camera_->Images(run, waypoints);
+  if (!motion->has_value()) {
+    return waiting();
+  }
+  StatusOr<std::optional<std::vector<cv::Mat>>> images = camera_->Collect(plan, **motion);
   if (!images.ok()) {
     return images.status();
   }
-  RunRecord record{motion->measured, std::move(images).value(), motion->true_camera_poses};
-  if (Status s = session_.WriteRecord(run, record); !s.ok()) {
+  if (!images->has_value()) {
+    return waiting();
+  }
+  if (Status s = CheckImageSizes(run, **images); !s.ok()) {
     return s;
   }
-  const double duration = record.joints.times.empty() ? 0.0 : record.joints.times.back();
+  if (static_cast<int>((*images)->size()) != waypoints) {
+    return InvalidArgument("run {}: the camera delivered {} images for {} waypoints", run,
+                           (*images)->size(), waypoints);
+  }
+  if (!camera_->RecordsInRunDir()) {
+    if (Status s = session_.WriteImages(run, **images); !s.ok()) {
+      return s;
+    }
+  }
+  const RobotMotion& m = **motion;
+  if (!robot_->RecordsInRunDir()) {
+    if (Status s = session_.WriteMotion(run, m.measured, m.true_camera_poses); !s.ok()) {
+      return s;
+    }
+  }
+  const double duration = m.measured.times.empty() ? 0.0 : m.measured.times.back();
   Report(run, "executed", fmt::format("executed {} waypoints in {:.2f} s", waypoints, duration));
   return StepOutcome::kProgress;
 }
@@ -413,11 +366,7 @@ Status Experiment::Prepare() {
   }
   reference_truth_ = std::move(truth).value();
   JointErrorOptions error_options;
-  StatusOr<JointErrorModel> model = ParseJointErrorModel(session_.config().error_model);
-  if (!model.ok()) {
-    return model.status();
-  }
-  error_options.model = *model;
+  error_options.model = session_.config().error_model;
   estimator_.emplace(cell_.rig.robot, cell_.rig.flange_from_camera, error_options);
   if (session_.config().learning && session_.config().drift_prediction.enabled()) {
     predictor_.emplace(cell_.rig.robot, cell_.rig.flange_from_camera,
@@ -502,8 +451,7 @@ Status Experiment::Estimate(int run) {
     return s;
   }
   PairOptions options;
-  options.estimator.solver.residuals =
-      session_.config().residuals == "demo" ? ResidualForm::kDemo : ResidualForm::kMl;
+  options.estimator.solver.residuals = session_.config().residuals;
   options.estimator.solver.pixel_sigma = session_.config().pixel_sigma;
   options.estimator.solver.reference_pixel_sigma = session_.config().pixel_sigma;
   options.sift = SiftOf(session_.config());
@@ -732,305 +680,6 @@ Status Experiment::TruthMetrics(int run, double threshold, Json* json) {
     (*json)["joint_error_mean_true"] = JointMeans(*errors);
   }
   return Status::Ok();
-}
-
-// --- summary -----------------------------------------------------------------
-
-namespace {
-
-Json FinalAte(const std::vector<double>& position, const std::vector<double>& rotation) {
-  const size_t k = std::min<size_t>(kFinalRuns, position.size());
-  const auto [p, ps] = MeanAndStd(std::vector<double>(position.end() - k, position.end()));
-  const auto [r, rs] = MeanAndStd(std::vector<double>(rotation.end() - k, rotation.end()));
-  return {{"position_m", p}, {"rotation_rad", r}, {"position_std_m", ps}, {"rotation_std_rad", rs}};
-}
-
-Json Converged(const std::vector<double>& position, const std::vector<double>& rotation) {
-  const std::optional<int> p = ConvergenceIteration(position, kConvergedPosition);
-  const std::optional<int> r = ConvergenceIteration(rotation, kConvergedRotation);
-  return {{"position", p ? Json(*p) : Json(nullptr)}, {"rotation", r ? Json(*r) : Json(nullptr)}};
-}
-
-// The flange's |a| at the high-acceleration waypoints of the reference run (the
-// waypoints of the dynamic ATE), by forward kinematics of a run's reported
-// joints and central differences (thesis Sec. 4.2: "numerical differentiation
-// of the end-effector's position, derived from forward kinematics").
-class PeakTcpAcceleration {
- public:
-  // nullopt: no reference joint log yet, or one without times (nothing to
-  // differentiate).
-  static StatusOr<std::optional<PeakTcpAcceleration>> Of(const Session& session,
-                                                         const CellModel& cell) {
-    const std::string path = session.RunDir(0) + "/joints.csv";
-    if (!fs::exists(path)) {
-      return std::optional<PeakTcpAcceleration>();
-    }
-    StatusOr<JointTable> reference = ReadJointTable(path, cell.rig.robot.num_joints());
-    if (!reference.ok()) {
-      return reference.status();
-    }
-    if (!reference->has_times() || reference->joints.size() < 2) {
-      return std::optional<PeakTcpAcceleration>();
-    }
-    std::vector<Pose> cameras;
-    for (const JointVector& q : reference->joints) {
-      cameras.push_back(cell.rig.WorldFromCamera(q));
-    }
-    StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(cameras, reference->times);
-    if (!a.ok()) {
-      return std::optional<PeakTcpAcceleration>();  // times that do not increase
-    }
-    const double threshold = HighAccelerationThreshold(*a);
-    std::vector<size_t> peaks;
-    for (size_t i = 0; i < a->size(); ++i) {
-      if ((*a)[i] >= threshold) {
-        peaks.push_back(i);
-      }
-    }
-    return std::optional<PeakTcpAcceleration>(PeakTcpAcceleration(cell, std::move(peaks)));
-  }
-
-  // Mean |a| of the flange over the peak waypoints in `run` (m/s^2); nullopt
-  // when the run's joint log has no times or too few rows.
-  StatusOr<std::optional<double>> InRun(const Session& session, int run) const {
-    const std::string path = session.RunDir(run) + "/joints.csv";
-    StatusOr<JointTable> table = ReadJointTable(path, cell_.rig.robot.num_joints());
-    if (!table.ok()) {
-      return table.status();
-    }
-    if (!table->has_times() || table->joints.size() <= peaks_.back()) {
-      return std::optional<double>();
-    }
-    std::vector<Pose> flange;
-    for (const JointVector& q : table->joints) {
-      flange.push_back(cell_.rig.robot.FlangePose(q));
-    }
-    StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(flange, table->times);
-    if (!a.ok()) {
-      return std::optional<double>();  // times that do not increase
-    }
-    double sum = 0.0;
-    for (const size_t i : peaks_) {
-      sum += (*a)[i];
-    }
-    return std::optional<double>(sum / static_cast<double>(peaks_.size()));
-  }
-
- private:
-  PeakTcpAcceleration(const CellModel& cell, std::vector<size_t> peaks)
-      : cell_(cell), peaks_(std::move(peaks)) {}
-
-  const CellModel& cell_;
-  std::vector<size_t> peaks_;  // never empty
-};
-
-// The camera poses of one run at the waypoints, estimated
-// (T_W_Cj = T_W_Cgt T_Cj_Cgt^-1, M37; nullopt where the odometry failed) and,
-// when the simulator recorded them, true.
-struct RunCameraPoses {
-  std::vector<std::optional<Pose>> estimated;
-  std::vector<Pose> truth;  // empty for a real cell
-};
-
-StatusOr<RunCameraPoses> ReadRunCameraPoses(const Session& session, int run,
-                                            const std::vector<Pose>& reference) {
-  StatusOr<std::vector<Deviation>> deviations =
-      session.ReadDeviations(run, static_cast<int>(reference.size()));
-  if (!deviations.ok()) {
-    return deviations.status();
-  }
-  RunCameraPoses poses;
-  for (size_t i = 0; i < reference.size(); ++i) {
-    const Deviation& d = (*deviations)[i];
-    poses.estimated.push_back(
-        d.usable ? std::optional<Pose>(reference[i] * d.CurrentFromReference().inverse())
-                 : std::nullopt);
-  }
-  StatusOr<std::vector<Pose>> truth = ReadTruePoses(session, run, reference.size());
-  if (!truth.ok()) {
-    return truth.status();
-  }
-  poses.truth = std::move(truth).value();
-  return poses;
-}
-
-// ATE (eqs. 2.39-2.40) of the estimated poses of `later` against those of
-// `first`, over the waypoints estimated in both.
-StatusOr<TrajectoryError> EstimatedAteBetween(const RunCameraPoses& first,
-                                              const RunCameraPoses& later) {
-  std::vector<Pose> a;
-  std::vector<Pose> b;
-  for (size_t i = 0; i < first.estimated.size(); ++i) {
-    if (first.estimated[i] && later.estimated[i]) {
-      a.push_back(*first.estimated[i]);
-      b.push_back(*later.estimated[i]);
-    }
-  }
-  return ComputeTrajectoryError(a, b);
-}
-
-// Thesis Fig. 4.9: how far each run of a trial without learning has drifted
-// from run 1, as the ATE of run j's camera poses against run 1's (estimated;
-// true when recorded). Run 1 is 0 by definition; the ATE against the reference
-// run (the runs' `ate_*`) adds the deviation that run 1 already had.
-StatusOr<Json> DriftFromFirstRun(const Session& session, const CellModel& cell,
-                                 const std::vector<int>& runs) {
-  StatusOr<JointTable> reference_joints =
-      ReadJointTable(session.RunDir(0) + "/joints.csv", cell.rig.robot.num_joints());
-  if (!reference_joints.ok()) {
-    return reference_joints.status();
-  }
-  std::vector<Pose> reference;
-  for (const JointVector& q : reference_joints->joints) {
-    reference.push_back(cell.rig.WorldFromCamera(q));
-  }
-  Json drift = Json::array();
-  std::optional<RunCameraPoses> first;
-  for (const int run : runs) {
-    StatusOr<RunCameraPoses> poses = ReadRunCameraPoses(session, run, reference);
-    if (!poses.ok()) {
-      return poses.status();
-    }
-    if (!first) {
-      first = *poses;
-    }
-    StatusOr<TrajectoryError> estimated = EstimatedAteBetween(*first, *poses);
-    if (!estimated.ok()) {
-      return InvalidArgument("run {}: no waypoint estimated in both it and run {}", run, runs[0]);
-    }
-    Json entry = {{"run", run},
-                  {"ate_estimated", AteJson(estimated->ate_position, estimated->ate_rotation)}};
-    if (!first->truth.empty() && !poses->truth.empty()) {
-      StatusOr<TrajectoryError> truth = ComputeTrajectoryError(first->truth, poses->truth);
-      if (!truth.ok()) {
-        return truth.status();
-      }
-      entry["ate_true"] = AteJson(truth->ate_position, truth->ate_rotation);
-    }
-    drift.push_back(std::move(entry));
-  }
-  return drift;
-}
-}  // namespace
-
-StatusOr<Json> TrialSummary(const Session& session, double speed, const CellModel& cell) {
-  StatusOr<std::optional<PeakTcpAcceleration>> peak = PeakTcpAcceleration::Of(session, cell);
-  if (!peak.ok()) {
-    return peak.status();
-  }
-  std::vector<double> tcp_acceleration;
-  const ExperimentConfig& config = session.config();
-  Json runs = Json::array();
-  std::vector<int> completed;
-  std::vector<double> est_p, est_r, true_p, true_r, dyn_p, dyn_r;
-  Json counts = {{"clamps", 0},
-                 {"rollbacks", 0},
-                 {"fallbacks", 0},
-                 {"failed_waypoints", 0},
-                 {"waypoint_status", Json::object()}};
-  for (int run : session.ExistingRuns()) {
-    StatusOr<RunStatus> status = session.ReadStatus(run);
-    if (!status.ok()) {
-      return status.status();
-    }
-    if (!status->Has(RunStep::kUpdated)) {
-      break;
-    }
-    StatusOr<Json> result = ReadJson(session.RunDir(run) + "/result.json");
-    if (!result.ok()) {
-      return result.status();
-    }
-    est_p.push_back((*result)["ate_estimated"]["position_m"].get<double>());
-    est_r.push_back((*result)["ate_estimated"]["rotation_rad"].get<double>());
-    if (result->contains("ate_true")) {
-      true_p.push_back((*result)["ate_true"]["position_m"].get<double>());
-      true_r.push_back((*result)["ate_true"]["rotation_rad"].get<double>());
-    }
-    if (peak->has_value()) {
-      StatusOr<std::optional<double>> a = (*peak)->InRun(session, run);
-      if (!a.ok()) {
-        return a.status();
-      }
-      if (a->has_value()) {
-        tcp_acceleration.push_back(**a);
-      }
-    }
-    if (result->contains("dynamic_ate_estimated")) {
-      dyn_p.push_back((*result)["dynamic_ate_estimated"]["position_m"].get<double>());
-      dyn_r.push_back((*result)["dynamic_ate_estimated"]["rotation_rad"].get<double>());
-    }
-    counts["clamps"] = counts["clamps"].get<int>() + (*result)["clamps"].get<int>();
-    counts["rollbacks"] =
-        counts["rollbacks"].get<int>() + ((*result)["rolled_back"].get<bool>() ? 1 : 0);
-    counts["fallbacks"] = counts["fallbacks"].get<int>() + (*result)["fallbacks"].get<int>();
-    counts["failed_waypoints"] =
-        counts["failed_waypoints"].get<int>() + (*result)["failed_waypoints"].get<int>();
-    // Waypoints whose joint error was not "ok", by status over all runs: an
-    // arm configuration change or an IK failure keeps the waypoint's command.
-    const Json statuses = result->value("waypoint_status", Json::object());
-    for (const auto& [name, n] : statuses.items()) {
-      if (name != "ok") {
-        counts["waypoint_status"][name] = counts["waypoint_status"].value(name, 0) + n.get<int>();
-      }
-    }
-    runs.push_back(*result);
-    completed.push_back(run);
-  }
-  if (runs.empty()) {
-    return InvalidArgument("{} has no completed run yet", session.dir());
-  }
-  Json trial;
-  const std::string law = LawLabel(config);
-  trial["name"] = fmt::format("{}@{:.0f}%", law, 100.0 * speed);
-  trial["law"] = law;
-  trial["speed"] = speed;
-  trial["session"] = session.dir();
-  trial["tcp_velocity_mps"] = runs[0]["tcp_velocity_mps"];
-  trial["initial_ate"] =
-      runs[0].contains("ate_true") ? runs[0]["ate_true"] : runs[0]["ate_estimated"];
-  // Table 4.8 "Initial": the reference run.
-  const StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
-  trial["initial_execution_time_s"] = reference.ok() && reference->has_times()
-                                          ? Json(reference->times.back())
-                                          : runs[0]["execution_time_s"];
-  trial["runs"] = runs;
-  trial["converged_run"] = Converged(est_p, est_r);
-  trial["final_ate_estimated"] = FinalAte(est_p, est_r);
-  if (!true_p.empty()) {
-    trial["converged_run_true"] = Converged(true_p, true_r);
-    trial["final_ate_true"] = FinalAte(true_p, true_r);
-  }
-  if (!dyn_p.empty()) {
-    const auto [p, ps] = MeanAndStd(dyn_p);
-    const auto [r, rs] = MeanAndStd(dyn_r);
-    trial["dynamic_ate"] = {
-        {"position_m", p}, {"position_std_m", ps}, {"rotation_rad", r}, {"rotation_std_rad", rs}};
-    // Table 4.7: the mean peak acceleration over the runs, and the inertial
-    // force m a of the payload on the flange ("theoretical inertia").
-    if (!tcp_acceleration.empty()) {
-      const double a = MeanAndStd(tcp_acceleration).first;
-      trial["dynamic_ate"]["tcp_acceleration_mps2"] = a;
-      if (cell.payload_mass_kg > 0.0) {
-        trial["dynamic_ate"]["inertia_n"] = cell.payload_mass_kg * a;
-      }
-    }
-  }
-  const auto at = [&runs](size_t run) {
-    return run <= runs.size() ? runs[run - 1]["execution_time_s"] : Json(nullptr);
-  };
-  trial["execution_time_s"] = {{"initial", trial["initial_execution_time_s"]},
-                               {"run_1", at(1)},
-                               {"run_50", at(50)},
-                               {"run_100", at(100)}};
-  trial["counts"] = counts;
-  if (!config.learning) {
-    StatusOr<Json> drift = DriftFromFirstRun(session, cell, completed);
-    if (!drift.ok()) {
-      return drift.status();
-    }
-    trial["drift_from_first_run"] = std::move(drift).value();
-  }
-  return trial;
 }
 
 }  // namespace vilc

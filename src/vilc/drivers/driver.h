@@ -1,0 +1,91 @@
+#pragma once
+
+// The cell behind the learning loop: a robot driver that executes a run's
+// commanded waypoints and reports the joints it reached, and a camera driver
+// that delivers the image taken at each waypoint (thesis 3.1, Fig. 3.2).
+// The two combine freely: the simulated robot with a real camera, a real
+// robot with the simulated camera, the files robot (a person runs the
+// command and drops the joint log) with any camera.
+//
+// A run goes through both drivers in this order (experiment/experiment.h):
+//
+//   camera.Arm(plan)                 before the robot moves (triggers armed)
+//   motion = robot.Execute(plan)     the robot runs the command
+//   images = camera.Collect(plan, motion)
+//
+// Either driver may answer "not yet" (nullopt): the files drivers do until
+// the run's files are in place, and the loop then waits. A driver refuses a
+// command outside the robot's limits; a fault (lost link, stop, timeout, a
+// bad frame) is a failed Status naming the cause, after which nothing of
+// the run has been recorded and the run can be executed again.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vilc/geometry/pose_io.h"
+#include "vilc/robot/joint_table.h"
+#include "vilc/util/status.h"
+
+namespace vilc {
+
+// What a driver can do now.
+enum class DriverHealth {
+  kDisconnected,  // no link to the device (yet)
+  kReady,         // connected and able to run
+  kFault,         // connected but unable to run: see the reason
+};
+const char* DriverHealthName(DriverHealth health);
+
+struct DriverState {
+  DriverHealth health = DriverHealth::kDisconnected;
+  std::string reason;  // why not ready; empty when ready
+
+  bool ready() const { return health == DriverHealth::kReady; }
+  static DriverState Ready() { return {DriverHealth::kReady, ""}; }
+};
+
+// One run as the drivers see it.
+struct RunPlan {
+  int run = 0;                         // 0 = the reference run
+  std::vector<JointVector> commanded;  // u_run, inside the limits
+  std::string run_dir;                 // SESSION/reference or SESSION/iter_NNNN
+};
+
+// What the robot did with a command: the joints it reports at each waypoint
+// and the time it reached them (s, from the start of the run).
+struct RobotMotion {
+  JointTable measured;                         // with times
+  std::vector<StampedPose> true_camera_poses;  // simulation only (metrics)
+};
+
+class RobotDriver {
+ public:
+  virtual ~RobotDriver() = default;
+  // "sim", "files", ...: the `robot: {driver: NAME}` of the configuration.
+  virtual std::string name() const = 0;
+  virtual DriverState State() const = 0;
+  // Runs `plan.commanded`; nullopt when the motion is not available yet.
+  virtual StatusOr<std::optional<RobotMotion>> Execute(const RunPlan& plan) = 0;
+  // True when what Execute() returns is already stored in the run's
+  // directory (the files driver), so the loop does not write it again.
+  virtual bool RecordsInRunDir() const { return false; }
+};
+
+class CameraDriver {
+ public:
+  virtual ~CameraDriver() = default;
+  virtual std::string name() const = 0;
+  virtual DriverState State() const = 0;
+  // Called before the robot executes the run (e.g. to arm a trigger).
+  virtual Status Arm(const RunPlan& /*plan*/) { return Status::Ok(); }
+  // The image taken at each waypoint of the run the robot just executed (8-bit
+  // grey, the camera's size); nullopt when the images are not available yet.
+  virtual StatusOr<std::optional<std::vector<cv::Mat>>> Collect(const RunPlan& plan,
+                                                                const RobotMotion& motion) = 0;
+  virtual bool RecordsInRunDir() const { return false; }
+};
+
+}  // namespace vilc

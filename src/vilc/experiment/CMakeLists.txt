@@ -1,0 +1,13 @@
+# The learning loop of thesis Fig. 3.7 over a session, its records and the
+# demo plan (docs/design.md, "experiment").
+vilc_add_library(NAME vilc_experiment
+  SRCS experiment.cc run_metrics.cc trial_summary.cc session_runner.cc progress.cc demo.cc
+  DEPS vilc_drivers vilc_report vilc_session vilc_mapping vilc_metrics vilc_ilc vilc_odometry
+       vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util nlohmann_json::nlohmann_json
+  PRIVATE_DEPS yaml-cpp TBB::tbb)
+
+# The loop with fake drivers and no rendering: every step, the failure
+# paths, resume after each step.
+vilc_add_test(NAME vilc_experiment_test
+  SRCS experiment_test.cc
+  DEPS vilc_experiment)

@@ -1,0 +1,320 @@
+#include "vilc/experiment/trial_summary.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <optional>
+
+#include <fmt/format.h>
+
+#include "vilc/experiment/run_metrics.h"
+#include "vilc/metrics/trajectory_error.h"
+#include "vilc/metrics/trajectory_metrics.h"
+
+namespace vilc {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;
+
+// Final ATE: mean and standard deviation over the last runs (thesis Table 4.6).
+constexpr int kFinalRuns = 5;
+// The convergence thresholds of thesis Table 4.6 (whatever the stop criteria).
+constexpr double kConvergedPosition = 3e-3;  // m
+constexpr double kConvergedRotation = 4e-3;  // rad
+
+Json FinalAte(const std::vector<double>& position, const std::vector<double>& rotation) {
+  const size_t k = std::min<size_t>(kFinalRuns, position.size());
+  const auto [p, ps] = MeanAndStd(std::vector<double>(position.end() - k, position.end()));
+  const auto [r, rs] = MeanAndStd(std::vector<double>(rotation.end() - k, rotation.end()));
+  return {{"position_m", p}, {"rotation_rad", r}, {"position_std_m", ps}, {"rotation_std_rad", rs}};
+}
+
+Json Converged(const std::vector<double>& position, const std::vector<double>& rotation) {
+  const std::optional<int> p = ConvergenceIteration(position, kConvergedPosition);
+  const std::optional<int> r = ConvergenceIteration(rotation, kConvergedRotation);
+  return {{"position", p ? Json(*p) : Json(nullptr)}, {"rotation", r ? Json(*r) : Json(nullptr)}};
+}
+
+// The flange's |a| at the high-acceleration waypoints of the reference run (the
+// waypoints of the dynamic ATE), by forward kinematics of a run's reported
+// joints and central differences (thesis Sec. 4.2: "numerical differentiation
+// of the end-effector's position, derived from forward kinematics").
+class PeakTcpAcceleration {
+ public:
+  // nullopt: no reference joint log yet, or one without times (nothing to
+  // differentiate).
+  static StatusOr<std::optional<PeakTcpAcceleration>> Of(const Session& session,
+                                                         const CellModel& cell) {
+    const std::string path = session.RunDir(0) + "/joints.csv";
+    if (!fs::exists(path)) {
+      return std::optional<PeakTcpAcceleration>();
+    }
+    StatusOr<JointTable> reference = ReadJointTable(path, cell.rig.robot.num_joints());
+    if (!reference.ok()) {
+      return reference.status();
+    }
+    if (!reference->has_times() || reference->joints.size() < 2) {
+      return std::optional<PeakTcpAcceleration>();
+    }
+    std::vector<Pose> cameras;
+    for (const JointVector& q : reference->joints) {
+      cameras.push_back(cell.rig.WorldFromCamera(q));
+    }
+    StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(cameras, reference->times);
+    if (!a.ok()) {
+      return std::optional<PeakTcpAcceleration>();  // times that do not increase
+    }
+    const double threshold = HighAccelerationThreshold(*a);
+    std::vector<size_t> peaks;
+    for (size_t i = 0; i < a->size(); ++i) {
+      if ((*a)[i] >= threshold) {
+        peaks.push_back(i);
+      }
+    }
+    return std::optional<PeakTcpAcceleration>(PeakTcpAcceleration(cell, std::move(peaks)));
+  }
+
+  // Mean |a| of the flange over the peak waypoints in `run` (m/s^2); nullopt
+  // when the run's joint log has no times or too few rows.
+  StatusOr<std::optional<double>> InRun(const Session& session, int run) const {
+    const std::string path = session.RunDir(run) + "/joints.csv";
+    StatusOr<JointTable> table = ReadJointTable(path, cell_.rig.robot.num_joints());
+    if (!table.ok()) {
+      return table.status();
+    }
+    if (!table->has_times() || table->joints.size() <= peaks_.back()) {
+      return std::optional<double>();
+    }
+    std::vector<Pose> flange;
+    for (const JointVector& q : table->joints) {
+      flange.push_back(cell_.rig.robot.FlangePose(q));
+    }
+    StatusOr<std::vector<double>> a = FiniteDifferenceAccelerations(flange, table->times);
+    if (!a.ok()) {
+      return std::optional<double>();  // times that do not increase
+    }
+    double sum = 0.0;
+    for (const size_t i : peaks_) {
+      sum += (*a)[i];
+    }
+    return std::optional<double>(sum / static_cast<double>(peaks_.size()));
+  }
+
+ private:
+  PeakTcpAcceleration(const CellModel& cell, std::vector<size_t> peaks)
+      : cell_(cell), peaks_(std::move(peaks)) {}
+
+  const CellModel& cell_;
+  std::vector<size_t> peaks_;  // never empty
+};
+
+// The camera poses of one run at the waypoints, estimated
+// (T_W_Cj = T_W_Cgt T_Cj_Cgt^-1, M37; nullopt where the odometry failed) and,
+// when the simulator recorded them, true.
+struct RunCameraPoses {
+  std::vector<std::optional<Pose>> estimated;
+  std::vector<Pose> truth;  // empty for a real cell
+};
+
+StatusOr<RunCameraPoses> ReadRunCameraPoses(const Session& session, int run,
+                                            const std::vector<Pose>& reference) {
+  StatusOr<std::vector<Deviation>> deviations =
+      session.ReadDeviations(run, static_cast<int>(reference.size()));
+  if (!deviations.ok()) {
+    return deviations.status();
+  }
+  RunCameraPoses poses;
+  for (size_t i = 0; i < reference.size(); ++i) {
+    const Deviation& d = (*deviations)[i];
+    poses.estimated.push_back(
+        d.usable ? std::optional<Pose>(reference[i] * d.CurrentFromReference().inverse())
+                 : std::nullopt);
+  }
+  StatusOr<std::vector<Pose>> truth = ReadTruePoses(session, run, reference.size());
+  if (!truth.ok()) {
+    return truth.status();
+  }
+  poses.truth = std::move(truth).value();
+  return poses;
+}
+
+// ATE (eqs. 2.39-2.40) of the estimated poses of `later` against those of
+// `first`, over the waypoints estimated in both.
+StatusOr<TrajectoryError> EstimatedAteBetween(const RunCameraPoses& first,
+                                              const RunCameraPoses& later) {
+  std::vector<Pose> a;
+  std::vector<Pose> b;
+  for (size_t i = 0; i < first.estimated.size(); ++i) {
+    if (first.estimated[i] && later.estimated[i]) {
+      a.push_back(*first.estimated[i]);
+      b.push_back(*later.estimated[i]);
+    }
+  }
+  return ComputeTrajectoryError(a, b);
+}
+
+// Thesis Fig. 4.9: how far each run of a trial without learning has drifted
+// from run 1, as the ATE of run j's camera poses against run 1's (estimated;
+// true when recorded). Run 1 is 0 by definition; the ATE against the reference
+// run (the runs' `ate_*`) adds the deviation that run 1 already had.
+StatusOr<Json> DriftFromFirstRun(const Session& session, const CellModel& cell,
+                                 const std::vector<int>& runs) {
+  StatusOr<JointTable> reference_joints =
+      ReadJointTable(session.RunDir(0) + "/joints.csv", cell.rig.robot.num_joints());
+  if (!reference_joints.ok()) {
+    return reference_joints.status();
+  }
+  std::vector<Pose> reference;
+  for (const JointVector& q : reference_joints->joints) {
+    reference.push_back(cell.rig.WorldFromCamera(q));
+  }
+  Json drift = Json::array();
+  std::optional<RunCameraPoses> first;
+  for (const int run : runs) {
+    StatusOr<RunCameraPoses> poses = ReadRunCameraPoses(session, run, reference);
+    if (!poses.ok()) {
+      return poses.status();
+    }
+    if (!first) {
+      first = *poses;
+    }
+    StatusOr<TrajectoryError> estimated = EstimatedAteBetween(*first, *poses);
+    if (!estimated.ok()) {
+      return InvalidArgument("run {}: no waypoint estimated in both it and run {}", run, runs[0]);
+    }
+    Json entry = {{"run", run},
+                  {"ate_estimated", AteJson(estimated->ate_position, estimated->ate_rotation)}};
+    if (!first->truth.empty() && !poses->truth.empty()) {
+      StatusOr<TrajectoryError> truth = ComputeTrajectoryError(first->truth, poses->truth);
+      if (!truth.ok()) {
+        return truth.status();
+      }
+      entry["ate_true"] = AteJson(truth->ate_position, truth->ate_rotation);
+    }
+    drift.push_back(std::move(entry));
+  }
+  return drift;
+}
+}  // namespace
+
+StatusOr<Json> TrialSummary(const Session& session, double speed, const CellModel& cell) {
+  StatusOr<std::optional<PeakTcpAcceleration>> peak = PeakTcpAcceleration::Of(session, cell);
+  if (!peak.ok()) {
+    return peak.status();
+  }
+  std::vector<double> tcp_acceleration;
+  const ExperimentConfig& config = session.config();
+  Json runs = Json::array();
+  std::vector<int> completed;
+  std::vector<double> est_p, est_r, true_p, true_r, dyn_p, dyn_r;
+  Json counts = {{"clamps", 0},
+                 {"rollbacks", 0},
+                 {"fallbacks", 0},
+                 {"failed_waypoints", 0},
+                 {"waypoint_status", Json::object()}};
+  for (int run : session.ExistingRuns()) {
+    StatusOr<RunStatus> status = session.ReadStatus(run);
+    if (!status.ok()) {
+      return status.status();
+    }
+    if (!status->Has(RunStep::kUpdated)) {
+      break;
+    }
+    StatusOr<Json> result = ReadJson(session.RunDir(run) + "/result.json");
+    if (!result.ok()) {
+      return result.status();
+    }
+    est_p.push_back((*result)["ate_estimated"]["position_m"].get<double>());
+    est_r.push_back((*result)["ate_estimated"]["rotation_rad"].get<double>());
+    if (result->contains("ate_true")) {
+      true_p.push_back((*result)["ate_true"]["position_m"].get<double>());
+      true_r.push_back((*result)["ate_true"]["rotation_rad"].get<double>());
+    }
+    if (peak->has_value()) {
+      StatusOr<std::optional<double>> a = (*peak)->InRun(session, run);
+      if (!a.ok()) {
+        return a.status();
+      }
+      if (a->has_value()) {
+        tcp_acceleration.push_back(**a);
+      }
+    }
+    if (result->contains("dynamic_ate_estimated")) {
+      dyn_p.push_back((*result)["dynamic_ate_estimated"]["position_m"].get<double>());
+      dyn_r.push_back((*result)["dynamic_ate_estimated"]["rotation_rad"].get<double>());
+    }
+    counts["clamps"] = counts["clamps"].get<int>() + (*result)["clamps"].get<int>();
+    counts["rollbacks"] =
+        counts["rollbacks"].get<int>() + ((*result)["rolled_back"].get<bool>() ? 1 : 0);
+    counts["fallbacks"] = counts["fallbacks"].get<int>() + (*result)["fallbacks"].get<int>();
+    counts["failed_waypoints"] =
+        counts["failed_waypoints"].get<int>() + (*result)["failed_waypoints"].get<int>();
+    // Waypoints whose joint error was not "ok", by status over all runs: an
+    // arm configuration change or an IK failure keeps the waypoint's command.
+    const Json statuses = result->value("waypoint_status", Json::object());
+    for (const auto& [name, n] : statuses.items()) {
+      if (name != "ok") {
+        counts["waypoint_status"][name] = counts["waypoint_status"].value(name, 0) + n.get<int>();
+      }
+    }
+    runs.push_back(*result);
+    completed.push_back(run);
+  }
+  if (runs.empty()) {
+    return InvalidArgument("{} has no completed run yet", session.dir());
+  }
+  Json trial;
+  const std::string law = LawLabel(config);
+  trial["name"] = fmt::format("{}@{:.0f}%", law, 100.0 * speed);
+  trial["law"] = law;
+  trial["speed"] = speed;
+  trial["session"] = session.dir();
+  trial["tcp_velocity_mps"] = runs[0]["tcp_velocity_mps"];
+  trial["initial_ate"] =
+      runs[0].contains("ate_true") ? runs[0]["ate_true"] : runs[0]["ate_estimated"];
+  // Table 4.8 "Initial": the reference run.
+  const StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
+  trial["initial_execution_time_s"] = reference.ok() && reference->has_times()
+                                          ? Json(reference->times.back())
+                                          : runs[0]["execution_time_s"];
+  trial["runs"] = runs;
+  trial["converged_run"] = Converged(est_p, est_r);
+  trial["final_ate_estimated"] = FinalAte(est_p, est_r);
+  if (!true_p.empty()) {
+    trial["converged_run_true"] = Converged(true_p, true_r);
+    trial["final_ate_true"] = FinalAte(true_p, true_r);
+  }
+  if (!dyn_p.empty()) {
+    const auto [p, ps] = MeanAndStd(dyn_p);
+    const auto [r, rs] = MeanAndStd(dyn_r);
+    trial["dynamic_ate"] = {
+        {"position_m", p}, {"position_std_m", ps}, {"rotation_rad", r}, {"rotation_std_rad", rs}};
+    // Table 4.7: the mean peak acceleration over the runs, and the inertial
+    // force m a of the payload on the flange ("theoretical inertia").
+    if (!tcp_acceleration.empty()) {
+      const double a = MeanAndStd(tcp_acceleration).first;
+      trial["dynamic_ate"]["tcp_acceleration_mps2"] = a;
+      if (cell.payload_mass_kg > 0.0) {
+        trial["dynamic_ate"]["inertia_n"] = cell.payload_mass_kg * a;
+      }
+    }
+  }
+  const auto at = [&runs](size_t run) {
+    return run <= runs.size() ? runs[run - 1]["execution_time_s"] : Json(nullptr);
+  };
+  trial["execution_time_s"] = {{"initial", trial["initial_execution_time_s"]},
+                               {"run_1", at(1)},
+                               {"run_50", at(50)},
+                               {"run_100", at(100)}};
+  trial["counts"] = counts;
+  if (!config.learning) {
+    StatusOr<Json> drift = DriftFromFirstRun(session, cell, completed);
+    if (!drift.ok()) {
+      return drift.status();
+    }
+    trial["drift_from_first_run"] = std::move(drift).value();
+  }
+  return trial;
+}
+
+}  // namespace vilc

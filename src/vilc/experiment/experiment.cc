@@ -17,6 +17,7 @@
 #include "vilc/metrics/trajectory_error.h"
 #include "vilc/metrics/trajectory_metrics.h"
 #include "vilc/odometry/map_reference.h"
+#include "vilc/odometry/pose_covariance.h"
 #include "vilc/util/file_io.h"
 
 namespace vilc {
@@ -43,7 +44,9 @@ Deviation DeviationOf(const PoseEstimate& estimate, int matches) {
   if (d.usable) {
     d.translation = estimate.current_from_reference.translation();
     d.rotation_vector = LogSO3(estimate.current_from_reference.rotation());
-    d.covariance = estimate.covariance;
+    // The solver's [t; delta] becomes the [t; theta] of deviations.csv and
+    // the ILC (odometry/pose_covariance.h).
+    d.covariance = RotationVectorCovariance(estimate.covariance, d.rotation_vector);
   }
   return d;
 }

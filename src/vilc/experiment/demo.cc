@@ -552,7 +552,7 @@ StatusOr<Json> RunTrial(const std::string& dir, const DemoTrial& trial, const st
   Status saved = Status::Ok();
   const auto progress = [&](const Progress& p) {
     printer(p);
-    if (p.step == "updated" && saved.ok()) {
+    if (p.step == ProgressStep::kUpdated && saved.ok()) {
       saved = on_run();
     }
   };

@@ -89,6 +89,24 @@ Json JointMeans(const JointErrors& errors) {
 
 }  // namespace
 
+const char* ProgressStepName(ProgressStep step) {
+  switch (step) {
+    case ProgressStep::kCommanded:
+      return "commanded";
+    case ProgressStep::kExecuted:
+      return "executed";
+    case ProgressStep::kMapped:
+      return "mapped";
+    case ProgressStep::kEstimated:
+      return "estimated";
+    case ProgressStep::kUpdated:
+      return "updated";
+    case ProgressStep::kWaiting:
+      return "waiting";
+  }
+  return "unknown";
+}
+
 StatusOr<std::unique_ptr<Experiment>> Experiment::Open(Session session, CellModel cell,
                                                        RobotDriver* robot, CameraDriver* camera) {
   if (cell.task.size() < 2) {
@@ -143,7 +161,7 @@ StatusOr<StepOutcome> Experiment::Step() {
   return StepRun(next_run_, *status);
 }
 
-void Experiment::Report(int run, const std::string& step, const std::string& message) {
+void Experiment::Report(int run, ProgressStep step, const std::string& message) {
   last_progress_ = {run, session_.config().stop.max_runs, step, message};
 }
 
@@ -153,7 +171,8 @@ StatusOr<StepOutcome> Experiment::StepReference(const RunStatus& status) {
     if (Status s = session_.WriteCommand(0, cell_.task); !s.ok()) {
       return s;
     }
-    Report(0, "commanded", fmt::format("reference command of {} waypoints", cell_.task.size()));
+    Report(0, ProgressStep::kCommanded,
+           fmt::format("reference command of {} waypoints", cell_.task.size()));
     return Mark(0, RunStep::kCommanded);
   }
   if (!status.Has(RunStep::kExecuted)) {
@@ -228,7 +247,7 @@ StatusOr<StepOutcome> Experiment::BuildMap() {
   if (Status s = WriteJson(session_.RunDir(0) + "/map/summary.json", summary); !s.ok()) {
     return s;
   }
-  Report(0, "mapped",
+  Report(0, ProgressStep::kMapped,
          fmt::format("map: {} features, {} with depth ({:.0f} %), {} triangulated points", features,
                      with_depth, features > 0 ? 100.0 * with_depth / features : 0.0,
                      map->NumTriangulated()));
@@ -255,7 +274,8 @@ StatusOr<StepOutcome> Experiment::ReadDroppedRecording(int run) {
   const int waypoints = static_cast<int>(cell_.task.size());
   const std::string dir = session_.RunDir(run);
   if (!process_data_ || (!fs::exists(dir + "/joints.csv") && !fs::exists(dir + "/images"))) {
-    Report(run, "waiting", fmt::format("waiting for {}/images/ and {}/joints.csv", dir, dir));
+    Report(run, ProgressStep::kWaiting,
+           fmt::format("waiting for {}/images/ and {}/joints.csv", dir, dir));
     return StepOutcome::kWaitingData;
   }
   StatusOr<RunRecord> record = session_.ReadRecord(run, waypoints, n);
@@ -265,7 +285,7 @@ StatusOr<StepOutcome> Experiment::ReadDroppedRecording(int run) {
   if (Status s = CheckImageSizes(run, record->images); !s.ok()) {
     return s;
   }
-  Report(run, "executed", fmt::format("recorded run {} read from {}", run, dir));
+  Report(run, ProgressStep::kExecuted, fmt::format("recorded run {} read from {}", run, dir));
   return StepOutcome::kProgress;
 }
 
@@ -278,7 +298,8 @@ StatusOr<StepOutcome> Experiment::ExecuteAndRecord(int run,
   const std::string dir = session_.RunDir(run);
   const RunPlan plan{run, command, dir};
   const auto waiting = [&]() {
-    Report(run, "waiting", fmt::format("waiting for the recording of run {} in {}", run, dir));
+    Report(run, ProgressStep::kWaiting,
+           fmt::format("waiting for the recording of run {} in {}", run, dir));
     return StepOutcome::kWaitingData;
   };
   if ((robot_->RecordsInRunDir() || camera_->RecordsInRunDir()) && !process_data_) {
@@ -320,7 +341,8 @@ StatusOr<StepOutcome> Experiment::ExecuteAndRecord(int run,
     }
   }
   const double duration = m.measured.times.empty() ? 0.0 : m.measured.times.back();
-  Report(run, "executed", fmt::format("executed {} waypoints in {:.2f} s", waypoints, duration));
+  Report(run, ProgressStep::kExecuted,
+         fmt::format("executed {} waypoints in {:.2f} s", waypoints, duration));
   return StepOutcome::kProgress;
 }
 
@@ -416,7 +438,7 @@ StatusOr<StepOutcome> Experiment::StepRun(int run, const RunStatus& status) {
     if (Status s = session_.WriteCommand(run, expected); !s.ok()) {
       return s;
     }
-    Report(run, "commanded", fmt::format("command of run {} written", run));
+    Report(run, ProgressStep::kCommanded, fmt::format("command of run {} written", run));
     return Mark(run, RunStep::kCommanded);
   }
   // The controller's command passed the safety projection; the files must hold it.
@@ -484,7 +506,7 @@ Status Experiment::Estimate(int run) {
   if (Status s = session_.WriteDeviations(run, deviations); !s.ok()) {
     return s;
   }
-  Report(run, "estimated",
+  Report(run, ProgressStep::kEstimated,
          fmt::format("estimated {} waypoints: {} ok, {} fallback, {} failed", waypoints, ok,
                      fallback, waypoints - ok - fallback));
   return Status::Ok();
@@ -573,7 +595,7 @@ StatusOr<StepOutcome> Experiment::UpdateAndCheck(int run) {
     stopped_ = true;
     message += fmt::format("; stopped: {}", stop);
   }
-  Report(run, "updated", message);
+  Report(run, ProgressStep::kUpdated, message);
   return Mark(run, RunStep::kUpdated, stop);
 }
 

@@ -45,10 +45,15 @@ enum class StepOutcome {
 };
 
 // One line of progress per completed step.
+// What a progress line reports: a completed step of a run (the names of
+// RunStep), or that the loop waits for a recording.
+enum class ProgressStep { kCommanded, kExecuted, kMapped, kEstimated, kUpdated, kWaiting };
+const char* ProgressStepName(ProgressStep step);  // "commanded", ..., "waiting"
+
 struct Progress {
   int run = 0;
   int max_runs = 0;
-  std::string step;
+  ProgressStep step = ProgressStep::kCommanded;
   std::string message;
 };
 
@@ -94,7 +99,7 @@ class Experiment {
   StatusOr<StepOutcome> UpdateAndCheck(int run);
   StatusOr<nlohmann::ordered_json> RunMetrics(int run, const IlcUpdate& update);
   Status TruthMetrics(int run, double threshold, nlohmann::ordered_json* json);
-  void Report(int run, const std::string& step, const std::string& message);
+  void Report(int run, ProgressStep step, const std::string& message);
 
   Session session_;
   CellModel cell_;

@@ -18,14 +18,14 @@ void ProgressPrinter::operator()(const Progress& p) {
     first_run_ = std::max(p.run, 1);
   }
   std::string left;
-  if (p.step == "updated" && p.run >= 1) {
+  if (p.step == ProgressStep::kUpdated && p.run >= 1) {
     const double per_run = elapsed / (p.run - first_run_ + 1);
     left = fmt::format(" [{:.0f} s, about {:.0f} s left at most]", elapsed,
                        per_run * std::max(0, p.max_runs - p.run));
   }
-  if (p.step == "updated" || p.run == 0 || p.step == "waiting") {
-    err_ << fmt::format("{}run {}/{} {}: {}{}\n", label_, p.run, p.max_runs, p.step, p.message,
-                        left);
+  if (p.step == ProgressStep::kUpdated || p.run == 0 || p.step == ProgressStep::kWaiting) {
+    err_ << fmt::format("{}run {}/{} {}: {}{}\n", label_, p.run, p.max_runs,
+                        ProgressStepName(p.step), p.message, left);
   }
 }
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <numeric>
 #include <optional>
+#include <tuple>
 
 #include <fmt/format.h>
 
@@ -18,6 +19,7 @@
 #include "vilc/metrics/trajectory_metrics.h"
 #include "vilc/odometry/map_reference.h"
 #include "vilc/odometry/pose_covariance.h"
+#include "vilc/report/run_result.h"
 #include "vilc/util/file_io.h"
 
 namespace vilc {
@@ -73,7 +75,7 @@ int CountClamps(const std::vector<uint32_t>& flags) {
       std::count_if(flags.begin(), flags.end(), [](uint32_t f) { return (f & kClamp) != 0; }));
 }
 
-Json JointMeans(const JointErrors& errors) {
+std::optional<std::vector<double>> JointMeans(const JointErrors& errors) {
   std::vector<JointVector> usable;
   for (size_t i = 0; i < errors.error.size(); ++i) {
     if (errors.usable[i]) {
@@ -82,7 +84,7 @@ Json JointMeans(const JointErrors& errors) {
   }
   StatusOr<JointErrorStatistics> stats = ComputeJointErrorStatistics(usable);
   if (!stats.ok()) {
-    return nullptr;
+    return std::nullopt;
   }
   return std::vector<double>(stats->mean.data(), stats->mean.data() + stats->mean.size());
 }
@@ -563,11 +565,11 @@ StatusOr<StepOutcome> Experiment::UpdateAndCheck(int run) {
   if (!update.ok()) {
     return update.status();
   }
-  StatusOr<Json> metrics = RunMetrics(run, *update);
+  StatusOr<report::RunResult> metrics = RunMetrics(run, *update);
   if (!metrics.ok()) {
     return metrics.status();
   }
-  if (Status s = WriteJson(session_.RunDir(run) + "/result.json", *metrics); !s.ok()) {
+  if (Status s = WriteJson(session_.RunDir(run) + "/result.json", metrics->ToJson()); !s.ok()) {
     return s;
   }
   if (Status s =
@@ -576,15 +578,14 @@ StatusOr<StepOutcome> Experiment::UpdateAndCheck(int run) {
     return s;
   }
   next_run_ = run + 1;
-  const double position = (*metrics)["ate_estimated"]["position_m"].get<double>();
-  const double rotation = (*metrics)["ate_estimated"]["rotation_rad"].get<double>();
+  const double position = metrics->ate_estimated.position_m;
+  const double rotation = metrics->ate_estimated.rotation_rad;
   const StopReason reason = CheckStop(session_.config().stop, position, rotation, run);
   std::string message =
       fmt::format("ATE estimated {:.3f} mm / {:.3f} mrad", 1e3 * position, 1e3 * rotation);
-  if ((*metrics).contains("ate_true")) {
-    message += fmt::format(", true {:.3f} mm / {:.3f} mrad",
-                           1e3 * (*metrics)["ate_true"]["position_m"].get<double>(),
-                           1e3 * (*metrics)["ate_true"]["rotation_rad"].get<double>());
+  if (metrics->ate_true) {
+    message += fmt::format(", true {:.3f} mm / {:.3f} mrad", 1e3 * metrics->ate_true->position_m,
+                           1e3 * metrics->ate_true->rotation_rad);
   }
   if (update->rolled_back) {
     message += " (rolled back)";
@@ -599,57 +600,19 @@ StatusOr<StepOutcome> Experiment::UpdateAndCheck(int run) {
   return Mark(run, RunStep::kUpdated, stop);
 }
 
-StatusOr<Json> Experiment::RunMetrics(int run, const IlcUpdate& update) {
+StatusOr<report::RunResult> Experiment::RunMetrics(int run, const IlcUpdate& update) {
   const int n = cell_.rig.robot.num_joints();
   const std::string dir = session_.RunDir(run);
   StatusOr<JointTable> joints = ReadJointTable(dir + "/joints.csv", n);
   if (!joints.ok()) {
     return joints.status();
   }
-  // Estimated camera poses T_W_Cj = T_W_Cgt inverse(T_Cj_Cgt) (M37) at the
-  // waypoints with an estimate; failed ones keep the reference pose.
-  std::vector<Pose> reference_used;
-  std::vector<Pose> estimated_used;
-  std::vector<Pose> estimated_all = reference_cameras_;
-  int failed = 0;
-  int fallbacks = 0;
-  for (size_t i = 0; i < observations_.size(); ++i) {
-    if (observations_[i].status == ObservationStatus::kFailed) {
-      ++failed;
-      continue;
-    }
-    fallbacks += observations_[i].status == ObservationStatus::kFallback ? 1 : 0;
-    estimated_all[i] = reference_cameras_[i] * observations_[i].CurrentFromReference().inverse();
-    reference_used.push_back(reference_cameras_[i]);
-    estimated_used.push_back(estimated_all[i]);
+  report::RunResult result;
+  result.run = run;
+  if (Status s = EstimatedMetrics(run, &result); !s.ok()) {
+    return s;
   }
-  Json json;
-  json["run"] = run;
-  if (estimated_used.empty()) {
-    return InvalidArgument("run {}: no waypoint could be estimated ({}/deviations.csv)", run, dir);
-  }
-  StatusOr<TrajectoryError> estimated = ComputeTrajectoryError(reference_used, estimated_used);
-  if (!estimated.ok()) {
-    return estimated.status();
-  }
-  json["ate_estimated"] = AteJson(estimated->ate_position, estimated->ate_rotation);
-  const double threshold = HighAccelerationThreshold(acceleration_);
-  if (StatusOr<DynamicAte> dynamic =
-          ComputeDynamicAte(reference_cameras_, estimated_all, acceleration_, threshold);
-      dynamic.ok()) {
-    json["dynamic_ate_estimated"] = AteJson(dynamic->mean_position, dynamic->mean_rotation);
-  }
-  json["joint_error_mean_estimated"] = JointMeans(errors_);
-  Json statuses = Json::object();
-  for (size_t i = 0; i < errors_.status.size(); ++i) {
-    const std::string name = WaypointErrorStatusName(errors_.status[i]);
-    statuses[name] = statuses.value(name, 0) + 1;
-    if (errors_.status[i] != WaypointErrorStatus::kOk) {
-      json["waypoint_messages"][std::to_string(i)] = errors_.message[i];
-    }
-  }
-  json["waypoint_status"] = statuses;
-  if (Status s = TruthMetrics(run, threshold, &json); !s.ok()) {
+  if (Status s = TruthMetrics(run, &result); !s.ok()) {
     return s;
   }
   std::vector<Pose> tcp;
@@ -663,18 +626,68 @@ StatusOr<Json> Experiment::RunMetrics(int run, const IlcUpdate& update) {
       speeds.push_back(vi.norm());
     }
   }
-  const auto [speed_mean, speed_std] = MeanAndStd(speeds);
-  json["tcp_velocity_mps"] = {{"mean", speed_mean}, {"std", speed_std}};
-  json["execution_time_s"] = joints->times.empty() ? 0.0 : joints->times.back();
-  json["failed_waypoints"] = failed;
-  json["fallbacks"] = fallbacks;
-  json["clamps"] = CountClamps(update.flags);
-  json["rolled_back"] = update.rolled_back;
-  json["error_rms_rad"] = update.error_rms;
-  return json;
+  std::tie(result.tcp_velocity_mean_mps, result.tcp_velocity_std_mps) = MeanAndStd(speeds);
+  result.execution_time_s = joints->times.empty() ? 0.0 : joints->times.back();
+  result.clamps = CountClamps(update.flags);
+  result.rolled_back = update.rolled_back;
+  result.error_rms_rad = update.error_rms;
+  return result;
 }
 
-Status Experiment::TruthMetrics(int run, double threshold, Json* json) {
+// The ATE of the estimated camera poses T_W_Cj = T_W_Cgt inverse(T_Cj_Cgt)
+// (M37) against the reference at the waypoints with an estimate (failed
+// ones keep the reference pose for the dynamic ATE), the joint errors and
+// the waypoints' statuses.
+Status Experiment::EstimatedMetrics(int run, report::RunResult* result) const {
+  std::vector<Pose> reference_used;
+  std::vector<Pose> estimated_used;
+  std::vector<Pose> estimated_all = reference_cameras_;
+  for (size_t i = 0; i < observations_.size(); ++i) {
+    if (observations_[i].status == ObservationStatus::kFailed) {
+      ++result->failed_waypoints;
+      continue;
+    }
+    result->fallbacks += observations_[i].status == ObservationStatus::kFallback ? 1 : 0;
+    estimated_all[i] = reference_cameras_[i] * observations_[i].CurrentFromReference().inverse();
+    reference_used.push_back(reference_cameras_[i]);
+    estimated_used.push_back(estimated_all[i]);
+  }
+  if (estimated_used.empty()) {
+    return InvalidArgument("run {}: no waypoint could be estimated ({}/deviations.csv)", run,
+                           session_.RunDir(run));
+  }
+  StatusOr<TrajectoryError> estimated = ComputeTrajectoryError(reference_used, estimated_used);
+  if (!estimated.ok()) {
+    return estimated.status();
+  }
+  result->ate_estimated = {estimated->ate_position, estimated->ate_rotation};
+  if (StatusOr<DynamicAte> dynamic =
+          ComputeDynamicAte(reference_cameras_, estimated_all, acceleration_, HighAcceleration());
+      dynamic.ok()) {
+    result->dynamic_ate_estimated = report::AtePair{dynamic->mean_position, dynamic->mean_rotation};
+  }
+  result->joint_error_mean_estimated = JointMeans(errors_);
+  for (size_t i = 0; i < errors_.status.size(); ++i) {
+    const std::string name = WaypointErrorStatusName(errors_.status[i]);
+    auto it = std::find_if(result->waypoint_status.begin(), result->waypoint_status.end(),
+                           [&name](const auto& entry) { return entry.first == name; });
+    if (it == result->waypoint_status.end()) {
+      result->waypoint_status.emplace_back(name, 1);
+    } else {
+      ++it->second;
+    }
+    if (errors_.status[i] != WaypointErrorStatus::kOk) {
+      result->waypoint_messages.emplace_back(static_cast<int>(i), errors_.message[i]);
+    }
+  }
+  return Status::Ok();
+}
+
+double Experiment::HighAcceleration() const { return HighAccelerationThreshold(acceleration_); }
+
+// Simulation: the true ATE (eqs. 2.39-2.40), the true dynamic ATE, and the
+// joint error a perfect sensor would report (same IK, true deviations).
+Status Experiment::TruthMetrics(int run, report::RunResult* result) {
   if (reference_truth_.empty()) {
     return Status::Ok();
   }
@@ -688,13 +701,12 @@ Status Experiment::TruthMetrics(int run, double threshold, Json* json) {
   if (!ate.ok()) {
     return ate.status();
   }
-  (*json)["ate_true"] = AteJson(ate->ate_position, ate->ate_rotation);
+  result->ate_true = report::AtePair{ate->ate_position, ate->ate_rotation};
   if (StatusOr<DynamicAte> dynamic =
-          ComputeDynamicAte(reference, current, acceleration_, threshold);
+          ComputeDynamicAte(reference, current, acceleration_, HighAcceleration());
       dynamic.ok()) {
-    (*json)["dynamic_ate_true"] = AteJson(dynamic->mean_position, dynamic->mean_rotation);
+    result->dynamic_ate_true = report::AtePair{dynamic->mean_position, dynamic->mean_rotation};
   }
-  // The joint error a perfect sensor would report (same IK, true deviations).
   std::vector<OdometryObservation> perfect;
   for (size_t i = 0; i < reference.size(); ++i) {
     perfect.push_back(PerfectObservation(reference[i], current[i]));
@@ -702,7 +714,7 @@ Status Experiment::TruthMetrics(int run, double threshold, Json* json) {
   if (StatusOr<JointErrors> errors =
           estimator_->Estimate(reference_joints_, perfect, run, &run_joints_);
       errors.ok()) {
-    (*json)["joint_error_mean_true"] = JointMeans(*errors);
+    result->joint_error_mean_true = JointMeans(*errors);
   }
   return Status::Ok();
 }

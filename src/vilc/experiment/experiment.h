@@ -33,6 +33,7 @@
 #include "vilc/ilc/joint_error.h"
 #include "vilc/mapping/feature_map.h"
 #include "vilc/odometry/image_pipeline.h"
+#include "vilc/report/run_result.h"
 #include "vilc/session/session.h"
 #include "vilc/util/status.h"
 
@@ -97,8 +98,12 @@ class Experiment {
   // Joint errors from the stored deviations of `run` and the controller update.
   StatusOr<IlcUpdate> Learn(int run);
   StatusOr<StepOutcome> UpdateAndCheck(int run);
-  StatusOr<nlohmann::ordered_json> RunMetrics(int run, const IlcUpdate& update);
-  Status TruthMetrics(int run, double threshold, nlohmann::ordered_json* json);
+  StatusOr<report::RunResult> RunMetrics(int run, const IlcUpdate& update);
+  Status EstimatedMetrics(int run, report::RunResult* result) const;
+  Status TruthMetrics(int run, report::RunResult* result);
+  // The acceleration above which a reference waypoint counts for the
+  // dynamic ATE (thesis Table 4.7).
+  double HighAcceleration() const;
   void Report(int run, ProgressStep step, const std::string& message);
 
   Session session_;

@@ -9,6 +9,7 @@
 #include "vilc/experiment/run_metrics.h"
 #include "vilc/metrics/trajectory_error.h"
 #include "vilc/metrics/trajectory_metrics.h"
+#include "vilc/report/run_result.h"
 
 namespace vilc {
 namespace {
@@ -195,23 +196,9 @@ StatusOr<Json> DriftFromFirstRun(const Session& session, const CellModel& cell,
   }
   return drift;
 }
-}  // namespace
-
-StatusOr<Json> TrialSummary(const Session& session, double speed, const CellModel& cell) {
-  StatusOr<std::optional<PeakTcpAcceleration>> peak = PeakTcpAcceleration::Of(session, cell);
-  if (!peak.ok()) {
-    return peak.status();
-  }
-  std::vector<double> tcp_acceleration;
-  const ExperimentConfig& config = session.config();
-  Json runs = Json::array();
-  std::vector<int> completed;
-  std::vector<double> est_p, est_r, true_p, true_r, dyn_p, dyn_r;
-  Json counts = {{"clamps", 0},
-                 {"rollbacks", 0},
-                 {"fallbacks", 0},
-                 {"failed_waypoints", 0},
-                 {"waypoint_status", Json::object()}};
+// The runs whose update is complete, in order, as recorded.
+StatusOr<std::vector<report::RunResult>> ReadCompletedRuns(const Session& session) {
+  std::vector<report::RunResult> results;
   for (int run : session.ExistingRuns()) {
     StatusOr<RunStatus> status = session.ReadStatus(run);
     if (!status.ok()) {
@@ -220,94 +207,166 @@ StatusOr<Json> TrialSummary(const Session& session, double speed, const CellMode
     if (!status->Has(RunStep::kUpdated)) {
       break;
     }
-    StatusOr<Json> result = ReadJson(session.RunDir(run) + "/result.json");
+    const std::string path = session.RunDir(run) + "/result.json";
+    StatusOr<Json> json = ReadJson(path);
+    if (!json.ok()) {
+      return json.status();
+    }
+    StatusOr<report::RunResult> result = report::RunResultFromJson(*json, path);
     if (!result.ok()) {
       return result.status();
     }
-    est_p.push_back((*result)["ate_estimated"]["position_m"].get<double>());
-    est_r.push_back((*result)["ate_estimated"]["rotation_rad"].get<double>());
-    if (result->contains("ate_true")) {
-      true_p.push_back((*result)["ate_true"]["position_m"].get<double>());
-      true_r.push_back((*result)["ate_true"]["rotation_rad"].get<double>());
-    }
-    if (peak->has_value()) {
-      StatusOr<std::optional<double>> a = (*peak)->InRun(session, run);
-      if (!a.ok()) {
-        return a.status();
-      }
-      if (a->has_value()) {
-        tcp_acceleration.push_back(**a);
-      }
-    }
-    if (result->contains("dynamic_ate_estimated")) {
-      dyn_p.push_back((*result)["dynamic_ate_estimated"]["position_m"].get<double>());
-      dyn_r.push_back((*result)["dynamic_ate_estimated"]["rotation_rad"].get<double>());
-    }
-    counts["clamps"] = counts["clamps"].get<int>() + (*result)["clamps"].get<int>();
-    counts["rollbacks"] =
-        counts["rollbacks"].get<int>() + ((*result)["rolled_back"].get<bool>() ? 1 : 0);
-    counts["fallbacks"] = counts["fallbacks"].get<int>() + (*result)["fallbacks"].get<int>();
-    counts["failed_waypoints"] =
-        counts["failed_waypoints"].get<int>() + (*result)["failed_waypoints"].get<int>();
-    // Waypoints whose joint error was not "ok", by status over all runs: an
-    // arm configuration change or an IK failure keeps the waypoint's command.
-    const Json statuses = result->value("waypoint_status", Json::object());
-    for (const auto& [name, n] : statuses.items()) {
-      if (name != "ok") {
-        counts["waypoint_status"][name] = counts["waypoint_status"].value(name, 0) + n.get<int>();
-      }
-    }
-    runs.push_back(*result);
-    completed.push_back(run);
+    results.push_back(std::move(result).value());
   }
-  if (runs.empty()) {
+  if (results.empty()) {
     return InvalidArgument("{} has no completed run yet", session.dir());
   }
+  return results;
+}
+
+// The counts over all runs: clamps, rollbacks, fallbacks, failed waypoints,
+// and the waypoints whose joint error was not "ok", by status (an arm
+// configuration change or an IK failure keeps the waypoint's command).
+Json Counts(const std::vector<report::RunResult>& results) {
+  int clamps = 0;
+  int rollbacks = 0;
+  int fallbacks = 0;
+  int failed = 0;
+  Json statuses = Json::object();
+  for (const report::RunResult& r : results) {
+    clamps += r.clamps;
+    rollbacks += r.rolled_back ? 1 : 0;
+    fallbacks += r.fallbacks;
+    failed += r.failed_waypoints;
+    for (const auto& [name, n] : r.waypoint_status) {
+      if (name != "ok") {
+        statuses[name] = statuses.value(name, 0) + n;
+      }
+    }
+  }
+  return {{"clamps", clamps},
+          {"rollbacks", rollbacks},
+          {"fallbacks", fallbacks},
+          {"failed_waypoints", failed},
+          {"waypoint_status", statuses}};
+}
+
+// Table 4.7 over the runs: the mean dynamic ATE and, where the reference run
+// has times, the mean peak acceleration of the flange and the inertial force
+// m a of the payload on it ("theoretical inertia"); null without a dynamic
+// ATE.
+StatusOr<Json> DynamicAteOfTrial(const Session& session, const CellModel& cell,
+                                 const std::vector<report::RunResult>& results) {
+  std::vector<double> dyn_p, dyn_r;
+  for (const report::RunResult& r : results) {
+    if (r.dynamic_ate_estimated) {
+      dyn_p.push_back(r.dynamic_ate_estimated->position_m);
+      dyn_r.push_back(r.dynamic_ate_estimated->rotation_rad);
+    }
+  }
+  if (dyn_p.empty()) {
+    return Json(nullptr);
+  }
+  const auto [p, ps] = MeanAndStd(dyn_p);
+  const auto [r, rs] = MeanAndStd(dyn_r);
+  Json dynamic = {
+      {"position_m", p}, {"position_std_m", ps}, {"rotation_rad", r}, {"rotation_std_rad", rs}};
+  StatusOr<std::optional<PeakTcpAcceleration>> peak = PeakTcpAcceleration::Of(session, cell);
+  if (!peak.ok()) {
+    return peak.status();
+  }
+  std::vector<double> tcp_acceleration;
+  for (const report::RunResult& result : results) {
+    if (!peak->has_value()) {
+      break;
+    }
+    StatusOr<std::optional<double>> a = (*peak)->InRun(session, result.run);
+    if (!a.ok()) {
+      return a.status();
+    }
+    if (a->has_value()) {
+      tcp_acceleration.push_back(**a);
+    }
+  }
+  if (!tcp_acceleration.empty()) {
+    const double a = MeanAndStd(tcp_acceleration).first;
+    dynamic["tcp_acceleration_mps2"] = a;
+    if (cell.payload_mass_kg > 0.0) {
+      dynamic["inertia_n"] = cell.payload_mass_kg * a;
+    }
+  }
+  return dynamic;
+}
+
+Json AteOf(const report::AtePair& ate) {
+  return {{"position_m", ate.position_m}, {"rotation_rad", ate.rotation_rad}};
+}
+
+// The ATE series of Table 4.6: convergence run and final ATE, estimated and
+// (with the truth) true.
+void AddConvergence(const std::vector<report::RunResult>& results, Json* trial) {
+  std::vector<double> est_p, est_r, true_p, true_r;
+  for (const report::RunResult& r : results) {
+    est_p.push_back(r.ate_estimated.position_m);
+    est_r.push_back(r.ate_estimated.rotation_rad);
+    if (r.ate_true) {
+      true_p.push_back(r.ate_true->position_m);
+      true_r.push_back(r.ate_true->rotation_rad);
+    }
+  }
+  (*trial)["converged_run"] = Converged(est_p, est_r);
+  (*trial)["final_ate_estimated"] = FinalAte(est_p, est_r);
+  if (!true_p.empty()) {
+    (*trial)["converged_run_true"] = Converged(true_p, true_r);
+    (*trial)["final_ate_true"] = FinalAte(true_p, true_r);
+  }
+}
+
+}  // namespace
+
+StatusOr<Json> TrialSummary(const Session& session, double speed, const CellModel& cell) {
+  StatusOr<std::vector<report::RunResult>> results = ReadCompletedRuns(session);
+  if (!results.ok()) {
+    return results.status();
+  }
+  const report::RunResult& first = results->front();
   Json trial;
-  const std::string law = LawLabel(config);
+  const std::string law = LawLabel(session.config());
   trial["name"] = fmt::format("{}@{:.0f}%", law, 100.0 * speed);
   trial["law"] = law;
   trial["speed"] = speed;
   trial["session"] = session.dir();
-  trial["tcp_velocity_mps"] = runs[0]["tcp_velocity_mps"];
-  trial["initial_ate"] =
-      runs[0].contains("ate_true") ? runs[0]["ate_true"] : runs[0]["ate_estimated"];
+  trial["tcp_velocity_mps"] = {{"mean", first.tcp_velocity_mean_mps},
+                               {"std", first.tcp_velocity_std_mps}};
+  trial["initial_ate"] = AteOf(first.ate_true ? *first.ate_true : first.ate_estimated);
   // Table 4.8 "Initial": the reference run.
   const StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
-  trial["initial_execution_time_s"] = reference.ok() && reference->has_times()
-                                          ? Json(reference->times.back())
-                                          : runs[0]["execution_time_s"];
-  trial["runs"] = runs;
-  trial["converged_run"] = Converged(est_p, est_r);
-  trial["final_ate_estimated"] = FinalAte(est_p, est_r);
-  if (!true_p.empty()) {
-    trial["converged_run_true"] = Converged(true_p, true_r);
-    trial["final_ate_true"] = FinalAte(true_p, true_r);
+  trial["initial_execution_time_s"] =
+      reference.ok() && reference->has_times() ? reference->times.back() : first.execution_time_s;
+  Json runs = Json::array();
+  std::vector<int> completed;
+  for (const report::RunResult& r : *results) {
+    runs.push_back(r.ToJson());
+    completed.push_back(r.run);
   }
-  if (!dyn_p.empty()) {
-    const auto [p, ps] = MeanAndStd(dyn_p);
-    const auto [r, rs] = MeanAndStd(dyn_r);
-    trial["dynamic_ate"] = {
-        {"position_m", p}, {"position_std_m", ps}, {"rotation_rad", r}, {"rotation_std_rad", rs}};
-    // Table 4.7: the mean peak acceleration over the runs, and the inertial
-    // force m a of the payload on the flange ("theoretical inertia").
-    if (!tcp_acceleration.empty()) {
-      const double a = MeanAndStd(tcp_acceleration).first;
-      trial["dynamic_ate"]["tcp_acceleration_mps2"] = a;
-      if (cell.payload_mass_kg > 0.0) {
-        trial["dynamic_ate"]["inertia_n"] = cell.payload_mass_kg * a;
-      }
-    }
+  trial["runs"] = std::move(runs);
+  AddConvergence(*results, &trial);
+  StatusOr<Json> dynamic = DynamicAteOfTrial(session, cell, *results);
+  if (!dynamic.ok()) {
+    return dynamic.status();
   }
-  const auto at = [&runs](size_t run) {
-    return run <= runs.size() ? runs[run - 1]["execution_time_s"] : Json(nullptr);
+  if (!dynamic->is_null()) {
+    trial["dynamic_ate"] = std::move(dynamic).value();
+  }
+  const auto at = [&results](size_t run) {
+    return run <= results->size() ? Json((*results)[run - 1].execution_time_s) : Json(nullptr);
   };
   trial["execution_time_s"] = {{"initial", trial["initial_execution_time_s"]},
                                {"run_1", at(1)},
                                {"run_50", at(50)},
                                {"run_100", at(100)}};
-  trial["counts"] = counts;
-  if (!config.learning) {
+  trial["counts"] = Counts(*results);
+  if (!session.config().learning) {
     StatusOr<Json> drift = DriftFromFirstRun(session, cell, completed);
     if (!drift.ok()) {
       return drift.status();

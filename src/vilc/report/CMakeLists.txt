@@ -1,7 +1,7 @@
 vilc_add_library(NAME vilc_report
-  SRCS summary.cc plots.cc report.cc
+  SRCS summary.cc plots.cc report.cc run_result.cc
   DEPS vilc_util nlohmann_json::nlohmann_json)
 
 vilc_add_test(NAME vilc_report_test
-  SRCS report_test.cc
+  SRCS report_test.cc run_result_test.cc
   DEPS vilc_report)

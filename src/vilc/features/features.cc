@@ -71,19 +71,20 @@ Eigen::Vector2d HalvedToImage(const cv::Point2f& pt) { return {2.0 * pt.x, 2.0 *
 
 Status SiftOptions::Validate() const {
   if (max_features < 0) {
-    return InvalidArgument("SIFT max_features must be >= 0 (0 keeps all), got {}", max_features);
+    return InvalidArgument("max_features must be >= 0 (0 keeps all), got {}", max_features);
   }
   if (octave_layers < 1) {
-    return InvalidArgument("SIFT octave_layers must be >= 1, got {}", octave_layers);
+    return InvalidArgument("octave_layers must be >= 1, got {}", octave_layers);
   }
-  if (!(contrast_threshold > 0.0) || !std::isfinite(contrast_threshold)) {
-    return InvalidArgument("SIFT contrast_threshold must be positive, got {}", contrast_threshold);
-  }
-  if (!(edge_threshold > 0.0) || !std::isfinite(edge_threshold)) {
-    return InvalidArgument("SIFT edge_threshold must be positive, got {}", edge_threshold);
-  }
-  if (!(sigma > 0.0) || !std::isfinite(sigma)) {
-    return InvalidArgument("SIFT sigma must be positive, got {}", sigma);
+  for (const auto& [field, value] :
+       {std::pair{"contrast_threshold", contrast_threshold},
+        std::pair{"edge_threshold", edge_threshold}, std::pair{"sigma", sigma}}) {
+    if (!(value > 0.0)) {
+      return InvalidArgument("{} must be > 0, got {}", field, value);
+    }
+    if (!std::isfinite(value)) {
+      return InvalidArgument("{} must be finite, got {}", field, value);
+    }
   }
   return Status::Ok();
 }
@@ -162,15 +163,21 @@ const char* MatcherTypeName(MatcherType type) {
 }
 
 Status MatchOptions::Validate() const {
+  if (matcher != MatcherType::kFlannKdTree && matcher != MatcherType::kBruteForce) {
+    return InvalidArgument("matcher must be kFlannKdTree or kBruteForce, got {}",
+                           static_cast<int>(matcher));
+  }
   if (!(ratio > 0.0 && ratio <= 1.0)) {
-    return InvalidArgument("match ratio must lie in (0, 1] (1 disables the test), got {}", ratio);
+    return InvalidArgument("ratio must lie in (0, 1] (1 disables the test), got {}", ratio);
   }
   if (!(max_distance > 0.0)) {
-    return InvalidArgument("match max_distance must be positive, got {}", max_distance);
+    return InvalidArgument("max_distance must be > 0, got {}", max_distance);
   }
-  if (flann_trees < 1 || flann_checks < 1) {
-    return InvalidArgument("FLANN needs trees >= 1 and checks >= 1, got {} and {}", flann_trees,
-                           flann_checks);
+  if (flann_trees < 1) {
+    return InvalidArgument("flann_trees must be >= 1, got {}", flann_trees);
+  }
+  if (flann_checks < 1) {
+    return InvalidArgument("flann_checks must be >= 1, got {}", flann_checks);
   }
   return Status::Ok();
 }

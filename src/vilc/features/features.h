@@ -52,7 +52,8 @@ struct SiftOptions {
   // times the pixels of every later octave, so about 4x the cost.
   bool double_image = true;
 
-  // Non-negative max_features, octave_layers >= 1, positive thresholds and sigma.
+  // Non-negative max_features, octave_layers >= 1, positive finite thresholds and sigma.
+  // The message names the field: "octave_layers must be >= 1, got 0".
   Status Validate() const;
 };
 
@@ -107,7 +108,8 @@ struct MatchOptions {
   int flann_checks = 64;
   uint32_t flann_seed = 1;
 
-  // ratio in (0, 1], positive max_distance, trees and checks >= 1.
+  // A known matcher, ratio in (0, 1], positive max_distance, flann_trees and
+  // flann_checks >= 1. The message names the field.
   Status Validate() const;
 };
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -54,20 +55,25 @@ cv::Matx33d TestHomography() {
 TEST(SiftOptionsTest, ValidateNamesTheParameter) {
   SiftOptions o;
   EXPECT_TRUE(o.Validate().ok());
+  o.double_image = false;
+  EXPECT_TRUE(o.Validate().ok());
+  o = {};
   o.octave_layers = 0;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("octave_layers"));
+  EXPECT_EQ(o.Validate().message(), "octave_layers must be >= 1, got 0");
   o = {};
   o.contrast_threshold = -1.0;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("contrast_threshold"));
+  EXPECT_EQ(o.Validate().message(), "contrast_threshold must be > 0, got -1");
   o = {};
   o.max_features = -3;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("max_features"));
+  EXPECT_EQ(o.Validate().message(), "max_features must be >= 0 (0 keeps all), got -3");
   o = {};
   o.sigma = 0.0;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("sigma"));
+  EXPECT_EQ(o.Validate().message(), "sigma must be > 0, got 0");
   o = {};
-  o.edge_threshold = 0.0;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("edge_threshold"));
+  o.edge_threshold = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(o.Validate().message(), "edge_threshold must be finite, got inf");
+  EXPECT_EQ(ExtractSift(cv::Mat(8, 8, CV_8UC1), o).status().message(),
+            "edge_threshold must be finite, got inf");
 }
 
 TEST(ExtractSiftTest, RejectsEmptyAndMalformedImages) {
@@ -257,10 +263,22 @@ TEST(MatchOptionsTest, ValidateNamesTheParameter) {
   MatchOptions o;
   EXPECT_TRUE(o.Validate().ok());
   o.ratio = 1.5;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("ratio"));
+  EXPECT_EQ(o.Validate().message(), "ratio must lie in (0, 1] (1 disables the test), got 1.5");
+  o = {};
+  o.matcher = static_cast<MatcherType>(5);
+  EXPECT_EQ(o.Validate().message(), "matcher must be kFlannKdTree or kBruteForce, got 5");
+  o = {};
+  o.max_distance = 0.0;
+  EXPECT_EQ(o.Validate().message(), "max_distance must be > 0, got 0");
+  o = {};
+  o.flann_trees = 0;
+  EXPECT_EQ(o.Validate().message(), "flann_trees must be >= 1, got 0");
   o = {};
   o.flann_checks = 0;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("FLANN"));
+  EXPECT_EQ(o.Validate().message(), "flann_checks must be >= 1, got 0");
+  const cv::Mat one(1, kSiftDescriptorSize, CV_32FC1, cv::Scalar(1.0));
+  EXPECT_EQ(MatchFeatures(one, one, o).status().message(), "flann_checks must be >= 1, got 0");
+  EXPECT_EQ(DescriptorIndex::Build(one, o).status().message(), "flann_checks must be >= 1, got 0");
 }
 
 class HomographyMatchTest : public ::testing::TestWithParam<MatcherType> {};

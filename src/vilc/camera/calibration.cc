@@ -38,34 +38,45 @@ double ViewRms(const CameraModel& camera, const Pose& camera_from_board,
 }  // namespace
 
 Status ChessboardOptions::Validate() const {
-  if (cols < 2 || rows < 2) {
-    return InvalidArgument("chessboard needs at least 2x2 inner corners, got {}x{}", cols, rows);
+  if (cols < 2) {
+    return InvalidArgument("cols must be >= 2 (inner corners), got {}", cols);
+  }
+  if (rows < 2) {
+    return InvalidArgument("rows must be >= 2 (inner corners), got {}", rows);
   }
   if (cols == rows) {
     // A square board is symmetric under a 90-degree turn, so the corner order
     // (and with it the board pose) is ambiguous between views.
-    return InvalidArgument("chessboard {}x{} is square; use different corner counts", cols, rows);
+    return InvalidArgument(
+        "cols and rows must differ: the {}x{} board is square, its corner order ambiguous", cols,
+        rows);
   }
-  if (!std::isfinite(square_size) || square_size <= 0.0) {
-    return InvalidArgument("chessboard square size must be positive (m), got {}", square_size);
+  if (!(square_size > 0.0)) {
+    return InvalidArgument("square_size must be > 0 (m), got {}", square_size);
+  }
+  if (!std::isfinite(square_size)) {
+    return InvalidArgument("square_size must be finite, got {}", square_size);
   }
   if (subpixel_half_window < 1) {
-    return InvalidArgument("sub-pixel window must be at least 1, got {}", subpixel_half_window);
+    return InvalidArgument("subpixel_half_window must be >= 1, got {}", subpixel_half_window);
   }
   return Status::Ok();
 }
 
 Status CalibrationOptions::Validate() const {
   if (Status s = board.Validate(); !s.ok()) {
-    return s;
+    return InvalidArgument("board.{}", s.message());
   }
-  if (min_views < 3) {
-    return InvalidArgument("calibration needs at least 3 views, min_views is {}", min_views);
+  if (min_views < kMinCalibrationViews) {
+    return InvalidArgument("min_views must be >= {} (Zhang's method), got {}", kMinCalibrationViews,
+                           min_views);
   }
   return Status::Ok();
 }
 
 std::vector<Eigen::Vector3d> ChessboardPoints(const ChessboardOptions& board) {
+  const Status valid = board.Validate();
+  VILC_CHECK(valid.ok(), "ChessboardPoints needs a valid board: {}", valid.message());
   std::vector<Eigen::Vector3d> points;
   points.reserve(static_cast<size_t>(board.num_corners()));
   for (int i = 0; i < board.rows; ++i) {
@@ -80,6 +91,8 @@ std::optional<std::vector<Eigen::Vector2d>> DetectChessboard(const cv::Mat& gray
                                                              const ChessboardOptions& board) {
   VILC_CHECK(gray.type() == CV_8UC1, "DetectChessboard needs an 8-bit grey image, got type {}",
              gray.type());
+  const Status valid = board.Validate();
+  VILC_CHECK(valid.ok(), "DetectChessboard needs a valid board: {}", valid.message());
   std::vector<cv::Point2f> corners;
   const cv::Size pattern(board.cols, board.rows);
   if (!cv::findChessboardCorners(

@@ -37,9 +37,14 @@ struct ChessboardOptions {
   // sample uses 11; keep it below half the square size in pixels.
   int subpixel_half_window = 11;
 
+  // cols, rows >= 2 and different, square_size > 0 and finite,
+  // subpixel_half_window >= 1. The message names the field.
   Status Validate() const;
   int num_corners() const { return cols * rows; }
 };
+
+// Zhang's method needs at least this many board poses (Zhang 2000, section 3.1).
+inline constexpr int kMinCalibrationViews = 3;
 
 struct CalibrationOptions {
   ChessboardOptions board;
@@ -48,16 +53,19 @@ struct CalibrationOptions {
   bool fix_aspect_ratio = false;
   // Fewer views than this is an error: the problem is under-determined with
   // fewer than 3 board poses (Zhang 2000, section 3.1).
-  int min_views = 3;
+  int min_views = kMinCalibrationViews;
 
+  // The board (messages prefixed "board.") and min_views >= 3.
   Status Validate() const;
 };
 
 // Board corners in the board frame, in the order DetectChessboard returns them.
+// The board must be valid (contract, as for DetectChessboard).
 std::vector<Eigen::Vector3d> ChessboardPoints(const ChessboardOptions& board);
 
 // Inner corners of the board in an 8-bit grey image, refined to sub-pixel
-// accuracy; nullopt if the whole board is not found.
+// accuracy; nullopt if the whole board is not found. The board must be valid
+// (contract: call board.Validate() first).
 std::optional<std::vector<Eigen::Vector2d>> DetectChessboard(const cv::Mat& gray,
                                                              const ChessboardOptions& board);
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <random>
 
 #include "vilc/camera/camera_io.h"
@@ -102,10 +103,11 @@ TEST(Calibration, ClearErrors) {
   EXPECT_THAT(CalibrateFromViews(short_view, 640, 480, options).status().message(),
               HasSubstr("view 'view1' has 53 corners, the 9x6 board has 54"));
   options.board.square_size = 0.0;
-  EXPECT_THAT(CalibrateFromViews(views, 640, 480, options).status().message(),
-              HasSubstr("square size must be positive"));
+  EXPECT_EQ(CalibrateFromViews(views, 640, 480, options).status().message(),
+            "board.square_size must be > 0 (m), got 0");
   options.board = {6, 6};
-  EXPECT_THAT(options.Validate().message(), HasSubstr("6x6 is square"));
+  EXPECT_EQ(options.Validate().message(),
+            "board.cols and rows must differ: the 6x6 board is square, its corner order ambiguous");
 
   const std::string missing = (fs::temp_directory_path() / "vilc_no_such_image.png").string();
   StatusOr<CalibrationResult> result = CalibrateFromImages({missing}, CalibrationOptions{});
@@ -118,6 +120,31 @@ TEST(Calibration, ClearErrors) {
   fs::remove(not_image);
   EXPECT_THAT(CalibrateFromImages({}, CalibrationOptions{}).status().message(),
               HasSubstr("no calibration images"));
+}
+
+TEST(Calibration, OptionsNameTheInvalidField) {
+  CalibrationOptions options;
+  EXPECT_TRUE(options.Validate().ok());
+  options.board.cols = 1;
+  EXPECT_EQ(options.Validate().message(), "board.cols must be >= 2 (inner corners), got 1");
+  options = {};
+  options.board.rows = 0;
+  EXPECT_EQ(options.Validate().message(), "board.rows must be >= 2 (inner corners), got 0");
+  options = {};
+  options.board.square_size = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(options.Validate().message(), "board.square_size must be finite, got inf");
+  options = {};
+  options.board.subpixel_half_window = 0;
+  EXPECT_EQ(options.Validate().message(), "board.subpixel_half_window must be >= 1, got 0");
+  options = {};
+  options.min_views = 2;
+  EXPECT_EQ(options.Validate().message(), "min_views must be >= 3 (Zhang's method), got 2");
+  EXPECT_EQ(CalibrateFromImages({"a.png"}, options).status().message(),
+            "min_views must be >= 3 (Zhang's method), got 2");
+  // The helpers without a status take a valid board as a contract.
+  const ChessboardOptions square{6, 6};
+  EXPECT_THROW(ChessboardPoints(square), ContractViolation);
+  EXPECT_THROW(DetectChessboard(cv::Mat(8, 8, CV_8UC1), square), ContractViolation);
 }
 
 TEST(Calibration, OpenCvSampleImagesMatchTheReference) {

@@ -134,7 +134,7 @@ class CornerReprojection {
 Status CheckViews(const ChessboardOptions& board, const std::vector<Pose>& base_from_flange,
                   const std::vector<std::vector<Eigen::Vector2d>>& corners) {
   if (Status s = board.Validate(); !s.ok()) {
-    return s;
+    return InvalidArgument("board.{}", s.message());
   }
   if (base_from_flange.size() != corners.size()) {
     return InvalidArgument("hand-eye needs one flange pose per view, got {} poses and {} views",
@@ -263,10 +263,11 @@ StatusOr<HandEyeResult> SolveHandEye(const std::vector<Pose>& base_from_flange,
 
 Status HandEyeRefinementOptions::Validate() const {
   if (!std::isfinite(huber_loss_px)) {
-    return InvalidArgument("Huber loss scale must be finite, got {}", huber_loss_px);
+    return InvalidArgument("huber_loss_px must be finite (<= 0 for plain least squares), got {}",
+                           huber_loss_px);
   }
   if (max_iterations < 1) {
-    return InvalidArgument("max_iterations must be at least 1, got {}", max_iterations);
+    return InvalidArgument("max_iterations must be >= 1, got {}", max_iterations);
   }
   return Status::Ok();
 }
@@ -277,6 +278,8 @@ double HandEyeReprojectionRms(const CameraModel& camera, const ChessboardOptions
                               const Pose& flange_from_camera, const Pose& base_from_target) {
   VILC_CHECK(base_from_flange.size() == corners.size(), "{} flange poses for {} views",
              base_from_flange.size(), corners.size());
+  const Status valid = board.Validate();
+  VILC_CHECK(valid.ok(), "HandEyeReprojectionRms needs a valid board: {}", valid.message());
   const std::vector<Eigen::Vector3d> points = ChessboardPoints(board);
   double sum_squared = 0.0;
   size_t count = 0;
@@ -389,6 +392,9 @@ StatusOr<HandEyeCalibration> CalibrateHandEye(
     const std::vector<Pose>& base_from_flange,
     const std::vector<std::vector<Eigen::Vector2d>>& corners, std::optional<HandEyeMethod> method,
     const HandEyeRefinementOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return s;
+  }
   if (Status s = camera.Validate(); !s.ok()) {
     return s;
   }
@@ -449,7 +455,7 @@ StatusOr<Pose> EstimateBoardPose(const CameraModel& camera,
                                  const std::vector<Eigen::Vector2d>& corners,
                                  const ChessboardOptions& board) {
   if (Status s = board.Validate(); !s.ok()) {
-    return s;
+    return InvalidArgument("board.{}", s.message());
   }
   if (static_cast<int>(corners.size()) != board.num_corners()) {
     return InvalidArgument("{} corners given, the {}x{} board has {}", corners.size(), board.cols,

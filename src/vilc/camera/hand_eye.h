@@ -92,6 +92,7 @@ struct HandEyeRefinementOptions {
   double huber_loss_px = 1.0;
   int max_iterations = 100;
 
+  // A finite huber_loss_px, max_iterations >= 1; the message names the field.
   Status Validate() const;
 };
 
@@ -108,9 +109,10 @@ struct HandEyeRefinement {
 
 // Refines `initial` (e.g. the best closed-form result). corners[i] are the
 // detected corners of view i (ChessboardPoints order), camera_from_target[i]
-// its PnP pose (used only for the consistency figures). Errors: mismatched
-// counts, fewer than 3 views, wrong corner counts, a corner behind the
-// camera at the initial guess, or a solver failure.
+// its PnP pose (used only for the consistency figures). Errors: invalid
+// options or board (messages prefixed "board."), mismatched counts, fewer
+// than 3 views, wrong corner counts, a corner behind the camera at the
+// initial guess, or a solver failure.
 StatusOr<HandEyeRefinement> RefineHandEye(const CameraModel& camera, const ChessboardOptions& board,
                                           const std::vector<Pose>& base_from_flange,
                                           const std::vector<std::vector<Eigen::Vector2d>>& corners,
@@ -120,7 +122,7 @@ StatusOr<HandEyeRefinement> RefineHandEye(const CameraModel& camera, const Chess
 
 // RMS over all corners of |r_ij| (definition above) for given X and T; the
 // criterion for choosing among the closed-form methods. Infinity if a corner
-// falls behind the camera.
+// falls behind the camera. The board must be valid (contract).
 double HandEyeReprojectionRms(const CameraModel& camera, const ChessboardOptions& board,
                               const std::vector<Pose>& base_from_flange,
                               const std::vector<std::vector<Eigen::Vector2d>>& corners,
@@ -129,7 +131,8 @@ double HandEyeReprojectionRms(const CameraModel& camera, const ChessboardOptions
 // The whole eye-in-hand calibration from detected corners: the board pose of
 // every view by PnP, every closed-form method, then (method = nullopt) the
 // refinement started from the closed-form result with the lowest
-// reprojection RMS, or (method given) just that closed-form method.
+// reprojection RMS, or (method given) just that closed-form method. The
+// options and the board are validated first, as in RefineHandEye.
 struct HandEyeMethodResult {
   HandEyeMethod method = HandEyeMethod::kTsai;
   HandEyeResult result;

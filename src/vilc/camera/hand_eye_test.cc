@@ -235,7 +235,23 @@ TEST(HandEye, ClearErrors) {
   EXPECT_THAT(RefineHandEye(cell.camera, cell.board, three, corners, three, HandEyeResult{}, bad)
                   .status()
                   .message(),
-              HasSubstr("max_iterations must be at least 1"));
+              HasSubstr("max_iterations must be >= 1, got 0"));
+  EXPECT_EQ(CalibrateHandEye(cell.camera, cell.board, three, corners, std::nullopt, bad)
+                .status()
+                .message(),
+            "max_iterations must be >= 1, got 0");
+  bad = {};
+  bad.huber_loss_px = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(bad.Validate().message(),
+            "huber_loss_px must be finite (<= 0 for plain least squares), got nan");
+  bad.huber_loss_px = 0.0;  // plain least squares
+  EXPECT_TRUE(bad.Validate().ok());
+  ChessboardOptions square = cell.board;
+  square.rows = square.cols;
+  EXPECT_EQ(CalibrateHandEye(cell.camera, square, three, corners).status().message(),
+            "board.cols and rows must differ: the 9x9 board is square, its corner order ambiguous");
+  EXPECT_EQ(EstimateBoardPose(cell.camera, {}, square).status().message(),
+            "board.cols and rows must differ: the 9x9 board is square, its corner order ambiguous");
   EXPECT_THAT(EstimateBoardPose(cell.camera, {{1.0, 2.0}}, cell.board).status().message(),
               HasSubstr("1 corners given, the 9x6 board has 54"));
 }

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -191,16 +192,20 @@ int WriteBack(const BundleAdjustmentOptions& options, const std::vector<CameraBl
 }  // namespace
 
 Status BundleAdjustmentOptions::Validate() const {
-  for (const double v : {pixel_sigma, huber_sigmas, prior_position_sigma, prior_rotation_sigma,
-                         max_reprojection_px}) {
-    if (!(v > 0.0) || !std::isfinite(v)) {
-      return InvalidArgument(
-          "bundle adjustment needs positive, finite pixel_sigma, huber_sigmas, prior sigmas and "
-          "max_reprojection_px");
+  for (const auto& [field, value] :
+       {std::pair{"pixel_sigma", pixel_sigma}, std::pair{"huber_sigmas", huber_sigmas},
+        std::pair{"prior_position_sigma", prior_position_sigma},
+        std::pair{"prior_rotation_sigma", prior_rotation_sigma},
+        std::pair{"max_reprojection_px", max_reprojection_px}}) {
+    if (!(value > 0.0)) {
+      return InvalidArgument("{} must be > 0, got {}", field, value);
+    }
+    if (!std::isfinite(value)) {
+      return InvalidArgument("{} must be finite, got {}", field, value);
     }
   }
   if (max_iterations < 1) {
-    return InvalidArgument("bundle adjustment needs max_iterations >= 1, got {}", max_iterations);
+    return InvalidArgument("max_iterations must be >= 1, got {}", max_iterations);
   }
   return Status::Ok();
 }

@@ -46,6 +46,8 @@ struct BundleAdjustmentOptions {
   double prior_rotation_sigma = 5e-3;  // rad
   double max_reprojection_px = 2.0;    // after the adjustment, larger errors lose their depth
   int max_iterations = 50;
+  // Positive, finite sigmas, huber_sigmas and max_reprojection_px;
+  // max_iterations >= 1. The message names the field.
   Status Validate() const;
 };
 
@@ -66,8 +68,8 @@ struct BundleAdjustmentReport {
   std::string message;
 };
 
-// Refines `map` in place. Fails (map unchanged) with a message when the
-// solver fails or the problem is empty.
+// Refines `map` in place. Fails (map unchanged) with a message for invalid
+// options (Validate), or when the solver fails or the problem is empty.
 Status AdjustFeatureMap(const BundleAdjustmentOptions& options, FeatureMap* map,
                         BundleAdjustmentReport* report = nullptr);
 

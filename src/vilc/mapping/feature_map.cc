@@ -41,6 +41,8 @@ Eigen::Matrix<uint8_t, 3, 1> SampleColor(const cv::Mat& image, const Eigen::Vect
 
 std::vector<TriangulationStatus> TriangulateAll(const TriangulationOptions& options, uint64_t seed,
                                                 FeatureMap* map, MapBuildReport* report);
+// SplitUnsupportedTracks on valid options.
+int SplitUnsupported(const MapOptions& options, FeatureMap* map);
 
 // Per image, precomputed for matching and triangulation.
 struct ImageGeometry {
@@ -524,7 +526,7 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
   if (options.detach_outliers) {
     DetachOutliers(&map);
   }
-  report->split_unsupported = SplitUnsupportedTracks(options, &map);
+  report->split_unsupported = SplitUnsupported(options, &map);
   // The triangulation stage includes the track checks after it.
   report->triangulation_s = SecondsSince(triangulation_start);
   report->triangulation_cpu_s = ProcessCpuSeconds() - triangulation_cpu_start;
@@ -547,38 +549,40 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
 
 Status MapOptions::Validate() const {
   if (Status s = sift.Validate(); !s.ok()) {
-    return s;
+    return InvalidArgument("sift.{}", s.message());
   }
   if (Status s = match.Validate(); !s.ok()) {
-    return s;
+    return InvalidArgument("match.{}", s.message());
   }
   if (Status s = triangulation.Validate(); !s.ok()) {
-    return s;
+    return InvalidArgument("triangulation.{}", s.message());
   }
   if (Status s = adjustment.Validate(); adjustment.enabled && !s.ok()) {
-    return s;
+    return InvalidArgument("adjustment.{}", s.message());
   }
   if (!(multi_descriptor_ratio > 0.0 && multi_descriptor_ratio <= 1.0)) {
-    return InvalidArgument("map multi_descriptor_ratio must lie in (0, 1], got {}",
+    return InvalidArgument("multi_descriptor_ratio must lie in (0, 1], got {}",
                            multi_descriptor_ratio);
   }
   if (!(max_epipolar_px >= 0.0)) {
-    return InvalidArgument("map max_epipolar_px must be >= 0 (0 disables), got {}",
-                           max_epipolar_px);
+    return InvalidArgument("max_epipolar_px must be >= 0 (0 disables), got {}", max_epipolar_px);
   }
   if (match_views < 0) {
-    return InvalidArgument("map match_views must be >= 0 (0 = all earlier images), got {}",
+    return InvalidArgument("match_views must be >= 0 (0 = all earlier images), got {}",
                            match_views);
   }
-  if (!(depth_support_radius_px >= 0.0) || !(depth_support_tolerance > 0.0) ||
-      depth_support_min < 1) {
-    return InvalidArgument(
-        "map depth support: radius must be >= 0 (0 disables), tolerance > 0 and min >= 1, got "
-        "{}, {}, {}",
-        depth_support_radius_px, depth_support_tolerance, depth_support_min);
+  if (!(depth_support_radius_px >= 0.0)) {
+    return InvalidArgument("depth_support_radius_px must be >= 0 (0 disables), got {}",
+                           depth_support_radius_px);
+  }
+  if (!(depth_support_tolerance > 0.0)) {
+    return InvalidArgument("depth_support_tolerance must be > 0, got {}", depth_support_tolerance);
+  }
+  if (depth_support_min < 1) {
+    return InvalidArgument("depth_support_min must be >= 1, got {}", depth_support_min);
   }
   if (!(min_baseline >= 0.0)) {
-    return InvalidArgument("map min_baseline must be >= 0, got {}", min_baseline);
+    return InvalidArgument("min_baseline must be >= 0, got {}", min_baseline);
   }
   return Status::Ok();
 }
@@ -598,9 +602,13 @@ int FeatureMap::NumMultiView() const {
                                         [](const Track& t) { return t.observations.size() >= 2; }));
 }
 
-void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, FeatureMap* map,
-                           MapBuildReport* report) {
+Status TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, FeatureMap* map,
+                             MapBuildReport* report) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return s;
+  }
   TriangulateAll(options, seed, map, report);
+  return Status::Ok();
 }
 
 namespace {
@@ -653,7 +661,7 @@ std::vector<TriangulationStatus> TriangulateAll(const TriangulationOptions& opti
   if (report != nullptr) {
     report->triangulation_s = SecondsSince(start);
     report->triangulation_status_counts.assign(
-        static_cast<int>(TriangulationStatus::kSolverFailure) + 1, 0);
+        static_cast<int>(TriangulationStatus::kInvalidOptions) + 1, 0);
     for (int t = 0; t < n; ++t) {
       if (map->tracks[t].observations.size() >= 2) {
         ++report->triangulation_status_counts[static_cast<int>(status[t])];
@@ -696,7 +704,16 @@ void DetachOutliers(FeatureMap* map) {
   }
 }
 
-int SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map) {
+StatusOr<int> SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return s;
+  }
+  return SplitUnsupported(options, map);
+}
+
+namespace {
+
+int SplitUnsupported(const MapOptions& options, FeatureMap* map) {
   const double radius = options.depth_support_radius_px;
   if (radius <= 0.0) {
     return 0;
@@ -741,6 +758,8 @@ int SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map) {
   }
   return count;
 }
+
+}  // namespace
 
 StatusOr<FeatureMap> BuildFeatureMapFromFeatures(const CameraModel& camera,
                                                  const std::vector<MapInputImage>& inputs,

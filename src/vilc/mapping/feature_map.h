@@ -109,6 +109,9 @@ struct MapOptions {
   // Seed of the triangulation RANSAC (per track: seed + track index).
   uint64_t seed = 1;
 
+  // Every part (sift, match, triangulation, and adjustment when enabled; their
+  // messages prefixed with the part's name, "triangulation.min_angle_deg ...")
+  // and every field of its own; the message names the field.
   Status Validate() const;
 };
 
@@ -202,8 +205,9 @@ StatusOr<FeatureMap> BuildFeatureMapFromFeatures(const CameraModel& camera,
                                                  MapBuildReport* report = nullptr);
 
 // Re-runs only the triangulation (e.g. with the other method) on a map.
-void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, FeatureMap* map,
-                           MapBuildReport* report = nullptr);
+// Invalid options are an error (map unchanged).
+Status TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, FeatureMap* map,
+                             MapBuildReport* report = nullptr);
 
 // Moves every observation that its track's triangulation marked as an
 // outlier into a new single-observation track, so every track of the map is
@@ -211,8 +215,9 @@ void TriangulateFeatureMap(const TriangulationOptions& options, uint64_t seed, F
 void DetachOutliers(FeatureMap* map);
 
 // The surface check of MapOptions::depth_support_radius_px on a triangulated
-// map; returns the number of tracks split.
-int SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map);
+// map; returns the number of tracks split. Invalid options are an error (map
+// unchanged).
+StatusOr<int> SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map);
 
 // Binary map file: the magic "VILCMAP\0", a uint32 format version
 // (kFeatureMapVersion), then the camera, images (name, pose, keypoints,

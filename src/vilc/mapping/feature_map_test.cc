@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -177,7 +178,9 @@ TEST(FeatureMapTest, DepthsAgreeWithTheRenderedDepth) {
   EXPECT_GT(associations.verifiable, 1000);
   EXPECT_LT(associations.wrong_fraction(), 0.04);
 
-  TriangulateFeatureMap(Options(TriangulationMethod::kThesis).triangulation, 1, &map, &report);
+  ASSERT_TRUE(
+      TriangulateFeatureMap(Options(TriangulationMethod::kThesis).triangulation, 1, &map, &report)
+          .ok());
   EXPECT_EQ(map.method, TriangulationMethod::kThesis);
   const DepthErrorStats thesis = EvaluateDepths(map, run.depth);
   EXPECT_LT(thesis.median_relative, 0.004);
@@ -305,17 +308,43 @@ TEST(FeatureMapTest, NeedsTwoUsableImages) {
   EXPECT_THAT(map.status().message(), HasSubstr("only 1 of 2 images are usable"));
 }
 
+struct MapOptionCase {
+  void (*set)(MapOptions*);
+  const char* message;
+};
+
 TEST(MapOptionsTest, ValidateNamesTheParameter) {
   MapOptions o;
   EXPECT_TRUE(o.Validate().ok());
-  o.match_views = -1;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("match_views"));
-  o = {};
-  o.multi_descriptor_ratio = 0.0;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("multi_descriptor_ratio"));
-  o = {};
-  o.sift.octave_layers = 0;
-  EXPECT_THAT(o.Validate().message(), HasSubstr("octave_layers"));
+  o.adjustment.enabled = false;
+  o.adjustment.pixel_sigma = 0.0;  // not used, not checked
+  EXPECT_TRUE(o.Validate().ok());
+  const std::vector<MapOptionCase> cases = {
+      {[](MapOptions* m) { m->sift.octave_layers = 0; }, "sift.octave_layers must be >= 1, got 0"},
+      {[](MapOptions* m) { m->match.ratio = 0.0; },
+       "match.ratio must lie in (0, 1] (1 disables the test), got 0"},
+      {[](MapOptions* m) { m->triangulation.ransac_iterations = 0; },
+       "triangulation.ransac_iterations must be >= 1, got 0"},
+      {[](MapOptions* m) { m->adjustment.pixel_sigma = 0.0; },
+       "adjustment.pixel_sigma must be > 0, got 0"},
+      {[](MapOptions* m) { m->multi_descriptor_ratio = 0.0; },
+       "multi_descriptor_ratio must lie in (0, 1], got 0"},
+      {[](MapOptions* m) { m->max_epipolar_px = -1.0; },
+       "max_epipolar_px must be >= 0 (0 disables), got -1"},
+      {[](MapOptions* m) { m->match_views = -1; },
+       "match_views must be >= 0 (0 = all earlier images), got -1"},
+      {[](MapOptions* m) { m->depth_support_radius_px = -2.0; },
+       "depth_support_radius_px must be >= 0 (0 disables), got -2"},
+      {[](MapOptions* m) { m->depth_support_tolerance = 0.0; },
+       "depth_support_tolerance must be > 0, got 0"},
+      {[](MapOptions* m) { m->depth_support_min = 0; }, "depth_support_min must be >= 1, got 0"},
+      {[](MapOptions* m) { m->min_baseline = -1.0; }, "min_baseline must be >= 0, got -1"},
+  };
+  for (const MapOptionCase& c : cases) {
+    o = {};
+    c.set(&o);
+    EXPECT_EQ(o.Validate().message(), c.message);
+  }
 }
 
 // A hand-made map: two images, three tracks.
@@ -356,6 +385,48 @@ FeatureMap SmallMap() {
     map.tracks.push_back(t);
   }
   return map;
+}
+
+// The entries that take options check them first and leave the map alone.
+TEST(MapOptionsTest, EntriesReturnTheValidationError) {
+  MapOptions bad;
+  bad.triangulation.min_angle_deg = 90.0;
+  const char* message = "triangulation.min_angle_deg must lie in [0, 90), got 90";
+  const FeatureMap small = SmallMap();
+  std::vector<MapInputImage> inputs(2);
+  EXPECT_EQ(BuildFeatureMap(small.camera, inputs, bad).status().message(), message);
+  EXPECT_EQ(BuildFeatureMapFromFeatures(small.camera, inputs, std::vector<ImageFeatures>(2), bad)
+                .status()
+                .message(),
+            message);
+  FeatureMap map = small;
+  const Status triangulated = TriangulateFeatureMap(bad.triangulation, 1, &map);
+  EXPECT_EQ(triangulated.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(triangulated.message(), "min_angle_deg must lie in [0, 90), got 90");
+  EXPECT_EQ(SplitUnsupportedTracks(bad, &map).status().message(), message);
+  EXPECT_EQ(map.images[0].depth, small.images[0].depth);
+  EXPECT_EQ(map.tracks.size(), small.tracks.size());
+  BundleAdjustmentOptions adjustment;
+  adjustment.prior_rotation_sigma = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(AdjustFeatureMap(adjustment, &map).message(),
+            "prior_rotation_sigma must be finite, got inf");
+  EXPECT_TRUE(map.images[1].world_from_camera.isApprox(small.images[1].world_from_camera, 0.0));
+}
+
+TEST(BundleAdjustmentOptionsTest, ValidateNamesTheParameter) {
+  BundleAdjustmentOptions o;
+  EXPECT_TRUE(o.Validate().ok());
+  o.huber_sigmas = 0.0;
+  EXPECT_EQ(o.Validate().message(), "huber_sigmas must be > 0, got 0");
+  o = {};
+  o.prior_position_sigma = -1e-3;
+  EXPECT_EQ(o.Validate().message(), "prior_position_sigma must be > 0, got -0.001");
+  o = {};
+  o.max_reprojection_px = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(o.Validate().message(), "max_reprojection_px must be > 0, got nan");
+  o = {};
+  o.max_iterations = 0;
+  EXPECT_EQ(o.Validate().message(), "max_iterations must be >= 1, got 0");
 }
 
 TEST(MapIoTest, SaveLoadRoundTrip) {

@@ -357,27 +357,30 @@ const char* TriangulationStatusName(TriangulationStatus status) {
       return "reprojection error too large";
     case TriangulationStatus::kSolverFailure:
       return "degenerate linear system";
+    case TriangulationStatus::kInvalidOptions:
+      return "invalid options";
   }
   return "unknown";
 }
 
 Status TriangulationOptions::Validate() const {
+  if (method != TriangulationMethod::kThesis && method != TriangulationMethod::kStrong) {
+    return InvalidArgument("method must be kThesis or kStrong, got {}", static_cast<int>(method));
+  }
   if (!(min_angle_deg >= 0.0 && min_angle_deg < 90.0)) {
-    return InvalidArgument("triangulation min_angle_deg must lie in [0, 90), got {}",
-                           min_angle_deg);
+    return InvalidArgument("min_angle_deg must lie in [0, 90), got {}", min_angle_deg);
   }
   if (!(max_reprojection_px > 0.0)) {
-    return InvalidArgument("triangulation max_reprojection_px must be positive, got {}",
-                           max_reprojection_px);
+    return InvalidArgument("max_reprojection_px must be > 0, got {}", max_reprojection_px);
+  }
+  if (max_refine_iterations < 0) {
+    return InvalidArgument("max_refine_iterations must be >= 0, got {}", max_refine_iterations);
   }
   if (!(epipolar_tolerance_px > 0.0)) {
-    return InvalidArgument("triangulation epipolar_tolerance_px must be positive, got {}",
-                           epipolar_tolerance_px);
+    return InvalidArgument("epipolar_tolerance_px must be > 0, got {}", epipolar_tolerance_px);
   }
-  if (max_refine_iterations < 0 || ransac_iterations < 1) {
-    return InvalidArgument(
-        "triangulation needs max_refine_iterations >= 0 and ransac_iterations >= 1, got {} and {}",
-        max_refine_iterations, ransac_iterations);
+  if (ransac_iterations < 1) {
+    return InvalidArgument("ransac_iterations must be >= 1, got {}", ransac_iterations);
   }
   return Status::Ok();
 }
@@ -437,6 +440,12 @@ double RayAngle(const Eigen::Vector3d& point_in_world, const TrackView& a, const
 
 TriangulationResult TriangulateTrack(const CameraModel& camera, const std::vector<TrackView>& views,
                                      const TriangulationOptions& options, uint64_t seed) {
+  if (Status s = options.Validate(); !s.ok()) {
+    TriangulationResult result;
+    result.status = TriangulationStatus::kInvalidOptions;
+    result.message = s.message();
+    return result;
+  }
   if (views.size() < 2) {
     TriangulationResult result;
     result.status = TriangulationStatus::kTooFewViews;

@@ -60,6 +60,9 @@ struct TriangulationOptions {
   double epipolar_tolerance_px = 2.0;
   int ransac_iterations = 50;
 
+  // A known method, min_angle_deg in [0, 90), max_reprojection_px and
+  // epipolar_tolerance_px > 0, max_refine_iterations >= 0, ransac_iterations
+  // >= 1. The message names the field: "ransac_iterations must be >= 1, got 0".
   Status Validate() const;
 };
 
@@ -73,12 +76,13 @@ struct TrackView {
 
 enum class TriangulationStatus {
   kOk,
-  kTooFewViews,    // fewer than two observations
-  kNoBaseline,     // no pair of rays meets at min_angle_deg or more
-  kNoConsensus,    // kThesis: no pair passes its own epipolar test
-  kBehindCamera,   // kStrong: the point is behind an inlier camera
-  kReprojection,   // kStrong: fewer than two observations within max_reprojection_px
-  kSolverFailure,  // a degenerate linear system
+  kTooFewViews,     // fewer than two observations
+  kNoBaseline,      // no pair of rays meets at min_angle_deg or more
+  kNoConsensus,     // kThesis: no pair passes its own epipolar test
+  kBehindCamera,    // kStrong: the point is behind an inlier camera
+  kReprojection,    // kStrong: fewer than two observations within max_reprojection_px
+  kSolverFailure,   // a degenerate linear system
+  kInvalidOptions,  // TriangulationOptions::Validate failed (the result's message says why)
 };
 const char* TriangulationStatusName(TriangulationStatus status);
 
@@ -89,9 +93,11 @@ struct TriangulationResult {
   std::vector<double> depth;          // per view: depth in that camera (m), NaN for outliers
   double mean_reprojection_px = 0.0;  // over inlier views, of point_in_world
   double max_angle_deg = 0.0;         // largest angle between two inlier rays
+  std::string message;                // kInvalidOptions: the invalid field
   bool ok() const { return status == TriangulationStatus::kOk; }
 };
 
+// kInvalidOptions (with the message) when options.Validate() fails.
 TriangulationResult TriangulateTrack(const CameraModel& camera, const std::vector<TrackView>& views,
                                      const TriangulationOptions& options, uint64_t seed);
 

@@ -181,10 +181,40 @@ TEST(TriangulationTest, OptionsValidateAndMethodNames) {
   TriangulationOptions o;
   EXPECT_TRUE(o.Validate().ok());
   o.min_angle_deg = -1;
-  EXPECT_FALSE(o.Validate().ok());
+  EXPECT_EQ(o.Validate().message(), "min_angle_deg must lie in [0, 90), got -1");
+  o = {};
+  o.method = static_cast<TriangulationMethod>(3);
+  EXPECT_EQ(o.Validate().message(), "method must be kThesis or kStrong, got 3");
+  o = {};
+  o.max_reprojection_px = 0.0;
+  EXPECT_EQ(o.Validate().message(), "max_reprojection_px must be > 0, got 0");
+  o = {};
+  o.max_refine_iterations = -1;
+  EXPECT_EQ(o.Validate().message(), "max_refine_iterations must be >= 0, got -1");
+  o = {};
+  o.epipolar_tolerance_px = -2.0;
+  EXPECT_EQ(o.Validate().message(), "epipolar_tolerance_px must be > 0, got -2");
+  o = {};
+  o.ransac_iterations = 0;
+  EXPECT_EQ(o.Validate().message(), "ransac_iterations must be >= 1, got 0");
   EXPECT_EQ(*ParseTriangulationMethod("thesis"), TriangulationMethod::kThesis);
   EXPECT_EQ(*ParseTriangulationMethod("strong"), TriangulationMethod::kStrong);
   EXPECT_FALSE(ParseTriangulationMethod("best").ok());
+}
+
+// TriangulateTrack checks its options first: a status and the message, no point.
+TEST(TriangulationTest, InvalidOptionsAreAStatus) {
+  const CameraModel camera = TestCamera();
+  const std::vector<TrackView> views =
+      Observe(camera, LineOfCameras(3, 0.1), {0.05, 0.02, 1.0}, 0.0, 1);
+  TriangulationOptions o;
+  ASSERT_TRUE(TriangulateTrack(camera, views, o, 1).ok());
+  o.epipolar_tolerance_px = 0.0;
+  const TriangulationResult r = TriangulateTrack(camera, views, o, 1);
+  EXPECT_EQ(r.status, TriangulationStatus::kInvalidOptions);
+  EXPECT_STREQ(TriangulationStatusName(r.status), "invalid options");
+  EXPECT_EQ(r.message, "epipolar_tolerance_px must be > 0, got 0");
+  EXPECT_TRUE(r.inlier.empty());
 }
 
 }  // namespace

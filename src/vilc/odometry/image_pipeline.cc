@@ -29,9 +29,25 @@ double DepthAt(const cv::Mat& depth, double depth_scale, int u, int v) {
 
 }  // namespace
 
+Status PairOptions::Validate() const {
+  if (Status s = estimator.Validate(); !s.ok()) {
+    return InvalidArgument("estimator.{}", s.message());
+  }
+  if (Status s = sift.Validate(); !s.ok()) {
+    return InvalidArgument("sift.{}", s.message());
+  }
+  if (Status s = match.Validate(); !s.ok()) {
+    return InvalidArgument("match.{}", s.message());
+  }
+  return Status::Ok();
+}
+
 StatusOr<ReferenceView> MakeReferenceView(const CameraModel& camera, const cv::Mat& image,
                                           const cv::Mat& depth, double depth_scale,
                                           const SiftOptions& sift) {
+  if (Status s = sift.Validate(); !s.ok()) {
+    return InvalidArgument("sift.{}", s.message());
+  }
   if (Status s = camera.Validate(); !s.ok()) {
     return s;
   }
@@ -122,6 +138,10 @@ PairResult EstimatePair(const CameraModel& camera, const ReferenceView& referenc
   PairResult result;
   result.reference_features = reference.features.size();
   result.estimate.status = OdometryStatus::kInvalidInput;
+  if (Status s = options.Validate(); !s.ok()) {
+    result.estimate.message = s.message();
+    return result;
+  }
   if (Status s = CheckImage(camera, current_image, "current"); !s.ok()) {
     result.estimate.message = s.message();
     return result;

@@ -31,13 +31,16 @@ struct PairOptions {
   EstimatorOptions estimator;
   SiftOptions sift;
   MatchOptions match;
+
+  // Each part, its messages prefixed with its path: "estimator.solver.pixel_sigma ...".
+  Status Validate() const;
 };
 
 // `depth`: empty (no depth), CV_16UC1 with `depth_scale` metres per unit (TUM / 7-Scenes:
 // 0.001 or 1/5000; 0 = no depth) or CV_32FC1 in metres. Depth is Z along the optical
 // axis, read at the keypoint's nearest pixel; 0, negative and non-finite values mean no
-// depth (counted in warnings). Fails for an empty image, or an image or depth whose size
-// differs from the camera's.
+// depth (counted in warnings). Fails for an empty image, an image or depth whose size
+// differs from the camera's, or invalid SIFT options (message prefixed "sift.").
 StatusOr<ReferenceView> MakeReferenceView(const CameraModel& camera, const cv::Mat& image,
                                           const cv::Mat& depth, double depth_scale,
                                           const SiftOptions& sift = {});
@@ -49,8 +52,9 @@ struct PairResult {
   int matches = 0;
 };
 
-// The estimate's status says why when it fails: kInvalidInput for an empty image or a
-// size that differs from the camera's, kTooFewMatches, ... (pose_solver.h).
+// The estimate's status says why when it fails: kInvalidInput for invalid options
+// (PairOptions::Validate), an empty image or a size that differs from the camera's,
+// kTooFewMatches, ... (pose_solver.h).
 PairResult EstimatePair(const CameraModel& camera, const ReferenceView& reference,
                         const cv::Mat& current_image, const PairOptions& options);
 

@@ -20,6 +20,33 @@ using testing::RotationError;
 using testing::SimultaneousMotion;
 using testing::TranslationError;
 
+// Each part of PairOptions is validated with its path in the message, before the images
+// are looked at.
+TEST(PairOptions, InvalidPartsAreNamedByTheirPath) {
+  EXPECT_TRUE(PairOptions{}.Validate().ok());
+  const CameraModel camera = CameraModel::Pinhole(64, 48, 50.0, 50.0);
+  const cv::Mat image(48, 64, CV_8UC1, cv::Scalar(128));
+  PairOptions options;
+  options.estimator.solver.pixel_sigma = 0.0;
+  const PairResult result = EstimatePair(camera, ReferenceView{}, image, options);
+  EXPECT_EQ(result.estimate.status, OdometryStatus::kInvalidInput);
+  EXPECT_EQ(result.estimate.message, "estimator.solver.pixel_sigma must be > 0, got 0");
+  options = {};
+  options.estimator.min_inliers = -2;
+  EXPECT_EQ(options.Validate().message(), "estimator.min_inliers must be >= 0, got -2");
+  options = {};
+  options.sift.octave_layers = 0;
+  EXPECT_EQ(options.Validate().message(), "sift.octave_layers must be >= 1, got 0");
+  options = {};
+  options.match.ratio = 0.0;
+  EXPECT_EQ(EstimatePair(camera, ReferenceView{}, image, options).estimate.message,
+            "match.ratio must lie in (0, 1] (1 disables the test), got 0");
+  SiftOptions sift;
+  sift.sigma = -1.0;
+  EXPECT_EQ(MakeReferenceView(camera, image, cv::Mat(), 0.0, sift).status().message(),
+            "sift.sigma must be > 0, got -1");
+}
+
 // The thesis cell seen through a small camera with the Photonfocus field of view.
 class ImagePipelineTest : public ::testing::Test {
  protected:

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <memory>
 
@@ -135,6 +136,48 @@ Correspondences WithoutScale(const Eigen::Matrix3d& k, const Correspondences& ma
   return out;
 }
 
+// Option checks; each message names the field and the value.
+Status CheckPositive(const char* field, double value) {
+  if (!(value > 0.0)) {
+    return InvalidArgument("{} must be > 0, got {}", field, value);
+  }
+  return Status::Ok();
+}
+
+Status CheckPositiveFinite(const char* field, double value) {
+  if (Status s = CheckPositive(field, value); !s.ok()) {
+    return s;
+  }
+  if (!std::isfinite(value)) {
+    return InvalidArgument("{} must be finite, got {}", field, value);
+  }
+  return Status::Ok();
+}
+
+Status CheckNonNegativeFinite(const char* field, double value) {
+  if (!(value >= 0.0) || !std::isfinite(value)) {
+    return InvalidArgument("{} must be >= 0 and finite, got {}", field, value);
+  }
+  return Status::Ok();
+}
+
+Status CheckAtLeast(const char* field, int value, int minimum) {
+  if (value < minimum) {
+    return InvalidArgument("{} must be >= {}, got {}", field, minimum, value);
+  }
+  return Status::Ok();
+}
+
+// The first failed check, or ok.
+Status FirstFailure(std::initializer_list<Status> checks) {
+  for (const Status& s : checks) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 const char* ResidualFormName(ResidualForm form) {
@@ -157,6 +200,48 @@ const char* OdometryStatusName(OdometryStatus status) {
       return "no_convergence";
   }
   return "unknown";
+}
+
+Status SolverOptions::Validate() const {
+  if (residuals != ResidualForm::kDemo && residuals != ResidualForm::kMl) {
+    return InvalidArgument("residuals must be kDemo or kMl, got {}", static_cast<int>(residuals));
+  }
+  if (loss != RobustLoss::kNone && loss != RobustLoss::kHuber && loss != RobustLoss::kCauchy) {
+    return InvalidArgument("loss must be kNone, kHuber or kCauchy, got {}", static_cast<int>(loss));
+  }
+  return FirstFailure({
+      CheckPositiveFinite("pixel_sigma", pixel_sigma),
+      CheckNonNegativeFinite("reference_pixel_sigma", reference_pixel_sigma),
+      CheckPositiveFinite("loss_scale", loss_scale),
+      CheckNonNegativeFinite("function_tolerance", function_tolerance),
+      CheckNonNegativeFinite("gradient_tolerance", gradient_tolerance),
+      CheckNonNegativeFinite("parameter_tolerance", parameter_tolerance),
+      CheckAtLeast("max_iterations", max_iterations, 1),
+      CheckAtLeast("bearing_only_below_depth_matches", bearing_only_below_depth_matches, 0),
+      CheckAtLeast("min_matches", min_matches, 1),
+      CheckAtLeast("min_depth_matches", min_depth_matches, 1),
+      CheckPositive("max_translation_sigma", max_translation_sigma),
+      CheckPositive("max_rotation_sigma", max_rotation_sigma),
+  });
+}
+
+Status EstimatorOptions::Validate() const {
+  if (Status s = solver.Validate(); !s.ok()) {
+    return InvalidArgument("solver.{}", s.message());
+  }
+  if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0)) {
+    return InvalidArgument("ransac_confidence must lie in (0, 1), got {}", ransac_confidence);
+  }
+  if (!(min_inlier_ratio >= 0.0 && min_inlier_ratio <= 1.0)) {
+    return InvalidArgument("min_inlier_ratio must lie in [0, 1], got {}", min_inlier_ratio);
+  }
+  return FirstFailure({
+      CheckPositiveFinite("ransac_threshold_px", ransac_threshold_px),
+      CheckAtLeast("ransac_iterations", ransac_iterations, 1),
+      CheckPositiveFinite("inlier_threshold_sigma", inlier_threshold_sigma),
+      CheckAtLeast("refine_rounds", refine_rounds, 0),
+      CheckAtLeast("min_inliers", min_inliers, 0),
+  });
 }
 
 double ReprojectionErrorPx(const Eigen::Matrix3d& camera_matrix, const Pose& current_from_reference,
@@ -187,6 +272,9 @@ double SampsonErrorPx(const Eigen::Matrix3d& camera_matrix, const Pose& current_
 PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
                        const Pose& initial, const SolverOptions& options,
                        const std::vector<bool>& is_inlier) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
+  }
   if (Status s = ValidateCameraMatrix(camera_matrix); !s.ok()) {
     return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
   }
@@ -612,6 +700,9 @@ std::vector<bool> SelectInliers(const Eigen::Matrix3d& k, const Correspondences&
 
 PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
                           const EstimatorOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
+  }
   if (Status s = ValidateCameraMatrix(camera_matrix); !s.ok()) {
     return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
   }

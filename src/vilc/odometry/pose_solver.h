@@ -27,6 +27,7 @@
 #include <Eigen/Core>
 
 #include "vilc/geometry/se3.h"
+#include "vilc/util/status.h"
 
 namespace vilc {
 
@@ -52,7 +53,7 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 
 enum class OdometryStatus {
   kOk,
-  kInvalidInput,       // NaN, non-positive depth, bad camera matrix
+  kInvalidInput,       // NaN, non-positive depth, bad camera matrix, invalid options
   kTooFewMatches,      // fewer than min_matches correspondences or inliers
   kScaleUnobservable,  // fewer than min_depth_matches with depth: R and the direction of t only
   kDegenerate,         // the estimate is not determined (covariance above the limits)
@@ -89,6 +90,12 @@ struct SolverOptions {
   // kDegenerate when the standard deviation of the estimate exceeds these.
   double max_translation_sigma = 0.05;  // m
   double max_rotation_sigma = 0.05;     // rad
+
+  // pixel_sigma > 0, reference_pixel_sigma >= 0, loss_scale > 0 (all finite), tolerances
+  // >= 0, max_iterations >= 1, min_matches >= 1, min_depth_matches >= 1,
+  // bearing_only_below_depth_matches >= 0, sigma limits > 0 (infinity disables them).
+  // The message names the field: "pixel_sigma must be > 0, got 0".
+  Status Validate() const;
 };
 
 struct PoseEstimate {
@@ -119,7 +126,8 @@ struct PoseEstimate {
 
 // The final nonlinear solve on all given correspondences, started at `initial`
 // (docs/method.md M31-M36). `is_inlier` flags (D first, then N) select what enters
-// the problem; empty means all. No RANSAC here.
+// the problem; empty means all. No RANSAC here. Invalid options (SolverOptions::Validate),
+// camera matrix or matches give kInvalidInput with the reason in the message.
 PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
                        const Pose& initial, const SolverOptions& options,
                        const std::vector<bool>& is_inlier = {});
@@ -140,6 +148,11 @@ struct EstimatorOptions {
   // solutions had 7-65 inliers out of 87-1517 matches (docs/odometry_results.md).
   int min_inliers = 20;
   double min_inlier_ratio = 0.1;
+
+  // solver (its messages prefixed "solver."), ransac_threshold_px > 0, ransac_confidence
+  // in (0, 1), ransac_iterations >= 1, inlier_threshold_sigma > 0, refine_rounds >= 0,
+  // min_inliers >= 0, min_inlier_ratio in [0, 1].
+  Status Validate() const;
 };
 
 // Validation, initialisation and outlier rejection, then SolvePose on the inliers:
@@ -151,6 +164,7 @@ struct EstimatorOptions {
 //    whitened pixel error, and the problem is solved again (docs/method.md 5.3);
 //  - without RANSAC the start is the identity (the thesis' x0 = 0) and all matches count;
 //    with too little depth for the scale, the essential matrix gives the start.
+// Invalid options (EstimatorOptions::Validate) give kInvalidInput, as in SolvePose.
 PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
                           const EstimatorOptions& options);
 

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 #include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -156,6 +158,107 @@ TEST(EstimatePose, AllPointsAtOneFarDepthAreDegenerate) {
   for (ResidualForm form : {ResidualForm::kDemo, ResidualForm::kMl}) {
     const PoseEstimate estimate = EstimatePose(kK, matches, Options(form));
     EXPECT_EQ(estimate.status, OdometryStatus::kDegenerate) << estimate.message;
+  }
+}
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Defaults, the session's kDemo and the SNR study's infinite sigma limits (sim/snr_study.cc)
+// are valid.
+TEST(SolverOptions, DefaultsAndUsedValuesAreValid) {
+  SolverOptions options;
+  EXPECT_TRUE(options.Validate().ok()) << options.Validate().message();
+  options.residuals = ResidualForm::kDemo;
+  options.reference_pixel_sigma = 0.0;
+  options.max_translation_sigma = kInf;
+  options.max_rotation_sigma = kInf;
+  EXPECT_TRUE(options.Validate().ok()) << options.Validate().message();
+  EXPECT_TRUE(EstimatorOptions{}.Validate().ok());
+}
+
+template <typename Options>
+struct OptionCase {
+  void (*set)(Options*);
+  const char* message;
+};
+
+TEST(SolverOptions, EveryCheckNamesItsField) {
+  const std::vector<OptionCase<SolverOptions>> cases = {
+      {[](SolverOptions* o) { o->residuals = static_cast<ResidualForm>(7); },
+       "residuals must be kDemo or kMl, got 7"},
+      {[](SolverOptions* o) { o->loss = static_cast<RobustLoss>(9); },
+       "loss must be kNone, kHuber or kCauchy, got 9"},
+      {[](SolverOptions* o) { o->pixel_sigma = 0.0; }, "pixel_sigma must be > 0, got 0"},
+      {[](SolverOptions* o) { o->pixel_sigma = kInf; }, "pixel_sigma must be finite, got inf"},
+      {[](SolverOptions* o) { o->reference_pixel_sigma = -1.0; },
+       "reference_pixel_sigma must be >= 0 and finite, got -1"},
+      {[](SolverOptions* o) { o->loss_scale = 0.0; }, "loss_scale must be > 0, got 0"},
+      {[](SolverOptions* o) { o->function_tolerance = -1.0; },
+       "function_tolerance must be >= 0 and finite, got -1"},
+      {[](SolverOptions* o) { o->gradient_tolerance = kNaN; },
+       "gradient_tolerance must be >= 0 and finite, got nan"},
+      {[](SolverOptions* o) { o->parameter_tolerance = kInf; },
+       "parameter_tolerance must be >= 0 and finite, got inf"},
+      {[](SolverOptions* o) { o->max_iterations = 0; }, "max_iterations must be >= 1, got 0"},
+      {[](SolverOptions* o) { o->bearing_only_below_depth_matches = -1; },
+       "bearing_only_below_depth_matches must be >= 0, got -1"},
+      {[](SolverOptions* o) { o->min_matches = 0; }, "min_matches must be >= 1, got 0"},
+      {[](SolverOptions* o) { o->min_depth_matches = 0; }, "min_depth_matches must be >= 1, got 0"},
+      {[](SolverOptions* o) { o->max_translation_sigma = 0.0; },
+       "max_translation_sigma must be > 0, got 0"},
+      {[](SolverOptions* o) { o->max_rotation_sigma = kNaN; },
+       "max_rotation_sigma must be > 0, got nan"},
+  };
+  for (const OptionCase<SolverOptions>& c : cases) {
+    SolverOptions options;
+    c.set(&options);
+    const Status status = options.Validate();
+    EXPECT_EQ(status.code(), StatusCode::kInvalidArgument) << c.message;
+    EXPECT_EQ(status.message(), c.message);
+  }
+}
+
+TEST(EstimatorOptions, EveryCheckNamesItsField) {
+  const std::vector<OptionCase<EstimatorOptions>> cases = {
+      {[](EstimatorOptions* o) { o->solver.pixel_sigma = 0.0; },
+       "solver.pixel_sigma must be > 0, got 0"},
+      {[](EstimatorOptions* o) { o->ransac_confidence = 1.0; },
+       "ransac_confidence must lie in (0, 1), got 1"},
+      {[](EstimatorOptions* o) { o->min_inlier_ratio = 1.5; },
+       "min_inlier_ratio must lie in [0, 1], got 1.5"},
+      {[](EstimatorOptions* o) { o->ransac_threshold_px = -3.0; },
+       "ransac_threshold_px must be > 0, got -3"},
+      {[](EstimatorOptions* o) { o->ransac_iterations = 0; },
+       "ransac_iterations must be >= 1, got 0"},
+      {[](EstimatorOptions* o) { o->inlier_threshold_sigma = kInf; },
+       "inlier_threshold_sigma must be finite, got inf"},
+      {[](EstimatorOptions* o) { o->refine_rounds = -1; }, "refine_rounds must be >= 0, got -1"},
+      {[](EstimatorOptions* o) { o->min_inliers = -1; }, "min_inliers must be >= 0, got -1"},
+  };
+  for (const OptionCase<EstimatorOptions>& c : cases) {
+    EstimatorOptions options;
+    c.set(&options);
+    EXPECT_EQ(options.Validate().message(), c.message);
+  }
+}
+
+// pixel_sigma = 0 used to divide by zero in the whitening; the public entries return the
+// error instead, before any arithmetic.
+TEST(SolvePose, ZeroPixelSigmaIsInvalidInput) {
+  const SyntheticFeatures features = Features(SimultaneousMotion(0.01, 0.01), 0.5, 1.0, 300, 19);
+  EstimatorOptions options;
+  options.solver.pixel_sigma = 0.0;
+  const PoseEstimate solved = SolvePose(kK, features.matches, Pose::Identity(), options.solver);
+  EXPECT_EQ(solved.status, OdometryStatus::kInvalidInput);
+  EXPECT_EQ(solved.message, "pixel_sigma must be > 0, got 0");
+  EXPECT_EQ(solved.depth_matches, static_cast<int>(features.matches.with_depth.size()));
+  EXPECT_TRUE(solved.covariance.isZero(0.0));
+  const PoseEstimate estimated = EstimatePose(kK, features.matches, options);
+  EXPECT_EQ(estimated.status, OdometryStatus::kInvalidInput);
+  EXPECT_EQ(estimated.message, "solver.pixel_sigma must be > 0, got 0");
+  for (const PoseEstimate& e : EstimateRun(kK, {features.matches}, options)) {
+    EXPECT_EQ(e.message, "solver.pixel_sigma must be > 0, got 0");
   }
 }
 

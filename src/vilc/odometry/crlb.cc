@@ -11,6 +11,10 @@ namespace {
 
 using odometry_internal::PinholeProjectionJacobian;
 
+// Eigenvalues below this share of the largest are zero: in the pseudo-inverse of a
+// nuisance block, and for the Fisher information (then singular).
+constexpr double kRelativeEigenvalueFloor = 1e-12;
+
 }  // namespace
 
 Matrix6d PoseFisherInformation(const Eigen::Matrix3d& camera_matrix,
@@ -53,7 +57,7 @@ Matrix6d PoseFisherInformation(const Eigen::Matrix3d& camera_matrix,
     const Eigen::VectorXd& values = c_eigen.eigenvalues();
     Eigen::VectorXd inverse_values = Eigen::VectorXd::Zero(values.size());
     for (int k = 0; k < values.size(); ++k) {
-      if (values[k] > 1e-12 * values.maxCoeff()) {
+      if (values[k] > kRelativeEigenvalueFloor * values.maxCoeff()) {
         inverse_values[k] = 1.0 / values[k];
       }
     }
@@ -77,7 +81,7 @@ StatusOr<Matrix6d> CramerRaoBound(const Eigen::Matrix3d& camera_matrix,
   const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(0.5 *
                                                       (information + information.transpose()));
   const double largest = eigen.eigenvalues().maxCoeff();
-  if (!(eigen.eigenvalues().minCoeff() > 1e-12 * largest)) {
+  if (!(eigen.eigenvalues().minCoeff() > kRelativeEigenvalueFloor * largest)) {
     return Status(StatusCode::kFailedPrecondition,
                   "the Fisher information is singular: the pose is not observable from these "
                   "features (no depth fixes the scale of t, or too few features)");

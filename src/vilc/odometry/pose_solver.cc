@@ -269,220 +269,291 @@ double SampsonErrorPx(const Eigen::Matrix3d& camera_matrix, const Pose& current_
   return std::abs(xc.dot(fx)) / std::sqrt(d);
 }
 
-PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
-                       const Pose& initial, const SolverOptions& options,
-                       const std::vector<bool>& is_inlier) {
-  if (Status s = options.Validate(); !s.ok()) {
-    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
+namespace {
+
+// A translation this short is none (m): no direction for a scale-free start.
+constexpr double kZeroTranslation = 1e-12;
+// kMl whitens each reprojection residual with its covariance at the current pose: at the
+// start, then at the first solution, so at most this many solves.
+constexpr int kWhiteningPasses = 2;
+// The whitening depends on the pose through G (about |dt| / z + |dtheta|): a solution this
+// close to the pose it was computed at changes the weights by less than 1 %, and the
+// second pass is skipped.
+constexpr double kWhiteningTranslationChange = 1e-3;  // m
+constexpr double kWhiteningRotationChange = 1e-2;     // rad
+// J^T J counts as singular when its smallest eigenvalue is below this share of its largest.
+constexpr double kMinInformationRatio = 1e-14;
+
+// SolvePose step 1: which matches enter the problem.
+struct ProblemSelection {
+  std::vector<bool> inlier;  // the caller's flags (D first, then N); all when none are given
+  int depth_used = 0;        // inliers with depth
+  int used = 0;              // all inliers
+  // Too little depth (fewer than min_depth_matches): the scale of t is not observable. The
+  // problem is then R and the direction of t, |t| = 1, with every match as a bearing match.
+  bool scale_free = false;
+  Correspondences scale_free_matches;
+  std::vector<bool> scale_free_inlier;
+  // The inliers that enter the solve: with enough depth the matches without depth stay out
+  // of a kMl solve (SolverOptions::bearing_only_below_depth_matches).
+  std::vector<bool> solve_inlier;
+  int solve_used = 0;
+
+  const Correspondences& Matches(const Correspondences& matches) const {
+    return scale_free ? scale_free_matches : matches;
   }
-  if (Status s = ValidateCameraMatrix(camera_matrix); !s.ok()) {
-    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
-  }
-  if (Status s = ValidateMatches(matches); !s.ok()) {
-    return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
-  }
+  const std::vector<bool>& Inlier() const { return scale_free ? scale_free_inlier : solve_inlier; }
+};
+
+// Counts the inliers, and selects the problem when there are at least min_matches.
+ProblemSelection SelectMatches(const Eigen::Matrix3d& k, const Correspondences& matches,
+                               const SolverOptions& options, const std::vector<bool>& is_inlier) {
+  ProblemSelection s;
   const size_t total = matches.with_depth.size() + matches.without_depth.size();
   VILC_CHECK(is_inlier.empty() || is_inlier.size() == total, "{} inlier flags for {} matches",
              is_inlier.size(), total);
-  std::vector<bool> inlier = is_inlier.empty() ? std::vector<bool>(total, true) : is_inlier;
-  int depth_used = 0;
+  s.inlier = is_inlier.empty() ? std::vector<bool>(total, true) : is_inlier;
   for (size_t i = 0; i < matches.with_depth.size(); ++i) {
-    depth_used += inlier[i] ? 1 : 0;
+    s.depth_used += s.inlier[i] ? 1 : 0;
   }
-  const int used = static_cast<int>(std::count(inlier.begin(), inlier.end(), true));
-  if (used < options.min_matches) {
-    return Failed(OdometryStatus::kTooFewMatches,
-                  fmt::format("{} matches, at least {} are needed", used, options.min_matches),
-                  matches);
+  s.used = static_cast<int>(std::count(s.inlier.begin(), s.inlier.end(), true));
+  if (s.used < options.min_matches) {
+    return s;
   }
-  // Too little depth: the scale of t is not observable. Solve for R and the direction of t
-  // with |t| = 1 (all matches as bearing matches).
-  const bool scale_free = depth_used < options.min_depth_matches;
-  std::vector<bool> scale_free_inlier;
-  const Correspondences scale_free_matches =
-      scale_free ? WithoutScale(camera_matrix, matches, inlier, &scale_free_inlier)
-                 : Correspondences{};
-  // With enough depth the matches without depth stay out of a kMl solve
-  // (SolverOptions::bearing_only_below_depth_matches).
-  std::vector<bool> solve_inlier = inlier;
-  const bool without_bearing = options.residuals == ResidualForm::kMl && !scale_free &&
+  s.scale_free = s.depth_used < options.min_depth_matches;
+  if (s.scale_free) {
+    s.scale_free_matches = WithoutScale(k, matches, s.inlier, &s.scale_free_inlier);
+  }
+  s.solve_inlier = s.inlier;
+  const bool without_bearing = options.residuals == ResidualForm::kMl && !s.scale_free &&
                                options.bearing_only_below_depth_matches > 0 &&
-                               depth_used >= options.bearing_only_below_depth_matches;
+                               s.depth_used >= options.bearing_only_below_depth_matches;
   if (without_bearing) {
-    std::fill(solve_inlier.begin() + static_cast<std::ptrdiff_t>(matches.with_depth.size()),
-              solve_inlier.end(), false);
+    std::fill(s.solve_inlier.begin() + static_cast<std::ptrdiff_t>(matches.with_depth.size()),
+              s.solve_inlier.end(), false);
   }
-  const int solve_used = without_bearing ? depth_used : used;
-  const Correspondences& problem_matches = scale_free ? scale_free_matches : matches;
-  const std::vector<bool>& problem_inlier = scale_free ? scale_free_inlier : solve_inlier;
+  s.solve_used = without_bearing ? s.depth_used : s.used;
+  return s;
+}
 
-  Eigen::Vector3d t = initial.translation();
-  Eigen::Vector3d theta = LogSO3(initial.linear());
-  // The Sampson distance (M35) is undefined at t = 0 and jumps to its full size for any
-  // t != 0, so a kMl solve does not start there: the thesis form (whose M30 vanishes
-  // continuously) gives the start instead.
-  if (options.residuals == ResidualForm::kMl && !scale_free && solve_used > depth_used &&
-      !(t.norm() > 1e-12)) {
+// SolvePose step 2: the start (t, theta) = `initial`, R = Exp(theta). The Sampson distance
+// (M35) is undefined at t = 0 and jumps to its full size for any t != 0, so a kMl solve with
+// bearing matches does not start there: the thesis form (whose M30 vanishes continuously)
+// gives the start instead. A scale-free problem starts at t / |t|; false when t = 0 leaves
+// it no direction.
+bool StartPoint(const Eigen::Matrix3d& k, const Correspondences& matches, const Pose& initial,
+                const SolverOptions& options, const ProblemSelection& s, Eigen::Vector3d* t,
+                Eigen::Vector3d* theta) {
+  *t = initial.translation();
+  *theta = LogSO3(initial.linear());
+  if (options.residuals == ResidualForm::kMl && !s.scale_free && s.solve_used > s.depth_used &&
+      !(t->norm() > kZeroTranslation)) {
     SolverOptions demo = options;
     demo.residuals = ResidualForm::kDemo;
-    const PoseEstimate start = SolvePose(camera_matrix, matches, initial, demo, inlier);
+    const PoseEstimate start = SolvePose(k, matches, initial, demo, s.inlier);
     if (start.status == OdometryStatus::kOk || start.status == OdometryStatus::kDegenerate) {
-      t = start.current_from_reference.translation();
-      theta = LogSO3(start.current_from_reference.linear());
+      *t = start.current_from_reference.translation();
+      *theta = LogSO3(start.current_from_reference.linear());
     }
   }
-  if (scale_free) {
-    if (!(t.norm() > 1e-12)) {
-      return Failed(OdometryStatus::kScaleUnobservable,
-                    fmt::format("{} matches with depth (at least {} needed) and no translation "
-                                "direction to start from",
-                                depth_used, options.min_depth_matches),
-                    matches);
+  if (s.scale_free) {
+    if (!(t->norm() > kZeroTranslation)) {
+      return false;
     }
-    t.normalize();
+    t->normalize();
   }
+  return true;
+}
 
-  const Eigen::Matrix3d kinv = camera_matrix.inverse();
-  const double f_mean = 0.5 * (camera_matrix(0, 0) + camera_matrix(1, 1));
-  const double sigma_reprojection = std::hypot(options.pixel_sigma, options.reference_pixel_sigma);
-  // The Sampson distance is the first-order distance in the joint space of both pixels.
-  const double sigma_sampson = sigma_reprojection / std::sqrt(2.0);
-  // kMl whitens each reprojection residual with its covariance at the current pose
-  // (first the start, then the first solution): the reference point sits on the noisy
-  // reference ray, so Sigma = sigma_cur^2 I + sigma_ref^2 G G^T with G the derivative
-  // of the predicted pixel w.r.t. the reference pixel. One pass for kDemo.
-  const int passes = options.residuals == ResidualForm::kMl && !scale_free ? 2 : 1;
-  std::unique_ptr<ceres::Problem> problem;
-  ceres::Solver::Summary summary;
-  int residual_count = 0;
-  int iterations = 0;
-  double initial_cost = 0.0;
+// The noise of the residuals and the camera constants they use.
+struct NoiseModel {
+  Eigen::Matrix3d kinv;
+  double f_mean = 0.0;  // px
+  // A reprojection residual carries the noise of both images (M34).
+  double sigma_reprojection = 0.0;
+  // The Sampson distance (M35) is the first-order distance in the joint space of both pixels.
+  double sigma_sampson = 0.0;
+};
+
+NoiseModel MakeNoiseModel(const Eigen::Matrix3d& k, const SolverOptions& options) {
+  NoiseModel noise;
+  noise.kinv = k.inverse();
+  noise.f_mean = 0.5 * (k(0, 0) + k(1, 1));
+  noise.sigma_reprojection = std::hypot(options.pixel_sigma, options.reference_pixel_sigma);
+  noise.sigma_sampson = noise.sigma_reprojection / std::sqrt(2.0);
+  return noise;
+}
+
+// The problem of the latest solve pass, and what the covariance needs of it afterwards. The
+// parameter blocks are t and theta, R = Exp(theta) on RotationVectorManifold.
+struct PoseProblem {
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  Eigen::Vector3d theta = Eigen::Vector3d::Zero();
   // The problems do not own their losses: they live here, as long as `problem`.
   std::vector<std::unique_ptr<ceres::LossFunction>> losses;
-  MlBatchCost* ml_cost = nullptr;  // owned by `problem`
+  std::unique_ptr<ceres::Problem> problem;
+  MlBatchCost* ml_cost = nullptr;  // kMl: owned by `problem`
+  int residual_count = 0;
+  ceres::Solver::Summary summary;
+  int iterations = 0;         // over all passes
+  double initial_cost = 0.0;  // of the first pass
+};
+
+// kDemo, one block per match: thesis eqs. 3.8-3.9 (M28) for D, whose robust loss scale is
+// the pixel noise in the units of these residuals (normalised coordinates times depth), and
+// eq. 3.11 (M30) for N, whose scale grows with |t|, so without a loss (RANSAC removed the
+// outliers).
+void AddDemoResiduals(const Correspondences& matches, const std::vector<bool>& inlier,
+                      const SolverOptions& options, const NoiseModel& noise, PoseProblem* p) {
+  for (size_t i = 0; i < matches.with_depth.size(); ++i) {
+    if (!inlier[i]) {
+      continue;
+    }
+    const DepthCorrespondence& m = matches.with_depth[i];
+    auto* cost = new ceres::AutoDiffCostFunction<DemoDepthResidual, 2, 3, 3>(
+        new DemoDepthResidual{m.reference_point, Ray(noise.kinv, m.current_pixel).head<2>(), 1.0});
+    const double scale =
+        options.loss_scale * noise.sigma_reprojection / noise.f_mean * m.reference_point.z();
+    p->losses.emplace_back(MakeLoss(options.loss, scale));
+    p->problem->AddResidualBlock(cost, p->losses.back().get(), p->t.data(), p->theta.data());
+    p->residual_count += 2;
+  }
+  const size_t m_count = matches.with_depth.size();
+  for (size_t i = 0; i < matches.without_depth.size(); ++i) {
+    if (!inlier[m_count + i]) {
+      continue;
+    }
+    const BearingCorrespondence& m = matches.without_depth[i];
+    auto* cost =
+        new ceres::AutoDiffCostFunction<DemoEpipolarResidual, 1, 3, 3>(new DemoEpipolarResidual{
+            Ray(noise.kinv, m.reference_pixel), Ray(noise.kinv, m.current_pixel)});
+    p->problem->AddResidualBlock(cost, nullptr, p->t.data(), p->theta.data());
+    p->residual_count += 1;
+  }
+}
+
+// kMl, every residual in one MlBatchCost with one loss object applied per term inside it:
+// the reprojection residuals (M34) whitened with their covariance at `whitening_pose`,
+// Sigma = sigma_cur^2 I + sigma_ref^2 G G^T (the reference point sits on the noisy
+// reference ray; G is the derivative of the predicted pixel w.r.t. the reference pixel),
+// and the Sampson distances (M35) divided by their noise.
+void AddMlResiduals(const Eigen::Matrix3d& k, const Correspondences& matches,
+                    const std::vector<bool>& inlier, const SolverOptions& options,
+                    const NoiseModel& noise, const Pose& whitening_pose, PoseProblem* p) {
+  ceres::LossFunction* loss = MakeLoss(options.loss, options.loss_scale);
+  p->losses.emplace_back(loss);
+  std::vector<ReprojectionTerm> reprojection_terms;
+  std::vector<SampsonTerm> sampson_terms;
+  reprojection_terms.reserve(matches.with_depth.size());
+  sampson_terms.reserve(matches.without_depth.size());
+  for (size_t i = 0; i < matches.with_depth.size(); ++i) {
+    if (!inlier[i]) {
+      continue;
+    }
+    const DepthCorrespondence& m = matches.with_depth[i];
+    reprojection_terms.push_back(
+        {m.reference_point, m.current_pixel,
+         ReprojectionSqrtInformation(k, whitening_pose, m.reference_point, options.pixel_sigma,
+                                     options.reference_pixel_sigma)});
+    p->residual_count += 2;
+  }
+  const size_t m_count = matches.with_depth.size();
+  for (size_t i = 0; i < matches.without_depth.size(); ++i) {
+    if (inlier[m_count + i]) {
+      const BearingCorrespondence& m = matches.without_depth[i];
+      sampson_terms.push_back({m.reference_pixel, m.current_pixel, noise.sigma_sampson});
+      p->residual_count += 1;
+    }
+  }
+  p->ml_cost = new MlBatchCost(k, std::move(reprojection_terms), sampson_terms, loss,
+                               MlBatchCost::Output::kSquareRoot);
+  p->problem->AddResidualBlock(p->ml_cost, nullptr, p->t.data(), p->theta.data());
+}
+
+// Levenberg-Marquardt with the stopping criteria of thesis Table 3.3.
+ceres::Solver::Options LevenbergMarquardtOptions(const SolverOptions& options) {
+  ceres::Solver::Options solver_options;
+  solver_options.minimizer_type = ceres::TRUST_REGION;
+  solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  solver_options.linear_solver_type = ceres::DENSE_QR;  // robust to a rank-deficient step
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = options.gradient_tolerance;
+  solver_options.parameter_tolerance = options.parameter_tolerance;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  return solver_options;
+}
+
+// One solve: a new problem at the current (t, theta), whitened at `whitening_pose`.
+void SolvePass(const Eigen::Matrix3d& k, const Correspondences& matches, const ProblemSelection& s,
+               const SolverOptions& options, const NoiseModel& noise, const Pose& whitening_pose,
+               PoseProblem* p) {
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  p->problem = std::make_unique<ceres::Problem>(problem_options);
+  p->residual_count = 0;
+  p->ml_cost = nullptr;
+  if (options.residuals == ResidualForm::kDemo) {
+    AddDemoResiduals(s.Matches(matches), s.Inlier(), options, noise, p);
+  } else {
+    AddMlResiduals(k, s.Matches(matches), s.Inlier(), options, noise, whitening_pose, p);
+  }
+  p->problem->SetManifold(p->theta.data(), new RotationVectorManifold);
+  if (s.scale_free) {
+    p->problem->SetManifold(p->t.data(), new ceres::SphereManifold<3>);
+  }
+  ceres::Solve(LevenbergMarquardtOptions(options), p->problem.get(), &p->summary);
+}
+
+// SolvePose step 3: the solve, in kWhiteningPasses passes for kMl (the whitening at the
+// start, then at the first solution) and in one for kDemo and scale-free problems.
+void Solve(const Eigen::Matrix3d& k, const Correspondences& matches, const ProblemSelection& s,
+           const SolverOptions& options, PoseProblem* p) {
+  const NoiseModel noise = MakeNoiseModel(k, options);
+  const int passes = options.residuals == ResidualForm::kMl && !s.scale_free ? kWhiteningPasses : 1;
   for (int pass = 0; pass < passes; ++pass) {
-    const Pose whitening_pose = MakePose(ExpSO3(theta), t);
-    ceres::Problem::Options problem_options;
-    problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
-    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem = std::make_unique<ceres::Problem>(problem_options);
-    // One loss object for every whitened (kMl) residual, applied per term by MlBatchCost;
-    // kDemo's M28 scales per match.
-    ceres::LossFunction* ml_loss = MakeLoss(options.loss, options.loss_scale);
-    losses.emplace_back(ml_loss);
-    residual_count = 0;
-    // kMl: every residual in one batched cost (the per-term loss is applied inside it).
-    std::vector<ReprojectionTerm> reprojection_terms;
-    std::vector<SampsonTerm> sampson_terms;
-    if (options.residuals == ResidualForm::kMl) {
-      reprojection_terms.reserve(problem_matches.with_depth.size());
-      sampson_terms.reserve(problem_matches.without_depth.size());
-    }
-    for (size_t i = 0; i < problem_matches.with_depth.size(); ++i) {
-      if (!problem_inlier[i]) {
-        continue;
-      }
-      const DepthCorrespondence& m = problem_matches.with_depth[i];
-      if (options.residuals == ResidualForm::kDemo) {
-        // Thesis eqs. 3.8-3.9; the robust loss scale is the pixel noise in the units of
-        // these residuals (normalised coordinates times depth).
-        auto* cost = new ceres::AutoDiffCostFunction<DemoDepthResidual, 2, 3, 3>(
-            new DemoDepthResidual{m.reference_point, Ray(kinv, m.current_pixel).head<2>(), 1.0});
-        const double scale =
-            options.loss_scale * sigma_reprojection / f_mean * m.reference_point.z();
-        losses.emplace_back(MakeLoss(options.loss, scale));
-        problem->AddResidualBlock(cost, losses.back().get(), t.data(), theta.data());
-      } else {
-        reprojection_terms.push_back(
-            {m.reference_point, m.current_pixel,
-             ReprojectionSqrtInformation(camera_matrix, whitening_pose, m.reference_point,
-                                         options.pixel_sigma, options.reference_pixel_sigma)});
-      }
-      residual_count += 2;
-    }
-    const size_t m_count = problem_matches.with_depth.size();
-    for (size_t i = 0; i < problem_matches.without_depth.size(); ++i) {
-      if (!problem_inlier[m_count + i]) {
-        continue;
-      }
-      const BearingCorrespondence& m = problem_matches.without_depth[i];
-      if (options.residuals == ResidualForm::kDemo) {
-        // Thesis eq. 3.11: its scale grows with |t|, so no robust loss (RANSAC removed the
-        // outliers).
-        auto* cost = new ceres::AutoDiffCostFunction<DemoEpipolarResidual, 1, 3, 3>(
-            new DemoEpipolarResidual{Ray(kinv, m.reference_pixel), Ray(kinv, m.current_pixel)});
-        problem->AddResidualBlock(cost, nullptr, t.data(), theta.data());
-      } else {
-        sampson_terms.push_back({m.reference_pixel, m.current_pixel, sigma_sampson});
-      }
-      residual_count += 1;
-    }
-    ml_cost = nullptr;
-    if (options.residuals == ResidualForm::kMl) {
-      ml_cost = new MlBatchCost(camera_matrix, std::move(reprojection_terms), sampson_terms,
-                                ml_loss, MlBatchCost::Output::kSquareRoot);
-      problem->AddResidualBlock(ml_cost, nullptr, t.data(), theta.data());
-    }
-    problem->SetManifold(theta.data(), new RotationVectorManifold);
-    if (scale_free) {
-      problem->SetManifold(t.data(), new ceres::SphereManifold<3>);
-    }
-
-    ceres::Solver::Options solver_options;
-    solver_options.minimizer_type = ceres::TRUST_REGION;
-    solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    solver_options.linear_solver_type = ceres::DENSE_QR;  // robust to a rank-deficient step
-    solver_options.function_tolerance = options.function_tolerance;
-    solver_options.gradient_tolerance = options.gradient_tolerance;
-    solver_options.parameter_tolerance = options.parameter_tolerance;
-    solver_options.max_num_iterations = options.max_iterations;
-    solver_options.num_threads = 1;
-    solver_options.logging_type = ceres::SILENT;
-    ceres::Solve(solver_options, problem.get(), &summary);
-    iterations += static_cast<int>(summary.iterations.size()) - 1;
+    const Pose whitening_pose = MakePose(ExpSO3(p->theta), p->t);
+    SolvePass(k, matches, s, options, noise, whitening_pose, p);
+    p->iterations += static_cast<int>(p->summary.iterations.size()) - 1;
     if (pass == 0) {
-      initial_cost = summary.initial_cost;
+      p->initial_cost = p->summary.initial_cost;
     }
-    if (summary.termination_type != ceres::CONVERGENCE) {
+    if (p->summary.termination_type != ceres::CONVERGENCE) {
       break;
     }
-    // The whitening depends on the pose through G (about |dt| / z + |dtheta|); when the
-    // solution is that close to the pose it was computed at, it changes the weights by
-    // less than 1 % and the second pass is skipped.
-    const Pose solved = MakePose(ExpSO3(theta), t);
-    if ((solved.translation() - whitening_pose.translation()).norm() < 1e-3 &&
-        RotationAngle(solved.linear() * whitening_pose.linear().transpose()) < 1e-2) {
+    const Pose solved = MakePose(ExpSO3(p->theta), p->t);
+    if ((solved.translation() - whitening_pose.translation()).norm() <
+            kWhiteningTranslationChange &&
+        RotationAngle(solved.linear() * whitening_pose.linear().transpose()) <
+            kWhiteningRotationChange) {
       break;
     }
   }
+}
 
-  PoseEstimate estimate;
-  estimate.depth_matches = static_cast<int>(matches.with_depth.size());
-  estimate.bearing_matches = static_cast<int>(matches.without_depth.size());
-  estimate.depth_inliers = depth_used;
-  estimate.bearing_inliers = used - depth_used;
-  estimate.iterations = iterations;
-  estimate.initial_cost = initial_cost;
-  estimate.final_cost = summary.final_cost;
-  estimate.current_from_reference = MakePose(ExpSO3(theta), t);
-  FillErrorStatistics(camera_matrix, matches, inlier, &estimate);
+// The covariance of the tangent parameters at the solution, and the eigenvalue range of
+// the information J^T J it comes from.
+struct TangentCovariance {
+  bool singular = false;
+  double smallest = 0.0;
+  double largest = 0.0;
+  Eigen::MatrixXd covariance;  // [t; delta], or [t on the sphere (2); delta] when scale-free
+};
 
-  if (summary.termination_type != ceres::CONVERGENCE || !t.allFinite() || !theta.allFinite()) {
-    estimate.status = OdometryStatus::kNoConvergence;
-    estimate.message = fmt::format("the solver stopped after {} iterations: {}",
-                                   estimate.iterations, summary.message);
-    return estimate;
-  }
-
-  // Covariance (M36) from the Jacobian at the solution, in the tangent space [t; delta].
+// M36: s^2 (J^T J)^-1 with J the Jacobian of the residuals without the robust loss, taken
+// in the tangent space of the manifolds (Problem::Evaluate), and s^2 = 2 cost / (m - n)
+// the residual variance of m residuals and n parameters (1 without redundancy).
+TangentCovariance ComputeTangentCovariance(PoseProblem* p) {
   ceres::Problem::EvaluateOptions evaluate_options;
   evaluate_options.apply_loss_function = false;
-  if (ml_cost != nullptr) {
-    ml_cost->set_apply_loss(false);
+  if (p->ml_cost != nullptr) {
+    p->ml_cost->set_apply_loss(false);
   }
   ceres::CRSMatrix crs;
   double cost = 0.0;
-  problem->Evaluate(evaluate_options, &cost, nullptr, nullptr, &crs);
+  p->problem->Evaluate(evaluate_options, &cost, nullptr, nullptr, &crs);
   Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
   for (int r = 0; r < crs.num_rows; ++r) {
     for (int idx = crs.rows[r]; idx < crs.rows[r + 1]; ++idx) {
@@ -491,44 +562,121 @@ PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondenc
   }
   const Eigen::MatrixXd information = jacobian.transpose() * jacobian;
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(information);
-  const double largest = eigen.eigenvalues().maxCoeff();
-  const double smallest = eigen.eigenvalues().minCoeff();
-  const double dof = std::max(1, residual_count - static_cast<int>(information.rows()));
-  const double s2 = residual_count > information.rows() ? 2.0 * cost / dof : 1.0;
-  if (!(smallest > 1e-14 * largest) || !(largest > 0.0)) {
-    estimate.status = OdometryStatus::kDegenerate;
-    estimate.message = fmt::format("the normal matrix is singular (eigenvalues {:.3g} .. {:.3g})",
-                                   smallest, largest);
-    return estimate;
+  TangentCovariance out;
+  out.largest = eigen.eigenvalues().maxCoeff();
+  out.smallest = eigen.eigenvalues().minCoeff();
+  const int residuals = p->residual_count;
+  const double dof = std::max(1, residuals - static_cast<int>(information.rows()));
+  const double s2 = residuals > information.rows() ? 2.0 * cost / dof : 1.0;
+  out.singular = !(out.smallest > kMinInformationRatio * out.largest) || !(out.largest > 0.0);
+  if (!out.singular) {
+    out.covariance = s2 * information.inverse();
   }
-  const Eigen::MatrixXd tangent_covariance = s2 * information.inverse();
-  if (scale_free) {
-    estimate.covariance.bottomRightCorner<3, 3>() = tangent_covariance.bottomRightCorner<3, 3>();
-    estimate.status = OdometryStatus::kScaleUnobservable;
-    estimate.message = fmt::format(
+  return out;
+}
+
+// SolvePose step 4: the estimate at the solution, with its pixel errors (of all inliers).
+PoseEstimate MakeEstimate(const Eigen::Matrix3d& k, const Correspondences& matches,
+                          const ProblemSelection& s, const PoseProblem& p) {
+  PoseEstimate estimate;
+  estimate.depth_matches = static_cast<int>(matches.with_depth.size());
+  estimate.bearing_matches = static_cast<int>(matches.without_depth.size());
+  estimate.depth_inliers = s.depth_used;
+  estimate.bearing_inliers = s.used - s.depth_used;
+  estimate.iterations = p.iterations;
+  estimate.initial_cost = p.initial_cost;
+  estimate.final_cost = p.summary.final_cost;
+  estimate.current_from_reference = MakePose(ExpSO3(p.theta), p.t);
+  FillErrorStatistics(k, matches, s.inlier, &estimate);
+  return estimate;
+}
+
+// SolvePose step 5: the covariance and the status. kDegenerate when J^T J is singular or
+// the standard deviation of t or R exceeds its limit; kScaleUnobservable (with the
+// rotation's covariance only) for a scale-free problem.
+void FinishEstimate(const SolverOptions& options, const ProblemSelection& s, PoseProblem* p,
+                    PoseEstimate* estimate) {
+  const TangentCovariance tangent = ComputeTangentCovariance(p);
+  if (tangent.singular) {
+    estimate->status = OdometryStatus::kDegenerate;
+    estimate->message = fmt::format("the normal matrix is singular (eigenvalues {:.3g} .. {:.3g})",
+                                    tangent.smallest, tangent.largest);
+    return;
+  }
+  if (s.scale_free) {
+    estimate->covariance.bottomRightCorner<3, 3>() = tangent.covariance.bottomRightCorner<3, 3>();
+    estimate->status = OdometryStatus::kScaleUnobservable;
+    estimate->message = fmt::format(
         "{} matches with depth (at least {} needed): rotation and direction of t only, |t| = 1",
-        depth_used, options.min_depth_matches);
-    return estimate;
+        s.depth_used, options.min_depth_matches);
+    return;
   }
-  estimate.covariance = tangent_covariance;
-  const double translation_sigma = std::sqrt(estimate.covariance.topLeftCorner<3, 3>().trace());
-  const double rotation_sigma = std::sqrt(estimate.covariance.bottomRightCorner<3, 3>().trace());
+  estimate->covariance = tangent.covariance;
+  const double translation_sigma = std::sqrt(estimate->covariance.topLeftCorner<3, 3>().trace());
+  const double rotation_sigma = std::sqrt(estimate->covariance.bottomRightCorner<3, 3>().trace());
   if (!(translation_sigma <= options.max_translation_sigma) ||
       !(rotation_sigma <= options.max_rotation_sigma)) {
-    estimate.status = OdometryStatus::kDegenerate;
-    estimate.message = fmt::format(
+    estimate->status = OdometryStatus::kDegenerate;
+    estimate->message = fmt::format(
         "the estimate is not determined: sigma(t) = {:.3g} m (limit {:.3g}), sigma(R) = {:.3g} rad "
         "(limit {:.3g})",
         translation_sigma, options.max_translation_sigma, rotation_sigma,
         options.max_rotation_sigma);
+    return;
+  }
+  estimate->status = OdometryStatus::kOk;
+  estimate->message = fmt::format("converged in {} iterations", estimate->iterations);
+}
+
+}  // namespace
+
+PoseEstimate SolvePose(const Eigen::Matrix3d& camera_matrix, const Correspondences& matches,
+                       const Pose& initial, const SolverOptions& options,
+                       const std::vector<bool>& is_inlier) {
+  for (const Status& s :
+       {options.Validate(), ValidateCameraMatrix(camera_matrix), ValidateMatches(matches)}) {
+    if (!s.ok()) {
+      return Failed(OdometryStatus::kInvalidInput, s.message(), matches);
+    }
+  }
+  const ProblemSelection selection = SelectMatches(camera_matrix, matches, options, is_inlier);
+  if (selection.used < options.min_matches) {
+    return Failed(
+        OdometryStatus::kTooFewMatches,
+        fmt::format("{} matches, at least {} are needed", selection.used, options.min_matches),
+        matches);
+  }
+  PoseProblem problem;
+  if (!StartPoint(camera_matrix, matches, initial, options, selection, &problem.t,
+                  &problem.theta)) {
+    return Failed(OdometryStatus::kScaleUnobservable,
+                  fmt::format("{} matches with depth (at least {} needed) and no translation "
+                              "direction to start from",
+                              selection.depth_used, options.min_depth_matches),
+                  matches);
+  }
+  Solve(camera_matrix, matches, selection, options, &problem);
+  PoseEstimate estimate = MakeEstimate(camera_matrix, matches, selection, problem);
+  if (problem.summary.termination_type != ceres::CONVERGENCE || !problem.t.allFinite() ||
+      !problem.theta.allFinite()) {
+    estimate.status = OdometryStatus::kNoConvergence;
+    estimate.message = fmt::format("the solver stopped after {} iterations: {}",
+                                   estimate.iterations, problem.summary.message);
     return estimate;
   }
-  estimate.status = OdometryStatus::kOk;
-  estimate.message = fmt::format("converged in {} iterations", estimate.iterations);
+  FinishEstimate(options, selection, &problem, &estimate);
   return estimate;
 }
 
 namespace {
+
+// P3P RANSAC runs on at least this many matches with depth (fewer go to the essential
+// matrix); the five-point essential matrix needs five matches.
+constexpr int kMinPnpMatches = 6;
+constexpr size_t kMinEssentialMatches = 5;
+// cv::recoverPose keeps points nearer than this (in units of |t| = 1): a far threshold,
+// since the points of a small baseline lie far away.
+constexpr double kRecoverPoseMaxDistance = 1e12;
 
 struct Initialisation {
   bool ok = false;
@@ -610,8 +758,9 @@ Initialisation InitialiseWithEssential(const Eigen::Matrix3d& k, const Correspon
     reference.push_back(m.reference_pixel);
     current.push_back(m.current_pixel);
   }
-  if (reference.size() < 5) {
-    init.message = fmt::format("{} matches, the essential matrix needs 5", reference.size());
+  if (reference.size() < kMinEssentialMatches) {
+    init.message = fmt::format("{} matches, the essential matrix needs {}", reference.size(),
+                               kMinEssentialMatches);
     return init;
   }
   cv::Mat k_cv;
@@ -630,8 +779,7 @@ Initialisation InitialiseWithEssential(const Eigen::Matrix3d& k, const Correspon
       init.message = "no essential matrix found";
       return init;
     }
-    // A far distance threshold: with |t| = 1 the points of a small baseline lie far away.
-    good = cv::recoverPose(e, ref_cv, cur_cv, k_cv, r_cv, t_cv, 1e12, mask);
+    good = cv::recoverPose(e, ref_cv, cur_cv, k_cv, r_cv, t_cv, kRecoverPoseMaxDistance, mask);
   } catch (const cv::Exception& ex) {
     init.message = fmt::format("essential matrix RANSAC failed: {}", ex.what());
     return init;
@@ -729,7 +877,7 @@ PoseEstimate EstimatePose(const Eigen::Matrix3d& camera_matrix, const Correspond
   }
   Initialisation init;
   if (static_cast<int>(matches.with_depth.size()) >=
-      std::max(6, options.solver.min_depth_matches)) {
+      std::max(kMinPnpMatches, options.solver.min_depth_matches)) {
     init = InitialiseWithPnp(camera_matrix, matches, options);
   }
   if (!init.ok) {

@@ -16,6 +16,10 @@ namespace {
 
 using RowMatrix33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
+// kSquareRoot: eigenvalues of H below this share of the largest span no direction of
+// the square root U (their rows stay zero).
+constexpr double kSquareRootEigenvalueFloor = 1e-15;
+
 }  // namespace
 
 Eigen::Matrix<double, 2, 3> PinholeProjectionJacobian(const Eigen::Matrix3d& camera_matrix,
@@ -188,7 +192,7 @@ class TermSink {
     }
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(hessian_);
     const Eigen::Matrix<double, 6, 1> lambda = eigen.eigenvalues().cwiseMax(0.0);
-    const double floor = 1e-15 * lambda.maxCoeff();
+    const double floor = kSquareRootEigenvalueFloor * lambda.maxCoeff();
     Eigen::Matrix<double, 6, 6> root = Eigen::Matrix<double, 6, 6>::Zero();
     const Eigen::Matrix<double, 6, 1> projected = eigen.eigenvectors().transpose() * gradient_;
     double explained = 0.0;
@@ -294,7 +298,7 @@ bool MlBatchCost::Evaluate(double const* const* parameters, double* residuals,
     const Eigen::Vector2d pm = p * m;
     const double e = b.dot(l);
     const double d = pl.squaredNorm() + pm.squaredNorm();
-    const bool degenerate = !(d > 1e-300);
+    const bool degenerate = !(d > kSampsonDenominatorFloor);
     const double sqrt_d = degenerate ? 1.0 : std::sqrt(d);
     const Eigen::Matrix<double, 1, 1> r(degenerate ? 0.0 : e / (sqrt_d * sigma));
     if (want_jacobians) {

@@ -19,6 +19,10 @@
 
 namespace vilc::odometry_internal {
 
+// A Sampson denominator |F x_ref|_2^2 + |F^T x_cur|_2^2 (the first two entries) below this
+// is zero: the match is on the epipole or t = 0, and its distance is taken as 0.
+inline constexpr double kSampsonDenominatorFloor = 1e-300;
+
 // Rotation vectors with left updates: Plus(theta, delta) = Log(Exp(delta) Exp(theta)).
 class RotationVectorManifold : public ceres::Manifold {
  public:
@@ -121,7 +125,7 @@ struct SampsonFunctor {
     const V3 ftx = f.transpose() * xc;
     const T e = xc.dot(fx);
     const T d = fx[0] * fx[0] + fx[1] * fx[1] + ftx[0] * ftx[0] + ftx[1] * ftx[1];
-    residual[0] = e / (ceres::sqrt(d + T(1e-300)) * T(sigma));
+    residual[0] = e / (ceres::sqrt(d + T(kSampsonDenominatorFloor)) * T(sigma));
     return true;
   }
 };

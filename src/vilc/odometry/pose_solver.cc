@@ -545,6 +545,16 @@ struct TangentCovariance {
 // M36: s^2 (J^T J)^-1 with J the Jacobian of the residuals without the robust loss, taken
 // in the tangent space of the manifolds (Problem::Evaluate), and s^2 = 2 cost / (m - n)
 // the residual variance of m residuals and n parameters (1 without redundancy).
+//
+// By hand rather than with ceres::Covariance, which gives the same values at a higher
+// cost. Measured against ceres::Covariance (DENSE_SVD and SPARSE_QR, no loss, the same s^2)
+// on synthetic problems (Photonfocus pinhole, 1 px noise, 300-1000 matches, kMl and kDemo,
+// 0-100 % with depth; 10 problems x 20 runs, interleaved in one run): the covariances
+// agree to 2e-15 .. 1.4e-12 (relative, Frobenius), and to 2.5e-8 with 2 % of the matches
+// with depth (cond(J^T J) eps); the covariance step takes 3.4-18x as long with
+// ceres::Covariance (kMl, 1000 points, half with depth: 17-18 us against 62-104 us) and a whole
+// SolvePose 1.2-10x (0.13-0.16 ms against 0.34-0.81 ms), as the Problem's destruction
+// also takes longer after Covariance::Compute.
 TangentCovariance ComputeTangentCovariance(PoseProblem* p) {
   ceres::Problem::EvaluateOptions evaluate_options;
   evaluate_options.apply_loss_function = false;

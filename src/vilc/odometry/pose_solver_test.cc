@@ -161,6 +161,88 @@ TEST(EstimatePose, AllPointsAtOneFarDepthAreDegenerate) {
   }
 }
 
+// The residuals SolvePose minimises, written out without Ceres or MlBatchCost, for
+// reference_pixel_sigma = 0 (the whitening of M34 is then 1 / sigma) and no loss. kMl: the
+// reprojection error (M34) per depth match and the signed Sampson distance (M35) over
+// sigma / sqrt(2) per bearing match; kDemo: thesis eqs. 3.8-3.9 and 3.11.
+Eigen::VectorXd IndependentResiduals(const Correspondences& matches, const Pose& pose,
+                                     const SolverOptions& options) {
+  const Eigen::Matrix3d kinv = kK.inverse();
+  const bool ml = options.residuals == ResidualForm::kMl;
+  std::vector<double> r;
+  for (const DepthCorrespondence& m : matches.with_depth) {
+    const Eigen::Vector3d q = pose * m.reference_point;
+    const Eigen::Vector3d h = kK * q;
+    const Eigen::Vector3d ray = kinv * m.current_pixel.homogeneous();
+    r.push_back(ml ? (h.x() / h.z() - m.current_pixel.x()) / options.pixel_sigma
+                   : q.x() - ray.x() / ray.z() * q.z());
+    r.push_back(ml ? (h.y() / h.z() - m.current_pixel.y()) / options.pixel_sigma
+                   : q.y() - ray.y() / ray.z() * q.z());
+  }
+  const Eigen::Matrix3d f = kinv.transpose() * Hat(pose.translation()) * pose.linear() * kinv;
+  for (const BearingCorrespondence& m : matches.without_depth) {
+    const Eigen::Vector3d xr = m.reference_pixel.homogeneous();
+    const Eigen::Vector3d xc = m.current_pixel.homogeneous();
+    const Eigen::Vector3d fx = f * xr;
+    const Eigen::Vector3d ftx = f.transpose() * xc;
+    const double sampson =
+        xc.dot(fx) / std::sqrt(fx.head<2>().squaredNorm() + ftx.head<2>().squaredNorm());
+    r.push_back(ml ? sampson / (options.pixel_sigma / std::sqrt(2.0))
+                   : pose.translation().cross(kinv * xc).dot(pose.linear() * (kinv * xr)));
+  }
+  return Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+}
+
+// Central differences in the tangent space [t; delta] of the solver, R <- Exp(delta) R.
+Eigen::MatrixXd FiniteDifferenceJacobian(const Correspondences& matches, const Pose& pose,
+                                         const SolverOptions& options) {
+  constexpr double kStep = 1e-6;  // m and rad
+  const auto perturbed = [&](int k, double h) {
+    Vector6d d = Vector6d::Zero();
+    d[k] = h;
+    return IndependentResiduals(
+        matches, MakePose(ExpSO3(d.tail<3>()) * pose.linear(), pose.translation() + d.head<3>()),
+        options);
+  };
+  Eigen::MatrixXd j(IndependentResiduals(matches, pose, options).size(), 6);
+  for (int k = 0; k < 6; ++k) {
+    j.col(k) = (perturbed(k, kStep) - perturbed(k, -kStep)) / (2.0 * kStep);
+  }
+  return j;
+}
+
+class CovarianceTest : public ::testing::TestWithParam<ResidualForm> {};
+
+// M36 against an independent computation: s^2 (J^T J)^-1 with J by finite differences of
+// the residuals above and s^2 = |r|^2 / (m - 6), at the solver's solution.
+TEST_P(CovarianceTest, MatchesFiniteDifferencesOfTheResiduals) {
+  const Pose truth = SimultaneousMotion(0.01, 0.01);
+  const SyntheticFeatures features = Features(truth, 0.5, 1.0, 300, 21);
+  SolverOptions options;
+  options.residuals = GetParam();
+  options.loss = RobustLoss::kNone;
+  options.reference_pixel_sigma = 0.0;
+  options.bearing_only_below_depth_matches = 0;  // the bearing matches enter the solve
+  const PoseEstimate estimate = SolvePose(kK, features.matches, truth, options);
+  ASSERT_TRUE(estimate.ok()) << estimate.message;
+  ASSERT_GT(estimate.bearing_inliers, 50);
+  const Pose& solution = estimate.current_from_reference;
+  const Eigen::VectorXd r = IndependentResiduals(features.matches, solution, options);
+  const Eigen::MatrixXd j = FiniteDifferenceJacobian(features.matches, solution, options);
+  const double s2 = r.squaredNorm() / static_cast<double>(r.size() - 6);
+  const Matrix6d expected = s2 * (j.transpose() * j).inverse();
+  EXPECT_NEAR(2.0 * estimate.final_cost, r.squaredNorm(), 1e-9 * r.squaredNorm());
+  for (int a = 0; a < 6; ++a) {
+    for (int b = 0; b < 6; ++b) {
+      const double scale = std::sqrt(expected(a, a) * expected(b, b));
+      EXPECT_NEAR(estimate.covariance(a, b), expected(a, b), 1e-6 * scale) << a << ", " << b;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Forms, CovarianceTest,
+                         ::testing::Values(ResidualForm::kDemo, ResidualForm::kMl));
+
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 

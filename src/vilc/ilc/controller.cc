@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include <Eigen/Cholesky>
 
@@ -125,43 +127,53 @@ bool IlcController::Diverging(double joint_rms, double error_rms, double noise_r
   return jump || growing;
 }
 
-IlcUpdate IlcController::Update(const JointErrors& errors) {
+IlcUpdate IlcController::RefusedUpdate(IlcUpdate update, std::string message) const {
+  update.refused = true;
+  update.command = command();
+  update.message = std::move(message);
+  for (uint32_t& f : update.flags) {
+    f = kFlagRefused;
+  }
+  for (std::string& m : update.messages) {
+    m = update.message;
+  }
+  return update;
+}
+
+// The covariance Sigma_i of waypoint i, when it has one of the right size:
+// its trace counts for the noise, and e_i^T Sigma_i^-1 e_i for the whitened
+// error where Sigma_i is positive definite (LDL^T with D > 0).
+void IlcController::AddCovariance(const JointErrors& errors, size_t i, LawInput* input,
+                                  ErrorSums* sums) const {
+  const Eigen::Index n = reference_.cols();
+  const JointVector& e = errors.error[i];
+  if (!errors.covariance.empty() && errors.covariance[i] && errors.covariance[i]->rows() == n &&
+      errors.covariance[i]->cols() == n && errors.covariance[i]->allFinite()) {
+    input->covariance[i] = errors.covariance[i];
+    sums->noise_sq += errors.covariance[i]->trace();
+    ++sums->with_covariance;
+    // e^T Sigma^-1 e, where Sigma is positive definite.
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(*errors.covariance[i]);
+    if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0.0).all()) {
+      sums->whitened_sq += e.dot(ldlt.solve(e));
+      ++sums->whitened;
+    }
+  }
+}
+
+// The law's input e_j, c_j = u_j - u_1 (M50) and the covariances: which
+// waypoints have an error that may drive the update, and why not.
+LawInput IlcController::CollectErrors(const JointErrors& errors, IlcUpdate* update,
+                                      ErrorSums* sums) const {
   const Eigen::Index count = reference_.rows();
   const Eigen::Index n = reference_.cols();
-  IlcUpdate update;
-  update.flags.assign(static_cast<size_t>(count), kFlagNone);
-  update.messages.assign(static_cast<size_t>(count), "");
-  update.gain_scale = gain_scale_;
   const size_t expected = static_cast<size_t>(count);
-  if (errors.error.size() != expected || errors.usable.size() != expected ||
-      errors.status.size() != expected ||
-      (!errors.covariance.empty() && errors.covariance.size() != expected)) {
-    update.refused = true;
-    update.command = command();
-    update.message = fmt::format("errors for {} waypoints, expected {}: update refused",
-                                 errors.error.size(), count);
-    for (uint32_t& f : update.flags) {
-      f = kFlagRefused;
-    }
-    for (std::string& m : update.messages) {
-      m = update.message;
-    }
-    return update;
-  }
-
-  // Which waypoints have an error that may drive the update, and why not.
   LawInput input;
   input.error = Eigen::MatrixXd::Zero(count, n);
   input.usable.assign(expected, false);
   input.dt = dt_;
   input.correction = current_ - reference_;
   input.covariance.assign(expected, std::nullopt);
-  double error_sq = 0.0;
-  double noise_sq = 0.0;
-  double whitened_sq = 0.0;
-  int usable_count = 0;
-  int covariance_count = 0;
-  int whitened_count = 0;
   for (size_t i = 0; i < expected; ++i) {
     const Eigen::Index r = static_cast<Eigen::Index>(i);
     const JointVector& e = errors.error[i];
@@ -177,82 +189,93 @@ IlcUpdate IlcController::Update(const JointErrors& errors) {
       why = "error is not finite";
     }
     if (!why.empty()) {
-      update.flags[i] |= kFlagKeptCommand;
-      update.messages[i] = why;
+      update->flags[i] |= kFlagKeptCommand;
+      update->messages[i] = why;
       continue;
     }
     if (status == WaypointErrorStatus::kOdometryFallback) {
-      update.flags[i] |= kFlagFallbackEstimate;
+      update->flags[i] |= kFlagFallbackEstimate;
     } else if (status == WaypointErrorStatus::kPreviousWaypointError) {
-      update.flags[i] |= kFlagPreviousWaypointError;
+      update->flags[i] |= kFlagPreviousWaypointError;
     }
     if (status != WaypointErrorStatus::kOk && i < errors.message.size()) {
-      update.messages[i] = errors.message[i];
+      update->messages[i] = errors.message[i];
     }
     input.usable[i] = true;
     input.error.row(r) = e.transpose();
-    error_sq += e.squaredNorm();
-    ++usable_count;
-    if (!errors.covariance.empty() && errors.covariance[i] && errors.covariance[i]->rows() == n &&
-        errors.covariance[i]->cols() == n && errors.covariance[i]->allFinite()) {
-      input.covariance[i] = errors.covariance[i];
-      noise_sq += errors.covariance[i]->trace();
-      ++covariance_count;
-      // e^T Sigma^-1 e, where Sigma is positive definite.
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(*errors.covariance[i]);
-      if (ldlt.info() == Eigen::Success && (ldlt.vectorD().array() > 0.0).all()) {
-        whitened_sq += e.dot(ldlt.solve(e));
-        ++whitened_count;
-      }
-    }
+    sums->error_sq += e.squaredNorm();
+    ++sums->usable;
+    AddCovariance(errors, i, &input, sums);
   }
-  update.error_rms = usable_count > 0 ? std::sqrt(error_sq / usable_count) : 0.0;
-  double divergence_error = update.error_rms;
-  double noise_rms = covariance_count > 0 ? std::sqrt(noise_sq / covariance_count) : 0.0;
-  if (options_.divergence.whiten && usable_count > 0 && whitened_count == usable_count) {
+  return input;
+}
+
+// error_rms = sqrt(sum |e_i|^2 / N_usable); the error for divergence is that
+// RMS, or sqrt(sum e_i^T Sigma_i^-1 e_i / N_usable) when every usable
+// waypoint has a positive definite covariance (`whiten`). The noise is
+// sqrt(mean tr(Sigma_i)), or sqrt(n) in whitened units.
+IlcController::ErrorMeasure IlcController::MeasureError(const ErrorSums& sums,
+                                                        IlcUpdate* update) const {
+  const Eigen::Index n = reference_.cols();
+  update->error_rms = sums.usable > 0 ? std::sqrt(sums.error_sq / sums.usable) : 0.0;
+  ErrorMeasure measure;
+  measure.error = update->error_rms;
+  measure.noise_rms =
+      sums.with_covariance > 0 ? std::sqrt(sums.noise_sq / sums.with_covariance) : 0.0;
+  if (options_.divergence.whiten && sums.usable > 0 && sums.whitened == sums.usable) {
     // In units of the noise: near a wrist singularity the joint error swings
     // along the direction the camera hardly sees, and the plain RMS is then
     // mostly that swing (docs/ilc.md "Safety"). Pure noise gives sqrt(n).
-    divergence_error = std::sqrt(whitened_sq / usable_count);
-    noise_rms = std::sqrt(static_cast<double>(n));
+    measure.error = std::sqrt(sums.whitened_sq / sums.usable);
+    measure.noise_rms = std::sqrt(static_cast<double>(n));
   }
+  return measure;
+}
 
-  Eigen::MatrixXd candidate = current_;
-  if (usable_count > 0) {
-    history_.push_back(divergence_error);
+// Divergence: the candidate is the best command so far (the projection
+// still limits the step), the law forgets its memory and its gain drops by
+// gain_reduction.
+Eigen::MatrixXd IlcController::RollBack(double error, IlcUpdate* update) {
+  // Back to the best command, at most max_step per run (the projection).
+  law_->Reset();
+  law_->ScaleGain(options_.divergence.gain_reduction);
+  gain_scale_ *= options_.divergence.gain_reduction;
+  history_.clear();
+  update->rolled_back = true;
+  for (uint32_t& f : update->flags) {
+    f |= kFlagRolledBack;
   }
-  if (usable_count > 0 && Diverging(update.error_rms, divergence_error, noise_rms)) {
-    // Back to the best command, at most max_step per run (the projection).
-    candidate = best_;
-    law_->Reset();
-    law_->ScaleGain(options_.divergence.gain_reduction);
-    gain_scale_ *= options_.divergence.gain_reduction;
-    history_.clear();
-    update.rolled_back = true;
-    for (uint32_t& f : update.flags) {
-      f |= kFlagRolledBack;
-    }
-    update.message = fmt::format("error {:.3g} diverging from the best {:.3g}: rolled back",
-                                 divergence_error, best_error_);
-    // The run after the rollback is the new baseline. A disturbance that
-    // drifts makes the old best error unreachable, and comparing with it
-    // would roll back run after run while the command stands still.
-    best_error_ = -1.0;
-  } else if (usable_count > 0) {
-    if (best_error_ < 0.0 || divergence_error < best_error_) {
-      best_error_ = divergence_error;
-      best_ = current_;
-    }
-    Eigen::MatrixXd delta = law_->Update(input);
-    const Eigen::MatrixXd correction =
-        ApplyQFilter(options_.q_filter, input.correction + delta);  // M50
-    candidate = reference_ + correction;
-    for (Eigen::Index i = 0; i < count; ++i) {
-      if (!input.usable[static_cast<size_t>(i)]) {
-        candidate.row(i) = current_.row(i);  // the waypoint keeps its command
-      }
+  update->message =
+      fmt::format("error {:.3g} diverging from the best {:.3g}: rolled back", error, best_error_);
+  // The run after the rollback is the new baseline. A disturbance that
+  // drifts makes the old best error unreachable, and comparing with it
+  // would roll back run after run while the command stands still.
+  best_error_ = -1.0;
+  return best_;
+}
+
+// The learning step: delta = law(e_j), c' = Q(c_j + delta) (M50) and the
+// candidate u' = u_1 + c'; waypoints without a usable error keep u_j.
+Eigen::MatrixXd IlcController::Learn(const LawInput& input, double error) {
+  if (best_error_ < 0.0 || error < best_error_) {
+    best_error_ = error;
+    best_ = current_;
+  }
+  Eigen::MatrixXd delta = law_->Update(input);
+  const Eigen::MatrixXd correction =
+      ApplyQFilter(options_.q_filter, input.correction + delta);  // M50
+  Eigen::MatrixXd candidate = reference_ + correction;
+  for (Eigen::Index i = 0; i < candidate.rows(); ++i) {
+    if (!input.usable[static_cast<size_t>(i)]) {
+      candidate.row(i) = current_.row(i);  // the waypoint keeps its command
     }
   }
+  return candidate;
+}
+
+// u_{j+1} = Project(u_j, u') (M51), and on to the next run.
+IlcUpdate IlcController::ProjectAndAdvance(const Eigen::MatrixXd& candidate, int usable,
+                                           IlcUpdate update) {
   std::vector<uint32_t> projection_flags;
   StatusOr<Eigen::MatrixXd> next = projector_.Project(current_, candidate, &projection_flags);
   if (!next.ok()) {
@@ -262,7 +285,7 @@ IlcUpdate IlcController::Update(const JointErrors& errors) {
     update.message = "safety projection refused: " + next.status().message();
     return update;
   }
-  for (size_t i = 0; i < expected; ++i) {
+  for (size_t i = 0; i < projection_flags.size(); ++i) {
     update.flags[i] |= projection_flags[i];
   }
   current_ = std::move(next).value();
@@ -271,9 +294,36 @@ IlcUpdate IlcController::Update(const JointErrors& errors) {
   update.command = command();
   if (update.message.empty()) {
     update.message = fmt::format("run {}: {} of {} waypoints learned, error {:.3g} rad", run_ - 1,
-                                 usable_count, count, update.error_rms);
+                                 usable, reference_.rows(), update.error_rms);
   }
   return update;
+}
+
+IlcUpdate IlcController::Update(const JointErrors& errors) {
+  const Eigen::Index count = reference_.rows();
+  IlcUpdate update;
+  update.flags.assign(static_cast<size_t>(count), kFlagNone);
+  update.messages.assign(static_cast<size_t>(count), "");
+  update.gain_scale = gain_scale_;
+  const size_t expected = static_cast<size_t>(count);
+  if (errors.error.size() != expected || errors.usable.size() != expected ||
+      errors.status.size() != expected ||
+      (!errors.covariance.empty() && errors.covariance.size() != expected)) {
+    return RefusedUpdate(std::move(update),
+                         fmt::format("errors for {} waypoints, expected {}: update refused",
+                                     errors.error.size(), count));
+  }
+  ErrorSums sums;
+  const LawInput input = CollectErrors(errors, &update, &sums);
+  const ErrorMeasure measure = MeasureError(sums, &update);
+  Eigen::MatrixXd candidate = current_;
+  if (sums.usable > 0) {
+    history_.push_back(measure.error);
+    candidate = Diverging(update.error_rms, measure.error, measure.noise_rms)
+                    ? RollBack(measure.error, &update)
+                    : Learn(input, measure.error);
+  }
+  return ProjectAndAdvance(candidate, sums.usable, std::move(update));
 }
 
 }  // namespace vilc

@@ -115,10 +115,33 @@ class IlcController {
         projector_(std::move(projector)),
         options_(std::move(options)),
         dt_(std::move(dt)) {}
+  // Sums over the usable waypoints of one run's errors.
+  struct ErrorSums {
+    double error_sq = 0.0;     // sum |e_i|^2
+    double noise_sq = 0.0;     // sum tr(Sigma_i) over the waypoints with a covariance
+    double whitened_sq = 0.0;  // sum e_i^T Sigma_i^-1 e_i over the positive definite Sigma_i
+    int usable = 0;
+    int with_covariance = 0;
+    int whitened = 0;
+  };
+  // The run's error as measured for divergence, and its noise.
+  struct ErrorMeasure {
+    double error = 0.0;
+    double noise_rms = 0.0;
+  };
+
   std::vector<JointVector> ToVectors(const Eigen::MatrixXd& m) const;
   // `joint_rms` the plain RMS (for the floor), `error_rms` and `noise_rms`
   // the error and noise as measured for divergence.
   bool Diverging(double joint_rms, double error_rms, double noise_rms) const;
+  // The steps of Update().
+  IlcUpdate RefusedUpdate(IlcUpdate update, std::string message) const;
+  LawInput CollectErrors(const JointErrors& errors, IlcUpdate* update, ErrorSums* sums) const;
+  void AddCovariance(const JointErrors& errors, size_t i, LawInput* input, ErrorSums* sums) const;
+  ErrorMeasure MeasureError(const ErrorSums& sums, IlcUpdate* update) const;
+  Eigen::MatrixXd RollBack(double error, IlcUpdate* update);
+  Eigen::MatrixXd Learn(const LawInput& input, double error);
+  IlcUpdate ProjectAndAdvance(const Eigen::MatrixXd& candidate, int usable, IlcUpdate update);
 
   Eigen::MatrixXd reference_;    // u_1 = q_gt (N x n)
   Eigen::MatrixXd current_;      // u_j

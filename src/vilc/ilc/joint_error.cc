@@ -12,6 +12,12 @@ namespace {
 
 // Step of the central differences in the covariance propagation (m, rad).
 constexpr double kCovarianceStep = 1e-6;
+// Largest deviation of an observed rotation from orthonormality.
+constexpr double kRotationTolerance = 1e-6;
+// IK tolerances of the error calculation (m, rad) and its restarts after a
+// failed seeded attempt (JointErrorIkOptions).
+constexpr double kIkTolerance = 1e-12;
+constexpr int kIkRestarts = 8;
 
 bool IsFinite(const OdometryObservation& observation) {
   return observation.rotation.allFinite() && observation.translation.allFinite() &&
@@ -84,9 +90,9 @@ JointErrors JointErrors::FromErrors(const std::vector<JointVector>& errors) {
 
 IkOptions JointErrorIkOptions() {
   IkOptions options;
-  options.position_tolerance = 1e-12;
-  options.rotation_tolerance = 1e-12;
-  options.max_restarts = 8;
+  options.position_tolerance = kIkTolerance;
+  options.rotation_tolerance = kIkTolerance;
+  options.max_restarts = kIkRestarts;
   options.branch_policy = IkBranchPolicy::kRequireSeed;
   return options;
 }
@@ -170,33 +176,36 @@ StatusOr<JointErrorModel> ParseJointErrorModel(const std::string& name) {
   return InvalidArgument("joint error model '{}' is unknown (thesis | flange)", name);
 }
 
-JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& reference_joints,
-                                                             const OdometryObservation& observation,
-                                                             int iteration,
-                                                             const JointVector* run_joints) const {
-  Single out;
-  out.q_hat = reference_joints;
+bool JointErrorEstimator::RejectObservation(const OdometryObservation& observation, Single* out) {
   if (observation.status == ObservationStatus::kFailed) {
-    out.status = WaypointErrorStatus::kOdometryFailed;
-    out.message = "odometry failed";
-    return out;
+    out->status = WaypointErrorStatus::kOdometryFailed;
+    out->message = "odometry failed";
+    return true;
   }
-  if (!IsFinite(observation) || !IsRotationMatrix(observation.rotation, 1e-6)) {
-    out.status = WaypointErrorStatus::kInvalidInput;
-    out.message = "odometry estimate is not finite or its rotation is not a rotation matrix";
-    return out;
+  if (!IsFinite(observation) || !IsRotationMatrix(observation.rotation, kRotationTolerance)) {
+    out->status = WaypointErrorStatus::kInvalidInput;
+    out->message = "odometry estimate is not finite or its rotation is not a rotation matrix";
+    return true;
   }
-  // kFlange: T*_W_F = T_W_Cgt T_W_Cj^-1 FK(q_j) with T_W_Cj = T_W_Cgt T_Cj_Cgt^-1,
-  // i.e. T_W_Cgt T_Cj_Cgt T_W_Cgt^-1 FK(q_j), solved from q_j. The solution
-  // is the one the descent from q_j reaches: it may cross the wrist
-  // singularity (a continuous joint motion that changes the wrist's
-  // configuration label), and no eq. 3.20 window applies, since the mount can
-  // change by a large amount in any run. The controller's step limit bounds
-  // what the robot is asked to do.
+  return false;
+}
+
+// kThesis (M37-M39): q_hat = IK(T*_W_F; seed q_gt, window w_j of eq. 3.20)
+// with T*_W_F = T_W_Cgt T_Cj_Cgt^-1 T_F_C^-1.
+// kFlange: T*_W_F = T_W_Cgt T_W_Cj^-1 FK(q_j) with T_W_Cj = T_W_Cgt T_Cj_Cgt^-1,
+// i.e. T_W_Cgt T_Cj_Cgt T_W_Cgt^-1 FK(q_j), solved from q_j. The solution
+// is the one the descent from q_j reaches: it may cross the wrist
+// singularity (a continuous joint motion that changes the wrist's
+// configuration label), and no eq. 3.20 window applies, since the mount can
+// change by a large amount in any run. The controller's step limit bounds
+// what the robot is asked to do. `window` gets the window used (0 = none).
+IkResult JointErrorEstimator::SolveWaypoint(const JointVector& reference_joints,
+                                            const OdometryObservation& observation, int iteration,
+                                            const JointVector* run_joints, double* window) const {
   const bool flange = run_joints != nullptr;
   IkOptions ik = options_.ik;
-  const double window = options_.shrink_window && !flange ? ShrinkingSearchWindow(iteration) : 0.0;
-  ik.search_window = window;
+  *window = options_.shrink_window && !flange ? ShrinkingSearchWindow(iteration) : 0.0;
+  ik.search_window = *window;
   if (flange) {
     ik.branch_policy = IkBranchPolicy::kPreferSeed;
   }
@@ -208,49 +217,84 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
     target = world_from_reference * observation.CurrentFromReference() *
              world_from_reference.inverse() * model_.FlangePose(seed);
   }
-  const IkResult solution = solver.Solve(target, seed);
+  return solver.Solve(target, seed);
+}
+
+// q within window_boundary_tolerance of an edge of [seed - w, seed + w]
+// that lies inside the joint limits: the solution is outside the window.
+bool JointErrorEstimator::OnWindowBoundary(const JointVector& seed, const JointVector& q,
+                                           double window, Single* out) const {
+  if (!(window > 0.0)) {
+    return false;
+  }
+  for (int k = 0; k < model_.num_joints(); ++k) {
+    const double lower = seed[k] - window;
+    const double upper = seed[k] + window;
+    const double tol = options_.window_boundary_tolerance;
+    if ((lower > model_.lower_limits()[k] && q[k] <= lower + tol) ||
+        (upper < model_.upper_limits()[k] && q[k] >= upper - tol)) {
+      out->status = WaypointErrorStatus::kOnWindowBoundary;
+      out->message =
+          fmt::format("joint {} on the search window boundary (+-{:.4f} rad)", k + 1, window);
+      return true;
+    }
+  }
+  return false;
+}
+
+// kThesis never leaves q_gt's arm configuration. kFlange: a descent from
+// q_j may cross the wrist singularity, but a random restart that ends on
+// another configuration means the pose is out of reach on q_j's branch
+// within the limits (typically a wrist joint at its limit); commanding it
+// would swing the wrist by pi, so the waypoint's error is not used.
+bool JointErrorEstimator::ConfigurationChanged(const JointVector& seed, const JointVector& q,
+                                               bool flange, int restarts, Single* out) const {
+  const auto before = SphericalWristConfiguration(model_, seed);
+  const auto after = SphericalWristConfiguration(model_, q);
+  if ((!flange || restarts > 0) && before && after && !SameConfiguration(*before, *after)) {
+    out->status = WaypointErrorStatus::kConfigurationChanged;
+    out->message = flange ? fmt::format(
+                                "the flange pose is reachable only on arm configuration {} (after "
+                                "{} IK restarts), not on the run's {} within the joint limits",
+                                after->ToString(), restarts, before->ToString())
+                          : "arm configuration " + after->ToString() +
+                                " differs from the reference " + before->ToString();
+    return true;
+  }
+  return false;
+}
+
+JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& reference_joints,
+                                                             const OdometryObservation& observation,
+                                                             int iteration,
+                                                             const JointVector* run_joints) const {
+  Single out;
+  out.q_hat = reference_joints;
+  if (RejectObservation(observation, &out)) {
+    return out;
+  }
+  const bool flange = run_joints != nullptr;
+  double window = 0.0;
+  const IkResult solution =
+      SolveWaypoint(reference_joints, observation, iteration, run_joints, &window);
   if (!solution.ok()) {
     out.status = WaypointErrorStatus::kIkFailed;
     out.message = std::string("IK ") + IkStatusName(solution.status) + ": " + solution.message;
     return out;
   }
-  if (window > 0.0) {
-    for (int k = 0; k < model_.num_joints(); ++k) {
-      const double lower = seed[k] - window;
-      const double upper = seed[k] + window;
-      const double tol = options_.window_boundary_tolerance;
-      if ((lower > model_.lower_limits()[k] && solution.q[k] <= lower + tol) ||
-          (upper < model_.upper_limits()[k] && solution.q[k] >= upper - tol)) {
-        out.status = WaypointErrorStatus::kOnWindowBoundary;
-        out.message =
-            fmt::format("joint {} on the search window boundary (+-{:.4f} rad)", k + 1, window);
-        return out;
-      }
-    }
+  const JointVector& seed = flange ? *run_joints : reference_joints;
+  if (OnWindowBoundary(seed, solution.q, window, &out)) {
+    return out;
   }
   // kFlange: of the copies of the IK's solution (whole turns, the flipped
   // wrist) the one on q_j's branch nearest q_j is the motion the camera error
   // asks for; a restart may have returned another.
   const JointVector q = flange ? NearestOnSeedBranch(model_, solution.q, seed) : solution.q;
-  // kThesis never leaves q_gt's arm configuration. kFlange: a descent from
-  // q_j may cross the wrist singularity, but a random restart that ends on
-  // another configuration means the pose is out of reach on q_j's branch
-  // within the limits (typically a wrist joint at its limit); commanding it
-  // would swing the wrist by pi, so the waypoint's error is not used.
-  const auto before = SphericalWristConfiguration(model_, seed);
-  const auto after = SphericalWristConfiguration(model_, q);
-  if ((!flange || solution.restarts > 0) && before && after &&
-      !SameConfiguration(*before, *after)) {
-    out.status = WaypointErrorStatus::kConfigurationChanged;
-    out.message = flange ? fmt::format(
-                               "the flange pose is reachable only on arm configuration {} (after "
-                               "{} IK restarts), not on the run's {} within the joint limits",
-                               after->ToString(), solution.restarts, before->ToString())
-                         : "arm configuration " + after->ToString() +
-                               " differs from the reference " + before->ToString();
+  if (ConfigurationChanged(seed, q, flange, solution.restarts, &out)) {
     return out;
   }
-  // kFlange: e = q_j - IK(T*_W_F), reported as q_hat = q_gt + e.
+  // kThesis: e = q_hat - q_gt (M40). kFlange: e = q_j - IK(T*_W_F),
+  // reported as q_hat = q_gt + e.
   out.q_hat = flange ? JointVector(reference_joints + (seed - q)) : q;
   if (observation.status == ObservationStatus::kFallback) {
     out.status = WaypointErrorStatus::kOdometryFallback;

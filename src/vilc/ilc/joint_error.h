@@ -166,6 +166,16 @@ class JointErrorEstimator {
   };
   Single EstimateOne(const JointVector& reference_joints, const OdometryObservation& observation,
                      int iteration, const JointVector* run_joints) const;
+  // The steps of EstimateOne(); the bool ones return true when the waypoint
+  // failed, with `out` saying why.
+  static bool RejectObservation(const OdometryObservation& observation, Single* out);
+  IkResult SolveWaypoint(const JointVector& reference_joints,
+                         const OdometryObservation& observation, int iteration,
+                         const JointVector* run_joints, double* window) const;
+  bool OnWindowBoundary(const JointVector& seed, const JointVector& q, double window,
+                        Single* out) const;
+  bool ConfigurationChanged(const JointVector& seed, const JointVector& q, bool flange,
+                            int restarts, Single* out) const;
 
   const KinematicModel& model_;
   Pose flange_from_camera_;

@@ -123,9 +123,8 @@ void SafetyProjector::Violations(const Eigen::MatrixXd& next, Eigen::Index k, co
   }
 }
 
-StatusOr<Eigen::MatrixXd> SafetyProjector::Project(const Eigen::MatrixXd& current,
-                                                   const Eigen::MatrixXd& candidate,
-                                                   std::vector<uint32_t>* flags) const {
+Status SafetyProjector::CheckProjectInput(const Eigen::MatrixXd& current,
+                                          const Eigen::MatrixXd& candidate) const {
   const Eigen::Index count = current.rows();
   const Eigen::Index n = current.cols();
   if (count != dt_.size() || n != lower_.size() || candidate.rows() != count ||
@@ -141,8 +140,17 @@ StatusOr<Eigen::MatrixXd> SafetyProjector::Project(const Eigen::MatrixXd& curren
       }
     }
   }
-  flags->assign(count, kFlagNone);
-  // 1-2: clip into the box of step and limits.
+  return Status::Ok();
+}
+
+// Steps 1-2 of M51, element by element: x = clamp(u', u - max_step,
+// u + max_step), then x = clamp(x, min(lower + m, u), max(upper - m, u)).
+// Returns the change x - u (0 where u' is not finite).
+Eigen::MatrixXd SafetyProjector::ClipToBox(const Eigen::MatrixXd& current,
+                                           const Eigen::MatrixXd& candidate,
+                                           std::vector<uint32_t>* flags) const {
+  const Eigen::Index count = current.rows();
+  const Eigen::Index n = current.cols();
   Eigen::MatrixXd change = Eigen::MatrixXd::Zero(count, n);
   for (Eigen::Index i = 0; i < count; ++i) {
     for (Eigen::Index k = 0; k < n; ++k) {
@@ -166,52 +174,80 @@ StatusOr<Eigen::MatrixXd> SafetyProjector::Project(const Eigen::MatrixXd& curren
       change(i, k) = x - u;
     }
   }
+  return change;
+}
+
+// Step 3 of M51 for joint k: while a velocity v_i = (u[i] - u[i-1]) / dt_i
+// or acceleration a_i = 2 (v_{i+1} - v_i) / (dt_i + dt_{i+1}) exceeds its
+// bound, halve the change of the waypoints it involves (after kMaxHalvings
+// halvings the change is 0, and u_j satisfies every bound). Then the
+// rounding guard; a joint that still violates a bound keeps u_j.
+void SafetyProjector::ShrinkJoint(const Eigen::MatrixXd& current, Eigen::Index k,
+                                  Eigen::MatrixXd* change, Eigen::MatrixXd* next,
+                                  std::vector<uint32_t>* flags) const {
+  const Eigen::Index count = current.rows();
+  std::vector<Violation> violations;
+  std::vector<int> halvings(static_cast<size_t>(count), 0);
+  std::vector<char> shrink(static_cast<size_t>(count));
+  const Bounds bounds = BoundsOf(current, k);
+  for (int pass = 0; pass <= kMaxHalvings + 1; ++pass) {
+    Violations(*next, k, bounds, &violations);
+    if (violations.empty()) {
+      break;
+    }
+    std::fill(shrink.begin(), shrink.end(), 0);
+    for (const Violation& v : violations) {
+      const Eigen::Index first = v.index - 1;
+      const Eigen::Index last = v.kind == 0 ? v.index : v.index + 1;
+      for (Eigen::Index m = first; m <= last; ++m) {
+        shrink[m] = 1;
+        (*flags)[m] |= v.kind == 0 ? kFlagScaledVelocity : kFlagScaledAcceleration;
+      }
+    }
+    for (Eigen::Index m = 0; m < count; ++m) {
+      if (shrink[m] == 0) {
+        continue;
+      }
+      (*change)(m, k) = ++halvings[m] > kMaxHalvings ? 0.0 : 0.5 * (*change)(m, k);
+      (*next)(m, k) = current(m, k) + (*change)(m, k);
+    }
+  }
+  GuardRounding(current, k, next);
+  Violations(*next, k, bounds, &violations);
+  if (!violations.empty()) {
+    // Cannot happen (the last command satisfies every bound), but never
+    // return an unsafe command: keep the joint as it was.
+    next->col(k) = current.col(k);
+  }
+}
+
+// Rounding guard: u + change may land one ulp beyond the step or box.
+void SafetyProjector::GuardRounding(const Eigen::MatrixXd& current, Eigen::Index k,
+                                    Eigen::MatrixXd* next) const {
+  for (Eigen::Index i = 0; i < current.rows(); ++i) {
+    const double u = current(i, k);
+    double& x = (*next)(i, k);
+    x = std::clamp(x, std::min(lower_[k] + options_.limit_margin, u),
+                   std::max(upper_[k] - options_.limit_margin, u));
+    while (std::abs(x - u) > options_.max_step) {
+      x = std::nextafter(x, u);
+    }
+  }
+}
+
+StatusOr<Eigen::MatrixXd> SafetyProjector::Project(const Eigen::MatrixXd& current,
+                                                   const Eigen::MatrixXd& candidate,
+                                                   std::vector<uint32_t>* flags) const {
+  if (Status status = CheckProjectInput(current, candidate); !status.ok()) {
+    return status;
+  }
+  flags->assign(current.rows(), kFlagNone);
+  // 1-2: clip into the box of step and limits.
+  Eigen::MatrixXd change = ClipToBox(current, candidate, flags);
   // 3: shrink changes until the velocity and acceleration constraints hold.
   Eigen::MatrixXd next = current + change;
-  std::vector<Violation> violations;
-  std::vector<int> halvings(static_cast<size_t>(count));
-  std::vector<char> shrink(static_cast<size_t>(count));
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const Bounds bounds = BoundsOf(current, k);
-    std::fill(halvings.begin(), halvings.end(), 0);
-    for (int pass = 0; pass <= kMaxHalvings + 1; ++pass) {
-      Violations(next, k, bounds, &violations);
-      if (violations.empty()) {
-        break;
-      }
-      std::fill(shrink.begin(), shrink.end(), 0);
-      for (const Violation& v : violations) {
-        const Eigen::Index first = v.index - 1;
-        const Eigen::Index last = v.kind == 0 ? v.index : v.index + 1;
-        for (Eigen::Index m = first; m <= last; ++m) {
-          shrink[m] = 1;
-          (*flags)[m] |= v.kind == 0 ? kFlagScaledVelocity : kFlagScaledAcceleration;
-        }
-      }
-      for (Eigen::Index m = 0; m < count; ++m) {
-        if (shrink[m] == 0) {
-          continue;
-        }
-        change(m, k) = ++halvings[m] > kMaxHalvings ? 0.0 : 0.5 * change(m, k);
-        next(m, k) = current(m, k) + change(m, k);
-      }
-    }
-    // Rounding guard: u + change may land one ulp beyond the step or box.
-    for (Eigen::Index i = 0; i < count; ++i) {
-      const double u = current(i, k);
-      double& x = next(i, k);
-      x = std::clamp(x, std::min(lower_[k] + options_.limit_margin, u),
-                     std::max(upper_[k] - options_.limit_margin, u));
-      while (std::abs(x - u) > options_.max_step) {
-        x = std::nextafter(x, u);
-      }
-    }
-    Violations(next, k, bounds, &violations);
-    if (!violations.empty()) {
-      // Cannot happen (the last command satisfies every bound), but never
-      // return an unsafe command: keep the joint as it was.
-      next.col(k) = current.col(k);
-    }
+  for (Eigen::Index k = 0; k < current.cols(); ++k) {
+    ShrinkJoint(current, k, &change, &next, flags);
   }
   return next;
 }

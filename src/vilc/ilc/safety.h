@@ -95,6 +95,13 @@ class SafetyProjector {
   Bounds BoundsOf(const Eigen::MatrixXd& current, Eigen::Index k) const;
   void Violations(const Eigen::MatrixXd& next, Eigen::Index k, const Bounds& bounds,
                   std::vector<Violation>* out) const;
+  // The steps of Project().
+  Status CheckProjectInput(const Eigen::MatrixXd& current, const Eigen::MatrixXd& candidate) const;
+  Eigen::MatrixXd ClipToBox(const Eigen::MatrixXd& current, const Eigen::MatrixXd& candidate,
+                            std::vector<uint32_t>* flags) const;
+  void ShrinkJoint(const Eigen::MatrixXd& current, Eigen::Index k, Eigen::MatrixXd* change,
+                   Eigen::MatrixXd* next, std::vector<uint32_t>* flags) const;
+  void GuardRounding(const Eigen::MatrixXd& current, Eigen::Index k, Eigen::MatrixXd* next) const;
 
   JointVector lower_;
   JointVector upper_;

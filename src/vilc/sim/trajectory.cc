@@ -13,6 +13,12 @@ constexpr double kQuinticPeakVelocity = 15.0 / 8.0;
 // Fly-by timing: limit checks per segment and rounds of segment stretching.
 constexpr int kSamplesPerSegment = 24;
 constexpr int kStretchRounds = 30;
+// A segment is stretched when it uses more than 1 + this of a limit.
+constexpr double kStretchTolerance = 1e-9;
+// Sampling step of the final limit check (s) and the relative margin of
+// the uniform time scaling that follows it.
+constexpr double kUsageStep = 1e-3;
+constexpr double kScaleMargin = 1e-9;
 
 bool PositiveFinite(double x) { return std::isfinite(x) && x > 0.0; }
 
@@ -254,6 +260,164 @@ Status CheckInput(const std::vector<JointVector>& waypoints, const JointVector& 
 
 }  // namespace
 
+// The steps of TimeParameterize on the trajectory under construction.
+class TrajectoryTiming {
+ public:
+  TrajectoryTiming(const std::vector<JointVector>& waypoints, const ScaledLimits& limits,
+                   const TimingOptions& options, JointTrajectory* trajectory)
+      : waypoints_(waypoints),
+        limits_(limits),
+        options_(options),
+        trajectory_(*trajectory),
+        segments_(waypoints.size() - 1),
+        n_(static_cast<int>(limits.velocity.size())) {
+    trajectory_.segments_.resize(segments_);
+  }
+
+  // Stop-and-go: one synchronized rest-to-rest move per segment, the path
+  // parameter s in [0, 1] limited by s' <= v, s'' <= a of PathLimits:
+  // trapezoidal or quintic (minimum duration), and the fly-by start T = 1 / v.
+  std::vector<double> InitialDurations() {
+    std::vector<double> durations(segments_);
+    for (size_t i = 0; i < segments_; ++i) {
+      JointTrajectory::Segment& seg = trajectory_.segments_[i];
+      seg.start = waypoints_[i];
+      seg.delta = waypoints_[i + 1] - waypoints_[i];
+      const auto [v, a] = PathLimits(seg.delta, limits_);
+      if (!std::isfinite(v)) {
+        durations[i] = 0.0;  // repeated waypoint: no motion
+        seg.coefficients = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxJoints, 6>::Zero(n_, 6);
+        seg.coefficients.col(0) = seg.start;
+        continue;
+      }
+      if (options_.profile == TimingProfile::kTrapezoidalStopAndGo) {
+        seg.profile = *TrapezoidalProfile::Create(1.0, v, a);
+        durations[i] = seg.profile->duration();
+      } else if (options_.profile == TimingProfile::kQuinticStopAndGo) {
+        durations[i] = QuinticProfile::MinimumDuration(1.0, v, a);
+      } else {
+        // Fly-by starts from cruising through the segment at the slowest
+        // joint's velocity limit (s' = v); the stretching below adds time
+        // where the boundary states ask for more.
+        durations[i] = 1.0 / v;
+      }
+    }
+    return durations;
+  }
+
+  // Quintic Hermite segments of durations T between the boundary states:
+  // zero velocity and acceleration for stop-and-go and at the ends; fly-by
+  // interior values from the mean velocities m0, m1 of the segments before
+  // and after, v = FlyByVelocity(m0, m1), a = (m1 - m0) / ((T0 + T1) / 2).
+  void BuildQuintic(const std::vector<double>& T) {
+    std::vector<JointVector> vel(waypoints_.size(), JointVector::Zero(n_));
+    std::vector<JointVector> acc(waypoints_.size(), JointVector::Zero(n_));
+    if (options_.profile == TimingProfile::kQuinticFlyBy) {
+      for (size_t i = 1; i + 1 < waypoints_.size(); ++i) {
+        if (T[i - 1] <= 0.0 || T[i] <= 0.0) {
+          continue;
+        }
+        for (int j = 0; j < n_; ++j) {
+          const double m0 = (waypoints_[i][j] - waypoints_[i - 1][j]) / T[i - 1];
+          const double m1 = (waypoints_[i + 1][j] - waypoints_[i][j]) / T[i];
+          vel[i][j] = FlyByVelocity(m0, m1);
+          acc[i][j] = (m1 - m0) / (0.5 * (T[i - 1] + T[i]));
+        }
+      }
+    }
+    for (size_t i = 0; i < segments_; ++i) {
+      if (T[i] <= 0.0 || trajectory_.segments_[i].profile) {
+        continue;
+      }
+      JointTrajectory::Segment& seg = trajectory_.segments_[i];
+      seg.coefficients.resize(n_, 6);
+      for (int j = 0; j < n_; ++j) {
+        seg.coefficients.row(j) =
+            HermiteQuintic(waypoints_[i][j], vel[i][j], acc[i][j], waypoints_[i + 1][j],
+                           vel[i + 1][j], acc[i + 1][j], T[i]);
+      }
+    }
+  }
+
+  // Waypoint times t_0 = 0, t_{i+1} = t_i + T_i.
+  void SetTimes(const std::vector<double>& T) {
+    trajectory_.times_.assign(1, 0.0);
+    for (size_t i = 0; i < segments_; ++i) {
+      trajectory_.segments_[i].duration = T[i];
+      trajectory_.times_.push_back(trajectory_.times_.back() + T[i]);
+    }
+  }
+
+  // Fly-by boundary velocities can push a segment over the limits: stretch
+  // each offending segment by its worst ratio and rebuild, then a final
+  // uniform time scaling by c (velocity ~ 1/c, acceleration ~ 1/c^2)
+  // guarantees the limits.
+  void StretchFlyBy(std::vector<double>* durations) {
+    for (int round = 0; round < kStretchRounds; ++round) {
+      bool changed = false;
+      for (size_t i = 0; i < segments_; ++i) {
+        if ((*durations)[i] <= 0.0) {
+          continue;
+        }
+        const double worst = WorstLimitRatio(i, (*durations)[i]);
+        if (worst > 1.0 + kStretchTolerance) {
+          (*durations)[i] *= worst;
+          changed = true;
+        }
+      }
+      if (!changed) {
+        break;
+      }
+      BuildQuintic(*durations);
+      SetTimes(*durations);
+    }
+    SetTimes(*durations);
+    const LimitUsage usage =
+        MeasureLimitUsage(trajectory_, limits_.velocity, limits_.acceleration, kUsageStep);
+    const double c = std::max({1.0, usage.velocity, std::sqrt(usage.acceleration)});
+    if (c > 1.0) {
+      for (double& T : *durations) {
+        T *= c * (1.0 + kScaleMargin);
+      }
+      BuildQuintic(*durations);
+      SetTimes(*durations);
+    }
+  }
+
+  // The waypoint states, with the positions exactly as given.
+  void RecordWaypoints(const std::vector<double>& durations) {
+    for (size_t i = 0; i < waypoints_.size(); ++i) {
+      trajectory_.waypoints_.push_back(i < segments_
+                                           ? trajectory_.SampleSegment(i, 0.0)
+                                           : trajectory_.SampleSegment(i - 1, durations[i - 1]));
+      trajectory_.waypoints_.back().position = waypoints_[i];  // exact, not re-evaluated
+    }
+  }
+
+ private:
+  // max(1, |qd_j| / vmax_j, sqrt(|qdd_j| / amax_j)) over samples of segment
+  // i of duration T: the factor that stretching T by brings it within the
+  // limits (velocity ~ 1/T, acceleration ~ 1/T^2).
+  double WorstLimitRatio(size_t i, double T) const {
+    double worst = 1.0;
+    for (int s = 0; s <= kSamplesPerSegment; ++s) {
+      const JointState st = trajectory_.SampleSegment(i, T * s / kSamplesPerSegment);
+      for (int j = 0; j < n_; ++j) {
+        worst = std::max({worst, std::abs(st.velocity[j]) / limits_.velocity[j],
+                          std::sqrt(std::abs(st.acceleration[j]) / limits_.acceleration[j])});
+      }
+    }
+    return worst;
+  }
+
+  const std::vector<JointVector>& waypoints_;
+  const ScaledLimits& limits_;
+  const TimingOptions& options_;
+  JointTrajectory& trajectory_;
+  size_t segments_;
+  int n_;
+};
+
 StatusOr<JointTrajectory> TimeParameterize(const std::vector<JointVector>& waypoints,
                                            const JointVector& max_velocity,
                                            const JointVector& max_acceleration,
@@ -262,125 +426,19 @@ StatusOr<JointTrajectory> TimeParameterize(const std::vector<JointVector>& waypo
       !status.ok()) {
     return status;
   }
+  // Limits scaled by the override k: k vmax and k amax (or k^2 amax).
   const double k = options.speed_override;
   const ScaledLimits limits{
       k * max_velocity, (options.scale_acceleration_quadratically ? k * k : k) * max_acceleration};
-  const size_t segments = waypoints.size() - 1;
-  const int n = static_cast<int>(max_velocity.size());
   JointTrajectory trajectory;
-  trajectory.segments_.resize(segments);
-  std::vector<double> durations(segments);
-  // Stop-and-go: one synchronized rest-to-rest move per segment.
-  for (size_t i = 0; i < segments; ++i) {
-    JointTrajectory::Segment& seg = trajectory.segments_[i];
-    seg.start = waypoints[i];
-    seg.delta = waypoints[i + 1] - waypoints[i];
-    const auto [v, a] = PathLimits(seg.delta, limits);
-    if (!std::isfinite(v)) {
-      durations[i] = 0.0;  // repeated waypoint: no motion
-      seg.coefficients = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxJoints, 6>::Zero(n, 6);
-      seg.coefficients.col(0) = seg.start;
-      continue;
-    }
-    if (options.profile == TimingProfile::kTrapezoidalStopAndGo) {
-      seg.profile = *TrapezoidalProfile::Create(1.0, v, a);
-      durations[i] = seg.profile->duration();
-    } else if (options.profile == TimingProfile::kQuinticStopAndGo) {
-      durations[i] = QuinticProfile::MinimumDuration(1.0, v, a);
-    } else {
-      // Fly-by starts from cruising through the segment at the slowest
-      // joint's velocity limit (s' = v); the stretching below adds time
-      // where the boundary states ask for more.
-      durations[i] = 1.0 / v;
-    }
-  }
-  const auto build_quintic = [&](const std::vector<double>& T) {
-    // Boundary velocities/accelerations: zero for stop-and-go and at the
-    // ends; fly-by interior values from the neighbouring mean velocities.
-    std::vector<JointVector> vel(waypoints.size(), JointVector::Zero(n));
-    std::vector<JointVector> acc(waypoints.size(), JointVector::Zero(n));
-    if (options.profile == TimingProfile::kQuinticFlyBy) {
-      for (size_t i = 1; i + 1 < waypoints.size(); ++i) {
-        if (T[i - 1] <= 0.0 || T[i] <= 0.0) {
-          continue;
-        }
-        for (int j = 0; j < n; ++j) {
-          const double m0 = (waypoints[i][j] - waypoints[i - 1][j]) / T[i - 1];
-          const double m1 = (waypoints[i + 1][j] - waypoints[i][j]) / T[i];
-          vel[i][j] = FlyByVelocity(m0, m1);
-          acc[i][j] = (m1 - m0) / (0.5 * (T[i - 1] + T[i]));
-        }
-      }
-    }
-    for (size_t i = 0; i < segments; ++i) {
-      if (T[i] <= 0.0 || trajectory.segments_[i].profile) {
-        continue;
-      }
-      JointTrajectory::Segment& seg = trajectory.segments_[i];
-      seg.coefficients.resize(n, 6);
-      for (int j = 0; j < n; ++j) {
-        seg.coefficients.row(j) =
-            HermiteQuintic(waypoints[i][j], vel[i][j], acc[i][j], waypoints[i + 1][j],
-                           vel[i + 1][j], acc[i + 1][j], T[i]);
-      }
-    }
-  };
-  const auto set_times = [&](const std::vector<double>& T) {
-    trajectory.times_.assign(1, 0.0);
-    for (size_t i = 0; i < segments; ++i) {
-      trajectory.segments_[i].duration = T[i];
-      trajectory.times_.push_back(trajectory.times_.back() + T[i]);
-    }
-  };
-  build_quintic(durations);
-  set_times(durations);
+  TrajectoryTiming timing(waypoints, limits, options, &trajectory);
+  std::vector<double> durations = timing.InitialDurations();
+  timing.BuildQuintic(durations);
+  timing.SetTimes(durations);
   if (options.profile == TimingProfile::kQuinticFlyBy) {
-    // Fly-by boundary velocities can push a segment over the limits: stretch
-    // the offending segments and rebuild, then a final uniform time scaling
-    // (velocity ~ 1/c, acceleration ~ 1/c^2) guarantees the limits.
-    for (int round = 0; round < kStretchRounds; ++round) {
-      bool changed = false;
-      for (size_t i = 0; i < segments; ++i) {
-        if (durations[i] <= 0.0) {
-          continue;
-        }
-        double worst = 1.0;
-        for (int s = 0; s <= kSamplesPerSegment; ++s) {
-          const JointState st = trajectory.SampleSegment(i, durations[i] * s / kSamplesPerSegment);
-          for (int j = 0; j < n; ++j) {
-            worst = std::max({worst, std::abs(st.velocity[j]) / limits.velocity[j],
-                              std::sqrt(std::abs(st.acceleration[j]) / limits.acceleration[j])});
-          }
-        }
-        if (worst > 1.0 + 1e-9) {
-          durations[i] *= worst;
-          changed = true;
-        }
-      }
-      if (!changed) {
-        break;
-      }
-      build_quintic(durations);
-      set_times(durations);
-    }
-    set_times(durations);
-    const LimitUsage usage =
-        MeasureLimitUsage(trajectory, limits.velocity, limits.acceleration, 1e-3);
-    const double c = std::max({1.0, usage.velocity, std::sqrt(usage.acceleration)});
-    if (c > 1.0) {
-      for (double& T : durations) {
-        T *= c * (1.0 + 1e-9);
-      }
-      build_quintic(durations);
-      set_times(durations);
-    }
+    timing.StretchFlyBy(&durations);
   }
-  for (size_t i = 0; i < waypoints.size(); ++i) {
-    trajectory.waypoints_.push_back(i < segments
-                                        ? trajectory.SampleSegment(i, 0.0)
-                                        : trajectory.SampleSegment(i - 1, durations[i - 1]));
-    trajectory.waypoints_.back().position = waypoints[i];  // exact, not re-evaluated
-  }
+  timing.RecordWaypoints(durations);
   return trajectory;
 }
 

@@ -105,6 +105,7 @@ class JointTrajectory {
   friend StatusOr<JointTrajectory> TimeParameterize(const std::vector<JointVector>&,
                                                     const JointVector&, const JointVector&,
                                                     const TimingOptions&);
+  friend class TrajectoryTiming;  // the steps of TimeParameterize (trajectory.cc)
   struct Segment {
     double duration = 0.0;
     // Quintic segments: per joint q(t) = sum_k c_k t^k, t from the segment start.

@@ -28,6 +28,8 @@ constexpr int kMaxCanvasSize = 16384;
 // Neighbouring ideal depths differing by more than this ratio are a depth
 // edge: the distorted depth takes the nearest one instead of interpolating.
 constexpr double kDepthEdgeRatio = 1.01;
+// Largest deviation of a camera pose or object move from a rigid transform.
+constexpr double kPoseTolerance = 1e-6;
 
 struct GpuObject {
   GLuint texture = 0;
@@ -111,6 +113,11 @@ struct Renderer::Impl {
   void Draw(const Pose& world_from_camera, const std::vector<const Pose*>& moves) const;
   void Resample(const cv::Mat& ideal_rgb, const cv::Mat& ideal_depth, cv::Mat* rgb,
                 cv::Mat* depth) const;
+  // The steps of Render().
+  Status ResolveMoves(const std::vector<ObjectMove>& moves,
+                      std::vector<const Pose*>* object_moves) const;
+  void ReadBack(cv::Mat* ideal_rgb, cv::Mat* ideal_depth) const;
+  void CheckView(const Pose& world_from_camera, RenderResult* result) const;
 };
 
 Status RendererOptions::Validate() const {
@@ -465,6 +472,65 @@ cv::Mat ApplySensor(const cv::Mat& rendered, const SensorOptions& sensor) {
   return image;
 }
 
+// The move of each scene object (nullptr = not moved), by object index.
+Status Renderer::Impl::ResolveMoves(const std::vector<ObjectMove>& moves,
+                                    std::vector<const Pose*>* object_moves) const {
+  object_moves->assign(objects.size(), nullptr);
+  for (const ObjectMove& move : moves) {
+    const auto& scene_objects = scene.objects;
+    const auto found = std::find_if(scene_objects.begin(), scene_objects.end(),
+                                    [&](const SceneObject& o) { return o.name == move.object; });
+    if (found == scene_objects.end()) {
+      return InvalidArgument("cannot move object '{}': scene '{}' has no such object", move.object,
+                             scene.name);
+    }
+    if (!IsValidPose(move.moved_from_original, kPoseTolerance)) {
+      return InvalidArgument("the move of object '{}' is not a rigid transform", move.object);
+    }
+    (*object_moves)[found - scene_objects.begin()] = &move.moved_from_original;
+  }
+  return Status::Ok();
+}
+
+// The ideal (canvas) image and depth from the framebuffer: RGBA -> RGB, and
+// the window depth d in [0, 1) to metric Z by LinearizeDepth (0 where d = 1,
+// no geometry). Memory row j is GL window row j, which the projection made
+// image row j.
+void Renderer::Impl::ReadBack(cv::Mat* ideal_rgb, cv::Mat* ideal_depth) const {
+  const double n = options.near_plane;
+  const double f = options.far_plane;
+  const cv::Mat rgba(canvas.height, canvas.width, CV_8UC4, framebuffer.data());
+  cv::cvtColor(rgba, *ideal_rgb, cv::COLOR_RGBA2RGB);
+  *ideal_depth = cv::Mat(canvas.height, canvas.width, CV_32FC1);
+  for (int j = 0; j < canvas.height; ++j) {
+    const float* d = depth_buffer.data() + static_cast<size_t>(j) * canvas.width;
+    float* z = ideal_depth->ptr<float>(j);
+    for (int i = 0; i < canvas.width; ++i) {
+      z[i] = d[i] < 1.0F ? static_cast<float>(LinearizeDepth(d[i], n, f)) : 0.0F;
+    }
+  }
+}
+
+// Bad views: inside a solid, or (almost) nothing in view.
+void Renderer::Impl::CheckView(const Pose& world_from_camera, RenderResult* result) const {
+  const Eigen::Vector3d centre = world_from_camera.translation();
+  if (const SceneObject* inside = scene.FindContaining(centre)) {
+    result->status =
+        Status(StatusCode::kFailedPrecondition,
+               fmt::format("camera at ({:.3f}, {:.3f}, {:.3f}) is inside object '{}' of scene '{}'",
+                           centre.x(), centre.y(), centre.z(), inside->name, scene.name));
+  } else if (result->hit_fraction < options.min_hit_fraction) {
+    result->status =
+        Status(StatusCode::kFailedPrecondition,
+               fmt::format("the camera sees almost nothing: {:.2f} % of the pixels hit "
+                           "geometry (minimum {:.2f} %)",
+                           100.0 * result->hit_fraction, 100.0 * options.min_hit_fraction));
+  } else if (result->hit_fraction < options.warn_hit_fraction) {
+    result->warnings.push_back(
+        fmt::format("only {:.1f} % of the pixels hit geometry", 100.0 * result->hit_fraction));
+  }
+}
+
 RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions& sensor,
                               const std::vector<ObjectMove>& moves) const {
   RenderResult result;
@@ -472,24 +538,12 @@ RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions
     result.status = s;
     return result;
   }
-  std::vector<const Pose*> object_moves(impl_->objects.size(), nullptr);
-  for (const ObjectMove& move : moves) {
-    const auto& objects = impl_->scene.objects;
-    const auto found = std::find_if(objects.begin(), objects.end(),
-                                    [&](const SceneObject& o) { return o.name == move.object; });
-    if (found == objects.end()) {
-      result.status = InvalidArgument("cannot move object '{}': scene '{}' has no such object",
-                                      move.object, impl_->scene.name);
-      return result;
-    }
-    if (!IsValidPose(move.moved_from_original, 1e-6)) {
-      result.status =
-          InvalidArgument("the move of object '{}' is not a rigid transform", move.object);
-      return result;
-    }
-    object_moves[found - objects.begin()] = &move.moved_from_original;
+  std::vector<const Pose*> object_moves;
+  if (Status s = impl_->ResolveMoves(moves, &object_moves); !s.ok()) {
+    result.status = s;
+    return result;
   }
-  if (!IsValidPose(world_from_camera, 1e-6)) {
+  if (!IsValidPose(world_from_camera, kPoseTolerance)) {
     result.status = InvalidArgument("world_from_camera is not a rigid transform");
     return result;
   }
@@ -502,22 +556,9 @@ RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions
   impl_->Draw(world_from_camera, object_moves);
   result.timing.draw = SecondsSince(start);
   start = std::chrono::steady_clock::now();
-
-  const CameraModel& canvas = impl_->canvas;
-  const double n = impl_->options.near_plane;
-  const double f = impl_->options.far_plane;
-  // Memory row j is GL window row j, which the projection made image row j.
-  const cv::Mat rgba(canvas.height, canvas.width, CV_8UC4, impl_->framebuffer.data());
   cv::Mat ideal_rgb;
-  cv::cvtColor(rgba, ideal_rgb, cv::COLOR_RGBA2RGB);
-  cv::Mat ideal_depth(canvas.height, canvas.width, CV_32FC1);
-  for (int j = 0; j < canvas.height; ++j) {
-    const float* d = impl_->depth_buffer.data() + static_cast<size_t>(j) * canvas.width;
-    float* z = ideal_depth.ptr<float>(j);
-    for (int i = 0; i < canvas.width; ++i) {
-      z[i] = d[i] < 1.0F ? static_cast<float>(LinearizeDepth(d[i], n, f)) : 0.0F;
-    }
-  }
+  cv::Mat ideal_depth;
+  impl_->ReadBack(&ideal_rgb, &ideal_depth);
   result.timing.readback = SecondsSince(start);
   start = std::chrono::steady_clock::now();
   cv::Mat rgb;
@@ -530,29 +571,11 @@ RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions
   }
   result.hit_fraction = static_cast<double>(cv::countNonZero(result.depth)) /
                         static_cast<double>(result.depth.total());
-
   // Sensor: grey conversion, then I = gain * I + N(0, sigma^2), rounded.
   start = std::chrono::steady_clock::now();
   result.image = ApplySensor(rgb, sensor);
   result.timing.sensor = SecondsSince(start);
-
-  // Bad views: inside a solid, or (almost) nothing in view.
-  const Eigen::Vector3d centre = world_from_camera.translation();
-  if (const SceneObject* inside = impl_->scene.FindContaining(centre)) {
-    result.status =
-        Status(StatusCode::kFailedPrecondition,
-               fmt::format("camera at ({:.3f}, {:.3f}, {:.3f}) is inside object '{}' of scene '{}'",
-                           centre.x(), centre.y(), centre.z(), inside->name, impl_->scene.name));
-  } else if (result.hit_fraction < impl_->options.min_hit_fraction) {
-    result.status =
-        Status(StatusCode::kFailedPrecondition,
-               fmt::format("the camera sees almost nothing: {:.2f} % of the pixels hit "
-                           "geometry (minimum {:.2f} %)",
-                           100.0 * result.hit_fraction, 100.0 * impl_->options.min_hit_fraction));
-  } else if (result.hit_fraction < impl_->options.warn_hit_fraction) {
-    result.warnings.push_back(
-        fmt::format("only {:.1f} % of the pixels hit geometry", 100.0 * result.hit_fraction));
-  }
+  impl_->CheckView(world_from_camera, &result);
   return result;
 }
 

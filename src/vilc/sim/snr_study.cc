@@ -19,6 +19,9 @@ namespace vilc {
 namespace {
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+// Two configuration values (magnitudes, ratios, noise levels) closer than
+// this are the same value.
+constexpr double kSameValue = 1e-12;
 
 struct StudyValues {
   std::vector<double> magnitudes;
@@ -183,9 +186,9 @@ const StudyResult* Find(const std::vector<StudyResult>& results, const std::stri
                         double noise) {
   for (const StudyResult& r : results) {
     const StudyConfig& c = r.config;
-    if (c.sweep == sweep && c.motion == motion && std::abs(c.magnitude - magnitude) < 1e-12 &&
-        std::abs(c.depth_ratio - depth) < 1e-12 && c.num_points == points &&
-        std::abs(c.noise - noise) < 1e-12) {
+    if (c.sweep == sweep && c.motion == motion && std::abs(c.magnitude - magnitude) < kSameValue &&
+        std::abs(c.depth_ratio - depth) < kSameValue && c.num_points == points &&
+        std::abs(c.noise - noise) < kSameValue) {
       return &r;
     }
   }
@@ -193,6 +196,270 @@ const StudyResult* Find(const std::vector<StudyResult>& results, const std::stri
 }
 
 const char* Holds(bool b) { return b ? "holds" : "does not hold"; }
+
+// The thesis 4.2.1 statements: a noise above kStatementNoise px drives the
+// translation SNR below 1 for motions up to kStatementMotion m; the
+// crosstalk is compared for motions up to kCrosstalkMotion (m or rad); the
+// side by side comparison is at kSideBySideMotion, kSideBySideDepth.
+constexpr double kStatementNoise = 2.0;
+constexpr double kStatementMotion = 0.001;
+constexpr double kCrosstalkMotion = 0.005;
+constexpr double kSideBySideMotion = 0.0005;
+constexpr double kSideBySideDepth = 0.2;
+
+const FormStatistics& FormOf(const StudyResult& r, int form) { return form == 0 ? r.demo : r.ml; }
+const char* FormName(int form) { return form == 0 ? "demo" : "ml"; }
+
+// 1. RMS / CRLB at 1 px, 100 % depth, 1000 points (the noise sweep at
+// kDefaultNoise), and the worst ML ratio there.
+void SummaryEfficiency(const std::vector<StudyResult>& results, std::ostringstream& out) {
+  out << "1. Efficiency at noise 1 px, 100 % depth, 1000 points (RMS / CRLB, translation | "
+         "rotation, +- one standard error of the sampling):\n";
+  double worst_ml = 0.0;
+  double worst_ml_se = 0.0;
+  for (const StudyResult& r : results) {
+    const StudyConfig& c = r.config;
+    if (c.sweep != "noise" || std::abs(c.noise - kDefaultNoise) > kSameValue) {
+      continue;
+    }
+    out << fmt::format(
+        "   {:<11} {:>7} : demo {:.3f}+-{:.3f} | {:.3f}+-{:.3f}   ml {:.3f}+-{:.3f} | "
+        "{:.3f}+-{:.3f}\n",
+        StudyMotionName(c.motion), Number(c.magnitude), r.demo.crlb_ratio_translation,
+        r.demo.crlb_ratio_translation_se, r.demo.crlb_ratio_rotation, r.demo.crlb_ratio_rotation_se,
+        r.ml.crlb_ratio_translation, r.ml.crlb_ratio_translation_se, r.ml.crlb_ratio_rotation,
+        r.ml.crlb_ratio_rotation_se);
+    if (c.motion != StudyMotion::kRotation && r.ml.crlb_ratio_translation > worst_ml) {
+      worst_ml = r.ml.crlb_ratio_translation;
+      worst_ml_se = r.ml.crlb_ratio_translation_se;
+    }
+    if (c.motion != StudyMotion::kTranslation && r.ml.crlb_ratio_rotation > worst_ml) {
+      worst_ml = r.ml.crlb_ratio_rotation;
+      worst_ml_se = r.ml.crlb_ratio_rotation_se;
+    }
+  }
+  out << fmt::format("   worst ML ratio there: {:.3f} +- {:.3f} (goal <= 1.1)\n", worst_ml,
+                     worst_ml_se);
+}
+
+// The spread of RMS / CRLB over every configuration with a signal, per form.
+void SummaryRatioSpread(const std::vector<StudyResult>& results, std::ostringstream& out) {
+  for (int form = 0; form < 2; ++form) {
+    std::vector<double> ratios;
+    for (const StudyResult& r : results) {
+      const FormStatistics& s = FormOf(r, form);
+      if (r.config.motion != StudyMotion::kRotation && s.crlb_ratio_translation > 0.0) {
+        ratios.push_back(s.crlb_ratio_translation);
+      }
+      if (r.config.motion != StudyMotion::kTranslation && s.crlb_ratio_rotation > 0.0) {
+        ratios.push_back(s.crlb_ratio_rotation);
+      }
+    }
+    std::sort(ratios.begin(), ratios.end());
+    if (!ratios.empty()) {
+      out << fmt::format(
+          "   across the study, {}: RMS/CRLB min {:.3f}, median {:.3f}, 90 % {:.3f}, max {:.3f}\n",
+          FormName(form), ratios.front(), ratios[ratios.size() / 2], ratios[ratios.size() * 9 / 10],
+          ratios.back());
+    }
+  }
+}
+
+// 2. Both forms at 1 px, 20 % depth, 0.5 mm / 0.5 mrad per axis.
+void SummarySideBySide(const std::vector<StudyResult>& results, std::ostringstream& out) {
+  out << "\n2. Side by side at 1 px, 20 % depth, 0.5 mm / 0.5 mrad on every axis (combined "
+         "motion):\n";
+  const StudyResult* r = Find(results, "depth", StudyMotion::kCombined, kSideBySideMotion,
+                              kSideBySideDepth, kDefaultPoints, kDefaultNoise);
+  if (r == nullptr) {
+    out << "   (not in this preset)\n";
+    return;
+  }
+  out << fmt::format("   demo: SNR_t {:.3f}, SNR_r {:.3f}\n   ml:   SNR_t {:.3f}, SNR_r {:.3f}\n",
+                     r->demo.snr_translation, r->demo.snr_rotation, r->ml.snr_translation,
+                     r->ml.snr_rotation);
+  out << fmt::format("   ml / demo: translation {:.2f}x, rotation {:.2f}x (goal >= 2x)\n",
+                     Ratio(r->ml.snr_translation, r->demo.snr_translation),
+                     Ratio(r->ml.snr_rotation, r->demo.snr_rotation));
+  out << fmt::format(
+      "   thesis 'SNR > 1 there': demo {} (t {:.2f}, r {:.2f}), ml {} (t {:.2f}, r {:.2f})\n",
+      Holds(r->demo.snr_translation > 1 && r->demo.snr_rotation > 1), r->demo.snr_translation,
+      r->demo.snr_rotation, Holds(r->ml.snr_translation > 1 && r->ml.snr_rotation > 1),
+      r->ml.snr_translation, r->ml.snr_rotation);
+}
+
+// sigma > 2 px drives the translation SNR below 1 under 1 mm (100 % depth).
+void NoiseStatement(const std::vector<StudyResult>& results, int form, std::ostringstream& out) {
+  bool below = true;
+  bool any = false;
+  std::string values;
+  for (const StudyResult& r : results) {
+    const StudyConfig& c = r.config;
+    if (c.sweep == "noise" && c.motion == StudyMotion::kTranslation &&
+        c.magnitude <= kStatementMotion + kSameValue && c.noise > kStatementNoise) {
+      any = true;
+      below = below && FormOf(r, form).snr_translation < 1.0;
+      values += fmt::format(" {}px/{}m:{:.2f}", Number(c.noise), Number(c.magnitude),
+                            FormOf(r, form).snr_translation);
+    }
+  }
+  out << fmt::format("   {}: 'noise > 2 px gives translation SNR < 1 below 1 mm' {}:{}\n",
+                     FormName(form), any ? Holds(below) : "not tested", values);
+}
+
+// 45 projected features suffice for 0.5 mrad (the fewest points of the sweep).
+void FeatureStatement(const std::vector<StudyResult>& results, int form, std::ostringstream& out) {
+  int fewest = std::numeric_limits<int>::max();
+  for (const StudyResult& r : results) {
+    if (r.config.sweep == "points") {
+      fewest = std::min(fewest, r.config.num_points);
+    }
+  }
+  if (const StudyResult* r = Find(results, "points", StudyMotion::kRotation, kSideBySideMotion,
+                                  kDefaultDepth, fewest, kDefaultNoise)) {
+    out << fmt::format(
+        "   {}: '45 projected features suffice for 0.5 mrad' {}: {} points, {:.0f} projected, "
+        "SNR_r {:.2f}\n",
+        FormName(form), Holds(FormOf(*r, form).snr_rotation > 1.0), fewest, r->mean_projected,
+        FormOf(*r, form).snr_rotation);
+  }
+}
+
+// Crosstalk at small motions (1 px, 100 % depth, 1000 points): the largest
+// translation error in pure rotation and rotation error in pure translation.
+void CrosstalkStatement(const std::vector<StudyResult>& results, int form,
+                        std::ostringstream& out) {
+  double t_cross = 0.0;
+  double r_cross = 0.0;
+  for (const StudyResult& r : results) {
+    const StudyConfig& c = r.config;
+    if (c.sweep == "noise" && std::abs(c.noise - kDefaultNoise) < kSameValue &&
+        c.magnitude <= kCrosstalkMotion + kSameValue) {
+      if (c.motion == StudyMotion::kRotation) {
+        t_cross = std::max(t_cross, FormOf(r, form).rms_translation);
+      } else if (c.motion == StudyMotion::kTranslation) {
+        r_cross = std::max(r_cross, FormOf(r, form).rms_rotation);
+      }
+    }
+  }
+  out << fmt::format(
+      "   {}: crosstalk up to 5 mm / 5 mrad: translation error in pure rotation {:.3f} mm "
+      "(thesis ~0.6), "
+      "rotation error in pure translation {:.3f} mrad (thesis ~5)\n",
+      FormName(form), t_cross * 1e3, r_cross * 1e3);
+}
+
+// One panel of Figs 4.5-4.7: the SNR of t or of R for one motion.
+struct PlotPanel {
+  std::string file;
+  std::string title;
+  StudyMotion motion;
+  bool translation;  // SNR of t, else of R
+};
+struct PlotFigure {
+  std::string sweep;
+  std::string number;
+};
+
+// The series of a panel: per title ("demo noise 1 px", ...) the rows
+// "magnitude SNR" with a positive finite SNR, and the titles in the order
+// of their first appearance.
+void PanelSeries(const std::vector<StudyResult>& results, const PlotFigure& fig,
+                 const PlotPanel& panel, std::map<std::string, std::vector<std::string>>* series,
+                 std::vector<std::string>* order) {
+  for (const StudyResult& r : results) {
+    const StudyConfig& c = r.config;
+    if (c.sweep != fig.sweep || c.motion != panel.motion) {
+      continue;
+    }
+    const std::string value = fig.sweep == "noise" ? fmt::format("noise {} px", Number(c.noise))
+                              : fig.sweep == "depth"
+                                  ? fmt::format("depth {:.0f} %", 100 * c.depth_ratio)
+                                  : fmt::format("{} points", c.num_points);
+    for (int form = 0; form < 2; ++form) {
+      const FormStatistics& s = FormOf(r, form);
+      const std::string title = fmt::format("{} {}", FormName(form), value);
+      if (series->find(title) == series->end()) {
+        order->push_back(title);
+      }
+      const double snr = panel.translation ? s.snr_translation : s.snr_rotation;
+      if (snr > 0.0 && std::isfinite(snr)) {
+        (*series)[title].push_back(fmt::format("{} {}", Number(c.magnitude), Number(snr)));
+      }
+    }
+  }
+}
+
+// The inline data blocks $d<block> of a panel and its plot command
+// (nothing when no series has a point).
+void WritePanel(const std::vector<StudyResult>& results, const PlotFigure& fig,
+                const PlotPanel& panel, int* block, std::ostringstream& out) {
+  std::map<std::string, std::vector<std::string>> series;  // title -> "x y" rows
+  std::vector<std::string> order;
+  PanelSeries(results, fig, panel, &series, &order);
+  std::vector<std::string> plots;
+  for (const std::string& title : order) {
+    if (series[title].empty()) {
+      continue;
+    }
+    out << fmt::format("$d{} << EOD\n", *block);
+    for (const std::string& row : series[title]) {
+      out << row << "\n";
+    }
+    out << "EOD\n";
+    const bool demo = title.rfind("demo", 0) == 0;
+    plots.push_back(
+        fmt::format("$d{} with linespoints dt {} title '{}'", *block, demo ? 2 : 1, title));
+    ++*block;
+  }
+  if (plots.empty()) {
+    return;
+  }
+  out << fmt::format("set output 'fig{}{}.svg'\n", fig.number, panel.file);
+  out << fmt::format("set title 'Fig {} ({} sweep), {}'\n", fig.number, fig.sweep, panel.title);
+  out << fmt::format(
+      "set xlabel 'magnitude per axis [{}]'\nset ylabel 'SNR'\n",
+      panel.motion == StudyMotion::kRotation ? "rad" : (panel.translation ? "m" : "rad"));
+  out << "plot 1 with lines lc 'black' dt 3 title 'SNR = 1', ";
+  for (size_t i = 0; i < plots.size(); ++i) {
+    out << plots[i] << (i + 1 < plots.size() ? ", \\\n  " : "\n");
+  }
+}
+
+// Fig 4.8 panel 0 (translation error in pure rotation) or 1 (rotation
+// error in pure translation) at 1 px, 100 % depth, 1000 points.
+void WriteCrosstalkPanel(const std::vector<StudyResult>& results, int panel, int* block,
+                         std::ostringstream& out) {
+  const StudyMotion motion = panel == 0 ? StudyMotion::kRotation : StudyMotion::kTranslation;
+  std::vector<std::string> plots;
+  for (int form = 0; form < 2; ++form) {
+    out << fmt::format("$d{} << EOD\n", *block);
+    for (const StudyResult& r : results) {
+      const StudyConfig& c = r.config;
+      if (c.sweep == "noise" && std::abs(c.noise - kDefaultNoise) < kSameValue &&
+          c.motion == motion) {
+        const FormStatistics& s = FormOf(r, form);
+        const double error = panel == 0 ? s.rms_translation : s.rms_rotation;
+        if (error > 0.0 && std::isfinite(error)) {
+          out << fmt::format("{} {}\n", Number(c.magnitude), Number(error));
+        }
+      }
+    }
+    out << "EOD\n";
+    plots.push_back(fmt::format("$d{} with linespoints dt {} title '{}'", *block, form == 0 ? 2 : 1,
+                                FormName(form)));
+    ++*block;
+  }
+  out << fmt::format("set output 'fig4_8{}.svg'\n", panel == 0 ? "a_translation_error_in_rotation"
+                                                               : "b_rotation_error_in_translation");
+  out << fmt::format(
+      "set title 'Fig 4.8{}: {} error in pure {} (1 px, 100 % depth, 1000 points)'\n",
+      panel == 0 ? "a" : "b", panel == 0 ? "translation" : "rotation",
+      panel == 0 ? "rotation" : "translation");
+  out << fmt::format("set xlabel 'magnitude per axis [{}]'\nset ylabel 'RMS error [{}]'\n",
+                     panel == 0 ? "rad" : "m", panel == 0 ? "m" : "rad");
+  out << "plot " << plots[0] << ", \\\n  " << plots[1] << "\n";
+}
 
 }  // namespace
 
@@ -313,129 +580,14 @@ std::string StudySummary(const StudyPreset& preset, const std::vector<StudyResul
                      preset.name, results.size(), preset.trials);
   out << "SNR = |true motion| / RMS error over the trials (docs/odometry.md); CRLB ratio = RMS / "
          "Cramer-Rao RMS\n\n";
-
-  // Efficiency at 1 px, 100 % depth, 1000 points.
-  out << "1. Efficiency at noise 1 px, 100 % depth, 1000 points (RMS / CRLB, translation | "
-         "rotation, +- one standard error of the sampling):\n";
-  double worst_ml = 0.0;
-  double worst_ml_se = 0.0;
-  for (const StudyResult& r : results) {
-    const StudyConfig& c = r.config;
-    if (c.sweep != "noise" || std::abs(c.noise - 1.0) > 1e-12) {
-      continue;
-    }
-    out << fmt::format(
-        "   {:<11} {:>7} : demo {:.3f}+-{:.3f} | {:.3f}+-{:.3f}   ml {:.3f}+-{:.3f} | "
-        "{:.3f}+-{:.3f}\n",
-        StudyMotionName(c.motion), Number(c.magnitude), r.demo.crlb_ratio_translation,
-        r.demo.crlb_ratio_translation_se, r.demo.crlb_ratio_rotation, r.demo.crlb_ratio_rotation_se,
-        r.ml.crlb_ratio_translation, r.ml.crlb_ratio_translation_se, r.ml.crlb_ratio_rotation,
-        r.ml.crlb_ratio_rotation_se);
-    if (c.motion != StudyMotion::kRotation && r.ml.crlb_ratio_translation > worst_ml) {
-      worst_ml = r.ml.crlb_ratio_translation;
-      worst_ml_se = r.ml.crlb_ratio_translation_se;
-    }
-    if (c.motion != StudyMotion::kTranslation && r.ml.crlb_ratio_rotation > worst_ml) {
-      worst_ml = r.ml.crlb_ratio_rotation;
-      worst_ml_se = r.ml.crlb_ratio_rotation_se;
-    }
-  }
-  out << fmt::format("   worst ML ratio there: {:.3f} +- {:.3f} (goal <= 1.1)\n", worst_ml,
-                     worst_ml_se);
-  for (int form = 0; form < 2; ++form) {
-    std::vector<double> ratios;
-    for (const StudyResult& r : results) {
-      const FormStatistics& s = form == 0 ? r.demo : r.ml;
-      if (r.config.motion != StudyMotion::kRotation && s.crlb_ratio_translation > 0.0) {
-        ratios.push_back(s.crlb_ratio_translation);
-      }
-      if (r.config.motion != StudyMotion::kTranslation && s.crlb_ratio_rotation > 0.0) {
-        ratios.push_back(s.crlb_ratio_rotation);
-      }
-    }
-    std::sort(ratios.begin(), ratios.end());
-    if (!ratios.empty()) {
-      out << fmt::format(
-          "   across the study, {}: RMS/CRLB min {:.3f}, median {:.3f}, 90 % {:.3f}, max {:.3f}\n",
-          form == 0 ? "demo" : "ml", ratios.front(), ratios[ratios.size() / 2],
-          ratios[ratios.size() * 9 / 10], ratios.back());
-    }
-  }
-
-  out << "\n2. Side by side at 1 px, 20 % depth, 0.5 mm / 0.5 mrad on every axis (combined "
-         "motion):\n";
-  if (const StudyResult* r =
-          Find(results, "depth", StudyMotion::kCombined, 0.0005, 0.2, kDefaultPoints, 1.0)) {
-    out << fmt::format("   demo: SNR_t {:.3f}, SNR_r {:.3f}\n   ml:   SNR_t {:.3f}, SNR_r {:.3f}\n",
-                       r->demo.snr_translation, r->demo.snr_rotation, r->ml.snr_translation,
-                       r->ml.snr_rotation);
-    out << fmt::format("   ml / demo: translation {:.2f}x, rotation {:.2f}x (goal >= 2x)\n",
-                       Ratio(r->ml.snr_translation, r->demo.snr_translation),
-                       Ratio(r->ml.snr_rotation, r->demo.snr_rotation));
-    out << fmt::format(
-        "   thesis 'SNR > 1 there': demo {} (t {:.2f}, r {:.2f}), ml {} (t {:.2f}, r {:.2f})\n",
-        Holds(r->demo.snr_translation > 1 && r->demo.snr_rotation > 1), r->demo.snr_translation,
-        r->demo.snr_rotation, Holds(r->ml.snr_translation > 1 && r->ml.snr_rotation > 1),
-        r->ml.snr_translation, r->ml.snr_rotation);
-  } else {
-    out << "   (not in this preset)\n";
-  }
-
+  SummaryEfficiency(results, out);
+  SummaryRatioSpread(results, out);
+  SummarySideBySide(results, out);
   out << "\n3. Thesis 4.2.1 statements, per formulation:\n";
   for (int form = 0; form < 2; ++form) {
-    const char* name = form == 0 ? "demo" : "ml";
-    auto stats = [form](const StudyResult& r) -> const FormStatistics& {
-      return form == 0 ? r.demo : r.ml;
-    };
-    // sigma > 2 px drives the translation SNR below 1 under 1 mm (100 % depth).
-    bool below = true;
-    bool any = false;
-    std::string values;
-    for (const StudyResult& r : results) {
-      const StudyConfig& c = r.config;
-      if (c.sweep == "noise" && c.motion == StudyMotion::kTranslation &&
-          c.magnitude <= 0.001 + 1e-12 && c.noise > 2.0) {
-        any = true;
-        below = below && stats(r).snr_translation < 1.0;
-        values += fmt::format(" {}px/{}m:{:.2f}", Number(c.noise), Number(c.magnitude),
-                              stats(r).snr_translation);
-      }
-    }
-    out << fmt::format("   {}: 'noise > 2 px gives translation SNR < 1 below 1 mm' {}:{}\n", name,
-                       any ? Holds(below) : "not tested", values);
-    // 45 projected features suffice for 0.5 mrad.
-    int fewest = std::numeric_limits<int>::max();
-    for (const StudyResult& r : results) {
-      if (r.config.sweep == "points") {
-        fewest = std::min(fewest, r.config.num_points);
-      }
-    }
-    if (const StudyResult* r =
-            Find(results, "points", StudyMotion::kRotation, 0.0005, kDefaultDepth, fewest, 1.0)) {
-      out << fmt::format(
-          "   {}: '45 projected features suffice for 0.5 mrad' {}: {} points, {:.0f} projected, "
-          "SNR_r {:.2f}\n",
-          name, Holds(stats(*r).snr_rotation > 1.0), fewest, r->mean_projected,
-          stats(*r).snr_rotation);
-    }
-    // Crosstalk at small motions (1 px, 100 % depth, 1000 points).
-    double t_cross = 0.0;
-    double r_cross = 0.0;
-    for (const StudyResult& r : results) {
-      const StudyConfig& c = r.config;
-      if (c.sweep == "noise" && std::abs(c.noise - 1.0) < 1e-12 && c.magnitude <= 0.005 + 1e-12) {
-        if (c.motion == StudyMotion::kRotation) {
-          t_cross = std::max(t_cross, stats(r).rms_translation);
-        } else if (c.motion == StudyMotion::kTranslation) {
-          r_cross = std::max(r_cross, stats(r).rms_rotation);
-        }
-      }
-    }
-    out << fmt::format(
-        "   {}: crosstalk up to 5 mm / 5 mrad: translation error in pure rotation {:.3f} mm "
-        "(thesis ~0.6), "
-        "rotation error in pure translation {:.3f} mrad (thesis ~5)\n",
-        name, t_cross * 1e3, r_cross * 1e3);
+    NoiseStatement(results, form, out);
+    FeatureStatement(results, form, out);
+    CrosstalkStatement(results, form, out);
   }
   out << "\nA trial counts for the translation when the solver status is ok; without depth (0 %) "
          "the "
@@ -448,108 +600,20 @@ std::string StudyGnuplotScript(const std::vector<StudyResult>& results) {
   out << "# SNR study plots (vilc snr-study). Run: gnuplot plots.gp\n"
          "set terminal svg size 900,560 dynamic enhanced font 'sans,12'\n"
          "set logscale xy\nset grid\nset key outside right\n";
-  struct Panel {
-    std::string file;
-    std::string title;
-    StudyMotion motion;
-    bool translation;  // SNR of t, else of R
-  };
-  struct Figure {
-    std::string sweep;
-    std::string number;
-  };
-  const std::vector<Figure> figures = {{"noise", "4_5"}, {"depth", "4_6"}, {"points", "4_7"}};
+  const std::vector<PlotFigure> figures = {{"noise", "4_5"}, {"depth", "4_6"}, {"points", "4_7"}};
+  const std::vector<PlotPanel> panels = {
+      {"a_translation", "translation only: SNR_t", StudyMotion::kTranslation, true},
+      {"b_rotation", "rotation only: SNR_r", StudyMotion::kRotation, false},
+      {"c_combined_t", "combined motion: SNR_t", StudyMotion::kCombined, true},
+      {"d_combined_r", "combined motion: SNR_r", StudyMotion::kCombined, false}};
   int block = 0;
-  for (const Figure& fig : figures) {
-    const std::vector<Panel> panels = {
-        {"a_translation", "translation only: SNR_t", StudyMotion::kTranslation, true},
-        {"b_rotation", "rotation only: SNR_r", StudyMotion::kRotation, false},
-        {"c_combined_t", "combined motion: SNR_t", StudyMotion::kCombined, true},
-        {"d_combined_r", "combined motion: SNR_r", StudyMotion::kCombined, false}};
-    for (const Panel& panel : panels) {
-      std::map<std::string, std::vector<std::string>> series;  // title -> "x y" rows
-      std::vector<std::string> order;
-      for (const StudyResult& r : results) {
-        const StudyConfig& c = r.config;
-        if (c.sweep != fig.sweep || c.motion != panel.motion) {
-          continue;
-        }
-        const std::string value = fig.sweep == "noise" ? fmt::format("noise {} px", Number(c.noise))
-                                  : fig.sweep == "depth"
-                                      ? fmt::format("depth {:.0f} %", 100 * c.depth_ratio)
-                                      : fmt::format("{} points", c.num_points);
-        for (int form = 0; form < 2; ++form) {
-          const FormStatistics& s = form == 0 ? r.demo : r.ml;
-          const std::string title = fmt::format("{} {}", form == 0 ? "demo" : "ml", value);
-          if (series.find(title) == series.end()) {
-            order.push_back(title);
-          }
-          const double snr = panel.translation ? s.snr_translation : s.snr_rotation;
-          if (snr > 0.0 && std::isfinite(snr)) {
-            series[title].push_back(fmt::format("{} {}", Number(c.magnitude), Number(snr)));
-          }
-        }
-      }
-      std::vector<std::string> plots;
-      for (const std::string& title : order) {
-        if (series[title].empty()) {
-          continue;
-        }
-        out << fmt::format("$d{} << EOD\n", block);
-        for (const std::string& row : series[title]) {
-          out << row << "\n";
-        }
-        out << "EOD\n";
-        const bool demo = title.rfind("demo", 0) == 0;
-        plots.push_back(
-            fmt::format("$d{} with linespoints dt {} title '{}'", block, demo ? 2 : 1, title));
-        ++block;
-      }
-      if (plots.empty()) {
-        continue;
-      }
-      out << fmt::format("set output 'fig{}{}.svg'\n", fig.number, panel.file);
-      out << fmt::format("set title 'Fig {} ({} sweep), {}'\n", fig.number, fig.sweep, panel.title);
-      out << fmt::format(
-          "set xlabel 'magnitude per axis [{}]'\nset ylabel 'SNR'\n",
-          panel.motion == StudyMotion::kRotation ? "rad" : (panel.translation ? "m" : "rad"));
-      out << "plot 1 with lines lc 'black' dt 3 title 'SNR = 1', ";
-      for (size_t i = 0; i < plots.size(); ++i) {
-        out << plots[i] << (i + 1 < plots.size() ? ", \\\n  " : "\n");
-      }
+  for (const PlotFigure& fig : figures) {
+    for (const PlotPanel& panel : panels) {
+      WritePanel(results, fig, panel, &block, out);
     }
   }
-  // Fig 4.8: crosstalk at 1 px, 100 % depth, 1000 points.
   for (int panel = 0; panel < 2; ++panel) {
-    const StudyMotion motion = panel == 0 ? StudyMotion::kRotation : StudyMotion::kTranslation;
-    std::vector<std::string> plots;
-    for (int form = 0; form < 2; ++form) {
-      out << fmt::format("$d{} << EOD\n", block);
-      for (const StudyResult& r : results) {
-        const StudyConfig& c = r.config;
-        if (c.sweep == "noise" && std::abs(c.noise - 1.0) < 1e-12 && c.motion == motion) {
-          const FormStatistics& s = form == 0 ? r.demo : r.ml;
-          const double error = panel == 0 ? s.rms_translation : s.rms_rotation;
-          if (error > 0.0 && std::isfinite(error)) {
-            out << fmt::format("{} {}\n", Number(c.magnitude), Number(error));
-          }
-        }
-      }
-      out << "EOD\n";
-      plots.push_back(fmt::format("$d{} with linespoints dt {} title '{}'", block,
-                                  form == 0 ? 2 : 1, form == 0 ? "demo" : "ml"));
-      ++block;
-    }
-    out << fmt::format("set output 'fig4_8{}.svg'\n", panel == 0
-                                                          ? "a_translation_error_in_rotation"
-                                                          : "b_rotation_error_in_translation");
-    out << fmt::format(
-        "set title 'Fig 4.8{}: {} error in pure {} (1 px, 100 % depth, 1000 points)'\n",
-        panel == 0 ? "a" : "b", panel == 0 ? "translation" : "rotation",
-        panel == 0 ? "rotation" : "translation");
-    out << fmt::format("set xlabel 'magnitude per axis [{}]'\nset ylabel 'RMS error [{}]'\n",
-                       panel == 0 ? "rad" : "m", panel == 0 ? "m" : "rad");
-    out << "plot " << plots[0] << ", \\\n  " << plots[1] << "\n";
+    WriteCrosstalkPanel(results, panel, &block, out);
   }
   out << "unset output\n";
   return out.str();

@@ -6,6 +6,14 @@
 #include "vilc/geometry/so3.h"
 
 namespace vilc {
+namespace {
+
+// A quaternion whose norm differs from 1 by more than this is a typo, not
+// rounding of the printed digits.
+constexpr double kQuaternionNormTolerance = 1e-3;
+
+}  // namespace
+
 StatusOr<std::vector<double>> ReadYamlNumbers(const YAML::Node& node, const std::string& what,
                                               size_t size) {
   if (!node || !node.IsSequence() || node.size() != size) {
@@ -68,7 +76,7 @@ StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what) {
       return q.status();
     }
     const Eigen::Quaterniond quaternion((*q)[3], (*q)[0], (*q)[1], (*q)[2]);
-    if (std::abs(quaternion.norm() - 1.0) > 1e-3) {
+    if (std::abs(quaternion.norm() - 1.0) > kQuaternionNormTolerance) {
       return ParseError("{}.quaternion_xyzw has norm {:.6g}, not 1", what, quaternion.norm());
     }
     const Eigen::Matrix3d from_quaternion = MatrixFromQuaternion(quaternion);

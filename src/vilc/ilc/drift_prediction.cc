@@ -5,6 +5,12 @@
 #include "vilc/ilc/q_filter.h"
 
 namespace vilc {
+namespace {
+
+// Filtered mask weights below this: no waypoint nearby has a rate (M49i).
+constexpr double kMinWeight = 1e-12;
+
+}  // namespace
 
 Status DriftPredictionOptions::Validate() const {
   if (!(gain >= 0.0) || !std::isfinite(gain)) {
@@ -134,7 +140,7 @@ void DriftPredictor::Smooth() {
   smoothed_.assign(state_.size(), Vector6d::Zero());
   for (Eigen::Index i = 0; i < count; ++i) {
     const double weight = filtered(i, 6);
-    if (weight > 1e-12) {
+    if (weight > kMinWeight) {
       smoothed_[static_cast<size_t>(i)] = filtered.block<1, 6>(i, 0).transpose() / weight;
     }
   }

@@ -10,6 +10,9 @@
 namespace vilc {
 namespace {
 
+// Second singular value of the centred positions (m) below this: collinear.
+constexpr double kCollinearTolerance = 1e-9;
+
 double Rms(const std::vector<double>& values) {
   double sum = 0.0;
   for (double v : values) {
@@ -279,7 +282,7 @@ StatusOr<Pose> AlignRigid(const std::vector<Pose>& truth, const std::vector<Pose
     target.col(static_cast<Eigen::Index>(i)) = truth[i].translation();
   }
   const Eigen::Matrix3Xd centred = source.colwise() - source.rowwise().mean();
-  if (Eigen::JacobiSVD<Eigen::Matrix3Xd>(centred).singularValues()(1) < 1e-9) {
+  if (Eigen::JacobiSVD<Eigen::Matrix3Xd>(centred).singularValues()(1) < kCollinearTolerance) {
     return InvalidArgument("rigid alignment: the estimated positions are collinear");
   }
   const Eigen::Matrix4d A = Eigen::umeyama(source, target, false);

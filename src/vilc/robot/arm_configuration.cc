@@ -14,6 +14,8 @@ namespace {
 
 constexpr double kAxesMeetTolerance = 1e-6;  // m
 constexpr double kParallelTolerance = 1e-9;  // |z2 x z3|
+// 1 - (u.w)^2 below this: the two lines are parallel and have no closest points.
+constexpr double kParallelLinesTolerance = 1e-12;
 
 int Sign(double value) {
   if (std::abs(value) <= kConfigurationSingularTolerance) {
@@ -30,7 +32,7 @@ std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> ClosestPoints(const E
   const Eigen::Vector3d d = p - r;
   const double b = u.dot(w);
   const double denominator = 1.0 - b * b;  // u, w are unit vectors
-  if (denominator < 1e-12) {
+  if (denominator < kParallelLinesTolerance) {
     return std::nullopt;
   }
   const double s = (b * w.dot(d) - u.dot(d)) / denominator;

@@ -19,6 +19,8 @@ using SquareMatrix =
 
 // Damping bounds. Beyond kMaxDamping no step decreases the error: the attempt
 // is stuck in a local minimum (typically on a joint limit) and is abandoned.
+// Largest deviation of a target pose from a rigid motion.
+constexpr double kTargetPoseTolerance = 1e-6;
 constexpr double kMinDamping = 1e-12;
 constexpr double kMaxDamping = 1e8;
 // Joints without finite limits (continuous) are sampled within seed +- pi.
@@ -90,7 +92,7 @@ IkSolver::IkSolver(const KinematicModel& model, IkOptions options, const Pose& f
 }
 
 Status IkSolver::ValidateInput(const Pose& base_from_tool, const JointVector& seed) const {
-  if (!IsValidPose(base_from_tool, 1e-6)) {
+  if (!IsValidPose(base_from_tool, kTargetPoseTolerance)) {
     return InvalidArgument("the target pose is not a finite rigid motion");
   }
   return model_.CheckJoints(seed);

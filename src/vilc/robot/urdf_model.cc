@@ -15,6 +15,9 @@
 namespace vilc {
 namespace {
 
+// A joint axis shorter than this is zero (it is normalised otherwise).
+constexpr double kMinAxisNorm = 1e-12;
+
 // urdfdom reports parse problems through console_bridge; collect them so the
 // returned Status says what is wrong instead of printing to stderr.
 class CollectingOutputHandler : public console_bridge::OutputHandler {
@@ -114,7 +117,7 @@ StatusOr<Joint> ToMovableJoint(const urdf::Joint& u, const Pose& parent_from_joi
   joint.parent_from_joint = parent_from_joint;
   joint.type = u.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
   const Eigen::Vector3d axis(u.axis.x, u.axis.y, u.axis.z);
-  if (!(axis.norm() > 1e-12)) {
+  if (!(axis.norm() > kMinAxisNorm)) {
     return InvalidArgument("joint '{}' has a zero axis", u.name);
   }
   joint.axis = axis.normalized();

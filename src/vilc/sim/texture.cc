@@ -15,6 +15,10 @@ namespace {
 
 constexpr int kMinTextureSize = 16;
 constexpr int kMaxTextureSize = 8192;
+// Contrast stretch of the noise texture: standard deviation 0.22 around 0.5
+// after the stretch, and the floor of the standard deviation it divides by.
+constexpr double kNoiseContrast = 0.22;
+constexpr double kMinNoiseStddev = 1e-6;
 
 using Random = DeterministicRandom;
 
@@ -48,7 +52,7 @@ cv::Mat ValueNoise(Random& random, int width, int height) {
   cv::Scalar mean;
   cv::Scalar stddev;
   cv::meanStdDev(sum, mean, stddev);
-  sum = (sum - mean[0]) * (0.22 / std::max(stddev[0], 1e-6)) + 0.5;
+  sum = (sum - mean[0]) * (kNoiseContrast / std::max(stddev[0], kMinNoiseStddev)) + 0.5;
   return cv::min(cv::max(sum, 0.0), 1.0);
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <string>
 #include <utility>
 
@@ -9,22 +10,49 @@
 
 namespace vilc {
 
-Status DivergenceOptions::Validate() const {
-  if (growth_runs < 1 || !(growth_factor >= 1.0) || !(jump_factor > 1.0) || !(jump_sigmas >= 0.0) ||
-      !(gain_reduction > 0.0 && gain_reduction <= 1.0) || !(error_floor >= 0.0)) {
-    return InvalidArgument(
-        "divergence needs growth_runs >= 1, growth_factor >= 1, jump_factor > 1, jump_sigmas >= 0, "
-        "gain_reduction in "
-        "(0, 1] and error_floor >= 0");
+namespace {
+
+// The first error of `checks`, in order, or ok.
+Status FirstError(std::initializer_list<Status> checks) {
+  for (const Status& status : checks) {
+    if (!status.ok()) {
+      return status;
+    }
   }
   return Status::Ok();
 }
 
-Status StopCriteria::Validate() const {
-  if (!(position_ate >= 0.0) || !(rotation_ate >= 0.0) || max_runs < 1) {
-    return InvalidArgument("stop criteria need non-negative thresholds and max_runs >= 1");
+// "<field> must be <condition>, got <value>" when `ok` is false.
+template <typename T>
+Status Need(bool ok, const char* field, const char* condition, T value) {
+  if (ok) {
+    return Status::Ok();
   }
-  return Status::Ok();
+  return InvalidArgument("{} must be {}, got {}", field, condition, value);
+}
+
+// `status` with "<path>" before its message (ok stays ok).
+Status WithPath(const Status& status, const std::string& path) {
+  return status.ok() ? status : Status(status.code(), path + status.message());
+}
+
+}  // namespace
+
+Status DivergenceOptions::Validate() const {
+  return FirstError({Need(growth_runs >= 1, "growth_runs", ">= 1", growth_runs),
+                     Need(growth_factor >= 1.0, "growth_factor", ">= 1", growth_factor),
+                     Need(jump_factor > 1.0, "jump_factor", "> 1", jump_factor),
+                     Need(jump_sigmas >= 0.0, "jump_sigmas", ">= 0", jump_sigmas),
+                     Need(gain_reduction > 0.0 && gain_reduction <= 1.0, "gain_reduction",
+                          "in (0, 1]", gain_reduction),
+                     Need(error_floor >= 0.0, "error_floor", ">= 0", error_floor)});
+}
+
+Status StopCriteria::Validate() const {
+  return WithPath(FirstError({Need(position_ate >= 0.0, "position_ate", ">= 0", position_ate),
+                              Need(rotation_ate >= 0.0, "rotation_ate", ">= 0", rotation_ate),
+                              Need(max_runs >= 1, "max_runs", ">= 1", max_runs)}),
+                  "stop criteria: ");
 }
 
 const char* StopReasonName(StopReason reason) {
@@ -48,14 +76,14 @@ StopReason CheckStop(const StopCriteria& criteria, double position_ate, double r
 }
 
 Status IlcOptions::Validate() const {
-  for (const Status& status : {laws.thesis.Validate(), laws.norm_optimal.Validate(),
-                               laws.adaptive.Validate(), laws.predictive.Validate(),
-                               q_filter.Validate(), safety.Validate(), divergence.Validate()}) {
-    if (!status.ok()) {
-      return status;
-    }
+  const std::vector<std::string> names = LearningLawNames();
+  if (std::find(names.begin(), names.end(), law) == names.end()) {
+    return InvalidArgument(
+        "law: unknown learning law '{}' (thesis, norm-optimal, adaptive, predictive)", law);
   }
-  return Status::Ok();
+  return FirstError(
+      {WithPath(laws.Validate(), "laws."), WithPath(q_filter.Validate(), "q_filter: "),
+       WithPath(safety.Validate(), "safety."), WithPath(divergence.Validate(), "divergence.")});
 }
 
 StatusOr<IlcController> IlcController::Create(const std::vector<JointVector>& reference_joints,

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/options_testing.h"
 #include "vilc/util/eigen_testing.h"
 
 namespace vilc {
@@ -199,6 +201,53 @@ TEST_F(ControllerTest, StopCriteria) {
   EXPECT_EQ(CheckStop(criteria, 3.1e-3, 3.9e-3, 10), StopReason::kContinue);
   EXPECT_EQ(CheckStop(criteria, 2.9e-3, 4.1e-3, 100), StopReason::kMaxRuns);
   EXPECT_STREQ(StopReasonName(StopReason::kConverged), "converged");
+}
+
+using testing::ExpectValidateMessages;
+
+TEST(DivergenceOptions, ValidateNamesTheBadField) {
+  ExpectValidateMessages<DivergenceOptions>({
+      {[](auto& o) { o.growth_runs = 0; }, "growth_runs must be >= 1, got 0"},
+      {[](auto& o) { o.growth_factor = 0.9; }, "growth_factor must be >= 1, got 0.9"},
+      {[](auto& o) { o.jump_factor = 1.0; }, "jump_factor must be > 1, got 1"},
+      {[](auto& o) { o.jump_sigmas = -5.0; }, "jump_sigmas must be >= 0, got -5"},
+      {[](auto& o) { o.gain_reduction = 0.0; }, "gain_reduction must be in (0, 1], got 0"},
+      {[](auto& o) { o.error_floor = std::nan(""); }, "error_floor must be >= 0, got nan"},
+  });
+}
+
+TEST(StopCriteria, ValidateNamesTheBadField) {
+  ExpectValidateMessages<StopCriteria>({
+      {[](auto& o) { o.position_ate = -3e-3; },
+       "stop criteria: position_ate must be >= 0, got -0.003"},
+      {[](auto& o) { o.rotation_ate = std::nan(""); },
+       "stop criteria: rotation_ate must be >= 0, got nan"},
+      {[](auto& o) { o.max_runs = 0; }, "stop criteria: max_runs must be >= 1, got 0"},
+  });
+}
+
+// IlcOptions names the path of the bad field, and Create returns that status.
+TEST_F(ControllerTest, IlcOptionsValidateNamesThePathOfTheBadField) {
+  const testing::SpoiledOptions<IlcOptions> cases = {
+      {[](auto& o) { o.law = "p-type"; },
+       "law: unknown learning law 'p-type' (thesis, norm-optimal, adaptive, predictive)"},
+      {[](auto& o) { o.laws.adaptive.max_gain = 1.5; },
+       "laws.adaptive: adaptive law needs max_gain in (0, 1], got 1.5"},
+      {[](auto& o) { o.q_filter.sigma = -1.0; },
+       "q_filter: Q-filter needs sigma > 0 (finite), got -1"},
+      {[](auto& o) { o.safety.max_step = 0.0; }, "safety.max_step must be finite and > 0, got 0"},
+      {[](auto& o) { o.divergence.jump_factor = 0.5; },
+       "divergence.jump_factor must be > 1, got 0.5"},
+  };
+  ExpectValidateMessages(cases);
+  const KinematicModel robot = Irb120Model();
+  for (const auto& [spoil, message] : cases) {
+    IlcOptions options;
+    spoil(options);
+    const StatusOr<IlcController> controller = IlcController::Create(
+        reference_, times_, robot.lower_limits(), robot.upper_limits(), options);
+    EXPECT_EQ(controller.status().message(), message);
+  }
 }
 
 TEST_F(ControllerTest, InvalidConfiguration) {

@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "vilc/geometry/so3.h"
 #include "vilc/ilc/controller.h"
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/options_testing.h"
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/util/eigen_testing.h"
 
@@ -270,6 +272,21 @@ TEST_F(DriftPredictionTest, PredictionCutsTheLagOfTheNormOptimalLawFiveTimes) {
     const double expected = (gain == 0.0 ? 1.25 : 0.25) * 2e-3;
     EXPECT_NEAR(final_rotation, expected, 0.02 * expected) << "prediction gain " << gain;
   }
+}
+
+TEST(DriftPredictionOptions, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<DriftPredictionOptions>({
+      {[](auto& o) { o.gain = -1.0; }, "drift prediction gain must be >= 0, got -1"},
+      {[](auto& o) { o.gain = std::numeric_limits<double>::infinity(); },
+       "drift prediction gain must be >= 0, got inf"},
+      {[](auto& o) { o.run_smoothing = 0.0; },
+       "drift prediction run_smoothing must be in (0, 1], got 0"},
+      {[](auto& o) { o.waypoint_sigma = 0.0; },
+       "drift prediction waypoint_sigma must be > 0, got 0"},
+  });
+  DriftPredictionOptions invalid;
+  invalid.run_smoothing = 2.0;
+  EXPECT_THROW(DriftPredictor(Irb120Model(), FlangeFromCamera(), invalid), ContractViolation);
 }
 
 }  // namespace

@@ -99,7 +99,7 @@ IkOptions JointErrorIkOptions() {
 
 Status JointErrorOptions::Validate() const {
   if (Status status = ik.Validate(); !status.ok()) {
-    return status;
+    return Status(status.code(), "ik: " + status.message());
   }
   if (!(window_boundary_tolerance >= 0.0)) {
     return InvalidArgument("window_boundary_tolerance must be >= 0, got {}",

@@ -8,6 +8,7 @@
 #include "vilc/geometry/so3.h"
 #include "vilc/robot/arm_configuration.h"
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/options_testing.h"
 #include "vilc/sim/robot_truth.h"
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/util/eigen_testing.h"
@@ -318,6 +319,19 @@ TEST(JointErrorModel, NamesAndTheFlangeModelNeedsTheRunJoints) {
   const std::vector<JointVector> q = {JointVector::Zero(6)};
   const std::vector<OdometryObservation> observation(1);
   EXPECT_FALSE(estimator.Estimate(q, observation, 1).ok());
+}
+
+TEST(JointErrorOptions, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<JointErrorOptions>({
+      {[](auto& o) { o.ik.max_restarts = -1; }, "ik: max_restarts must not be negative, got -1"},
+      {[](auto& o) { o.ik.rotation_tolerance = 0.0; },
+       "ik: rotation_tolerance must be positive, got 0"},
+      {[](auto& o) { o.window_boundary_tolerance = -1e-7; },
+       "window_boundary_tolerance must be >= 0, got -1e-07"},
+  });
+  JointErrorOptions invalid;
+  invalid.window_boundary_tolerance = -1.0;
+  EXPECT_THROW(JointErrorEstimator(Irb120Model(), FlangeFromCamera(), invalid), ContractViolation);
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <string>
 
 namespace vilc {
 namespace {
@@ -284,61 +286,97 @@ class PredictiveLaw final : public LearningLaw {
 
 }  // namespace
 
-Status ThesisLawOptions::Validate() const {
-  if (!(kp > 0.0) || !(kd >= 0.0) || !(alpha > 0.0 && alpha <= 1.0) || !std::isfinite(kp) ||
-      !std::isfinite(kd)) {
-    return InvalidArgument("thesis law needs kp > 0, kd >= 0 and alpha in (0, 1], got {}, {}, {}",
-                           kp, kd, alpha);
+namespace {
+
+// "<law> needs <field> <condition>, got <value>" when `ok` is false.
+Status Need(bool ok, const char* law, const char* field, const char* condition, double value) {
+  if (ok) {
+    return Status::Ok();
+  }
+  return InvalidArgument("{} needs {} {}, got {}", law, field, condition, value);
+}
+
+// The first error of `checks`, in order, or ok.
+Status FirstError(std::initializer_list<Status> checks) {
+  for (const Status& status : checks) {
+    if (!status.ok()) {
+      return status;
+    }
   }
   return Status::Ok();
+}
+
+// `status` with "<path>" before its message (ok stays ok).
+Status WithPath(const Status& status, const std::string& path) {
+  return status.ok() ? status : Status(status.code(), path + status.message());
+}
+
+bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
+bool NonNegative(double v) { return v >= 0.0 && std::isfinite(v); }
+bool UnitInterval(double v) { return v > 0.0 && v <= 1.0; }  // (0, 1]
+
+}  // namespace
+
+Status ThesisLawOptions::Validate() const {
+  constexpr const char* kLaw = "thesis law";
+  return FirstError({Need(Positive(kp), kLaw, "kp", "> 0", kp),
+                     Need(NonNegative(kd), kLaw, "kd", ">= 0", kd),
+                     Need(UnitInterval(alpha), kLaw, "alpha", "in (0, 1]", alpha)});
 }
 
 Status NormOptimalLawOptions::Validate() const {
-  if (!(error_weight > 0.0) || !(correction_weight >= 0.0) || !(change_weight >= 0.0) ||
-      !std::isfinite(error_weight) || !std::isfinite(correction_weight) ||
-      !std::isfinite(change_weight)) {
-    return InvalidArgument(
-        "norm-optimal law needs error_weight > 0 and non-negative correction and change weights");
+  constexpr const char* kLaw = "norm-optimal law";
+  if (Status status = FirstError(
+          {Need(Positive(error_weight), kLaw, "error_weight", "> 0", error_weight),
+           Need(NonNegative(correction_weight), kLaw, "correction_weight", ">= 0",
+                correction_weight),
+           Need(NonNegative(change_weight), kLaw, "change_weight", ">= 0", change_weight)});
+      !status.ok()) {
+    return status;
   }
   if (plant.size() != 0 && (plant.rows() != plant.cols() || !plant.allFinite())) {
-    return InvalidArgument("norm-optimal plant model must be a finite square matrix");
+    return InvalidArgument("norm-optimal law needs a finite square plant model, got {}x{}",
+                           plant.rows(), plant.cols());
   }
   return Status::Ok();
 }
 
+// min_measurement_std and innovation_gate need only be > 0 (an infinite
+// floor or gate is accepted, as it always was).
 Status AdaptiveLawOptions::Validate() const {
-  if (!(initial_disturbance_std > 0.0) || !(process_noise_std >= 0.0) ||
-      !(default_measurement_std > 0.0) || !(min_measurement_std > 0.0) ||
-      !(max_gain > 0.0 && max_gain <= 1.0) || !(innovation_gate > 0.0) ||
-      !std::isfinite(initial_disturbance_std) || !std::isfinite(process_noise_std) ||
-      !std::isfinite(default_measurement_std)) {
-    return InvalidArgument(
-        "adaptive law needs positive standard deviations (process noise >= 0) and max_gain in "
-        "(0, 1]");
-  }
-  return Status::Ok();
+  constexpr const char* kLaw = "adaptive law";
+  return FirstError(
+      {Need(Positive(initial_disturbance_std), kLaw, "initial_disturbance_std", "> 0",
+            initial_disturbance_std),
+       Need(NonNegative(process_noise_std), kLaw, "process_noise_std", ">= 0", process_noise_std),
+       Need(Positive(default_measurement_std), kLaw, "default_measurement_std", "> 0",
+            default_measurement_std),
+       Need(min_measurement_std > 0.0, kLaw, "min_measurement_std", "> 0", min_measurement_std),
+       Need(UnitInterval(max_gain), kLaw, "max_gain", "in (0, 1]", max_gain),
+       Need(innovation_gate > 0.0, kLaw, "innovation_gate", "> 0", innovation_gate)});
 }
 
 Status PredictiveLawOptions::Validate() const {
-  const double values[] = {
-      initial_disturbance_std, initial_rate_std,    process_noise_std, rate_noise_std,
-      default_measurement_std, min_measurement_std, covariance_scale,  max_gain,
-      innovation_gate};
-  for (const double v : values) {
-    if (!std::isfinite(v)) {
-      return InvalidArgument("predictive law options must be finite");
-    }
-  }
-  if (!(initial_disturbance_std > 0.0) || !(initial_rate_std > 0.0) ||
-      !(process_noise_std >= 0.0) || !(rate_noise_std >= 0.0) || !(default_measurement_std > 0.0) ||
-      !(min_measurement_std > 0.0) || !(covariance_scale > 0.0) ||
-      !(max_gain > 0.0 && max_gain <= 1.0) || !(innovation_gate > 0.0)) {
-    return InvalidArgument(
-        "predictive law needs a positive covariance_scale, positive prior and measurement standard "
-        "deviations, non-negative "
-        "process noises and max_gain in (0, 1]");
-  }
-  return Status::Ok();
+  constexpr const char* kLaw = "predictive law";
+  return FirstError(
+      {Need(Positive(initial_disturbance_std), kLaw, "initial_disturbance_std", "> 0",
+            initial_disturbance_std),
+       Need(Positive(initial_rate_std), kLaw, "initial_rate_std", "> 0", initial_rate_std),
+       Need(NonNegative(process_noise_std), kLaw, "process_noise_std", ">= 0", process_noise_std),
+       Need(NonNegative(rate_noise_std), kLaw, "rate_noise_std", ">= 0", rate_noise_std),
+       Need(Positive(default_measurement_std), kLaw, "default_measurement_std", "> 0",
+            default_measurement_std),
+       Need(Positive(min_measurement_std), kLaw, "min_measurement_std", "> 0", min_measurement_std),
+       Need(Positive(covariance_scale), kLaw, "covariance_scale", "> 0", covariance_scale),
+       Need(UnitInterval(max_gain), kLaw, "max_gain", "in (0, 1]", max_gain),
+       Need(Positive(innovation_gate), kLaw, "innovation_gate", "> 0", innovation_gate)});
+}
+
+Status LearningLawOptions::Validate() const {
+  return FirstError({WithPath(thesis.Validate(), "thesis: "),
+                     WithPath(norm_optimal.Validate(), "norm_optimal: "),
+                     WithPath(adaptive.Validate(), "adaptive: "),
+                     WithPath(predictive.Validate(), "predictive: ")});
 }
 
 std::vector<std::string> LearningLawNames() {

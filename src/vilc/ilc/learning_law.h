@@ -123,9 +123,12 @@ struct LearningLawOptions {
   NormOptimalLawOptions norm_optimal;
   AdaptiveLawOptions adaptive;
   PredictiveLawOptions predictive;
+  // Every law's options; the message starts with the field ("thesis: ...").
+  Status Validate() const;
 };
 
-// Invalid input: an unknown name or invalid options for the chosen law.
+// Invalid input: an unknown name or invalid options for the chosen law
+// (the options of the other laws are not used and not checked).
 StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(const std::string& name,
                                                        const LearningLawOptions& options);
 

@@ -6,9 +6,11 @@
 namespace vilc {
 
 Status QFilterOptions::Validate() const {
-  if (!(sigma > 0.0) || !std::isfinite(sigma) || radius < 0) {
-    return InvalidArgument("Q-filter needs sigma > 0 and radius >= 0, got {} and {}", sigma,
-                           radius);
+  if (!(sigma > 0.0) || !std::isfinite(sigma)) {
+    return InvalidArgument("Q-filter needs sigma > 0 (finite), got {}", sigma);
+  }
+  if (radius < 0) {
+    return InvalidArgument("Q-filter needs radius >= 0, got {}", radius);
   }
   return Status::Ok();
 }
@@ -17,7 +19,8 @@ Eigen::MatrixXd ApplyQFilter(const QFilterOptions& options, const Eigen::MatrixX
   if (!options.enabled) {
     return signal;
   }
-  VILC_CHECK(options.Validate().ok(), "invalid Q-filter options");
+  const Status valid = options.Validate();
+  VILC_CHECK(valid.ok(), "invalid Q-filter options: {}", valid.message());
   const int radius =
       options.radius > 0 ? options.radius : static_cast<int>(std::ceil(3.0 * options.sigma));
   Eigen::VectorXd kernel(2 * radius + 1);

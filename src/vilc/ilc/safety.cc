@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace vilc {
 namespace {
@@ -46,13 +47,19 @@ std::vector<std::string> SafetyFlagNames(uint32_t flags) {
 }
 
 Status SafetyOptions::Validate() const {
-  if (!(limit_margin >= 0.0) || !(max_step > 0.0) || !std::isfinite(limit_margin) ||
-      !std::isfinite(max_step)) {
-    return InvalidArgument("safety needs limit_margin >= 0 and a finite max_step > 0");
+  if (!(limit_margin >= 0.0) || !std::isfinite(limit_margin)) {
+    return InvalidArgument("limit_margin must be finite and >= 0, got {}", limit_margin);
   }
-  if ((max_velocity.size() > 0 && !(max_velocity.array() > 0.0).all()) ||
-      (max_acceleration.size() > 0 && !(max_acceleration.array() > 0.0).all())) {
-    return InvalidArgument("velocity and acceleration limits must be positive");
+  if (!(max_step > 0.0) || !std::isfinite(max_step)) {
+    return InvalidArgument("max_step must be finite and > 0, got {}", max_step);
+  }
+  for (const auto& [limits, field] :
+       {std::pair{&max_velocity, "max_velocity"}, {&max_acceleration, "max_acceleration"}}) {
+    for (Eigen::Index k = 0; k < limits->size(); ++k) {
+      if (!((*limits)[k] > 0.0)) {
+        return InvalidArgument("{}[{}] must be > 0, got {}", field, k, (*limits)[k]);
+      }
+    }
   }
   return Status::Ok();
 }

@@ -10,6 +10,7 @@
 
 #include "vilc/ilc/controller.h"
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/options_testing.h"
 #include "vilc/util/eigen_testing.h"
 
 namespace vilc {
@@ -204,6 +205,24 @@ TEST(SafetyProjector, HandComputedClamps) {
   StatusOr<Eigen::MatrixXd> refused = projector.Project(current, candidate, &flags);
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.status().message().find("outside the limits"), std::string::npos);
+}
+
+TEST(SafetyOptions, ValidateNamesTheBadField) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  testing::ExpectValidateMessages<SafetyOptions>({
+      {[](auto& o) { o.limit_margin = -0.01; }, "limit_margin must be finite and >= 0, got -0.01"},
+      {[](auto& o) { o.max_step = kInf; }, "max_step must be finite and > 0, got inf"},
+      {[](auto& o) { o.max_velocity = Eigen::Vector3d(1.0, 0.0, 1.0); },
+       "max_velocity[1] must be > 0, got 0"},
+      {[](auto& o) { o.max_acceleration = Eigen::Vector2d(2.0, -1.0); },
+       "max_acceleration[1] must be > 0, got -1"},
+  });
+  SafetyOptions options;
+  options.max_step = -1.0;
+  const StatusOr<SafetyProjector> projector =
+      SafetyProjector::Create(Eigen::Vector2d(-1.0, -1.0), Eigen::Vector2d(1.0, 1.0),
+                              Eigen::Vector3d(0.0, 0.1, 0.1), options);
+  EXPECT_EQ(projector.status().message(), "max_step must be finite and > 0, got -1");
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "vilc/geometry/so3.h"
@@ -51,14 +52,22 @@ Status IkOptions::Validate() const {
   if (max_iterations < 1) {
     return InvalidArgument("max_iterations must be at least 1, got {}", max_iterations);
   }
-  if (!(position_tolerance > 0.0) || !(rotation_tolerance > 0.0)) {
-    return InvalidArgument("tolerances must be positive");
+  for (const auto& [value, field] : {std::pair{position_tolerance, "position_tolerance"},
+                                     {rotation_tolerance, "rotation_tolerance"},
+                                     {max_step, "max_step"},
+                                     {initial_damping, "initial_damping"}}) {
+    if (!(value > 0.0)) {
+      return InvalidArgument("{} must be positive, got {}", field, value);
+    }
   }
-  if (!(max_step > 0.0) || !(initial_damping > 0.0)) {
-    return InvalidArgument("max_step and initial_damping must be positive");
+  if (max_restarts < 0) {
+    return InvalidArgument("max_restarts must not be negative, got {}", max_restarts);
   }
-  if (max_restarts < 0 || !(search_window >= 0.0) || !(limit_margin >= 0.0)) {
-    return InvalidArgument("max_restarts, search_window and limit_margin must not be negative");
+  for (const auto& [value, field] :
+       {std::pair{search_window, "search_window"}, {limit_margin, "limit_margin"}}) {
+    if (!(value >= 0.0)) {
+      return InvalidArgument("{} must not be negative, got {}", field, value);
+    }
   }
   return Status::Ok();
 }

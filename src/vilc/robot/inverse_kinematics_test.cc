@@ -4,11 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/SVD>
+#include <cmath>
 #include <numbers>
 #include <random>
 
 #include "vilc/robot/arm_configuration.h"
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/options_testing.h"
 #include "vilc/robot/robot_test_util.h"
 #include "vilc/util/eigen_testing.h"
 
@@ -227,6 +229,20 @@ TEST(InverseKinematics, DeterministicForAGivenRandomSeed) {
     EXPECT_EQ(a.iterations, b.iterations);
     EXPECT_MATRIX_NEAR(a.q, b.q, 0.0);
   }
+}
+
+TEST(IkOptions, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<IkOptions>({
+      {[](auto& o) { o.max_iterations = 0; }, "max_iterations must be at least 1, got 0"},
+      {[](auto& o) { o.position_tolerance = 0.0; }, "position_tolerance must be positive, got 0"},
+      {[](auto& o) { o.rotation_tolerance = -1e-10; },
+       "rotation_tolerance must be positive, got -1e-10"},
+      {[](auto& o) { o.max_step = std::nan(""); }, "max_step must be positive, got nan"},
+      {[](auto& o) { o.initial_damping = 0.0; }, "initial_damping must be positive, got 0"},
+      {[](auto& o) { o.max_restarts = -1; }, "max_restarts must not be negative, got -1"},
+      {[](auto& o) { o.search_window = -0.1; }, "search_window must not be negative, got -0.1"},
+      {[](auto& o) { o.limit_margin = -0.01; }, "limit_margin must not be negative, got -0.01"},
+  });
 }
 
 }  // namespace

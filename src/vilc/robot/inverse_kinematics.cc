@@ -6,6 +6,7 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "vilc/geometry/so3.h"
@@ -19,6 +20,8 @@ using SquareMatrix =
 
 // Damping bounds. Beyond kMaxDamping no step decreases the error: the attempt
 // is stuck in a local minimum (typically on a joint limit) and is abandoned.
+// Largest deviation of a target pose from a rigid motion.
+constexpr double kTargetPoseTolerance = 1e-6;
 constexpr double kMinDamping = 1e-12;
 constexpr double kMaxDamping = 1e8;
 // Joints without finite limits (continuous) are sampled within seed +- pi.
@@ -49,14 +52,22 @@ Status IkOptions::Validate() const {
   if (max_iterations < 1) {
     return InvalidArgument("max_iterations must be at least 1, got {}", max_iterations);
   }
-  if (!(position_tolerance > 0.0) || !(rotation_tolerance > 0.0)) {
-    return InvalidArgument("tolerances must be positive");
+  for (const auto& [value, field] : {std::pair{position_tolerance, "position_tolerance"},
+                                     {rotation_tolerance, "rotation_tolerance"},
+                                     {max_step, "max_step"},
+                                     {initial_damping, "initial_damping"}}) {
+    if (!(value > 0.0)) {
+      return InvalidArgument("{} must be positive, got {}", field, value);
+    }
   }
-  if (!(max_step > 0.0) || !(initial_damping > 0.0)) {
-    return InvalidArgument("max_step and initial_damping must be positive");
+  if (max_restarts < 0) {
+    return InvalidArgument("max_restarts must not be negative, got {}", max_restarts);
   }
-  if (max_restarts < 0 || !(search_window >= 0.0) || !(limit_margin >= 0.0)) {
-    return InvalidArgument("max_restarts, search_window and limit_margin must not be negative");
+  for (const auto& [value, field] :
+       {std::pair{search_window, "search_window"}, {limit_margin, "limit_margin"}}) {
+    if (!(value >= 0.0)) {
+      return InvalidArgument("{} must not be negative, got {}", field, value);
+    }
   }
   return Status::Ok();
 }
@@ -90,7 +101,7 @@ IkSolver::IkSolver(const KinematicModel& model, IkOptions options, const Pose& f
 }
 
 Status IkSolver::ValidateInput(const Pose& base_from_tool, const JointVector& seed) const {
-  if (!IsValidPose(base_from_tool, 1e-6)) {
+  if (!IsValidPose(base_from_tool, kTargetPoseTolerance)) {
     return InvalidArgument("the target pose is not a finite rigid motion");
   }
   return model_.CheckJoints(seed);

@@ -10,6 +10,18 @@ option(VILC_BUILD_TESTS "Build the unit tests" ON)
 option(VILC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(VILC_WERROR "Treat compiler warnings as errors" OFF)
 option(VILC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VILC_CCACHE "Compile through ccache when it is installed" ON)
+
+# ccache, with the paths below the source tree hashed relative to it, so that
+# every clone and worktree shares the cache (the cache itself is ccache's
+# default, ~/.cache/ccache, or $CCACHE_DIR). A launcher given on the command
+# line is kept.
+if(VILC_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(VILC_CCACHE_PROGRAM ccache)
+  if(VILC_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} ${VILC_CCACHE_PROGRAM})
+  endif()
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(VilcHelpers)
@@ -46,4 +58,19 @@ endif()
 add_subdirectory(src/vilc)
 if(VILC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+include(VilcInstall)
+
+if(VILC_BUILD_TESTS)
+  # Installs into a temporary prefix, builds a project against it with
+  # find_package(vilc) and runs the installed program from elsewhere.
+  set(consumer_flags "")
+  if(VILC_SANITIZE)
+    set(consumer_flags "-fsanitize=address,undefined")
+  endif()
+  add_test(NAME vilc_install_test
+           COMMAND bash ${PROJECT_SOURCE_DIR}/cmake/install_test/install_test.sh
+                   ${PROJECT_BINARY_DIR} ${CMAKE_CXX_COMPILER}
+                   "${CMAKE_CXX_COMPILER_LAUNCHER}" "${consumer_flags}")
+  set_tests_properties(vilc_install_test PROPERTIES LABELS slow TIMEOUT 1200)
 endif()

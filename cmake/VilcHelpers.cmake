@@ -1,6 +1,11 @@
 # Helpers to declare one library per pipeline stage and its tests (COLMAP-style).
 
+include(GNUInstallDirs)
+
 set(VILC_SOURCE_ROOT ${CMAKE_SOURCE_DIR})
+# The export set of every library declared with vilc_add_library (cmake/VilcInstall.cmake).
+set(VILC_EXPORT_SET vilcTargets)
+set(VILC_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/vilc)
 
 function(vilc_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow
@@ -17,25 +22,69 @@ if(VILC_SANITIZE)
   add_compile_definitions(VILC_SANITIZED=1)
 endif()
 
-# vilc_add_library(NAME name SRCS ... DEPS ... [PRIVATE_DEPS ...])
-function(vilc_add_library)
-  cmake_parse_arguments(ARG "" "NAME" "SRCS;DEPS;PRIVATE_DEPS" ${ARGN})
-  add_library(${ARG_NAME} ${ARG_SRCS})
-  add_library(vilc::${ARG_NAME} ALIAS ${ARG_NAME})
-  target_include_directories(${ARG_NAME} PUBLIC ${VILC_SOURCE_ROOT}/src)
-  target_link_libraries(${ARG_NAME} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
-  vilc_set_warnings(${ARG_NAME})
+# Installs the public headers of the current source directory once, under
+# include/vilc/<module>/ (the path they are included by): every .h except the
+# test helpers (*_testing.h, *_test_util.h).
+function(vilc_install_headers)
+  get_property(done GLOBAL PROPERTY VILC_HEADER_DIRS)
+  if(CMAKE_CURRENT_SOURCE_DIR IN_LIST done)
+    return()
+  endif()
+  set_property(GLOBAL APPEND PROPERTY VILC_HEADER_DIRS ${CMAKE_CURRENT_SOURCE_DIR})
+  file(RELATIVE_PATH module ${VILC_SOURCE_ROOT}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  file(GLOB headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+  list(FILTER headers EXCLUDE REGEX "(_testing|_test_util)\\.h$")
+  install(FILES ${headers} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/${module}
+          COMPONENT devel)
 endfunction()
 
-# vilc_add_test(NAME name SRCS ... DEPS ...): one gtest executable, registered with ctest.
+# vilc_add_library(NAME name SRCS ... DEPS ... [PRIVATE_DEPS ...])
+# In the tree the library is `name`, `vilc::name` and vilc::<name without vilc_>;
+# installed, it is exported as vilc::<name without vilc_> (vilc::odometry), with
+# its headers (vilc_install_headers).
+function(vilc_add_library)
+  cmake_parse_arguments(ARG "" "NAME" "SRCS;DEPS;PRIVATE_DEPS" ${ARGN})
+  string(REGEX REPLACE "^vilc_" "" export_name ${ARG_NAME})
+  add_library(${ARG_NAME} ${ARG_SRCS})
+  add_library(vilc::${ARG_NAME} ALIAS ${ARG_NAME})
+  if(NOT export_name STREQUAL ARG_NAME)
+    add_library(vilc::${export_name} ALIAS ${ARG_NAME})
+  endif()
+  set_target_properties(${ARG_NAME} PROPERTIES EXPORT_NAME ${export_name})
+  target_include_directories(${ARG_NAME} PUBLIC $<BUILD_INTERFACE:${VILC_SOURCE_ROOT}/src>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(${ARG_NAME} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  vilc_set_warnings(${ARG_NAME})
+  install(TARGETS ${ARG_NAME} EXPORT ${VILC_EXPORT_SET}
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT devel
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT devel)
+  vilc_install_headers()
+endfunction()
+
+# vilc_add_test(NAME name SRCS ... DEPS ... [LABELS label...] [SLOW_TESTS pattern...]):
+# one gtest executable, registered with ctest, its cases labelled `fast` (or
+# LABELS). SLOW_TESTS are gtest filter patterns (Suite.Case, Suite.*) of the
+# cases that are labelled `slow` instead: whole rendered runs and the like,
+# which `scripts/test` skips unless given --all.
 function(vilc_add_test)
   if(NOT VILC_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "NAME" "SRCS;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME" "SRCS;DEPS;LABELS;SLOW_TESTS" ${ARGN})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS fast)
+  endif()
   add_executable(${ARG_NAME} ${ARG_SRCS})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} GTest::gmock GTest::gtest_main)
   target_compile_definitions(${ARG_NAME} PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
   vilc_set_warnings(${ARG_NAME})
-  gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60)
+  if(ARG_SLOW_TESTS)
+    list(JOIN ARG_SLOW_TESTS ":" slow_filter)
+    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${slow_filter}"
+                         PROPERTIES LABELS "${ARG_LABELS}")
+    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 TEST_FILTER "${slow_filter}"
+                         PROPERTIES LABELS slow)
+  else()
+    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
 endfunction()

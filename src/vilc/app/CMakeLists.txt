@@ -12,13 +12,20 @@ vilc_set_warnings(vilc)
 vilc_add_test(NAME vilc_app_test
   SRCS robot_commands_test.cc camera_commands_test.cc sim_commands_test.cc map_commands_test.cc
        metrics_commands_test.cc ilc_commands_test.cc odometry_commands_test.cc
-  DEPS vilc_app)
+  DEPS vilc_app
+  # Whole rendered runs (vilc sim run; a run, its map and the odometry on it).
+  SLOW_TESTS SimCommands.RunRecordsImagesJointsAndTruth
+             EstimatePairFromMap.RecoversTheTrueDeviationOfASimulatedRun)
 
 # Sessions end to end: the loop on a small simulated cell, kill -9 and resume
 # (runs the vilc binary), the file workflow of a real cell.
 vilc_add_test(NAME vilc_session_e2e_test
   SRCS session_commands_test.cc
-  DEPS vilc_app)
+  DEPS vilc_app
+  # Whole sessions and demos; the configuration and directory errors are fast.
+  SLOW_TESTS SessionLoop.* SessionFiles.* Demo.KilledAndResumedGivesTheUninterruptedTrials
+             Demo.TrialsRunApartAreAssembledFromTheirRecords
+             Demo.FullDemoTakesFigure49FromTheDriftAndStaticTrials)
 if(TARGET vilc_session_e2e_test)
   target_compile_definitions(vilc_session_e2e_test PRIVATE VILC_BINARY="$<TARGET_FILE:vilc>")
   add_dependencies(vilc_session_e2e_test vilc)

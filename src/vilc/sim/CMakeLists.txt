@@ -15,4 +15,8 @@ vilc_add_test(NAME vilc_sim_test
   SRCS texture_test.cc scene_test.cc renderer_test.cc
        trajectory_test.cc thesis_trajectory_test.cc robot_truth_test.cc
        scenario_test.cc simulated_cell_test.cc
-  DEPS vilc_sim)
+  DEPS vilc_sim
+  # Whole rendered runs of the cell (23 waypoints each).
+  SLOW_TESTS SimulatedCellTest.RunsAreDeterministic
+             SimulatedCellTest.ImageIsTheSensorOnTheMeanOverTheExposure
+             SimulatedCellTest.SceneChangeOnlyAfterTheReferenceRun)

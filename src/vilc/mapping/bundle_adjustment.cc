@@ -17,6 +17,13 @@
 namespace vilc {
 namespace {
 
+// The solver stops when the cost changes by less than this share, or the step by less than
+// this share of the parameters.
+constexpr double kFunctionTolerance = 1e-9;
+constexpr double kParameterTolerance = 1e-10;
+// A point at a depth below this (m) counts as behind the camera: the step is rejected.
+constexpr double kMinDepth = 1e-6;
+
 // Reprojection residual of one observation in pixels / sigma: the point X
 // in world, the camera's camera_from_world as quaternion q (Eigen order x,
 // y, z, w) and translation t, the undistorted normalised ray of the keypoint.
@@ -31,7 +38,7 @@ struct ReprojectionResidual {
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> translation(t);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> point(x);
     const Eigen::Matrix<T, 3, 1> p = rotation * point + translation;
-    if (p.z() < T(1e-6)) {
+    if (p.z() < T(kMinDepth)) {
       return false;  // behind the camera: Ceres rejects the step
     }
     residual[0] = T(fx_over_sigma) * (p.x() / p.z() - T(ray.x()));
@@ -189,6 +196,69 @@ int WriteBack(const BundleAdjustmentOptions& options, const std::vector<CameraBl
   return removed;
 }
 
+// The parameter blocks at the map's state: every image's camera_from_world and every
+// track's point.
+void InitialBlocks(const FeatureMap& map, std::vector<CameraBlock>* cameras,
+                   std::vector<Eigen::Vector3d>* points) {
+  cameras->resize(map.images.size());
+  for (size_t i = 0; i < map.images.size(); ++i) {
+    const Pose camera_from_world = map.images[i].world_from_camera.inverse();
+    (*cameras)[i] = {Eigen::Quaterniond(camera_from_world.linear()).normalized(),
+                     camera_from_world.translation()};
+  }
+  points->resize(map.tracks.size());
+  for (size_t t = 0; t < map.tracks.size(); ++t) {
+    (*points)[t] = map.tracks[t].point_in_world;
+  }
+}
+
+// The problem of bundle_adjustment.h: a Huber-robust reprojection residual per observation
+// (over pixel_sigma), and the prior on the pose of every observed camera, which also puts
+// its rotation on the quaternion manifold. Counts the cameras and points in `report`.
+void AddResiduals(const BundleAdjustmentOptions& options, const FeatureMap& map,
+                  const std::vector<ObservationRef>& refs, std::vector<CameraBlock>* cameras,
+                  std::vector<Eigen::Vector3d>* points, ceres::Problem* problem,
+                  BundleAdjustmentReport* report) {
+  ceres::HuberLoss* loss = new ceres::HuberLoss(options.huber_sigmas);  // owned by the problem
+  const double inv_sigma = 1.0 / options.pixel_sigma;
+  std::vector<bool> observed(map.images.size(), false);
+  std::vector<bool> point_used(map.tracks.size(), false);
+  for (const ObservationRef& r : refs) {
+    const int image = map.tracks[r.track].observations[r.index].image;
+    auto* cost = new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 4, 3, 3>(
+        new ReprojectionResidual{r.ray, map.camera.fx * inv_sigma, map.camera.fy * inv_sigma});
+    problem->AddResidualBlock(cost, loss, (*cameras)[image].rotation.coeffs().data(),
+                              (*cameras)[image].translation.data(), (*points)[r.track].data());
+    observed[image] = true;
+    point_used[r.track] = true;
+  }
+  for (size_t i = 0; i < map.images.size(); ++i) {
+    if (!observed[i]) {
+      continue;
+    }
+    CameraBlock& camera = (*cameras)[i];
+    auto* prior = new ceres::AutoDiffCostFunction<PosePriorResidual, 6, 4, 3>(new PosePriorResidual{
+        camera.rotation, map.images[i].world_from_camera.translation(),
+        1.0 / options.prior_rotation_sigma, 1.0 / options.prior_position_sigma});
+    problem->AddResidualBlock(prior, nullptr, camera.rotation.coeffs().data(),
+                              camera.translation.data());
+    problem->SetManifold(camera.rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
+    ++report->cameras;
+  }
+  report->points = static_cast<int>(std::count(point_used.begin(), point_used.end(), true));
+  report->observations = static_cast<int>(refs.size());
+}
+
+ceres::Solver::Options AdjustmentSolverOptions(const BundleAdjustmentOptions& options) {
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_SCHUR;
+  solver_options.num_threads = 1;  // deterministic
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = kFunctionTolerance;
+  solver_options.parameter_tolerance = kParameterTolerance;
+  return solver_options;
+}
+
 }  // namespace
 
 Status BundleAdjustmentOptions::Validate() const {
@@ -223,58 +293,17 @@ Status AdjustFeatureMap(const BundleAdjustmentOptions& options, FeatureMap* map,
   if (refs.empty()) {
     return Status(StatusCode::kFailedPrecondition, "bundle adjustment: no triangulated point");
   }
-  std::vector<CameraBlock> cameras(map->images.size());
-  for (size_t i = 0; i < map->images.size(); ++i) {
-    const Pose camera_from_world = map->images[i].world_from_camera.inverse();
-    cameras[i] = {Eigen::Quaterniond(camera_from_world.linear()).normalized(),
-                  camera_from_world.translation()};
-  }
-  std::vector<Eigen::Vector3d> points(map->tracks.size());
-  for (size_t t = 0; t < map->tracks.size(); ++t) {
-    points[t] = map->tracks[t].point_in_world;
-  }
+  std::vector<CameraBlock> cameras;
+  std::vector<Eigen::Vector3d> points;
+  InitialBlocks(*map, &cameras, &points);
   out.initial_rms_px = RmsPx(*map, cameras, points, refs);
 
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
-  ceres::HuberLoss* loss = new ceres::HuberLoss(options.huber_sigmas);  // owned by the problem
-  const double inv_sigma = 1.0 / options.pixel_sigma;
-  std::vector<bool> observed(map->images.size(), false);
-  std::vector<bool> point_used(map->tracks.size(), false);
-  for (const ObservationRef& r : refs) {
-    const int image = map->tracks[r.track].observations[r.index].image;
-    auto* cost = new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 4, 3, 3>(
-        new ReprojectionResidual{r.ray, map->camera.fx * inv_sigma, map->camera.fy * inv_sigma});
-    problem.AddResidualBlock(cost, loss, cameras[image].rotation.coeffs().data(),
-                             cameras[image].translation.data(), points[r.track].data());
-    observed[image] = true;
-    point_used[r.track] = true;
-  }
-  for (size_t i = 0; i < map->images.size(); ++i) {
-    if (!observed[i]) {
-      continue;
-    }
-    const Pose world_from_camera = map->images[i].world_from_camera;
-    auto* prior = new ceres::AutoDiffCostFunction<PosePriorResidual, 6, 4, 3>(new PosePriorResidual{
-        cameras[i].rotation, world_from_camera.translation(), 1.0 / options.prior_rotation_sigma,
-        1.0 / options.prior_position_sigma});
-    problem.AddResidualBlock(prior, nullptr, cameras[i].rotation.coeffs().data(),
-                             cameras[i].translation.data());
-    problem.SetManifold(cameras[i].rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
-    ++out.cameras;
-  }
-  out.points = static_cast<int>(std::count(point_used.begin(), point_used.end(), true));
-  out.observations = static_cast<int>(refs.size());
-
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_SCHUR;
-  solver_options.num_threads = 1;  // deterministic
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.function_tolerance = 1e-9;
-  solver_options.parameter_tolerance = 1e-10;
+  AddResiduals(options, *map, refs, &cameras, &points, &problem, &out);
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
+  ceres::Solve(AdjustmentSolverOptions(options), &problem, &summary);
   out.iterations = static_cast<int>(summary.iterations.size()) - 1;  // without iteration 0
   out.converged = summary.termination_type == ceres::CONVERGENCE;
   if (!summary.IsSolutionUsable()) {

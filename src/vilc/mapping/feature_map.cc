@@ -307,9 +307,12 @@ class MatchingState {
   std::vector<TrackPoint> track_point_;  // per track, for the geometric gate
 };
 
+// Camera centres within this share of the longest baseline from a line lie on it.
+constexpr double kCollinearTolerance = 0.05;
+
 // True if the camera centres of the track's inlier observations lie on one
-// line: every centre within 5 % of the longest baseline from the line through
-// the two farthest-apart centres (two views always do).
+// line: every centre within kCollinearTolerance (5 %) of the longest baseline
+// from the line through the two farthest-apart centres (two views always do).
 bool InlierCentresCollinear(const FeatureMap& map, const Track& track) {
   std::vector<Eigen::Vector3d> centres;
   for (size_t k = 0; k < track.observations.size(); ++k) {
@@ -334,7 +337,7 @@ bool InlierCentresCollinear(const FeatureMap& map, const Track& track) {
   }
   const Eigen::Vector3d direction = (b - a) / longest;
   return std::all_of(centres.begin(), centres.end(), [&](const Eigen::Vector3d& c) {
-    return (c - a).cross(direction).norm() <= 0.05 * longest;
+    return (c - a).cross(direction).norm() <= kCollinearTolerance * longest;
   });
 }
 
@@ -427,43 +430,50 @@ double LargestBaseline(const FeatureMap& map) {
   return best;
 }
 
-StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
-                                       const std::vector<MapInputImage>& inputs,
-                                       std::vector<ImageFeatures> features,
-                                       std::vector<std::string> skip_reason,
-                                       const MapOptions& options, MapBuildReport* report) {
-  VILC_CHECK(features.size() == inputs.size() && skip_reason.size() == inputs.size(),
-             "one feature set and skip reason per input image");
-  FeatureMap map;
-  map.camera = camera;
-  map.method = options.triangulation.method;
-  map.images.resize(inputs.size());
+// An input pose is a rigid motion when its linear part is a rotation to this tolerance
+// (IsValidPose).
+constexpr double kPoseTolerance = 1e-6;
+
+// Building step 0: the map's images from the inputs, their features moved in; images that
+// cannot be used keep no features and leave a warning. Fails for a pose that is not a rigid
+// motion; returns the number of usable images.
+StatusOr<int> InitialiseImages(const std::vector<MapInputImage>& inputs,
+                               std::vector<ImageFeatures>* features,
+                               std::vector<std::string>* skip_reason, FeatureMap* map,
+                               MapBuildReport* report) {
+  map->images.resize(inputs.size());
   int usable = 0;
   for (size_t i = 0; i < inputs.size(); ++i) {
-    ReferenceImage& image = map.images[i];
+    ReferenceImage& image = map->images[i];
     image.name = inputs[i].name;
     image.world_from_camera = inputs[i].world_from_camera;
-    if (!IsValidPose(image.world_from_camera, 1e-6)) {
+    if (!IsValidPose(image.world_from_camera, kPoseTolerance)) {
       return InvalidArgument("{}: the camera pose is not a rigid motion",
                              ImageLabel(static_cast<int>(i), image.name));
     }
-    image.features = std::move(features[i]);
-    if (skip_reason[i].empty() && image.features.empty()) {
-      skip_reason[i] = "no SIFT features (an image without texture?)";
+    image.features = std::move((*features)[i]);
+    std::string& skip = (*skip_reason)[i];
+    if (skip.empty() && image.features.empty()) {
+      skip = "no SIFT features (an image without texture?)";
     }
-    image.usable = skip_reason[i].empty();
+    image.usable = skip.empty();
     if (!image.usable) {
       image.features = ImageFeatures{};
       image.features.descriptors = cv::Mat(0, kSiftDescriptorSize, CV_32FC1);
-      report->warnings.push_back(fmt::format(
-          "{}: {}; skipped", ImageLabel(static_cast<int>(i), image.name), skip_reason[i]));
+      report->warnings.push_back(
+          fmt::format("{}: {}; skipped", ImageLabel(static_cast<int>(i), image.name), skip));
     }
     usable += image.usable ? 1 : 0;
   }
+  return usable;
+}
+
+// A map needs two usable images whose camera centres lie min_baseline apart.
+Status CheckBaseline(const FeatureMap& map, int usable, const MapOptions& options) {
   if (usable < 2) {
     return Status(StatusCode::kFailedPrecondition,
                   fmt::format("only {} of {} images are usable: a map needs at least two", usable,
-                              inputs.size()));
+                              map.images.size()));
   }
   if (const double baseline = LargestBaseline(map); baseline < options.min_baseline) {
     return Status(
@@ -473,16 +483,22 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
                     "the poses identical?",
                     usable, baseline, options.min_baseline));
   }
+  return Status::Ok();
+}
 
+// Building step 2: incremental matching, image by image in order (feature_map.h), then the
+// colour of every track from its first observation.
+Status MatchImages(const CameraModel& camera, const std::vector<MapInputImage>& inputs,
+                   const MapOptions& options, FeatureMap* map, MapBuildReport* report) {
   const auto matching_start = std::chrono::steady_clock::now();
   const double matching_cpu_start = ProcessCpuSeconds();
-  std::vector<ImageGeometry> geometry(map.images.size());
-  tbb::parallel_for(0, static_cast<int>(map.images.size()),
-                    [&](int i) { geometry[i] = MakeGeometry(camera, map.images[i]); });
-  MatchingState state(camera, options, &map, &geometry);
+  std::vector<ImageGeometry> geometry(map->images.size());
+  tbb::parallel_for(0, static_cast<int>(map->images.size()),
+                    [&](int i) { geometry[i] = MakeGeometry(camera, map->images[i]); });
+  MatchingState state(camera, options, map, &geometry);
   bool first = true;
-  for (int i = 0; i < static_cast<int>(map.images.size()); ++i) {
-    if (!map.images[i].usable) {
+  for (int i = 0; i < static_cast<int>(map->images.size()); ++i) {
+    if (!map->images[i].usable) {
       continue;
     }
     state.RefreshTrackPoints();
@@ -497,50 +513,82 @@ StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
     state.AddImage(i, assigned);
     first = false;
   }
-  for (Track& track : map.tracks) {
+  for (Track& track : map->tracks) {
     const Observation& o = track.observations.front();
     track.color = SampleColor(inputs[o.image].image,
-                              map.images[o.image].features.keypoints[o.keypoint].pixel);
+                              map->images[o.image].features.keypoints[o.keypoint].pixel);
   }
   report->matching_s = SecondsSince(matching_start);
   report->matching_cpu_s = ProcessCpuSeconds() - matching_cpu_start;
+  return Status::Ok();
+}
 
+// Building step 3: triangulation of every track, then the track checks: tracks without a
+// point in front of all their cameras, or without one within the reprojection tolerance of
+// two observations, are not of one scene point and are split (split_inconsistent); rejected
+// observations leave their track (detach_outliers); the surface check.
+void TriangulateAndCheck(const MapOptions& options, FeatureMap* map, MapBuildReport* report) {
   const auto triangulation_start = std::chrono::steady_clock::now();
   const double triangulation_cpu_start = ProcessCpuSeconds();
-
   const std::vector<TriangulationStatus> status =
-      TriangulateAll(options.triangulation, options.seed, &map, report);
+      TriangulateAll(options.triangulation, options.seed, map, report);
   if (options.split_inconsistent) {
-    // No point in front of all cameras, or none within the reprojection
-    // tolerance of two observations: the observations are not of one
-    // scene point.
     for (size_t t = 0; t < status.size(); ++t) {
       if (status[t] == TriangulationStatus::kBehindCamera ||
           status[t] == TriangulationStatus::kReprojection ||
           status[t] == TriangulationStatus::kNoConsensus) {
-        SplitTrack(static_cast<int>(t), &map);
+        SplitTrack(static_cast<int>(t), map);
         ++report->split_inconsistent;
       }
     }
   }
   if (options.detach_outliers) {
-    DetachOutliers(&map);
+    DetachOutliers(map);
   }
-  report->split_unsupported = SplitUnsupported(options, &map);
+  report->split_unsupported = SplitUnsupported(options, map);
   // The triangulation stage includes the track checks after it.
   report->triangulation_s = SecondsSince(triangulation_start);
   report->triangulation_cpu_s = ProcessCpuSeconds() - triangulation_cpu_start;
+}
+
+// Building step 4: the bundle adjustment. A failed adjustment leaves the map as
+// triangulated, with a warning; after a successful one the observations it rejected leave
+// their tracks (detach_outliers).
+void Adjust(const MapOptions& options, FeatureMap* map, MapBuildReport* report) {
+  const auto adjustment_start = std::chrono::steady_clock::now();
+  const double adjustment_cpu_start = ProcessCpuSeconds();
+  if (Status s = AdjustFeatureMap(options.adjustment, map, &report->adjustment); !s.ok()) {
+    report->warnings.push_back(s.message() + "; the map keeps the known poses");
+  } else if (options.detach_outliers) {
+    DetachOutliers(map);
+  }
+  report->adjustment_s = SecondsSince(adjustment_start);
+  report->adjustment_cpu_s = ProcessCpuSeconds() - adjustment_cpu_start;
+}
+
+StatusOr<FeatureMap> BuildFromFeatures(const CameraModel& camera,
+                                       const std::vector<MapInputImage>& inputs,
+                                       std::vector<ImageFeatures> features,
+                                       std::vector<std::string> skip_reason,
+                                       const MapOptions& options, MapBuildReport* report) {
+  VILC_CHECK(features.size() == inputs.size() && skip_reason.size() == inputs.size(),
+             "one feature set and skip reason per input image");
+  FeatureMap map;
+  map.camera = camera;
+  map.method = options.triangulation.method;
+  const StatusOr<int> usable = InitialiseImages(inputs, &features, &skip_reason, &map, report);
+  if (!usable.ok()) {
+    return usable.status();
+  }
+  if (Status s = CheckBaseline(map, *usable, options); !s.ok()) {
+    return s;
+  }
+  if (Status s = MatchImages(camera, inputs, options, &map, report); !s.ok()) {
+    return s;
+  }
+  TriangulateAndCheck(options, &map, report);
   if (options.adjustment.enabled) {
-    const auto adjustment_start = std::chrono::steady_clock::now();
-    const double adjustment_cpu_start = ProcessCpuSeconds();
-    // A failed adjustment leaves the map as triangulated, with a warning.
-    if (Status s = AdjustFeatureMap(options.adjustment, &map, &report->adjustment); !s.ok()) {
-      report->warnings.push_back(s.message() + "; the map keeps the known poses");
-    } else if (options.detach_outliers) {
-      DetachOutliers(&map);  // the observations the adjustment rejected
-    }
-    report->adjustment_s = SecondsSince(adjustment_start);
-    report->adjustment_cpu_s = ProcessCpuSeconds() - adjustment_cpu_start;
+    Adjust(options, &map, report);
   }
   return map;
 }

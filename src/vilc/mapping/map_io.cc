@@ -87,6 +87,9 @@ void PutPose(Writer* w, const Pose& pose) {
   }
 }
 
+// A stored rotation is a unit quaternion to this tolerance; others make the file invalid.
+constexpr double kQuaternionNormTolerance = 1e-6;
+
 bool GetPose(Reader* r, Pose* pose) {
   double v[7];
   for (double& x : v) {
@@ -95,7 +98,7 @@ bool GetPose(Reader* r, Pose* pose) {
     }
   }
   Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
-  if (!(std::abs(q.norm() - 1.0) < 1e-6)) {
+  if (!(std::abs(q.norm() - 1.0) < kQuaternionNormTolerance)) {
     return false;
   }
   *pose = MakePose(q.normalized().toRotationMatrix(), Eigen::Vector3d(v[0], v[1], v[2]));

@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 
@@ -20,6 +21,8 @@ constexpr double kDegree = M_PI / 180.0;
 constexpr double kRefineStep = 1e-12;
 // Levenberg-Marquardt damping relative to the diagonal of J^T J.
 constexpr double kRefineDamping = 1e-6;
+// A DLT solution (a unit 4-vector) with |w| below this is a point at infinity.
+constexpr double kMinHomogeneousScale = 1e-12;
 
 Eigen::Vector3d CameraCentre(const Pose& camera_from_world) {
   return -(camera_from_world.linear().transpose() * camera_from_world.translation());
@@ -224,15 +227,10 @@ std::optional<Eigen::Vector3d> PairTriangulation(const std::vector<TrackView>& v
   return p;
 }
 
-TriangulationResult TriangulateThesis(const CameraModel& camera,
-                                      const std::vector<TrackView>& views,
-                                      const TriangulationOptions& options, uint64_t seed) {
-  TriangulationResult result;
+// kThesis step 1: the epipolar (Sampson) distance of every pair of observations under the
+// fundamental matrix of their known poses, symmetric, in pixels.
+Eigen::MatrixXd PairwiseSampson(const std::vector<TrackView>& views, double focal) {
   const int n = static_cast<int>(views.size());
-  const double focal = FocalPx(camera);
-  const double min_angle = options.min_angle_deg * kDegree;
-  // Pairwise epipolar distances under the fundamental matrices of the known
-  // poses (symmetric).
   Eigen::MatrixXd sampson(n, n);
   for (int a = 0; a < n; ++a) {
     sampson(a, a) = 0.0;
@@ -240,21 +238,37 @@ TriangulationResult TriangulateThesis(const CameraModel& camera,
       sampson(a, b) = sampson(b, a) = SampsonDistancePx(views[a], views[b], focal);
     }
   }
+  return sampson;
+}
+
+// kThesis step 2: the RANSAC hypotheses, pairs (a, b) with a < b: all of them, or
+// `ransac_iterations` drawn by a generator seeded with `seed` when there are more.
+std::vector<std::pair<int, int>> Hypotheses(int n, int ransac_iterations, uint64_t seed) {
   std::vector<std::pair<int, int>> hypotheses;
   for (int a = 0; a < n; ++a) {
     for (int b = a + 1; b < n; ++b) {
       hypotheses.emplace_back(a, b);
     }
   }
-  if (static_cast<int>(hypotheses.size()) > options.ransac_iterations) {
+  if (static_cast<int>(hypotheses.size()) > ransac_iterations) {
     std::mt19937_64 rng(seed);
     std::shuffle(hypotheses.begin(), hypotheses.end(), rng);
-    hypotheses.resize(options.ransac_iterations);
+    hypotheses.resize(ransac_iterations);
   }
+  return hypotheses;
+}
+
+// kThesis step 3: the largest consensus set (ties: the first hypothesis). A hypothesis
+// (a, b) must pass its own epipolar test and meet at min_angle or more; observation c is
+// its inlier when within the tolerance of both a and b. Empty when no hypothesis passes.
+std::vector<bool> BestConsensus(const std::vector<TrackView>& views, const Eigen::MatrixXd& sampson,
+                                const std::vector<std::pair<int, int>>& hypotheses,
+                                double tolerance_px, double min_angle) {
+  const int n = static_cast<int>(views.size());
   std::vector<bool> best;
   int best_count = 0;
   for (const auto& [a, b] : hypotheses) {
-    if (sampson(a, b) > options.epipolar_tolerance_px) {
+    if (sampson(a, b) > tolerance_px) {
       continue;
     }
     if (DirectionAngle(views[a], views[b]) < min_angle) {
@@ -263,9 +277,8 @@ TriangulationResult TriangulateThesis(const CameraModel& camera,
     std::vector<bool> inlier(n, false);
     int count = 0;
     for (int c = 0; c < n; ++c) {
-      inlier[c] = c == a || c == b ||
-                  (sampson(c, a) <= options.epipolar_tolerance_px &&
-                   sampson(c, b) <= options.epipolar_tolerance_px);
+      inlier[c] =
+          c == a || c == b || (sampson(c, a) <= tolerance_px && sampson(c, b) <= tolerance_px);
       count += inlier[c] ? 1 : 0;
     }
     if (count > best_count) {
@@ -273,17 +286,18 @@ TriangulationResult TriangulateThesis(const CameraModel& camera,
       best = inlier;
     }
   }
-  if (best_count < 2) {
-    // Distinguish "no pair with baseline" from "no consistent pair".
-    result.status = HasBaseline(views, min_angle) ? TriangulationStatus::kNoConsensus
-                                                  : TriangulationStatus::kNoBaseline;
-    return result;
-  }
-  // Depth estimates from every inlier pair; average them.
+  return best;
+}
+
+// kThesis step 4: the two-view point of every pair of consensus observations that has
+// baseline and lies in front of both cameras.
+std::vector<PairPoint> ConsensusPairPoints(const std::vector<TrackView>& views,
+                                           const std::vector<bool>& consensus, double min_angle) {
+  const int n = static_cast<int>(views.size());
   std::vector<PairPoint> pairs;
   for (int a = 0; a < n; ++a) {
     for (int b = a + 1; b < n; ++b) {
-      if (!best[a] || !best[b]) {
+      if (!consensus[a] || !consensus[b]) {
         continue;
       }
       if (std::optional<Eigen::Vector3d> p = PairTriangulation(views, a, b, min_angle)) {
@@ -291,10 +305,14 @@ TriangulationResult TriangulateThesis(const CameraModel& camera,
       }
     }
   }
-  if (pairs.empty()) {
-    result.status = TriangulationStatus::kNoBaseline;
-    return result;
-  }
+  return pairs;
+}
+
+// kThesis step 5: the point is the mean of the pair points; the depth in view j the mean
+// of the depths in camera j of the pairs containing j, which are the inliers.
+void AveragePairPoints(const std::vector<TrackView>& views, const std::vector<PairPoint>& pairs,
+                       TriangulationResult* result) {
+  const int n = static_cast<int>(views.size());
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   std::vector<double> depth_sum(n, 0.0);
   std::vector<int> depth_count(n, 0);
@@ -305,15 +323,38 @@ TriangulationResult TriangulateThesis(const CameraModel& camera,
       ++depth_count[j];
     }
   }
-  result.point_in_world = sum / static_cast<double>(pairs.size());
-  result.inlier.assign(n, false);
-  result.depth.assign(n, kNaN);
+  result->point_in_world = sum / static_cast<double>(pairs.size());
+  result->inlier.assign(n, false);
+  result->depth.assign(n, kNaN);
   for (int j = 0; j < n; ++j) {
     if (depth_count[j] > 0) {
-      result.inlier[j] = true;
-      result.depth[j] = depth_sum[j] / depth_count[j];
+      result->inlier[j] = true;
+      result->depth[j] = depth_sum[j] / depth_count[j];
     }
   }
+}
+
+TriangulationResult TriangulateThesis(const CameraModel& camera,
+                                      const std::vector<TrackView>& views,
+                                      const TriangulationOptions& options, uint64_t seed) {
+  TriangulationResult result;
+  const double min_angle = options.min_angle_deg * kDegree;
+  const Eigen::MatrixXd sampson = PairwiseSampson(views, FocalPx(camera));
+  const std::vector<bool> consensus = BestConsensus(
+      views, sampson, Hypotheses(static_cast<int>(views.size()), options.ransac_iterations, seed),
+      options.epipolar_tolerance_px, min_angle);
+  if (consensus.empty()) {
+    // Distinguish "no pair with baseline" from "no consistent pair".
+    result.status = HasBaseline(views, min_angle) ? TriangulationStatus::kNoConsensus
+                                                  : TriangulationStatus::kNoBaseline;
+    return result;
+  }
+  const std::vector<PairPoint> pairs = ConsensusPairPoints(views, consensus, min_angle);
+  if (pairs.empty()) {
+    result.status = TriangulationStatus::kNoBaseline;
+    return result;
+  }
+  AveragePairPoints(views, pairs, &result);
   FillReprojection(camera, views, &result);
   result.status = TriangulationStatus::kOk;
   return result;
@@ -410,7 +451,7 @@ std::optional<Eigen::Vector3d> TriangulateDlt(const std::vector<TrackView>& view
     return std::nullopt;
   }
   const Eigen::Vector4d X = eigen.eigenvectors().col(0);  // eigenvalues ascending
-  if (std::abs(X[3]) < 1e-12 || !X.allFinite()) {
+  if (std::abs(X[3]) < kMinHomogeneousScale || !X.allFinite()) {
     return std::nullopt;
   }
   return Eigen::Vector3d(X.head<3>() / X[3]);

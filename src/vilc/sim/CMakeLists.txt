@@ -16,3 +16,7 @@ vilc_add_test(NAME vilc_sim_test
        trajectory_test.cc thesis_trajectory_test.cc robot_truth_test.cc
        scenario_test.cc simulated_cell_test.cc
   DEPS vilc_sim)
+
+vilc_add_test(NAME vilc_sim_study_test
+  SRCS snr_study_test.cc
+  DEPS vilc_sim_study)

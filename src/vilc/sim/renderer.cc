@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
@@ -122,25 +123,31 @@ struct Renderer::Impl {
 
 Status RendererOptions::Validate() const {
   if (!(near_plane > 0.0 && far_plane > near_plane && std::isfinite(far_plane))) {
-    return InvalidArgument("near/far planes must satisfy 0 < near < far, got {} and {}", near_plane,
-                           far_plane);
+    return InvalidArgument(
+        "near_plane and far_plane must satisfy 0 < near < far < inf, got {} and {}", near_plane,
+        far_plane);
   }
-  if (!(max_anisotropy >= 1.0) || !(max_canvas_scale >= 1.0)) {
-    return InvalidArgument("max_anisotropy and max_canvas_scale must be >= 1");
+  for (const auto& [value, field] :
+       {std::pair{max_anisotropy, "max_anisotropy"}, {max_canvas_scale, "max_canvas_scale"}}) {
+    if (!(value >= 1.0)) {
+      return InvalidArgument("{} must be >= 1, got {}", field, value);
+    }
   }
   if (!(min_hit_fraction >= 0.0 && min_hit_fraction <= warn_hit_fraction &&
         warn_hit_fraction <= 1.0)) {
-    return InvalidArgument("need 0 <= min_hit_fraction <= warn_hit_fraction <= 1");
+    return InvalidArgument(
+        "min_hit_fraction and warn_hit_fraction must satisfy 0 <= min <= warn <= 1, got {} and {}",
+        min_hit_fraction, warn_hit_fraction);
   }
   return Status::Ok();
 }
 
 Status SensorOptions::Validate() const {
   if (!(gain > 0.0 && std::isfinite(gain))) {
-    return InvalidArgument("sensor gain must be positive, got {}", gain);
+    return InvalidArgument("sensor gain must be positive and finite, got {}", gain);
   }
   if (!(noise_sigma >= 0.0 && std::isfinite(noise_sigma))) {
-    return InvalidArgument("noise sigma must be >= 0, got {}", noise_sigma);
+    return InvalidArgument("sensor noise_sigma must be finite and >= 0, got {}", noise_sigma);
   }
   return Status::Ok();
 }

@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vilc/geometry/so3.h"
+#include "vilc/robot/options_testing.h"
 
 namespace vilc {
 namespace {
@@ -433,6 +434,28 @@ TEST(RendererTest, InvalidInputs) {
   scene.objects[0].texture = missing;
   EXPECT_THAT(Renderer::Create(scene, TestCamera(false)).status().message(),
               HasSubstr("object 'wall': cannot read texture image '/nonexistent/texture.png'"));
+}
+
+TEST(RendererOptions, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<RendererOptions>({
+      {[](auto& o) { o.near_plane = 0.0; },
+       "near_plane and far_plane must satisfy 0 < near < far < inf, got 0 and 50"},
+      {[](auto& o) { o.far_plane = 0.01; },
+       "near_plane and far_plane must satisfy 0 < near < far < inf, got 0.05 and 0.01"},
+      {[](auto& o) { o.max_anisotropy = 0.5; }, "max_anisotropy must be >= 1, got 0.5"},
+      {[](auto& o) { o.max_canvas_scale = std::nan(""); },
+       "max_canvas_scale must be >= 1, got nan"},
+      {[](auto& o) { o.min_hit_fraction = 0.99; },
+       "min_hit_fraction and warn_hit_fraction must satisfy 0 <= min <= warn <= 1, got 0.99 and "
+       "0.95"},
+  });
+}
+
+TEST(SensorOptions, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<SensorOptions>({
+      {[](auto& o) { o.gain = 0.0; }, "sensor gain must be positive and finite, got 0"},
+      {[](auto& o) { o.noise_sigma = -1.0; }, "sensor noise_sigma must be finite and >= 0, got -1"},
+  });
 }
 
 }  // namespace

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <utility>
 
 #include "vilc/geometry/so3.h"
 
@@ -13,14 +15,20 @@ namespace {
 constexpr double kAccelerationStep = 1e-3;  // s
 constexpr double kGradientStep = 1e-6;      // rad
 
+// Largest deviation of the mount offset from a rigid transform.
+constexpr double kMountOffsetTolerance = 1e-9;
+
+// An empty vector (= none) or one value per joint.
 Status CheckSize(const JointVector& v, size_t n, const char* what) {
   if (v.size() != 0 && static_cast<size_t>(v.size()) != n) {
     return InvalidArgument("{} has {} values for {} joints", what, v.size(), n);
   }
-  if (!v.allFinite()) {
-    return InvalidArgument("{} must be finite", what);
-  }
   return Status::Ok();
+}
+
+// `status` with "<path>" before its message.
+Status WithPath(const Status& status, const std::string& path) {
+  return Status(status.code(), path + status.message());
 }
 
 std::vector<DhRow> Perturb(std::vector<DhRow> table, const DhErrors& errors) {
@@ -35,9 +43,77 @@ std::vector<DhRow> Perturb(std::vector<DhRow> table, const DhErrors& errors) {
 
 }  // namespace
 
+Status DhErrors::Validate() const {
+  for (const auto& [vector, field] :
+       {std::pair{&joint_offset, "joint_offset"}, {&a, "a"}, {&d, "d"}}) {
+    if (!vector->allFinite()) {
+      return InvalidArgument("{} must be finite", field);
+    }
+  }
+  return Status::Ok();
+}
+
+Status MountCompliance::Validate() const {
+  if (!(camera_mass >= 0.0)) {
+    return InvalidArgument("camera_mass must be >= 0, got {}", camera_mass);
+  }
+  if (!std::isfinite(lever)) {
+    return InvalidArgument("lever must be finite, got {}", lever);
+  }
+  for (const auto& [value, field] : {std::pair{linear_stiffness, "linear_stiffness"},
+                                     {rotational_stiffness, "rotational_stiffness"},
+                                     {creep_time_constant, "creep_time_constant"}}) {
+    if (!(value > 0.0)) {
+      return InvalidArgument("{} must be > 0, got {}", field, value);
+    }
+  }
+  if (!(creep >= 0.0)) {
+    return InvalidArgument("creep must be >= 0, got {}", creep);
+  }
+  if (!IsValidPose(offset, kMountOffsetTolerance)) {
+    return InvalidArgument("offset must be a rigid transform");
+  }
+  return Status::Ok();
+}
+
+Status RobotTruthOptions::Validate() const {
+  if (Status status = dh.Validate(); !status.ok()) {
+    return WithPath(status, "dh: ");
+  }
+  for (const auto& [vector, field] :
+       {std::pair{&joint_stiffness, "joint_stiffness"}, {&link_masses, "link_masses"}}) {
+    if (!vector->allFinite()) {
+      return InvalidArgument("{} must be finite", field);
+    }
+  }
+  // Elasticity needs both vectors (of the same joint count, checked with the
+  // DH table), positive stiffnesses and masses >= 0.
+  if ((joint_stiffness.size() == 0) != (link_masses.size() == 0) ||
+      (joint_stiffness.array() <= 0.0).any() || (link_masses.array() < 0.0).any()) {
+    return InvalidArgument(
+        "joint elasticity needs positive joint_stiffness and link_masses >= 0, both or neither");
+  }
+  if (Status status = mount.Validate(); !status.ok()) {
+    return WithPath(status, "mount: ");
+  }
+  if (!std::isfinite(trigger_latency)) {
+    return InvalidArgument("trigger_latency must be finite, got {}", trigger_latency);
+  }
+  for (const auto& [value, field] :
+       {std::pair{trigger_jitter, "trigger_jitter"}, {encoder_noise, "encoder_noise"}}) {
+    if (!(value >= 0.0)) {
+      return InvalidArgument("{} must be >= 0, got {}", field, value);
+    }
+  }
+  return Status::Ok();
+}
+
 StatusOr<RobotTruth> RobotTruth::Create(const std::vector<DhRow>& dh_table,
                                         const std::vector<JointLimit>& limits,
                                         const Pose& flange_from_camera, RobotTruthOptions options) {
+  if (Status status = options.Validate(); !status.ok()) {
+    return status;
+  }
   const size_t n = dh_table.size();
   for (const auto& [vector, what] : {std::pair{&options.dh.joint_offset, "dh.joint_offset"},
                                      {&options.dh.a, "dh.a"},
@@ -47,19 +123,6 @@ StatusOr<RobotTruth> RobotTruth::Create(const std::vector<DhRow>& dh_table,
     if (Status status = CheckSize(*vector, n, what); !status.ok()) {
       return status;
     }
-  }
-  if ((options.joint_stiffness.size() == 0) != (options.link_masses.size() == 0) ||
-      (options.joint_stiffness.size() > 0 && (options.joint_stiffness.array() <= 0.0).any())) {
-    return InvalidArgument("joint elasticity needs positive joint_stiffness and link_masses");
-  }
-  const MountCompliance& m = options.mount;
-  if (!(m.camera_mass >= 0.0) || !(m.linear_stiffness > 0.0) || !(m.rotational_stiffness > 0.0) ||
-      !(m.creep >= 0.0) || !(m.creep_time_constant > 0.0) || !(options.trigger_jitter >= 0.0) ||
-      !(options.encoder_noise >= 0.0) || !std::isfinite(options.trigger_latency) ||
-      !IsValidPose(m.offset, 1e-9)) {
-    return InvalidArgument(
-        "mount, trigger and encoder parameters must be non-negative "
-        "(stiffnesses and the creep time constant positive, the mount offset rigid)");
   }
   StatusOr<KinematicModel> model = KinematicModel::FromDh("true_arm", Perturb(dh_table, options.dh),
                                                           DhConvention::kStandard, limits);

@@ -31,6 +31,8 @@ struct DhErrors {
   JointVector joint_offset;  // rad, added to theta offsets (empty = none)
   JointVector a;             // m, added to a_i (empty = none)
   JointVector d;             // m, added to d_i (empty = none)
+  // Finite values; the joint count is checked by RobotTruth::Create.
+  Status Validate() const;
 };
 
 struct MountCompliance {
@@ -45,6 +47,9 @@ struct MountCompliance {
   double creep = 0.0;                 // c of the creep law (0 = none)
   double creep_time_constant = 10.0;  // tau_j, in runs
   bool dynamic = false;               // include -m a_camera
+  // Mass and creep >= 0, stiffnesses and creep time constant > 0, a finite
+  // lever, a rigid offset.
+  Status Validate() const;
 };
 
 struct RobotTruthOptions {
@@ -56,6 +61,10 @@ struct RobotTruthOptions {
   double trigger_jitter = 0.0;   // s, standard deviation
   double encoder_noise = 0.0;    // rad, standard deviation of reported joints
   uint64_t seed = 1;
+  // Everything but the joint counts (RobotTruth::Create checks them against
+  // the DH table); a bad field of `dh` or `mount` is named with its path
+  // ("mount: ...").
+  Status Validate() const;
 };
 
 // One recorded waypoint of a simulated run.

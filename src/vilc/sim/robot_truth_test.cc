@@ -8,6 +8,7 @@
 
 #include "vilc/geometry/so3.h"
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/options_testing.h"
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/util/eigen_testing.h"
 
@@ -273,6 +274,67 @@ TEST(RobotTruth, RejectsBadParameters) {
   soft.mount.linear_stiffness = 0.0;
   EXPECT_FALSE(
       RobotTruth::Create(Irb120DhTable(), Irb120JointLimits(), kFlangeFromCamera, soft).ok());
+}
+
+TEST(DhErrors, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<DhErrors>({
+      {[](auto& o) {
+         o.joint_offset = Q({0.0, NAN});
+       },
+       "joint_offset must be finite"},
+      {[](auto& o) { o.a = Q({INFINITY}); }, "a must be finite"},
+      {[](auto& o) {
+         o.d = Q({0.0, 0.0, -INFINITY});
+       },
+       "d must be finite"},
+  });
+}
+
+TEST(MountCompliance, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<MountCompliance>({
+      {[](auto& o) { o.camera_mass = -0.5; }, "camera_mass must be >= 0, got -0.5"},
+      {[](auto& o) { o.lever = NAN; }, "lever must be finite, got nan"},
+      {[](auto& o) { o.linear_stiffness = 0.0; }, "linear_stiffness must be > 0, got 0"},
+      {[](auto& o) { o.rotational_stiffness = -1.4; },
+       "rotational_stiffness must be > 0, got -1.4"},
+      {[](auto& o) { o.creep = -0.1; }, "creep must be >= 0, got -0.1"},
+      {[](auto& o) { o.creep_time_constant = 0.0; }, "creep_time_constant must be > 0, got 0"},
+      {[](auto& o) { o.offset.linear() *= 1.01; }, "offset must be a rigid transform"},
+  });
+}
+
+// A bad field of a part is named with the part's field; RobotTruth::Create
+// returns the same status.
+TEST(RobotTruthOptions, ValidateNamesThePathOfTheBadField) {
+  const testing::SpoiledOptions<RobotTruthOptions> cases = {
+      {[](auto& o) {
+         o.dh.a = Q({0, 0, 0, NAN, 0, 0});
+       },
+       "dh: a must be finite"},
+      {[](auto& o) {
+         o.joint_stiffness = Q({1, 1, 1, 1, 1, INFINITY});
+       },
+       "joint_stiffness must be finite"},
+      {[](auto& o) {
+         o.joint_stiffness = Q({1, 1, 1, 1, 1, 1});
+         o.link_masses = Q({1, 1, 1, 1, 1, -1});
+       },
+       "joint elasticity needs positive joint_stiffness and link_masses >= 0, both or neither"},
+      {[](auto& o) { o.mount.creep_time_constant = -10.0; },
+       "mount: creep_time_constant must be > 0, got -10"},
+      {[](auto& o) { o.trigger_latency = INFINITY; }, "trigger_latency must be finite, got inf"},
+      {[](auto& o) { o.trigger_jitter = -0.001; }, "trigger_jitter must be >= 0, got -0.001"},
+      {[](auto& o) { o.encoder_noise = NAN; }, "encoder_noise must be >= 0, got nan"},
+  };
+  testing::ExpectValidateMessages(cases);
+  for (const auto& [spoil, message] : cases) {
+    RobotTruthOptions options;
+    spoil(options);
+    EXPECT_EQ(RobotTruth::Create(Irb120DhTable(), Irb120JointLimits(), kFlangeFromCamera, options)
+                  .status()
+                  .message(),
+              message);
+  }
 }
 
 }  // namespace

@@ -311,17 +311,60 @@ StatusOr<Scenario> ParseRoot(const YAML::Node& root, const std::string& base_dir
   scenario.reference.seed = scenario.seed;
   scenario.runs.seed = scenario.seed;
   scenario.scene_changes = *changes;
+  if (Status valid = scenario.Validate(); !valid.ok()) {
+    return ParseError("{}", valid.message());
+  }
   return scenario;
 }
 
 }  // namespace
 
 Status SensorEffects::Validate() const {
-  if (!(noise_sigma >= 0.0) || !(gain_sigma >= 0.0 && gain_sigma <= 1.0) ||
-      !(exposure_time >= 0.0 && exposure_time <= 1.0) || blur_samples < 0) {
-    return InvalidArgument(
-        "need noise_sigma >= 0, gain_sigma in [0, 1], exposure_time in [0, 1] s and "
-        "blur_samples >= 0");
+  if (!(noise_sigma >= 0.0)) {
+    return InvalidArgument("need noise_sigma >= 0, got {}", noise_sigma);
+  }
+  if (!(gain_sigma >= 0.0 && gain_sigma <= 1.0)) {
+    return InvalidArgument("need gain_sigma in [0, 1], got {}", gain_sigma);
+  }
+  if (!(exposure_time >= 0.0 && exposure_time <= 1.0)) {
+    return InvalidArgument("need exposure_time in [0, 1] s, got {}", exposure_time);
+  }
+  if (blur_samples < 0) {
+    return InvalidArgument("need blur_samples >= 0, got {}", blur_samples);
+  }
+  return Status::Ok();
+}
+
+Status SceneChange::Validate() const {
+  if (object.empty()) {
+    return InvalidArgument("object must name a scene object");
+  }
+  if (!translation.allFinite() || !rotation_vector.allFinite()) {
+    return InvalidArgument("translation and rotation_vector of '{}' must be finite", object);
+  }
+  return Status::Ok();
+}
+
+Status Scenario::Validate() const {
+  const auto with_path = [](const Status& status, const std::string& path) {
+    return Status(status.code(), path + status.message());
+  };
+  if (Status s = timing.Validate(); !s.ok()) {
+    return with_path(s, "timing: ");
+  }
+  if (Status s = sensor.Validate(); !s.ok()) {
+    return with_path(s, "sensor: ");
+  }
+  if (Status s = reference.Validate(); !s.ok()) {
+    return with_path(s, "reference.");
+  }
+  if (Status s = runs.Validate(); !s.ok()) {
+    return with_path(s, "runs.");
+  }
+  for (size_t i = 0; i < scene_changes.size(); ++i) {
+    if (Status s = scene_changes[i].Validate(); !s.ok()) {
+      return with_path(s, fmt::format("scene_changes[{}]: ", i));
+    }
   }
   return Status::Ok();
 }

@@ -56,6 +56,8 @@ struct SceneChange {
   std::string object;
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();      // m, world frame
   Eigen::Vector3d rotation_vector = Eigen::Vector3d::Zero();  // rad, about the object's origin
+  // A named object and a finite motion (the scene is checked by SimulatedCell).
+  Status Validate() const;
 };
 
 struct Scenario {
@@ -73,6 +75,9 @@ struct Scenario {
   std::vector<SceneChange> scene_changes;  // runs >= 1
 
   const RobotTruthOptions& TruthFor(int run) const { return run == 0 ? reference : runs; }
+  // Every part but the files, a bad field named with its path
+  // ("runs.mount: ...", "scene_changes[1]: ...").
+  Status Validate() const;
 };
 
 // `source` names the text in errors; `base_dir` resolves the file paths.

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "vilc/robot/options_testing.h"
 #include "vilc/sim/simulated_cell.h"
 #include "vilc/util/temp_dir_testing.h"
 
@@ -139,6 +140,52 @@ TEST(Scenario, CobotPresetDeviatesByMillimetres) {
   EXPECT_LT(errors->initial.ate_position, 10e-3);
   EXPECT_GT(errors->initial.ate_rotation, 1e-3);
   EXPECT_LT(errors->initial.ate_rotation, 10e-3);
+}
+
+TEST(SensorEffects, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<SensorEffects>({
+      {[](auto& o) { o.noise_sigma = -2.0; }, "need noise_sigma >= 0, got -2"},
+      {[](auto& o) { o.gain_sigma = 1.5; }, "need gain_sigma in [0, 1], got 1.5"},
+      {[](auto& o) { o.exposure_time = -0.002; }, "need exposure_time in [0, 1] s, got -0.002"},
+      {[](auto& o) { o.blur_samples = -1; }, "need blur_samples >= 0, got -1"},
+  });
+}
+
+TEST(SceneChange, ValidateNamesTheBadField) {
+  SceneChange valid;
+  valid.object = "crate_a";
+  testing::ExpectValidateMessages<SceneChange>(
+      {
+          {[](auto& c) { c.object.clear(); }, "object must name a scene object"},
+          {[](auto& c) { c.rotation_vector.z() = NAN; },
+           "translation and rotation_vector of 'crate_a' must be finite"},
+      },
+      valid);
+}
+
+// A bad field is named with its path; parsing and SimulatedCell::Create
+// check it too.
+TEST(Scenario, ValidateNamesThePathOfTheBadField) {
+  testing::ExpectValidateMessages<Scenario>({
+      {[](auto& s) { s.timing.speed_override = 2.0; },
+       "timing: speed_override 2 must be in (0, 1]"},
+      {[](auto& s) { s.sensor.gain_sigma = -0.1; }, "sensor: need gain_sigma in [0, 1], got -0.1"},
+      {[](auto& s) { s.reference.dh.d = Eigen::Vector2d(0.0, NAN); },
+       "reference.dh: d must be finite"},
+      {[](auto& s) { s.runs.mount.linear_stiffness = 0.0; },
+       "runs.mount: linear_stiffness must be > 0, got 0"},
+      {[](auto& s) { s.runs.encoder_noise = -1e-5; },
+       "runs.encoder_noise must be >= 0, got -1e-05"},
+      {[](auto& s) { s.scene_changes.resize(2); },
+       "scene_changes[0]: object must name a scene object"},
+  });
+  EXPECT_EQ(Parse("runs: {mount: {creep: -1}}\n").status().message(),
+            "test.yaml: runs.mount: creep must be >= 0, got -1");
+  StatusOr<Scenario> cobot = LoadScenarioByName("cobot");
+  ASSERT_TRUE(cobot.ok()) << cobot.status().ToString();
+  cobot->reference.trigger_jitter = -1.0;
+  EXPECT_EQ(SimulatedCell::Create(*cobot, false).status().message(),
+            "reference.trigger_jitter must be >= 0, got -1");
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "vilc/geometry/so3.h"
+#include "vilc/robot/options_testing.h"
 
 namespace vilc {
 namespace {
@@ -113,6 +114,29 @@ TEST(SceneTest, ThesisCellLoads) {
   EXPECT_GE(scene->objects.size(), 10U);
   // The robot base (origin) and the camera's working volume are free.
   EXPECT_EQ(scene->FindContaining({0.3, 0.0, 0.45}), nullptr);
+}
+
+TEST(SceneTest, ValidateNamesTheObjectAndTheBadField) {
+  SceneObject wall;
+  wall.name = "wall";
+  wall.size = Eigen::Vector3d(2.0, 1.0, 0.0);
+  Scene valid;
+  valid.name = "cell";
+  valid.objects = {wall};
+  testing::ExpectValidateMessages<Scene>(
+      {
+          {[](auto& s) { s.objects.push_back(s.objects[0]); },
+           "scene 'cell': object names must be unique and non-empty ('wall')"},
+          {[](auto& s) { s.objects[0].size.y() = 0.0; },
+           "scene 'cell', object 'wall': size must be positive"},
+          {[](auto& s) { s.objects[0].world_from_object.linear() *= 2.0; },
+           "scene 'cell', object 'wall': world_from_object is not a rigid transform"},
+          {[](auto& s) { s.objects[0].shade = 5.0; },
+           "scene 'cell', object 'wall': shade 5 is outside (0, 4]"},
+          {[](auto& s) { s.objects[0].texture.procedural.width = 8; },
+           "scene 'cell', object 'wall': texture width x height 8x1024 is outside [16, 8192]"},
+      },
+      valid);
 }
 
 }  // namespace

@@ -73,7 +73,10 @@ uint64_t ImageNoiseSeed(uint64_t scenario_seed, int run, int waypoint) {
 StatusOr<std::unique_ptr<SimulatedCell>> SimulatedCell::Create(const Scenario& scenario,
                                                                bool render,
                                                                const RendererOptions& options) {
-  if (Status s = scenario.sensor.Validate(); !s.ok()) {
+  if (Status s = scenario.Validate(); !s.ok()) {
+    return s;
+  }
+  if (Status s = options.Validate(); !s.ok()) {
     return s;
   }
   std::unique_ptr<SimulatedCell> cell(new SimulatedCell());
@@ -123,9 +126,6 @@ StatusOr<std::unique_ptr<SimulatedCell>> SimulatedCell::Create(const Scenario& s
   cell->nominal_ = path->joints;
   cell->render_ = render;
   cell->renderer_options_ = options;
-  if (Status s = options.Validate(); !s.ok()) {
-    return s;
-  }
   return cell;
 }
 

@@ -475,6 +475,34 @@ const char* StudyMotionName(StudyMotion motion) {
   return "unknown";
 }
 
+Status StudyConfig::Validate() const {
+  if (!(magnitude >= 0.0) || !std::isfinite(magnitude)) {
+    return InvalidArgument("magnitude must be finite and >= 0, got {}", magnitude);
+  }
+  if (!(depth_ratio >= 0.0 && depth_ratio <= 1.0)) {
+    return InvalidArgument("depth_ratio must be in [0, 1], got {}", depth_ratio);
+  }
+  if (num_points < 1) {
+    return InvalidArgument("num_points must be >= 1, got {}", num_points);
+  }
+  if (!(noise >= 0.0) || !std::isfinite(noise)) {
+    return InvalidArgument("noise must be finite and >= 0, got {} px", noise);
+  }
+  return Status::Ok();
+}
+
+Status StudyPreset::Validate() const {
+  if (trials < 1) {
+    return InvalidArgument("trials must be >= 1, got {}", trials);
+  }
+  for (size_t i = 0; i < configs.size(); ++i) {
+    if (Status s = configs[i].Validate(); !s.ok()) {
+      return Status(s.code(), fmt::format("configs[{}]: {}", i, s.message()));
+    }
+  }
+  return Status::Ok();
+}
+
 StatusOr<StudyPreset> MakeStudyPreset(const std::string& name) {
   StudyPreset preset;
   preset.name = name;
@@ -506,6 +534,8 @@ StatusOr<StudyPreset> MakeStudyPreset(const std::string& name) {
 }
 
 std::vector<StudyResult> RunStudy(const StudyPreset& preset, const CameraModel& camera) {
+  const Status valid = preset.Validate();
+  VILC_CHECK(valid.ok(), "invalid SNR study preset: {}", valid.message());
   const size_t n_configs = preset.configs.size();
   const auto trials = static_cast<size_t>(preset.trials);
   std::vector<TrialOutcome> outcomes(n_configs * trials);

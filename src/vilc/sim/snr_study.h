@@ -25,6 +25,9 @@ struct StudyConfig {
   double depth_ratio = 1.0;
   int num_points = 1000;
   double noise = 1.0;  // px
+  // sweep is a label and not checked; magnitude and noise finite and >= 0,
+  // depth_ratio in [0, 1], num_points >= 1.
+  Status Validate() const;
 };
 
 struct StudyPreset {
@@ -32,6 +35,8 @@ struct StudyPreset {
   std::vector<StudyConfig> configs;
   int trials = 100;
   uint64_t seed = 1;
+  // trials >= 1 and every configuration valid ("configs[3]: ...").
+  Status Validate() const;
 };
 
 // "thesis": every value of Table 4.3, 100 trials; "quick": a subset, 20 trials;
@@ -66,7 +71,8 @@ struct StudyResult {
 };
 
 // Every configuration of the preset with `trials` trials each, in parallel (TBB) and
-// deterministically (one seeded generator per configuration and trial).
+// deterministically (one seeded generator per configuration and trial). Throws
+// ContractViolation on an invalid preset (call Validate first).
 std::vector<StudyResult> RunStudy(const StudyPreset& preset, const CameraModel& camera);
 
 std::string StudyCsv(const std::vector<StudyResult>& results);

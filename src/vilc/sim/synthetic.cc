@@ -4,10 +4,28 @@
 
 namespace vilc {
 
+Status SyntheticOptions::Validate() const {
+  if (num_points < 0) {
+    return InvalidArgument("num_points must be >= 0, got {}", num_points);
+  }
+  if (!box_min.allFinite() || !box_max.allFinite() || !(box_min.array() <= box_max.array()).all()) {
+    return InvalidArgument("box_min and box_max must be finite with box_min <= box_max");
+  }
+  if (!(depth_ratio >= 0.0 && depth_ratio <= 1.0)) {
+    return InvalidArgument("depth_ratio must be in [0, 1], got {}", depth_ratio);
+  }
+  if (!(pixel_sigma >= 0.0) || !std::isfinite(pixel_sigma)) {
+    return InvalidArgument("pixel_sigma must be finite and >= 0, got {}", pixel_sigma);
+  }
+  return Status::Ok();
+}
+
 SyntheticFeatures MakeSyntheticFeatures(const CameraModel& camera,
                                         const Pose& current_from_reference,
                                         const SyntheticOptions& options,
                                         DeterministicRandom* random) {
+  const Status valid = options.Validate();
+  VILC_CHECK(valid.ok(), "invalid synthetic options: {}", valid.message());
   const CameraModel pinhole = camera.Undistorted();
   const Eigen::Matrix3d kinv = pinhole.CameraMatrix().inverse();
   struct Visible {

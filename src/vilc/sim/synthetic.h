@@ -24,6 +24,9 @@ struct SyntheticOptions {
   Eigen::Vector3d box_max{5.0, 5.0, 10.0};
   double depth_ratio = 1.0;  // share of the projected features with depth, [0, 1]
   double pixel_sigma = 0.0;  // px, on both images
+  // num_points >= 0, a finite box with min <= max, depth_ratio in [0, 1] and a
+  // finite pixel_sigma >= 0.
+  Status Validate() const;
 };
 
 struct SyntheticFeatures {
@@ -35,6 +38,7 @@ struct SyntheticFeatures {
 
 // A feature with depth gets the point z K^-1 [u_ref; 1]: its true depth on the observed
 // (noisy) reference ray, as a map built from the reference image has (docs/method.md M25).
+// Throws ContractViolation on invalid options (call Validate first).
 SyntheticFeatures MakeSyntheticFeatures(const CameraModel& camera,
                                         const Pose& current_from_reference,
                                         const SyntheticOptions& options,

@@ -195,18 +195,21 @@ StatusOr<TextureKind> ParseTextureKind(const std::string& name) {
 Status ProceduralTextureOptions::Validate() const {
   if (width < kMinTextureSize || height < kMinTextureSize || width > kMaxTextureSize ||
       height > kMaxTextureSize) {
-    return InvalidArgument("texture size {}x{} is outside [{}, {}]", width, height, kMinTextureSize,
-                           kMaxTextureSize);
+    return InvalidArgument("texture width x height {}x{} is outside [{}, {}]", width, height,
+                           kMinTextureSize, kMaxTextureSize);
   }
   if (kind == TextureKind::kCheckerboard) {
     if (squares_x < 4 || squares_y < 4) {
-      return InvalidArgument("a checkerboard needs at least 4x4 squares, got {}x{}", squares_x,
-                             squares_y);
+      return InvalidArgument(
+          "a checkerboard needs squares_x x squares_y of at least 4x4, got {}x{}", squares_x,
+          squares_y);
     }
     if (width % squares_x != 0 || height % squares_y != 0 ||
         width / squares_x != height / squares_y) {
-      return InvalidArgument("checkerboard size {}x{} must be divisible into {}x{} square squares",
-                             width, height, squares_x, squares_y);
+      return InvalidArgument(
+          "checkerboard width x height {}x{} must be divisible into squares_x x squares_y {}x{} "
+          "square squares",
+          width, height, squares_x, squares_y);
     }
   }
   return Status::Ok();

@@ -6,6 +6,8 @@
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "vilc/robot/options_testing.h"
+
 namespace vilc {
 namespace {
 
@@ -66,6 +68,26 @@ TEST(TextureTest, ValidationAndKindNames) {
   EXPECT_THAT(options.Validate().message(), HasSubstr("divisible"));
   EXPECT_EQ(*ParseTextureKind("labels"), TextureKind::kLabels);
   EXPECT_THAT(ParseTextureKind("marble").status().message(), HasSubstr("'marble'"));
+}
+
+TEST(ProceduralTextureOptions, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<ProceduralTextureOptions>({
+      {[](auto& o) { o.width = 8; }, "texture width x height 8x1024 is outside [16, 8192]"},
+      {[](auto& o) { o.height = 10000; },
+       "texture width x height 1024x10000 is outside [16, 8192]"},
+      {[](auto& o) {
+         o.kind = TextureKind::kCheckerboard;
+         o.squares_x = 3;
+       },
+       "a checkerboard needs squares_x x squares_y of at least 4x4, got 3x10"},
+      {[](auto& o) {
+         o.kind = TextureKind::kCheckerboard;
+         o.width = 1210;
+         o.height = 1000;
+       },
+       "checkerboard width x height 1210x1000 must be divisible into squares_x x squares_y 12x10 "
+       "square squares"},
+  });
 }
 
 }  // namespace

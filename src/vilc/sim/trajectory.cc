@@ -154,7 +154,7 @@ double QuinticProfile::Acceleration(double t) const {
 
 Status TimingOptions::Validate() const {
   if (!(speed_override > 0.0 && speed_override <= 1.0)) {
-    return InvalidArgument("speed override {} must be in (0, 1]", speed_override);
+    return InvalidArgument("speed_override {} must be in (0, 1]", speed_override);
   }
   return Status::Ok();
 }

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/options_testing.h"
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/util/eigen_testing.h"
 
@@ -161,7 +162,14 @@ TEST(TimeParameterize, RejectsBadInput) {
       HasSubstr("joint 2"));
   options.speed_override = 1.5;
   EXPECT_THAT(TimeParameterize({Vec({0, 0}), Vec({1, 1})}, v, v, options).status().message(),
-              HasSubstr("speed override 1.5"));
+              HasSubstr("speed_override 1.5 must be in (0, 1]"));
+}
+
+TEST(TimingOptions, ValidateNamesTheBadField) {
+  testing::ExpectValidateMessages<TimingOptions>({
+      {[](auto& o) { o.speed_override = 0.0; }, "speed_override 0 must be in (0, 1]"},
+      {[](auto& o) { o.speed_override = std::nan(""); }, "speed_override nan must be in (0, 1]"},
+  });
 }
 
 }  // namespace

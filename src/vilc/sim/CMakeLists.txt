@@ -20,3 +20,7 @@ vilc_add_test(NAME vilc_sim_test
   SLOW_TESTS SimulatedCellTest.RunsAreDeterministic
              SimulatedCellTest.ImageIsTheSensorOnTheMeanOverTheExposure
              SimulatedCellTest.SceneChangeOnlyAfterTheReferenceRun)
+
+vilc_add_test(NAME vilc_sim_study_test
+  SRCS snr_study_test.cc
+  DEPS vilc_sim_study)

@@ -37,21 +37,6 @@ const std::set<std::string> kTrialKinds = {"learning", "static", "drift"};
 // bound on how far one run moves a waypoint.
 constexpr double kMaxDemoStep = 1.0;
 
-template <typename T>
-Status ReadValue(const YAML::Node& node, const std::string& key, const std::string& where,
-                 T* value) {
-  const YAML::Node child = node[key];
-  if (!child) {
-    return Status::Ok();
-  }
-  try {
-    *value = child.as<T>();
-  } catch (const YAML::Exception&) {
-    return ParseError("{}: '{}' has the wrong type", where, key);
-  }
-  return Status::Ok();
-}
-
 StatusOr<DemoTrial> ReadTrial(const YAML::Node& node, const std::string& where) {
   if (!node.IsMap()) {
     return ParseError("{}: a trial must be a map {{law, speed, runs, ...}}", where);
@@ -62,9 +47,11 @@ StatusOr<DemoTrial> ReadTrial(const YAML::Node& node, const std::string& where) 
   }
   DemoTrial trial;
   for (const Status& s :
-       {ReadValue(node, "kind", where, &trial.kind), ReadValue(node, "law", where, &trial.law),
-        ReadValue(node, "speed", where, &trial.speed), ReadValue(node, "runs", where, &trial.runs),
-        ReadValue(node, "drift_prediction", where, &trial.drift_prediction)}) {
+       {ReadYamlValue(node, "kind", where, &trial.kind),
+        ReadYamlValue(node, "law", where, &trial.law),
+        ReadYamlValue(node, "speed", where, &trial.speed),
+        ReadYamlValue(node, "runs", where, &trial.runs),
+        ReadYamlValue(node, "drift_prediction", where, &trial.drift_prediction)}) {
     if (!s.ok()) {
       return s;
     }
@@ -83,7 +70,7 @@ StatusOr<DemoMode> ReadMode(const YAML::Node& modes, const std::string& name,
     return s;
   }
   DemoMode mode;
-  if (Status s = ReadValue(node, "camera", where, &mode.camera); !s.ok()) {
+  if (Status s = ReadYamlValue(node, "camera", where, &mode.camera); !s.ok()) {
     return s;
   }
   if (!mode.camera.empty()) {
@@ -115,12 +102,12 @@ Status ReadPlanSettings(const YAML::Node& root, const std::string& source, DemoP
     }
   }
   for (const Status& s :
-       {ReadValue(root, "scenario", source, &plan->scenario),
-        ReadValue(root, "max_step", source, &plan->max_step),
-        ReadValue(root, "drift_gain", source, &plan->drift_gain),
-        stop ? ReadValue(stop, "position_ate", source + ": stop", &plan->stop_position_ate)
+       {ReadYamlValue(root, "scenario", source, &plan->scenario),
+        ReadYamlValue(root, "max_step", source, &plan->max_step),
+        ReadYamlValue(root, "drift_gain", source, &plan->drift_gain),
+        stop ? ReadYamlValue(stop, "position_ate", source + ": stop", &plan->stop_position_ate)
              : Status::Ok(),
-        stop ? ReadValue(stop, "rotation_ate", source + ": stop", &plan->stop_rotation_ate)
+        stop ? ReadYamlValue(stop, "rotation_ate", source + ": stop", &plan->stop_rotation_ate)
              : Status::Ok()}) {
     if (!s.ok()) {
       return s;

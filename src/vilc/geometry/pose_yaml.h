@@ -32,6 +32,27 @@ StatusOr<std::vector<double>> ReadYamlNumbers(const YAML::Node& node, const std:
 Status CheckYamlKeys(const YAML::Node& node, const std::set<std::string>& allowed,
                      const std::string& what);
 
+// Reads node[key] into *value when the key is present (an absent key, or a
+// node that is not a map, leaves *value as it is); a value of the wrong type
+// is a ParseError naming `where` and the key.
+template <typename T>
+Status ReadYamlValue(const YAML::Node& node, const std::string& key, const std::string& where,
+                     T* value) {
+  if (!node || !node.IsMap()) {
+    return Status::Ok();
+  }
+  const YAML::Node child = node[key];
+  if (!child) {
+    return Status::Ok();
+  }
+  try {
+    *value = child.as<T>();
+  } catch (const YAML::Exception&) {
+    return ParseError("{}: '{}' has the wrong type", where, key);
+  }
+  return Status::Ok();
+}
+
 // `what` names the node in error messages (e.g. "flange_from_camera").
 StatusOr<Pose> PoseFromYaml(const YAML::Node& node, const std::string& what);
 // Emits translation, rotation_vector and quaternion_xyzw at full precision.

@@ -27,25 +27,6 @@ std::string Resolve(const std::string& path, const std::string& base_dir) {
   return (std::filesystem::path(base_dir) / path).lexically_normal().string();
 }
 
-// Reads node[key] into *value when present; a wrong type is an error naming
-// the key.
-template <typename T>
-Status Read(const YAML::Node& node, const std::string& key, const std::string& where, T* value) {
-  if (!node || !node.IsMap()) {
-    return Status::Ok();
-  }
-  const YAML::Node child = node[key];
-  if (!child) {
-    return Status::Ok();
-  }
-  try {
-    *value = child.as<T>();
-  } catch (const YAML::Exception&) {
-    return ParseError("{}: '{}' has the wrong type", where, key);
-  }
-  return Status::Ok();
-}
-
 Status ReadSection(const YAML::Node& root, const std::string& section,
                    const std::set<std::string>& keys, const std::string& source, YAML::Node* out) {
   const YAML::Node child = root[section];
@@ -81,24 +62,29 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
   const std::string in_predictive = source + ": predictive";
   const std::string in_prediction = source + ": drift_prediction";
   for (const Status& s :
-       {Read(root, "law", source, &config->ilc.law),
-        Read(gains, "kp", source + ": gains", &thesis.kp),
-        Read(gains, "kd", source + ": gains", &thesis.kd),
-        Read(gains, "alpha", source + ": gains", &thesis.alpha),
-        Read(norm, "change_weight", source + ": norm_optimal", &norm_optimal.change_weight),
-        Read(norm, "correction_weight", source + ": norm_optimal", &norm_optimal.correction_weight),
-        Read(predictive, "rate_noise_std", in_predictive, &drift.rate_noise_std),
-        Read(predictive, "measurement_std", in_predictive, &drift.min_measurement_std),
-        Read(predictive, "initial_rate_std", in_predictive, &drift.initial_rate_std),
-        Read(predictive, "covariance_scale", in_predictive, &drift.covariance_scale),
-        Read(prediction, "gain", in_prediction, &config->drift_prediction.gain),
-        Read(prediction, "run_smoothing", in_prediction, &config->drift_prediction.run_smoothing),
-        Read(prediction, "waypoint_sigma", in_prediction, &config->drift_prediction.waypoint_sigma),
-        Read(safety, "max_step", source + ": safety", &config->ilc.safety.max_step),
-        Read(safety, "limit_margin", source + ": safety", &config->ilc.safety.limit_margin),
-        Read(stop, "position_ate", source + ": stop", &config->stop.position_ate),
-        Read(stop, "rotation_ate", source + ": stop", &config->stop.rotation_ate),
-        Read(stop, "max_runs", source + ": stop", &config->stop.max_runs)}) {
+       {ReadYamlValue(root, "law", source, &config->ilc.law),
+        ReadYamlValue(gains, "kp", source + ": gains", &thesis.kp),
+        ReadYamlValue(gains, "kd", source + ": gains", &thesis.kd),
+        ReadYamlValue(gains, "alpha", source + ": gains", &thesis.alpha),
+        ReadYamlValue(norm, "change_weight", source + ": norm_optimal",
+                      &norm_optimal.change_weight),
+        ReadYamlValue(norm, "correction_weight", source + ": norm_optimal",
+                      &norm_optimal.correction_weight),
+        ReadYamlValue(predictive, "rate_noise_std", in_predictive, &drift.rate_noise_std),
+        ReadYamlValue(predictive, "measurement_std", in_predictive, &drift.min_measurement_std),
+        ReadYamlValue(predictive, "initial_rate_std", in_predictive, &drift.initial_rate_std),
+        ReadYamlValue(predictive, "covariance_scale", in_predictive, &drift.covariance_scale),
+        ReadYamlValue(prediction, "gain", in_prediction, &config->drift_prediction.gain),
+        ReadYamlValue(prediction, "run_smoothing", in_prediction,
+                      &config->drift_prediction.run_smoothing),
+        ReadYamlValue(prediction, "waypoint_sigma", in_prediction,
+                      &config->drift_prediction.waypoint_sigma),
+        ReadYamlValue(safety, "max_step", source + ": safety", &config->ilc.safety.max_step),
+        ReadYamlValue(safety, "limit_margin", source + ": safety",
+                      &config->ilc.safety.limit_margin),
+        ReadYamlValue(stop, "position_ate", source + ": stop", &config->stop.position_ate),
+        ReadYamlValue(stop, "rotation_ate", source + ": stop", &config->stop.rotation_ate),
+        ReadYamlValue(stop, "max_runs", source + ": stop", &config->stop.max_runs)}) {
     if (!s.ok()) {
       return s;
     }
@@ -118,8 +104,9 @@ Status ReadQFilter(const YAML::Node& root, const std::string& source, Experiment
   }
   QFilterOptions& options = config->ilc.q_filter;
   options.enabled = true;
-  for (const Status& s : {Read(filter, "sigma", source + ": q_filter", &options.sigma),
-                          Read(filter, "radius", source + ": q_filter", &options.radius)}) {
+  for (const Status& s :
+       {ReadYamlValue(filter, "sigma", source + ": q_filter", &options.sigma),
+        ReadYamlValue(filter, "radius", source + ": q_filter", &options.radius)}) {
     if (!s.ok()) {
       return s;
     }
@@ -139,11 +126,11 @@ Status ReadEstimation(const YAML::Node& root, const std::string& source, Experim
   std::string method = TriangulationMethodName(config->map_method);
   std::string residuals = ResidualFormName(config->residuals);
   for (const Status& s :
-       {Read(map, "method", source + ": map", &method),
-        Read(map, "max_features", source + ": map", &config->max_features),
-        Read(map, "double_image", source + ": map", &config->sift_double_image),
-        Read(odometry, "residuals", source + ": odometry", &residuals),
-        Read(odometry, "pixel_sigma", source + ": odometry", &config->pixel_sigma)}) {
+       {ReadYamlValue(map, "method", source + ": map", &method),
+        ReadYamlValue(map, "max_features", source + ": map", &config->max_features),
+        ReadYamlValue(map, "double_image", source + ": map", &config->sift_double_image),
+        ReadYamlValue(odometry, "residuals", source + ": odometry", &residuals),
+        ReadYamlValue(odometry, "pixel_sigma", source + ": odometry", &config->pixel_sigma)}) {
     if (!s.ok()) {
       return s;
     }
@@ -163,7 +150,7 @@ Status ReadEstimation(const YAML::Node& root, const std::string& source, Experim
 // error_model: thesis | flange (ilc/joint_error.h).
 Status ReadErrorModel(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
   std::string name = JointErrorModelName(config->error_model);
-  if (Status s = Read(root, "error_model", source, &name); !s.ok()) {
+  if (Status s = ReadYamlValue(root, "error_model", source, &name); !s.ok()) {
     return s;
   }
   StatusOr<JointErrorModel> model = ParseJointErrorModel(name);
@@ -205,7 +192,7 @@ Status ReadDriverMap(const YAML::Node& node, const std::string& where,
 // camera model file alone).
 Status ReadDrivers(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
   std::string both;
-  if (Status s = Read(root, "driver", source, &both); !s.ok()) {
+  if (Status s = ReadYamlValue(root, "driver", source, &both); !s.ok()) {
     return s;
   }
   if (!both.empty()) {
@@ -224,7 +211,7 @@ Status ReadDrivers(const YAML::Node& root, const std::string& source, Experiment
   }
   const YAML::Node camera = root["camera"];
   if (!camera || camera.IsScalar()) {
-    return Read(root, "camera", source, &config->camera);
+    return ReadYamlValue(root, "camera", source, &config->camera);
   }
   if (!camera.IsMap()) {
     return ParseError("{}: 'camera' must be a file or a map such as {{driver: sim}}", source);
@@ -248,9 +235,9 @@ Status ReadCopiedFrom(const YAML::Node& root, const std::string& source, Experim
     return s;
   }
   const std::string where = source + ": copied_from";
-  for (const Status& s :
-       {Read(copied, "camera", where, &from->camera), Read(copied, "rig", where, &from->rig),
-        Read(copied, "trajectory", where, &from->trajectory)}) {
+  for (const Status& s : {ReadYamlValue(copied, "camera", where, &from->camera),
+                          ReadYamlValue(copied, "rig", where, &from->rig),
+                          ReadYamlValue(copied, "trajectory", where, &from->trajectory)}) {
     if (!s.ok()) {
       return s;
     }
@@ -345,17 +332,18 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
     return s;
   }
   ExperimentConfig config;
-  for (const Status& s :
-       {ReadDrivers(root, source, &config), Read(root, "scenario", source, &config.scenario),
-        Read(root, "rig", source, &config.rig),
-        Read(root, "trajectory", source, &config.trajectory),
-        Read(root, "speed", source, &config.speed),
-        Read(root, "payload_mass", source, &config.payload_mass),
-        Read(root, "static_mount", source, &config.static_mount),
-        Read(root, "creep", source, &config.creep),
-        Read(root, "learning", source, &config.learning), ReadErrorModel(root, source, &config),
-        ReadIlc(root, source, &config), ReadQFilter(root, source, &config),
-        ReadEstimation(root, source, &config), ReadCopiedFrom(root, source, &config.copied_from)}) {
+  for (const Status& s : {ReadDrivers(root, source, &config),
+                          ReadYamlValue(root, "scenario", source, &config.scenario),
+                          ReadYamlValue(root, "rig", source, &config.rig),
+                          ReadYamlValue(root, "trajectory", source, &config.trajectory),
+                          ReadYamlValue(root, "speed", source, &config.speed),
+                          ReadYamlValue(root, "payload_mass", source, &config.payload_mass),
+                          ReadYamlValue(root, "static_mount", source, &config.static_mount),
+                          ReadYamlValue(root, "creep", source, &config.creep),
+                          ReadYamlValue(root, "learning", source, &config.learning),
+                          ReadErrorModel(root, source, &config), ReadIlc(root, source, &config),
+                          ReadQFilter(root, source, &config), ReadEstimation(root, source, &config),
+                          ReadCopiedFrom(root, source, &config.copied_from)}) {
     if (!s.ok()) {
       return s;
     }

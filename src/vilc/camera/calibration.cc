@@ -35,6 +35,111 @@ double ViewRms(const CameraModel& camera, const Pose& camera_from_board,
   return std::sqrt(sum_squared / static_cast<double>(corners.size()));
 }
 
+// cv::cornerSubPix stops after this many iterations or when a corner moves less than this
+// (px), as OpenCV's calibration sample.
+constexpr int kSubpixelIterations = 30;
+constexpr double kSubpixelEpsilon = 1e-4;
+// Our reprojection RMS must agree with OpenCV's to this share (of at least 1 px).
+constexpr double kRmsAgreement = 1e-3;
+
+// The board corners and every view's detected corners as cv::calibrateCamera takes them
+// (float); an error names a view with the wrong number of corners.
+struct OpenCvViews {
+  std::vector<std::vector<cv::Point3f>> object_points;
+  std::vector<std::vector<cv::Point2f>> image_points;
+};
+
+StatusOr<OpenCvViews> ToOpenCvViews(const std::vector<ChessboardView>& views,
+                                    const std::vector<Eigen::Vector3d>& board,
+                                    const ChessboardOptions& options) {
+  std::vector<cv::Point3f> object(board.size());
+  std::transform(board.begin(), board.end(), object.begin(), [](const Eigen::Vector3d& p) {
+    return cv::Point3f(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0F);
+  });
+  OpenCvViews out;
+  for (const ChessboardView& view : views) {
+    if (view.corners.size() != board.size()) {
+      return InvalidArgument("view '{}' has {} corners, the {}x{} board has {}", view.image_path,
+                             view.corners.size(), options.cols, options.rows, board.size());
+    }
+    std::vector<cv::Point2f> corners;
+    for (const Eigen::Vector2d& c : view.corners) {
+      corners.emplace_back(static_cast<float>(c.x()), static_cast<float>(c.y()));
+    }
+    out.object_points.push_back(object);
+    out.image_points.push_back(std::move(corners));
+  }
+  return out;
+}
+
+// The result of cv::calibrateCamera: K, the distortion (k1 k2 p1 p2 k3), one board pose per
+// view and OpenCV's reprojection RMS.
+struct OpenCvCalibration {
+  cv::Mat K;
+  cv::Mat D;
+  std::vector<cv::Mat> rvecs;
+  std::vector<cv::Mat> tvecs;
+  double rms = 0.0;
+};
+
+StatusOr<OpenCvCalibration> RunCalibrateCamera(const OpenCvViews& views, int width, int height,
+                                               bool fix_aspect_ratio) {
+  // With CALIB_FIX_ASPECT_RATIO OpenCV keeps the fx / fy of the initial
+  // matrix, which is the identity: square pixels.
+  OpenCvCalibration out;
+  out.K = cv::Mat::eye(3, 3, CV_64F);
+  out.D = cv::Mat::zeros(5, 1, CV_64F);
+  const int flags = fix_aspect_ratio ? cv::CALIB_FIX_ASPECT_RATIO : 0;
+  try {
+    out.rms = cv::calibrateCamera(views.object_points, views.image_points, cv::Size(width, height),
+                                  out.K, out.D, out.rvecs, out.tvecs, flags);
+  } catch (const cv::Exception& e) {
+    return Status(StatusCode::kFailedPrecondition,
+                  fmt::format("cv::calibrateCamera failed: {}", e.what()));
+  }
+  return out;
+}
+
+CameraModel CameraFromOpenCv(const OpenCvCalibration& calibration, int width, int height) {
+  const cv::Mat& K = calibration.K;
+  const cv::Mat& D = calibration.D;
+  CameraModel camera;
+  camera.width = width;
+  camera.height = height;
+  camera.fx = K.at<double>(0, 0);
+  camera.fy = K.at<double>(1, 1);
+  camera.cx = K.at<double>(0, 2);
+  camera.cy = K.at<double>(1, 2);
+  camera.distortion = {D.at<double>(0), D.at<double>(1), D.at<double>(2), D.at<double>(3),
+                       D.at<double>(4)};
+  return camera;
+}
+
+// Per-view errors with our own projection, and the overall RMS: this also cross-checks the
+// camera model against OpenCV's (the overall RMS must agree). OpenCV fits the float copies
+// of the corners; they are evaluated too.
+void FillViewErrors(const std::vector<ChessboardView>& views,
+                    const std::vector<Eigen::Vector3d>& board, const OpenCvViews& cv_views,
+                    const OpenCvCalibration& calibration, CalibrationResult* result) {
+  double sum_squared = 0.0;
+  for (size_t i = 0; i < views.size(); ++i) {
+    CalibratedView view;
+    view.image_path = views[i].image_path;
+    view.camera_from_board = PoseFromRvecTvec(calibration.rvecs[i], calibration.tvecs[i]);
+    std::vector<Eigen::Vector2d> corners;
+    for (const cv::Point2f& c : cv_views.image_points[i]) {
+      corners.emplace_back(c.x, c.y);
+    }
+    view.rms_px = ViewRms(result->camera, view.camera_from_board, board, corners);
+    sum_squared += view.rms_px * view.rms_px * static_cast<double>(corners.size());
+    result->views.push_back(std::move(view));
+  }
+  result->rms_px = std::sqrt(sum_squared / static_cast<double>(views.size() * board.size()));
+  VILC_CHECK(
+      std::abs(result->rms_px - calibration.rms) <= kRmsAgreement * std::max(1.0, calibration.rms),
+      "reprojection RMS {} disagrees with OpenCV's {}", result->rms_px, calibration.rms);
+}
+
 }  // namespace
 
 Status ChessboardOptions::Validate() const {
@@ -102,7 +207,8 @@ std::optional<std::vector<Eigen::Vector2d>> DetectChessboard(const cv::Mat& gray
   }
   const int w = board.subpixel_half_window;
   cv::cornerSubPix(gray, corners, cv::Size(w, w), cv::Size(-1, -1),
-                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 1e-4));
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                                    kSubpixelIterations, kSubpixelEpsilon));
   std::vector<Eigen::Vector2d> out;
   out.reserve(corners.size());
   for (const cv::Point2f& c : corners) {
@@ -124,75 +230,22 @@ StatusOr<CalibrationResult> CalibrateFromViews(const std::vector<ChessboardView>
                            views.size(), options.min_views);
   }
   const std::vector<Eigen::Vector3d> board = ChessboardPoints(options.board);
-  std::vector<cv::Point3f> object(board.size());
-  std::transform(board.begin(), board.end(), object.begin(), [](const Eigen::Vector3d& p) {
-    return cv::Point3f(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0F);
-  });
-  std::vector<std::vector<cv::Point3f>> object_points;
-  std::vector<std::vector<cv::Point2f>> image_points;
-  for (const ChessboardView& view : views) {
-    if (view.corners.size() != board.size()) {
-      return InvalidArgument("view '{}' has {} corners, the {}x{} board has {}", view.image_path,
-                             view.corners.size(), options.board.cols, options.board.rows,
-                             board.size());
-    }
-    std::vector<cv::Point2f> corners;
-    for (const Eigen::Vector2d& c : view.corners) {
-      corners.emplace_back(static_cast<float>(c.x()), static_cast<float>(c.y()));
-    }
-    object_points.push_back(object);
-    image_points.push_back(std::move(corners));
+  const StatusOr<OpenCvViews> cv_views = ToOpenCvViews(views, board, options.board);
+  if (!cv_views.ok()) {
+    return cv_views.status();
   }
-
-  // With CALIB_FIX_ASPECT_RATIO OpenCV keeps the fx / fy of the initial
-  // matrix, which is the identity: square pixels.
-  cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
-  cv::Mat D = cv::Mat::zeros(5, 1, CV_64F);
-  std::vector<cv::Mat> rvecs;
-  std::vector<cv::Mat> tvecs;
-  const int flags = options.fix_aspect_ratio ? cv::CALIB_FIX_ASPECT_RATIO : 0;
-  double rms = 0.0;
-  try {
-    rms = cv::calibrateCamera(object_points, image_points, cv::Size(width, height), K, D, rvecs,
-                              tvecs, flags);
-  } catch (const cv::Exception& e) {
-    return Status(StatusCode::kFailedPrecondition,
-                  fmt::format("cv::calibrateCamera failed: {}", e.what()));
+  const StatusOr<OpenCvCalibration> calibration =
+      RunCalibrateCamera(*cv_views, width, height, options.fix_aspect_ratio);
+  if (!calibration.ok()) {
+    return calibration.status();
   }
-
   CalibrationResult result;
-  CameraModel& camera = result.camera;
-  camera.width = width;
-  camera.height = height;
-  camera.fx = K.at<double>(0, 0);
-  camera.fy = K.at<double>(1, 1);
-  camera.cx = K.at<double>(0, 2);
-  camera.cy = K.at<double>(1, 2);
-  camera.distortion = {D.at<double>(0), D.at<double>(1), D.at<double>(2), D.at<double>(3),
-                       D.at<double>(4)};
-  if (Status s = camera.Validate(); !s.ok()) {
+  result.camera = CameraFromOpenCv(*calibration, width, height);
+  if (Status s = result.camera.Validate(); !s.ok()) {
     return Status(StatusCode::kFailedPrecondition,
                   fmt::format("calibration gave an invalid camera: {}", s.message()));
   }
-  // Per-view errors with our own projection: this also cross-checks the
-  // camera model against OpenCV's (the overall RMS must agree).
-  double sum_squared = 0.0;
-  for (size_t i = 0; i < views.size(); ++i) {
-    CalibratedView view;
-    view.image_path = views[i].image_path;
-    view.camera_from_board = PoseFromRvecTvec(rvecs[i], tvecs[i]);
-    // OpenCV fits the float copies of the corners; evaluate those too.
-    std::vector<Eigen::Vector2d> corners;
-    for (const cv::Point2f& c : image_points[i]) {
-      corners.emplace_back(c.x, c.y);
-    }
-    view.rms_px = ViewRms(camera, view.camera_from_board, board, corners);
-    sum_squared += view.rms_px * view.rms_px * static_cast<double>(corners.size());
-    result.views.push_back(std::move(view));
-  }
-  result.rms_px = std::sqrt(sum_squared / static_cast<double>(views.size() * board.size()));
-  VILC_CHECK(std::abs(result.rms_px - rms) <= 1e-3 * std::max(1.0, rms),
-             "reprojection RMS {} disagrees with OpenCV's {}", result.rms_px, rms);
+  FillViewErrors(views, board, *cv_views, *calibration, &result);
   return result;
 }
 

@@ -9,6 +9,10 @@
 namespace vilc {
 namespace {
 
+// The undistortion's Newton step fails where |det D| of the distortion Jacobian is below
+// this: the radial polynomial folds back (outside the lens model's valid range).
+constexpr double kMinDistortionJacobianDeterminant = 1e-12;
+
 // Distortion (xd, yd) of normalised (x, y) and its 2x2 Jacobian D = d(xd, yd)/d(x, y).
 // With s = r^2 and radial(s) = 1 + k1 s + k2 s^2 + k3 s^3, radial' = k1 + 2 k2 s + 3 k3 s^2,
 // and ds/dx = 2x, ds/dy = 2y:
@@ -172,7 +176,7 @@ StatusOr<Eigen::Vector2d> CameraModel::Undistort(const Eigen::Vector2d& distorte
   for (int iteration = 0; iteration < kUndistortionMaxIterations; ++iteration) {
     const Eigen::Vector2d residual = DistortWithJacobian(distortion, x, &D) - distorted;
     const double det = D.determinant();
-    if (!std::isfinite(det) || std::abs(det) < 1e-12) {
+    if (!std::isfinite(det) || std::abs(det) < kMinDistortionJacobianDeterminant) {
       return Status(StatusCode::kFailedPrecondition,
                     fmt::format("undistortion of ({}, {}) failed: distortion Jacobian is "
                                 "singular at ({}, {}), outside the lens model's valid range",

@@ -20,6 +20,15 @@
 namespace vilc {
 namespace {
 
+// The refinement's stopping tolerances are tight: on exact data the optimum is the true
+// cell to 1e-9.
+constexpr double kRefinementFunctionTolerance = 1e-15;
+constexpr double kRefinementGradientTolerance = 1e-15;
+constexpr double kRefinementParameterTolerance = 1e-12;
+// A closed-form result is a rigid transform when its linear part is a rotation to this
+// tolerance (IsValidPose).
+constexpr double kClosedFormPoseTolerance = 1e-6;
+
 cv::HandEyeCalibrationMethod ToOpenCv(HandEyeMethod method) {
   switch (method) {
     case HandEyeMethod::kTsai:
@@ -246,7 +255,7 @@ StatusOr<HandEyeResult> SolveHandEye(const std::vector<Pose>& base_from_flange,
   cv::cv2eigen(t, translation);
   HandEyeResult result;
   result.flange_from_camera = MakePose(rotation, translation);
-  if (!IsValidPose(result.flange_from_camera, 1e-6)) {
+  if (!IsValidPose(result.flange_from_camera, kClosedFormPoseTolerance)) {
     return Status(StatusCode::kFailedPrecondition,
                   fmt::format("hand-eye ({}) gave no valid transform: are the rotations between "
                               "views about at least two different axes?",
@@ -300,6 +309,89 @@ double HandEyeReprojectionRms(const CameraModel& camera, const ChessboardOptions
   return count == 0 ? 0.0 : std::sqrt(sum_squared / static_cast<double>(count));
 }
 
+namespace {
+
+// The refinement's parameter blocks: X = flange_from_camera and T = base_from_target, each
+// a unit quaternion (Eigen order x, y, z, w) and a translation.
+struct HandEyeBlocks {
+  Eigen::Quaterniond flange_q_camera;
+  Eigen::Vector3d flange_t_camera;
+  Eigen::Quaterniond base_q_target;
+  Eigen::Vector3d base_t_target;
+};
+
+HandEyeBlocks InitialBlocks(const HandEyeResult& initial) {
+  HandEyeBlocks blocks{Eigen::Quaterniond(initial.flange_from_camera.linear()),
+                       initial.flange_from_camera.translation(),
+                       Eigen::Quaterniond(initial.base_from_target.linear()),
+                       initial.base_from_target.translation()};
+  blocks.flange_q_camera.normalize();
+  blocks.base_q_target.normalize();
+  return blocks;
+}
+
+// r_ij of every corner of every view (hand_eye.h), Huber-robust when huber_loss_px > 0;
+// both rotations on the quaternion manifold.
+void AddCornerResiduals(const CameraModel& camera, const std::vector<Eigen::Vector3d>& points,
+                        const std::vector<Pose>& base_from_flange,
+                        const std::vector<std::vector<Eigen::Vector2d>>& corners,
+                        const HandEyeRefinementOptions& options, HandEyeBlocks* blocks,
+                        ceres::Problem* problem) {
+  for (size_t i = 0; i < corners.size(); ++i) {
+    for (size_t j = 0; j < points.size(); ++j) {
+      auto* cost = new ceres::AutoDiffCostFunction<CornerReprojection, 2, 4, 3, 4, 3>(
+          new CornerReprojection(camera, base_from_flange[i], points[j], corners[i][j]));
+      ceres::LossFunction* loss =
+          options.huber_loss_px > 0.0 ? new ceres::HuberLoss(options.huber_loss_px) : nullptr;
+      problem->AddResidualBlock(
+          cost, loss, blocks->flange_q_camera.coeffs().data(), blocks->flange_t_camera.data(),
+          blocks->base_q_target.coeffs().data(), blocks->base_t_target.data());
+    }
+  }
+  problem->SetManifold(blocks->flange_q_camera.coeffs().data(), new ceres::EigenQuaternionManifold);
+  problem->SetManifold(blocks->base_q_target.coeffs().data(), new ceres::EigenQuaternionManifold);
+}
+
+ceres::Solver::Options RefinementSolverOptions(const HandEyeRefinementOptions& options) {
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;  // 12 parameters
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = kRefinementFunctionTolerance;
+  solver_options.gradient_tolerance = kRefinementGradientTolerance;
+  solver_options.parameter_tolerance = kRefinementParameterTolerance;
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  return solver_options;
+}
+
+// The refined X and T, the consistency of X with the per-view PnP poses, and the
+// reprojection RMS and largest |r_ij| after the refinement.
+void FillRefinement(const CameraModel& camera, const ChessboardOptions& board,
+                    const std::vector<Pose>& base_from_flange,
+                    const std::vector<std::vector<Eigen::Vector2d>>& corners,
+                    const std::vector<Pose>& camera_from_target, const HandEyeBlocks& blocks,
+                    HandEyeRefinement* out) {
+  const std::vector<Eigen::Vector3d> points = ChessboardPoints(board);
+  const Pose flange_from_camera =
+      MakePose(blocks.flange_q_camera.normalized().toRotationMatrix(), blocks.flange_t_camera);
+  out->result = TargetConsistency(base_from_flange, flange_from_camera, camera_from_target);
+  out->result.base_from_target =
+      MakePose(blocks.base_q_target.normalized().toRotationMatrix(), blocks.base_t_target);
+  out->rms_px = HandEyeReprojectionRms(camera, board, base_from_flange, corners, flange_from_camera,
+                                       out->result.base_from_target);
+  for (size_t i = 0; i < corners.size(); ++i) {
+    const Pose camera_from_board =
+        (base_from_flange[i] * flange_from_camera).inverse() * out->result.base_from_target;
+    for (size_t j = 0; j < points.size(); ++j) {
+      const std::optional<Eigen::Vector2d> pixel = camera.Project(camera_from_board * points[j]);
+      out->max_px = pixel ? std::max(out->max_px, (corners[i][j] - *pixel).norm())
+                          : std::numeric_limits<double>::infinity();
+    }
+  }
+}
+
+}  // namespace
+
 StatusOr<HandEyeRefinement> RefineHandEye(const CameraModel& camera, const ChessboardOptions& board,
                                           const std::vector<Pose>& base_from_flange,
                                           const std::vector<std::vector<Eigen::Vector2d>>& corners,
@@ -327,63 +419,19 @@ StatusOr<HandEyeRefinement> RefineHandEye(const CameraModel& camera, const Chess
                   "hand-eye refinement: a board corner lies behind the camera at the initial "
                   "guess");
   }
-
-  Eigen::Quaterniond flange_q_camera(initial.flange_from_camera.linear());
-  Eigen::Vector3d flange_t_camera = initial.flange_from_camera.translation();
-  Eigen::Quaterniond base_q_target(initial.base_from_target.linear());
-  Eigen::Vector3d base_t_target = initial.base_from_target.translation();
-  flange_q_camera.normalize();
-  base_q_target.normalize();
-
+  HandEyeBlocks blocks = InitialBlocks(initial);
   ceres::Problem problem;
-  const std::vector<Eigen::Vector3d> points = ChessboardPoints(board);
-  for (size_t i = 0; i < corners.size(); ++i) {
-    for (size_t j = 0; j < points.size(); ++j) {
-      auto* cost = new ceres::AutoDiffCostFunction<CornerReprojection, 2, 4, 3, 4, 3>(
-          new CornerReprojection(camera, base_from_flange[i], points[j], corners[i][j]));
-      ceres::LossFunction* loss =
-          options.huber_loss_px > 0.0 ? new ceres::HuberLoss(options.huber_loss_px) : nullptr;
-      problem.AddResidualBlock(cost, loss, flange_q_camera.coeffs().data(), flange_t_camera.data(),
-                               base_q_target.coeffs().data(), base_t_target.data());
-    }
-  }
-  problem.SetManifold(flange_q_camera.coeffs().data(), new ceres::EigenQuaternionManifold);
-  problem.SetManifold(base_q_target.coeffs().data(), new ceres::EigenQuaternionManifold);
-
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;  // 12 parameters
-  solver_options.max_num_iterations = options.max_iterations;
-  // Tight tolerances: on exact data the optimum is the true cell to 1e-9.
-  solver_options.function_tolerance = 1e-15;
-  solver_options.gradient_tolerance = 1e-15;
-  solver_options.parameter_tolerance = 1e-12;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
+  AddCornerResiduals(camera, ChessboardPoints(board), base_from_flange, corners, options, &blocks,
+                     &problem);
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
+  ceres::Solve(RefinementSolverOptions(options), &problem, &summary);
   out.report = summary.BriefReport();
   out.iterations = static_cast<int>(summary.iterations.size());
   if (!summary.IsSolutionUsable()) {
     return Status(StatusCode::kFailedPrecondition,
                   fmt::format("hand-eye refinement failed: {}", summary.message));
   }
-
-  const Pose flange_from_camera =
-      MakePose(flange_q_camera.normalized().toRotationMatrix(), flange_t_camera);
-  out.result = TargetConsistency(base_from_flange, flange_from_camera, camera_from_target);
-  out.result.base_from_target =
-      MakePose(base_q_target.normalized().toRotationMatrix(), base_t_target);
-  out.rms_px = HandEyeReprojectionRms(camera, board, base_from_flange, corners, flange_from_camera,
-                                      out.result.base_from_target);
-  for (size_t i = 0; i < corners.size(); ++i) {
-    const Pose camera_from_board =
-        (base_from_flange[i] * flange_from_camera).inverse() * out.result.base_from_target;
-    for (size_t j = 0; j < points.size(); ++j) {
-      const std::optional<Eigen::Vector2d> pixel = camera.Project(camera_from_board * points[j]);
-      out.max_px = pixel ? std::max(out.max_px, (corners[i][j] - *pixel).norm())
-                         : std::numeric_limits<double>::infinity();
-    }
-  }
+  FillRefinement(camera, board, base_from_flange, corners, camera_from_target, blocks, &out);
   return out;
 }
 

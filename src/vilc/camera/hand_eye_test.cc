@@ -236,7 +236,7 @@ TEST(HandEye, ClearErrors) {
                   .status()
                   .message(),
               HasSubstr("max_iterations must be >= 1, got 0"));
-  EXPECT_EQ(CalibrateHandEye(cell.camera, cell.board, three, corners, std::nullopt, bad)
+  EXPECT_EQ(CalibrateHandEye(cell.camera, cell.board, three, corners, HandEyeMethod::kPark, bad)
                 .status()
                 .message(),
             "max_iterations must be >= 1, got 0");

@@ -69,6 +69,8 @@ const char* StopReasonName(StopReason reason) {
 
 StopReason CheckStop(const StopCriteria& criteria, double position_ate, double rotation_ate,
                      int run) {
+  const Status valid = criteria.Validate();
+  VILC_CHECK(valid.ok(), "invalid stop criteria: {}", valid.message());
   if (position_ate < criteria.position_ate && rotation_ate < criteria.rotation_ate) {
     return StopReason::kConverged;
   }

@@ -61,6 +61,7 @@ struct StopCriteria {
 enum class StopReason { kContinue, kConverged, kMaxRuns };
 const char* StopReasonName(StopReason reason);
 // `run` is the number of the run that produced the ATE values (>= 1).
+// Throws ContractViolation on invalid criteria (call Validate first).
 StopReason CheckStop(const StopCriteria& criteria, double position_ate, double rotation_ate,
                      int run);
 

@@ -224,6 +224,9 @@ TEST(StopCriteria, ValidateNamesTheBadField) {
        "stop criteria: rotation_ate must be >= 0, got nan"},
       {[](auto& o) { o.max_runs = 0; }, "stop criteria: max_runs must be >= 1, got 0"},
   });
+  StopCriteria invalid;
+  invalid.max_runs = 0;
+  EXPECT_THROW(CheckStop(invalid, 0.0, 0.0, 1), ContractViolation);
 }
 
 // IlcOptions names the path of the bad field, and Create returns that status.

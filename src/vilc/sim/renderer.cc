@@ -449,6 +449,8 @@ ObjectMove MoveAboutOrigin(const SceneObject& object, const Eigen::Vector3d& tra
 }
 
 cv::Mat ApplySensor(const cv::Mat& rendered, const SensorOptions& sensor) {
+  const Status valid = sensor.Validate();
+  VILC_CHECK(valid.ok(), "invalid sensor options: {}", valid.message());
   VILC_CHECK(rendered.depth() == CV_8U || rendered.depth() == CV_32F, "unsupported image depth {}",
              rendered.depth());
   VILC_CHECK(rendered.channels() == 1 || rendered.channels() == 3, "{} channels",

@@ -158,7 +158,8 @@ class Renderer {
 
 // The sensor model on a rendered image (CV_8U or CV_32F, 1 or 3 channels,
 // grey levels 0-255): gain, noise, rounding to CV_8U. Colour input becomes
-// grey when sensor.monochrome is set.
+// grey when sensor.monochrome is set. Throws ContractViolation on invalid
+// options (call Validate first).
 cv::Mat ApplySensor(const cv::Mat& rendered, const SensorOptions& sensor);
 
 // The 4x4 GL projection matrix P above for an undistorted camera (Eigen's

@@ -456,6 +456,9 @@ TEST(SensorOptions, ValidateNamesTheBadField) {
       {[](auto& o) { o.gain = 0.0; }, "sensor gain must be positive and finite, got 0"},
       {[](auto& o) { o.noise_sigma = -1.0; }, "sensor noise_sigma must be finite and >= 0, got -1"},
   });
+  SensorOptions invalid;
+  invalid.gain = -1.0;
+  EXPECT_THROW(ApplySensor(cv::Mat(4, 4, CV_8UC1, cv::Scalar(10)), invalid), ContractViolation);
 }
 
 }  // namespace

@@ -40,4 +40,15 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   return exit_code;
 }
 
+int ReportError(std::ostream& err, const Status& status, int code) {
+  err << "error: " << status.message() << "\n";
+  return code;
+}
+
+void ReportWarnings(std::ostream& err, const std::vector<std::string>& warnings) {
+  for (const std::string& warning : warnings) {
+    err << "warning: " << warning << "\n";
+  }
+}
+
 }  // namespace vilc

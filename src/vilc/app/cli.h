@@ -7,6 +7,10 @@
 // but did not succeed (e.g. IK did not converge; the JSON still says why).
 
 #include <ostream>
+#include <string>
+#include <vector>
+
+#include "vilc/util/status.h"
 
 namespace vilc {
 
@@ -17,5 +21,10 @@ inline constexpr int kExitNotSolved = 3;
 // Parses and runs one command line, writing results to `out` and
 // diagnostics to `err`. Never throws.
 int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& err);
+
+// For the commands: writes "error: <message>" to `err` and returns `code`.
+int ReportError(std::ostream& err, const Status& status, int code = kExitInvalidInput);
+// Writes "warning: <w>" for each warning.
+void ReportWarnings(std::ostream& err, const std::vector<std::string>& warnings);
 
 }  // namespace vilc

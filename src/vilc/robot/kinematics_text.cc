@@ -1,0 +1,118 @@
+#include "vilc/robot/kinematics_text.h"
+
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "vilc/geometry/se3.h"
+#include "vilc/util/parse.h"
+
+namespace vilc {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+std::vector<double> ToVector(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  return {v.data(), v.data() + v.size()};
+}
+
+StatusOr<IkOptions> MakeIkOptions(const IkQuery& query) {
+  IkOptions options;
+  StatusOr<IkBranchPolicy> branch = ParseIkBranchPolicy(query.branch);
+  if (!branch.ok()) {
+    return branch.status();
+  }
+  options.branch_policy = *branch;
+  options.max_restarts = query.max_restarts;
+  options.search_window =
+      query.iteration >= 0 ? ShrinkingSearchWindow(query.iteration) : query.window;
+  if (Status status = options.Validate(); !status.ok()) {
+    return status;
+  }
+  return options;
+}
+
+}  // namespace
+
+StatusOr<JointVector> ParseJointVector(const std::string& text, const KinematicModel& model,
+                                       const char* what) {
+  StatusOr<std::vector<double>> values = ParseDoubleList(text, model.num_joints());
+  if (!values.ok()) {
+    return InvalidArgument("{}: {}", what, values.status().message());
+  }
+  JointVector q(model.num_joints());
+  for (int i = 0; i < q.size(); ++i) {
+    q[i] = (*values)[i];
+  }
+  return q;
+}
+
+StatusOr<IkBranchPolicy> ParseIkBranchPolicy(const std::string& text) {
+  if (text == "any") {
+    return IkBranchPolicy::kAny;
+  }
+  if (text == "prefer") {
+    return IkBranchPolicy::kPreferSeed;
+  }
+  if (text == "require") {
+    return IkBranchPolicy::kRequireSeed;
+  }
+  return InvalidArgument("--branch must be any, prefer or require, not '{}'", text);
+}
+
+std::string FlangePoseJson(const Pose& base_from_flange) {
+  Json matrix = Json::array();
+  for (int r = 0; r < 4; ++r) {
+    matrix.push_back(ToVector(base_from_flange.matrix().row(r).transpose()));
+  }
+  const Vector6d v = PoseToVector(base_from_flange);
+  const Json json = {{"position", ToVector(v.head<3>())},
+                     {"rotation_vector", ToVector(v.tail<3>())},
+                     {"matrix", matrix}};
+  return json.dump();
+}
+
+std::string FlangePoseText(const Pose& base_from_flange) {
+  const Vector6d v = PoseToVector(base_from_flange);
+  return fmt::format("flange position [m]:        {:.6f} {:.6f} {:.6f}\n", v[0], v[1], v[2]) +
+         fmt::format("flange rotation vector [rad]: {:.6f} {:.6f} {:.6f}\n", v[3], v[4], v[5]);
+}
+
+StatusOr<IkResult> SolveIkQuery(const KinematicModel& model, const IkQuery& query) {
+  StatusOr<std::vector<double>> pose = ParseDoubleList(query.pose, 6);
+  if (!pose.ok()) {
+    return InvalidArgument("--pose: {}", pose.status().message());
+  }
+  StatusOr<JointVector> seed = ParseJointVector(query.seed, model, "--seed");
+  StatusOr<IkOptions> options = MakeIkOptions(query);
+  if (!seed.ok() || !options.ok()) {
+    return !seed.ok() ? seed.status() : options.status();
+  }
+  const Pose target = PoseFromVector(Eigen::Map<const Vector6d>(pose->data()));
+  return IkSolver(model, *options).Solve(target, *seed);
+}
+
+std::string IkResultJson(const IkResult& result) {
+  Json json = {{"status", IkStatusName(result.status)},   {"q", ToVector(result.q)},
+               {"position_error", result.position_error}, {"rotation_error", result.rotation_error},
+               {"iterations", result.iterations},         {"restarts", result.restarts}};
+  if (!result.message.empty()) {
+    json["message"] = result.message;
+  }
+  return json.dump();
+}
+
+std::string IkResultText(const IkResult& result) {
+  std::string text = fmt::format(
+      "status: {}\nq [rad]: {:.9f}\nposition error: {:.3g} m, rotation error: "
+      "{:.3g} rad, {} iterations, {} restarts\n",
+      IkStatusName(result.status), fmt::join(ToVector(result.q), " "), result.position_error,
+      result.rotation_error, result.iterations, result.restarts);
+  if (!result.message.empty()) {
+    text += result.message + "\n";
+  }
+  return text;
+}
+
+}  // namespace vilc

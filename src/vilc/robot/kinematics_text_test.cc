@@ -1,0 +1,120 @@
+#include "vilc/robot/kinematics_text.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "vilc/geometry/se3.h"
+#include "vilc/geometry/so3.h"
+#include "vilc/robot/irb120.h"
+
+namespace vilc {
+namespace {
+
+using ::testing::HasSubstr;
+
+// FK and IK of the built-in arm agree to this (m, rad).
+constexpr double kIkTolerance = 1e-9;
+
+TEST(KinematicsText, ParsesJointVectorsForTheModel) {
+  const KinematicModel model = Irb120Model();
+  StatusOr<JointVector> q = ParseJointVector("0.1, -0.2,0.3,0.4,0.5,0.6", model, "--q");
+  ASSERT_TRUE(q.ok()) << q.status().ToString();
+  ASSERT_EQ(q->size(), 6);
+  EXPECT_DOUBLE_EQ((*q)[1], -0.2);
+  EXPECT_DOUBLE_EQ((*q)[5], 0.6);
+  StatusOr<JointVector> short_q = ParseJointVector("1,2", model, "--seed");
+  ASSERT_FALSE(short_q.ok());
+  EXPECT_EQ(short_q.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(short_q.status().message(), HasSubstr("--seed: "));
+  EXPECT_THAT(short_q.status().message(), HasSubstr("6"));
+}
+
+TEST(KinematicsText, ParsesBranchPolicies) {
+  EXPECT_EQ(ParseIkBranchPolicy("any").value(), IkBranchPolicy::kAny);
+  EXPECT_EQ(ParseIkBranchPolicy("prefer").value(), IkBranchPolicy::kPreferSeed);
+  EXPECT_EQ(ParseIkBranchPolicy("require").value(), IkBranchPolicy::kRequireSeed);
+  StatusOr<IkBranchPolicy> bad = ParseIkBranchPolicy("seed");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().message(), "--branch must be any, prefer or require, not 'seed'");
+}
+
+TEST(KinematicsText, FlangePoseJsonHoldsThePose) {
+  const Pose pose = PoseFromPositionRotationVector({0.3, -0.1, 0.6}, {0.2, -0.4, 1.1});
+  const nlohmann::json json = nlohmann::json::parse(FlangePoseJson(pose));
+  Eigen::Vector3d r;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_DOUBLE_EQ(json["position"][k].get<double>(), pose.translation()[k]);
+    r[k] = json["rotation_vector"][k].get<double>();
+  }
+  EXPECT_LT((ExpSO3(r) - pose.linear()).norm(), 1e-12);
+  ASSERT_EQ(json["matrix"].size(), 4u);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      EXPECT_DOUBLE_EQ(json["matrix"][i][j].get<double>(), pose.matrix()(i, j));
+    }
+  }
+}
+
+TEST(KinematicsText, FlangePoseTextHasSixDecimals) {
+  const Pose pose = PoseFromPositionRotationVector({0.1, -0.2, 0.3}, {0.0, 0.0, 0.5});
+  EXPECT_EQ(FlangePoseText(pose),
+            "flange position [m]:        0.100000 -0.200000 0.300000\n"
+            "flange rotation vector [rad]: 0.000000 0.000000 0.500000\n");
+}
+
+TEST(KinematicsText, SolvesAQueryToTheFkPose) {
+  const KinematicModel model = Irb120Model();
+  JointVector truth(6);
+  truth << 0.2, 0.3, 0.1, -0.4, 0.6, 0.5;
+  const Vector6d target = PoseToVector(model.FlangePose(truth));
+  IkQuery query;
+  query.pose = fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}", target[0], target[1],
+                           target[2], target[3], target[4], target[5]);
+  query.seed = "0.25,0.25,0.15,-0.35,0.55,0.45";
+  StatusOr<IkResult> result = SolveIkQuery(model, query);
+  ASSERT_TRUE(result.ok()) << result.status().ToString();
+  ASSERT_TRUE(result->ok()) << result->message;
+  const PoseDistance d = Distance(model.FlangePose(result->q), PoseFromVector(target));
+  EXPECT_LT(d.position, kIkTolerance);
+  EXPECT_LT(d.rotation, kIkTolerance);
+}
+
+TEST(KinematicsText, RejectsMalformedQueriesInOrder) {
+  const KinematicModel model = Irb120Model();
+  IkQuery query;
+  query.pose = "1,2";
+  query.seed = "0,0";
+  query.branch = "x";
+  EXPECT_THAT(SolveIkQuery(model, query).status().message(), HasSubstr("--pose: "));
+  query.pose = "0.3,0,0.5,0,0,0";
+  EXPECT_THAT(SolveIkQuery(model, query).status().message(), HasSubstr("--seed: "));
+  query.seed = "0,0,0,0,0,0";
+  EXPECT_THAT(SolveIkQuery(model, query).status().message(), HasSubstr("--branch must be"));
+  query.branch = "any";
+  query.max_restarts = -1;
+  EXPECT_FALSE(SolveIkQuery(model, query).ok());
+}
+
+TEST(KinematicsText, IkResultAsJsonAndText) {
+  IkResult result;
+  result.status = IkStatus::kOk;
+  result.q = JointVector::LinSpaced(3, 0.5, 1.5);
+  result.position_error = 2e-11;
+  result.rotation_error = 3e-12;
+  result.iterations = 7;
+  result.restarts = 1;
+  EXPECT_EQ(IkResultJson(result), R"({"status":"ok","q":[0.5,1.0,1.5],"position_error":2e-11,)"
+                                  R"("rotation_error":3e-12,"iterations":7,"restarts":1})");
+  EXPECT_EQ(IkResultText(result),
+            "status: ok\nq [rad]: 0.500000000 1.000000000 1.500000000\n"
+            "position error: 2e-11 m, rotation error: 3e-12 rad, 7 iterations, 1 restarts\n");
+  result.message = "no solution";
+  EXPECT_THAT(IkResultJson(result), HasSubstr(R"("message":"no solution"})"));
+  EXPECT_THAT(IkResultText(result), HasSubstr("restarts\nno solution\n"));
+}
+
+}  // namespace
+}  // namespace vilc

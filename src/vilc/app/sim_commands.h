@@ -1,16 +1,14 @@
 #pragma once
 
-// `vilc sim render`: one image (and optionally its metric depth) of the
-// simulated cell from a camera pose or from a waypoint of the thesis path.
+// `vilc sim render | run | path | report`: one image (and optionally its
+// metric depth) of the simulated cell, a recorded run, the thesis path's
+// commands, and a scenario's camera error without learning.
 
 #include <CLI/CLI.hpp>
 
 #include <ostream>
-#include <string>
 
-#include "vilc/sim/scenario.h"
 #include "vilc/util/config_dir.h"
-#include "vilc/util/status.h"
 
 namespace vilc {
 

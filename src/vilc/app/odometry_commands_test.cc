@@ -1,4 +1,8 @@
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -11,6 +15,7 @@
 #include "vilc/app/cli_testing.h"
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/pose_io.h"
+#include "vilc/geometry/se3.h"
 #include "vilc/geometry/so3.h"
 #include "vilc/util/temp_dir_testing.h"
 
@@ -50,7 +55,7 @@ class EstimatePairCommand : public ::testing::Test {
     cv::Mat current;
     cv::warpPerspective(reference_, current, h_cv, reference_.size(), cv::INTER_LINEAR,
                         cv::BORDER_REFLECT);
-    const std::string path = dir_ / "current.png";
+    std::string path = dir_ / "current.png";
     EXPECT_TRUE(cv::imwrite(path, current));
     return path;
   }
@@ -123,60 +128,100 @@ TEST(SnrStudyCommand, RejectsAnUnknownPreset) {
 // The reference side from a map: the reference run of the simulated thesis
 // cell at 512x272 (configs/cameras/photonfocus_binned4.yaml), its map from the
 // recorded camera poses, and the first learning run, whose camera is 0.25 m /
-// 0.3 rad off at every waypoint. The estimate is checked against the
-// simulator's true deviation T_Cj_Cgt = T_W_Cj^-1 T_W_Cgt.
-TEST(EstimatePairFromMap, RecoversTheTrueDeviationOfASimulatedRun) {
-#ifdef VILC_SANITIZED
-  GTEST_SKIP() << "renders and maps a whole run: tested in the release build";
+// 0.3 rad off at every waypoint; made once for the tests below. Estimates are
+// checked against the simulator's true deviation T_Cj_Cgt = T_W_Cj^-1 T_W_Cgt.
+class EstimatePairFromMap : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+#ifndef VILC_SANITIZED
+    runs_made = MakeRunsAndMap();
 #endif
-  testing::TempDir dir;
-  const std::string camera =
-      std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_binned4.yaml";
-  for (int run = 0; run <= 1; ++run) {
-    ASSERT_EQ(Vilc({"sim", "run", "--scenario", "thesis", "--camera", camera, "--run",
-                    std::to_string(run), "--out", dir / ("run" + std::to_string(run))})
-                  .code,
-              0);
   }
-  std::string list;
-  for (int i = 0; i < 23; ++i) {
-    list += fmt::format("run0/images/{:04d}.png\n", i);
+  static void TearDownTestSuite() { std::filesystem::remove_all(Path("")); }
+
+  void SetUp() override {
+#ifdef VILC_SANITIZED
+    GTEST_SKIP() << "renders and maps a whole run: tested in the release build";
+#endif
+    ASSERT_TRUE(runs_made) << "the simulated runs or their map failed";
   }
-  dir.Write("images.txt", list);
-  ASSERT_EQ(Vilc({"map", "--camera", camera, "--images", dir / "images.txt", "--poses",
-                  dir / "run0/truth/camera_poses.tum", "--out", dir / "map"})
-                .code,
-            0);
-  StatusOr<std::vector<StampedPose>> reference =
-      ReadTumTrajectory(dir / "run0/truth/camera_poses.tum");
-  StatusOr<std::vector<StampedPose>> current =
-      ReadTumTrajectory(dir / "run1/truth/camera_poses.tum");
-  ASSERT_TRUE(reference.ok() && current.ok());
-  for (int waypoint : {3, 12}) {
-    const testing::CommandRun run = Vilc(
-        {"estimate-pair", "--reference-map", dir / "map", "--waypoint", std::to_string(waypoint),
-         "--current", dir / fmt::format("run1/images/{:04d}.png", waypoint), "--json"});
-    ASSERT_EQ(run.code, 0) << run.err;
-    const nlohmann::json json = nlohmann::json::parse(run.out);
-    const Pose truth = (*current)[static_cast<size_t>(waypoint)].pose.inverse() *
-                       (*reference)[static_cast<size_t>(waypoint)].pose;
+
+  static std::string Path(const std::string& name) {
+    return (std::filesystem::temp_directory_path() /
+            fmt::format("vilc_EstimatePairFromMap_{}", ::getpid()) / name)
+        .string();
+  }
+
+  static bool MakeRunsAndMap() {
+    std::filesystem::remove_all(Path(""));
+    std::filesystem::create_directories(Path(""));
+    for (int run = 0; run <= 1; ++run) {
+      if (Vilc({"sim", "run", "--scenario", "thesis", "--camera", kCamera, "--run",
+                std::to_string(run), "--out", Path("run" + std::to_string(run))})
+              .code != 0) {
+        return false;
+      }
+    }
+    std::string list;
+    for (int i = 0; i < 23; ++i) {
+      list += fmt::format("run0/images/{:04d}.png\n", i);
+    }
+    std::ofstream(Path("images.txt")) << list;
+    return Vilc({"map", "--camera", kCamera, "--images", Path("images.txt"), "--poses",
+                 Path("run0/truth/camera_poses.tum"), "--out", Path("map")})
+               .code == 0;
+  }
+
+  // The true camera pose at `waypoint` of run `run`.
+  static Pose CameraPose(int run, int waypoint) {
+    return ReadTumTrajectory(Path(fmt::format("run{}/truth/camera_poses.tum", run)))
+        .value()[static_cast<size_t>(waypoint)]
+        .pose;
+  }
+
+  static testing::CommandRun EstimateAgainstMap(int waypoint, const std::string& image) {
+    return Vilc({"estimate-pair", "--reference-map", Path("map"), "--waypoint",
+                 std::to_string(waypoint), "--current", image, "--json"});
+  }
+
+  // Position and rotation error of the estimate printed as JSON against `truth`.
+  static PoseDistance Error(const std::string& json_text, const Pose& truth) {
+    const nlohmann::json json = nlohmann::json::parse(json_text);
     Eigen::Vector3d t;
     Eigen::Vector3d r;
     for (int k = 0; k < 3; ++k) {
       t[k] = json["translation"][k].get<double>();
       r[k] = json["rotation_vector"][k].get<double>();
     }
-    EXPECT_GT(truth.translation().norm(), 0.05);
-    EXPECT_LT((t - truth.translation()).norm(), 3e-3) << "waypoint " << waypoint;
-    EXPECT_LT(RotationAngle(ExpSO3(r) * truth.linear().transpose()), 3e-3)
-        << "waypoint " << waypoint;
+    return {(t - truth.translation()).norm(),
+            RotationAngle(ExpSO3(r) * truth.linear().transpose())};
   }
-  // A small deviation, where the ILC works near convergence: the camera 2 mm
-  // beside the reference pose. Matches without depth would tilt the
-  // translation here (SolverOptions::bearing_only_below_depth_matches): at
-  // waypoint 12 they gave an error of 0.49 mm / 0.60 mrad.
+
+  static inline const std::string kCamera =
+      std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_binned4.yaml";
+  static inline bool runs_made = false;
+};
+
+TEST_F(EstimatePairFromMap, RecoversTheTrueDeviationOfASimulatedRun) {
   for (int waypoint : {3, 12}) {
-    const Pose& world_from_reference = (*reference)[static_cast<size_t>(waypoint)].pose;
+    const testing::CommandRun run =
+        EstimateAgainstMap(waypoint, Path(fmt::format("run1/images/{:04d}.png", waypoint)));
+    ASSERT_EQ(run.code, 0) << run.err;
+    const Pose truth = CameraPose(1, waypoint).inverse() * CameraPose(0, waypoint);
+    EXPECT_GT(truth.translation().norm(), 0.05);
+    const PoseDistance error = Error(run.out, truth);
+    EXPECT_LT(error.position, 3e-3) << "waypoint " << waypoint;
+    EXPECT_LT(error.rotation, 3e-3) << "waypoint " << waypoint;
+  }
+}
+
+// A small deviation, where the ILC works near convergence: the camera 2 mm
+// beside the reference pose. Matches without depth would tilt the
+// translation here (SolverOptions::bearing_only_below_depth_matches): at
+// waypoint 12 they gave an error of 0.49 mm / 0.60 mrad.
+TEST_F(EstimatePairFromMap, RecoversASmallDeviationNearConvergence) {
+  for (int waypoint : {3, 12}) {
+    const Pose world_from_reference = CameraPose(0, waypoint);
     Pose world_from_current = world_from_reference;
     world_from_current.translation() += Eigen::Vector3d(0.002, 0.0, 0.0);
     const Eigen::Vector3d rotation = LogSO3(world_from_current.linear());
@@ -184,33 +229,25 @@ TEST(EstimatePairFromMap, RecoversTheTrueDeviationOfASimulatedRun) {
         fmt::format("{:.12f},{:.12f},{:.12f},{:.12f},{:.12f},{:.12f}",
                     world_from_current.translation().x(), world_from_current.translation().y(),
                     world_from_current.translation().z(), rotation.x(), rotation.y(), rotation.z());
-    const std::string image = dir / fmt::format("offset_{}.png", waypoint);
-    ASSERT_EQ(Vilc({"sim", "render", "--camera", camera, "--pose", pose, "--noise", "2", "--seed",
+    const std::string image = Path(fmt::format("offset_{}.png", waypoint));
+    ASSERT_EQ(Vilc({"sim", "render", "--camera", kCamera, "--pose", pose, "--noise", "2", "--seed",
                     "7", "--out", image})
                   .code,
               0);
-    const testing::CommandRun run =
-        Vilc({"estimate-pair", "--reference-map", dir / "map", "--waypoint",
-              std::to_string(waypoint), "--current", image, "--json"});
+    const testing::CommandRun run = EstimateAgainstMap(waypoint, image);
     ASSERT_EQ(run.code, 0) << run.err;
-    const nlohmann::json json = nlohmann::json::parse(run.out);
-    const Pose truth = world_from_current.inverse() * world_from_reference;
-    Eigen::Vector3d t;
-    Eigen::Vector3d r;
-    for (int k = 0; k < 3; ++k) {
-      t[k] = json["translation"][k].get<double>();
-      r[k] = json["rotation_vector"][k].get<double>();
-    }
-    const double position_error = (t - truth.translation()).norm();
-    const double rotation_error = RotationAngle(ExpSO3(r) * truth.linear().transpose());
-    std::cout << "2 mm deviation at waypoint " << waypoint << ": error " << 1e3 * position_error
-              << " mm / " << 1e3 * rotation_error << " mrad\n";
-    EXPECT_LT(position_error, 2.5e-4) << "waypoint " << waypoint;
-    EXPECT_LT(rotation_error, 3.5e-4) << "waypoint " << waypoint;
+    const PoseDistance error = Error(run.out, world_from_current.inverse() * world_from_reference);
+    std::cout << "2 mm deviation at waypoint " << waypoint << ": error " << 1e3 * error.position
+              << " mm / " << 1e3 * error.rotation << " mrad\n";
+    EXPECT_LT(error.position, 2.5e-4) << "waypoint " << waypoint;
+    EXPECT_LT(error.rotation, 3.5e-4) << "waypoint " << waypoint;
   }
-  // A map needs the reference image's index.
+}
+
+// A map needs the reference image's index.
+TEST_F(EstimatePairFromMap, NeedsTheWaypoint) {
   const testing::CommandRun missing = Vilc(
-      {"estimate-pair", "--reference-map", dir / "map", "--current", dir / "run1/images/0003.png"});
+      {"estimate-pair", "--reference-map", Path("map"), "--current", Path("run1/images/0003.png")});
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("--waypoint"), std::string::npos);
 }

@@ -7,7 +7,7 @@ vilc_add_library(NAME vilc_sim
 # The SNR study (thesis 4.1.4, DESIGN.md: sim): synthetic two-view features and the
 # study of both odometry residual forms on them; the kinematic-only ILC study.
 vilc_add_library(NAME vilc_sim_study
-  SRCS synthetic.cc snr_study.cc ilc_study.cc
+  SRCS synthetic.cc snr_study.cc snr_study_files.cc ilc_study.cc
   DEPS vilc_odometry vilc_ilc vilc_sim vilc_camera
   PRIVATE_DEPS TBB::tbb nlohmann_json::nlohmann_json)
 
@@ -15,5 +15,5 @@ vilc_add_test(NAME vilc_sim_test
   SRCS texture_test.cc scene_test.cc renderer_test.cc
        trajectory_test.cc thesis_trajectory_test.cc robot_truth_test.cc
        scenario_test.cc simulated_cell_test.cc render_files_test.cc run_files_test.cc
-       ilc_study_test.cc
+       ilc_study_test.cc snr_study_files_test.cc
   DEPS vilc_sim vilc_sim_study)

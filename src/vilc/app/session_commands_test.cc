@@ -677,13 +677,26 @@ map: {max_features: 400}
       s, std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml", 0.45, trial);
 }
 
-TEST(SessionFiles, BadInputIsAClearErrorAndNothingIsOverwritten) {
+// A files cell in a temporary directory: the small camera, the shipped rig
+// and the cobot path as its task; `body` is its experiment configuration.
+struct FilesCellDir {
+  FilesCellDir()
+      : camera(tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo)),
+        rig(std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml"),
+        body(fmt::format("driver: files\ncamera: {}\nrig: {}\ntrajectory: task.csv\n", camera,
+                         rig)) {
+    EXPECT_EQ(Vilc({"sim", "path", "--scenario", "cobot", "--out", tmp / "task.csv"}).code, 0);
+  }
   testing::TempDir tmp;
-  const std::string camera = tmp.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
-  const std::string rig = std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml";
-  ASSERT_EQ(Vilc({"sim", "path", "--scenario", "cobot", "--out", tmp / "task.csv"}).code, 0);
-  const std::string body =
-      fmt::format("driver: files\ncamera: {}\nrig: {}\ntrajectory: task.csv\n", camera, rig);
+  std::string camera, rig, body;
+};
+
+TEST(SessionFiles, BadConfigurationIsAClearErrorAndNoSessionIsMade) {
+  const FilesCellDir cell;
+  const testing::TempDir& tmp = cell.tmp;
+  const std::string& camera = cell.camera;
+  const std::string& rig = cell.rig;
+  const std::string& body = cell.body;
   // Unknown keys and out-of-range gains: exit 2, no session.
   const std::string unknown = tmp.Write("unknown.yaml", body + "lawz: thesis\n");
   testing::CommandRun bad = Vilc({"run", "--config", unknown, "--out", tmp / "u"});
@@ -716,17 +729,21 @@ TEST(SessionFiles, BadInputIsAClearErrorAndNothingIsOverwritten) {
   EXPECT_THAT(bad.err, HasSubstr(broken_camera));
   EXPECT_FALSE(fs::exists(tmp / "u") || fs::exists(tmp / "g") || fs::exists(tmp / "c") ||
                fs::exists(tmp / "b") || fs::exists(tmp / "m"));
+}
 
-  const std::string config = tmp.Write("cell.yaml", body + "stop: {max_runs: 2}\n");
+TEST(SessionFiles, BadRecordingIsAClearErrorAndNothingIsOverwritten) {
+  const FilesCellDir cell;
+  const testing::TempDir& tmp = cell.tmp;
+  const std::string config = tmp.Write("cell.yaml", cell.body + "stop: {max_runs: 2}\n");
   const std::string s = tmp / "s";
   ASSERT_EQ(Vilc({"run", "--config", config, "--out", s, "--quiet"}).code, 0);
   // An existing session is never overwritten by a new one.
-  bad = Vilc({"run", "--config", config, "--out", s});
+  testing::CommandRun bad = Vilc({"run", "--config", config, "--out", s});
   EXPECT_EQ(bad.code, 2);
   EXPECT_THAT(bad.err, HasSubstr("not empty"));
   const std::string recording = tmp / "rec";
-  ASSERT_EQ(Vilc({"sim", "run", "--scenario", "cobot", "--camera", camera, "--run", "0", "--out",
-                  recording})
+  ASSERT_EQ(Vilc({"sim", "run", "--scenario", "cobot", "--camera", cell.camera, "--run", "0",
+                  "--out", recording})
                 .code,
             0);
   DropRecording(recording, s + "/reference");

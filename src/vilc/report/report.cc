@@ -686,6 +686,37 @@ std::string EscapeHtml(const std::string& text) {
   return out;
 }
 
+namespace {
+
+// OUT_DIR/plots/*.svg; figures of an earlier report that this one does not
+// have (e.g. more trials) are removed.
+Status WritePlots(const std::string& out_dir, const std::vector<DrawnPlot>& drawn,
+                  const std::map<std::string, const DrawnPlot*>& svg_by_file) {
+  namespace fs = std::filesystem;
+  const fs::path plots_dir = fs::path(out_dir) / "plots";
+  std::error_code ec;
+  fs::create_directories(plots_dir, ec);
+  if (ec) {
+    return IoError("cannot create '{}': {}", plots_dir.string(), ec.message());
+  }
+  for (const DrawnPlot& plot : drawn) {
+    Status written = WriteFileAtomic((plots_dir / plot.file).string(), plot.svg);
+    if (!written.ok()) {
+      return written;
+    }
+  }
+  for (const auto& entry : fs::directory_iterator(plots_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("fig4_", 0) == 0 && entry.path().extension() == ".svg" &&
+        svg_by_file.find(name) == svg_by_file.end()) {
+      fs::remove(entry.path(), ec);
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 Status WriteReport(const nlohmann::json& summary_json, const std::string& out_dir,
                    const ReportOptions& options) {
   const StatusOr<Summary> parsed = ParseSummary(summary_json);
@@ -747,27 +778,10 @@ Status WriteReport(const nlohmann::json& summary_json, const std::string& out_di
        << "); plots drawn by gnuplot, also in plots/.</p>\n</body>\n</html>\n";
 
   // Plots first, the page last: a page on disk always has its plots.
+  if (Status written = WritePlots(out_dir, *drawn, svg_by_file); !written.ok()) {
+    return written;
+  }
   namespace fs = std::filesystem;
-  const fs::path plots_dir = fs::path(out_dir) / "plots";
-  std::error_code ec;
-  fs::create_directories(plots_dir, ec);
-  if (ec) {
-    return IoError("cannot create '{}': {}", plots_dir.string(), ec.message());
-  }
-  for (const DrawnPlot& plot : *drawn) {
-    Status written = WriteFileAtomic((plots_dir / plot.file).string(), plot.svg);
-    if (!written.ok()) {
-      return written;
-    }
-  }
-  // Figures of an earlier report that this one does not have (e.g. more trials) are removed.
-  for (const auto& entry : fs::directory_iterator(plots_dir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("fig4_", 0) == 0 && entry.path().extension() == ".svg" &&
-        svg_by_file.find(name) == svg_by_file.end()) {
-      fs::remove(entry.path(), ec);
-    }
-  }
   return WriteFileAtomic((fs::path(out_dir) / "report.html").string(), page.str());
 }
 

@@ -406,6 +406,29 @@ void EmitDriver(YAML::Emitter& yaml, const char* key, const DriverConfig& driver
   yaml << YAML::EndMap;
 }
 
+// The predictive law, the drift prediction and the Q-filter (the last two
+// only when on: absent = off, as in older sessions).
+void EmitLearningExtras(YAML::Emitter& yaml, const ExperimentConfig& config) {
+  const PredictiveLawOptions& drift = config.ilc.laws.predictive;
+  yaml << YAML::Key << "predictive" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+       << "rate_noise_std" << YAML::Value << drift.rate_noise_std << YAML::Key << "measurement_std"
+       << YAML::Value << drift.min_measurement_std << YAML::Key << "initial_rate_std" << YAML::Value
+       << drift.initial_rate_std << YAML::Key << "covariance_scale" << YAML::Value
+       << drift.covariance_scale << YAML::EndMap;
+  if (config.drift_prediction.enabled()) {
+    const DriftPredictionOptions& prediction = config.drift_prediction;
+    yaml << YAML::Key << "drift_prediction" << YAML::Value << YAML::Flow << YAML::BeginMap
+         << YAML::Key << "gain" << YAML::Value << prediction.gain << YAML::Key << "run_smoothing"
+         << YAML::Value << prediction.run_smoothing << YAML::Key << "waypoint_sigma" << YAML::Value
+         << prediction.waypoint_sigma << YAML::EndMap;
+  }
+  if (config.ilc.q_filter.enabled) {
+    yaml << YAML::Key << "q_filter" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
+         << "sigma" << YAML::Value << config.ilc.q_filter.sigma << YAML::Key << "radius"
+         << YAML::Value << config.ilc.q_filter.radius << YAML::EndMap;
+  }
+}
+
 }  // namespace
 
 std::string FormatExperimentConfig(const ExperimentConfig& config) {
@@ -461,24 +484,7 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
   yaml << YAML::Key << "norm_optimal" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "change_weight" << YAML::Value << norm.change_weight << YAML::Key << "correction_weight"
        << YAML::Value << norm.correction_weight << YAML::EndMap;
-  const PredictiveLawOptions& drift = config.ilc.laws.predictive;
-  yaml << YAML::Key << "predictive" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
-       << "rate_noise_std" << YAML::Value << drift.rate_noise_std << YAML::Key << "measurement_std"
-       << YAML::Value << drift.min_measurement_std << YAML::Key << "initial_rate_std" << YAML::Value
-       << drift.initial_rate_std << YAML::Key << "covariance_scale" << YAML::Value
-       << drift.covariance_scale << YAML::EndMap;
-  if (config.drift_prediction.enabled()) {  // absent = off: older sessions read back the same
-    const DriftPredictionOptions& prediction = config.drift_prediction;
-    yaml << YAML::Key << "drift_prediction" << YAML::Value << YAML::Flow << YAML::BeginMap
-         << YAML::Key << "gain" << YAML::Value << prediction.gain << YAML::Key << "run_smoothing"
-         << YAML::Value << prediction.run_smoothing << YAML::Key << "waypoint_sigma" << YAML::Value
-         << prediction.waypoint_sigma << YAML::EndMap;
-  }
-  if (config.ilc.q_filter.enabled) {  // absent = off, as in older sessions
-    yaml << YAML::Key << "q_filter" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
-         << "sigma" << YAML::Value << config.ilc.q_filter.sigma << YAML::Key << "radius"
-         << YAML::Value << config.ilc.q_filter.radius << YAML::EndMap;
-  }
+  EmitLearningExtras(yaml, config);
   yaml << YAML::Key << "safety" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key
        << "max_step" << YAML::Value << config.ilc.safety.max_step << YAML::Key << "limit_margin"
        << YAML::Value << config.ilc.safety.limit_margin << YAML::EndMap;

@@ -1,8 +1,4 @@
-#include <unistd.h>
-
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -125,68 +121,68 @@ TEST(SnrStudyCommand, RejectsAnUnknownPreset) {
   EXPECT_NE(run.err.find("huge"), std::string::npos);
 }
 
+const std::string kCamera =
+    std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_binned4.yaml";
+
 // The reference side from a map: the reference run of the simulated thesis
 // cell at 512x272 (configs/cameras/photonfocus_binned4.yaml), its map from the
 // recorded camera poses, and the first learning run, whose camera is 0.25 m /
-// 0.3 rad off at every waypoint; made once for the tests below. Estimates are
-// checked against the simulator's true deviation T_Cj_Cgt = T_W_Cj^-1 T_W_Cgt.
+// 0.3 rad off at every waypoint. Estimates are checked against the
+// simulator's true deviation T_Cj_Cgt = T_W_Cj^-1 T_W_Cgt.
 class EstimatePairFromMap : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-#ifndef VILC_SANITIZED
-    runs_made = MakeRunsAndMap();
-#endif
-  }
-  static void TearDownTestSuite() { std::filesystem::remove_all(Path("")); }
-
   void SetUp() override {
 #ifdef VILC_SANITIZED
     GTEST_SKIP() << "renders and maps a whole run: tested in the release build";
 #endif
-    ASSERT_TRUE(runs_made) << "the simulated runs or their map failed";
-  }
-
-  static std::string Path(const std::string& name) {
-    return (std::filesystem::temp_directory_path() /
-            fmt::format("vilc_EstimatePairFromMap_{}", ::getpid()) / name)
-        .string();
-  }
-
-  static bool MakeRunsAndMap() {
-    std::filesystem::remove_all(Path(""));
-    std::filesystem::create_directories(Path(""));
     for (int run = 0; run <= 1; ++run) {
-      if (Vilc({"sim", "run", "--scenario", "thesis", "--camera", kCamera, "--run",
-                std::to_string(run), "--out", Path("run" + std::to_string(run))})
-              .code != 0) {
-        return false;
-      }
+      ASSERT_EQ(Vilc({"sim", "run", "--scenario", "thesis", "--camera", kCamera, "--run",
+                      std::to_string(run), "--out", dir_ / ("run" + std::to_string(run))})
+                    .code,
+                0);
     }
     std::string list;
     for (int i = 0; i < 23; ++i) {
       list += fmt::format("run0/images/{:04d}.png\n", i);
     }
-    std::ofstream(Path("images.txt")) << list;
-    return Vilc({"map", "--camera", kCamera, "--images", Path("images.txt"), "--poses",
-                 Path("run0/truth/camera_poses.tum"), "--out", Path("map")})
-               .code == 0;
+    dir_.Write("images.txt", list);
+    ASSERT_EQ(Vilc({"map", "--camera", kCamera, "--images", dir_ / "images.txt", "--poses",
+                    dir_ / "run0/truth/camera_poses.tum", "--out", dir_ / "map"})
+                  .code,
+              0);
   }
 
   // The true camera pose at `waypoint` of run `run`.
-  static Pose CameraPose(int run, int waypoint) {
-    return ReadTumTrajectory(Path(fmt::format("run{}/truth/camera_poses.tum", run)))
+  Pose CameraPose(int run, int waypoint) const {
+    return ReadTumTrajectory(dir_ / fmt::format("run{}/truth/camera_poses.tum", run))
         .value()[static_cast<size_t>(waypoint)]
         .pose;
   }
 
-  static testing::CommandRun EstimateAgainstMap(int waypoint, const std::string& image) {
-    return Vilc({"estimate-pair", "--reference-map", Path("map"), "--waypoint",
-                 std::to_string(waypoint), "--current", image, "--json"});
+  // Renders the cell from `world_from_camera` with noise; the image's path.
+  std::string Render(const Pose& world_from_camera, const std::string& name) const {
+    const Eigen::Vector3d p = world_from_camera.translation();
+    const Eigen::Vector3d r = LogSO3(world_from_camera.linear());
+    const std::string pose = fmt::format("{:.12f},{:.12f},{:.12f},{:.12f},{:.12f},{:.12f}", p.x(),
+                                         p.y(), p.z(), r.x(), r.y(), r.z());
+    EXPECT_EQ(Vilc({"sim", "render", "--camera", kCamera, "--pose", pose, "--noise", "2", "--seed",
+                    "7", "--out", dir_ / name})
+                  .code,
+              0);
+    return dir_ / name;
   }
 
-  // Position and rotation error of the estimate printed as JSON against `truth`.
-  static PoseDistance Error(const std::string& json_text, const Pose& truth) {
-    const nlohmann::json json = nlohmann::json::parse(json_text);
+  // Position and rotation error of `vilc estimate-pair` of `image` against
+  // map image `waypoint`, with respect to `truth`; NaN if it fails.
+  PoseDistance EstimateError(int waypoint, const std::string& image, const Pose& truth) const {
+    const testing::CommandRun run =
+        Vilc({"estimate-pair", "--reference-map", dir_ / "map", "--waypoint",
+              std::to_string(waypoint), "--current", image, "--json"});
+    EXPECT_EQ(run.code, 0) << run.err;
+    if (run.code != 0) {
+      return {std::nan(""), std::nan("")};
+    }
+    const nlohmann::json json = nlohmann::json::parse(run.out);
     Eigen::Vector3d t;
     Eigen::Vector3d r;
     for (int k = 0; k < 3; ++k) {
@@ -197,46 +193,29 @@ class EstimatePairFromMap : public ::testing::Test {
             RotationAngle(ExpSO3(r) * truth.linear().transpose())};
   }
 
-  static inline const std::string kCamera =
-      std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_binned4.yaml";
-  static inline bool runs_made = false;
+  testing::TempDir dir_;
 };
 
 TEST_F(EstimatePairFromMap, RecoversTheTrueDeviationOfASimulatedRun) {
   for (int waypoint : {3, 12}) {
-    const testing::CommandRun run =
-        EstimateAgainstMap(waypoint, Path(fmt::format("run1/images/{:04d}.png", waypoint)));
-    ASSERT_EQ(run.code, 0) << run.err;
     const Pose truth = CameraPose(1, waypoint).inverse() * CameraPose(0, waypoint);
     EXPECT_GT(truth.translation().norm(), 0.05);
-    const PoseDistance error = Error(run.out, truth);
+    const PoseDistance error =
+        EstimateError(waypoint, dir_ / fmt::format("run1/images/{:04d}.png", waypoint), truth);
     EXPECT_LT(error.position, 3e-3) << "waypoint " << waypoint;
     EXPECT_LT(error.rotation, 3e-3) << "waypoint " << waypoint;
   }
-}
-
-// A small deviation, where the ILC works near convergence: the camera 2 mm
-// beside the reference pose. Matches without depth would tilt the
-// translation here (SolverOptions::bearing_only_below_depth_matches): at
-// waypoint 12 they gave an error of 0.49 mm / 0.60 mrad.
-TEST_F(EstimatePairFromMap, RecoversASmallDeviationNearConvergence) {
+  // A small deviation, where the ILC works near convergence: the camera 2 mm
+  // beside the reference pose. Matches without depth would tilt the
+  // translation here (SolverOptions::bearing_only_below_depth_matches): at
+  // waypoint 12 they gave an error of 0.49 mm / 0.60 mrad.
   for (int waypoint : {3, 12}) {
     const Pose world_from_reference = CameraPose(0, waypoint);
     Pose world_from_current = world_from_reference;
     world_from_current.translation() += Eigen::Vector3d(0.002, 0.0, 0.0);
-    const Eigen::Vector3d rotation = LogSO3(world_from_current.linear());
-    const std::string pose =
-        fmt::format("{:.12f},{:.12f},{:.12f},{:.12f},{:.12f},{:.12f}",
-                    world_from_current.translation().x(), world_from_current.translation().y(),
-                    world_from_current.translation().z(), rotation.x(), rotation.y(), rotation.z());
-    const std::string image = Path(fmt::format("offset_{}.png", waypoint));
-    ASSERT_EQ(Vilc({"sim", "render", "--camera", kCamera, "--pose", pose, "--noise", "2", "--seed",
-                    "7", "--out", image})
-                  .code,
-              0);
-    const testing::CommandRun run = EstimateAgainstMap(waypoint, image);
-    ASSERT_EQ(run.code, 0) << run.err;
-    const PoseDistance error = Error(run.out, world_from_current.inverse() * world_from_reference);
+    const PoseDistance error =
+        EstimateError(waypoint, Render(world_from_current, fmt::format("offset_{}.png", waypoint)),
+                      world_from_current.inverse() * world_from_reference);
     std::cout << "2 mm deviation at waypoint " << waypoint << ": error " << 1e3 * error.position
               << " mm / " << 1e3 * error.rotation << " mrad\n";
     EXPECT_LT(error.position, 2.5e-4) << "waypoint " << waypoint;
@@ -244,10 +223,11 @@ TEST_F(EstimatePairFromMap, RecoversASmallDeviationNearConvergence) {
   }
 }
 
-// A map needs the reference image's index.
-TEST_F(EstimatePairFromMap, NeedsTheWaypoint) {
-  const testing::CommandRun missing = Vilc(
-      {"estimate-pair", "--reference-map", Path("map"), "--current", Path("run1/images/0003.png")});
+// A map needs the reference image's index (checked before the map is read).
+TEST(EstimatePairFromMapInput, NeedsTheWaypoint) {
+  testing::TempDir dir;
+  const testing::CommandRun missing =
+      Vilc({"estimate-pair", "--reference-map", dir / "map", "--current", dir / "current.png"});
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("--waypoint"), std::string::npos);
 }

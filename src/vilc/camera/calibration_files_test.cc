@@ -40,7 +40,8 @@ TEST(CalibrationFiles, ParsesTheChessboard) {
   EXPECT_THAT(Message(ParseChessboard("x6", 0.025).status()), HasSubstr("COLSxROWS"));
   EXPECT_THAT(Message(ParseChessboard("12345x6", 0.025).status()), HasSubstr("COLSxROWS"));
   EXPECT_THAT(Message(ParseChessboard("6x6", 0.025).status()), HasSubstr("is square"));
-  EXPECT_THAT(Message(ParseChessboard("9x6", 0.0).status()), HasSubstr("square size"));
+  EXPECT_THAT(Message(ParseChessboard("9x6", 0.0).status()),
+              HasSubstr("square_size must be > 0 (m), got 0"));
 }
 
 TEST(CalibrationFiles, ExpandsGlobsAndListFiles) {

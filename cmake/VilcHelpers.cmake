@@ -13,6 +13,12 @@ function(vilc_set_warnings target)
   if(VILC_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  # A unity source #includes the .cc files, so GCC takes a class of one of
+  # them with a member of an anonymous-namespace type for a header's class
+  # (-Wsubobject-linkage). Builds without unity keep the warning.
+  if(CMAKE_UNITY_BUILD)
+    target_compile_options(${target} PRIVATE -Wno-subobject-linkage)
+  endif()
 endfunction()
 
 if(VILC_SANITIZE)
@@ -61,16 +67,21 @@ function(vilc_add_library)
   vilc_install_headers()
 endfunction()
 
-# vilc_add_test(NAME name SRCS ... DEPS ... [LABELS label...] [SLOW_TESTS pattern...]):
+# vilc_add_test(NAME name SRCS ... DEPS ... [LABELS label...] [SLOW_TESTS pattern...]
+#               [GROUPED_TESTS pattern...]):
 # one gtest executable, registered with ctest, its cases labelled `fast` (or
 # LABELS). SLOW_TESTS are gtest filter patterns (Suite.Case, Suite.*) of the
 # cases that are labelled `slow` instead: whole rendered runs and the like,
-# which `scripts/test` skips unless given --all.
+# which `scripts/test` skips unless given --all. GROUPED_TESTS are the
+# patterns of cases that share a fixture built once per process (rendered
+# views of the cell): they run as one ctest test, `name.grouped`, so that the
+# fixture is built once and not once per case (every discovered case is a
+# process of its own).
 function(vilc_add_test)
   if(NOT VILC_BUILD_TESTS)
     return()
   endif()
-  cmake_parse_arguments(ARG "" "NAME" "SRCS;DEPS;LABELS;SLOW_TESTS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NAME" "SRCS;DEPS;LABELS;SLOW_TESTS;GROUPED_TESTS" ${ARGN})
   if(NOT ARG_LABELS)
     set(ARG_LABELS fast)
   endif()
@@ -78,13 +89,25 @@ function(vilc_add_test)
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} GTest::gmock GTest::gtest_main)
   target_compile_definitions(${ARG_NAME} PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
   vilc_set_warnings(${ARG_NAME})
-  if(ARG_SLOW_TESTS)
-    list(JOIN ARG_SLOW_TESTS ":" slow_filter)
-    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${slow_filter}"
+  set(excluded ${ARG_SLOW_TESTS} ${ARG_GROUPED_TESTS})
+  if(excluded)
+    list(JOIN excluded ":" excluded_filter)
+    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${excluded_filter}"
                          PROPERTIES LABELS "${ARG_LABELS}")
-    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 TEST_FILTER "${slow_filter}"
-                         PROPERTIES LABELS slow)
   else()
     gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
+  if(ARG_SLOW_TESTS)
+    list(JOIN ARG_SLOW_TESTS ":" slow_filter)
+    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 TEST_FILTER "${slow_filter}"
+                         PROPERTIES LABELS slow)
+  endif()
+  if(ARG_GROUPED_TESTS)
+    list(JOIN ARG_GROUPED_TESTS ":" grouped_filter)
+    if(ARG_SLOW_TESTS)
+      string(APPEND grouped_filter "-${slow_filter}")
+    endif()
+    add_test(NAME ${ARG_NAME}.grouped COMMAND ${ARG_NAME} --gtest_filter=${grouped_filter})
+    set_tests_properties(${ARG_NAME}.grouped PROPERTIES LABELS "${ARG_LABELS}")
   endif()
 endfunction()

@@ -15,7 +15,9 @@ vilc_add_test(NAME vilc_app_test
   DEPS vilc_app
   # Whole rendered runs (vilc sim run; a run, its map and the odometry on it).
   SLOW_TESTS SimCommands.RunRecordsImagesJointsAndTruth
-             EstimatePairFromMap.RecoversTheTrueDeviationOfASimulatedRun)
+             EstimatePairFromMap.RecoversTheTrueDeviationOfASimulatedRun
+  # One rendered reference run, made once per process.
+  GROUPED_TESTS MapCommandTest.*)
 
 # Sessions end to end: the loop on a small simulated cell, kill -9 and resume
 # (runs the vilc binary), the file workflow of a real cell.

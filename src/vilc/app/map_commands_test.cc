@@ -32,30 +32,54 @@ using testing::Vilc;
 const std::string kSource = VILC_SOURCE_DIR;
 constexpr int kImages = 4;
 
-// A small reference run on disk: a 640x340 camera file, rendered PNGs of
-// the first waypoints of the thesis path, their list and a TUM file.
-class MapCommandTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const CameraModel c = testing::SmallPhotonfocusCamera(kSource);
-    ASSERT_TRUE(WriteRosCameraInfo(dir_ / "camera.yaml", MakeCameraInfo(c, "small")).ok());
+// A small reference run: a 640x340 camera, rendered views of the first
+// waypoints of the thesis path with 1 grey level of noise. Rendered once per
+// test program (the cases of MapCommandTest run in one process:
+// GROUPED_TESTS in CMakeLists.txt).
+struct RenderedViews {
+  CameraModel camera;
+  std::vector<cv::Mat> images;
+  std::vector<StampedPose> poses;
+};
+
+const RenderedViews& Views() {
+  static const RenderedViews* views = [] {
+    auto* v = new RenderedViews;
+    v->camera = testing::SmallPhotonfocusCamera(kSource);
     const Scene scene = LoadScene(kSource + "/configs/scenes/thesis_cell.yaml").value();
     const Rig rig = LoadRig(kSource + "/configs/rigs/irb120_photonfocus.yaml").value();
     const ThesisPath path = MakeThesisPath(rig.robot).value();
-    const std::unique_ptr<Renderer> renderer = Renderer::Create(scene, c).value();
-    std::string list = "# reference images\n";
+    const std::unique_ptr<Renderer> renderer = Renderer::Create(scene, v->camera).value();
     for (int i = 0; i < kImages; ++i) {
       SensorOptions sensor;
       sensor.noise_sigma = 1.0;
       sensor.noise_seed = i;
       const Pose world_from_camera = rig.WorldFromCamera(path.joints[i]);
       const RenderResult r = renderer->Render(world_from_camera, sensor);
-      ASSERT_TRUE(r.status.ok());
-      const std::string name = "img" + std::to_string(i) + ".png";
-      ASSERT_TRUE(cv::imwrite(dir_ / name, r.image));
-      list += name + "\n";
-      poses_.push_back({0.5 * i, world_from_camera});
+      EXPECT_TRUE(r.status.ok()) << r.status.ToString();
+      v->images.push_back(r.image);
+      v->poses.push_back({0.5 * i, world_from_camera});
     }
+    return v;
+  }();
+  return *views;
+}
+
+// The run on disk: the camera file, the PNGs, their list and a TUM file.
+class MapCommandTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const RenderedViews& views = Views();
+    ASSERT_EQ(views.images.size(), static_cast<size_t>(kImages));
+    ASSERT_TRUE(
+        WriteRosCameraInfo(dir_ / "camera.yaml", MakeCameraInfo(views.camera, "small")).ok());
+    std::string list = "# reference images\n";
+    for (int i = 0; i < kImages; ++i) {
+      const std::string name = "img" + std::to_string(i) + ".png";
+      ASSERT_TRUE(cv::imwrite(dir_ / name, views.images[i]));
+      list += name + "\n";
+    }
+    poses_ = views.poses;
     dir_.Write("images.txt", list);
     ASSERT_TRUE(WriteTumTrajectory(dir_ / "poses.tum", poses_).ok());
   }

@@ -8,7 +8,7 @@
 namespace vilc {
 namespace {
 
-constexpr double kDeg = 180.0 / M_PI;
+constexpr double kDegPerRad = 180.0 / M_PI;
 
 }  // namespace
 
@@ -53,11 +53,11 @@ std::string CameraLimitsText(const CameraSpec& spec, const CameraLimits& l) {
              "  max speed for < 1 px blur:           {:.3f} deg/s (image centre), {:.3f} deg/s "
              "(border)\n",
              spec.working_distance, 1e3 * l.min_translation_x, 1e3 * l.min_translation_y,
-             kDeg * l.fov_horizontal, kDeg * l.fov_vertical, kDeg * l.min_angle,
-             kDeg * l.min_angle_vertical, l.max_frame_rate, 1e3 * l.transfer_time,
-             100.0 * spec.overlap, kDeg * l.max_rotation_speed_horizontal,
-             kDeg * l.max_rotation_speed_vertical, kDeg * l.max_blur_free_speed_center,
-             kDeg * l.max_blur_free_speed_border);
+             kDegPerRad * l.fov_horizontal, kDegPerRad * l.fov_vertical, kDegPerRad * l.min_angle,
+             kDegPerRad * l.min_angle_vertical, l.max_frame_rate, 1e3 * l.transfer_time,
+             100.0 * spec.overlap, kDegPerRad * l.max_rotation_speed_horizontal,
+             kDegPerRad * l.max_rotation_speed_vertical, kDegPerRad * l.max_blur_free_speed_center,
+             kDegPerRad * l.max_blur_free_speed_border);
 }
 
 }  // namespace vilc

@@ -14,10 +14,10 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const std::string kSpec = std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_dr1.yaml";
+const std::string kDr1Spec = std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus_dr1.yaml";
 
 TEST(CameraLimitsReport, JsonHoldsEveryLimitInSiUnits) {
-  const CameraSpec spec = ReadCameraSpec(kSpec).value();
+  const CameraSpec spec = ReadCameraSpec(kDr1Spec).value();
   const CameraLimits limits = ComputeCameraLimits(spec);
   const nlohmann::json json = nlohmann::json::parse(CameraLimitsJson(spec, limits));
   EXPECT_EQ(json["camera"], spec.name);
@@ -33,7 +33,7 @@ TEST(CameraLimitsReport, JsonHoldsEveryLimitInSiUnits) {
 }
 
 TEST(CameraLimitsReport, TextInMillimetresAndDegrees) {
-  const CameraSpec spec = ReadCameraSpec(kSpec).value();
+  const CameraSpec spec = ReadCameraSpec(kDr1Spec).value();
   const CameraLimits limits = ComputeCameraLimits(spec);
   const std::string text = CameraLimitsText(spec, limits);
   // Eq. 3.1, independently: p_z * pixel_size / f, in mm.

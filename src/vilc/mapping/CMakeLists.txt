@@ -5,4 +5,6 @@ vilc_add_library(NAME vilc_mapping
 
 vilc_add_test(NAME vilc_mapping_test
   SRCS triangulation_test.cc feature_map_test.cc map_files_test.cc
-  DEPS vilc_mapping vilc_sim TBB::tbb)
+  DEPS vilc_mapping vilc_sim TBB::tbb
+  # Rendered views of the cell, made once per process.
+  GROUPED_TESTS FeatureMapTest.* BundleAdjustmentTest.* MapFilesTest.*)

@@ -28,7 +28,7 @@ namespace {
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
-const std::string kSource = VILC_SOURCE_DIR;
+const std::string kSourceDir = VILC_SOURCE_DIR;
 
 TEST(MapFiles, ReadsImageLists) {
   const testing::TempDir dir;
@@ -63,31 +63,53 @@ TEST(MapFiles, MapOptionsFromText) {
   EXPECT_FALSE(MakeMapOptions(request).ok());
 }
 
-// Four rendered views of the thesis cell at the first waypoints of the path.
+// Four rendered views of the thesis cell at the first waypoints of the path,
+// rendered once per test program (the cases of MapFilesTest run in one
+// process: GROUPED_TESTS in CMakeLists.txt).
+struct RenderedViews {
+  CameraModel camera;
+  std::vector<cv::Mat> images;
+  std::vector<StampedPose> poses;
+};
+
+const RenderedViews& Views() {
+  static constexpr int kImages = 4;
+  static const RenderedViews* views = [] {
+    auto* v = new RenderedViews;
+    v->camera = testing::SmallPhotonfocusCamera(kSourceDir);
+    const Scene scene = LoadScene(kSourceDir + "/configs/scenes/thesis_cell.yaml").value();
+    const Rig rig = LoadRig(kSourceDir + "/configs/rigs/irb120_photonfocus.yaml").value();
+    const ThesisPath path = MakeThesisPath(rig.robot).value();
+    const std::unique_ptr<Renderer> renderer = Renderer::Create(scene, v->camera).value();
+    for (int i = 0; i < kImages; ++i) {
+      const Pose world_from_camera = rig.WorldFromCamera(path.joints[i]);
+      const RenderResult r = renderer->Render(world_from_camera, SensorOptions{});
+      EXPECT_TRUE(r.status.ok()) << r.status.ToString();
+      v->images.push_back(r.image);
+      v->poses.push_back({0.5 * i, world_from_camera});
+    }
+    return v;
+  }();
+  return *views;
+}
+
 class MapFilesTest : public ::testing::Test {
  protected:
   static constexpr int kImages = 4;
 
   void SetUp() override {
-    const CameraModel c = testing::SmallPhotonfocusCamera(kSource);
-    ASSERT_TRUE(WriteRosCameraInfo(dir_ / "camera.yaml", MakeCameraInfo(c, "small")).ok());
-    const Scene scene = LoadScene(kSource + "/configs/scenes/thesis_cell.yaml").value();
-    const Rig rig = LoadRig(kSource + "/configs/rigs/irb120_photonfocus.yaml").value();
-    const ThesisPath path = MakeThesisPath(rig.robot).value();
-    const std::unique_ptr<Renderer> renderer = Renderer::Create(scene, c).value();
+    const RenderedViews& views = Views();
+    ASSERT_EQ(views.images.size(), static_cast<size_t>(kImages));
+    ASSERT_TRUE(
+        WriteRosCameraInfo(dir_ / "camera.yaml", MakeCameraInfo(views.camera, "small")).ok());
     std::string list;
-    std::vector<StampedPose> poses;
     for (int i = 0; i < kImages; ++i) {
-      const Pose world_from_camera = rig.WorldFromCamera(path.joints[i]);
-      const RenderResult r = renderer->Render(world_from_camera, SensorOptions{});
-      ASSERT_TRUE(r.status.ok());
       const std::string name = "img" + std::to_string(i) + ".png";
-      ASSERT_TRUE(cv::imwrite(dir_ / name, r.image));
+      ASSERT_TRUE(cv::imwrite(dir_ / name, views.images[i]));
       list += name + "\n";
-      poses.push_back({0.5 * i, world_from_camera});
     }
     dir_.Write("images.txt", list);
-    ASSERT_TRUE(WriteTumTrajectory(dir_ / "poses.tum", poses).ok());
+    ASSERT_TRUE(WriteTumTrajectory(dir_ / "poses.tum", views.poses).ok());
     request_.camera = dir_ / "camera.yaml";
     request_.images = dir_ / "images.txt";
     request_.poses = dir_ / "poses.tum";

@@ -18,7 +18,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const std::string kConfigs = std::string(VILC_SOURCE_DIR) + "/configs";
+using testing::kConfigs;
 
 RenderRequest SmallRequest(const testing::TempDir& dir) {
   RenderRequest request;

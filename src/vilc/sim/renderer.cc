@@ -30,7 +30,7 @@ constexpr int kMaxCanvasSize = 16384;
 // edge: the distorted depth takes the nearest one instead of interpolating.
 constexpr double kDepthEdgeRatio = 1.01;
 // Largest deviation of a camera pose or object move from a rigid transform.
-constexpr double kPoseTolerance = 1e-6;
+constexpr double kCameraPoseTolerance = 1e-6;
 
 struct GpuObject {
   GLuint texture = 0;
@@ -493,7 +493,7 @@ Status Renderer::Impl::ResolveMoves(const std::vector<ObjectMove>& moves,
       return InvalidArgument("cannot move object '{}': scene '{}' has no such object", move.object,
                              scene.name);
     }
-    if (!IsValidPose(move.moved_from_original, kPoseTolerance)) {
+    if (!IsValidPose(move.moved_from_original, kCameraPoseTolerance)) {
       return InvalidArgument("the move of object '{}' is not a rigid transform", move.object);
     }
     (*object_moves)[found - scene_objects.begin()] = &move.moved_from_original;
@@ -552,7 +552,7 @@ RenderResult Renderer::Render(const Pose& world_from_camera, const SensorOptions
     result.status = s;
     return result;
   }
-  if (!IsValidPose(world_from_camera, kPoseTolerance)) {
+  if (!IsValidPose(world_from_camera, kCameraPoseTolerance)) {
     result.status = InvalidArgument("world_from_camera is not a rigid transform");
     return result;
   }

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "vilc/robot/options_testing.h"
+#include "vilc/sim/sim_testing.h"
 #include "vilc/sim/simulated_cell.h"
 #include "vilc/util/temp_dir_testing.h"
 
@@ -14,7 +15,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const std::string kConfigs = std::string(VILC_SOURCE_DIR) + "/configs";
+using testing::kConfigs;
 
 StatusOr<Scenario> Parse(const std::string& body) {
   const std::string header =

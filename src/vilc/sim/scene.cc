@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 // Cylinders are tessellated into this many side facets.
 constexpr int kCylinderSegments = 64;
 // Largest deviation of an object pose from a rigid transform.
-constexpr double kPoseTolerance = 1e-6;
+constexpr double kObjectPoseTolerance = 1e-6;
 
 StatusOr<TextureSpec> ReadTexture(const YAML::Node& node, const std::string& what,
                                   const std::string& base_dir) {
@@ -198,7 +198,7 @@ Status Scene::Validate() const {
     if ((object.size.head(dims).array() <= 0.0).any() || !object.size.allFinite()) {
       return InvalidArgument("scene '{}', object '{}': size must be positive", name, object.name);
     }
-    if (!IsValidPose(object.world_from_object, kPoseTolerance)) {
+    if (!IsValidPose(object.world_from_object, kObjectPoseTolerance)) {
       return InvalidArgument("scene '{}', object '{}': world_from_object is not a rigid transform",
                              name, object.name);
     }

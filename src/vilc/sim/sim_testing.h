@@ -2,7 +2,14 @@
 
 // Test helpers shared by the simulator's and the sim commands' tests.
 
+#include <string>
+
 namespace vilc::testing {
+
+#ifdef VILC_SOURCE_DIR
+// The source tree's configs/ (vilc_add_test defines VILC_SOURCE_DIR).
+inline const std::string kConfigs = std::string(VILC_SOURCE_DIR) + "/configs";
+#endif
 
 // The Photonfocus camera of configs/cameras/photonfocus.yaml scaled down 8x
 // (256x136, fx = fy = 1090.9 / 8, the same field of view), as ROS

@@ -19,7 +19,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-const std::string kConfigs = std::string(VILC_SOURCE_DIR) + "/configs";
+using testing::kConfigs;
 
 // One rendered cell for the whole suite (texture generation takes seconds):
 // the same robot in every run, so images differ only by the sensor effects

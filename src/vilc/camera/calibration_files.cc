@@ -24,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr double kDegPerRad = 180.0 / M_PI;
+constexpr double kDegreesPerRadian = 180.0 / M_PI;
 // Hand-eye needs at least this many views of the board.
 constexpr size_t kMinHandEyeViews = 3;
 // Board sizes are given with at most this many digits per side.
@@ -402,12 +402,12 @@ std::string HandEyeSummary(const HandEyeCalibration& calibration, const HandEyeV
       "reprojection RMS {:.4f} px; base_from_target spread {:.3f} mm, {:.4f} deg\n",
       calibration.method, views.corners.size(), views.num_images, v[0], v[1], v[2], v[3], v[4],
       v[5], calibration.rms_px, 1e3 * calibration.result.target_position_spread,
-      kDegPerRad * calibration.result.target_rotation_spread);
+      kDegreesPerRadian * calibration.result.target_rotation_spread);
   for (const HandEyeMethodResult& m : calibration.closed_form) {
     text +=
         fmt::format("  {:<10} RMS {:.4f} px, spread {:.3f} mm, {:.4f} deg\n",
                     HandEyeMethodName(m.method), m.rms_px, 1e3 * m.result.target_position_spread,
-                    kDegPerRad * m.result.target_rotation_spread);
+                    kDegreesPerRadian * m.result.target_rotation_spread);
   }
   if (calibration.refinement) {
     text += fmt::format("  refinement: RMS {:.4f} -> {:.4f} px (max {:.4f} px), {} iterations\n",

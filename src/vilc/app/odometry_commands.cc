@@ -12,14 +12,12 @@
 namespace vilc {
 namespace {
 
-const std::string kConfigDir = ShippedConfigDir();
-
 struct PairArgs {
   PairFilesRequest request;
   bool json = false;
 };
 
-struct StudyArgs {
+struct SnrStudyArgs {
   SnrStudyRequest request;
   bool no_plots = false;
 };
@@ -40,7 +38,7 @@ int RunEstimatePair(const PairArgs& args, std::ostream& out, std::ostream& err) 
   return kExitOk;
 }
 
-int RunSnrStudy(const StudyArgs& args, std::ostream& out, std::ostream& err) {
+int RunSnrStudy(const SnrStudyArgs& args, std::ostream& out, std::ostream& err) {
   StatusOr<std::string> summary = RunSnrStudyFiles(args.request);
   if (!summary.ok()) {
     return ReportError(err, summary.status());
@@ -82,9 +80,9 @@ void RegisterOdometryCommands(CLI::App& app, std::ostream& out, std::ostream& er
   estimate->callback(
       [pair, &out, &err, exit_code] { *exit_code = RunEstimatePair(*pair, out, err); });
 
-  auto study = std::make_shared<StudyArgs>();
+  auto study = std::make_shared<SnrStudyArgs>();
   SnrStudyRequest& s = study->request;
-  s.camera = kConfigDir + "/cameras/photonfocus.yaml";
+  s.camera = ShippedConfigDir() + "/cameras/photonfocus.yaml";
   CLI::App* snr = app.add_subcommand(
       "snr-study", "The SNR study of thesis 4.1.4 with both residual forms and the CRLB");
   snr->add_option("--preset", s.preset, "thesis (Table 4.3, 100 trials), quick or efficiency")

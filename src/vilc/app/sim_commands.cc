@@ -14,14 +14,13 @@ namespace vilc {
 namespace {
 
 // Shipped defaults (configs/ of the source tree this binary was built from).
-const std::string kConfigDir = ShippedConfigDir();
 
 struct RenderArgs {
   RenderRequest request;
   bool json = false;
 };
 
-struct RunArgs {
+struct SimRunArgs {
   SimRunRequest request;
   bool json = false;
 };
@@ -53,7 +52,7 @@ int RunRender(const RenderArgs& args, std::ostream& out, std::ostream& err) {
   return kExitOk;
 }
 
-int RunSimRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
+int RunSimRun(const SimRunArgs& args, std::ostream& out, std::ostream& err) {
   StatusOr<SimRunSetup> setup = PrepareSimRun(args.request);
   if (!setup.ok()) {
     return ReportError(err, setup.status());
@@ -112,9 +111,10 @@ void RegisterSimCommands(CLI::App& app, std::ostream& out, std::ostream& err, in
   sim->require_subcommand(1);
   auto render_args = std::make_shared<RenderArgs>();
   RenderRequest& r = render_args->request;
-  r.scene = kConfigDir + "/scenes/thesis_cell.yaml";
-  r.camera = kConfigDir + "/cameras/photonfocus.yaml";
-  r.rig = kConfigDir + "/rigs/irb120_photonfocus.yaml";
+  const std::string config_dir = ShippedConfigDir();
+  r.scene = config_dir + "/scenes/thesis_cell.yaml";
+  r.camera = config_dir + "/cameras/photonfocus.yaml";
+  r.rig = config_dir + "/rigs/irb120_photonfocus.yaml";
   CLI::App* render = sim->add_subcommand("render", "Render one camera image of the cell");
   render->add_option("--scene", r.scene, "scene YAML")->capture_default_str();
   render->add_option("--camera", r.camera, "camera file (ROS camera_info or OpenCV)")
@@ -132,7 +132,7 @@ void RegisterSimCommands(CLI::App& app, std::ostream& out, std::ostream& err, in
   render->callback(
       [render_args, &out, &err, exit_code] { *exit_code = RunRender(*render_args, out, err); });
 
-  auto run_args = std::make_shared<RunArgs>();
+  auto run_args = std::make_shared<SimRunArgs>();
   SimRunRequest& s = run_args->request;
   CLI::App* run = sim->add_subcommand(
       "run", "Execute commanded waypoints in the simulated cell and record the run");

@@ -5,6 +5,7 @@
 #include <exception>
 
 #include "vilc/app/camera_commands.h"
+#include "vilc/app/camera_device_commands.h"
 #include "vilc/app/ilc_commands.h"
 #include "vilc/app/map_commands.h"
 #include "vilc/app/metrics_commands.h"
@@ -22,6 +23,7 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   int exit_code = kExitOk;
   RegisterRobotCommands(app, out, err, &exit_code);
   RegisterCameraCommands(app, out, err, &exit_code);
+  RegisterCameraDeviceCommands(app, out, err, &exit_code);
   RegisterSimCommands(app, out, err, &exit_code);
   RegisterMapCommands(app, out, err, &exit_code);
   RegisterMetricsCommands(app, out, err, &exit_code);

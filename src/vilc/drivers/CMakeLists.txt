@@ -1,5 +1,22 @@
 # The cell behind the loop: robot and camera driver interfaces and their
 # implementations (docs/design.md, "drivers").
+# aravis (GenICam / GigE Vision cameras) is linked into this library alone, by
+# its library paths so that the installed export needs no pkg-config target.
+pkg_check_modules(ARAVIS REQUIRED aravis-0.8)
 vilc_add_library(NAME vilc_drivers
-  SRCS driver.cc sim_driver.cc files_driver.cc cell.cc
-  DEPS vilc_session vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util ${OpenCV_LIBS})
+  SRCS driver.cc sim_driver.cc files_driver.cc cell.cc aravis_camera.cc camera_grab.cc
+  DEPS vilc_session vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util ${OpenCV_LIBS}
+  PRIVATE_DEPS ${ARAVIS_LINK_LIBRARIES})
+target_include_directories(vilc_drivers SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
+target_compile_options(vilc_drivers PRIVATE ${ARAVIS_CFLAGS_OTHER})
+
+# The camera against aravis' in-process Fake camera and the GigE Vision
+# simulator arv-fake-gv-camera-0.8 on loopback (aravis_camera_test.cc says
+# how the simulator's fixed UDP port 3956 is shared between test processes).
+vilc_add_test(NAME vilc_drivers_aravis_test
+  SRCS aravis_camera_test.cc
+  DEPS vilc_drivers)
+if(TARGET vilc_drivers_aravis_test)
+  target_include_directories(vilc_drivers_aravis_test SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
+  target_link_libraries(vilc_drivers_aravis_test PRIVATE ${ARAVIS_LINK_LIBRARIES})
+endif()

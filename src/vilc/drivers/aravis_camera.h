@@ -1,0 +1,201 @@
+#pragma once
+
+// A GenICam / GigE Vision camera through aravis (libaravis-0.8), the thesis'
+// acquisition path (thesis 3.1: a Photonfocus GigE camera, software-triggered
+// when the joints reach each waypoint).
+//
+// AravisCamera is the device: discovery, opening by device id, serial or
+// address, the GenICam features (pixel format, exposure, gain, region,
+// binning, GigE packet size), the stream and its buffers, and frames as
+// 8-bit grey images (Mono8 as is, Mono10/12/16 shifted to 8 bits, Bayer
+// demosaiced with OpenCV and converted to grey). Buffers that are
+// incomplete, corrupt or timed out are counted and handed back without an
+// image: they are never written.
+//
+// AravisCameraDriver is the camera of an experiment configuration
+// (`camera: {driver: aravis, device: ..., trigger: software}`):
+//   software  Collect() triggers one frame per waypoint, paced by the times
+//             the robot reported reaching them;
+//   hardware  a controller output wired to TriggerSource (Line1 by default)
+//             triggers the frames while the robot runs; Collect() matches
+//             them to the waypoints by frame id and timestamp, and a missing
+//             or extra frame is an error naming it;
+//   free      the camera runs free; each waypoint takes the frame nearest in
+//             time.
+// Device timestamps are mapped to host time (ClockMap). A camera that stops
+// answering fails the run with a message naming it; nothing is recorded and
+// the run can be executed again.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vilc/drivers/driver.h"
+#include "vilc/session/experiment_config.h"
+
+namespace vilc {
+
+// One camera aravis can see.
+struct CameraDeviceInfo {
+  std::string id;  // aravis device id, e.g. Aravis-Fake-GV01
+  std::string vendor;
+  std::string model;
+  std::string serial;
+  std::string address;    // IP address (GigE), bus address (USB3 Vision)
+  std::string interface;  // GigEVision | USB3Vision | Fake
+};
+
+// Cameras on every interface; `fake` also enables aravis' in-process Fake
+// interface (device id Fake_1), for tests.
+std::vector<CameraDeviceInfo> ListCameras(bool fake = false);
+
+enum class TriggerMode { kSoftware, kHardware, kFree };
+const char* TriggerModeName(TriggerMode mode);
+StatusOr<TriggerMode> ParseTriggerMode(const std::string& name);
+
+struct AravisCameraOptions {
+  std::string device;  // device id, serial number or IP address
+  TriggerMode trigger = TriggerMode::kSoftware;
+  std::string trigger_source = "Line1";  // the input line of `hardware`
+  std::string pixel_format;              // e.g. Mono8, Mono12, BayerRG8; empty: the camera's
+  std::optional<double> exposure_us;     // unset: the camera's
+  std::optional<double> gain;            // the camera's Gain (or GainRaw) units
+  int width = 0;                         // 0: the camera's
+  int height = 0;
+  int offset_x = -1;  // -1: the camera's
+  int offset_y = -1;
+  int binning = 0;              // 0: the camera's; else horizontal = vertical
+  int packet_size = 0;          // GigE: 0 negotiates the largest the path carries
+  int buffers = 16;             // stream buffers
+  double frame_rate = 0.0;      // AcquisitionFrameRate, 0: the camera's (a simulator polls its trigger at it)
+  double frame_timeout_s = 3.0; // longest wait for one frame
+  bool fake = false;            // enable the in-process Fake interface
+};
+
+// How a device timestamp (ticks of `tick_hz` since the camera powered up)
+// becomes host time (CLOCK_REALTIME, ns): host = device_ns + offset. The
+// offset is the smallest (host arrival - device) seen: the transport delay
+// only adds to it, so its minimum over the frames is the least biased
+// estimate (without PTP the two clocks also drift apart by their rate
+// error, some 1e-5: 10 us per second, re-estimated with every frame).
+class ClockMap {
+ public:
+  explicit ClockMap(uint64_t tick_hz = 1'000'000'000) : tick_hz_(tick_hz == 0 ? 1 : tick_hz) {}
+  // Ticks in ns, exact in 64 bits for clocks up to 9 GHz.
+  int64_t DeviceNs(uint64_t device_ticks) const;
+  // A frame stamped `device_ticks` by the camera, received at `host_ns`.
+  void Observe(uint64_t device_ticks, int64_t host_ns);
+  int64_t HostNs(uint64_t device_ticks) const { return DeviceNs(device_ticks) + offset_ns_; }
+  bool valid() const { return valid_; }
+
+ private:
+  uint64_t tick_hz_;
+  int64_t offset_ns_ = 0;
+  bool valid_ = false;
+};
+
+// One buffer the stream returned.
+struct CameraFrame {
+  cv::Mat grey;          // CV_8UC1; empty unless status is "ok"
+  uint64_t frame_id = 0; // the camera's (GigE: 16 bit, wraps, never 0)
+  uint64_t device_ticks = 0;
+  int64_t device_ns = 0;  // device_ticks in ns
+  int64_t host_ns = 0;    // device timestamp mapped to host time
+  int64_t received_ns = 0;  // host time the buffer arrived
+  std::string status;       // ok | missing-packets | timeout | size-mismatch | ...
+
+  bool ok() const { return status == "ok"; }
+};
+
+struct CameraStats {
+  int64_t completed = 0;   // frames with an image
+  int64_t incomplete = 0;  // buffers returned without one (lost packets, corrupt)
+  int64_t timeouts = 0;    // waits for a frame that ran out
+  int64_t dropped = 0;     // frame ids skipped (frames the camera sent, never seen)
+  int64_t resent_packets = 0;
+  int64_t missing_packets = 0;
+};
+
+class AravisCamera {
+ public:
+  // Opens and configures the camera; a feature the camera lacks or refuses
+  // is an error naming it and the value.
+  static StatusOr<std::unique_ptr<AravisCamera>> Open(const AravisCameraOptions& options);
+  ~AravisCamera();
+  AravisCamera(const AravisCamera&) = delete;
+  AravisCamera& operator=(const AravisCamera&) = delete;
+
+  const CameraDeviceInfo& info() const;
+  int width() const;
+  int height() const;
+  std::string pixel_format() const;
+  int packet_size() const;
+
+  Status Start();  // acquisition on (triggered or free)
+  void Stop();
+  // Drops the frames already in the stream's output queue.
+  void Flush();
+  // One software trigger (TriggerSoftware).
+  Status Trigger();
+  // The next buffer, or an error when none came within `timeout_s` and the
+  // camera no longer answers (disconnected). A timeout on an answering camera
+  // is a frame with status "timeout".
+  StatusOr<CameraFrame> NextFrame(double timeout_s);
+  CameraStats stats() const;
+  // Host time now, ns (the clock of CameraFrame::host_ns).
+  static int64_t HostNowNs();
+
+ private:
+  struct Impl;
+  explicit AravisCamera(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// Hardware trigger: which frame belongs to which waypoint. `frame_host_s`
+// are the frames' host times in order of arrival, `frame_ids` their ids,
+// `waypoint_s` the times the robot reported reaching each waypoint (any
+// origin: only differences matter). Every waypoint needs exactly one frame
+// within `tolerance_s` of the waypoint times shifted by one common offset;
+// a waypoint without one ("missing frame at waypoint K") or a frame left
+// over ("extra frame id F") is an error.
+StatusOr<std::vector<int>> MatchFramesToWaypoints(const std::vector<double>& frame_host_s,
+                                                  const std::vector<uint64_t>& frame_ids,
+                                                  const std::vector<double>& waypoint_s,
+                                                  double tolerance_s);
+
+// The settings of `camera: {driver: aravis, ...}`: device, trigger,
+// trigger_source, pixel_format, exposure_us, gain, width, height, offset_x,
+// offset_y, binning, packet_size, buffers, frame_rate, timeout_s, fake.
+StatusOr<AravisCameraOptions> AravisOptionsFromSettings(const DriverConfig& config);
+
+class AravisCameraDriver : public CameraDriver {
+ public:
+  // `width` x `height`: the camera file's size, which the camera must deliver.
+  AravisCameraDriver(AravisCameraOptions options, int width, int height);
+  ~AravisCameraDriver() override;
+
+  std::string name() const override { return "aravis"; }
+  DriverState State() const override;
+  Status Arm(const RunPlan& plan) override;
+  StatusOr<std::optional<std::vector<cv::Mat>>> Collect(const RunPlan& plan,
+                                                        const RobotMotion& motion) override;
+  // The open camera (after Arm), for a controller stand-in that triggers it.
+  AravisCamera* camera() { return camera_.get(); }
+
+ private:
+  Status Connect();
+  StatusOr<std::vector<cv::Mat>> CollectSoftware(const RobotMotion& motion);
+  StatusOr<std::vector<cv::Mat>> CollectTimed(const RobotMotion& motion);
+
+  AravisCameraOptions options_;
+  int width_;
+  int height_;
+  std::unique_ptr<AravisCamera> camera_;
+  std::string fault_;
+};
+
+}  // namespace vilc

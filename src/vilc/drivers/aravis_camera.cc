@@ -108,19 +108,13 @@ StatusOr<cv::Mat> GreyOf(ArvBuffer* buffer) {
       return grey;
     }
     case ARV_PIXEL_FORMAT_BAYER_RG_8:
+      return BayerToGrey(cv::Mat(height, width, CV_8UC1, pixels), "RG");
     case ARV_PIXEL_FORMAT_BAYER_GR_8:
+      return BayerToGrey(cv::Mat(height, width, CV_8UC1, pixels), "GR");
     case ARV_PIXEL_FORMAT_BAYER_GB_8:
-    case ARV_PIXEL_FORMAT_BAYER_BG_8: {
-      // GenICam names the first two pixels of the first row; OpenCV's
-      // COLOR_Bayer codes name the second and third of the second row, so
-      // GenICam RG is OpenCV BG and so on.
-      const int code = format == ARV_PIXEL_FORMAT_BAYER_RG_8   ? cv::COLOR_BayerBG2GRAY
-                       : format == ARV_PIXEL_FORMAT_BAYER_GR_8 ? cv::COLOR_BayerGB2GRAY
-                       : format == ARV_PIXEL_FORMAT_BAYER_GB_8 ? cv::COLOR_BayerGR2GRAY
-                                                               : cv::COLOR_BayerRG2GRAY;
-      cv::cvtColor(cv::Mat(height, width, CV_8UC1, pixels), grey, code);
-      return grey;
-    }
+      return BayerToGrey(cv::Mat(height, width, CV_8UC1, pixels), "GB");
+    case ARV_PIXEL_FORMAT_BAYER_BG_8:
+      return BayerToGrey(cv::Mat(height, width, CV_8UC1, pixels), "BG");
     default:
       return InvalidArgument("pixel format 0x{:08x} is not supported (Mono8, Mono10/12/14/16, Bayer*8)",
                              static_cast<uint32_t>(format));
@@ -136,15 +130,19 @@ CameraDeviceInfo DeviceInfoAt(unsigned int index) {
 // The aravis name to open `device` by: the id of the listed camera whose id,
 // serial or address it is; an address nobody listed is tried as it is.
 StatusOr<CameraDeviceInfo> FindCamera(const std::string& device, bool fake) {
+  if (fake) {
+    arv_enable_interface("Fake");
+  }
+  // An IP address is opened as it is, without the discovery's broadcast wait.
+  if (GInetAddress* address = g_inet_address_new_from_string(device.c_str())) {
+    g_object_unref(address);
+    return CameraDeviceInfo{device, "", "", "", device, "GigEVision"};
+  }
   const std::vector<CameraDeviceInfo> cameras = ListCameras(fake);
   for (const CameraDeviceInfo& c : cameras) {
     if (device == c.id || device == c.serial || device == c.address) {
       return c;
     }
-  }
-  if (GInetAddress* address = g_inet_address_new_from_string(device.c_str())) {
-    g_object_unref(address);
-    return CameraDeviceInfo{device, "", "", "", device, "GigEVision"};
   }
   std::string seen;
   for (const CameraDeviceInfo& c : cameras) {
@@ -154,6 +152,18 @@ StatusOr<CameraDeviceInfo> FindCamera(const std::string& device, bool fake) {
 }
 
 }  // namespace
+
+cv::Mat BayerToGrey(const cv::Mat& mosaic, const std::string& pattern) {
+  // OpenCV's COLOR_Bayer codes name the second and third pixels of the
+  // second row, so PFNC RG (red at (0, 0)) is OpenCV's BG, and so on.
+  const int code = pattern == "RG"   ? cv::COLOR_BayerBG2GRAY
+                   : pattern == "GR" ? cv::COLOR_BayerGB2GRAY
+                   : pattern == "GB" ? cv::COLOR_BayerGR2GRAY
+                                     : cv::COLOR_BayerRG2GRAY;
+  cv::Mat grey;
+  cv::cvtColor(mosaic, grey, code);
+  return grey;
+}
 
 // ---------------------------------------------------------------- listing
 
@@ -231,12 +241,50 @@ struct AravisCamera::Impl {
     return Status::Ok();
   }
   Status Configure();
+  Status CheckPixelFormat();
   Status ConfigureRegion();
   Status ConfigureTrigger();
   Status CreateStream();
   bool Answers() const;
   void CountDropped(uint64_t frame_id);
 };
+
+namespace {
+
+// The formats GreyOf converts.
+bool Convertible(ArvPixelFormat format) {
+  switch (format) {
+    case ARV_PIXEL_FORMAT_MONO_8:
+    case ARV_PIXEL_FORMAT_MONO_10:
+    case ARV_PIXEL_FORMAT_MONO_12:
+    case ARV_PIXEL_FORMAT_MONO_14:
+    case ARV_PIXEL_FORMAT_MONO_16:
+    case ARV_PIXEL_FORMAT_BAYER_RG_8:
+    case ARV_PIXEL_FORMAT_BAYER_GR_8:
+    case ARV_PIXEL_FORMAT_BAYER_GB_8:
+    case ARV_PIXEL_FORMAT_BAYER_BG_8:
+      return true;
+    default:
+      return false;
+  }
+}
+
+}  // namespace
+
+Status AravisCamera::Impl::CheckPixelFormat() {
+  GErrorSlot error;
+  const ArvPixelFormat format = arv_camera_get_pixel_format(camera.get(), error.out());
+  if (error.failed()) {
+    return InvalidArgument("camera {}: pixel format: {}", info.id, error.message());
+  }
+  if (!Convertible(format)) {
+    GErrorSlot e;
+    return InvalidArgument(
+        "camera {}: pixel format {} cannot be read as grey (Mono8, Mono10/12/14/16, Bayer*8)",
+        info.id, Str(arv_camera_get_pixel_format_as_string(camera.get(), e.out())));
+  }
+  return Status::Ok();
+}
 
 Status AravisCamera::Impl::ConfigureRegion() {
   ArvCamera* cam = camera.get();
@@ -301,6 +349,9 @@ Status AravisCamera::Impl::Configure() {
         !s.ok()) {
       return s;
     }
+  }
+  if (Status s = CheckPixelFormat(); !s.ok()) {
+    return s;
   }
   if (Status s = ConfigureRegion(); !s.ok()) {
     return s;

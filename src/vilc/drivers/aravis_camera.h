@@ -53,6 +53,11 @@ struct CameraDeviceInfo {
 // interface (device id Fake_1), for tests.
 std::vector<CameraDeviceInfo> ListCameras(bool fake = false);
 
+// An 8-bit Bayer mosaic demosaiced to grey; `pattern` is the PFNC / GenICam
+// name of the first two pixels of the first row (RG, GR, GB, BG, as in
+// BayerRG8: red at (0, 0)).
+cv::Mat BayerToGrey(const cv::Mat& mosaic, const std::string& pattern);
+
 enum class TriggerMode { kSoftware, kHardware, kFree };
 const char* TriggerModeName(TriggerMode mode);
 StatusOr<TriggerMode> ParseTriggerMode(const std::string& name);

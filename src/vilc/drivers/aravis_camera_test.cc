@@ -1,3 +1,300 @@
 #include "vilc/drivers/aravis_camera.h"
+
+#include <arv.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
-TEST(X,Y){}
+#include <opencv2/imgproc.hpp>
+
+#include "vilc/drivers/camera_grab.h"
+#include "vilc/session/experiment_config.h"
+
+namespace vilc {
+namespace {
+
+using ::testing::HasSubstr;
+
+// The fake cameras' test pattern (aravis arvfakecamera.c, diagonal ramp):
+// Mono8 pixel (x, y) of frame f is ((x + y + f) mod 255) * scale, scale =
+// 1 + gain + log10(exposure_us / 10000), clamped to 0..255.
+int RampValue(int x, int y, uint64_t frame_id, double scale) {
+  const double v = static_cast<double>((x + y + frame_id) % 255) * scale;
+  return static_cast<int>(std::clamp(v, 0.0, 255.0));
+}
+
+// Pixels of `grey` that differ from the ramp of `frame_id`.
+int RampMismatches(const cv::Mat& grey, uint64_t frame_id, double scale) {
+  int bad = 0;
+  for (int y = 0; y < grey.rows; ++y) {
+    for (int x = 0; x < grey.cols; ++x) {
+      bad += grey.at<uchar>(y, x) != RampValue(x, y, frame_id, scale) ? 1 : 0;
+    }
+  }
+  return bad;
+}
+
+RobotMotion MotionWithTimes(const std::vector<double>& times) {
+  RobotMotion motion;
+  motion.measured.times = times;
+  for (size_t i = 0; i < times.size(); ++i) {
+    motion.measured.joints.push_back(JointVector::Zero(6));
+  }
+  return motion;
+}
+
+RunPlan PlanOf(size_t waypoints) {
+  return RunPlan{1, std::vector<JointVector>(waypoints, JointVector::Zero(6)), ""};
+}
+
+// ------------------------------------------------ matching, clock, settings
+
+TEST(MatchFramesToWaypoints, PairsFramesShiftedByOneOffset) {
+  const std::vector<double> waypoints = {0.0, 0.5, 1.25, 2.0};
+  const std::vector<double> frames = {10.01, 10.51, 11.26, 12.0};
+  StatusOr<std::vector<int>> match = MatchFramesToWaypoints(frames, {1, 2, 3, 4}, waypoints, 0.05);
+  ASSERT_TRUE(match.ok()) << match.status().message();
+  EXPECT_EQ(*match, (std::vector<int>{0, 1, 2, 3}));
+}
+
+TEST(MatchFramesToWaypoints, NamesTheWaypointWithoutAFrame) {
+  const std::vector<double> waypoints = {0.0, 0.5, 1.25, 2.0};
+  // The frame of waypoint 0 never came: the others still fit one offset.
+  StatusOr<std::vector<int>> first =
+      MatchFramesToWaypoints({3.5, 4.25, 5.0}, {2, 3, 4}, waypoints, 0.05);
+  ASSERT_FALSE(first.ok());
+  EXPECT_EQ(first.status().message(), "missing frame at waypoint 0 (3 frames for 4 waypoints)");
+  StatusOr<std::vector<int>> middle =
+      MatchFramesToWaypoints({3.0, 3.5, 5.0}, {1, 2, 4}, waypoints, 0.05);
+  ASSERT_FALSE(middle.ok());
+  EXPECT_THAT(middle.status().message(), HasSubstr("missing frame at waypoint 2"));
+}
+
+TEST(MatchFramesToWaypoints, NamesTheExtraFrame) {
+  const std::vector<double> waypoints = {0.0, 0.5, 1.0};
+  StatusOr<std::vector<int>> match =
+      MatchFramesToWaypoints({0.0, 0.5, 0.75, 1.0}, {7, 8, 9, 10}, waypoints, 0.05);
+  ASSERT_FALSE(match.ok());
+  EXPECT_EQ(match.status().message(), "extra frame id 9 at 0.750 s (4 frames for 3 waypoints)");
+  EXPECT_THAT(MatchFramesToWaypoints({}, {}, waypoints, 0.05).status().message(),
+              HasSubstr("no frame arrived for the 3 waypoints"));
+}
+
+TEST(ClockMap, TakesTheSmallestArrivalDelayAsTheOffset) {
+  ClockMap clock(125'000'000);  // 8 ns ticks
+  EXPECT_EQ(clock.DeviceNs(1'000'000'001), 8'000'000'008);
+  clock.Observe(1000, 5'000'000);  // device 8000 ns, 4 992 000 ns delay+offset
+  clock.Observe(2000, 4'990'000);  // a faster frame
+  clock.Observe(3000, 6'000'000);
+  EXPECT_TRUE(clock.valid());
+  EXPECT_EQ(clock.HostNs(2000), 4'990'000);
+  EXPECT_EQ(clock.HostNs(3000), 4'990'000 + 8000);
+}
+
+TEST(AravisSettings, ReadsAndChecksTheDriverSettings) {
+  DriverConfig config{"aravis",
+                      {{"device", "GV01"}, {"trigger", "hardware"}, {"exposure_us", "2500"},
+                       {"binning", "2"}, {"trigger_source", "Line2"}}};
+  StatusOr<AravisCameraOptions> o = AravisOptionsFromSettings(config);
+  ASSERT_TRUE(o.ok()) << o.status().message();
+  EXPECT_EQ(o->device, "GV01");
+  EXPECT_EQ(o->trigger, TriggerMode::kHardware);
+  EXPECT_EQ(o->trigger_source, "Line2");
+  EXPECT_DOUBLE_EQ(*o->exposure_us, 2500.0);
+  EXPECT_EQ(o->binning, 2);
+  config.settings["trigger"] = "sometimes";
+  EXPECT_EQ(AravisOptionsFromSettings(config).status().message(),
+            "trigger 'sometimes' is unknown (software | hardware | free)");
+  config.settings = {{"device", "GV01"}, {"gian", "2"}};
+  EXPECT_EQ(AravisOptionsFromSettings(config).status().message(),
+            "the aravis driver has no setting 'gian'");
+  config.settings = {{"trigger", "free"}};
+  EXPECT_THAT(AravisOptionsFromSettings(config).status().message(), HasSubstr("needs a 'device'"));
+}
+
+TEST(AravisSettings, AnExperimentConfigurationNamesTheCamera) {
+  StatusOr<ExperimentConfig> config = ParseExperimentConfig(
+      "robot: {driver: sim}\ncamera: {driver: aravis, device: GV01, trigger: software}\n", "x.yaml",
+      ".");
+  ASSERT_TRUE(config.ok()) << config.status().message();
+  EXPECT_EQ(config->camera_driver.driver, "aravis");
+  EXPECT_EQ(config->camera_driver.settings.at("device"), "GV01");
+  StatusOr<ExperimentConfig> back =
+      ParseExperimentConfig(FormatExperimentConfig(*config), "y.yaml", ".");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->camera_driver, config->camera_driver);
+}
+
+// A uniform colour sampled on the PFNC mosaic `pattern` demosaics to the
+// colour's luma, 0.299 R + 0.587 G + 0.114 B (ITU-R BT.601).
+TEST(BayerToGrey, FollowsThePfncPatternNames) {
+  const double r = 200.0;
+  const double g = 100.0;
+  const double b = 20.0;
+  const double luma = 0.299 * r + 0.587 * g + 0.114 * b;
+  // The 2x2 tiles of PFNC BayerRG8, GR8, GB8, BG8: rows 0 and 1.
+  const std::vector<std::pair<std::string, std::string>> tiles = {
+      {"RG", "GB"}, {"GR", "BG"}, {"GB", "RG"}, {"BG", "GR"}};
+  for (const auto& [pattern, second_row] : tiles) {
+    cv::Mat mosaic(16, 16, CV_8UC1);
+    for (int y = 0; y < 16; ++y) {
+      for (int x = 0; x < 16; ++x) {
+        const char colour = (y % 2 == 0 ? pattern : second_row)[static_cast<size_t>(x % 2)];
+        mosaic.at<uchar>(y, x) = static_cast<uchar>(colour == 'R' ? r : colour == 'G' ? g : b);
+      }
+    }
+    const cv::Mat grey = BayerToGrey(mosaic, pattern);
+    EXPECT_NEAR(grey.at<uchar>(8, 8), luma, 1.0) << pattern;
+  }
+}
+
+// ------------------------------------------------ aravis' in-process Fake camera
+
+AravisCameraOptions FakeOptions() {
+  AravisCameraOptions o;
+  o.device = "Fake_1";
+  o.fake = true;
+  o.trigger = TriggerMode::kFree;
+  o.frame_rate = 100.0;
+  return o;
+}
+
+TEST(AravisFake, ListsTheInProcessCamera) {
+  const std::vector<CameraDeviceInfo> cameras = ListCameras(true);
+  const auto fake = std::find_if(cameras.begin(), cameras.end(),
+                                 [](const CameraDeviceInfo& c) { return c.id == "Fake_1"; });
+  ASSERT_NE(fake, cameras.end());
+  EXPECT_EQ(fake->vendor, "Aravis");
+  EXPECT_EQ(fake->interface, "Fake");
+}
+
+TEST(AravisFake, GrabsTheRampPatternInTheConfiguredRegion) {
+  AravisCameraOptions o = FakeOptions();
+  o.width = 320;
+  o.height = 240;
+  o.exposure_us = 20000.0;  // scale = 1 + log10(2)
+  StatusOr<std::unique_ptr<AravisCamera>> camera = AravisCamera::Open(o);
+  ASSERT_TRUE(camera.ok()) << camera.status().message();
+  ASSERT_TRUE((*camera)->Start().ok());
+  uint64_t last_id = 0;
+  for (int i = 0; i < 3; ++i) {
+    StatusOr<CameraFrame> frame = (*camera)->NextFrame(2.0);
+    ASSERT_TRUE(frame.ok() && frame->ok()) << (frame.ok() ? frame->status : "");
+    EXPECT_EQ(frame->grey.cols, 320);
+    EXPECT_EQ(frame->grey.rows, 240);
+    EXPECT_EQ(RampMismatches(frame->grey, frame->frame_id, 1.0 + std::log10(2.0)), 0);
+    EXPECT_GT(frame->frame_id, last_id);
+    last_id = frame->frame_id;
+  }
+  EXPECT_EQ((*camera)->stats().completed, 3);
+}
+
+// An RGB8 frame of the in-process Fake camera through aravis directly (vilc
+// refuses RGB8): the colours the Bayer mosaic samples.
+cv::Mat FakeRgbFrame(uint64_t* frame_id) {
+  arv_enable_interface("Fake");
+  ArvCamera* camera = arv_camera_new("Fake_1", nullptr);
+  arv_camera_set_pixel_format_from_string(camera, "RGB8", nullptr);
+  ArvStream* stream = arv_camera_create_stream(camera, nullptr, nullptr, nullptr);
+  arv_stream_push_buffer(stream, arv_buffer_new_allocate(arv_camera_get_payload(camera, nullptr)));
+  arv_camera_start_acquisition(camera, nullptr);
+  ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream, 2'000'000);
+  cv::Mat rgb;
+  if (buffer != nullptr && arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_SUCCESS) {
+    size_t size = 0;
+    const void* data = arv_buffer_get_image_data(buffer, &size);
+    rgb = cv::Mat(arv_buffer_get_image_height(buffer), arv_buffer_get_image_width(buffer), CV_8UC3,
+                  const_cast<void*>(data))  // NOLINT(cppcoreguidelines-pro-type-const-cast)
+              .clone();
+    *frame_id = arv_buffer_get_frame_id(buffer);
+  }
+  arv_camera_stop_acquisition(camera, nullptr);
+  if (buffer != nullptr) {
+    g_object_unref(buffer);
+  }
+  g_object_unref(stream);
+  g_object_unref(camera);
+  return rgb;
+}
+
+TEST(AravisFake, DemosaicsBayerToTheGreyOfTheColour) {
+  uint64_t rgb_id = 0;
+  const cv::Mat rgb = FakeRgbFrame(&rgb_id);
+  ASSERT_FALSE(rgb.empty());
+  cv::Mat reference;
+  // aravis' fake camera lays its "RG" mosaic out with blue at the first
+  // pixel (arvfakecamera.c), red and blue swapped against PFNC BayerRG8 (red
+  // first), which vilc follows: its grey is that of the colours swapped.
+  cv::cvtColor(rgb, reference, cv::COLOR_BGR2GRAY);
+  AravisCameraOptions o = FakeOptions();
+  o.pixel_format = "BayerRG8";
+  StatusOr<std::unique_ptr<AravisCamera>> camera = AravisCamera::Open(o);
+  ASSERT_TRUE(camera.ok()) << camera.status().message();
+  ASSERT_TRUE((*camera)->Start().ok());
+  StatusOr<CameraFrame> frame = (*camera)->NextFrame(2.0);
+  ASSERT_TRUE(frame.ok() && frame->ok());
+  // The colour of (x, y) in frame f is that of (x + f - f_rgb, y) in the RGB
+  // frame: compare along rows, away from the ramp's wrap (a jump the
+  // demosaicing blurs) and the borders.
+  const int shift = static_cast<int>((frame->frame_id - rgb_id) % 255);
+  std::vector<double> errors;
+  for (int y = 8; y < 200; y += 3) {
+    for (int x = 8; x + shift < 500; x += 3) {
+      const int index = RampValue(x, y, frame->frame_id, 1.0);
+      if (index > 4 && index < 250) {
+        errors.push_back(std::abs(frame->grey.at<uchar>(y, x) - reference.at<uchar>(y, x + shift)));
+      }
+    }
+  }
+  ASSERT_GT(errors.size(), 1000U);
+  std::sort(errors.begin(), errors.end());
+  // Bilinear demosaicing of a smooth ramp: a few grey levels at most (red and
+  // blue swapped, a wrong Bayer code, is off by up to 0.185 * 255 = 47).
+  constexpr double kGreyTolerance = 6.0;
+  EXPECT_LE(errors[errors.size() * 95 / 100], kGreyTolerance);
+}
+
+TEST(AravisFake, WrongPixelFormatAndSizeAreErrorsNamingThem) {
+  AravisCameraOptions o = FakeOptions();
+  o.pixel_format = "Mono12";
+  EXPECT_THAT(AravisCamera::Open(o).status().message(),
+              HasSubstr("camera Fake_1: pixel format Mono12:"));
+  AravisCameraDriver driver(FakeOptions(), 640, 480);
+  EXPECT_EQ(driver.State().health, DriverHealth::kDisconnected);
+  const Status armed = driver.Arm(PlanOf(2));
+  EXPECT_EQ(armed.message(),
+            "camera Fake_1 delivers 512x512 pixels but the camera file says 640x480 (set "
+            "width/height, binning or offsets, or calibrate at the camera's size)");
+  EXPECT_EQ(driver.State().health, DriverHealth::kFault);
+  AravisCameraOptions absent = FakeOptions();
+  absent.device = "NOPE-42";
+  EXPECT_THAT(AravisCamera::Open(absent).status().message(),
+              HasSubstr("camera 'NOPE-42' not found; cameras found: "));
+}
+
+TEST(AravisFake, FreeRunDriverGivesOneImagePerWaypoint) {
+  AravisCameraDriver driver(FakeOptions(), 512, 512);
+  ASSERT_TRUE(driver.Arm(PlanOf(3)).ok());
+  EXPECT_TRUE(driver.State().ready());
+  StatusOr<std::optional<std::vector<cv::Mat>>> images =
+      driver.Collect(PlanOf(3), MotionWithTimes({0.0, 0.1, 0.2}));
+  ASSERT_TRUE(images.ok()) << images.status().message();
+  ASSERT_TRUE(images->has_value());
+  ASSERT_EQ((*images)->size(), 3U);
+  EXPECT_EQ((**images)[0].type(), CV_8UC1);
+  EXPECT_EQ((**images)[2].cols, 512);
+}
+
+}  // namespace
+}  // namespace vilc

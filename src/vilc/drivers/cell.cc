@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "vilc/camera/camera_io.h"
+#include "vilc/drivers/aravis_camera.h"
 #include "vilc/drivers/files_driver.h"
 #include "vilc/drivers/sim_driver.h"
 
@@ -60,7 +61,16 @@ StatusOr<std::unique_ptr<RobotDriver>> MakeRobotDriver(
 }
 
 StatusOr<std::unique_ptr<CameraDriver>> MakeCameraDriver(
-    const DriverConfig& config, const std::shared_ptr<SimulatedStage>& stage) {
+    const DriverConfig& config, const std::shared_ptr<SimulatedStage>& stage,
+    const CameraModel& camera) {
+  if (config.driver == "aravis") {
+    StatusOr<AravisCameraOptions> options = AravisOptionsFromSettings(config);
+    if (!options.ok()) {
+      return options.status();
+    }
+    return std::unique_ptr<CameraDriver>(std::make_unique<AravisCameraDriver>(
+        std::move(options).value(), camera.width, camera.height));
+  }
   if (config.driver == "sim") {
     return std::unique_ptr<CameraDriver>(std::make_unique<SimCameraDriver>(stage));
   }
@@ -155,7 +165,7 @@ StatusOr<Cell> OpenCell(const ExperimentConfig& config) {
   if (!robot.ok()) {
     return robot.status();
   }
-  StatusOr<std::unique_ptr<CameraDriver>> camera = MakeCameraDriver(config.camera_driver, stage);
+  StatusOr<std::unique_ptr<CameraDriver>> camera = MakeCameraDriver(config.camera_driver, stage, model->camera);
   if (!camera.ok()) {
     return camera.status();
   }

@@ -256,12 +256,14 @@ Status ExperimentConfig::Validate() const {
   if (robot.driver != "sim" && robot.driver != "files") {
     return InvalidArgument("robot driver '{}' is unknown ({})", robot.driver, kRobotDrivers);
   }
-  if (camera_driver.driver != "sim" && camera_driver.driver != "files") {
+  if (camera_driver.driver != "sim" && camera_driver.driver != "files" &&
+      camera_driver.driver != "aravis") {
     return InvalidArgument("camera driver '{}' is unknown ({})", camera_driver.driver,
                            kCameraDrivers);
   }
   for (const DriverConfig* d : {&robot, &camera_driver}) {
-    if (!d->settings.empty()) {
+    // The aravis camera checks its own settings (drivers/aravis_camera.h).
+    if (!d->settings.empty() && d->driver != "aravis") {
       return InvalidArgument("the {} driver takes no settings, got '{}'", d->driver,
                              d->settings.begin()->first);
     }

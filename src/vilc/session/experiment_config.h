@@ -5,6 +5,8 @@
 //
 //   robot: {driver: sim}         # sim (the simulated cell) | files (a real cell, file exchange)
 //   camera: {driver: sim, file: cam.yaml}  # the camera driver and the camera model file;
+//                                # aravis: a GenICam camera, {driver: aravis, device: ID,
+//                                #   trigger: software|hardware|free, ...} (drivers/aravis_camera.h)
 //                                # `camera: cam.yaml` gives the file alone (driver as the robot's)
 //   driver: sim                  # older form: the same driver for robot and camera
 //   scenario: thesis             # sim: preset name or scenario file
@@ -70,7 +72,7 @@ struct DriverConfig {
 
 // The drivers this version knows.
 inline constexpr const char* kRobotDrivers = "sim | files";
-inline constexpr const char* kCameraDrivers = "sim | files";
+inline constexpr const char* kCameraDrivers = "sim | files | aravis";
 
 struct ExperimentConfig {
   DriverConfig robot;

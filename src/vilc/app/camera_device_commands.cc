@@ -53,9 +53,11 @@ int RunList(const ListArgs& args, std::ostream& out) {
 nlohmann::json GrabJson(const GrabReport& r) {
   nlohmann::json frames = nlohmann::json::array();
   for (const GrabbedFrame& f : r.frames) {
-    nlohmann::json frame = {{"file", f.file},           {"frame_id", f.frame_id},
+    nlohmann::json frame = {{"file", f.file},
+                            {"frame_id", f.frame_id},
                             {"device_timestamp_ns", f.device_ns},
-                            {"host_timestamp_ns", f.host_ns}, {"status", f.status}};
+                            {"host_timestamp_ns", f.host_ns},
+                            {"status", f.status}};
     if (r.trigger == "software" && !f.file.empty()) {
       frame["trigger_latency_ms"] = 1e3 * f.trigger_latency_s;
     }
@@ -114,8 +116,7 @@ void AddGrabOptions(CLI::App* grab, GrabArgs* args) {
       ->required();
   grab->add_option("--frames", args->frames, "good frames to grab")->capture_default_str();
   grab->add_option("--out", args->out, "directory for NNNN.png")->required();
-  grab->add_option("--trigger", args->trigger, "software | hardware | free")
-      ->capture_default_str();
+  grab->add_option("--trigger", args->trigger, "software | hardware | free")->capture_default_str();
   grab->add_option("--trigger-source", o.trigger_source, "hardware: the trigger input line")
       ->capture_default_str();
   grab->add_option("--exposure-us", o.exposure_us, "exposure time (us)");

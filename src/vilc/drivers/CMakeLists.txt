@@ -15,7 +15,9 @@ target_compile_options(vilc_drivers PRIVATE ${ARAVIS_CFLAGS_OTHER})
 # how the simulator's fixed UDP port 3956 is shared between test processes).
 vilc_add_test(NAME vilc_drivers_aravis_test
   SRCS aravis_camera_test.cc
-  DEPS vilc_drivers)
+  DEPS vilc_drivers
+  # A dead camera's control channel times out (some 10 s).
+  SLOW_TESTS FakeGvCamera.ACameraKilledMidRunFailsTheRunNamingIt)
 if(TARGET vilc_drivers_aravis_test)
   target_include_directories(vilc_drivers_aravis_test SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
   target_link_libraries(vilc_drivers_aravis_test PRIVATE ${ARAVIS_LINK_LIBRARIES})

@@ -61,8 +61,8 @@ const char* BufferStatusName(ArvBufferStatus status) {
       return "ok";
     case ARV_BUFFER_STATUS_MISSING_PACKETS:
       return "missing-packets";
-    case ARV_BUFFER_STATUS_TIMEOUT:
-      return "timeout";
+    case ARV_BUFFER_STATUS_TIMEOUT:  // packets still missing when the frame was given up
+      return "frame-timeout";
     case ARV_BUFFER_STATUS_SIZE_MISMATCH:
       return "size-mismatch";
     case ARV_BUFFER_STATUS_WRONG_PACKET_ID:
@@ -116,15 +116,16 @@ StatusOr<cv::Mat> GreyOf(ArvBuffer* buffer) {
     case ARV_PIXEL_FORMAT_BAYER_BG_8:
       return BayerToGrey(cv::Mat(height, width, CV_8UC1, pixels), "BG");
     default:
-      return InvalidArgument("pixel format 0x{:08x} is not supported (Mono8, Mono10/12/14/16, Bayer*8)",
-                             static_cast<uint32_t>(format));
+      return InvalidArgument(
+          "pixel format 0x{:08x} is not supported (Mono8, Mono10/12/14/16, Bayer*8)",
+          static_cast<uint32_t>(format));
   }
 }
 
 CameraDeviceInfo DeviceInfoAt(unsigned int index) {
-  return {Str(arv_get_device_id(index)),           Str(arv_get_device_vendor(index)),
-          Str(arv_get_device_model(index)),        Str(arv_get_device_serial_nbr(index)),
-          Str(arv_get_device_address(index)),      Str(arv_get_device_protocol(index))};
+  return {Str(arv_get_device_id(index)),      Str(arv_get_device_vendor(index)),
+          Str(arv_get_device_model(index)),   Str(arv_get_device_serial_nbr(index)),
+          Str(arv_get_device_address(index)), Str(arv_get_device_protocol(index))};
 }
 
 // The aravis name to open `device` by: the id of the listed camera whose id,
@@ -146,7 +147,8 @@ StatusOr<CameraDeviceInfo> FindCamera(const std::string& device, bool fake) {
   }
   std::string seen;
   for (const CameraDeviceInfo& c : cameras) {
-    seen += fmt::format("{}{} (serial {}, {})", seen.empty() ? "" : ", ", c.id, c.serial, c.address);
+    seen +=
+        fmt::format("{}{} (serial {}, {})", seen.empty() ? "" : ", ", c.id, c.serial, c.address);
   }
   return NotFound("camera '{}' not found; cameras found: {}", device, seen.empty() ? "none" : seen);
 }
@@ -204,7 +206,8 @@ StatusOr<TriggerMode> ParseTriggerMode(const std::string& name) {
 
 int64_t ClockMap::DeviceNs(uint64_t device_ticks) const {
   constexpr uint64_t kNs = 1'000'000'000;
-  return static_cast<int64_t>(device_ticks / tick_hz_ * kNs + device_ticks % tick_hz_ * kNs / tick_hz_);
+  return static_cast<int64_t>(device_ticks / tick_hz_ * kNs +
+                              device_ticks % tick_hz_ * kNs / tick_hz_);
 }
 
 void ClockMap::Observe(uint64_t device_ticks, int64_t host_ns) {
@@ -315,7 +318,8 @@ Status AravisCamera::Impl::ConfigureRegion() {
       return s;
     }
   }
-  return Call("region", [&](GError** e) { arv_camera_get_region(cam, &x, &y, &width, &height, e); });
+  return Call("region",
+              [&](GError** e) { arv_camera_get_region(cam, &x, &y, &width, &height, e); });
 }
 
 Status AravisCamera::Impl::ConfigureTrigger() {
@@ -373,16 +377,18 @@ Status AravisCamera::Impl::Configure() {
   if (Status s = ConfigureTrigger(); !s.ok()) {
     return s;
   }
-  return Call("acquisition mode",
-              [&](GError** e) { arv_camera_set_acquisition_mode(cam, ARV_ACQUISITION_MODE_CONTINUOUS, e); });
+  return Call("acquisition mode", [&](GError** e) {
+    arv_camera_set_acquisition_mode(cam, ARV_ACQUISITION_MODE_CONTINUOUS, e);
+  });
 }
 
 Status AravisCamera::Impl::CreateStream() {
   ArvCamera* cam = camera.get();
   if (arv_camera_is_gv_device(cam)) {
     if (options.packet_size > 0) {
-      if (Status s = Call(fmt::format("packet size {}", options.packet_size),
-                          [&](GError** e) { arv_camera_gv_set_packet_size(cam, options.packet_size, e); });
+      if (Status s =
+              Call(fmt::format("packet size {}", options.packet_size),
+                   [&](GError** e) { arv_camera_gv_set_packet_size(cam, options.packet_size, e); });
           !s.ok()) {
         return s;
       }
@@ -441,7 +447,8 @@ AravisCamera::~AravisCamera() {
 
 StatusOr<std::unique_ptr<AravisCamera>> AravisCamera::Open(const AravisCameraOptions& options) {
   if (options.device.empty()) {
-    return InvalidArgument("the aravis camera needs a 'device' (id, serial or address; `vilc camera list`)");
+    return InvalidArgument(
+        "the aravis camera needs a 'device' (id, serial or address; `vilc camera list`)");
   }
   StatusOr<CameraDeviceInfo> found = FindCamera(options.device, options.fake);
   if (!found.ok()) {
@@ -495,8 +502,9 @@ Status AravisCamera::Start() {
   if (impl_->acquiring) {
     return Status::Ok();
   }
-  if (Status s = impl_->Call("acquisition start",
-                             [&](GError** e) { arv_camera_start_acquisition(impl_->camera.get(), e); });
+  if (Status s =
+          impl_->Call("acquisition start",
+                      [&](GError** e) { arv_camera_start_acquisition(impl_->camera.get(), e); });
       !s.ok()) {
     return s;
   }
@@ -624,8 +632,8 @@ StatusOr<std::vector<int>> MatchFramesToWaypoints(const std::vector<double>& fra
     for (size_t w = 0; w < std::min(kCandidates, waypoint_s.size()); ++w) {
       const std::vector<int> match =
           MatchWithOffset(frame_host_s, waypoint_s, frame_host_s[f] - waypoint_s[w], tolerance_s);
-      const auto count = static_cast<int>(std::count_if(match.begin(), match.end(),
-                                                        [](int m) { return m >= 0; }));
+      const auto count =
+          static_cast<int>(std::count_if(match.begin(), match.end(), [](int m) { return m >= 0; }));
       if (count > best_count) {
         best_count = count;
         best = match;
@@ -808,8 +816,8 @@ StatusOr<std::vector<cv::Mat>> AravisCameraDriver::CollectTimed(const RobotMotio
   const std::vector<double>& times = motion.measured.times;
   std::vector<CameraFrame> frames;
   const double span = times.back() - times.front();
-  const int64_t deadline = AravisCamera::HostNowNs() +
-                           static_cast<int64_t>((span + kCollectMarginS) * kNsPerS);
+  const int64_t deadline =
+      AravisCamera::HostNowNs() + static_cast<int64_t>((span + kCollectMarginS) * kNsPerS);
   const bool hardware = options_.trigger == TriggerMode::kHardware;
   while (AravisCamera::HostNowNs() < deadline && (!hardware || frames.size() < times.size())) {
     StatusOr<CameraFrame> frame = camera_->NextFrame(options_.frame_timeout_s);
@@ -837,8 +845,9 @@ StatusOr<std::vector<cv::Mat>> AravisCameraDriver::CollectTimed(const RobotMotio
   // Free-running frames are many: each waypoint takes the nearest one.
   const double tolerance = hardware ? kMatchToleranceS : std::numeric_limits<double>::max();
   StatusOr<std::vector<int>> match =
-      hardware ? MatchFramesToWaypoints(frame_s, ids, times, tolerance)
-               : StatusOr<std::vector<int>>(MatchWithOffset(frame_s, times, -times.front(), tolerance));
+      hardware
+          ? MatchFramesToWaypoints(frame_s, ids, times, tolerance)
+          : StatusOr<std::vector<int>>(MatchWithOffset(frame_s, times, -times.front(), tolerance));
   if (!match.ok()) {
     return match.status();
   }
@@ -861,14 +870,14 @@ StatusOr<std::optional<std::vector<cv::Mat>>> AravisCameraDriver::Collect(
     return InvalidArgument("run {}: the robot reported {} waypoint times for {} waypoints",
                            plan.run, motion.measured.times.size(), plan.commanded.size());
   }
-  StatusOr<std::vector<cv::Mat>> images = options_.trigger == TriggerMode::kSoftware
-                                              ? CollectSoftware(motion)
-                                              : CollectTimed(motion);
+  StatusOr<std::vector<cv::Mat>> images =
+      options_.trigger == TriggerMode::kSoftware ? CollectSoftware(motion) : CollectTimed(motion);
   camera_->Stop();
   if (!images.ok()) {
     fault_ = images.status().message();
     camera_.reset();  // reopened by the next Arm
-    return Status(images.status().code(), fmt::format("run {}: {}", plan.run, images.status().message()));
+    return Status(images.status().code(),
+                  fmt::format("run {}: {}", plan.run, images.status().message()));
   }
   return std::optional<std::vector<cv::Mat>>(std::move(images).value());
 }

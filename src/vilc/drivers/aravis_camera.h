@@ -73,12 +73,13 @@ struct AravisCameraOptions {
   int height = 0;
   int offset_x = -1;  // -1: the camera's
   int offset_y = -1;
-  int binning = 0;              // 0: the camera's; else horizontal = vertical
-  int packet_size = 0;          // GigE: 0 negotiates the largest the path carries
-  int buffers = 16;             // stream buffers
-  double frame_rate = 0.0;      // AcquisitionFrameRate, 0: the camera's (a simulator polls its trigger at it)
-  double frame_timeout_s = 3.0; // longest wait for one frame
-  bool fake = false;            // enable the in-process Fake interface
+  int binning = 0;      // 0: the camera's; else horizontal = vertical
+  int packet_size = 0;  // GigE: 0 negotiates the largest the path carries
+  int buffers = 16;     // stream buffers
+  double frame_rate =
+      0.0;  // AcquisitionFrameRate, 0: the camera's (a simulator polls its trigger at it)
+  double frame_timeout_s = 3.0;  // longest wait for one frame
+  bool fake = false;             // enable the in-process Fake interface
 };
 
 // How a device timestamp (ticks of `tick_hz` since the camera powered up)
@@ -105,13 +106,15 @@ class ClockMap {
 
 // One buffer the stream returned.
 struct CameraFrame {
-  cv::Mat grey;          // CV_8UC1; empty unless status is "ok"
-  uint64_t frame_id = 0; // the camera's (GigE: 16 bit, wraps, never 0)
+  cv::Mat grey;           // CV_8UC1; empty unless status is "ok"
+  uint64_t frame_id = 0;  // the camera's (GigE: 16 bit, wraps, never 0)
   uint64_t device_ticks = 0;
-  int64_t device_ns = 0;  // device_ticks in ns
-  int64_t host_ns = 0;    // device timestamp mapped to host time
+  int64_t device_ns = 0;    // device_ticks in ns
+  int64_t host_ns = 0;      // device timestamp mapped to host time
   int64_t received_ns = 0;  // host time the buffer arrived
-  std::string status;       // ok | missing-packets | timeout | size-mismatch | ...
+  // ok | timeout (no buffer came) | missing-packets | frame-timeout (packets
+  // still missing when the stream gave the frame up) | size-mismatch | ...
+  std::string status;
 
   bool ok() const { return status == "ok"; }
 };

@@ -16,6 +16,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vilc/drivers/camera_grab.h"
@@ -104,8 +105,11 @@ TEST(ClockMap, TakesTheSmallestArrivalDelayAsTheOffset) {
 
 TEST(AravisSettings, ReadsAndChecksTheDriverSettings) {
   DriverConfig config{"aravis",
-                      {{"device", "GV01"}, {"trigger", "hardware"}, {"exposure_us", "2500"},
-                       {"binning", "2"}, {"trigger_source", "Line2"}}};
+                      {{"device", "GV01"},
+                       {"trigger", "hardware"},
+                       {"exposure_us", "2500"},
+                       {"binning", "2"},
+                       {"trigger_source", "Line2"}}};
   StatusOr<AravisCameraOptions> o = AravisOptionsFromSettings(config);
   ASSERT_TRUE(o.ok()) << o.status().message();
   EXPECT_EQ(o->device, "GV01");
@@ -294,6 +298,242 @@ TEST(AravisFake, FreeRunDriverGivesOneImagePerWaypoint) {
   ASSERT_EQ((*images)->size(), 3U);
   EXPECT_EQ((**images)[0].type(), CV_8UC1);
   EXPECT_EQ((**images)[2].cols, 512);
+}
+
+// ------------------------------------------------ the GigE Vision simulator on loopback
+
+// arv-fake-gv-camera-0.8 -i 127.0.0.1 binds GVCP to UDP 3956 of the
+// interface that has the address, without address reuse: two at once on one
+// host collide, and loopback has no other address unless one is added (root).
+// Each test takes an exclusive lock on kGvLock for the simulator's lifetime,
+// so test processes that ctest runs in parallel (-j 2) take turns.
+constexpr const char* kGvLock = "/tmp/vilc-arv-fake-gv-camera-3956.lock";
+constexpr const char* kGvAddress = "127.0.0.1";
+
+class FakeGvCamera : public ::testing::Test {
+ protected:
+  void TearDown() override { StopCamera(); }
+
+  // Starts the simulator with `extra` arguments and waits until it answers.
+  void StartCamera(const std::vector<std::string>& extra = {}) {
+    lock_ = open(kGvLock, O_CREAT | O_RDWR, 0666);
+    ASSERT_GE(lock_, 0);
+    ASSERT_EQ(flock(lock_, LOCK_EX), 0);
+    std::vector<std::string> args = {"arv-fake-gv-camera-0.8", "-i", kGvAddress, "-s", serial_};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid_ = fork();
+    if (pid_ == 0) {
+      std::vector<char*> argv;
+      for (std::string& a : args) {
+        argv.push_back(a.data());
+      }
+      argv.push_back(nullptr);
+      const int devnull = open("/dev/null", O_WRONLY);
+      dup2(devnull, STDOUT_FILENO);
+      dup2(devnull, STDERR_FILENO);
+      execvp(argv[0], argv.data());
+      _exit(127);
+    }
+    ASSERT_GT(pid_, 0);
+    for (int i = 0; i < 50; ++i) {
+      if (ArvCamera* probe = arv_camera_new(kGvAddress, nullptr)) {
+        g_object_unref(probe);
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    FAIL() << "arv-fake-gv-camera-0.8 did not answer on " << kGvAddress;
+  }
+
+  void KillCamera() {
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+      pid_ = -1;
+    }
+  }
+
+  void StopCamera() {
+    KillCamera();
+    if (lock_ >= 0) {
+      close(lock_);  // releases the lock
+      lock_ = -1;
+    }
+  }
+
+  AravisCameraOptions Options(TriggerMode trigger) const {
+    AravisCameraOptions o;
+    o.device = kGvAddress;
+    o.trigger = trigger;
+    o.frame_rate = 200.0;
+    o.frame_timeout_s = 1.0;
+    return o;
+  }
+
+  std::string serial_ = "VILC01";
+  pid_t pid_ = -1;
+  int lock_ = -1;
+};
+
+TEST_F(FakeGvCamera, IsDiscoveredAndOpenedBySerial) {
+  StartCamera();
+  const std::vector<CameraDeviceInfo> cameras = ListCameras();
+  const auto it = std::find_if(cameras.begin(), cameras.end(),
+                               [](const CameraDeviceInfo& c) { return c.serial == "VILC01"; });
+  ASSERT_NE(it, cameras.end());
+  EXPECT_EQ(it->id, "Aravis-Fake-VILC01");
+  EXPECT_EQ(it->address, kGvAddress);
+  EXPECT_EQ(it->interface, "GigEVision");
+  AravisCameraOptions o = Options(TriggerMode::kSoftware);
+  o.device = "VILC01";
+  o.width = 640;
+  o.height = 480;
+  o.binning = 1;
+  StatusOr<std::unique_ptr<AravisCamera>> camera = AravisCamera::Open(o);
+  ASSERT_TRUE(camera.ok()) << camera.status().message();
+  EXPECT_EQ((*camera)->info().model, "Fake");
+  EXPECT_EQ((*camera)->width(), 640);
+  EXPECT_EQ((*camera)->pixel_format(), "Mono8");
+  EXPECT_GT((*camera)->packet_size(), 0);
+}
+
+TEST_F(FakeGvCamera, SoftwareTriggerGivesOneRampFramePerTrigger) {
+  StartCamera();
+  AravisCameraOptions o = Options(TriggerMode::kSoftware);
+  o.gain = 1.0;  // scale 2
+  StatusOr<std::unique_ptr<AravisCamera>> camera = AravisCamera::Open(o);
+  ASSERT_TRUE(camera.ok()) << camera.status().message();
+  ASSERT_TRUE((*camera)->Start().ok());
+  int64_t last_host = 0;
+  for (int i = 0; i < 4; ++i) {
+    const int64_t triggered = AravisCamera::HostNowNs();
+    ASSERT_TRUE((*camera)->Trigger().ok());
+    StatusOr<CameraFrame> frame = (*camera)->NextFrame(2.0);
+    ASSERT_TRUE(frame.ok()) << frame.status().message();
+    ASSERT_TRUE(frame->ok()) << frame->status;
+    EXPECT_EQ(frame->grey.size(), cv::Size(512, 512));
+    EXPECT_EQ(RampMismatches(frame->grey, frame->frame_id, 2.0), 0);
+    // The simulator stamps with the host's clock: the mapped time lies
+    // between the trigger and now.
+    EXPECT_GE(frame->host_ns, triggered - 1'000'000);
+    EXPECT_LE(frame->host_ns, AravisCamera::HostNowNs());
+    EXPECT_GT(frame->host_ns, last_host);
+    last_host = frame->host_ns;
+  }
+  const CameraStats stats = (*camera)->stats();
+  EXPECT_EQ(stats.completed, 4);
+  EXPECT_EQ(stats.dropped, 0);
+  EXPECT_EQ(stats.incomplete, 0);
+}
+
+TEST_F(FakeGvCamera, FreeRunGrabWritesEveryFrameWithIncreasingTimestamps) {
+  StartCamera();
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "vilc_free_grab";
+  std::filesystem::remove_all(dir);
+  StatusOr<GrabReport> report = GrabFrames(Options(TriggerMode::kFree), 10, dir.string());
+  ASSERT_TRUE(report.ok()) << report.status().message();
+  EXPECT_EQ(report->error, "");
+  EXPECT_EQ(report->written, 10);
+  EXPECT_EQ(report->stats.dropped, 0);
+  for (size_t i = 1; i < report->frames.size(); ++i) {
+    EXPECT_GT(report->frames[i].device_ns, report->frames[i - 1].device_ns);
+    EXPECT_EQ(report->frames[i].frame_id % 65535, report->frames[i - 1].frame_id % 65535 + 1);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "0009.png"));
+  EXPECT_GT(report->fps, 50.0);
+}
+
+TEST_F(FakeGvCamera, SoftwareDriverTakesOneImagePerWaypoint) {
+  StartCamera();
+  AravisCameraDriver driver(Options(TriggerMode::kSoftware), 512, 512);
+  ASSERT_TRUE(driver.Arm(PlanOf(3)).ok());
+  StatusOr<std::optional<std::vector<cv::Mat>>> images =
+      driver.Collect(PlanOf(3), MotionWithTimes({0.0, 0.05, 0.1}));
+  ASSERT_TRUE(images.ok()) << images.status().message();
+  ASSERT_EQ((*images)->size(), 3U);
+  EXPECT_EQ((**images)[1].size(), cv::Size(512, 512));
+}
+
+// The controller output of the hardware trigger, played by software
+// triggers at the waypoint times (the simulator has no input line).
+void PulseAt(AravisCamera* camera, const std::vector<double>& times) {
+  const auto start = std::chrono::steady_clock::now();
+  for (double t : times) {
+    std::this_thread::sleep_until(start + std::chrono::duration<double>(t));
+    ASSERT_TRUE(camera->Trigger().ok());
+  }
+}
+
+TEST_F(FakeGvCamera, HardwareTriggerMatchesFramesAndReportsAMissingOne) {
+  StartCamera();
+  AravisCameraOptions o = Options(TriggerMode::kHardware);
+  o.trigger_source = "Software";
+  AravisCameraDriver driver(o, 512, 512);
+  const std::vector<double> times = {0.0, 0.15, 0.3, 0.45};
+  ASSERT_TRUE(driver.Arm(PlanOf(4)).ok());
+  PulseAt(driver.camera(), times);
+  StatusOr<std::optional<std::vector<cv::Mat>>> images =
+      driver.Collect(PlanOf(4), MotionWithTimes(times));
+  ASSERT_TRUE(images.ok()) << images.status().message();
+  EXPECT_EQ((*images)->size(), 4U);
+  // The pulse of waypoint 2 never reached the camera.
+  ASSERT_TRUE(driver.Arm(PlanOf(4)).ok());
+  PulseAt(driver.camera(), {0.0, 0.15, 0.45});
+  StatusOr<std::optional<std::vector<cv::Mat>>> missing =
+      driver.Collect(PlanOf(4), MotionWithTimes(times));
+  ASSERT_FALSE(missing.ok());
+  EXPECT_THAT(missing.status().message(),
+              HasSubstr("run 1: missing frame at waypoint 2 (3 frames for 4 waypoints)"));
+}
+
+TEST_F(FakeGvCamera, LostPacketsAreResentOrCountedNeverWritten) {
+  // 2 % of the GVSP packets lost. The simulator does not resend packets, so
+  // a frame of n packets comes whole with probability 0.98^n: 64 x 64 px are
+  // 3 data packets + leader and trailer (89 %), retried up to 3 times.
+  StartCamera({"-r", "20"});
+  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "vilc_lossy_grab";
+  std::filesystem::remove_all(dir);
+  AravisCameraOptions o = Options(TriggerMode::kSoftware);
+  o.width = 64;
+  o.height = 64;
+  StatusOr<GrabReport> report = GrabFrames(o, 10, dir.string());
+  ASSERT_TRUE(report.ok()) << report.status().message();
+  EXPECT_EQ(report->written, 10);
+  EXPECT_EQ(report->retried, report->stats.incomplete);
+  for (const GrabbedFrame& f : report->frames) {
+    EXPECT_EQ(f.file.empty(), f.status != "ok") << f.status;
+    if (!f.file.empty()) {
+      const cv::Mat grey = cv::imread(f.file, cv::IMREAD_UNCHANGED);
+      EXPECT_EQ(RampMismatches(grey, f.frame_id, 1.0), 0) << f.file;
+    }
+  }
+}
+
+TEST_F(FakeGvCamera, ACameraKilledMidRunFailsTheRunNamingIt) {
+  StartCamera();
+  AravisCameraDriver driver(Options(TriggerMode::kSoftware), 512, 512);
+  ASSERT_TRUE(driver.Arm(PlanOf(3)).ok());
+  KillCamera();
+  StatusOr<std::optional<std::vector<cv::Mat>>> images =
+      driver.Collect(PlanOf(3), MotionWithTimes({0.0, 0.05, 0.1}));
+  ASSERT_FALSE(images.ok());
+  EXPECT_THAT(images.status().message(), HasSubstr("run 1: camera 127.0.0.1: software trigger"));
+  EXPECT_EQ(driver.State().health, DriverHealth::kFault);
+  // Resumable: once the camera is back, the run is executed again.
+  StopCamera();
+  StartCamera();
+  ASSERT_TRUE(driver.Arm(PlanOf(3)).ok());
+  EXPECT_TRUE(driver.Collect(PlanOf(3), MotionWithTimes({0.0, 0.05, 0.1})).ok());
+}
+
+TEST_F(FakeGvCamera, ASecondControllerIsRefusedAsBusy) {
+  StartCamera();
+  StatusOr<std::unique_ptr<AravisCamera>> first = AravisCamera::Open(Options(TriggerMode::kFree));
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  StatusOr<std::unique_ptr<AravisCamera>> second = AravisCamera::Open(Options(TriggerMode::kFree));
+  ASSERT_FALSE(second.ok());
+  EXPECT_THAT(second.status().message(),
+              HasSubstr("camera 127.0.0.1 is busy: another program controls it"));
 }
 
 }  // namespace

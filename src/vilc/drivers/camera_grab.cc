@@ -59,8 +59,8 @@ StatusOr<CameraFrame> NextGrabFrame(AravisCamera& camera, const AravisCameraOpti
         attempt == kMaxRetries) {
       return frame;
     }
-    report->frames.push_back({"", frame->frame_id, frame->device_ns, frame->host_ns,
-                              frame->status, 0.0});
+    report->frames.push_back(
+        {"", frame->frame_id, frame->device_ns, frame->host_ns, frame->status, 0.0});
     ++report->retried;
   }
 }
@@ -81,9 +81,8 @@ void Summarize(const CameraStats& stats, double cpu_s, GrabReport* report) {
     }
   }
   report->seconds = static_cast<double>(last - first) / kNsPerS;
-  report->fps = report->written > 1 && report->seconds > 0.0
-                    ? (report->written - 1) / report->seconds
-                    : 0.0;
+  report->fps =
+      report->written > 1 && report->seconds > 0.0 ? (report->written - 1) / report->seconds : 0.0;
   report->cpu_per_frame_ms = report->written > 0 ? 1e3 * cpu_s / report->written : 0.0;
   report->latency_median_ms = 1e3 * Quantile(latencies, 0.5);
   report->latency_p99_ms = 1e3 * Quantile(latencies, 0.99);
@@ -118,6 +117,7 @@ StatusOr<GrabReport> GrabFrames(const AravisCameraOptions& options, int frames,
     return s;
   }
   int timeouts_in_a_row = 0;
+  int lost = 0;
   while (report.written < frames && report.error.empty()) {
     int64_t trigger_ns = 0;
     StatusOr<CameraFrame> frame = NextGrabFrame(camera, options, &report, &trigger_ns);
@@ -125,7 +125,11 @@ StatusOr<GrabReport> GrabFrames(const AravisCameraOptions& options, int frames,
       report.error = frame.status().message();
       break;
     }
-    GrabbedFrame out{"", frame->frame_id, frame->device_ns, frame->host_ns, frame->status,
+    GrabbedFrame out{"",
+                     frame->frame_id,
+                     frame->device_ns,
+                     frame->host_ns,
+                     frame->status,
                      static_cast<double>(frame->host_ns - trigger_ns) / kNsPerS};
     timeouts_in_a_row = frame->status == "timeout" ? timeouts_in_a_row + 1 : 0;
     if (frame->ok()) {
@@ -137,6 +141,9 @@ StatusOr<GrabReport> GrabFrames(const AravisCameraOptions& options, int frames,
     } else if (timeouts_in_a_row > kMaxRetries) {
       report.error = fmt::format("no frame from camera {} in {} s, {} times in a row",
                                  camera.info().id, options.frame_timeout_s, timeouts_in_a_row);
+    } else if (++lost > frames) {
+      report.error = fmt::format("{} frames lost for {} good ones (last: {}); check the link", lost,
+                                 report.written, frame->status);
     }
     report.frames.push_back(std::move(out));
   }

@@ -165,7 +165,8 @@ StatusOr<Cell> OpenCell(const ExperimentConfig& config) {
   if (!robot.ok()) {
     return robot.status();
   }
-  StatusOr<std::unique_ptr<CameraDriver>> camera = MakeCameraDriver(config.camera_driver, stage, model->camera);
+  StatusOr<std::unique_ptr<CameraDriver>> camera =
+      MakeCameraDriver(config.camera_driver, stage, model->camera);
   if (!camera.ok()) {
     return camera.status();
   }

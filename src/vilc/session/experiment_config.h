@@ -6,8 +6,9 @@
 //   robot: {driver: sim}         # sim (the simulated cell) | files (a real cell, file exchange)
 //   camera: {driver: sim, file: cam.yaml}  # the camera driver and the camera model file;
 //                                # aravis: a GenICam camera, {driver: aravis, device: ID,
-//                                #   trigger: software|hardware|free, ...} (drivers/aravis_camera.h)
-//                                # `camera: cam.yaml` gives the file alone (driver as the robot's)
+//                                #   trigger: software|hardware|free, ...}
+//                                (drivers/aravis_camera.h) # `camera: cam.yaml` gives the file
+//                                alone (driver as the robot's)
 //   driver: sim                  # older form: the same driver for robot and camera
 //   scenario: thesis             # sim: preset name or scenario file
 //                                # camera file: sim: overrides the scenario's; files: required

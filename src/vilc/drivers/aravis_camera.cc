@@ -420,14 +420,18 @@ bool AravisCamera::Impl::Answers() const {
 }
 
 // GigE frame ids run 1..65535 and skip 0: a jump larger than one is a frame
-// the camera sent and the host never got.
+// the camera sent and the host never got. A buffer without an id (its
+// leader lost) says nothing.
 void AravisCamera::Impl::CountDropped(uint64_t frame_id) {
-  if (last_frame_id) {
+  if (frame_id == 0) {
+    return;
+  }
+  if (last_frame_id && frame_id != *last_frame_id) {
     constexpr uint64_t kGvIds = 65535;
-    const uint64_t next = *last_frame_id % kGvIds + 1;
-    if (frame_id != next && frame_id > 0) {
-      const uint64_t gap = frame_id > *last_frame_id ? frame_id - *last_frame_id - 1
-                                                     : frame_id + kGvIds - *last_frame_id - 1;
+    const uint64_t gap = frame_id > *last_frame_id ? frame_id - *last_frame_id - 1
+                                                   : frame_id + kGvIds - *last_frame_id - 1;
+    // Far backwards is a restarted counter (a new acquisition), not a gap.
+    if (gap < kGvIds / 2) {
       stats.dropped += static_cast<int64_t>(gap);
     }
   }

@@ -321,13 +321,15 @@ class FakeGvCamera : public ::testing::Test {
     ASSERT_EQ(flock(lock_, LOCK_EX), 0);
     std::vector<std::string> args = {"arv-fake-gv-camera-0.8", "-i", kGvAddress, "-s", serial_};
     args.insert(args.end(), extra.begin(), extra.end());
+    // Built before fork: the child of a threaded process only execs.
+    std::vector<char*> argv;
+    argv.reserve(args.size() + 1);
+    for (std::string& a : args) {
+      argv.push_back(a.data());
+    }
+    argv.push_back(nullptr);
     pid_ = fork();
     if (pid_ == 0) {
-      std::vector<char*> argv;
-      for (std::string& a : args) {
-        argv.push_back(a.data());
-      }
-      argv.push_back(nullptr);
       const int devnull = open("/dev/null", O_WRONLY);
       dup2(devnull, STDOUT_FILENO);
       dup2(devnull, STDERR_FILENO);

@@ -48,9 +48,6 @@ class GErrorSlot {
 
 // Frames in flight a Collect waits for beyond the run's own duration.
 constexpr double kCollectMarginS = 2.0;
-// Hardware trigger: the largest disagreement between a frame's time and its
-// waypoint's (after the common offset), s.
-constexpr double kMatchToleranceS = 0.05;
 constexpr int64_t kNsPerS = 1'000'000'000;
 
 std::string Str(const char* text) { return text != nullptr ? text : ""; }
@@ -613,6 +610,25 @@ std::vector<int> MatchWithOffset(const std::vector<double>& frame_s,
   return match;
 }
 
+// The match of `offset`, then again with the median offset of its pairs (a
+// first pairing whose frame came late or early shifts every other one).
+std::vector<int> RefinedMatch(const std::vector<double>& frame_s,
+                              const std::vector<double>& waypoint_s, double offset,
+                              double tolerance_s) {
+  const std::vector<int> first = MatchWithOffset(frame_s, waypoint_s, offset, tolerance_s);
+  std::vector<double> offsets;
+  for (size_t w = 0; w < first.size(); ++w) {
+    if (first[w] >= 0) {
+      offsets.push_back(frame_s[static_cast<size_t>(first[w])] - waypoint_s[w]);
+    }
+  }
+  if (offsets.empty()) {
+    return first;
+  }
+  std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
+  return MatchWithOffset(frame_s, waypoint_s, offsets[offsets.size() / 2], tolerance_s);
+}
+
 }  // namespace
 
 StatusOr<std::vector<int>> MatchFramesToWaypoints(const std::vector<double>& frame_host_s,
@@ -635,7 +651,7 @@ StatusOr<std::vector<int>> MatchFramesToWaypoints(const std::vector<double>& fra
   for (size_t f = 0; f < std::min(kCandidates, frame_host_s.size()); ++f) {
     for (size_t w = 0; w < std::min(kCandidates, waypoint_s.size()); ++w) {
       const std::vector<int> match =
-          MatchWithOffset(frame_host_s, waypoint_s, frame_host_s[f] - waypoint_s[w], tolerance_s);
+          RefinedMatch(frame_host_s, waypoint_s, frame_host_s[f] - waypoint_s[w], tolerance_s);
       const auto count =
           static_cast<int>(std::count_if(match.begin(), match.end(), [](int m) { return m >= 0; }));
       if (count > best_count) {
@@ -713,9 +729,11 @@ StatusOr<AravisCameraOptions> AravisOptionsFromSettings(const DriverConfig& conf
     } else if (key == "exposure_us" || key == "gain") {
       s = ParseNumber(key, value, &number);
       (key == "gain" ? o.gain : o.exposure_us) = number;
-    } else if (key == "frame_rate" || key == "timeout_s") {
+    } else if (key == "frame_rate" || key == "timeout_s" || key == "match_tolerance_s") {
       s = ParseNumber(key, value, &number);
-      (key == "frame_rate" ? o.frame_rate : o.frame_timeout_s) = number;
+      (key == "frame_rate"  ? o.frame_rate
+       : key == "timeout_s" ? o.frame_timeout_s
+                            : o.match_tolerance_s) = number;
     } else if (key == "width" || key == "height" || key == "binning" || key == "packet_size") {
       s = ParseInt(key, value, 0,
                    key == "width"     ? &o.width
@@ -847,7 +865,8 @@ StatusOr<std::vector<cv::Mat>> AravisCameraDriver::CollectTimed(const RobotMotio
     ids.push_back(f.frame_id);
   }
   // Free-running frames are many: each waypoint takes the nearest one.
-  const double tolerance = hardware ? kMatchToleranceS : std::numeric_limits<double>::max();
+  const double tolerance =
+      hardware ? options_.match_tolerance_s : std::numeric_limits<double>::max();
   StatusOr<std::vector<int>> match =
       hardware
           ? MatchFramesToWaypoints(frame_s, ids, times, tolerance)

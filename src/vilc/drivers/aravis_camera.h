@@ -79,7 +79,10 @@ struct AravisCameraOptions {
   double frame_rate =
       0.0;  // AcquisitionFrameRate, 0: the camera's (a simulator polls its trigger at it)
   double frame_timeout_s = 3.0;  // longest wait for one frame
-  bool fake = false;             // enable the in-process Fake interface
+  // hardware: the largest disagreement between a frame's time and its
+  // waypoint's after the common offset, s.
+  double match_tolerance_s = 0.05;
+  bool fake = false;  // enable the in-process Fake interface
 };
 
 // How a device timestamp (ticks of `tick_hz` since the camera powered up)
@@ -177,7 +180,8 @@ StatusOr<std::vector<int>> MatchFramesToWaypoints(const std::vector<double>& fra
 
 // The settings of `camera: {driver: aravis, ...}`: device, trigger,
 // trigger_source, pixel_format, exposure_us, gain, width, height, offset_x,
-// offset_y, binning, packet_size, buffers, frame_rate, timeout_s, fake.
+// offset_y, binning, packet_size, buffers, frame_rate, timeout_s,
+// match_tolerance_s, fake.
 StatusOr<AravisCameraOptions> AravisOptionsFromSettings(const DriverConfig& config);
 
 class AravisCameraDriver : public CameraDriver {

@@ -470,8 +470,11 @@ TEST_F(FakeGvCamera, HardwareTriggerMatchesFramesAndReportsAMissingOne) {
   StartCamera();
   AravisCameraOptions o = Options(TriggerMode::kHardware);
   o.trigger_source = "Software";
+  // The simulator looks at its trigger 25 times a second: a frame comes up
+  // to 40 ms after its pulse (more on a loaded host).
+  o.match_tolerance_s = 0.1;
   AravisCameraDriver driver(o, 512, 512);
-  const std::vector<double> times = {0.0, 0.15, 0.3, 0.45};
+  const std::vector<double> times = {0.0, 0.3, 0.6, 0.9};
   ASSERT_TRUE(driver.Arm(PlanOf(4)).ok());
   PulseAt(driver.camera(), times);
   StatusOr<std::optional<std::vector<cv::Mat>>> images =
@@ -480,7 +483,7 @@ TEST_F(FakeGvCamera, HardwareTriggerMatchesFramesAndReportsAMissingOne) {
   EXPECT_EQ((*images)->size(), 4U);
   // The pulse of waypoint 2 never reached the camera.
   ASSERT_TRUE(driver.Arm(PlanOf(4)).ok());
-  PulseAt(driver.camera(), {0.0, 0.15, 0.45});
+  PulseAt(driver.camera(), {0.0, 0.3, 0.9});
   StatusOr<std::optional<std::vector<cv::Mat>>> missing =
       driver.Collect(PlanOf(4), MotionWithTimes(times));
   ASSERT_FALSE(missing.ok());

@@ -615,7 +615,7 @@ std::vector<int> MatchWithOffset(const std::vector<double>& frame_s,
 std::vector<int> RefinedMatch(const std::vector<double>& frame_s,
                               const std::vector<double>& waypoint_s, double offset,
                               double tolerance_s) {
-  const std::vector<int> first = MatchWithOffset(frame_s, waypoint_s, offset, tolerance_s);
+  std::vector<int> first = MatchWithOffset(frame_s, waypoint_s, offset, tolerance_s);
   std::vector<double> offsets;
   for (size_t w = 0; w < first.size(); ++w) {
     if (first[w] >= 0) {

@@ -19,6 +19,7 @@
 #include "vilc/experiment/session_runner.h"
 #include "vilc/experiment/trial_summary.h"
 #include "vilc/geometry/pose_yaml.h"
+#include "vilc/report/demo_summary.h"
 #include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
 
@@ -270,6 +271,7 @@ struct DemoState {
 };
 
 std::string DemoStatePath(const std::string& out) { return out + "/demo.json"; }
+constexpr const char* kDemoStateSchema = "vilc-demo/1";
 
 // The camera file of a demo: the one it was given, or the mode's of the plan.
 std::string DemoCamera(const DemoState& state, const DemoPlan& plan) {
@@ -280,7 +282,7 @@ std::string DemoCamera(const DemoState& state, const DemoPlan& plan) {
 }
 
 Status WriteDemoState(const std::string& out, const DemoState& state) {
-  const Json json = {{"schema", "vilc-demo/1"},
+  const Json json = {{"schema", kDemoStateSchema},
                      {"mode", state.full ? "full" : "default"},
                      {"camera", state.camera},
                      {"runs", state.runs},
@@ -386,121 +388,99 @@ std::string TrialRecordPath(const std::string& out, const DemoTrial& trial) {
   return fmt::format("{}/trials/{}.json", out, TrialName(trial));
 }
 
-Json TrialIdentity(const DemoTrial& trial, const std::string& camera) {
-  return {{"name", TrialName(trial)},
-          {"kind", trial.kind},
-          {"law", LawLabel(trial)},
-          {"speed", trial.speed},
-          {"max_runs", trial.runs},
-          {"learning", trial.learning()},
-          {"static_mount", trial.static_mount()},
-          {"camera", fs::path(camera).filename().string()}};
+report::DemoTrialIdentity TrialIdentity(const DemoTrial& trial, const std::string& camera) {
+  return {TrialName(trial),     trial.kind,
+          LawLabel(trial),      trial.speed,
+          trial.runs,           trial.learning(),
+          trial.static_mount(), fs::path(camera).filename().string()};
 }
 
-// The record of a finished trial, or nullopt if it has not finished.
-StatusOr<std::optional<Json>> ReadTrialRecord(const std::string& out, const DemoTrial& trial,
-                                              const std::string& camera) {
+// The record of a finished trial, or nullopt if it has not finished. Its
+// identity is checked before its summary is read.
+StatusOr<std::optional<report::DemoTrialRecord>> ReadTrialRecord(const std::string& out,
+                                                                 const DemoTrial& trial,
+                                                                 const std::string& camera) {
   const std::string path = TrialRecordPath(out, trial);
   if (!fs::exists(path)) {
-    return std::optional<Json>();
+    return std::optional<report::DemoTrialRecord>();
   }
-  StatusOr<std::string> text = ReadTextFile(path);
-  if (!text.ok()) {
-    return text.status();
+  StatusOr<Json> json = ReadJson(path);
+  if (!json.ok()) {
+    return json.status();
   }
-  Json record;
-  try {
-    record = Json::parse(*text);
-    if (record.at("schema") != "vilc-demo-trial/1" || !record.at("summary").is_object() ||
-        !record.at("compute_time_s").is_number()) {
-      return ParseError("{}: not a vilc-demo-trial/1 record", path);
-    }
-  } catch (const nlohmann::json::exception& e) {
-    return ParseError("{}: {}", path, e.what());
+  StatusOr<report::DemoTrialIdentity> identity = report::DemoTrialIdentityFromJson(*json, path);
+  if (!identity.ok()) {
+    return identity.status();
   }
-  if (record.at("trial") != TrialIdentity(trial, camera)) {
+  if (const report::DemoTrialIdentity expected = TrialIdentity(trial, camera);
+      *identity != expected) {
     return InvalidArgument("{} is a trial of another demo: it was made for {}, this demo's is {}",
-                           path, record.at("trial").dump(), TrialIdentity(trial, camera).dump());
+                           path, json->at("trial").dump(), expected.ToJson().dump());
   }
-  return std::optional<Json>(std::move(record));
+  StatusOr<report::DemoTrialRecord> record = report::DemoTrialRecordFromJson(*json, path);
+  if (!record.ok()) {
+    return record.status();
+  }
+  return std::optional<report::DemoTrialRecord>(std::move(record).value());
 }
 
-// Writes the record of a finished trial; the record.
-StatusOr<Json> WriteTrialRecord(const std::string& out, const DemoTrial& trial,
-                                const std::string& camera, double compute_time_s, Json summary) {
+// Writes the record of a finished trial.
+Status WriteTrialRecord(const std::string& out, const DemoTrial& trial,
+                        const report::DemoTrialRecord& record) {
   std::error_code ec;
   fs::create_directories(out + "/trials", ec);
   if (ec) {
     return IoError("cannot create '{}/trials': {}", out, ec.message());
   }
-  Json record = {{"schema", "vilc-demo-trial/1"},
-                 {"trial", TrialIdentity(trial, camera)},
-                 {"compute_time_s", compute_time_s},
-                 {"summary", std::move(summary)}};
-  if (Status s = WriteFileAtomic(TrialRecordPath(out, trial), record.dump(1) + "\n"); !s.ok()) {
-    return s;
-  }
-  return record;
+  return WriteFileAtomic(TrialRecordPath(out, trial), record.ToJson().dump(1) + "\n");
 }
 
 // Table 4.5 (static) or Fig. 4.9 (drift) from a trial without learning.
-Json StaticEntry(const Json& trial) {
+report::StaticBaseline StaticEntry(const report::TrialRecord& trial) {
   std::vector<double> ep, er, tp, tr;
-  for (const auto& r : trial["runs"]) {
-    ep.push_back(r["ate_estimated"]["position_m"].get<double>());
-    er.push_back(r["ate_estimated"]["rotation_rad"].get<double>());
-    if (r.contains("ate_true")) {
-      tp.push_back(r["ate_true"]["position_m"].get<double>());
-      tr.push_back(r["ate_true"]["rotation_rad"].get<double>());
+  for (const report::RunResult& r : trial.runs) {
+    ep.push_back(r.ate_estimated.position_m);
+    er.push_back(r.ate_estimated.rotation_rad);
+    if (r.ate_true) {
+      tp.push_back(r.ate_true->position_m);
+      tr.push_back(r.ate_true->rotation_rad);
     }
   }
   const auto entry = [](const std::vector<double>& p, const std::vector<double>& r) {
     const auto [pm, ps] = MeanAndStd(p);
     const auto [rm, rs] = MeanAndStd(r);
-    return Json{
-        {"position_m", pm}, {"position_std_m", ps}, {"rotation_rad", rm}, {"rotation_std_rad", rs}};
+    return report::AteStats{pm, rm, ps, rs};
   };
-  return {{"speed", trial["speed"]},
-          {"runs", trial["runs"].size()},
-          {"tcp_velocity_mps", trial["tcp_velocity_mps"]},
-          {"ate_estimated", entry(ep, er)},
-          {"ate_true", entry(tp, tr)}};
-}
-
-// Fig. 4.9: the ATE of each run against run 1 (`drift_from_first_run` of a
-// trial without learning; docs/report.md).
-Json DriftRuns(const Json& summary) {
-  Json runs = Json::array();
-  for (const auto& r : summary.value("drift_from_first_run", Json::array())) {
-    runs.push_back({{"run", r["run"]},
-                    {"ate_estimated", r["ate_estimated"]},
-                    {"ate_true", r.value("ate_true", Json(nullptr))}});
-  }
-  return runs;
+  return {trial.speed, static_cast<int>(trial.runs.size()), trial.tcp_velocity_mps, entry(ep, er),
+          entry(tp, tr)};
 }
 
 // The finished trials' records, sorted into the summary's parts.
 struct DemoResults {
-  Json learning = Json::array();
-  Json baseline = Json::array();
-  Json drift;
-  std::map<double, Json> rigid;  // Fig. 4.9's rigid mount: the static trials' drift, by speed
-  double compute_time_s = 0.0;   // of the finished trials, wherever they ran
+  std::vector<report::TrialRecord> learning;
+  std::vector<report::StaticBaseline> baseline;
+  std::optional<report::DriftSection> drift;
+  // Fig. 4.9's rigid mount: the static trials' drift, by speed
+  std::map<double, std::vector<report::DriftEntry>> rigid;
+  double compute_time_s = 0.0;  // of the finished trials, wherever they ran
   std::vector<std::string> pending;
 
-  void Add(const DemoTrial& trial, const Json& record) {
-    const Json& summary = record.at("summary");
-    compute_time_s += record.at("compute_time_s").get<double>();
+  void Add(const DemoTrial& trial, const report::DemoTrialRecord& record) {
+    const report::TrialRecord& summary = record.summary;
+    compute_time_s += record.compute_time_s;
+    // Fig. 4.9: the ATE of each run against run 1 (`drift_from_first_run` of a
+    // trial without learning; docs/report.md). A record without the field
+    // predates it: `vilc report` of its session gives the trial with it.
+    const std::vector<report::DriftEntry> runs =
+        summary.drift_from_first_run.value_or(std::vector<report::DriftEntry>());
     if (trial.kind == "static") {
       baseline.push_back(StaticEntry(summary));
-      if (Json runs = DriftRuns(summary); !runs.empty()) {
-        rigid[trial.speed] = std::move(runs);
+      if (!runs.empty()) {
+        rigid[trial.speed] = runs;
       }
     } else if (trial.kind == "drift") {
-      // A record without the field predates it: `vilc report` of its
-      // session gives the trial with it.
-      if (Json runs = DriftRuns(summary); !runs.empty()) {
-        drift = {{"speed", trial.speed}, {"runs", std::move(runs)}};
+      if (!runs.empty()) {
+        drift = report::DriftSection{trial.speed, runs, std::nullopt};
       }
     } else {
       learning.push_back(summary);
@@ -508,12 +488,12 @@ struct DemoResults {
   }
 
   // The drift section, with the static trial at the drift's speed as the
-  // rigid mount (the thesis' reference); null without a drift trial.
-  Json Drift() const {
-    Json out = drift;
-    if (!out.is_null()) {
-      if (auto it = rigid.find(out["speed"].get<double>()); it != rigid.end()) {
-        out["rigid"] = it->second;
+  // rigid mount (the thesis' reference); nullopt without a drift trial.
+  std::optional<report::DriftSection> Drift() const {
+    std::optional<report::DriftSection> out = drift;
+    if (out) {
+      if (auto it = rigid.find(out->speed); it != rigid.end()) {
+        out->rigid = it->second;
       }
     }
     return out;
@@ -522,9 +502,9 @@ struct DemoResults {
 
 // Runs (or continues) the session of one trial to its end; its summary.
 // `on_run` is called after every run's update.
-StatusOr<Json> RunTrial(const std::string& dir, const DemoTrial& trial, const std::string& camera,
-                        const DemoPlan& plan, bool quiet, std::ostream& err,
-                        const std::function<Status()>& on_run) {
+StatusOr<report::TrialRecord> RunTrial(const std::string& dir, const DemoTrial& trial,
+                                       const std::string& camera, const DemoPlan& plan, bool quiet,
+                                       std::ostream& err, const std::function<Status()>& on_run) {
   StatusOr<Session> session = TrialSession(dir, TrialConfig(trial, camera, plan));
   if (!session.ok()) {
     return session.status();
@@ -605,8 +585,8 @@ DemoOutcome RunPendingTrial(const DemoOptions& options, const DemoPlan& plan,
   // A resumed trial adds to its time; one without a session starts anew
   // (e.g. rerun after its record and session were removed).
   clock->StartTrial(name, fs::exists(session_dir) ? state->trial_time_s[name] : 0.0);
-  StatusOr<Json> summary = RunTrial(session_dir, trial, camera, plan, options.quiet, progress,
-                                    [clock]() { return clock->Save(); });
+  StatusOr<report::TrialRecord> summary = RunTrial(session_dir, trial, camera, plan, options.quiet,
+                                                   progress, [clock]() { return clock->Save(); });
   if (!summary.ok()) {
     return Failed(summary.status(), true);
   }
@@ -614,12 +594,12 @@ DemoOutcome RunPendingTrial(const DemoOptions& options, const DemoPlan& plan,
     return Failed(s);
   }
   clock->EndTrial();
-  StatusOr<Json> written = WriteTrialRecord(options.out, trial, camera, state->trial_time_s[name],
-                                            std::move(summary).value());
-  if (!written.ok()) {
-    return Failed(written.status());
+  const report::DemoTrialRecord record{TrialIdentity(trial, camera), state->trial_time_s[name],
+                                       std::move(summary).value()};
+  if (Status s = WriteTrialRecord(options.out, trial, record); !s.ok()) {
+    return Failed(s);
   }
-  results->Add(trial, *written);
+  results->Add(trial, record);
   return {};
 }
 
@@ -631,7 +611,8 @@ DemoOutcome RunTrials(const DemoOptions& options, const DemoPlan& plan,
                       DemoResults* results) {
   for (const DemoTrial& trial : trials) {
     const std::string name = TrialName(trial);
-    StatusOr<std::optional<Json>> record = ReadTrialRecord(options.out, trial, camera);
+    StatusOr<std::optional<report::DemoTrialRecord>> record =
+        ReadTrialRecord(options.out, trial, camera);
     if (!record.ok()) {
       return Failed(record.status());
     }
@@ -654,8 +635,9 @@ DemoOutcome RunTrials(const DemoOptions& options, const DemoPlan& plan,
 }
 
 // summary.json of the demo from its trials' records.
-Json DemoSummaryJson(const DemoPlan& plan, const DemoState& state, const std::string& camera,
-                     const std::vector<DemoTrial>& trials, DemoResults results) {
+report::DemoSummary DemoSummaryOf(const DemoPlan& plan, const DemoState& state,
+                                  const std::string& camera, const std::vector<DemoTrial>& trials,
+                                  DemoResults results) {
   Json laws = Json::array();
   for (const DemoTrial& trial : trials) {
     if (trial.learning() && std::find(laws.begin(), laws.end(), LawLabel(trial)) == laws.end()) {
@@ -671,17 +653,12 @@ Json DemoSummaryJson(const DemoPlan& plan, const DemoState& state, const std::st
                        {"mode", mode}};
   // Wall time: the compute time of the trials, over all invocations and
   // wherever they ran, not the time the demo was stopped.
-  Json summary = SummaryOf(mode, results.compute_time_s, config, std::move(results.learning));
-  summary["invocations"] = state.invocations;
-  if (!results.baseline.empty()) {
-    summary["static_baseline"] = results.baseline;
-  }
-  if (Json drift = results.Drift(); !drift.is_null()) {
-    summary["drift"] = std::move(drift);
-  }
-  if (!results.pending.empty()) {
-    summary["pending_trials"] = results.pending;
-  }
+  report::DemoSummary summary =
+      SummaryOf(mode, results.compute_time_s, config, std::move(results.learning));
+  summary.invocations = state.invocations;
+  summary.static_baseline = std::move(results.baseline);
+  summary.drift = results.Drift();
+  summary.pending_trials = std::move(results.pending);
   return summary;
 }
 
@@ -748,7 +725,7 @@ DemoOutcome RunDemo(const DemoOptions& options, std::ostream& progress) {
   outcome.compute_time_s = results.compute_time_s;
   outcome.message = DemoMessage(options, trials, results);
   if (Status s = WriteSummary(options.out,
-                              DemoSummaryJson(*plan, state, camera, trials, std::move(results)));
+                              DemoSummaryOf(*plan, state, camera, trials, std::move(results)));
       !s.ok()) {
     return Failed(s);
   }

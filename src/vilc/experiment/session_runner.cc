@@ -8,7 +8,6 @@
 
 #include "vilc/experiment/trial_summary.h"
 #include "vilc/report/report.h"
-#include "vilc/report/summary.h"
 #include "vilc/util/file_io.h"
 
 namespace vilc {
@@ -71,24 +70,27 @@ StatusOr<Session> CreateSession(const std::string& dir, const ExperimentConfig& 
   return Session::Create(dir, config);
 }
 
-Status WriteSummary(const std::string& dir, const Json& summary) {
+Status WriteSummary(const std::string& dir, const report::DemoSummary& summary) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) {
     return IoError("cannot create '{}': {}", dir, ec.message());
   }
-  if (Status s = WriteFileAtomic(dir + "/summary.json", summary.dump(2) + "\n"); !s.ok()) {
+  const Json json = summary.ToJson();
+  if (Status s = WriteFileAtomic(dir + "/summary.json", json.dump(2) + "\n"); !s.ok()) {
     return s;
   }
-  return report::WriteReport(nlohmann::json::parse(summary.dump()), dir);
+  return report::WriteReport(nlohmann::json::parse(json.dump()), dir);
 }
 
-Json SummaryOf(const std::string& mode, double wall_time, const Json& config, Json trials) {
-  return {{"schema", report::kSummarySchema},
-          {"wall_time_s", wall_time},
-          {"mode", mode},
-          {"config", config},
-          {"trials", std::move(trials)}};
+report::DemoSummary SummaryOf(const std::string& mode, double wall_time, const Json& config,
+                              std::vector<report::TrialRecord> trials) {
+  report::DemoSummary summary;
+  summary.wall_time_s = wall_time;
+  summary.mode = mode;
+  summary.config = config;
+  summary.trials = std::move(trials);
+  return summary;
 }
 
 SessionOutcome RunSession(Session session, const std::function<void(const Progress&)>& progress) {
@@ -102,18 +104,19 @@ SessionOutcome RunSession(Session session, const std::function<void(const Progre
     return result;
   }
   const Session& s = opened->experiment->session();
-  StatusOr<Json> trial = TrialSummary(s, opened->cell.speed, opened->experiment->cell());
+  StatusOr<report::TrialRecord> trial =
+      TrialSummary(s, opened->cell.speed, opened->experiment->cell());
   if (!trial.ok()) {
     return SessionOutcome::Failed(SessionPhase::kSummary, trial.status());
   }
+  result.runs = static_cast<int>(trial->runs.size());
   const double wall = std::chrono::duration<double>(Clock::now() - start).count();
-  const Json summary =
-      SummaryOf("session", wall, SessionConfigJson(s.config()), Json::array({*trial}));
+  const report::DemoSummary summary =
+      SummaryOf("session", wall, SessionConfigJson(s.config()), {std::move(trial).value()});
   if (Status st = WriteSummary(s.ReportDir(), summary); !st.ok()) {
     return SessionOutcome::Failed(SessionPhase::kWrite, st);
   }
   result.report_dir = s.ReportDir();
-  result.runs = static_cast<int>((*trial)["runs"].size());
   return result;
 }
 
@@ -140,17 +143,17 @@ SessionOutcome ReportSession(const Session& session, const std::string& dir) {
   if (!cell.ok()) {
     return SessionOutcome::Failed(SessionPhase::kOpen, cell.status());
   }
-  StatusOr<Json> trial = TrialSummary(session, *speed, *cell);
+  StatusOr<report::TrialRecord> trial = TrialSummary(session, *speed, *cell);
   if (!trial.ok()) {
     return SessionOutcome::Failed(SessionPhase::kSummary, trial.status());
   }
   SessionOutcome result;
   result.session_dir = session.dir();
   result.report_dir = dir.empty() ? session.ReportDir() : dir;
-  result.runs = static_cast<int>((*trial)["runs"].size());
-  if (Status s = WriteSummary(
-          result.report_dir,
-          SummaryOf("session", 0.0, SessionConfigJson(session.config()), Json::array({*trial})));
+  result.runs = static_cast<int>(trial->runs.size());
+  if (Status s = WriteSummary(result.report_dir,
+                              SummaryOf("session", 0.0, SessionConfigJson(session.config()),
+                                        {std::move(trial).value()}));
       !s.ok()) {
     return SessionOutcome::Failed(SessionPhase::kWrite, s);
   }

@@ -7,11 +7,13 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "vilc/drivers/cell.h"
 #include "vilc/experiment/experiment.h"
+#include "vilc/report/demo_summary.h"
 #include "vilc/session/session.h"
 
 namespace vilc {
@@ -63,13 +65,13 @@ SessionOutcome StepSession(Session session, bool process_data,
 // SESSION/report), read only: the session may be running elsewhere.
 SessionOutcome ReportSession(const Session& session, const std::string& dir);
 
-// summary.json (schema vilc-summary/1, docs/report.md) and the report page
+// summary.json (report::kSummarySchema, docs/report.md) and the report page
 // (report/report.h) in `dir`.
-Status WriteSummary(const std::string& dir, const nlohmann::ordered_json& summary);
+Status WriteSummary(const std::string& dir, const report::DemoSummary& summary);
 
 // A summary of `trials` (docs/report.md).
-nlohmann::ordered_json SummaryOf(const std::string& mode, double wall_time,
-                                 const nlohmann::ordered_json& config,
-                                 nlohmann::ordered_json trials);
+report::DemoSummary SummaryOf(const std::string& mode, double wall_time,
+                              const nlohmann::ordered_json& config,
+                              std::vector<report::TrialRecord> trials);
 
 }  // namespace vilc

@@ -23,17 +23,18 @@ constexpr int kFinalRuns = 5;
 constexpr double kConvergedPosition = 3e-3;  // m
 constexpr double kConvergedRotation = 4e-3;  // rad
 
-Json FinalAte(const std::vector<double>& position, const std::vector<double>& rotation) {
+report::AteStats FinalAte(const std::vector<double>& position,
+                          const std::vector<double>& rotation) {
   const size_t k = std::min<size_t>(kFinalRuns, position.size());
   const auto [p, ps] = MeanAndStd(std::vector<double>(position.end() - k, position.end()));
   const auto [r, rs] = MeanAndStd(std::vector<double>(rotation.end() - k, rotation.end()));
-  return {{"position_m", p}, {"rotation_rad", r}, {"position_std_m", ps}, {"rotation_std_rad", rs}};
+  return {p, r, ps, rs};
 }
 
-Json Converged(const std::vector<double>& position, const std::vector<double>& rotation) {
-  const std::optional<int> p = ConvergenceIteration(position, kConvergedPosition);
-  const std::optional<int> r = ConvergenceIteration(rotation, kConvergedRotation);
-  return {{"position", p ? Json(*p) : Json(nullptr)}, {"rotation", r ? Json(*r) : Json(nullptr)}};
+report::ConvergedRun Converged(const std::vector<double>& position,
+                               const std::vector<double>& rotation) {
+  return {ConvergenceIteration(position, kConvergedPosition),
+          ConvergenceIteration(rotation, kConvergedRotation)};
 }
 
 // The flange's |a| at the high-acceleration waypoints of the reference run (the
@@ -158,8 +159,9 @@ StatusOr<TrajectoryError> EstimatedAteBetween(const RunCameraPoses& first,
 // from run 1, as the ATE of run j's camera poses against run 1's (estimated;
 // true when recorded). Run 1 is 0 by definition; the ATE against the reference
 // run (the runs' `ate_*`) adds the deviation that run 1 already had.
-StatusOr<Json> DriftFromFirstRun(const Session& session, const CellModel& cell,
-                                 const std::vector<int>& runs) {
+StatusOr<std::vector<report::DriftEntry>> DriftFromFirstRun(const Session& session,
+                                                            const CellModel& cell,
+                                                            const std::vector<int>& runs) {
   StatusOr<JointTable> reference_joints =
       ReadJointTable(session.RunDir(0) + "/joints.csv", cell.rig.robot.num_joints());
   if (!reference_joints.ok()) {
@@ -169,7 +171,7 @@ StatusOr<Json> DriftFromFirstRun(const Session& session, const CellModel& cell,
   for (const JointVector& q : reference_joints->joints) {
     reference.push_back(cell.rig.WorldFromCamera(q));
   }
-  Json drift = Json::array();
+  std::vector<report::DriftEntry> drift;
   std::optional<RunCameraPoses> first;
   for (const int run : runs) {
     StatusOr<RunCameraPoses> poses = ReadRunCameraPoses(session, run, reference);
@@ -183,14 +185,13 @@ StatusOr<Json> DriftFromFirstRun(const Session& session, const CellModel& cell,
     if (!estimated.ok()) {
       return InvalidArgument("run {}: no waypoint estimated in both it and run {}", run, runs[0]);
     }
-    Json entry = {{"run", run},
-                  {"ate_estimated", AteJson(estimated->ate_position, estimated->ate_rotation)}};
+    report::DriftEntry entry{run, {estimated->ate_position, estimated->ate_rotation}, {}};
     if (!first->truth.empty() && !poses->truth.empty()) {
       StatusOr<TrajectoryError> truth = ComputeTrajectoryError(first->truth, poses->truth);
       if (!truth.ok()) {
         return truth.status();
       }
-      entry["ate_true"] = AteJson(truth->ate_position, truth->ate_rotation);
+      entry.ate_true = report::AtePair{truth->ate_position, truth->ate_rotation};
     }
     drift.push_back(std::move(entry));
   }
@@ -227,36 +228,36 @@ StatusOr<std::vector<report::RunResult>> ReadCompletedRuns(const Session& sessio
 // The counts over all runs: clamps, rollbacks, fallbacks, failed waypoints,
 // and the waypoints whose joint error was not "ok", by status (an arm
 // configuration change or an IK failure keeps the waypoint's command).
-Json Counts(const std::vector<report::RunResult>& results) {
-  int clamps = 0;
-  int rollbacks = 0;
-  int fallbacks = 0;
-  int failed = 0;
-  Json statuses = Json::object();
+report::TrialCounts Counts(const std::vector<report::RunResult>& results) {
+  report::TrialCounts counts;
+  auto& statuses = counts.waypoint_status;
   for (const report::RunResult& r : results) {
-    clamps += r.clamps;
-    rollbacks += r.rolled_back ? 1 : 0;
-    fallbacks += r.fallbacks;
-    failed += r.failed_waypoints;
+    counts.clamps += r.clamps;
+    counts.rollbacks += r.rolled_back ? 1 : 0;
+    counts.fallbacks += r.fallbacks;
+    counts.failed_waypoints += r.failed_waypoints;
     for (const auto& [name, n] : r.waypoint_status) {
-      if (name != "ok") {
-        statuses[name] = statuses.value(name, 0) + n;
+      if (name == "ok") {
+        continue;
+      }
+      const auto it = std::find_if(statuses.begin(), statuses.end(),
+                                   [&name](const auto& status) { return status.first == name; });
+      if (it == statuses.end()) {
+        statuses.emplace_back(name, n);
+      } else {
+        it->second += n;
       }
     }
   }
-  return {{"clamps", clamps},
-          {"rollbacks", rollbacks},
-          {"fallbacks", fallbacks},
-          {"failed_waypoints", failed},
-          {"waypoint_status", statuses}};
+  return counts;
 }
 
 // Table 4.7 over the runs: the mean dynamic ATE and, where the reference run
 // has times, the mean peak acceleration of the flange and the inertial force
 // m a of the payload on it ("theoretical inertia"); null without a dynamic
 // ATE.
-StatusOr<Json> DynamicAteOfTrial(const Session& session, const CellModel& cell,
-                                 const std::vector<report::RunResult>& results) {
+StatusOr<std::optional<report::DynamicAte>> DynamicAteOfTrial(
+    const Session& session, const CellModel& cell, const std::vector<report::RunResult>& results) {
   std::vector<double> dyn_p, dyn_r;
   for (const report::RunResult& r : results) {
     if (r.dynamic_ate_estimated) {
@@ -265,12 +266,11 @@ StatusOr<Json> DynamicAteOfTrial(const Session& session, const CellModel& cell,
     }
   }
   if (dyn_p.empty()) {
-    return Json(nullptr);
+    return std::optional<report::DynamicAte>();
   }
   const auto [p, ps] = MeanAndStd(dyn_p);
   const auto [r, rs] = MeanAndStd(dyn_r);
-  Json dynamic = {
-      {"position_m", p}, {"position_std_m", ps}, {"rotation_rad", r}, {"rotation_std_rad", rs}};
+  report::DynamicAte dynamic{std::nullopt, std::nullopt, {p, r, ps, rs}};
   StatusOr<std::optional<PeakTcpAcceleration>> peak = PeakTcpAcceleration::Of(session, cell);
   if (!peak.ok()) {
     return peak.status();
@@ -290,21 +290,17 @@ StatusOr<Json> DynamicAteOfTrial(const Session& session, const CellModel& cell,
   }
   if (!tcp_acceleration.empty()) {
     const double a = MeanAndStd(tcp_acceleration).first;
-    dynamic["tcp_acceleration_mps2"] = a;
+    dynamic.tcp_acceleration_mps2 = a;
     if (cell.payload_mass_kg > 0.0) {
-      dynamic["inertia_n"] = cell.payload_mass_kg * a;
+      dynamic.inertia_n = cell.payload_mass_kg * a;
     }
   }
-  return dynamic;
-}
-
-Json AteOf(const report::AtePair& ate) {
-  return {{"position_m", ate.position_m}, {"rotation_rad", ate.rotation_rad}};
+  return std::optional<report::DynamicAte>(dynamic);
 }
 
 // The ATE series of Table 4.6: convergence run and final ATE, estimated and
 // (with the truth) true.
-void AddConvergence(const std::vector<report::RunResult>& results, Json* trial) {
+void AddConvergence(const std::vector<report::RunResult>& results, report::TrialRecord* trial) {
   std::vector<double> est_p, est_r, true_p, true_r;
   for (const report::RunResult& r : results) {
     est_p.push_back(r.ate_estimated.position_m);
@@ -314,64 +310,63 @@ void AddConvergence(const std::vector<report::RunResult>& results, Json* trial) 
       true_r.push_back(r.ate_true->rotation_rad);
     }
   }
-  (*trial)["converged_run"] = Converged(est_p, est_r);
-  (*trial)["final_ate_estimated"] = FinalAte(est_p, est_r);
+  trial->converged_run = Converged(est_p, est_r);
+  trial->final_ate_estimated = FinalAte(est_p, est_r);
   if (!true_p.empty()) {
-    (*trial)["converged_run_true"] = Converged(true_p, true_r);
-    (*trial)["final_ate_true"] = FinalAte(true_p, true_r);
+    trial->converged_run_true = Converged(true_p, true_r);
+    trial->final_ate_true = FinalAte(true_p, true_r);
   }
+}
+
+// The trial's identity and its first run (thesis Table 4.8 "Initial": the
+// reference run's execution time).
+report::TrialRecord TrialHead(const Session& session, double speed,
+                              const report::RunResult& first) {
+  report::TrialRecord trial;
+  trial.law = LawLabel(session.config());
+  trial.name = fmt::format("{}@{:.0f}%", trial.law, 100.0 * speed);
+  trial.speed = speed;
+  trial.session = session.dir();
+  trial.tcp_velocity_mps = {first.tcp_velocity_mean_mps, first.tcp_velocity_std_mps};
+  trial.initial_ate = first.ate_true ? *first.ate_true : first.ate_estimated;
+  const StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
+  trial.initial_execution_time_s =
+      reference.ok() && reference->has_times() ? reference->times.back() : first.execution_time_s;
+  return trial;
 }
 
 }  // namespace
 
-StatusOr<Json> TrialSummary(const Session& session, double speed, const CellModel& cell) {
+StatusOr<report::TrialRecord> TrialSummary(const Session& session, double speed,
+                                           const CellModel& cell) {
   StatusOr<std::vector<report::RunResult>> results = ReadCompletedRuns(session);
   if (!results.ok()) {
     return results.status();
   }
-  const report::RunResult& first = results->front();
-  Json trial;
-  const std::string law = LawLabel(session.config());
-  trial["name"] = fmt::format("{}@{:.0f}%", law, 100.0 * speed);
-  trial["law"] = law;
-  trial["speed"] = speed;
-  trial["session"] = session.dir();
-  trial["tcp_velocity_mps"] = {{"mean", first.tcp_velocity_mean_mps},
-                               {"std", first.tcp_velocity_std_mps}};
-  trial["initial_ate"] = AteOf(first.ate_true ? *first.ate_true : first.ate_estimated);
-  // Table 4.8 "Initial": the reference run.
-  const StatusOr<JointTable> reference = ReadJointTable(session.RunDir(0) + "/joints.csv");
-  trial["initial_execution_time_s"] =
-      reference.ok() && reference->has_times() ? reference->times.back() : first.execution_time_s;
-  Json runs = Json::array();
-  std::vector<int> completed;
-  for (const report::RunResult& r : *results) {
-    runs.push_back(r.ToJson());
-    completed.push_back(r.run);
-  }
-  trial["runs"] = std::move(runs);
+  report::TrialRecord trial = TrialHead(session, speed, results->front());
+  trial.runs = *results;
   AddConvergence(*results, &trial);
-  StatusOr<Json> dynamic = DynamicAteOfTrial(session, cell, *results);
+  StatusOr<std::optional<report::DynamicAte>> dynamic = DynamicAteOfTrial(session, cell, *results);
   if (!dynamic.ok()) {
     return dynamic.status();
   }
-  if (!dynamic->is_null()) {
-    trial["dynamic_ate"] = std::move(dynamic).value();
-  }
+  trial.dynamic_ate = *dynamic;
   const auto at = [&results](size_t run) {
-    return run <= results->size() ? Json((*results)[run - 1].execution_time_s) : Json(nullptr);
+    return run <= results->size() ? std::optional<double>((*results)[run - 1].execution_time_s)
+                                  : std::nullopt;
   };
-  trial["execution_time_s"] = {{"initial", trial["initial_execution_time_s"]},
-                               {"run_1", at(1)},
-                               {"run_50", at(50)},
-                               {"run_100", at(100)}};
-  trial["counts"] = Counts(*results);
+  trial.execution_time_s = {trial.initial_execution_time_s, at(1), at(50), at(100)};
+  trial.counts = Counts(*results);
   if (!session.config().learning) {
-    StatusOr<Json> drift = DriftFromFirstRun(session, cell, completed);
+    std::vector<int> completed;
+    for (const report::RunResult& r : *results) {
+      completed.push_back(r.run);
+    }
+    StatusOr<std::vector<report::DriftEntry>> drift = DriftFromFirstRun(session, cell, completed);
     if (!drift.ok()) {
       return drift.status();
     }
-    trial["drift_from_first_run"] = std::move(drift).value();
+    trial.drift_from_first_run = std::move(drift).value();
   }
   return trial;
 }

@@ -8,9 +8,8 @@
 // times (Table 4.8), and for a trial without learning the ATE of every run
 // against run 1 (Fig. 4.9).
 
-#include <nlohmann/json.hpp>
-
 #include "vilc/drivers/cell.h"
+#include "vilc/report/trial_record.h"
 #include "vilc/session/session.h"
 #include "vilc/util/status.h"
 
@@ -18,7 +17,7 @@ namespace vilc {
 
 // `speed` is the speed override the runs were made with; `cell` gives the
 // kinematics of the accelerations and camera poses.
-StatusOr<nlohmann::ordered_json> TrialSummary(const Session& session, double speed,
-                                              const CellModel& cell);
+StatusOr<report::TrialRecord> TrialSummary(const Session& session, double speed,
+                                           const CellModel& cell);
 
 }  // namespace vilc

@@ -20,6 +20,8 @@ namespace vilc::report {
 struct AtePair {
   double position_m = 0.0;
   double rotation_rad = 0.0;
+
+  bool operator==(const AtePair&) const = default;
 };
 
 struct RunResult {
@@ -47,6 +49,7 @@ struct RunResult {
   double error_rms_rad = 0.0;
 
   nlohmann::ordered_json ToJson() const;
+  bool operator==(const RunResult&) const = default;
 };
 
 // Reads a result.json; `source` names it in errors, with the field's path.

@@ -26,6 +26,8 @@ inline constexpr const char* kSummarySchema = "vilc-summary/1";
 struct Ate {
   double position_m = 0.0;
   double rotation_rad = 0.0;
+
+  bool operator==(const Ate&) const = default;
 };
 
 // An ATE with its spread (mean and std over a set of runs).
@@ -34,17 +36,23 @@ struct AteStats {
   double rotation_rad = 0.0;
   double position_std_m = 0.0;
   double rotation_std_rad = 0.0;
+
+  bool operator==(const AteStats&) const = default;
 };
 
 struct MeanStd {
   double mean = 0.0;
   double std = 0.0;
+
+  bool operator==(const MeanStd&) const = default;
 };
 
 // First run of the +-5 window below 3 mm / 4 mrad (thesis Table 4.6); nullopt if never reached.
 struct ConvergedRun {
   std::optional<int> position;
   std::optional<int> rotation;
+
+  bool operator==(const ConvergedRun&) const = default;
 };
 
 struct Run {
@@ -63,6 +71,8 @@ struct DynamicAte {
   std::optional<double> tcp_acceleration_mps2;
   std::optional<double> inertia_n;
   AteStats ate;
+
+  bool operator==(const DynamicAte&) const = default;
 };
 
 // Table 4.8; run_50 / run_100 are nullopt when the trial is shorter.
@@ -71,6 +81,8 @@ struct ExecutionTimes {
   std::optional<double> run_1;
   std::optional<double> run_50;
   std::optional<double> run_100;
+
+  bool operator==(const ExecutionTimes&) const = default;
 };
 
 struct Counts {
@@ -106,6 +118,8 @@ struct StaticBaseline {
   std::optional<MeanStd> tcp_velocity_mps;
   AteStats ate_estimated;
   AteStats ate_true;
+
+  bool operator==(const StaticBaseline&) const = default;
 };
 
 struct DriftRun {

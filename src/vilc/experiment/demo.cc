@@ -389,10 +389,16 @@ std::string TrialRecordPath(const std::string& out, const DemoTrial& trial) {
 }
 
 report::DemoTrialIdentity TrialIdentity(const DemoTrial& trial, const std::string& camera) {
-  return {TrialName(trial),     trial.kind,
-          LawLabel(trial),      trial.speed,
-          trial.runs,           trial.learning(),
-          trial.static_mount(), fs::path(camera).filename().string()};
+  report::DemoTrialIdentity identity;
+  identity.name = TrialName(trial);
+  identity.kind = trial.kind;
+  identity.law = LawLabel(trial);
+  identity.speed = trial.speed;
+  identity.max_runs = trial.runs;
+  identity.learning = trial.learning();
+  identity.static_mount = trial.static_mount();
+  identity.camera = fs::path(camera).filename().string();
+  return identity;
 }
 
 // The record of a finished trial, or nullopt if it has not finished. Its

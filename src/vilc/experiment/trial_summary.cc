@@ -193,7 +193,7 @@ StatusOr<std::vector<report::DriftEntry>> DriftFromFirstRun(const Session& sessi
       }
       entry.ate_true = report::AtePair{truth->ate_position, truth->ate_rotation};
     }
-    drift.push_back(std::move(entry));
+    drift.push_back(entry);
   }
   return drift;
 }
@@ -236,16 +236,17 @@ report::TrialCounts Counts(const std::vector<report::RunResult>& results) {
     counts.rollbacks += r.rolled_back ? 1 : 0;
     counts.fallbacks += r.fallbacks;
     counts.failed_waypoints += r.failed_waypoints;
-    for (const auto& [name, n] : r.waypoint_status) {
-      if (name == "ok") {
+    for (const auto& run_status : r.waypoint_status) {
+      if (run_status.first == "ok") {
         continue;
       }
-      const auto it = std::find_if(statuses.begin(), statuses.end(),
-                                   [&name](const auto& status) { return status.first == name; });
+      const auto it = std::find_if(statuses.begin(), statuses.end(), [&run_status](const auto& s) {
+        return s.first == run_status.first;
+      });
       if (it == statuses.end()) {
-        statuses.emplace_back(name, n);
+        statuses.push_back(run_status);
       } else {
-        it->second += n;
+        it->second += run_status.second;
       }
     }
   }

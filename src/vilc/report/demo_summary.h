@@ -33,7 +33,9 @@ struct DriftSection {
   bool operator==(const DriftSection&) const = default;
 };
 
-struct DemoSummary {
+// bugprone-exception-escape takes nlohmann's noexcept move of `config` for one
+// that throws.
+struct DemoSummary {  // NOLINT(bugprone-exception-escape)
   double wall_time_s = 0.0;
   std::string mode;               // session | default | full
   nlohmann::ordered_json config;  // free-form: what the run was made with

@@ -17,18 +17,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "vilc/report/run_result.h"
 #include "vilc/util/status.h"
 
 namespace vilc::report {
 
 inline constexpr const char* kSummarySchema = "vilc-summary/1";
 
-struct Ate {
-  double position_m = 0.0;
-  double rotation_rad = 0.0;
-
-  bool operator==(const Ate&) const = default;
-};
+// The ATE pair of a run (run_result.h).
+using Ate = AtePair;
 
 // An ATE with its spread (mean and std over a set of runs).
 struct AteStats {

@@ -13,7 +13,6 @@
 
 #include "vilc/experiment/run_metrics.h"
 #include "vilc/geometry/pose_io.h"
-#include "vilc/geometry/so3.h"
 #include "vilc/ilc/safety.h"
 #include "vilc/metrics/trajectory_error.h"
 #include "vilc/metrics/trajectory_metrics.h"
@@ -34,38 +33,6 @@ SiftOptions SiftOf(const ExperimentConfig& config) {
   sift.max_features = config.max_features;
   sift.double_image = config.sift_double_image;
   return sift;
-}
-
-Deviation DeviationOf(const PoseEstimate& estimate, int matches) {
-  Deviation d;
-  d.status = OdometryStatusName(estimate.status);
-  d.usable = estimate.ok() || estimate.fallback;
-  d.fallback = estimate.fallback;
-  d.matches = matches;
-  d.inliers = estimate.depth_inliers + estimate.bearing_inliers;
-  if (d.usable) {
-    d.translation = estimate.current_from_reference.translation();
-    d.rotation_vector = LogSO3(estimate.current_from_reference.rotation());
-    // The solver's [t; delta] becomes the [t; theta] of deviations.csv and
-    // the ILC (odometry/pose_covariance.h).
-    d.covariance = RotationVectorCovariance(estimate.covariance, d.rotation_vector);
-  }
-  return d;
-}
-
-OdometryObservation ObservationOf(const Deviation& d) {
-  OdometryObservation o;
-  o.status = !d.usable    ? ObservationStatus::kFailed
-             : d.fallback ? ObservationStatus::kFallback
-                          : ObservationStatus::kOk;
-  if (d.usable) {
-    o.rotation = ExpSO3(d.rotation_vector);
-    o.translation = d.translation;
-    if (d.covariance.allFinite() && d.covariance.trace() > 0.0) {
-      o.covariance = d.covariance;
-    }
-  }
-  return o;
 }
 
 int CountClamps(const std::vector<uint32_t>& flags) {
@@ -497,11 +464,11 @@ Status Experiment::Estimate(int run) {
     matches[k] = result.matches;
   });
   ApplyFallback(&estimates);
-  std::vector<Deviation> deviations;
+  std::vector<CameraDeviation> deviations;
   int ok = 0;
   int fallback = 0;
   for (size_t i = 0; i < estimates.size(); ++i) {
-    deviations.push_back(DeviationOf(estimates[i], matches[i]));
+    deviations.push_back(DeviationFromEstimate(estimates[i], matches[i]));
     ok += estimates[i].ok() ? 1 : 0;
     fallback += estimates[i].fallback ? 1 : 0;
   }
@@ -516,14 +483,11 @@ Status Experiment::Estimate(int run) {
 
 StatusOr<IlcUpdate> Experiment::Learn(int run) {
   const int waypoints = static_cast<int>(cell_.task.size());
-  StatusOr<std::vector<Deviation>> deviations = session_.ReadDeviations(run, waypoints);
+  StatusOr<std::vector<CameraDeviation>> deviations = session_.ReadDeviations(run, waypoints);
   if (!deviations.ok()) {
     return deviations.status();
   }
-  observations_.clear();
-  for (const Deviation& d : *deviations) {
-    observations_.push_back(ObservationOf(d));
-  }
+  deviations_ = std::move(deviations).value();
   StatusOr<JointTable> joints =
       ReadJointTable(session_.RunDir(run) + "/joints.csv", cell_.rig.robot.num_joints());
   if (!joints.ok()) {
@@ -531,7 +495,7 @@ StatusOr<IlcUpdate> Experiment::Learn(int run) {
   }
   run_joints_ = joints->joints;
   StatusOr<JointErrors> errors =
-      estimator_->Estimate(reference_joints_, observations_, run, &run_joints_);
+      estimator_->Estimate(reference_joints_, deviations_, run, &run_joints_);
   if (!errors.ok()) {
     return errors.status();
   }
@@ -547,8 +511,8 @@ StatusOr<IlcUpdate> Experiment::Learn(int run) {
   }
   // The law learns from the deviation expected in the next run; the metrics
   // keep the one observed (errors_).
-  StatusOr<std::vector<OdometryObservation>> expected =
-      predictor_->Predict(run, reference_joints_, observations_, run_joints_);
+  StatusOr<std::vector<CameraDeviation>> expected =
+      predictor_->Predict(run, reference_joints_, deviations_, run_joints_);
   if (!expected.ok()) {
     return expected.status();
   }
@@ -642,13 +606,13 @@ Status Experiment::EstimatedMetrics(int run, report::RunResult* result) const {
   std::vector<Pose> reference_used;
   std::vector<Pose> estimated_used;
   std::vector<Pose> estimated_all = reference_cameras_;
-  for (size_t i = 0; i < observations_.size(); ++i) {
-    if (observations_[i].status == ObservationStatus::kFailed) {
+  for (size_t i = 0; i < deviations_.size(); ++i) {
+    if (deviations_[i].status == DeviationStatus::kFailed) {
       ++result->failed_waypoints;
       continue;
     }
-    result->fallbacks += observations_[i].status == ObservationStatus::kFallback ? 1 : 0;
-    estimated_all[i] = reference_cameras_[i] * observations_[i].CurrentFromReference().inverse();
+    result->fallbacks += deviations_[i].status == DeviationStatus::kFallback ? 1 : 0;
+    estimated_all[i] = reference_cameras_[i] * deviations_[i].current_from_reference.inverse();
     reference_used.push_back(reference_cameras_[i]);
     estimated_used.push_back(estimated_all[i]);
   }
@@ -707,9 +671,9 @@ Status Experiment::TruthMetrics(int run, report::RunResult* result) {
       dynamic.ok()) {
     result->dynamic_ate_true = report::AtePair{dynamic->mean_position, dynamic->mean_rotation};
   }
-  std::vector<OdometryObservation> perfect;
+  std::vector<CameraDeviation> perfect;
   for (size_t i = 0; i < reference.size(); ++i) {
-    perfect.push_back(PerfectObservation(reference[i], current[i]));
+    perfect.push_back(PerfectDeviation(reference[i], current[i]));
   }
   if (StatusOr<JointErrors> errors =
           estimator_->Estimate(reference_joints_, perfect, run, &run_joints_);

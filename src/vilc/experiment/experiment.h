@@ -28,6 +28,7 @@
 
 #include "vilc/drivers/cell.h"
 #include "vilc/drivers/driver.h"
+#include "vilc/geometry/deviation.h"
 #include "vilc/ilc/controller.h"
 #include "vilc/ilc/drift_prediction.h"
 #include "vilc/ilc/joint_error.h"
@@ -124,9 +125,9 @@ class Experiment {
   bool stopped_ = false;
   int next_run_ = 1;
   bool process_data_ = true;
-  std::vector<OdometryObservation> observations_;  // of the last Learn()
-  JointErrors errors_;                             // of the last Learn()
-  std::vector<JointVector> run_joints_;            // joints reached in the last Learn()'s run
+  std::vector<CameraDeviation> deviations_;  // of the last Learn()
+  JointErrors errors_;                       // of the last Learn()
+  std::vector<JointVector> run_joints_;      // joints reached in the last Learn()'s run
   Progress last_progress_;
 };
 

@@ -119,17 +119,17 @@ struct RunCameraPoses {
 
 StatusOr<RunCameraPoses> ReadRunCameraPoses(const Session& session, int run,
                                             const std::vector<Pose>& reference) {
-  StatusOr<std::vector<Deviation>> deviations =
+  StatusOr<std::vector<CameraDeviation>> deviations =
       session.ReadDeviations(run, static_cast<int>(reference.size()));
   if (!deviations.ok()) {
     return deviations.status();
   }
   RunCameraPoses poses;
   for (size_t i = 0; i < reference.size(); ++i) {
-    const Deviation& d = (*deviations)[i];
+    const CameraDeviation& d = (*deviations)[i];
     poses.estimated.push_back(
-        d.usable ? std::optional<Pose>(reference[i] * d.CurrentFromReference().inverse())
-                 : std::nullopt);
+        d.usable() ? std::optional<Pose>(reference[i] * d.current_from_reference.inverse())
+                   : std::nullopt);
   }
   StatusOr<std::vector<Pose>> truth = ReadTruePoses(session, run, reference.size());
   if (!truth.ok()) {

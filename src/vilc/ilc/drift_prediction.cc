@@ -35,22 +35,22 @@ DriftPredictor::DriftPredictor(const KinematicModel& model, const Pose& flange_f
 }
 
 Status DriftPredictor::CheckInput(int run, const std::vector<JointVector>& reference_joints,
-                                  const std::vector<OdometryObservation>& observations,
+                                  const std::vector<CameraDeviation>& deviations,
                                   const std::vector<JointVector>& run_joints) const {
-  if (reference_joints.empty() || reference_joints.size() != observations.size() ||
-      run_joints.size() != observations.size()) {
+  if (reference_joints.empty() || reference_joints.size() != deviations.size() ||
+      run_joints.size() != deviations.size()) {
     return InvalidArgument(
         "drift prediction: {} reference waypoints, {} odometry results and {} run waypoints",
-        reference_joints.size(), observations.size(), run_joints.size());
+        reference_joints.size(), deviations.size(), run_joints.size());
   }
-  if (!state_.empty() && state_.size() != observations.size()) {
-    return InvalidArgument("drift prediction: {} waypoints, earlier runs had {}",
-                           observations.size(), state_.size());
+  if (!state_.empty() && state_.size() != deviations.size()) {
+    return InvalidArgument("drift prediction: {} waypoints, earlier runs had {}", deviations.size(),
+                           state_.size());
   }
   if (run < 1 || run < last_run_) {
     return InvalidArgument("drift prediction: run {} after run {}", run, last_run_);
   }
-  for (size_t i = 0; i < observations.size(); ++i) {
+  for (size_t i = 0; i < deviations.size(); ++i) {
     for (const JointVector* q : {&reference_joints[i], &run_joints[i]}) {
       if (Status status = model_.CheckJoints(*q); !status.ok()) {
         return InvalidArgument("drift prediction, waypoint {}: {}", i, status.message());
@@ -60,37 +60,37 @@ Status DriftPredictor::CheckInput(int run, const std::vector<JointVector>& refer
   return Status::Ok();
 }
 
-StatusOr<std::vector<OdometryObservation>> DriftPredictor::Predict(
+StatusOr<std::vector<CameraDeviation>> DriftPredictor::Predict(
     int run, const std::vector<JointVector>& reference_joints,
-    const std::vector<OdometryObservation>& observations,
-    const std::vector<JointVector>& run_joints) {
-  if (Status status = CheckInput(run, reference_joints, observations, run_joints); !status.ok()) {
+    const std::vector<CameraDeviation>& deviations, const std::vector<JointVector>& run_joints) {
+  if (Status status = CheckInput(run, reference_joints, deviations, run_joints); !status.ok()) {
     return status;
   }
   if (!options_.enabled()) {
-    return observations;
+    return deviations;
   }
   if (run == last_run_) {
     state_ = previous_;  // the same run again replaces it
   } else {
     previous_ = state_;
   }
-  state_.resize(observations.size());
+  state_.resize(deviations.size());
   last_run_ = run;
-  std::vector<OdometryObservation> predicted = observations;
-  std::vector<Pose> world_from_flange(observations.size());
-  std::vector<Pose> world_from_reference(observations.size());
-  for (size_t i = 0; i < observations.size(); ++i) {
+  std::vector<CameraDeviation> predicted = deviations;
+  std::vector<Pose> world_from_flange(deviations.size());
+  std::vector<Pose> world_from_reference(deviations.size());
+  for (size_t i = 0; i < deviations.size(); ++i) {
     world_from_flange[i] = model_.FlangePose(run_joints[i]);
     world_from_reference[i] = model_.FlangePose(reference_joints[i]) * flange_from_camera_;
-    const OdometryObservation& seen = observations[i];
-    if (seen.status == ObservationStatus::kFailed || !seen.rotation.allFinite() ||
-        !seen.translation.allFinite()) {
+    const CameraDeviation& seen = deviations[i];
+    if (seen.status == DeviationStatus::kFailed ||
+        !seen.current_from_reference.linear().allFinite() ||
+        !seen.current_from_reference.translation().allFinite()) {
       continue;
     }
     // M49g: the flange_from_camera this run showed.
     const Pose mount = world_from_flange[i].inverse() * world_from_reference[i] *
-                       seen.CurrentFromReference().inverse();
+                       seen.current_from_reference.inverse();
     Waypoint& w = state_[i];
     if (w.run > 0) {
       // M49h: change per run, averaged over runs with weight gamma.
@@ -105,17 +105,16 @@ StatusOr<std::vector<OdometryObservation>> DriftPredictor::Predict(
     w.run = run;
   }
   Smooth();
-  for (size_t i = 0; i < observations.size(); ++i) {
-    const OdometryObservation& seen = observations[i];
-    if (state_[i].run != run || seen.status == ObservationStatus::kFailed) {
+  for (size_t i = 0; i < deviations.size(); ++i) {
+    const CameraDeviation& seen = deviations[i];
+    if (state_[i].run != run || seen.status == DeviationStatus::kFailed) {
       continue;
     }
     // M49j: the deviation the expected mount would show at the same joints.
     const Pose expected_mount = state_[i].mount * ExpSE3(options_.gain * smoothed_[i]);
     const Pose current_from_reference =
         (world_from_flange[i] * expected_mount).inverse() * world_from_reference[i];
-    predicted[i].rotation = current_from_reference.linear();
-    predicted[i].translation = current_from_reference.translation();
+    predicted[i].current_from_reference = current_from_reference;
   }
   return predicted;
 }

@@ -28,6 +28,7 @@
 
 #include <vector>
 
+#include "vilc/geometry/deviation.h"
 #include "vilc/geometry/se3.h"
 #include "vilc/ilc/joint_error.h"
 #include "vilc/robot/kinematic_model.h"
@@ -58,15 +59,16 @@ class DriftPredictor {
                  DriftPredictionOptions options = {});
 
   // Feeds run `run` (>= 1, increasing; the same run again replaces it) and
-  // returns the observations expected in run + 1 at the same command (the
-  // observations themselves when the gain is 0). Failed
-  // observations pass through unchanged and do not update their waypoint.
-  // Invalid input (a Status): different numbers of waypoints, observations
+  // returns the deviations expected in run + 1 at the same command (the
+  // deviations themselves when the gain is 0; a prediction keeps the
+  // status and covariance of the deviation it replaces). Failed
+  // deviations pass through unchanged and do not update their waypoint.
+  // Invalid input (a Status): different numbers of waypoints, deviations
   // and joints, a joint vector of the wrong size, a run that goes back.
-  StatusOr<std::vector<OdometryObservation>> Predict(
-      int run, const std::vector<JointVector>& reference_joints,
-      const std::vector<OdometryObservation>& observations,
-      const std::vector<JointVector>& run_joints);
+  StatusOr<std::vector<CameraDeviation>> Predict(int run,
+                                                 const std::vector<JointVector>& reference_joints,
+                                                 const std::vector<CameraDeviation>& deviations,
+                                                 const std::vector<JointVector>& run_joints);
 
   // The smoothed rate rbar of the last Predict (twist [rho; phi] per run, in
   // the camera frame), zero where no waypoint nearby has one.
@@ -80,7 +82,7 @@ class DriftPredictor {
     bool has_rate = false;
   };
   Status CheckInput(int run, const std::vector<JointVector>& reference_joints,
-                    const std::vector<OdometryObservation>& observations,
+                    const std::vector<CameraDeviation>& deviations,
                     const std::vector<JointVector>& run_joints) const;
   void Smooth();
 

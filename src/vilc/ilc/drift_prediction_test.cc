@@ -33,22 +33,22 @@ class DriftPredictionTest : public ::testing::Test {
   void SetUp() override { path_ = *MakeThesisPath(model_); }
 
   // Perfect odometry of the camera on `mount` per waypoint, the arm at `joints`.
-  std::vector<OdometryObservation> Observe(const std::vector<JointVector>& joints,
-                                           const std::vector<Pose>& mount) const {
-    std::vector<OdometryObservation> observations;
+  std::vector<CameraDeviation> Observe(const std::vector<JointVector>& joints,
+                                       const std::vector<Pose>& mount) const {
+    std::vector<CameraDeviation> observations;
     for (size_t i = 0; i < joints.size(); ++i) {
       const Pose world_from_reference = model_.FlangePose(path_.joints[i]) * FlangeFromCamera();
       const Pose world_from_current = model_.FlangePose(joints[i]) * mount[i];
-      observations.push_back(PerfectObservation(world_from_reference, world_from_current));
+      observations.push_back(PerfectDeviation(world_from_reference, world_from_current));
     }
     return observations;
   }
 
   // The flange_from_camera that an observation implies at `joints` (M49g).
-  Pose MountOf(const OdometryObservation& observation, size_t i, const JointVector& joints) const {
+  Pose MountOf(const CameraDeviation& observation, size_t i, const JointVector& joints) const {
     const Pose world_from_reference = model_.FlangePose(path_.joints[i]) * FlangeFromCamera();
     return model_.FlangePose(joints).inverse() * world_from_reference *
-           observation.CurrentFromReference().inverse();
+           observation.current_from_reference.inverse();
   }
 
   // The mount in run j: FlangeFromCamera * Exp(j * rate[i]).
@@ -78,7 +78,7 @@ TEST_F(DriftPredictionTest, AConstantDriftIsPredictedOneRunAhead) {
     for (JointVector& q : joints) {
       q += JointVector::Constant(6, 0.01);
     }
-    StatusOr<std::vector<OdometryObservation>> predicted =
+    StatusOr<std::vector<CameraDeviation>> predicted =
         predictor.Predict(run, path_.joints, Observe(joints, Mount(run, rate)), joints);
     ASSERT_TRUE(predicted.ok()) << predicted.status().ToString();
     // Run 1 has no change yet: the prediction is the observation.
@@ -107,13 +107,13 @@ TEST_F(DriftPredictionTest, TheRateIsSmoothedAlongThePathWithoutFailedWaypoints)
   DriftPredictor predictor(model_, FlangeFromCamera(), options);
   ASSERT_TRUE(
       predictor.Predict(1, path_.joints, Observe(path_.joints, Mount(1, rate)), path_.joints).ok());
-  std::vector<OdometryObservation> second = Observe(path_.joints, Mount(2, rate));
+  std::vector<CameraDeviation> second = Observe(path_.joints, Mount(2, rate));
   const size_t failed = 7;
-  second[failed].status = ObservationStatus::kFailed;
-  StatusOr<std::vector<OdometryObservation>> predicted =
+  second[failed].status = DeviationStatus::kFailed;
+  StatusOr<std::vector<CameraDeviation>> predicted =
       predictor.Predict(2, path_.joints, second, path_.joints);
   ASSERT_TRUE(predicted.ok());
-  EXPECT_EQ((*predicted)[failed].status, ObservationStatus::kFailed);
+  EXPECT_EQ((*predicted)[failed].status, DeviationStatus::kFailed);
   const int radius = 5;  // ceil(3 sigma)
   for (size_t i = 0; i < count; ++i) {
     Vector6d sum = Vector6d::Zero();
@@ -148,8 +148,9 @@ TEST_F(DriftPredictionTest, TheSameRunAgainReplacesItAndGainZeroIsOff) {
   const auto once = *predictor.Predict(2, path_.joints, second, path_.joints);
   const auto twice = *predictor.Predict(2, path_.joints, second, path_.joints);
   for (size_t i = 0; i < once.size(); ++i) {
-    EXPECT_EQ(once[i].rotation, twice[i].rotation);
-    EXPECT_EQ(once[i].translation, twice[i].translation);
+    EXPECT_EQ(once[i].current_from_reference.linear(), twice[i].current_from_reference.linear());
+    EXPECT_EQ(once[i].current_from_reference.translation(),
+              twice[i].current_from_reference.translation());
     // Half a run ahead.
     EXPECT_LT(
         Distance(MountOf(once[i], i, path_.joints[i]), Mount(2, rate)[i] * ExpSE3(0.5 * rate[i]))
@@ -161,8 +162,10 @@ TEST_F(DriftPredictionTest, TheSameRunAgainReplacesItAndGainZeroIsOff) {
       off.Predict(1, path_.joints, Observe(path_.joints, Mount(1, rate)), path_.joints).ok());
   const auto unchanged = *off.Predict(2, path_.joints, second, path_.joints);
   for (size_t i = 0; i < unchanged.size(); ++i) {
-    EXPECT_EQ(unchanged[i].rotation, second[i].rotation);
-    EXPECT_EQ(unchanged[i].translation, second[i].translation);
+    EXPECT_EQ(unchanged[i].current_from_reference.linear(),
+              second[i].current_from_reference.linear());
+    EXPECT_EQ(unchanged[i].current_from_reference.translation(),
+              second[i].current_from_reference.translation());
   }
 }
 
@@ -260,8 +263,8 @@ TEST_F(DriftPredictionTest, PredictionCutsTheLagOfTheNormOptimalLawFiveTimes) {
       const std::vector<JointVector> joints = controller->command();
       const auto observations = Observe(joints, Mount(run, rate));
       final_rotation = 0.0;
-      for (const OdometryObservation& o : observations) {
-        final_rotation = std::max(final_rotation, RotationAngle(o.rotation));
+      for (const CameraDeviation& o : observations) {
+        final_rotation = std::max(final_rotation, RotationAngle(o.current_from_reference.linear()));
       }
       const auto predicted = *predictor.Predict(run, path_.joints, observations, joints);
       const StatusOr<JointErrors> errors =

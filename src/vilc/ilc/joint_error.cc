@@ -19,9 +19,11 @@ constexpr double kRotationTolerance = 1e-6;
 constexpr double kIkTolerance = 1e-12;
 constexpr int kIkRestarts = 8;
 
-bool IsFinite(const OdometryObservation& observation) {
-  return observation.rotation.allFinite() && observation.translation.allFinite() &&
-         (!observation.covariance || observation.covariance->allFinite());
+// The covariance needs no check: one that is not finite counts as unknown
+// (CameraDeviation::has_covariance).
+bool IsFinite(const CameraDeviation& deviation) {
+  return deviation.current_from_reference.linear().allFinite() &&
+         deviation.current_from_reference.translation().allFinite();
 }
 
 // Components that are 0 (singular) on either side are not compared.
@@ -31,18 +33,6 @@ bool SameConfiguration(const ArmConfiguration& a, const ArmConfiguration& b) {
 }
 
 }  // namespace
-
-const char* ObservationStatusName(ObservationStatus status) {
-  switch (status) {
-    case ObservationStatus::kOk:
-      return "ok";
-    case ObservationStatus::kFallback:
-      return "fallback";
-    case ObservationStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
 
 const char* WaypointErrorStatusName(WaypointErrorStatus status) {
   switch (status) {
@@ -64,17 +54,6 @@ const char* WaypointErrorStatusName(WaypointErrorStatus status) {
       return "previous_waypoint_error";
   }
   return "unknown";
-}
-
-OdometryObservation PerfectObservation(const Pose& world_from_reference_camera,
-                                       const Pose& world_from_current_camera) {
-  // T_Cj_Cgt = T_W_Cj^-1 T_W_Cgt (the inverse of M37).
-  const Pose current_from_reference =
-      world_from_current_camera.inverse() * world_from_reference_camera;
-  OdometryObservation observation;
-  observation.rotation = current_from_reference.linear();
-  observation.translation = current_from_reference.translation();
-  return observation;
 }
 
 JointErrors JointErrors::FromErrors(const std::vector<JointVector>& errors) {
@@ -122,15 +101,15 @@ Pose JointErrorEstimator::WorldFromReferenceCamera(const JointVector& reference_
 }
 
 Pose JointErrorEstimator::TargetFlangePose(const JointVector& reference_joints,
-                                           const OdometryObservation& observation) const {
+                                           const CameraDeviation& deviation) const {
   const Pose world_from_current_camera =
-      WorldFromReferenceCamera(reference_joints) * observation.CurrentFromReference().inverse();
+      WorldFromReferenceCamera(reference_joints) * deviation.current_from_reference.inverse();
   return world_from_current_camera * flange_from_camera_.inverse();  // M38
 }
 
-JointVector JointErrorEstimator::SmallErrorJointError(
-    const JointVector& reference_joints, const OdometryObservation& observation) const {
-  const Pose target = TargetFlangePose(reference_joints, observation);
+JointVector JointErrorEstimator::SmallErrorJointError(const JointVector& reference_joints,
+                                                      const CameraDeviation& deviation) const {
+  const Pose target = TargetFlangePose(reference_joints, deviation);
   const Pose reference = model_.FlangePose(reference_joints);
   Vector6d pose_error;
   pose_error << target.translation() - reference.translation(),
@@ -140,16 +119,18 @@ JointVector JointErrorEstimator::SmallErrorJointError(
 }
 
 std::optional<Eigen::MatrixXd> JointErrorEstimator::JointCovariance(
-    const JointVector& reference_joints, const OdometryObservation& observation) const {
-  if (!observation.covariance) {
+    const JointVector& reference_joints, const CameraDeviation& deviation) const {
+  if (!deviation.has_covariance()) {
     return std::nullopt;
   }
   // Parameters x = [t; theta], rotation = Exp(theta) (M31).
-  const Eigen::Vector3d theta = LogSO3(observation.rotation);
+  const Pose& current_from_reference = deviation.current_from_reference;
+  const Eigen::Vector3d theta = LogSO3(current_from_reference.linear());
   const auto shortcut = [&](const Vector6d& dx) {
-    OdometryObservation perturbed = observation;
-    perturbed.translation = observation.translation + dx.head<3>();
-    perturbed.rotation = ExpSO3(theta + dx.tail<3>());
+    CameraDeviation perturbed = deviation;
+    perturbed.current_from_reference.translation() =
+        current_from_reference.translation() + dx.head<3>();
+    perturbed.current_from_reference.linear() = ExpSO3(theta + dx.tail<3>());
     return SmallErrorJointError(reference_joints, perturbed);
   };
   const int n = model_.num_joints();
@@ -159,7 +140,7 @@ std::optional<Eigen::MatrixXd> JointErrorEstimator::JointCovariance(
     step[k] = kCovarianceStep;
     jacobian.col(k) = (shortcut(step) - shortcut(-step)) / (2.0 * kCovarianceStep);
   }
-  return Eigen::MatrixXd(jacobian * (*observation.covariance) * jacobian.transpose());
+  return Eigen::MatrixXd(jacobian * deviation.covariance * jacobian.transpose());
 }
 
 const char* JointErrorModelName(JointErrorModel model) {
@@ -176,13 +157,14 @@ StatusOr<JointErrorModel> ParseJointErrorModel(const std::string& name) {
   return InvalidArgument("joint error model '{}' is unknown (thesis | flange)", name);
 }
 
-bool JointErrorEstimator::RejectObservation(const OdometryObservation& observation, Single* out) {
-  if (observation.status == ObservationStatus::kFailed) {
+bool JointErrorEstimator::RejectDeviation(const CameraDeviation& deviation, Single* out) {
+  if (deviation.status == DeviationStatus::kFailed) {
     out->status = WaypointErrorStatus::kOdometryFailed;
     out->message = "odometry failed";
     return true;
   }
-  if (!IsFinite(observation) || !IsRotationMatrix(observation.rotation, kRotationTolerance)) {
+  if (!IsFinite(deviation) ||
+      !IsRotationMatrix(deviation.current_from_reference.linear(), kRotationTolerance)) {
     out->status = WaypointErrorStatus::kInvalidInput;
     out->message = "odometry estimate is not finite or its rotation is not a rotation matrix";
     return true;
@@ -200,7 +182,7 @@ bool JointErrorEstimator::RejectObservation(const OdometryObservation& observati
 // change by a large amount in any run. The controller's step limit bounds
 // what the robot is asked to do. `window` gets the window used (0 = none).
 IkResult JointErrorEstimator::SolveWaypoint(const JointVector& reference_joints,
-                                            const OdometryObservation& observation, int iteration,
+                                            const CameraDeviation& deviation, int iteration,
                                             const JointVector* run_joints, double* window) const {
   const bool flange = run_joints != nullptr;
   IkOptions ik = options_.ik;
@@ -211,10 +193,10 @@ IkResult JointErrorEstimator::SolveWaypoint(const JointVector& reference_joints,
   }
   const IkSolver solver(model_, ik);
   const JointVector& seed = flange ? *run_joints : reference_joints;
-  Pose target = TargetFlangePose(reference_joints, observation);
+  Pose target = TargetFlangePose(reference_joints, deviation);
   if (flange) {
     const Pose world_from_reference = WorldFromReferenceCamera(reference_joints);
-    target = world_from_reference * observation.CurrentFromReference() *
+    target = world_from_reference * deviation.current_from_reference *
              world_from_reference.inverse() * model_.FlangePose(seed);
   }
   return solver.Solve(target, seed);
@@ -265,18 +247,18 @@ bool JointErrorEstimator::ConfigurationChanged(const JointVector& seed, const Jo
 }
 
 JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& reference_joints,
-                                                             const OdometryObservation& observation,
+                                                             const CameraDeviation& deviation,
                                                              int iteration,
                                                              const JointVector* run_joints) const {
   Single out;
   out.q_hat = reference_joints;
-  if (RejectObservation(observation, &out)) {
+  if (RejectDeviation(deviation, &out)) {
     return out;
   }
   const bool flange = run_joints != nullptr;
   double window = 0.0;
   const IkResult solution =
-      SolveWaypoint(reference_joints, observation, iteration, run_joints, &window);
+      SolveWaypoint(reference_joints, deviation, iteration, run_joints, &window);
   if (!solution.ok()) {
     out.status = WaypointErrorStatus::kIkFailed;
     out.message = std::string("IK ") + IkStatusName(solution.status) + ": " + solution.message;
@@ -296,7 +278,7 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
   // kThesis: e = q_hat - q_gt (M40). kFlange: e = q_j - IK(T*_W_F),
   // reported as q_hat = q_gt + e.
   out.q_hat = flange ? JointVector(reference_joints + (seed - q)) : q;
-  if (observation.status == ObservationStatus::kFallback) {
+  if (deviation.status == DeviationStatus::kFallback) {
     out.status = WaypointErrorStatus::kOdometryFallback;
     out.message = "odometry fell back";
   }
@@ -305,11 +287,11 @@ JointErrorEstimator::Single JointErrorEstimator::EstimateOne(const JointVector& 
 
 StatusOr<JointErrors> JointErrorEstimator::Estimate(
     const std::vector<JointVector>& reference_joints,
-    const std::vector<OdometryObservation>& observations, int iteration,
+    const std::vector<CameraDeviation>& deviations, int iteration,
     const std::vector<JointVector>* run_joints) const {
-  if (reference_joints.size() != observations.size() || reference_joints.empty()) {
+  if (reference_joints.size() != deviations.size() || reference_joints.empty()) {
     return InvalidArgument("{} reference waypoints but {} odometry results",
-                           reference_joints.size(), observations.size());
+                           reference_joints.size(), deviations.size());
   }
   const bool flange = options_.model == JointErrorModel::kFlange;
   if (flange && (run_joints == nullptr || run_joints->size() != reference_joints.size())) {
@@ -343,7 +325,7 @@ StatusOr<JointErrors> JointErrorEstimator::Estimate(
   result.covariance.assign(count, std::nullopt);
   result.message.assign(count, "");
   for (size_t i = 0; i < count; ++i) {
-    Single one = EstimateOne(reference_joints[i], observations[i], iteration,
+    Single one = EstimateOne(reference_joints[i], deviations[i], iteration,
                              flange ? &(*run_joints)[i] : nullptr);
     result.status[i] = one.status;
     result.message[i] = one.message;
@@ -354,7 +336,7 @@ StatusOr<JointErrors> JointErrorEstimator::Estimate(
       result.observed[i] = one.q_hat;
       result.error[i] = one.q_hat - reference_joints[i];  // M40
       result.usable[i] = true;
-      result.covariance[i] = JointCovariance(reference_joints[i], observations[i]);
+      result.covariance[i] = JointCovariance(reference_joints[i], deviations[i]);
     } else if (options_.failed_policy == FailedWaypointPolicy::kPreviousWaypoint && i > 0 &&
                result.usable[i - 1]) {
       // The thesis reuses the previous waypoint's estimate; the status says so.

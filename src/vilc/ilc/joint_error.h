@@ -24,38 +24,16 @@
 
 #include <Eigen/Core>
 
+#include "vilc/geometry/deviation.h"
 #include "vilc/geometry/se3.h"
 #include "vilc/robot/inverse_kinematics.h"
 #include "vilc/robot/kinematic_model.h"
 
 namespace vilc {
 
-// What the odometry reports for one waypoint. Kept minimal on purpose: the
-// odometry module's result is adapted to this struct.
-enum class ObservationStatus {
-  kOk,        // a regular estimate
-  kFallback,  // the odometry used its fallback (e.g. fewer features); the estimate is usable
-  kFailed,    // no estimate; rotation and translation are meaningless
-};
-const char* ObservationStatusName(ObservationStatus status);
-
-struct OdometryObservation {
-  // p_current = rotation * p_reference + translation (thesis eq. 3.6), i.e.
-  // the transform T_Cj_Cgt (current_camera_from_reference_camera).
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
-  // Covariance of the odometry parameters x = [t; theta] with
-  // rotation = Exp(theta) (docs/method.md M31), translation first. Optional.
-  std::optional<Matrix6d> covariance;
-  ObservationStatus status = ObservationStatus::kOk;
-
-  Pose CurrentFromReference() const { return MakePose(rotation, translation); }
-};
-
-// The odometry result that a known true current camera pose would give
-// (a perfect sensor, used in simulations and tests).
-OdometryObservation PerfectObservation(const Pose& world_from_reference_camera,
-                                       const Pose& world_from_current_camera);
+// The odometry's result per waypoint is a CameraDeviation (geometry/deviation.h):
+// T_Cj_Cgt, the covariance of [t; theta], and whether it is ok, a fallback or
+// failed. PerfectDeviation gives the one of a perfect sensor.
 
 // Why a waypoint's error can or cannot drive the update.
 enum class WaypointErrorStatus {
@@ -65,7 +43,7 @@ enum class WaypointErrorStatus {
   kIkFailed,               // IK did not converge (or rejected the input)
   kOnWindowBoundary,       // q_hat on the eq. 3.20 window: the solution lies outside it
   kConfigurationChanged,   // q_hat on another arm configuration than q_gt
-  kInvalidInput,           // non-finite observation, wrong joint count, ...
+  kInvalidInput,           // non-finite deviation, wrong joint count, ...
   kPreviousWaypointError,  // failed; carries the previous waypoint's error (thesis policy)
 };
 const char* WaypointErrorStatusName(WaypointErrorStatus status);
@@ -135,28 +113,28 @@ class JointErrorEstimator {
 
   // The errors of run `iteration` (>= 1; the window of eq. 3.20 uses it).
   // Invalid input (a Status): different numbers of waypoints and
-  // observations, or a reference joint vector of the wrong size or outside
+  // deviations, or a reference joint vector of the wrong size or outside
   // the limits. Per-waypoint problems are reported in the result.
   // kFlange needs `run_joints`, the joints the run reached at each waypoint
   // (within the limits).
   StatusOr<JointErrors> Estimate(const std::vector<JointVector>& reference_joints,
-                                 const std::vector<OdometryObservation>& observations,
-                                 int iteration,
+                                 const std::vector<CameraDeviation>& deviations, int iteration,
                                  const std::vector<JointVector>* run_joints = nullptr) const;
 
   // T_W_Cgt[i] = FK(q_gt[i]) * T_F_C.
   Pose WorldFromReferenceCamera(const JointVector& reference_joints) const;
   // T*_W_F of M37-M38 for one waypoint.
   Pose TargetFlangePose(const JointVector& reference_joints,
-                        const OdometryObservation& observation) const;
+                        const CameraDeviation& deviation) const;
   // The Jacobian pseudo-inverse shortcut for small errors (see the top).
   JointVector SmallErrorJointError(const JointVector& reference_joints,
-                                   const OdometryObservation& observation) const;
+                                   const CameraDeviation& deviation) const;
   // Joint-space covariance J_x Sigma_x J_x^T, J_x the derivative of the
   // shortcut with respect to the odometry parameters [t; theta] (central
-  // differences). Empty without an observation covariance.
+  // differences). Empty when the deviation has no covariance
+  // (CameraDeviation::has_covariance).
   std::optional<Eigen::MatrixXd> JointCovariance(const JointVector& reference_joints,
-                                                 const OdometryObservation& observation) const;
+                                                 const CameraDeviation& deviation) const;
 
  private:
   struct Single {
@@ -164,14 +142,13 @@ class JointErrorEstimator {
     WaypointErrorStatus status = WaypointErrorStatus::kOk;
     std::string message;
   };
-  Single EstimateOne(const JointVector& reference_joints, const OdometryObservation& observation,
+  Single EstimateOne(const JointVector& reference_joints, const CameraDeviation& deviation,
                      int iteration, const JointVector* run_joints) const;
   // The steps of EstimateOne(); the bool ones return true when the waypoint
   // failed, with `out` saying why.
-  static bool RejectObservation(const OdometryObservation& observation, Single* out);
-  IkResult SolveWaypoint(const JointVector& reference_joints,
-                         const OdometryObservation& observation, int iteration,
-                         const JointVector* run_joints, double* window) const;
+  static bool RejectDeviation(const CameraDeviation& deviation, Single* out);
+  IkResult SolveWaypoint(const JointVector& reference_joints, const CameraDeviation& deviation,
+                         int iteration, const JointVector* run_joints, double* window) const;
   bool OnWindowBoundary(const JointVector& seed, const JointVector& q, double window,
                         Single* out) const;
   bool ConfigurationChanged(const JointVector& seed, const JointVector& q, bool flange,

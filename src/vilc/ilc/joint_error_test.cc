@@ -38,13 +38,13 @@ class JointErrorTest : public ::testing::Test {
 
   // Perfect odometry of a later run by the truth model `truth` against a
   // reference run by the nominal robot, at the commanded joints q_gt.
-  std::vector<OdometryObservation> Observe(const RobotTruth& truth) const {
+  std::vector<CameraDeviation> Observe(const RobotTruth& truth) const {
     const JointErrorEstimator estimator(model_, FlangeFromCamera());
-    std::vector<OdometryObservation> observations;
+    std::vector<CameraDeviation> observations;
     for (const JointVector& q : path_.joints) {
       const Pose world_from_current = truth.TrueFlangePose(q) * FlangeFromCamera();
       observations.push_back(
-          PerfectObservation(estimator.WorldFromReferenceCamera(q), world_from_current));
+          PerfectDeviation(estimator.WorldFromReferenceCamera(q), world_from_current));
     }
     return observations;
   }
@@ -63,7 +63,7 @@ class JointErrorTest : public ::testing::Test {
 // joint error at every waypoint, within 1e-9 rad, for every run number.
 TEST_F(JointErrorTest, RecoversTrueJointOffsetsThroughIk) {
   const JointVector offset = Vec({0.012, -0.021, 0.017, 0.033, -0.024, 0.028});
-  const std::vector<OdometryObservation> observations = Observe(TruthWithJointOffsets(offset));
+  const std::vector<CameraDeviation> observations = Observe(TruthWithJointOffsets(offset));
   const JointErrorEstimator estimator(model_, FlangeFromCamera());
   for (const int iteration : {1, 10, 100}) {
     StatusOr<JointErrors> errors = estimator.Estimate(path_.joints, observations, iteration);
@@ -86,7 +86,7 @@ TEST_F(JointErrorTest, RecoversTrueJointOffsetsThroughIk) {
 // exactly while they fit in the window of eq. 3.20.
 TEST_F(JointErrorTest, RecoversLargeOffsetsInsideTheWindow) {
   const JointVector offset = Vec({0.15, -0.12, 0.14, 0.2, -0.1, 0.2});
-  const std::vector<OdometryObservation> observations = Observe(TruthWithJointOffsets(offset));
+  const std::vector<CameraDeviation> observations = Observe(TruthWithJointOffsets(offset));
   const JointErrorEstimator estimator(model_, FlangeFromCamera());
   StatusOr<JointErrors> errors = estimator.Estimate(path_.joints, observations, 1);
   ASSERT_TRUE(errors.ok());
@@ -101,7 +101,7 @@ TEST_F(JointErrorTest, RecoversLargeOffsetsInsideTheWindow) {
 // by pi, outside the window. The estimator never returns the flipped arm.
 TEST_F(JointErrorTest, NeverJumpsArmConfiguration) {
   const JointVector offset = Vec({0.0, 0.0, 0.0, 0.0, -0.9, 0.0});
-  const std::vector<OdometryObservation> observations = Observe(TruthWithJointOffsets(offset));
+  const std::vector<CameraDeviation> observations = Observe(TruthWithJointOffsets(offset));
   const JointErrorEstimator estimator(model_, FlangeFromCamera());
   for (const int iteration : {1, 5, 20}) {
     StatusOr<JointErrors> errors = estimator.Estimate(path_.joints, observations, iteration);
@@ -133,7 +133,7 @@ TEST_F(JointErrorTest, SmallErrorShortcutAgreesWithIk) {
   const JointErrorEstimator estimator(model_, FlangeFromCamera());
   for (const double scale : {1e-3, 1e-4, 1e-5}) {
     const JointVector offset = scale * Vec({1.0, -0.7, 0.5, 1.2, -0.9, 0.8});
-    const std::vector<OdometryObservation> observations = Observe(TruthWithJointOffsets(offset));
+    const std::vector<CameraDeviation> observations = Observe(TruthWithJointOffsets(offset));
     StatusOr<JointErrors> errors = estimator.Estimate(path_.joints, observations, 1);
     ASSERT_TRUE(errors.ok());
     double worst = 0.0;
@@ -152,8 +152,9 @@ TEST_F(JointErrorTest, SmallErrorShortcutAgreesWithIk) {
 TEST_F(JointErrorTest, TargetFlangePoseFollowsMethodEquation37) {
   const JointErrorEstimator estimator(model_, FlangeFromCamera());
   const JointVector& q = path_.joints[5];
-  OdometryObservation observation;
-  observation.translation = Eigen::Vector3d(-0.01, 0.0, 0.0);
+  CameraDeviation observation;
+  observation.status = DeviationStatus::kOk;
+  observation.current_from_reference.translation() = Eigen::Vector3d(-0.01, 0.0, 0.0);
   const Pose expected_camera = estimator.WorldFromReferenceCamera(q) *
                                MakePose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.01, 0, 0));
   EXPECT_MATRIX_NEAR(estimator.TargetFlangePose(q, observation).matrix(),
@@ -162,11 +163,12 @@ TEST_F(JointErrorTest, TargetFlangePoseFollowsMethodEquation37) {
 
 TEST_F(JointErrorTest, FailedAndFallbackWaypointsCarryTheirStatus) {
   const JointVector offset = Vec({0.01, 0.01, -0.01, 0.02, 0.01, -0.02});
-  std::vector<OdometryObservation> observations = Observe(TruthWithJointOffsets(offset));
-  observations[3].status = ObservationStatus::kFailed;
-  observations[4].status = ObservationStatus::kFallback;
-  observations[6].translation.x() = std::nan("");
-  observations[7].translation = Eigen::Vector3d(10.0, 0.0, 0.0);  // unreachable
+  std::vector<CameraDeviation> observations = Observe(TruthWithJointOffsets(offset));
+  observations[3].status = DeviationStatus::kFailed;
+  observations[4].status = DeviationStatus::kFallback;
+  observations[6].current_from_reference.translation().x() = std::nan("");
+  // unreachable
+  observations[7].current_from_reference.translation() = Eigen::Vector3d(10.0, 0.0, 0.0);
   const JointErrorEstimator keep(model_, FlangeFromCamera());
   StatusOr<JointErrors> errors = keep.Estimate(path_.joints, observations, 1);
   ASSERT_TRUE(errors.ok());
@@ -200,14 +202,14 @@ TEST_F(JointErrorTest, FailedAndFallbackWaypointsCarryTheirStatus) {
 
 TEST_F(JointErrorTest, RejectsMismatchedInput) {
   const JointErrorEstimator estimator(model_, FlangeFromCamera());
-  std::vector<OdometryObservation> observations(path_.joints.size() - 1);
+  std::vector<CameraDeviation> observations(path_.joints.size() - 1);
   StatusOr<JointErrors> errors = estimator.Estimate(path_.joints, observations, 1);
   ASSERT_FALSE(errors.ok());
   EXPECT_NE(errors.status().message().find("23 reference waypoints but 22"), std::string::npos)
       << errors.status().message();
   std::vector<JointVector> bad = path_.joints;
   bad[2] = Vec({0.0, 0.0, 0.0});
-  errors = estimator.Estimate(bad, std::vector<OdometryObservation>(bad.size()), 1);
+  errors = estimator.Estimate(bad, std::vector<CameraDeviation>(bad.size()), 1);
   ASSERT_FALSE(errors.ok());
   EXPECT_NE(errors.status().message().find("reference waypoint 2"), std::string::npos);
 }
@@ -216,7 +218,7 @@ TEST_F(JointErrorTest, RejectsMismatchedInput) {
 // and it scales with Sigma.
 TEST_F(JointErrorTest, PropagatesOdometryCovariance) {
   const JointErrorEstimator estimator(model_, FlangeFromCamera());
-  OdometryObservation observation;
+  CameraDeviation observation;
   observation.covariance = Matrix6d::Identity() * 1e-6;
   const auto small = estimator.JointCovariance(path_.joints[2], observation);
   observation.covariance = Matrix6d::Identity() * 4e-6;
@@ -226,7 +228,9 @@ TEST_F(JointErrorTest, PropagatesOdometryCovariance) {
   EXPECT_MATRIX_NEAR(*large, 4.0 * *small, 1e-12);
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(*small).eigenvalues().minCoeff(),
             -1e-15);
-  observation.covariance.reset();
+  observation.covariance = Matrix6d::Zero();  // unknown
+  EXPECT_FALSE(estimator.JointCovariance(path_.joints[2], observation));
+  observation.covariance = Matrix6d::Identity() * std::nan("");  // not one: unknown too
   EXPECT_FALSE(estimator.JointCovariance(path_.joints[2], observation));
 }
 
@@ -238,11 +242,11 @@ TEST_F(JointErrorTest, FlangeModelRemovesAMountChangeInOneStep) {
   const Pose mount_change = PoseFromPositionRotationVector(Eigen::Vector3d(0.005, 0.0, -0.06),
                                                            Eigen::Vector3d(0.0, 0.3, 0.0));
   const Pose flange_from_camera = FlangeFromCamera();
-  std::vector<OdometryObservation> observations;
+  std::vector<CameraDeviation> observations;
   for (const JointVector& q : path_.joints) {
     const Pose reference = model_.FlangePose(q) * flange_from_camera;
     const Pose current = model_.FlangePose(q) * flange_from_camera * mount_change;
-    observations.push_back(PerfectObservation(reference, current));
+    observations.push_back(PerfectDeviation(reference, current));
   }
   JointErrorOptions options;
   options.model = JointErrorModel::kFlange;
@@ -288,9 +292,9 @@ TEST(JointErrorFlange, APoseReachableOnlyOnTheFlippedWristIsNotUsed) {
   const auto observe = [&](const JointVector& q) {
     const Pose current_from_reference = world_from_reference.inverse() * model.FlangePose(q) *
                                         model.FlangePose(run).inverse() * world_from_reference;
-    OdometryObservation o;
-    o.rotation = current_from_reference.linear();
-    o.translation = current_from_reference.translation();
+    CameraDeviation o;
+    o.status = DeviationStatus::kOk;
+    o.current_from_reference = current_from_reference;
     return o;
   };
   const JointVector beyond = Vec({-0.1022, -0.0536, 0.4271, 2.8325, 0.2952, -2.8118});
@@ -317,7 +321,7 @@ TEST(JointErrorModel, NamesAndTheFlangeModelNeedsTheRunJoints) {
   options.model = JointErrorModel::kFlange;
   const JointErrorEstimator estimator(model, FlangeFromCamera(), options);
   const std::vector<JointVector> q = {JointVector::Zero(6)};
-  const std::vector<OdometryObservation> observation(1);
+  const std::vector<CameraDeviation> observation(1);
   EXPECT_FALSE(estimator.Estimate(q, observation, 1).ok());
 }
 

@@ -13,4 +13,22 @@ Matrix6d RotationVectorCovariance(const Matrix6d& left_perturbation_covariance,
   return 0.5 * (sigma + sigma.transpose());
 }
 
+CameraDeviation DeviationFromEstimate(const PoseEstimate& estimate, int matches) {
+  CameraDeviation d;
+  d.status = estimate.fallback ? DeviationStatus::kFallback
+             : estimate.ok()   ? DeviationStatus::kOk
+                               : DeviationStatus::kFailed;
+  d.odometry_status = estimate.status;
+  d.matches = matches;
+  d.inliers = estimate.depth_inliers + estimate.bearing_inliers;
+  if (d.usable()) {
+    d.current_from_reference = estimate.current_from_reference;
+    // The solver's [t; delta] becomes the [t; theta] of everything after
+    // the odometry.
+    d.covariance = RotationVectorCovariance(estimate.covariance,
+                                            LogSO3(estimate.current_from_reference.rotation()));
+  }
+  return d;
+}
+
 }  // namespace vilc

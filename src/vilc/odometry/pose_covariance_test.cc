@@ -86,5 +86,43 @@ TEST(PoseCovariance, TheConventionErrorGrowsWithTheRotation) {
   }
 }
 
+// Where an estimate leaves the odometry: ok keeps T_Cj_Cgt and converts the
+// covariance to [t; theta]; a fallback keeps its reason; a failure carries
+// neither pose nor covariance.
+TEST(DeviationFromEstimate, StatusPoseAndCovarianceOfTheEstimate) {
+  const Eigen::Vector3d theta(0.2, -0.1, 0.25);
+  PoseEstimate estimate;
+  estimate.status = OdometryStatus::kOk;
+  estimate.current_from_reference = MakePose(ExpSO3(theta), Eigen::Vector3d(0.01, -0.02, 0.03));
+  estimate.covariance = Matrix6d::Identity() * 1e-6;
+  estimate.covariance(4, 1) = estimate.covariance(1, 4) = 2e-7;
+  estimate.depth_inliers = 40;
+  estimate.bearing_inliers = 7;
+  const CameraDeviation ok = DeviationFromEstimate(estimate, 60);
+  EXPECT_EQ(ok.status, DeviationStatus::kOk);
+  EXPECT_EQ(ok.odometry_status, OdometryStatus::kOk);
+  EXPECT_EQ(ok.matches, 60);
+  EXPECT_EQ(ok.inliers, 47);
+  EXPECT_EQ(ok.current_from_reference.matrix(), estimate.current_from_reference.matrix());
+  EXPECT_EQ(ok.covariance,
+            RotationVectorCovariance(estimate.covariance,
+                                     LogSO3(estimate.current_from_reference.linear())));
+  EXPECT_GT((ok.covariance - estimate.covariance).norm(), 1e-8);  // J_l^-1 is not I at 0.3 rad
+
+  estimate.status = OdometryStatus::kTooFewMatches;
+  estimate.fallback = true;
+  const CameraDeviation fallback = DeviationFromEstimate(estimate, 5);
+  EXPECT_EQ(fallback.status, DeviationStatus::kFallback);
+  EXPECT_EQ(fallback.odometry_status, OdometryStatus::kTooFewMatches);
+  EXPECT_EQ(fallback.covariance, ok.covariance);
+
+  estimate.fallback = false;
+  const CameraDeviation failed = DeviationFromEstimate(estimate, 5);
+  EXPECT_EQ(failed.status, DeviationStatus::kFailed);
+  EXPECT_EQ(failed.odometry_status, OdometryStatus::kTooFewMatches);
+  EXPECT_EQ(failed.current_from_reference.matrix(), Pose::Identity().matrix());
+  EXPECT_FALSE(failed.has_covariance());
+}
+
 }  // namespace
 }  // namespace vilc

@@ -184,24 +184,6 @@ const char* ResidualFormName(ResidualForm form) {
   return form == ResidualForm::kDemo ? "demo" : "ml";
 }
 
-const char* OdometryStatusName(OdometryStatus status) {
-  switch (status) {
-    case OdometryStatus::kOk:
-      return "ok";
-    case OdometryStatus::kInvalidInput:
-      return "invalid_input";
-    case OdometryStatus::kTooFewMatches:
-      return "too_few_matches";
-    case OdometryStatus::kScaleUnobservable:
-      return "scale_unobservable";
-    case OdometryStatus::kDegenerate:
-      return "degenerate";
-    case OdometryStatus::kNoConvergence:
-      return "no_convergence";
-  }
-  return "unknown";
-}
-
 Status SolverOptions::Validate() const {
   if (residuals != ResidualForm::kDemo && residuals != ResidualForm::kMl) {
     return InvalidArgument("residuals must be kDemo or kMl, got {}", static_cast<int>(residuals));

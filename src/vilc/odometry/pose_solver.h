@@ -26,6 +26,7 @@
 
 #include <Eigen/Core>
 
+#include "vilc/geometry/deviation.h"
 #include "vilc/geometry/se3.h"
 #include "vilc/util/status.h"
 
@@ -51,15 +52,8 @@ const char* ResidualFormName(ResidualForm form);  // "demo", "ml"
 
 enum class RobustLoss { kNone, kHuber, kCauchy };
 
-enum class OdometryStatus {
-  kOk,
-  kInvalidInput,       // NaN, non-positive depth, bad camera matrix, invalid options
-  kTooFewMatches,      // fewer than min_matches correspondences or inliers
-  kScaleUnobservable,  // fewer than min_depth_matches with depth: R and the direction of t only
-  kDegenerate,         // the estimate is not determined (covariance above the limits)
-  kNoConvergence,      // the solver stopped without convergence
-};
-const char* OdometryStatusName(OdometryStatus status);
+// OdometryStatus and its names: geometry/deviation.h (the deviation the
+// estimate becomes carries it).
 
 struct SolverOptions {
   ResidualForm residuals = ResidualForm::kMl;

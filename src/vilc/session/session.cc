@@ -63,11 +63,12 @@ constexpr const char* kDeviationHeader =
     "waypoint,status,usable,fallback,matches,inliers,tx,ty,tz,rx,ry,rz,cov[21 upper triangle of "
     "[t;theta], row-major]";
 
-std::string FormatDeviation(int index, const Deviation& d) {
-  const Eigen::Vector3d& t = d.translation;
-  const Eigen::Vector3d& r = d.rotation_vector;
-  std::string line = fmt::format("{},{},{},{},{},{}", index, d.status, d.usable ? 1 : 0,
-                                 d.fallback ? 1 : 0, d.matches, d.inliers);
+std::string FormatDeviation(int index, const CameraDeviation& d) {
+  const Eigen::Vector3d t = d.current_from_reference.translation();
+  const Eigen::Vector3d r = LogSO3(d.current_from_reference.rotation());
+  std::string line = fmt::format("{},{},{},{},{},{}", index, OdometryStatusName(d.odometry_status),
+                                 d.usable() ? 1 : 0, d.status == DeviationStatus::kFallback ? 1 : 0,
+                                 d.matches, d.inliers);
   for (int k = 0; k < 3; ++k) {
     line += fmt::format(",{:.17g}", t[k]);
   }
@@ -82,8 +83,26 @@ std::string FormatDeviation(int index, const Deviation& d) {
   return line;
 }
 
-StatusOr<Deviation> ParseDeviation(const std::string& line, int expected_index,
-                                   const std::string& where) {
+// The deviation status from the usable and fallback columns ("0" or "1";
+// a fallback is usable).
+StatusOr<DeviationStatus> ParseDeviationStatus(const std::string& usable,
+                                               const std::string& fallback,
+                                               const std::string& where) {
+  const auto is_flag = [](const std::string& f) { return f == "0" || f == "1"; };
+  if (!is_flag(usable) || !is_flag(fallback)) {
+    return ParseError("{}: usable '{}' and fallback '{}' must be 0 or 1", where, usable, fallback);
+  }
+  if (usable == "0") {
+    if (fallback == "1") {
+      return ParseError("{}: a fallback must be usable", where);
+    }
+    return DeviationStatus::kFailed;
+  }
+  return fallback == "1" ? DeviationStatus::kFallback : DeviationStatus::kOk;
+}
+
+StatusOr<CameraDeviation> ParseDeviation(const std::string& line, int expected_index,
+                                         const std::string& where) {
   std::vector<std::string> fields;
   std::stringstream stream(line);
   for (std::string field; std::getline(stream, field, ',');) {
@@ -95,10 +114,17 @@ StatusOr<Deviation> ParseDeviation(const std::string& line, int expected_index,
   if (fields[0] != std::to_string(expected_index)) {
     return ParseError("{}: waypoint '{}', expected {}", where, fields[0], expected_index);
   }
-  Deviation d;
-  d.status = fields[1];
-  d.usable = fields[2] == "1";
-  d.fallback = fields[3] == "1";
+  CameraDeviation d;
+  StatusOr<OdometryStatus> odometry = ParseOdometryStatus(fields[1]);
+  if (!odometry.ok()) {
+    return ParseError("{}: {}", where, odometry.status().message());
+  }
+  StatusOr<DeviationStatus> status = ParseDeviationStatus(fields[2], fields[3], where);
+  if (!status.ok()) {
+    return status.status();
+  }
+  d.odometry_status = *odometry;
+  d.status = *status;
   std::vector<double> numbers;
   for (size_t i = 4; i < fields.size(); ++i) {
     StatusOr<double> value = ParseDouble(fields[i]);
@@ -109,8 +135,9 @@ StatusOr<Deviation> ParseDeviation(const std::string& line, int expected_index,
   }
   d.matches = static_cast<int>(numbers[0]);
   d.inliers = static_cast<int>(numbers[1]);
-  d.translation = Eigen::Vector3d(numbers[2], numbers[3], numbers[4]);
-  d.rotation_vector = Eigen::Vector3d(numbers[5], numbers[6], numbers[7]);
+  // T_Cj_Cgt = (Exp(theta), t) (eq. 3.6).
+  d.current_from_reference = MakePose(ExpSO3(Eigen::Vector3d(numbers[5], numbers[6], numbers[7])),
+                                      Eigen::Vector3d(numbers[2], numbers[3], numbers[4]));
   size_t k = 8;
   for (int a = 0; a < 6; ++a) {
     for (int b = a; b < 6; ++b) {
@@ -186,10 +213,6 @@ const char* RunStepName(RunStep step) {
       return "updated";
   }
   return "unknown";
-}
-
-Pose Deviation::CurrentFromReference() const {
-  return MakePose(ExpSO3(rotation_vector), translation);
 }
 
 bool RunStatus::Has(RunStep step) const {
@@ -553,7 +576,7 @@ StatusOr<std::vector<cv::Mat>> ReadRunImages(const std::string& dir, int waypoin
   return images;
 }
 
-Status Session::WriteDeviations(int run, const std::vector<Deviation>& deviations) const {
+Status Session::WriteDeviations(int run, const std::vector<CameraDeviation>& deviations) const {
   CheckWritable();
   std::string text = std::string("# ") + kDeviationHeader + "\n";
   for (size_t i = 0; i < deviations.size(); ++i) {
@@ -562,7 +585,7 @@ Status Session::WriteDeviations(int run, const std::vector<Deviation>& deviation
   return WriteFileAtomic(RunDir(run) + "/deviations.csv", text);
 }
 
-StatusOr<std::vector<Deviation>> Session::ReadDeviations(int run, int waypoints) const {
+StatusOr<std::vector<CameraDeviation>> Session::ReadDeviations(int run, int waypoints) const {
   const std::string path = RunDir(run) + "/deviations.csv";
   StatusOr<std::string> text = ReadTextFile(path);
   if (!text.ok()) {
@@ -572,9 +595,10 @@ StatusOr<std::vector<Deviation>> Session::ReadDeviations(int run, int waypoints)
   if (static_cast<int>(lines.size()) != waypoints) {
     return ParseError("{} has {} rows, expected {}", path, lines.size(), waypoints);
   }
-  std::vector<Deviation> out;
+  std::vector<CameraDeviation> out;
   for (int i = 0; i < waypoints; ++i) {
-    StatusOr<Deviation> d = ParseDeviation(lines[i], i, fmt::format("{}: row {}", path, i + 1));
+    StatusOr<CameraDeviation> d =
+        ParseDeviation(lines[i], i, fmt::format("{}: row {}", path, i + 1));
     if (!d.ok()) {
       return d.status();
     }

@@ -27,6 +27,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "vilc/geometry/deviation.h"
 #include "vilc/geometry/pose_io.h"
 #include "vilc/geometry/se3.h"
 #include "vilc/robot/joint_table.h"
@@ -59,22 +60,6 @@ struct RunRecord {
   JointTable joints;  // with times
   std::vector<cv::Mat> images;
   std::vector<StampedPose> true_camera_poses;  // empty for a real cell
-};
-
-// One waypoint's odometry result, as stored in deviations.csv.
-struct Deviation {
-  std::string status = "failed";  // OdometryStatus name, or "failed"
-  bool usable = false;            // an estimate (possibly a fallback) exists
-  bool fallback = false;
-  // T_Cj_Cgt = (Exp(rotation_vector), translation) (eq. 3.6). Stored as the
-  // rotation vector, so what is read back is exactly what was written.
-  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
-  Eigen::Vector3d rotation_vector = Eigen::Vector3d::Zero();
-  Matrix6d covariance = Matrix6d::Zero();  // of [t; theta]
-
-  Pose CurrentFromReference() const;
-  int matches = 0;
-  int inliers = 0;
 };
 
 // How a session is opened: to work on it (one process at a time, holding
@@ -141,8 +126,13 @@ class Session {
   // joints.csv with times and one row per waypoint. Errors name the file.
   StatusOr<RunRecord> ReadRecord(int run, int waypoints, int joints) const;
 
-  Status WriteDeviations(int run, const std::vector<Deviation>& deviations) const;
-  StatusOr<std::vector<Deviation>> ReadDeviations(int run, int waypoints) const;
+  // deviations.csv, one row per waypoint: the odometry status (the reason
+  // for a fallback or a failure), usable, fallback, matches, inliers, t,
+  // theta = Log(R) and the upper triangle of the [t; theta] covariance, 17
+  // digits. Reading parses the statuses and gives R = Exp(theta): what the
+  // ILC uses; errors name the file and row.
+  Status WriteDeviations(int run, const std::vector<CameraDeviation>& deviations) const;
+  StatusOr<std::vector<CameraDeviation>> ReadDeviations(int run, int waypoints) const;
 
  private:
   Session(std::string dir, std::string id, ExperimentConfig config,

@@ -237,38 +237,80 @@ TEST(Session, RunDirectoryFromAnotherSessionIsRefused) {
   EXPECT_THAT(status.status().message(), HasSubstr("another session"));
 }
 
+// deviations.csv keeps t, theta = Log(R) and the covariance to the last bit:
+// read back, R is Exp of the written theta, and the statuses are parsed.
 TEST(Session, DeviationsReadBackBitIdentical) {
   testing::TempDir tmp;
   StatusOr<Session> s = Session::Create(tmp / "s", SimConfig());
   ASSERT_TRUE(s.ok());
-  Deviation d;
-  d.status = "ok";
-  d.usable = true;
+  const Eigen::Vector3d theta(0.1, -0.2, 1.0 / 3.0);
+  const Eigen::Vector3d t(0.01, 2e-5, -0.3);
+  CameraDeviation d;
+  d.status = DeviationStatus::kOk;
+  d.odometry_status = OdometryStatus::kOk;
   d.matches = 812;
   d.inliers = 790;
-  d.rotation_vector = Eigen::Vector3d(0.1, -0.2, 1.0 / 3.0);
-  d.translation = Eigen::Vector3d(0.01, 2e-5, -0.3);
+  d.current_from_reference = MakePose(ExpSO3(theta), t);
   for (int a = 0; a < 6; ++a) {
     for (int b = 0; b < 6; ++b) {
       d.covariance(a, b) = 1e-8 * (1 + a + b) + (a == b ? 1e-6 : 0.0);
     }
   }
-  Deviation failed;
-  failed.status = "too_few_matches";
+  CameraDeviation fallback = d;
+  fallback.status = DeviationStatus::kFallback;
+  fallback.odometry_status = OdometryStatus::kDegenerate;
+  CameraDeviation failed;
+  failed.odometry_status = OdometryStatus::kTooFewMatches;
   ASSERT_TRUE(s->WriteCommand(1, {JointVector::Zero(6)}).ok());
-  ASSERT_TRUE(s->WriteDeviations(1, {d, failed}).ok());
-  StatusOr<std::vector<Deviation>> back = s->ReadDeviations(1, 2);
+  ASSERT_TRUE(s->WriteDeviations(1, {d, fallback, failed}).ok());
+  const std::string text = ReadTextFile(s->RunDir(1) + "/deviations.csv").value();
+  EXPECT_THAT(text,
+              HasSubstr("\n0,ok,1,0,812,790,0.01,2.0000000000000002e-05,-0.29999999999999999,"));
+  EXPECT_THAT(text, HasSubstr("\n1,degenerate,1,1,812,790,"));
+  EXPECT_THAT(text, HasSubstr("\n2,too_few_matches,0,0,0,0,0,0,0,0,0,0,0,"));
+  StatusOr<std::vector<CameraDeviation>> back = s->ReadDeviations(1, 3);
   ASSERT_TRUE(back.ok()) << back.status().ToString();
-  EXPECT_EQ((*back)[0].status, "ok");
-  EXPECT_TRUE((*back)[0].usable);
+  EXPECT_EQ((*back)[0].status, DeviationStatus::kOk);
+  EXPECT_EQ((*back)[0].odometry_status, OdometryStatus::kOk);
+  EXPECT_EQ((*back)[0].matches, 812);
   EXPECT_EQ((*back)[0].inliers, 790);
   EXPECT_EQ((*back)[0].covariance, d.covariance);
-  EXPECT_EQ((*back)[0].translation, d.translation);
-  EXPECT_EQ((*back)[0].rotation_vector, d.rotation_vector);
-  EXPECT_EQ((*back)[0].CurrentFromReference().matrix(), d.CurrentFromReference().matrix());
-  EXPECT_FALSE((*back)[1].usable);
-  EXPECT_EQ((*back)[1].status, "too_few_matches");
-  EXPECT_FALSE(s->ReadDeviations(1, 3).ok());
+  EXPECT_EQ((*back)[0].current_from_reference.translation(), t);
+  EXPECT_EQ((*back)[0].current_from_reference.linear(),
+            ExpSO3(LogSO3(d.current_from_reference.linear())));
+  EXPECT_EQ((*back)[1].status, DeviationStatus::kFallback);
+  EXPECT_EQ((*back)[1].odometry_status, OdometryStatus::kDegenerate);
+  EXPECT_FALSE((*back)[2].usable());
+  EXPECT_EQ((*back)[2].odometry_status, OdometryStatus::kTooFewMatches);
+  EXPECT_FALSE((*back)[2].has_covariance());
+  EXPECT_FALSE(s->ReadDeviations(1, 4).ok());
+}
+
+// A status that is not an odometry status, and usable/fallback flags that
+// no estimate has, are errors naming the file and row.
+TEST(Session, DeviationsWithUnknownStatusesAreErrorsNamingTheRow) {
+  testing::TempDir tmp;
+  StatusOr<Session> s = Session::Create(tmp / "s", SimConfig());
+  ASSERT_TRUE(s.ok());
+  ASSERT_TRUE(s->WriteCommand(1, {JointVector::Zero(6)}).ok());
+  ASSERT_TRUE(s->WriteDeviations(1, {CameraDeviation{}}).ok());
+  const std::string path = s->RunDir(1) + "/deviations.csv";
+  const std::string good = ReadTextFile(path).value();
+  const std::string row = "0,invalid_input,0,0,";
+  ASSERT_THAT(good, HasSubstr(row));
+  for (const auto& [replacement, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"0,lost,0,0,",
+            "row 1: unknown odometry status 'lost' (ok, invalid_input, too_few_matches, "
+            "scale_unobservable, degenerate, no_convergence)"},
+           {"0,ok,0,1,", "row 1: a fallback must be usable"},
+           {"0,ok,yes,0,", "row 1: usable 'yes' and fallback '0' must be 0 or 1"}}) {
+    std::string text = good;
+    text.replace(text.find(row), row.size(), replacement);
+    ASSERT_TRUE(WriteFileAtomic(path, text).ok());
+    StatusOr<std::vector<CameraDeviation>> back = s->ReadDeviations(1, 1);
+    ASSERT_FALSE(back.ok()) << replacement;
+    EXPECT_THAT(back.status().message(), HasSubstr("iter_0001/deviations.csv: " + expected));
+  }
 }
 
 TEST(Session, MissingImageAndTruncatedJointLogAreErrorsNamingTheFile) {

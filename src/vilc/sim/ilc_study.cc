@@ -95,15 +95,15 @@ StatusOr<IlcStudyLaw> RunLaw(const std::string& law, const IlcStudyOptions& opti
   result.law = law;
   for (int run = 1; run <= options.runs; ++run) {
     const std::vector<JointVector> command = controller.command();
-    std::vector<OdometryObservation> observations;
+    std::vector<CameraDeviation> deviations;
     std::vector<Pose> observed_cameras;
     for (size_t i = 0; i < command.size(); ++i) {
       const Pose world_from_camera = truth.TrueFlangePose(command[i]) * flange_from_camera;
-      observations.push_back(PerfectObservation(reference_cameras[i], world_from_camera));
+      deviations.push_back(PerfectDeviation(reference_cameras[i], world_from_camera));
       observed_cameras.push_back(world_from_camera);
     }
     StatusOr<TrajectoryError> ate = ComputeTrajectoryError(reference_cameras, observed_cameras);
-    StatusOr<JointErrors> errors = estimator.Estimate(reference, observations, run);
+    StatusOr<JointErrors> errors = estimator.Estimate(reference, deviations, run);
     if (!ate.ok() || !errors.ok()) {
       return !ate.ok() ? ate.status() : errors.status();
     }

@@ -46,9 +46,9 @@ StatusOr<DemoTrial> ReadTrial(const YAML::Node& node, const std::string& where) 
     return s;
   }
   DemoTrial trial;
+  std::string law = LearningLawName(trial.law);
   for (const Status& s :
-       {ReadYamlValue(node, "kind", where, &trial.kind),
-        ReadYamlValue(node, "law", where, &trial.law),
+       {ReadYamlValue(node, "kind", where, &trial.kind), ReadYamlValue(node, "law", where, &law),
         ReadYamlValue(node, "speed", where, &trial.speed),
         ReadYamlValue(node, "runs", where, &trial.runs),
         ReadYamlValue(node, "drift_prediction", where, &trial.drift_prediction)}) {
@@ -56,6 +56,11 @@ StatusOr<DemoTrial> ReadTrial(const YAML::Node& node, const std::string& where) 
       return s;
     }
   }
+  StatusOr<LearningLawKind> parsed = ParseLearningLaw(law);
+  if (!parsed.ok()) {
+    return ParseError("{}: {}", where, parsed.status().message());
+  }
+  trial.law = *parsed;
   return trial;
 }
 

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "vilc/ilc/learning_law.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
@@ -20,7 +21,7 @@ namespace vilc {
 // One trial of the plan.
 struct DemoTrial {
   std::string kind = "learning";  // learning | static | drift
-  std::string law = "thesis";
+  LearningLawKind law = LearningLawKind::kThesis;
   double speed = 0.4;
   int runs = 0;
   bool drift_prediction = false;  // the law learns the mount's drift too

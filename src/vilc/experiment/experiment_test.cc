@@ -178,7 +178,7 @@ class FakeCamera : public CameraDriver {
 ExperimentConfig Config(int runs) {
   ExperimentConfig config;
   config.scenario = "thesis";  // unused: the test gives its own cell and drivers
-  config.ilc.law = "norm-optimal";
+  config.ilc.law = LearningLawKind::kNormOptimal;
   config.stop.max_runs = runs;
   config.stop.position_ate = 1e-9;  // no early stop
   config.stop.rotation_ate = 1e-9;

@@ -21,7 +21,7 @@ using Clock = std::chrono::steady_clock;
 Json SessionConfigJson(const ExperimentConfig& config) {
   return {{"driver", config.DriverLabel()},
           {"scenario", config.Simulated() ? config.scenario : std::string("-")},
-          {"law", config.learning ? config.ilc.law : std::string("none")},
+          {"law", config.learning ? LearningLawName(config.ilc.law) : "none"},
           {"error_model", JointErrorModelName(config.error_model)},
           {"max_step_rad", config.ilc.safety.max_step},
           {"max_runs", config.stop.max_runs}};

@@ -78,11 +78,6 @@ StopReason CheckStop(const StopCriteria& criteria, double position_ate, double r
 }
 
 Status IlcOptions::Validate() const {
-  const std::vector<std::string> names = LearningLawNames();
-  if (std::find(names.begin(), names.end(), law) == names.end()) {
-    return InvalidArgument(
-        "law: unknown learning law '{}' (thesis, norm-optimal, adaptive, predictive)", law);
-  }
   return FirstError(
       {WithPath(laws.Validate(), "laws."), WithPath(q_filter.Validate(), "q_filter: "),
        WithPath(safety.Validate(), "safety."), WithPath(divergence.Validate(), "divergence.")});

@@ -66,7 +66,7 @@ StopReason CheckStop(const StopCriteria& criteria, double position_ate, double r
                      int run);
 
 struct IlcOptions {
-  std::string law = "thesis";  // LearningLawNames()
+  LearningLawKind law = LearningLawKind::kThesis;
   LearningLawOptions laws;
   QFilterOptions q_filter;
   SafetyOptions safety;
@@ -90,7 +90,7 @@ class IlcController {
  public:
   // `reference_joints` = q_gt = u_1; `waypoint_times` t_i (s, increasing);
   // joint limits from the model. Invalid input: sizes, non-finite values,
-  // references outside the limits, unknown law or invalid options.
+  // references outside the limits or invalid options.
   static StatusOr<IlcController> Create(const std::vector<JointVector>& reference_joints,
                                         const std::vector<double>& waypoint_times,
                                         const JointVector& lower_limits,

@@ -92,7 +92,7 @@ TEST_F(ControllerTest, WrongWaypointCountIsRefused) {
 // controller rolls back towards the best command and halves its gain.
 TEST_F(ControllerTest, DivergenceRollsBackAndLowersTheGain) {
   IlcOptions options;
-  options.law = "norm-optimal";
+  options.law = LearningLawKind::kNormOptimal;
   options.safety.max_step = 1.0;
   IlcController controller = Make(options);
   const double b = 0.02;
@@ -127,7 +127,7 @@ TEST_F(ControllerTest, SmallGrowthAtTheNoiseFloorIsNotDivergence) {
        {std::pair{std::vector<double>{1.0, 1.1, 1.2}, false},
         std::pair{std::vector<double>{1.0, 1.3, 1.6}, true}}) {
     IlcOptions options;
-    options.law = "norm-optimal";
+    options.law = LearningLawKind::kNormOptimal;
     IlcController controller = Make(options);
     bool rolled_back = false;
     for (const double scale : sequence) {
@@ -147,7 +147,7 @@ TEST_F(ControllerTest, GrowthAlongANoisyDirectionIsNotDivergenceWhenWhitened) {
   covariance(5, 5) = 0.01;
   for (const bool whiten : {true, false}) {
     IlcOptions options;
-    options.law = "norm-optimal";
+    options.law = LearningLawKind::kNormOptimal;
     options.divergence.whiten = whiten;
     IlcController controller = Make(options);
     bool rolled_back = false;
@@ -170,7 +170,7 @@ TEST_F(ControllerTest, GrowthAlongANoisyDirectionIsNotDivergenceWhenWhitened) {
 // half the gain.
 TEST_F(ControllerTest, AfterARollbackTheNextRunIsTheNewBaseline) {
   IlcOptions options;
-  options.law = "norm-optimal";
+  options.law = LearningLawKind::kNormOptimal;
   options.safety.max_step = 1.0;
   IlcController controller = Make(options);
   const auto errors_for = [&](double b) {
@@ -232,8 +232,6 @@ TEST(StopCriteria, ValidateNamesTheBadField) {
 // IlcOptions names the path of the bad field, and Create returns that status.
 TEST_F(ControllerTest, IlcOptionsValidateNamesThePathOfTheBadField) {
   const testing::SpoiledOptions<IlcOptions> cases = {
-      {[](auto& o) { o.law = "p-type"; },
-       "law: unknown learning law 'p-type' (thesis, norm-optimal, adaptive, predictive)"},
       {[](auto& o) { o.laws.adaptive.max_gain = 1.5; },
        "laws.adaptive: adaptive law needs max_gain in (0, 1], got 1.5"},
       {[](auto& o) { o.q_filter.sigma = -1.0; },
@@ -256,11 +254,9 @@ TEST_F(ControllerTest, IlcOptionsValidateNamesThePathOfTheBadField) {
 TEST_F(ControllerTest, InvalidConfiguration) {
   const KinematicModel robot = Irb120Model();
   IlcOptions options;
-  options.law = "p-type";
   StatusOr<IlcController> controller = IlcController::Create(
       reference_, times_, robot.lower_limits(), robot.upper_limits(), options);
-  ASSERT_FALSE(controller.ok());
-  EXPECT_NE(controller.status().message().find("unknown learning law"), std::string::npos);
+  ASSERT_TRUE(controller.ok());
   std::vector<JointVector> outside = reference_;
   outside[2][1] = 10.0;
   controller = IlcController::Create(outside, times_, robot.lower_limits(), robot.upper_limits(),

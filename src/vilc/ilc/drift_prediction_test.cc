@@ -250,7 +250,7 @@ TEST_F(DriftPredictionTest, PredictionCutsTheLagOfTheNormOptimalLawFiveTimes) {
   const JointErrorEstimator estimator(model_, FlangeFromCamera(), error_options);
   for (const double gain : {0.0, 1.0}) {
     IlcOptions ilc;
-    ilc.law = "norm-optimal";
+    ilc.law = LearningLawKind::kNormOptimal;
     ilc.divergence.enabled = false;
     StatusOr<IlcController> controller = IlcController::Create(
         path_.joints, times, model_.lower_limits(), model_.upper_limits(), ilc);

@@ -372,6 +372,19 @@ Status PredictiveLawOptions::Validate() const {
        Need(Positive(innovation_gate), kLaw, "innovation_gate", "> 0", innovation_gate)});
 }
 
+namespace {
+
+// The law with validated options, or the options' error.
+template <typename Law, typename Options>
+StatusOr<std::unique_ptr<LearningLaw>> MakeValidLaw(const Options& options) {
+  if (Status status = options.Validate(); !status.ok()) {
+    return status;
+  }
+  return std::unique_ptr<LearningLaw>(std::make_unique<Law>(options));
+}
+
+}  // namespace
+
 Status LearningLawOptions::Validate() const {
   return FirstError({WithPath(thesis.Validate(), "thesis: "),
                      WithPath(norm_optimal.Validate(), "norm_optimal: "),
@@ -379,34 +392,57 @@ Status LearningLawOptions::Validate() const {
                      WithPath(predictive.Validate(), "predictive: ")});
 }
 
-std::vector<std::string> LearningLawNames() {
-  return {"thesis", "norm-optimal", "adaptive", "predictive"};
+const char* LearningLawName(LearningLawKind law) {
+  switch (law) {
+    case LearningLawKind::kThesis:
+      return "thesis";
+    case LearningLawKind::kNormOptimal:
+      return "norm-optimal";
+    case LearningLawKind::kAdaptive:
+      return "adaptive";
+    case LearningLawKind::kPredictive:
+      return "predictive";
+  }
+  return "unknown";
 }
 
-StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(const std::string& name,
+std::vector<LearningLawKind> LearningLaws() {
+  return {LearningLawKind::kThesis, LearningLawKind::kNormOptimal, LearningLawKind::kAdaptive,
+          LearningLawKind::kPredictive};
+}
+
+std::vector<std::string> LearningLawNames() {
+  std::vector<std::string> names;
+  for (LearningLawKind law : LearningLaws()) {
+    names.emplace_back(LearningLawName(law));
+  }
+  return names;
+}
+
+StatusOr<LearningLawKind> ParseLearningLaw(const std::string& name) {
+  std::string names;
+  for (LearningLawKind law : LearningLaws()) {
+    if (name == LearningLawName(law)) {
+      return law;
+    }
+    names += std::string(names.empty() ? "" : ", ") + LearningLawName(law);
+  }
+  return InvalidArgument("unknown learning law '{}' ({})", name, names);
+}
+
+StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(LearningLawKind law,
                                                        const LearningLawOptions& options) {
-  std::unique_ptr<LearningLaw> law;
-  Status status;
-  if (name == "thesis") {
-    status = options.thesis.Validate();
-    law = std::make_unique<ThesisLaw>(options.thesis);
-  } else if (name == "norm-optimal") {
-    status = options.norm_optimal.Validate();
-    law = std::make_unique<NormOptimalLaw>(options.norm_optimal);
-  } else if (name == "adaptive") {
-    status = options.adaptive.Validate();
-    law = std::make_unique<AdaptiveLaw>(options.adaptive);
-  } else if (name == "predictive") {
-    status = options.predictive.Validate();
-    law = std::make_unique<PredictiveLaw>(options.predictive);
-  } else {
-    return InvalidArgument("unknown learning law '{}' (thesis, norm-optimal, adaptive, predictive)",
-                           name);
+  switch (law) {
+    case LearningLawKind::kThesis:
+      return MakeValidLaw<ThesisLaw>(options.thesis);
+    case LearningLawKind::kNormOptimal:
+      return MakeValidLaw<NormOptimalLaw>(options.norm_optimal);
+    case LearningLawKind::kAdaptive:
+      return MakeValidLaw<AdaptiveLaw>(options.adaptive);
+    case LearningLawKind::kPredictive:
+      return MakeValidLaw<PredictiveLaw>(options.predictive);
   }
-  if (!status.ok()) {
-    return status;
-  }
-  return law;
+  return InvalidArgument("unknown learning law {}", static_cast<int>(law));
 }
 
 double ThesisLawRate(double l, double alpha) {

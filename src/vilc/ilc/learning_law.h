@@ -115,7 +115,16 @@ struct PredictiveLawOptions {
   Status Validate() const;
 };
 
-// The laws by name: "thesis", "norm-optimal", "adaptive", "predictive".
+// The learning laws (the header's top). Configuration files and flags name
+// them; the name is parsed once, where a configuration is read.
+enum class LearningLawKind { kThesis, kNormOptimal, kAdaptive, kPredictive };
+// "thesis", "norm-optimal", "adaptive", "predictive".
+const char* LearningLawName(LearningLawKind law);
+// The law of a name; an unknown one is an error naming the valid ones:
+// "unknown learning law 'p-type' (thesis, norm-optimal, adaptive, predictive)".
+StatusOr<LearningLawKind> ParseLearningLaw(const std::string& name);
+// Every law, in the order above, and their names.
+std::vector<LearningLawKind> LearningLaws();
 std::vector<std::string> LearningLawNames();
 
 struct LearningLawOptions {
@@ -127,9 +136,9 @@ struct LearningLawOptions {
   Status Validate() const;
 };
 
-// Invalid input: an unknown name or invalid options for the chosen law
-// (the options of the other laws are not used and not checked).
-StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(const std::string& name,
+// Invalid input: invalid options for the chosen law (the options of the
+// other laws are not used and not checked).
+StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(LearningLawKind law,
                                                        const LearningLawOptions& options);
 
 // The asymptotic contraction rate of the thesis law on one mode with lifted

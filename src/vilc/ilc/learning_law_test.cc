@@ -35,7 +35,8 @@ LawInput MakeInput(const Eigen::MatrixXd& error, const Eigen::MatrixXd& correcti
 std::vector<double> RunOffsetPlant(const std::string& name, int runs, double sigma,
                                    uint64_t seed = 7) {
   LearningLawOptions options;
-  std::unique_ptr<LearningLaw> law = std::move(MakeLearningLaw(name, options)).value();
+  std::unique_ptr<LearningLaw> law =
+      std::move(MakeLearningLaw(ParseLearningLaw(name).value(), options)).value();
   Eigen::VectorXd b(kJoints);
   b << 0.05, -0.03, 0.04, 0.08, -0.06, 0.07;
   Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(kWaypoints, kJoints);  // c_1 = 0
@@ -149,7 +150,7 @@ TEST(LearningLaw, SteadyStateErrorUnderMeasurementNoise) {
 TEST(LearningLaw, ThesisDerivativeAlongTheTrajectory) {
   LearningLawOptions options;
   options.thesis.alpha = 1.0;
-  auto law = std::move(MakeLearningLaw("thesis", options)).value();
+  auto law = std::move(MakeLearningLaw(LearningLawKind::kThesis, options)).value();
   Eigen::MatrixXd error = Eigen::MatrixXd::Zero(4, 1);
   error << 0.0, 0.1, 0.2, 0.3;
   const Eigen::MatrixXd delta = law->Update(MakeInput(error, Eigen::MatrixXd::Zero(4, 1), 0.5));
@@ -170,7 +171,7 @@ TEST(LearningLaw, NormOptimalLiftedSolution) {
       0.2, 0.0, 1.0, 0.0,   //
       0.0, 0.0, 0.05, 1.1;
   options.norm_optimal.plant = P;
-  auto law = std::move(MakeLearningLaw("norm-optimal", options)).value();
+  auto law = std::move(MakeLearningLaw(LearningLawKind::kNormOptimal, options)).value();
   Eigen::MatrixXd error(2, 2);
   error << 0.1, -0.2, 0.3, 0.05;
   Eigen::MatrixXd correction(2, 2);
@@ -191,7 +192,7 @@ TEST(LearningLaw, NormOptimalLiftedSolution) {
 TEST(LearningLaw, AdaptiveGainShrinksToTheNoiseFloor) {
   LearningLawOptions options;
   options.adaptive.process_noise_std = 0.0;
-  auto law = std::move(MakeLearningLaw("adaptive", options)).value();
+  auto law = std::move(MakeLearningLaw(LearningLawKind::kAdaptive, options)).value();
   const double sigma = 1e-3;
   Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(1, 1);
   std::vector<double> gains;
@@ -222,7 +223,8 @@ TEST(LearningLaw, PredictiveLawCancelsASteadyDrift) {
   std::map<std::string, double> final_error;
   for (const std::string name : {"norm-optimal", "adaptive", "predictive"}) {
     LearningLawOptions options;
-    std::unique_ptr<LearningLaw> law = std::move(MakeLearningLaw(name, options)).value();
+    std::unique_ptr<LearningLaw> law =
+        std::move(MakeLearningLaw(ParseLearningLaw(name).value(), options)).value();
     Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(kWaypoints, kJoints);
     Eigen::MatrixXd error;
     for (int j = 1; j <= 40; ++j) {
@@ -251,7 +253,8 @@ TEST(LearningLaw, PredictiveLawFollowsLogarithmicCreep) {
   std::map<std::string, double> late_rms;
   for (const std::string name : {"norm-optimal", "adaptive", "predictive"}) {
     LearningLawOptions options;
-    std::unique_ptr<LearningLaw> law = std::move(MakeLearningLaw(name, options)).value();
+    std::unique_ptr<LearningLaw> law =
+        std::move(MakeLearningLaw(ParseLearningLaw(name).value(), options)).value();
     std::mt19937_64 rng(11);
     std::normal_distribution<double> normal(0.0, sigma);
     Eigen::MatrixXd correction = Eigen::MatrixXd::Zero(kWaypoints, kJoints);
@@ -279,20 +282,33 @@ TEST(LearningLaw, PredictiveLawFollowsLogarithmicCreep) {
 
 TEST(LearningLaw, UnknownNameAndInvalidOptions) {
   LearningLawOptions options;
-  auto law = MakeLearningLaw("pid", options);
-  ASSERT_FALSE(law.ok());
-  EXPECT_NE(law.status().message().find("unknown learning law 'pid'"), std::string::npos);
+  EXPECT_EQ(ParseLearningLaw("pid").status().message(),
+            "unknown learning law 'pid' (thesis, norm-optimal, adaptive, predictive)");
   options.thesis.alpha = 1.5;
-  law = MakeLearningLaw("thesis", options);
+  auto law = MakeLearningLaw(LearningLawKind::kThesis, options);
   ASSERT_FALSE(law.ok());
   EXPECT_NE(law.status().message().find("alpha"), std::string::npos);
+  options.thesis.alpha = 0.75;
   options.predictive.max_gain = 1.5;
-  law = MakeLearningLaw("predictive", options);
+  law = MakeLearningLaw(LearningLawKind::kPredictive, options);
   ASSERT_FALSE(law.ok());
   EXPECT_NE(law.status().message().find("max_gain"), std::string::npos);
   options.predictive.max_gain = 1.0;
   options.predictive.rate_noise_std = std::nan("");
-  EXPECT_FALSE(MakeLearningLaw("predictive", options).ok());
+  EXPECT_FALSE(MakeLearningLaw(LearningLawKind::kPredictive, options).ok());
+}
+
+// The names are those of the configuration files, and parse back.
+TEST(LearningLaw, NamesParseBackToTheirLaw) {
+  EXPECT_EQ(LearningLawNames(),
+            (std::vector<std::string>{"thesis", "norm-optimal", "adaptive", "predictive"}));
+  for (LearningLawKind law : LearningLaws()) {
+    StatusOr<LearningLawKind> back = ParseLearningLaw(LearningLawName(law));
+    ASSERT_TRUE(back.ok()) << LearningLawName(law);
+    EXPECT_EQ(*back, law);
+  }
+  EXPECT_EQ(*ParseLearningLaw("norm-optimal"), LearningLawKind::kNormOptimal);
+  EXPECT_FALSE(ParseLearningLaw("Thesis").ok());
 }
 
 // Zero phase: a symmetric kernel leaves constants and (in the interior)

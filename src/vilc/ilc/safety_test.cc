@@ -125,12 +125,12 @@ TEST(SafetyProjector, ControllerNeverLeavesLimitsUnderAbsurdErrors) {
     reference.push_back(q);
     times.push_back(0.3 * i);
   }
-  for (const std::string& law : LearningLawNames()) {
+  for (const LearningLawKind law : LearningLaws()) {
     IlcOptions options;
     options.law = law;
     options.safety.max_velocity = robot.max_velocities();
     options.safety.max_acceleration = Limits(15.0);
-    options.q_filter.enabled = law == "thesis";
+    options.q_filter.enabled = law == LearningLawKind::kThesis;
     StatusOr<IlcController> controller = IlcController::Create(
         reference, times, robot.lower_limits(), robot.upper_limits(), options);
     ASSERT_TRUE(controller.ok()) << controller.status().ToString();
@@ -154,7 +154,8 @@ TEST(SafetyProjector, ControllerNeverLeavesLimitsUnderAbsurdErrors) {
         b.row(i) = update.command[static_cast<size_t>(i)].transpose();
       }
       const Status status = check.Check(a, b);
-      ASSERT_TRUE(status.ok()) << law << " run " << run << ": " << status.message();
+      ASSERT_TRUE(status.ok()) << LearningLawName(law) << " run " << run << ": "
+                               << status.message();
     }
   }
 }

@@ -40,6 +40,21 @@ Status ReadSection(const YAML::Node& root, const std::string& section,
   return CheckYamlKeys(*out, keys, source + ": " + section);
 }
 
+// law: thesis | norm-optimal | adaptive | predictive (ilc/learning_law.h).
+Status ReadLaw(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
+  std::string name = LearningLawName(config->ilc.law);
+  if (Status s = ReadYamlValue(root, "law", source, &name); !s.ok()) {
+    return s;
+  }
+  StatusOr<LearningLawKind> law = ParseLearningLaw(name);
+  if (!law.ok()) {
+    return InvalidArgument(
+        "{}: law '{}' is unknown (thesis | norm-optimal | adaptive | predictive)", source, name);
+  }
+  config->ilc.law = *law;
+  return Status::Ok();
+}
+
 Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConfig* config) {
   YAML::Node gains, norm, predictive, safety, stop, prediction;
   for (const Status& s :
@@ -62,8 +77,7 @@ Status ReadIlc(const YAML::Node& root, const std::string& source, ExperimentConf
   const std::string in_predictive = source + ": predictive";
   const std::string in_prediction = source + ": drift_prediction";
   for (const Status& s :
-       {ReadYamlValue(root, "law", source, &config->ilc.law),
-        ReadYamlValue(gains, "kp", source + ": gains", &thesis.kp),
+       {ReadLaw(root, source, config), ReadYamlValue(gains, "kp", source + ": gains", &thesis.kp),
         ReadYamlValue(gains, "kd", source + ": gains", &thesis.kd),
         ReadYamlValue(gains, "alpha", source + ": gains", &thesis.alpha),
         ReadYamlValue(norm, "change_weight", source + ": norm_optimal",
@@ -297,11 +311,6 @@ Status ExperimentConfig::Validate() const {
   if (!(thesis.alpha > 0.0 && thesis.alpha <= 1.0)) {
     return InvalidArgument("gains.alpha {} is outside (0, 1]", thesis.alpha);
   }
-  const std::vector<std::string> laws = LearningLawNames();
-  if (std::find(laws.begin(), laws.end(), ilc.law) == laws.end()) {
-    return InvalidArgument("law '{}' is unknown (thesis | norm-optimal | adaptive | predictive)",
-                           ilc.law);
-  }
   if (Status s = drift_prediction.Validate(); !s.ok()) {
     return s;
   }
@@ -373,7 +382,8 @@ std::string LawLabel(const ExperimentConfig& config) {
   if (!config.learning) {
     return "none";
   }
-  return config.drift_prediction.enabled() ? config.ilc.law + "+drift-prediction" : config.ilc.law;
+  const std::string law = LearningLawName(config.ilc.law);
+  return config.drift_prediction.enabled() ? law + "+drift-prediction" : law;
 }
 
 ExperimentConfig ConfigAsGiven(const ExperimentConfig& config) {
@@ -476,7 +486,7 @@ std::string FormatExperimentConfig(const ExperimentConfig& config) {
   yaml << YAML::Key << "static_mount" << YAML::Value << config.static_mount;
   yaml << YAML::Key << "creep" << YAML::Value << config.creep;
   yaml << YAML::Key << "learning" << YAML::Value << config.learning;
-  yaml << YAML::Key << "law" << YAML::Value << config.ilc.law;
+  yaml << YAML::Key << "law" << YAML::Value << LearningLawName(config.ilc.law);
   yaml << YAML::Key << "error_model" << YAML::Value << JointErrorModelName(config.error_model);
   yaml << YAML::Key << "gains" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "kp"
        << YAML::Value << thesis.kp << YAML::Key << "kd" << YAML::Value << thesis.kd << YAML::Key

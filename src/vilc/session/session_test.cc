@@ -27,7 +27,7 @@ ExperimentConfig SimConfig() {
   ExperimentConfig config;
   config.scenario = "thesis";
   config.speed = 0.3;
-  config.ilc.law = "norm-optimal";
+  config.ilc.law = LearningLawKind::kNormOptimal;
   config.stop.max_runs = 7;
   return config;
 }
@@ -48,7 +48,7 @@ TEST(ExperimentConfig, FormatReadsBackTheSameConfiguration) {
   config.payload_mass = 0.45;
   StatusOr<ExperimentConfig> back = ParseExperimentConfig(FormatExperimentConfig(config), "t", "");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
-  EXPECT_EQ(back->ilc.law, "norm-optimal");
+  EXPECT_EQ(back->ilc.law, LearningLawKind::kNormOptimal);
   EXPECT_EQ(back->ilc.laws.thesis.kp, 0.1234567890123);
   EXPECT_EQ(back->ilc.safety.max_step, 0.02);
   EXPECT_EQ(back->stop.position_ate, 1.5e-4);
@@ -170,7 +170,7 @@ TEST(Session, CreateOpenAndStepStatus) {
   StatusOr<Session> opened = Session::Open(dir);
   ASSERT_TRUE(opened.ok()) << opened.status().ToString();
   EXPECT_EQ(opened->id(), id);
-  EXPECT_EQ(opened->config().ilc.law, "norm-optimal");
+  EXPECT_EQ(opened->config().ilc.law, LearningLawKind::kNormOptimal);
   EXPECT_EQ(opened->RunDir(3), dir + "/iter_0003");
 
   ASSERT_TRUE(opened->WriteCommand(1, {JointVector::Constant(6, 0.1)}).ok());

@@ -39,7 +39,7 @@ std::vector<double> Column(const std::vector<IlcStudyRun>& runs, double IlcStudy
   return out;
 }
 
-StatusOr<IlcController> MakeController(const std::string& law, const IlcStudyOptions& options,
+StatusOr<IlcController> MakeController(LearningLawKind law, const IlcStudyOptions& options,
                                        const KinematicModel& nominal,
                                        const std::vector<JointVector>& reference,
                                        const std::vector<double>& times) {
@@ -75,7 +75,7 @@ IlcStudyRun RecordRun(const TrajectoryError& ate, const JointErrors& errors,
 
 // One law over options.runs runs: execute, observe with a perfect sensor,
 // evaluate, learn.
-StatusOr<IlcStudyLaw> RunLaw(const std::string& law, const IlcStudyOptions& options,
+StatusOr<IlcStudyLaw> RunLaw(LearningLawKind law, const IlcStudyOptions& options,
                              const KinematicModel& nominal, const RobotTruth& truth,
                              const std::vector<JointVector>& reference,
                              const std::vector<double>& times) {
@@ -145,7 +145,7 @@ StatusOr<std::vector<double>> PathTimes(const KinematicModel& nominal, const The
 
 nlohmann::json LawJson(const IlcStudyLaw& law, int baseline) {
   nlohmann::json l;
-  l["law"] = law.law;
+  l["law"] = LearningLawName(law.law);
   l["runs_to_threshold"] = law.runs_to_threshold;
   l["convergence_iteration_position"] = law.convergence_iteration_position;
   l["convergence_iteration_rotation"] = law.convergence_iteration_rotation;
@@ -200,7 +200,7 @@ StatusOr<IlcStudy> RunIlcStudy(const IlcStudyOptions& options) {
     return truth.status();
   }
   IlcStudy study;
-  for (const std::string& law : options.laws) {
+  for (const LearningLawKind law : options.laws) {
     StatusOr<IlcStudyLaw> result = RunLaw(law, options, nominal, *truth, path->joints, *times);
     if (!result.ok()) {
       return result.status();
@@ -215,7 +215,7 @@ std::string IlcStudy::ToJson() const {
   j["study"] = "kinematic-only ILC convergence, thesis path, perfect sensor";
   int baseline = -1;
   for (const IlcStudyLaw& law : laws) {
-    if (law.law == "thesis") {
+    if (law.law == LearningLawKind::kThesis) {
       baseline = law.runs_to_threshold;
     }
   }
@@ -227,7 +227,14 @@ std::string IlcStudy::ToJson() const {
 }
 
 StatusOr<IlcStudyOptions> ApplyStudyText(IlcStudyOptions options, const IlcStudyText& text) {
-  options.laws = SplitLawNames(text.laws);
+  options.laws.clear();
+  for (const std::string& name : SplitLawNames(text.laws)) {
+    StatusOr<LearningLawKind> law = ParseLearningLaw(name);
+    if (!law.ok()) {
+      return InvalidArgument("--laws: {}", law.status().message());
+    }
+    options.laws.push_back(*law);
+  }
   for (const auto& [values_text, target, flag] :
        {std::tuple{&text.joint_offset, &options.joint_offset, "--joint-offset"},
         std::tuple{&text.a_error, &options.a_error, "--a-error"},

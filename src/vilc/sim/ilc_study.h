@@ -20,7 +20,8 @@
 namespace vilc {
 
 struct IlcStudyOptions {
-  std::vector<std::string> laws = {"thesis", "norm-optimal", "adaptive"};
+  std::vector<LearningLawKind> laws = {LearningLawKind::kThesis, LearningLawKind::kNormOptimal,
+                                       LearningLawKind::kAdaptive};
   int runs = 40;                // runs per law
   double speed_override = 0.1;  // time parameterization of the path (thesis 10 % trial)
   // Kinematic errors of the true arm in the later runs (the reference run is
@@ -49,7 +50,7 @@ struct IlcStudyRun {
 };
 
 struct IlcStudyLaw {
-  std::string law;
+  LearningLawKind law = LearningLawKind::kThesis;
   std::vector<IlcStudyRun> runs;            // runs[j - 1] = run j (u_1 = q_gt)
   int runs_to_threshold = -1;               // first run below both thresholds, -1 if none
   int convergence_iteration_position = -1;  // Table 4.6 (+-5-run window), -1 if none
@@ -64,7 +65,7 @@ struct IlcStudy {
   std::string ToJson() const;
 };
 
-// Errors: no run, no law, not 6 values per DH error, an unknown law.
+// Errors: no run, no law, not 6 values per DH error.
 StatusOr<IlcStudy> RunIlcStudy(const IlcStudyOptions& options);
 
 // "thesis,adaptive" -> {"thesis", "adaptive"}; empty names are dropped.
@@ -79,8 +80,8 @@ struct IlcStudyText {
   std::string d_error;
 };
 
-// `options` with the settings of `text`; errors name the flag
-// ("--a-error: ...").
+// `options` with the settings of `text`, the laws parsed; errors name the
+// flag ("--a-error: ...", "--laws: unknown learning law 'p-type' (thesis, ...)").
 StatusOr<IlcStudyOptions> ApplyStudyText(IlcStudyOptions options, const IlcStudyText& text);
 
 }  // namespace vilc

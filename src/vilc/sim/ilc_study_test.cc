@@ -28,23 +28,23 @@ TEST(IlcStudy, EveryLawReachesTheThesisThresholds) {
   int thesis = -1;
   for (const IlcStudyLaw& law : study->laws) {
     ASSERT_FALSE(law.runs.empty());
-    EXPECT_GT(law.runs.front().ate_position, 0.24) << law.law;
-    EXPECT_GT(law.runs.front().ate_rotation, 0.3) << law.law;
-    EXPECT_GT(law.runs_to_threshold, 0) << law.law;
+    EXPECT_GT(law.runs.front().ate_position, 0.24) << LearningLawName(law.law);
+    EXPECT_GT(law.runs.front().ate_rotation, 0.3) << LearningLawName(law.law);
+    EXPECT_GT(law.runs_to_threshold, 0) << LearningLawName(law.law);
     const IlcStudyRun& last = law.runs.back();
-    EXPECT_LT(last.ate_position, 3e-3) << law.law;
-    EXPECT_LT(last.ate_rotation, 4e-3) << law.law;
+    EXPECT_LT(last.ate_position, 3e-3) << LearningLawName(law.law);
+    EXPECT_LT(last.ate_rotation, 4e-3) << LearningLawName(law.law);
     int not_usable = 0;
     for (const IlcStudyRun& r : law.runs) {
       not_usable += r.waypoints_not_usable;
     }
-    EXPECT_EQ(not_usable, 0) << law.law;
-    if (law.law == "thesis") {
+    EXPECT_EQ(not_usable, 0) << LearningLawName(law.law);
+    if (law.law == LearningLawKind::kThesis) {
       thesis = law.runs_to_threshold;
     } else {
       best = std::min(best, law.runs_to_threshold);
     }
-    std::cout << law.law << ": " << law.runs.front().ate_position << " m / "
+    std::cout << LearningLawName(law.law) << ": " << law.runs.front().ate_position << " m / "
               << law.runs.front().ate_rotation << " rad -> below 3 mm / 4 mrad at run "
               << law.runs_to_threshold
               << " (Table 4.6 window: " << law.convergence_iteration_position << " / "
@@ -63,9 +63,8 @@ TEST(IlcStudy, RejectsIncompleteOptions) {
   options.a_error = {0.0, 0.0};
   EXPECT_FALSE(RunIlcStudy(options).ok());
   options = {};
-  options.runs = 1;
-  options.laws = {"p-type"};
-  EXPECT_THAT(RunIlcStudy(options).status().message(), HasSubstr("unknown learning law 'p-type'"));
+  options.laws = {};
+  EXPECT_FALSE(RunIlcStudy(options).ok());
 }
 
 TEST(IlcStudy, SplitsLawNames) {
@@ -80,13 +79,16 @@ TEST(IlcStudy, AppliesSettingsGivenAsText) {
   text.a_error = "0.001, 0, 0, 0, 0, 0.002";
   const IlcStudyOptions defaults;
   const IlcStudyOptions options = ApplyStudyText(defaults, text).value();
-  EXPECT_THAT(options.laws, ElementsAre("adaptive", "predictive"));
+  EXPECT_THAT(options.laws, ElementsAre(LearningLawKind::kAdaptive, LearningLawKind::kPredictive));
   EXPECT_THAT(options.a_error, ElementsAre(0.001, 0.0, 0.0, 0.0, 0.0, 0.002));
   EXPECT_EQ(options.joint_offset, defaults.joint_offset);
   EXPECT_EQ(options.d_error, defaults.d_error);
   EXPECT_EQ(IlcStudyText{}.laws, "thesis,norm-optimal,adaptive");
   text.d_error = "1,2";
   EXPECT_THAT(ApplyStudyText(defaults, text).status().message(), HasSubstr("--d-error: "));
+  text.laws = "thesis,p-type";
+  EXPECT_EQ(ApplyStudyText(defaults, text).status().message(),
+            "--laws: unknown learning law 'p-type' (thesis, norm-optimal, adaptive, predictive)");
 }
 
 // The JSON of a hand-made study: the ratio against the thesis law and the
@@ -107,12 +109,12 @@ TEST(IlcStudy, JsonSumsTheRunsAndComparesWithTheThesisLaw) {
                 .waypoints_clamped = 1,
                 .rolled_back = false,
                 .flags = {{"clamped_step", 1}, {"scaled_velocity", 1}}};
-  study.laws.push_back({.law = "adaptive",
+  study.laws.push_back({.law = LearningLawKind::kAdaptive,
                         .runs = {a, b},
                         .runs_to_threshold = 2,
                         .convergence_iteration_position = 2,
                         .convergence_iteration_rotation = -1});
-  study.laws.push_back({.law = "thesis",
+  study.laws.push_back({.law = LearningLawKind::kThesis,
                         .runs = {a, a, a, b},
                         .runs_to_threshold = 4,
                         .convergence_iteration_position = -1,

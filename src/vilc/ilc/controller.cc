@@ -8,19 +8,11 @@
 
 #include <Eigen/Cholesky>
 
+#include "vilc/util/status_path.h"
+
 namespace vilc {
 
 namespace {
-
-// The first error of `checks`, in order, or ok.
-Status FirstError(std::initializer_list<Status> checks) {
-  for (const Status& status : checks) {
-    if (!status.ok()) {
-      return status;
-    }
-  }
-  return Status::Ok();
-}
 
 // "<field> must be <condition>, got <value>" when `ok` is false.
 template <typename T>
@@ -29,11 +21,6 @@ Status Need(bool ok, const char* field, const char* condition, T value) {
     return Status::Ok();
   }
   return InvalidArgument("{} must be {}, got {}", field, condition, value);
-}
-
-// `status` with "<path>" before its message (ok stays ok).
-Status WithPath(const Status& status, const std::string& path) {
-  return status.ok() ? status : Status(status.code(), path + status.message());
 }
 
 }  // namespace

@@ -6,6 +6,8 @@
 #include <initializer_list>
 #include <string>
 
+#include "vilc/util/status_path.h"
+
 namespace vilc {
 namespace {
 
@@ -294,21 +296,6 @@ Status Need(bool ok, const char* law, const char* field, const char* condition, 
     return Status::Ok();
   }
   return InvalidArgument("{} needs {} {}, got {}", law, field, condition, value);
-}
-
-// The first error of `checks`, in order, or ok.
-Status FirstError(std::initializer_list<Status> checks) {
-  for (const Status& status : checks) {
-    if (!status.ok()) {
-      return status;
-    }
-  }
-  return Status::Ok();
-}
-
-// `status` with "<path>" before its message (ok stays ok).
-Status WithPath(const Status& status, const std::string& path) {
-  return status.ok() ? status : Status(status.code(), path + status.message());
 }
 
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }

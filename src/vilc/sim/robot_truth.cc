@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "vilc/geometry/so3.h"
+#include "vilc/util/status_path.h"
 
 namespace vilc {
 namespace {
@@ -24,11 +25,6 @@ Status CheckSize(const JointVector& v, size_t n, const char* what) {
     return InvalidArgument("{} has {} values for {} joints", what, v.size(), n);
   }
   return Status::Ok();
-}
-
-// `status` with "<path>" before its message.
-Status WithPath(const Status& status, const std::string& path) {
-  return Status(status.code(), path + status.message());
 }
 
 std::vector<DhRow> Perturb(std::vector<DhRow> table, const DhErrors& errors) {

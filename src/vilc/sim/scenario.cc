@@ -9,6 +9,7 @@
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/status_path.h"
 
 namespace vilc {
 namespace {
@@ -346,24 +347,21 @@ Status SceneChange::Validate() const {
 }
 
 Status Scenario::Validate() const {
-  const auto with_path = [](const Status& status, const std::string& path) {
-    return Status(status.code(), path + status.message());
-  };
   if (Status s = timing.Validate(); !s.ok()) {
-    return with_path(s, "timing: ");
+    return WithPath(s, "timing: ");
   }
   if (Status s = sensor.Validate(); !s.ok()) {
-    return with_path(s, "sensor: ");
+    return WithPath(s, "sensor: ");
   }
   if (Status s = reference.Validate(); !s.ok()) {
-    return with_path(s, "reference.");
+    return WithPath(s, "reference.");
   }
   if (Status s = runs.Validate(); !s.ok()) {
-    return with_path(s, "runs.");
+    return WithPath(s, "runs.");
   }
   for (size_t i = 0; i < scene_changes.size(); ++i) {
     if (Status s = scene_changes[i].Validate(); !s.ok()) {
-      return with_path(s, fmt::format("scene_changes[{}]: ", i));
+      return WithPath(s, fmt::format("scene_changes[{}]: ", i));
     }
   }
   return Status::Ok();

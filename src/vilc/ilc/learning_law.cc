@@ -6,6 +6,8 @@
 #include <initializer_list>
 #include <string>
 
+#include "vilc/util/status_path.h"
+
 namespace vilc {
 namespace {
 
@@ -296,21 +298,6 @@ Status Need(bool ok, const char* law, const char* field, const char* condition, 
   return InvalidArgument("{} needs {} {}, got {}", law, field, condition, value);
 }
 
-// The first error of `checks`, in order, or ok.
-Status FirstError(std::initializer_list<Status> checks) {
-  for (const Status& status : checks) {
-    if (!status.ok()) {
-      return status;
-    }
-  }
-  return Status::Ok();
-}
-
-// `status` with "<path>" before its message (ok stays ok).
-Status WithPath(const Status& status, const std::string& path) {
-  return status.ok() ? status : Status(status.code(), path + status.message());
-}
-
 bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
 bool NonNegative(double v) { return v >= 0.0 && std::isfinite(v); }
 bool UnitInterval(double v) { return v > 0.0 && v <= 1.0; }  // (0, 1]
@@ -372,6 +359,19 @@ Status PredictiveLawOptions::Validate() const {
        Need(Positive(innovation_gate), kLaw, "innovation_gate", "> 0", innovation_gate)});
 }
 
+namespace {
+
+// The law with validated options, or the options' error.
+template <typename Law, typename Options>
+StatusOr<std::unique_ptr<LearningLaw>> MakeValidLaw(const Options& options) {
+  if (Status status = options.Validate(); !status.ok()) {
+    return status;
+  }
+  return std::unique_ptr<LearningLaw>(std::make_unique<Law>(options));
+}
+
+}  // namespace
+
 Status LearningLawOptions::Validate() const {
   return FirstError({WithPath(thesis.Validate(), "thesis: "),
                      WithPath(norm_optimal.Validate(), "norm_optimal: "),
@@ -379,34 +379,57 @@ Status LearningLawOptions::Validate() const {
                      WithPath(predictive.Validate(), "predictive: ")});
 }
 
-std::vector<std::string> LearningLawNames() {
-  return {"thesis", "norm-optimal", "adaptive", "predictive"};
+const char* LearningLawName(LearningLawKind law) {
+  switch (law) {
+    case LearningLawKind::kThesis:
+      return "thesis";
+    case LearningLawKind::kNormOptimal:
+      return "norm-optimal";
+    case LearningLawKind::kAdaptive:
+      return "adaptive";
+    case LearningLawKind::kPredictive:
+      return "predictive";
+  }
+  return "unknown";
 }
 
-StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(const std::string& name,
+std::vector<LearningLawKind> LearningLaws() {
+  return {LearningLawKind::kThesis, LearningLawKind::kNormOptimal, LearningLawKind::kAdaptive,
+          LearningLawKind::kPredictive};
+}
+
+std::vector<std::string> LearningLawNames() {
+  std::vector<std::string> names;
+  for (LearningLawKind law : LearningLaws()) {
+    names.emplace_back(LearningLawName(law));
+  }
+  return names;
+}
+
+StatusOr<LearningLawKind> ParseLearningLaw(const std::string& name) {
+  std::string names;
+  for (LearningLawKind law : LearningLaws()) {
+    if (name == LearningLawName(law)) {
+      return law;
+    }
+    names += std::string(names.empty() ? "" : ", ") + LearningLawName(law);
+  }
+  return InvalidArgument("unknown learning law '{}' ({})", name, names);
+}
+
+StatusOr<std::unique_ptr<LearningLaw>> MakeLearningLaw(LearningLawKind law,
                                                        const LearningLawOptions& options) {
-  std::unique_ptr<LearningLaw> law;
-  Status status;
-  if (name == "thesis") {
-    status = options.thesis.Validate();
-    law = std::make_unique<ThesisLaw>(options.thesis);
-  } else if (name == "norm-optimal") {
-    status = options.norm_optimal.Validate();
-    law = std::make_unique<NormOptimalLaw>(options.norm_optimal);
-  } else if (name == "adaptive") {
-    status = options.adaptive.Validate();
-    law = std::make_unique<AdaptiveLaw>(options.adaptive);
-  } else if (name == "predictive") {
-    status = options.predictive.Validate();
-    law = std::make_unique<PredictiveLaw>(options.predictive);
-  } else {
-    return InvalidArgument("unknown learning law '{}' (thesis, norm-optimal, adaptive, predictive)",
-                           name);
+  switch (law) {
+    case LearningLawKind::kThesis:
+      return MakeValidLaw<ThesisLaw>(options.thesis);
+    case LearningLawKind::kNormOptimal:
+      return MakeValidLaw<NormOptimalLaw>(options.norm_optimal);
+    case LearningLawKind::kAdaptive:
+      return MakeValidLaw<AdaptiveLaw>(options.adaptive);
+    case LearningLawKind::kPredictive:
+      return MakeValidLaw<PredictiveLaw>(options.predictive);
   }
-  if (!status.ok()) {
-    return status;
-  }
-  return law;
+  return InvalidArgument("unknown learning law {}", static_cast<int>(law));
 }
 
 double ThesisLawRate(double l, double alpha) {

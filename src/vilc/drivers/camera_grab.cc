@@ -15,7 +15,7 @@ namespace {
 
 // A bad buffer under the software trigger is triggered again this often.
 constexpr int kMaxRetries = 3;
-constexpr double kNsPerS = 1e9;
+constexpr double kNsPerSecond = 1e9;
 
 double CpuSeconds() {
   rusage usage{};
@@ -80,7 +80,7 @@ void Summarize(const CameraStats& stats, double cpu_s, GrabReport* report) {
       latencies.push_back(f.trigger_latency_s);
     }
   }
-  report->seconds = static_cast<double>(last - first) / kNsPerS;
+  report->seconds = static_cast<double>(last - first) / kNsPerSecond;
   report->fps =
       report->written > 1 && report->seconds > 0.0 ? (report->written - 1) / report->seconds : 0.0;
   report->cpu_per_frame_ms = report->written > 0 ? 1e3 * cpu_s / report->written : 0.0;
@@ -130,7 +130,7 @@ StatusOr<GrabReport> GrabFrames(const AravisCameraOptions& options, int frames,
                      frame->device_ns,
                      frame->host_ns,
                      frame->status,
-                     static_cast<double>(frame->host_ns - trigger_ns) / kNsPerS};
+                     static_cast<double>(frame->host_ns - trigger_ns) / kNsPerSecond};
     timeouts_in_a_row = frame->status == "timeout" ? timeouts_in_a_row + 1 : 0;
     if (frame->ok()) {
       out.file = fmt::format("{}/{:04d}.png", out_dir, report.written);

@@ -17,7 +17,7 @@
 namespace vilc {
 namespace {
 
-Pose FlangeFromCamera() {
+Pose DriftTestFlangeFromCamera() {
   return PoseFromPositionRotationVector(Eigen::Vector3d(0.01, -0.02, 0.05),
                                         Eigen::Vector3d(0.02, -0.01, 0.03));
 }
@@ -37,7 +37,8 @@ class DriftPredictionTest : public ::testing::Test {
                                        const std::vector<Pose>& mount) const {
     std::vector<CameraDeviation> observations;
     for (size_t i = 0; i < joints.size(); ++i) {
-      const Pose world_from_reference = model_.FlangePose(path_.joints[i]) * FlangeFromCamera();
+      const Pose world_from_reference =
+          model_.FlangePose(path_.joints[i]) * DriftTestFlangeFromCamera();
       const Pose world_from_current = model_.FlangePose(joints[i]) * mount[i];
       observations.push_back(PerfectDeviation(world_from_reference, world_from_current));
     }
@@ -46,7 +47,8 @@ class DriftPredictionTest : public ::testing::Test {
 
   // The flange_from_camera that an observation implies at `joints` (M49g).
   Pose MountOf(const CameraDeviation& observation, size_t i, const JointVector& joints) const {
-    const Pose world_from_reference = model_.FlangePose(path_.joints[i]) * FlangeFromCamera();
+    const Pose world_from_reference =
+        model_.FlangePose(path_.joints[i]) * DriftTestFlangeFromCamera();
     return model_.FlangePose(joints).inverse() * world_from_reference *
            observation.current_from_reference.inverse();
   }
@@ -55,7 +57,7 @@ class DriftPredictionTest : public ::testing::Test {
   std::vector<Pose> Mount(int run, const std::vector<Vector6d>& rate) const {
     std::vector<Pose> mount;
     for (const Vector6d& r : rate) {
-      mount.push_back(FlangeFromCamera() * ExpSE3(static_cast<double>(run) * r));
+      mount.push_back(DriftTestFlangeFromCamera() * ExpSE3(static_cast<double>(run) * r));
     }
     return mount;
   }
@@ -71,7 +73,7 @@ TEST_F(DriftPredictionTest, AConstantDriftIsPredictedOneRunAhead) {
                                    Twist(5e-4, -2e-4, 1e-4, 2e-3, -1e-3, 5e-4));
   DriftPredictionOptions options;
   options.gain = 1.0;
-  DriftPredictor predictor(model_, FlangeFromCamera(), options);
+  DriftPredictor predictor(model_, DriftTestFlangeFromCamera(), options);
   std::vector<JointVector> joints = path_.joints;
   for (int run = 1; run <= 3; ++run) {
     // Each run reaches other joints, as a learning run would.
@@ -104,7 +106,7 @@ TEST_F(DriftPredictionTest, TheRateIsSmoothedAlongThePathWithoutFailedWaypoints)
   DriftPredictionOptions options;
   options.gain = 1.0;
   options.waypoint_sigma = 1.5;
-  DriftPredictor predictor(model_, FlangeFromCamera(), options);
+  DriftPredictor predictor(model_, DriftTestFlangeFromCamera(), options);
   ASSERT_TRUE(
       predictor.Predict(1, path_.joints, Observe(path_.joints, Mount(1, rate)), path_.joints).ok());
   std::vector<CameraDeviation> second = Observe(path_.joints, Mount(2, rate));
@@ -141,7 +143,7 @@ TEST_F(DriftPredictionTest, TheSameRunAgainReplacesItAndGainZeroIsOff) {
   const std::vector<Vector6d> rate(path_.joints.size(), Twist(0, 0, 1e-3, 0, 2e-3, 0));
   DriftPredictionOptions options;
   options.gain = 0.5;
-  DriftPredictor predictor(model_, FlangeFromCamera(), options);
+  DriftPredictor predictor(model_, DriftTestFlangeFromCamera(), options);
   ASSERT_TRUE(
       predictor.Predict(1, path_.joints, Observe(path_.joints, Mount(1, rate)), path_.joints).ok());
   const auto second = Observe(path_.joints, Mount(2, rate));
@@ -157,7 +159,7 @@ TEST_F(DriftPredictionTest, TheSameRunAgainReplacesItAndGainZeroIsOff) {
             .rotation,
         1e-12);
   }
-  DriftPredictor off(model_, FlangeFromCamera(), DriftPredictionOptions{});
+  DriftPredictor off(model_, DriftTestFlangeFromCamera(), DriftPredictionOptions{});
   ASSERT_TRUE(
       off.Predict(1, path_.joints, Observe(path_.joints, Mount(1, rate)), path_.joints).ok());
   const auto unchanged = *off.Predict(2, path_.joints, second, path_.joints);
@@ -178,10 +180,10 @@ TEST_F(DriftPredictionTest, TheRateIsAveragedOverRuns) {
   DriftPredictionOptions options;
   options.gain = 1.0;
   options.run_smoothing = 0.5;
-  DriftPredictor predictor(model_, FlangeFromCamera(), options);
+  DriftPredictor predictor(model_, DriftTestFlangeFromCamera(), options);
   const auto mount_at = [&](double angle) {
     return std::vector<Pose>(path_.joints.size(),
-                             FlangeFromCamera() * ExpSE3(Twist(0, 0, 0, 0, angle, 0)));
+                             DriftTestFlangeFromCamera() * ExpSE3(Twist(0, 0, 0, 0, angle, 0)));
   };
   const std::vector<double> angle = {0.0, 1e-3, 4e-3};
   for (int run = 1; run <= 3; ++run) {
@@ -205,8 +207,8 @@ TEST_F(DriftPredictionTest, TheRateIsAveragedOverRuns) {
 TEST_F(DriftPredictionTest, BadInputIsAClearError) {
   DriftPredictionOptions options;
   options.gain = 1.0;
-  DriftPredictor predictor(model_, FlangeFromCamera(), options);
-  const std::vector<Pose> mount(path_.joints.size(), FlangeFromCamera());
+  DriftPredictor predictor(model_, DriftTestFlangeFromCamera(), options);
+  const std::vector<Pose> mount(path_.joints.size(), DriftTestFlangeFromCamera());
   const auto observations = Observe(path_.joints, mount);
   std::vector<JointVector> short_joints(path_.joints.begin(), path_.joints.end() - 1);
   EXPECT_NE(predictor.Predict(1, path_.joints, observations, short_joints)
@@ -247,7 +249,7 @@ TEST_F(DriftPredictionTest, PredictionCutsTheLagOfTheNormOptimalLawFiveTimes) {
   }
   JointErrorOptions error_options;
   error_options.model = JointErrorModel::kFlange;
-  const JointErrorEstimator estimator(model_, FlangeFromCamera(), error_options);
+  const JointErrorEstimator estimator(model_, DriftTestFlangeFromCamera(), error_options);
   for (const double gain : {0.0, 1.0}) {
     IlcOptions ilc;
     ilc.law = LearningLawKind::kNormOptimal;
@@ -257,7 +259,7 @@ TEST_F(DriftPredictionTest, PredictionCutsTheLagOfTheNormOptimalLawFiveTimes) {
     ASSERT_TRUE(controller.ok());
     DriftPredictionOptions options;
     options.gain = gain;
-    DriftPredictor predictor(model_, FlangeFromCamera(), options);
+    DriftPredictor predictor(model_, DriftTestFlangeFromCamera(), options);
     double final_rotation = 0.0;
     for (int run = 1; run <= 20; ++run) {
       const std::vector<JointVector> joints = controller->command();
@@ -289,7 +291,8 @@ TEST(DriftPredictionOptions, ValidateNamesTheBadField) {
   });
   DriftPredictionOptions invalid;
   invalid.run_smoothing = 2.0;
-  EXPECT_THROW(DriftPredictor(Irb120Model(), FlangeFromCamera(), invalid), ContractViolation);
+  EXPECT_THROW(DriftPredictor(Irb120Model(), DriftTestFlangeFromCamera(), invalid),
+               ContractViolation);
 }
 
 }  // namespace

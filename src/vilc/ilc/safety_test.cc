@@ -209,10 +209,10 @@ TEST(SafetyProjector, HandComputedClamps) {
 }
 
 TEST(SafetyOptions, ValidateNamesTheBadField) {
-  constexpr double kInf = std::numeric_limits<double>::infinity();
+  constexpr double kInfinity = std::numeric_limits<double>::infinity();
   testing::ExpectValidateMessages<SafetyOptions>({
       {[](auto& o) { o.limit_margin = -0.01; }, "limit_margin must be finite and >= 0, got -0.01"},
-      {[](auto& o) { o.max_step = kInf; }, "max_step must be finite and > 0, got inf"},
+      {[](auto& o) { o.max_step = kInfinity; }, "max_step must be finite and > 0, got inf"},
       {[](auto& o) { o.max_velocity = Eigen::Vector3d(1.0, 0.0, 1.0); },
        "max_velocity[1] must be > 0, got 0"},
       {[](auto& o) { o.max_acceleration = Eigen::Vector2d(2.0, -1.0); },

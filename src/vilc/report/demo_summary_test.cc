@@ -36,7 +36,7 @@ std::vector<DriftEntry> DriftRuns(double scale) {
 
 // A demo with every section: static baseline, drift with its rigid mount,
 // pending trials.
-DemoSummary Example() {
+DemoSummary ExampleSummary() {
   DemoSummary s;
   s.wall_time_s = 812.5;
   s.mode = "default";
@@ -50,7 +50,7 @@ DemoSummary Example() {
   return s;
 }
 
-std::vector<std::string> Keys(const Json& json) {
+std::vector<std::string> SummaryKeys(const Json& json) {
   std::vector<std::string> keys;
   for (const auto& item : json.items()) {
     keys.push_back(item.key());
@@ -59,16 +59,17 @@ std::vector<std::string> Keys(const Json& json) {
 }
 
 TEST(DemoSummary, ReadsBackWhatItWrites) {
-  const DemoSummary s = Example();
+  const DemoSummary s = ExampleSummary();
   const Json json = s.ToJson();
-  EXPECT_THAT(Keys(json), ElementsAre("schema", "wall_time_s", "mode", "config", "trials",
-                                      "invocations", "static_baseline", "drift", "pending_trials"));
+  EXPECT_THAT(SummaryKeys(json),
+              ElementsAre("schema", "wall_time_s", "mode", "config", "trials", "invocations",
+                          "static_baseline", "drift", "pending_trials"));
   EXPECT_EQ(json["schema"], "vilc-summary/1");
-  EXPECT_THAT(Keys(json["static_baseline"][0]),
+  EXPECT_THAT(SummaryKeys(json["static_baseline"][0]),
               ElementsAre("speed", "runs", "tcp_velocity_mps", "ate_estimated", "ate_true"));
-  EXPECT_THAT(Keys(json["static_baseline"][0]["ate_true"]),
+  EXPECT_THAT(SummaryKeys(json["static_baseline"][0]["ate_true"]),
               ElementsAre("position_m", "position_std_m", "rotation_rad", "rotation_std_rad"));
-  EXPECT_THAT(Keys(json["drift"]), ElementsAre("speed", "runs", "rigid"));
+  EXPECT_THAT(SummaryKeys(json["drift"]), ElementsAre("speed", "runs", "rigid"));
   // In the summary's drift a missing truth is null (in a trial it is left out).
   EXPECT_EQ(
       json["drift"]["runs"][1].dump(),
@@ -82,7 +83,7 @@ TEST(DemoSummary, ReadsBackWhatItWrites) {
 
 // A session's summary: one trial and nothing else.
 TEST(DemoSummary, ASessionSummaryHasOnlyItsTrials) {
-  DemoSummary s = Example();
+  DemoSummary s = ExampleSummary();
   s.mode = "session";
   s.invocations.reset();
   s.static_baseline.clear();
@@ -90,55 +91,56 @@ TEST(DemoSummary, ASessionSummaryHasOnlyItsTrials) {
   s.pending_trials.clear();
   s.trials.resize(1);
   const Json json = s.ToJson();
-  EXPECT_THAT(Keys(json), ElementsAre("schema", "wall_time_s", "mode", "config", "trials"));
+  EXPECT_THAT(SummaryKeys(json), ElementsAre("schema", "wall_time_s", "mode", "config", "trials"));
   StatusOr<DemoSummary> back = DemoSummaryFromJson(json, "summary.json");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_TRUE(*back == s);
 }
 
-std::string ErrorOf(const Json& json) {
+std::string SummaryErrorOf(const Json& json) {
   StatusOr<DemoSummary> read = DemoSummaryFromJson(json, "out/summary.json");
   EXPECT_FALSE(read.ok());
   return read.ok() ? std::string() : read.status().message();
 }
 
 TEST(DemoSummary, AWrongSchemaOrBadFieldIsAnErrorNamingThePath) {
-  Json json = Example().ToJson();
+  Json json = ExampleSummary().ToJson();
   json["schema"] = "vilc-summary/2";
-  EXPECT_EQ(ErrorOf(json),
+  EXPECT_EQ(SummaryErrorOf(json),
             "out/summary.json: schema: expected \"vilc-summary/1\", got \"vilc-summary/2\"");
-  json = Example().ToJson();
+  json = ExampleSummary().ToJson();
   json.erase("wall_time_s");
-  EXPECT_EQ(ErrorOf(json), "out/summary.json: wall_time_s: missing");
-  json = Example().ToJson();
+  EXPECT_EQ(SummaryErrorOf(json), "out/summary.json: wall_time_s: missing");
+  json = ExampleSummary().ToJson();
   json["trials"][1]["runs"][0]["ate_estimated"] = 3;
-  EXPECT_THAT(ErrorOf(json), ::testing::StartsWith("out/summary.json: trials[1].runs[0]: "));
-  json = Example().ToJson();
+  EXPECT_THAT(SummaryErrorOf(json), ::testing::StartsWith("out/summary.json: trials[1].runs[0]: "));
+  json = ExampleSummary().ToJson();
   json["trials"][1].erase("counts");
-  EXPECT_EQ(ErrorOf(json), "out/summary.json: trials[1].counts: missing");
-  json = Example().ToJson();
+  EXPECT_EQ(SummaryErrorOf(json), "out/summary.json: trials[1].counts: missing");
+  json = ExampleSummary().ToJson();
   json["static_baseline"][0]["ate_true"] = "none";
-  EXPECT_EQ(ErrorOf(json),
+  EXPECT_EQ(SummaryErrorOf(json),
             "out/summary.json: static_baseline[0].ate_true: expected an object, got string");
-  json = Example().ToJson();
+  json = ExampleSummary().ToJson();
   json["drift"]["rigid"][0]["run"] = "one";
-  EXPECT_EQ(ErrorOf(json),
+  EXPECT_EQ(SummaryErrorOf(json),
             "out/summary.json: drift.rigid[0].run: expected an integer, got \"one\"");
-  json = Example().ToJson();
+  json = ExampleSummary().ToJson();
   json["pending_trials"][0] = 7;
-  EXPECT_EQ(ErrorOf(json), "out/summary.json: pending_trials[0]: expected a string, got number");
+  EXPECT_EQ(SummaryErrorOf(json),
+            "out/summary.json: pending_trials[0]: expected a string, got number");
 }
 
-DemoTrialRecord ExampleRecord() {
+DemoTrialRecord ExampleDemoTrialRecord() {
   return {{"learning_thesis_40", "learning", "thesis", 0.4, 35, true, false, "small.yaml"},
           12.5,
           ExampleTrial("thesis")};
 }
 
 TEST(DemoTrialRecord, ReadsBackWhatItWrites) {
-  const DemoTrialRecord record = ExampleRecord();
+  const DemoTrialRecord record = ExampleDemoTrialRecord();
   const Json json = record.ToJson();
-  EXPECT_THAT(Keys(json), ElementsAre("schema", "trial", "compute_time_s", "summary"));
+  EXPECT_THAT(SummaryKeys(json), ElementsAre("schema", "trial", "compute_time_s", "summary"));
   EXPECT_EQ(json["trial"].dump(),
             R"({"name":"learning_thesis_40","kind":"learning","law":"thesis","speed":0.4,)"
             R"("max_runs":35,"learning":true,"static_mount":false,"camera":"small.yaml"})");
@@ -152,29 +154,29 @@ TEST(DemoTrialRecord, ReadsBackWhatItWrites) {
 // The identity reads without the summary: a record of another demo is
 // recognised as such even when its summary is not one.
 TEST(DemoTrialRecord, TheIdentityReadsWithoutTheSummary) {
-  Json json = ExampleRecord().ToJson();
+  Json json = ExampleDemoTrialRecord().ToJson();
   json["summary"] = Json::object();
   StatusOr<DemoTrialIdentity> identity = DemoTrialIdentityFromJson(json, "t.json");
   ASSERT_TRUE(identity.ok()) << identity.status().ToString();
-  EXPECT_TRUE(*identity == ExampleRecord().trial);
+  EXPECT_TRUE(*identity == ExampleDemoTrialRecord().trial);
   StatusOr<DemoTrialRecord> record = DemoTrialRecordFromJson(json, "t.json");
   ASSERT_FALSE(record.ok());
   EXPECT_EQ(record.status().message(), "t.json: summary.name: missing");
 }
 
 TEST(DemoTrialRecord, AWrongSchemaOrBadFieldIsAnErrorNamingThePath) {
-  Json json = ExampleRecord().ToJson();
+  Json json = ExampleDemoTrialRecord().ToJson();
   json["schema"] = "vilc-demo/1";
   StatusOr<DemoTrialRecord> schema = DemoTrialRecordFromJson(json, "t.json");
   ASSERT_FALSE(schema.ok());
   EXPECT_EQ(schema.status().message(),
             "t.json: schema: expected \"vilc-demo-trial/1\", got \"vilc-demo/1\"");
-  json = ExampleRecord().ToJson();
+  json = ExampleDemoTrialRecord().ToJson();
   json["trial"]["learning"] = 1;
   StatusOr<DemoTrialIdentity> flag = DemoTrialIdentityFromJson(json, "t.json");
   ASSERT_FALSE(flag.ok());
   EXPECT_EQ(flag.status().message(), "t.json: trial.learning: expected a boolean, got number");
-  json = ExampleRecord().ToJson();
+  json = ExampleDemoTrialRecord().ToJson();
   json.erase("compute_time_s");
   StatusOr<DemoTrialRecord> time = DemoTrialRecordFromJson(json, "t.json");
   ASSERT_FALSE(time.ok());

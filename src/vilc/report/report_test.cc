@@ -18,7 +18,7 @@
 namespace vilc::report {
 namespace {
 
-using nlohmann::json;
+using PlainJson = nlohmann::json;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
@@ -28,31 +28,32 @@ constexpr int kRuns = 12;
 double PositionEstimated(int r) { return 0.25 * std::pow(0.5, r - 1) + 0.0004; }
 double RotationEstimated(int r) { return 0.3 * std::pow(0.5, r - 1) + 0.0009; }
 
-json AteJson(double position, double rotation) {
+PlainJson AteJson(double position, double rotation) {
   return {{"position_m", position}, {"rotation_rad", rotation}};
 }
 
-json Trial(const std::string& law, double speed, int converged_position, int converged_rotation,
-           bool dynamic) {
-  json runs = json::array();
+PlainJson Trial(const std::string& law, double speed, int converged_position,
+                int converged_rotation, bool dynamic) {
+  PlainJson runs = PlainJson::array();
   for (int r = 1; r <= kRuns; ++r) {
-    json run = {{"run", r},
-                {"ate_estimated", AteJson(PositionEstimated(r), RotationEstimated(r))},
-                {"ate_true", AteJson(0.98 * PositionEstimated(r), 0.99 * RotationEstimated(r))},
-                {"execution_time_s", 3.19 + 0.01 * r},
-                {"joint_error_mean_estimated",
-                 {0.02 * std::pow(0.6, r), -0.01, 0.005, 0.0, 0.001, -0.6 * std::pow(0.6, r)}},
-                {"failed_waypoints", 0},
-                {"fallbacks", 0},
-                {"clamps", 0},
-                {"rolled_back", false}};
+    PlainJson run = {
+        {"run", r},
+        {"ate_estimated", AteJson(PositionEstimated(r), RotationEstimated(r))},
+        {"ate_true", AteJson(0.98 * PositionEstimated(r), 0.99 * RotationEstimated(r))},
+        {"execution_time_s", 3.19 + 0.01 * r},
+        {"joint_error_mean_estimated",
+         {0.02 * std::pow(0.6, r), -0.01, 0.005, 0.0, 0.001, -0.6 * std::pow(0.6, r)}},
+        {"failed_waypoints", 0},
+        {"fallbacks", 0},
+        {"clamps", 0},
+        {"rolled_back", false}};
     if (dynamic) {
       run["dynamic_ate_estimated"] = AteJson(0.01 * std::pow(0.7, r), 0.02 * std::pow(0.7, r));
       run["dynamic_ate_true"] = AteJson(0.011 * std::pow(0.7, r), 0.021 * std::pow(0.7, r));
     }
     runs.push_back(run);
   }
-  json trial = {
+  PlainJson trial = {
       {"name", fmt::format("{}@{:.0f}%", law, 100 * speed)},
       {"law", law},
       {"speed", speed},
@@ -88,17 +89,17 @@ json Trial(const std::string& law, double speed, int converged_position, int con
   return trial;
 }
 
-json NamedTrial(const std::string& law, double speed, int converged_position,
-                int converged_rotation, const std::string& name) {
-  json trial = Trial(law, speed, converged_position, converged_rotation, false);
+PlainJson NamedTrial(const std::string& law, double speed, int converged_position,
+                     int converged_rotation, const std::string& name) {
+  PlainJson trial = Trial(law, speed, converged_position, converged_rotation, false);
   trial["name"] = name;
   return trial;
 }
 
 // Two trials at 40 % (the thesis law with dynamic ATE, and another law), a static baseline row
 // and a drift section without rigid runs.
-json FullSummary() {
-  json drift_runs = json::array();
+PlainJson FullSummary() {
+  PlainJson drift_runs = PlainJson::array();
   for (int r = 1; r <= 10; ++r) {
     drift_runs.push_back({{"run", r},
                           {"ate_estimated", AteJson(0.007 * (r - 1), 0.01 * (r - 1))},
@@ -133,16 +134,16 @@ json FullSummary() {
 }
 
 // Only the required fields: no optional section, no joint errors, no dynamic fields.
-json MinimalSummary() {
-  json summary = FullSummary();
+PlainJson MinimalSummary() {
+  PlainJson summary = FullSummary();
   summary.erase("static_baseline");
   summary.erase("drift");
-  for (json& trial : summary["trials"]) {
+  for (PlainJson& trial : summary["trials"]) {
     for (const char* key : {"dynamic_ate", "execution_time_s", "counts", "tcp_velocity_mps",
                             "converged_run_true", "initial_execution_time_s"}) {
       trial.erase(key);
     }
-    for (json& run : trial["runs"]) {
+    for (PlainJson& run : trial["runs"]) {
       for (const char* key : {"dynamic_ate_estimated", "dynamic_ate_true",
                               "joint_error_mean_estimated", "execution_time_s"}) {
         run.erase(key);
@@ -269,7 +270,7 @@ TEST(WriteReport, MissingOptionalSectionsAreOmittedWithANote) {
   EXPECT_THAT(html, HasSubstr("<td>0.412 &plusmn; 0.020</td>"));
 }
 
-void ExpectRejected(const json& summary, const std::string& field) {
+void ExpectRejected(const PlainJson& summary, const std::string& field) {
   testing::TempDir dir;
   const Status status = WriteReport(summary, dir.path().string());
   EXPECT_FALSE(status.ok());
@@ -298,7 +299,7 @@ TEST(WriteReport, ASummaryWithoutTruthIsAPageWithoutTrueCurves) {
 }
 
 TEST(WriteReport, BadInputNamesTheField) {
-  json summary = FullSummary();
+  PlainJson summary = FullSummary();
   summary.erase("trials");
   ExpectRejected(summary, "trials: missing");
 
@@ -332,7 +333,7 @@ TEST(WriteReport, BadInputNamesTheField) {
   ExpectRejected(summary, "trials[0].speed: must be in (0, 1]");
 
   summary = FullSummary();
-  summary["trials"] = json::array();
+  summary["trials"] = PlainJson::array();
   summary.erase("static_baseline");
   summary.erase("drift");
   ExpectRejected(summary, "trials: empty");
@@ -346,8 +347,8 @@ TEST(WriteReport, BadInputNamesTheField) {
 // only trials without learning, and names the rest.
 TEST(WriteReport, AnUnfinishedDemoShowsItsFinishedTrialsAndNamesTheRest) {
   testing::TempDir dir;
-  json summary = FullSummary();
-  summary["trials"] = json::array();
+  PlainJson summary = FullSummary();
+  summary["trials"] = PlainJson::array();
   summary["pending_trials"] = {"learning_thesis_10", "learning_norm-optimal_10"};
   const Status status = WriteReport(summary, dir.path().string());
   ASSERT_TRUE(status.ok()) << status.ToString();
@@ -380,7 +381,7 @@ TEST(WriteReport, SecondCallOverwritesAtomically) {
   ASSERT_TRUE(WriteReport(FullSummary(), dir.path().string()).ok());
   EXPECT_THAT(ReadReport(dir), HasSubstr("812.3 s"));
 
-  json second = MinimalSummary();
+  PlainJson second = MinimalSummary();
   second["wall_time_s"] = 95.25;
   ReportOptions options;
   options.title = "second <run>";
@@ -403,7 +404,7 @@ TEST(WriteReport, DocumentedExampleIsValid) {
   const size_t start = doc->find("```json\n");
   ASSERT_NE(start, std::string::npos);
   const size_t end = doc->find("```", start + 8);
-  const json example = json::parse(doc->substr(start + 8, end - start - 8));
+  const PlainJson example = PlainJson::parse(doc->substr(start + 8, end - start - 8));
   const StatusOr<Summary> summary = ParseSummary(example);
   ASSERT_TRUE(summary.ok()) << summary.status().ToString();
   EXPECT_EQ(summary->trials.at(0).converged_run.position, 7);
@@ -426,7 +427,7 @@ TEST(WriteReportFromFile, ReadsTheFileAndNamesItOnError) {
   EXPECT_THAT(status.message(), HasSubstr("truncated.json"));
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "out2"));
 
-  json no_trials = FullSummary();
+  PlainJson no_trials = FullSummary();
   no_trials.erase("trials");
   const std::string bad = dir.Write("bad.json", no_trials.dump());
   status = WriteReportFromFile(bad, (dir / "out3"));

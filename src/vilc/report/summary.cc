@@ -9,7 +9,7 @@
 namespace vilc::report {
 namespace {
 
-using nlohmann::json;
+using SummaryJson = nlohmann::json;
 
 // The first bad field; thrown inside the parser and turned into a Status at its boundary.
 class FieldError : public std::runtime_error {
@@ -21,9 +21,10 @@ std::string Join(const std::string& path, const std::string& key) {
   return path.empty() ? key : fmt::format("{}.{}", path, key);
 }
 
-const char* TypeName(const json& value) { return value.type_name(); }
+const char* TypeName(const SummaryJson& value) { return value.type_name(); }
 
-const json& Require(const json& object, const std::string& path, const std::string& key) {
+const SummaryJson& Require(const SummaryJson& object, const std::string& path,
+                           const std::string& key) {
   const auto it = object.find(key);
   if (it == object.end()) {
     throw FieldError(fmt::format("{}: missing", Join(path, key)));
@@ -31,8 +32,9 @@ const json& Require(const json& object, const std::string& path, const std::stri
   return *it;
 }
 
-const json& RequireObject(const json& object, const std::string& path, const std::string& key) {
-  const json& value = Require(object, path, key);
+const SummaryJson& RequireObject(const SummaryJson& object, const std::string& path,
+                                 const std::string& key) {
+  const SummaryJson& value = Require(object, path, key);
   if (!value.is_object()) {
     throw FieldError(
         fmt::format("{}: expected an object, got {}", Join(path, key), TypeName(value)));
@@ -40,8 +42,9 @@ const json& RequireObject(const json& object, const std::string& path, const std
   return value;
 }
 
-const json& RequireArray(const json& object, const std::string& path, const std::string& key) {
-  const json& value = Require(object, path, key);
+const SummaryJson& RequireArray(const SummaryJson& object, const std::string& path,
+                                const std::string& key) {
+  const SummaryJson& value = Require(object, path, key);
   if (!value.is_array()) {
     throw FieldError(
         fmt::format("{}: expected an array, got {}", Join(path, key), TypeName(value)));
@@ -49,7 +52,7 @@ const json& RequireArray(const json& object, const std::string& path, const std:
   return value;
 }
 
-double AsNumber(const json& value, const std::string& path) {
+double AsNumber(const SummaryJson& value, const std::string& path) {
   if (!value.is_number()) {
     throw FieldError(fmt::format("{}: expected a number, got {}", path, TypeName(value)));
   }
@@ -60,12 +63,12 @@ double AsNumber(const json& value, const std::string& path) {
   return number;
 }
 
-double Number(const json& object, const std::string& path, const std::string& key) {
+double Number(const SummaryJson& object, const std::string& path, const std::string& key) {
   return AsNumber(Require(object, path, key), Join(path, key));
 }
 
 // A length, angle, time or spread: finite and >= 0.
-double NonNegative(const json& object, const std::string& path, const std::string& key) {
+double NonNegative(const SummaryJson& object, const std::string& path, const std::string& key) {
   const double number = Number(object, path, key);
   if (number < 0.0) {
     throw FieldError(fmt::format("{}: must be >= 0, got {}", Join(path, key), number));
@@ -73,7 +76,7 @@ double NonNegative(const json& object, const std::string& path, const std::strin
   return number;
 }
 
-std::optional<double> OptionalNonNegative(const json& object, const std::string& path,
+std::optional<double> OptionalNonNegative(const SummaryJson& object, const std::string& path,
                                           const std::string& key) {
   const auto it = object.find(key);
   if (it == object.end() || it->is_null()) {
@@ -82,19 +85,19 @@ std::optional<double> OptionalNonNegative(const json& object, const std::string&
   return NonNegative(object, path, key);
 }
 
-int AsCount(const json& value, const std::string& path, int min) {
+int AsCount(const SummaryJson& value, const std::string& path, int min) {
   if (!value.is_number_integer() || value.get<long long>() < min) {
     throw FieldError(fmt::format("{}: expected an integer >= {}, got {}", path, min, value.dump()));
   }
   return value.get<int>();
 }
 
-int Count(const json& object, const std::string& path, const std::string& key, int min) {
+int Count(const SummaryJson& object, const std::string& path, const std::string& key, int min) {
   return AsCount(Require(object, path, key), Join(path, key), min);
 }
 
-std::string String(const json& object, const std::string& path, const std::string& key) {
-  const json& value = Require(object, path, key);
+std::string String(const SummaryJson& object, const std::string& path, const std::string& key) {
+  const SummaryJson& value = Require(object, path, key);
   if (!value.is_string()) {
     throw FieldError(
         fmt::format("{}: expected a string, got {}", Join(path, key), TypeName(value)));
@@ -102,13 +105,13 @@ std::string String(const json& object, const std::string& path, const std::strin
   return value.get<std::string>();
 }
 
-Ate ReadAte(const json& object, const std::string& path, const std::string& key) {
-  const json& value = RequireObject(object, path, key);
+Ate ReadAte(const SummaryJson& object, const std::string& path, const std::string& key) {
+  const SummaryJson& value = RequireObject(object, path, key);
   const std::string at = Join(path, key);
   return {NonNegative(value, at, "position_m"), NonNegative(value, at, "rotation_rad")};
 }
 
-std::optional<Ate> ReadOptionalAte(const json& object, const std::string& path,
+std::optional<Ate> ReadOptionalAte(const SummaryJson& object, const std::string& path,
                                    const std::string& key) {
   if (!object.contains(key) || object[key].is_null()) {
     return std::nullopt;
@@ -116,46 +119,47 @@ std::optional<Ate> ReadOptionalAte(const json& object, const std::string& path,
   return ReadAte(object, path, key);
 }
 
-AteStats ReadAteStats(const json& value, const std::string& at) {
+AteStats ReadAteStats(const SummaryJson& value, const std::string& at) {
   return {NonNegative(value, at, "position_m"), NonNegative(value, at, "rotation_rad"),
           NonNegative(value, at, "position_std_m"), NonNegative(value, at, "rotation_std_rad")};
 }
 
-AteStats ReadAteStats(const json& object, const std::string& path, const std::string& key) {
+AteStats ReadAteStats(const SummaryJson& object, const std::string& path, const std::string& key) {
   return ReadAteStats(RequireObject(object, path, key), Join(path, key));
 }
 
-std::optional<MeanStd> ReadOptionalMeanStd(const json& object, const std::string& path,
+std::optional<MeanStd> ReadOptionalMeanStd(const SummaryJson& object, const std::string& path,
                                            const std::string& key) {
   if (!object.contains(key) || object[key].is_null()) {
     return std::nullopt;
   }
-  const json& value = RequireObject(object, path, key);
+  const SummaryJson& value = RequireObject(object, path, key);
   const std::string at = Join(path, key);
   return MeanStd{NonNegative(value, at, "mean"), NonNegative(value, at, "std")};
 }
 
-std::optional<int> NullableRun(const json& object, const std::string& path,
+std::optional<int> NullableRun(const SummaryJson& object, const std::string& path,
                                const std::string& key) {
-  const json& value = Require(object, path, key);
+  const SummaryJson& value = Require(object, path, key);
   if (value.is_null()) {
     return std::nullopt;
   }
   return AsCount(value, Join(path, key), 1);
 }
 
-ConvergedRun ReadConverged(const json& object, const std::string& path, const std::string& key) {
-  const json& value = RequireObject(object, path, key);
+ConvergedRun ReadConverged(const SummaryJson& object, const std::string& path,
+                           const std::string& key) {
+  const SummaryJson& value = RequireObject(object, path, key);
   const std::string at = Join(path, key);
   return {NullableRun(value, at, "position"), NullableRun(value, at, "rotation")};
 }
 
-std::optional<std::array<double, 6>> ReadJoints(const json& object, const std::string& path,
+std::optional<std::array<double, 6>> ReadJoints(const SummaryJson& object, const std::string& path,
                                                 const std::string& key) {
   if (!object.contains(key) || object[key].is_null()) {
     return std::nullopt;
   }
-  const json& value = RequireArray(object, path, key);
+  const SummaryJson& value = RequireArray(object, path, key);
   const std::string at = Join(path, key);
   if (value.size() != 6) {
     throw FieldError(fmt::format("{}: expected 6 joint values, got {}", at, value.size()));
@@ -167,7 +171,7 @@ std::optional<std::array<double, 6>> ReadJoints(const json& object, const std::s
   return joints;
 }
 
-Run ReadRun(const json& value, const std::string& at) {
+Run ReadRun(const SummaryJson& value, const std::string& at) {
   if (!value.is_object()) {
     throw FieldError(fmt::format("{}: expected an object, got {}", at, TypeName(value)));
   }
@@ -194,7 +198,7 @@ void CheckOrder(const std::vector<R>& runs, const std::string& at) {
   }
 }
 
-double Speed(const json& object, const std::string& path) {
+double Speed(const SummaryJson& object, const std::string& path) {
   const double speed = Number(object, path, "speed");
   if (speed <= 0.0 || speed > 1.0) {
     throw FieldError(fmt::format("{}: must be in (0, 1], got {}", Join(path, "speed"), speed));
@@ -202,7 +206,7 @@ double Speed(const json& object, const std::string& path) {
   return speed;
 }
 
-Trial ReadTrial(const json& value, const std::string& at) {
+Trial ReadTrial(const SummaryJson& value, const std::string& at) {
   if (!value.is_object()) {
     throw FieldError(fmt::format("{}: expected an object, got {}", at, TypeName(value)));
   }
@@ -214,7 +218,7 @@ Trial ReadTrial(const json& value, const std::string& at) {
   trial.tcp_velocity_mps = ReadOptionalMeanStd(value, at, "tcp_velocity_mps");
   trial.initial_ate = ReadAte(value, at, "initial_ate");
   trial.initial_execution_time_s = OptionalNonNegative(value, at, "initial_execution_time_s");
-  const json& runs = RequireArray(value, at, "runs");
+  const SummaryJson& runs = RequireArray(value, at, "runs");
   const std::string runs_at = Join(at, "runs");
   if (runs.empty()) {
     throw FieldError(fmt::format("{}: empty", runs_at));
@@ -232,14 +236,14 @@ Trial ReadTrial(const json& value, const std::string& at) {
     trial.final_ate_true = ReadAteStats(value, at, "final_ate_true");
   }
   if (value.contains("dynamic_ate") && !value["dynamic_ate"].is_null()) {
-    const json& dynamic = RequireObject(value, at, "dynamic_ate");
+    const SummaryJson& dynamic = RequireObject(value, at, "dynamic_ate");
     const std::string dyn_at = Join(at, "dynamic_ate");
     trial.dynamic_ate = DynamicAte{OptionalNonNegative(dynamic, dyn_at, "tcp_acceleration_mps2"),
                                    OptionalNonNegative(dynamic, dyn_at, "inertia_n"),
                                    ReadAteStats(dynamic, dyn_at)};
   }
   if (value.contains("execution_time_s")) {
-    const json& times = RequireObject(value, at, "execution_time_s");
+    const SummaryJson& times = RequireObject(value, at, "execution_time_s");
     const std::string times_at = Join(at, "execution_time_s");
     trial.execution_time_s = ExecutionTimes{OptionalNonNegative(times, times_at, "initial"),
                                             OptionalNonNegative(times, times_at, "run_1"),
@@ -247,7 +251,7 @@ Trial ReadTrial(const json& value, const std::string& at) {
                                             OptionalNonNegative(times, times_at, "run_100")};
   }
   if (value.contains("counts")) {
-    const json& counts = RequireObject(value, at, "counts");
+    const SummaryJson& counts = RequireObject(value, at, "counts");
     const std::string counts_at = Join(at, "counts");
     auto count = [&](const char* key) {
       return counts.contains(key) ? Count(counts, counts_at, key, 0) : 0;
@@ -255,7 +259,7 @@ Trial ReadTrial(const json& value, const std::string& at) {
     trial.counts = Counts{
         count("clamps"), count("rollbacks"), count("fallbacks"), count("failed_waypoints"), {}};
     if (counts.contains("waypoint_status")) {
-      const json& statuses = RequireObject(counts, counts_at, "waypoint_status");
+      const SummaryJson& statuses = RequireObject(counts, counts_at, "waypoint_status");
       const std::string statuses_at = Join(counts_at, "waypoint_status");
       for (const auto& [name, n] : statuses.items()) {
         trial.counts->waypoint_status[name] = Count(statuses, statuses_at, name, 0);
@@ -265,9 +269,9 @@ Trial ReadTrial(const json& value, const std::string& at) {
   return trial;
 }
 
-std::vector<DriftRun> ReadDriftRuns(const json& object, const std::string& path,
+std::vector<DriftRun> ReadDriftRuns(const SummaryJson& object, const std::string& path,
                                     const std::string& key) {
-  const json& runs = RequireArray(object, path, key);
+  const SummaryJson& runs = RequireArray(object, path, key);
   const std::string at = Join(path, key);
   std::vector<DriftRun> out;
   for (size_t i = 0; i < runs.size(); ++i) {
@@ -282,7 +286,7 @@ std::vector<DriftRun> ReadDriftRuns(const json& object, const std::string& path,
   return out;
 }
 
-void FlattenConfig(const json& value, const std::string& key,
+void FlattenConfig(const SummaryJson& value, const std::string& key,
                    std::vector<std::pair<std::string, std::string>>* rows) {
   if (value.is_object() && !value.empty()) {
     for (const auto& [child_key, child] : value.items()) {
@@ -295,7 +299,7 @@ void FlattenConfig(const json& value, const std::string& key,
   }
 }
 
-Summary Read(const json& value) {
+Summary Read(const SummaryJson& value) {
   if (!value.is_object()) {
     throw FieldError(fmt::format("summary: expected an object, got {}", TypeName(value)));
   }
@@ -308,12 +312,12 @@ Summary Read(const json& value) {
   summary.wall_time_s = NonNegative(value, "", "wall_time_s");
   summary.mode = String(value, "", "mode");
   FlattenConfig(RequireObject(value, "", "config"), "", &summary.config);
-  const json& trials = RequireArray(value, "", "trials");
+  const SummaryJson& trials = RequireArray(value, "", "trials");
   for (size_t i = 0; i < trials.size(); ++i) {
     summary.trials.push_back(ReadTrial(trials[i], fmt::format("trials[{}]", i)));
   }
   if (value.contains("static_baseline") && !value["static_baseline"].is_null()) {
-    const json& rows = RequireArray(value, "", "static_baseline");
+    const SummaryJson& rows = RequireArray(value, "", "static_baseline");
     for (size_t i = 0; i < rows.size(); ++i) {
       const std::string at = fmt::format("static_baseline[{}]", i);
       if (!rows[i].is_object()) {
@@ -331,7 +335,7 @@ Summary Read(const json& value) {
     }
   }
   if (value.contains("drift") && !value["drift"].is_null()) {
-    const json& drift = RequireObject(value, "", "drift");
+    const SummaryJson& drift = RequireObject(value, "", "drift");
     Drift out;
     if (drift.contains("speed")) {
       out.speed = Speed(drift, "drift");
@@ -343,7 +347,7 @@ Summary Read(const json& value) {
     summary.drift = std::move(out);
   }
   if (value.contains("pending_trials") && !value["pending_trials"].is_null()) {
-    const json& pending = RequireArray(value, "", "pending_trials");
+    const SummaryJson& pending = RequireArray(value, "", "pending_trials");
     for (size_t i = 0; i < pending.size(); ++i) {
       if (!pending[i].is_string()) {
         throw FieldError(

@@ -28,7 +28,7 @@ RunResult ExampleRun(int run, double position_m) {
 
 // Every optional part present: a trial without learning with truth, a
 // dynamic ATE with a payload and a waypoint status.
-TrialRecord Example() {
+TrialRecord ExampleRecord() {
   TrialRecord t;
   t.name = "static_thesis@40%";
   t.law = "static_thesis";
@@ -50,7 +50,7 @@ TrialRecord Example() {
   return t;
 }
 
-std::vector<std::string> Keys(const Json& json) {
+std::vector<std::string> RecordKeys(const Json& json) {
   std::vector<std::string> keys;
   for (const auto& item : json.items()) {
     keys.push_back(item.key());
@@ -61,19 +61,19 @@ std::vector<std::string> Keys(const Json& json) {
 // What ToJson writes, TrialRecordFromJson reads back to an equal struct, and
 // the keys are those of docs/report.md in the order the file has them.
 TEST(TrialRecord, ReadsBackWhatItWrites) {
-  const TrialRecord t = Example();
+  const TrialRecord t = ExampleRecord();
   const Json json = t.ToJson();
-  EXPECT_THAT(Keys(json),
+  EXPECT_THAT(RecordKeys(json),
               ElementsAre("name", "law", "speed", "session", "tcp_velocity_mps", "initial_ate",
                           "initial_execution_time_s", "runs", "converged_run",
                           "final_ate_estimated", "converged_run_true", "final_ate_true",
                           "dynamic_ate", "execution_time_s", "counts", "drift_from_first_run"));
-  EXPECT_THAT(Keys(json["final_ate_estimated"]),
+  EXPECT_THAT(RecordKeys(json["final_ate_estimated"]),
               ElementsAre("position_m", "rotation_rad", "position_std_m", "rotation_std_rad"));
-  EXPECT_THAT(Keys(json["dynamic_ate"]),
+  EXPECT_THAT(RecordKeys(json["dynamic_ate"]),
               ElementsAre("position_m", "position_std_m", "rotation_rad", "rotation_std_rad",
                           "tcp_acceleration_mps2", "inertia_n"));
-  EXPECT_THAT(Keys(json["counts"]["waypoint_status"]),
+  EXPECT_THAT(RecordKeys(json["counts"]["waypoint_status"]),
               ElementsAre("ik_failed", "configuration_changed"));
   EXPECT_EQ(json["converged_run"].dump(), R"({"position":2,"rotation":null})");
   EXPECT_EQ(json["execution_time_s"].dump(),
@@ -95,7 +95,7 @@ TEST(TrialRecord, ReadsBackWhatItWrites) {
 
 // A trial with learning of a real cell: no truth, no dynamic ATE, no drift.
 TEST(TrialRecord, TheOptionalPartsAreLeftOutAndReadBackAbsent) {
-  TrialRecord t = Example();
+  TrialRecord t = ExampleRecord();
   t.converged_run_true.reset();
   t.final_ate_true.reset();
   t.dynamic_ate.reset();
@@ -110,42 +110,43 @@ TEST(TrialRecord, TheOptionalPartsAreLeftOutAndReadBackAbsent) {
   EXPECT_TRUE(*back == t);
 }
 
-std::string ErrorOf(const Json& json) {
+std::string RecordErrorOf(const Json& json) {
   StatusOr<TrialRecord> read = TrialRecordFromJson(json, "out/trial.json");
   EXPECT_FALSE(read.ok());
   return read.ok() ? std::string() : read.status().message();
 }
 
 TEST(TrialRecord, AMissingOrBadFieldIsAnErrorNamingTheFileAndThePath) {
-  Json json = Example().ToJson();
+  Json json = ExampleRecord().ToJson();
   json.erase("session");
-  EXPECT_EQ(ErrorOf(json), "out/trial.json: session: missing");
-  json = Example().ToJson();
+  EXPECT_EQ(RecordErrorOf(json), "out/trial.json: session: missing");
+  json = ExampleRecord().ToJson();
   json["counts"].erase("rollbacks");
-  EXPECT_EQ(ErrorOf(json), "out/trial.json: counts.rollbacks: missing");
-  json = Example().ToJson();
+  EXPECT_EQ(RecordErrorOf(json), "out/trial.json: counts.rollbacks: missing");
+  json = ExampleRecord().ToJson();
   json["final_ate_estimated"]["rotation_std_rad"] = "small";
-  EXPECT_EQ(ErrorOf(json),
+  EXPECT_EQ(RecordErrorOf(json),
             "out/trial.json: final_ate_estimated.rotation_std_rad: expected a number, got string");
-  json = Example().ToJson();
+  json = ExampleRecord().ToJson();
   json["dynamic_ate"]["position_m"] = std::numeric_limits<double>::infinity();
-  EXPECT_EQ(ErrorOf(json), "out/trial.json: dynamic_ate.position_m: not a finite number");
-  json = Example().ToJson();
+  EXPECT_EQ(RecordErrorOf(json), "out/trial.json: dynamic_ate.position_m: not a finite number");
+  json = ExampleRecord().ToJson();
   json["converged_run"]["position"] = 2.5;
-  EXPECT_EQ(ErrorOf(json), "out/trial.json: converged_run.position: expected an integer, got 2.5");
-  json = Example().ToJson();
+  EXPECT_EQ(RecordErrorOf(json),
+            "out/trial.json: converged_run.position: expected an integer, got 2.5");
+  json = ExampleRecord().ToJson();
   json["drift_from_first_run"][1]["ate_estimated"].erase("rotation_rad");
-  EXPECT_EQ(ErrorOf(json),
+  EXPECT_EQ(RecordErrorOf(json),
             "out/trial.json: drift_from_first_run[1].ate_estimated.rotation_rad: missing");
-  json = Example().ToJson();
+  json = ExampleRecord().ToJson();
   json["runs"] = Json::array();
-  EXPECT_EQ(ErrorOf(json), "out/trial.json: runs: empty");
-  json = Example().ToJson();
+  EXPECT_EQ(RecordErrorOf(json), "out/trial.json: runs: empty");
+  json = ExampleRecord().ToJson();
   json["runs"][1].erase("clamps");
-  const std::string run = ErrorOf(json);
+  const std::string run = RecordErrorOf(json);
   EXPECT_THAT(run, HasSubstr("out/trial.json: runs[1]: not a run result"));
   EXPECT_THAT(run, HasSubstr("clamps"));
-  EXPECT_EQ(ErrorOf(Json::array()), "out/trial.json: record: expected an object, got array");
+  EXPECT_EQ(RecordErrorOf(Json::array()), "out/trial.json: record: expected an object, got array");
 }
 
 }  // namespace

@@ -26,6 +26,13 @@ if(VILC_SANITIZE)
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
   add_compile_definitions(VILC_SANITIZED=1)
+  # Under ASan, Eigen stops trusting malloc's 16-byte alignment and pads its
+  # blocks itself (handmade_aligned_malloc), while Debian's libceres, built
+  # without ASan, frees with plain free(): where an Eigen instantiation of
+  # ours and one of libceres meet (BDCSVD inside ceres::Covariance), that is
+  # a bad free. glibc's and ASan's malloc both align to 16 bytes on x86-64,
+  # which is all Eigen needs with SSE2.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 # Installs the public headers of the current source directory once, under

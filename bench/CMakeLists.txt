@@ -28,3 +28,13 @@ add_executable(odometry_sim_report odometry_sim_report.cc)
 target_link_libraries(odometry_sim_report PRIVATE vilc_sim_study vilc_odometry vilc_sim vilc_robot TBB::tbb nlohmann_json::nlohmann_json)
 target_compile_definitions(odometry_sim_report PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
 vilc_set_warnings(odometry_sim_report)
+
+# Prints JSON: software-trigger latency of the aravis driver against aravis'
+# GigE Vision camera simulator on loopback (needs the tests' simulator support).
+if(TARGET vilc_drivers_testing)
+  add_executable(trigger_latency_benchmark trigger_latency_benchmark.cc)
+  target_link_libraries(trigger_latency_benchmark PRIVATE vilc_drivers vilc_drivers_testing
+                        nlohmann_json::nlohmann_json)
+  target_compile_definitions(trigger_latency_benchmark PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
+  vilc_set_warnings(trigger_latency_benchmark)
+endif()

@@ -10,9 +10,10 @@ target_link_libraries(vilc PRIVATE vilc_app)
 vilc_set_warnings(vilc)
 
 vilc_add_test(NAME vilc_app_test
-  SRCS robot_commands_test.cc camera_commands_test.cc sim_commands_test.cc map_commands_test.cc
-       metrics_commands_test.cc ilc_commands_test.cc odometry_commands_test.cc
-  DEPS vilc_app
+  SRCS robot_commands_test.cc camera_commands_test.cc camera_device_commands_test.cc
+       sim_commands_test.cc map_commands_test.cc metrics_commands_test.cc ilc_commands_test.cc
+       odometry_commands_test.cc
+  DEPS vilc_app vilc_drivers_testing
   # Whole rendered runs (vilc sim run; a run, its map and the odometry on it).
   SLOW_TESTS SimCommands.RunRecordsImagesJointsAndTruth
              EstimatePairFromMap.RecoversTheTrueDeviationOfASimulatedRun

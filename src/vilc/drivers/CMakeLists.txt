@@ -10,12 +10,21 @@ vilc_add_library(NAME vilc_drivers
 target_include_directories(vilc_drivers SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
 target_compile_options(vilc_drivers PRIVATE ${ARAVIS_CFLAGS_OTHER})
 
+# Test support: GigE Vision camera simulators on loopback, taking turns on
+# the simulator's fixed UDP port 3956 (gv_camera_testing.h).
+if(VILC_BUILD_TESTS)
+  add_library(vilc_drivers_testing STATIC gv_camera_testing.cc)
+  target_link_libraries(vilc_drivers_testing PUBLIC ${OpenCV_LIBS} PRIVATE ${ARAVIS_LINK_LIBRARIES})
+  target_include_directories(vilc_drivers_testing PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(vilc_drivers_testing SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
+  vilc_set_warnings(vilc_drivers_testing)
+endif()
+
 # The camera against aravis' in-process Fake camera and the GigE Vision
-# simulator arv-fake-gv-camera-0.8 on loopback (aravis_camera_test.cc says
-# how the simulator's fixed UDP port 3956 is shared between test processes).
+# simulator arv-fake-gv-camera-0.8 on loopback.
 vilc_add_test(NAME vilc_drivers_aravis_test
   SRCS aravis_camera_test.cc
-  DEPS vilc_drivers
+  DEPS vilc_drivers vilc_drivers_testing
   # A dead camera's control channel times out (some 10 s).
   SLOW_TESTS FakeGvCamera.ACameraKilledMidRunFailsTheRunNamingIt)
 if(TARGET vilc_drivers_aravis_test)

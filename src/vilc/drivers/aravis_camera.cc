@@ -532,7 +532,7 @@ Status AravisCamera::Trigger() {
                      [&](GError** e) { arv_camera_software_trigger(impl_->camera.get(), e); });
 }
 
-int64_t AravisCamera::HostNowNs() { return g_get_real_time() * 1000; }
+int64_t AravisCamera::HostNowNs() { return vilc::HostNowNs(); }
 
 StatusOr<CameraFrame> AravisCamera::NextFrame(double timeout_s) {
   const auto timeout_us = static_cast<guint64>(std::max(0.0, timeout_s) * 1e6);
@@ -807,27 +807,81 @@ Status AravisCameraDriver::Arm(const RunPlan& /*plan*/) {
     return s;
   }
   camera_->Flush();
+  live_images_.clear();
+  timings_.clear();
+  return Status::Ok();
+}
+
+Status AravisCameraDriver::Fail(const Status& status) {
+  fault_ = status.message();
+  if (camera_ != nullptr) {
+    camera_->Stop();
+  }
+  camera_.reset();  // reopened by the next Arm
+  return status;
+}
+
+StatusOr<CameraFrame> AravisCameraDriver::TriggeredFrame(int waypoint, int64_t* triggered_ns) {
+  camera_->Flush();
+  if (Status s = camera_->Trigger(); !s.ok()) {
+    return s;
+  }
+  if (triggered_ns != nullptr) {
+    *triggered_ns = HostNowNs();
+  }
+  StatusOr<CameraFrame> frame = camera_->NextFrame(options_.frame_timeout_s);
+  if (!frame.ok()) {
+    return frame.status();
+  }
+  if (!frame->ok()) {
+    return IoError("waypoint {}: frame {} {} (the run can be executed again)", waypoint,
+                   frame->frame_id, frame->status);
+  }
+  return frame;
+}
+
+Status AravisCameraDriver::OnWaypointReached(int waypoint, int64_t reached_ns) {
+  if (options_.trigger != TriggerMode::kSoftware) {
+    return Status::Ok();  // a controller output or the free run takes the frames
+  }
+  if (camera_ == nullptr) {
+    return FailedPrecondition("waypoint {}: the camera was not armed", waypoint);
+  }
+  if (waypoint != static_cast<int>(live_images_.size())) {
+    return Fail(InvalidArgument("the robot reported waypoint {} after {} waypoints", waypoint,
+                                live_images_.size()));
+  }
+  TriggerTiming timing{waypoint, reached_ns, 0, 0, 0, 0};
+  StatusOr<CameraFrame> frame = TriggeredFrame(waypoint, &timing.triggered_ns);
+  if (!frame.ok()) {
+    return Fail(frame.status());
+  }
+  timing.device_ns = frame->device_ns;
+  timing.frame_ns = frame->host_ns;
+  timing.received_ns = frame->received_ns;
+  timings_.push_back(timing);
+  live_images_.push_back(std::move(frame->grey));
   return Status::Ok();
 }
 
 StatusOr<std::vector<cv::Mat>> AravisCameraDriver::CollectSoftware(const RobotMotion& motion) {
   const std::vector<double>& times = motion.measured.times;
+  if (!live_images_.empty()) {
+    if (live_images_.size() != times.size()) {
+      return NotFound("the robot reported {} of {} waypoints reached", live_images_.size(),
+                      times.size());
+    }
+    return std::move(live_images_);
+  }
+  // A robot that reports its waypoints afterwards: the triggers at the times
+  // it reported reaching them.
   std::vector<cv::Mat> images;
   const auto start = std::chrono::steady_clock::now();
   for (size_t w = 0; w < times.size(); ++w) {
-    // The trigger at the time the robot reported the waypoint reached.
     std::this_thread::sleep_until(start + std::chrono::duration<double>(times[w] - times.front()));
-    camera_->Flush();
-    if (Status s = camera_->Trigger(); !s.ok()) {
-      return s;
-    }
-    StatusOr<CameraFrame> frame = camera_->NextFrame(options_.frame_timeout_s);
+    StatusOr<CameraFrame> frame = TriggeredFrame(static_cast<int>(w), nullptr);
     if (!frame.ok()) {
       return frame.status();
-    }
-    if (!frame->ok()) {
-      return IoError("waypoint {}: frame {} {} (the run can be executed again)", w, frame->frame_id,
-                     frame->status);
     }
     images.push_back(std::move(frame->grey));
   }
@@ -895,13 +949,12 @@ StatusOr<std::optional<std::vector<cv::Mat>>> AravisCameraDriver::Collect(
   }
   StatusOr<std::vector<cv::Mat>> images =
       options_.trigger == TriggerMode::kSoftware ? CollectSoftware(motion) : CollectTimed(motion);
-  camera_->Stop();
+  live_images_.clear();
   if (!images.ok()) {
-    fault_ = images.status().message();
-    camera_.reset();  // reopened by the next Arm
-    return Status(images.status().code(),
-                  fmt::format("run {}: {}", plan.run, images.status().message()));
+    return Fail(Status(images.status().code(),
+                       fmt::format("run {}: {}", plan.run, images.status().message())));
   }
+  camera_->Stop();
   return std::optional<std::vector<cv::Mat>>(std::move(images).value());
 }
 

@@ -14,8 +14,10 @@
 //
 // AravisCameraDriver is the camera of an experiment configuration
 // (`camera: {driver: aravis, device: ..., trigger: software}`):
-//   software  Collect() triggers one frame per waypoint, paced by the times
-//             the robot reported reaching them;
+//   software  one frame per waypoint, triggered when the robot reports the
+//             waypoint reached (OnWaypointReached, while the robot waits);
+//             with a robot that reports only afterwards (files), Collect()
+//             triggers them paced by the times the robot reported;
 //   hardware  a controller output wired to TriggerSource (Line1 by default)
 //             triggers the frames while the robot runs; Collect() matches
 //             them to the waypoints by frame id and timestamp, and a missing
@@ -184,6 +186,17 @@ StatusOr<std::vector<int>> MatchFramesToWaypoints(const std::vector<double>& fra
 // match_tolerance_s, fake.
 StatusOr<AravisCameraOptions> AravisOptionsFromSettings(const DriverConfig& config);
 
+// A software trigger at a waypoint: the robot's report, the trigger command
+// and the frame (host ns; CLOCK_REALTIME).
+struct TriggerTiming {
+  int waypoint = 0;
+  int64_t reached_ns = 0;    // the robot reported the waypoint reached
+  int64_t triggered_ns = 0;  // TriggerSoftware acknowledged (GVCP write done)
+  int64_t device_ns = 0;     // the frame's device timestamp, ns of the camera's clock
+  int64_t frame_ns = 0;      // device timestamp mapped to host time (ClockMap)
+  int64_t received_ns = 0;   // the frame's first (leader) packet arrived
+};
+
 class AravisCameraDriver : public CameraDriver {
  public:
   // `width` x `height`: the camera file's size, which the camera must deliver.
@@ -193,14 +206,22 @@ class AravisCameraDriver : public CameraDriver {
   std::string name() const override { return "aravis"; }
   DriverState State() const override;
   Status Arm(const RunPlan& plan) override;
+  Status OnWaypointReached(int waypoint, int64_t reached_ns) override;
   StatusOr<std::optional<std::vector<cv::Mat>>> Collect(const RunPlan& plan,
                                                         const RobotMotion& motion) override;
+  // The software triggers of the last run taken at the robot's reports.
+  const std::vector<TriggerTiming>& trigger_timings() const { return timings_; }
   // The open camera (after Arm), for a controller stand-in that triggers it.
   AravisCamera* camera() { return camera_.get(); }
 
  private:
   Status Connect();
+  // One software-triggered frame; a failed status for a bad or missing one.
+  // `triggered_ns`, if given: when the camera acknowledged the trigger.
+  StatusOr<CameraFrame> TriggeredFrame(int waypoint, int64_t* triggered_ns);
   StatusOr<std::vector<cv::Mat>> CollectSoftware(const RobotMotion& motion);
+  // Drops the camera after a fault (reopened by the next Arm).
+  Status Fail(const Status& status);
   StatusOr<std::vector<cv::Mat>> CollectTimed(const RobotMotion& motion);
 
   AravisCameraOptions options_;
@@ -208,6 +229,8 @@ class AravisCameraDriver : public CameraDriver {
   int height_;
   std::unique_ptr<AravisCamera> camera_;
   std::string fault_;
+  std::vector<cv::Mat> live_images_;  // taken at the robot's reports
+  std::vector<TriggerTiming> timings_;
 };
 
 }  // namespace vilc

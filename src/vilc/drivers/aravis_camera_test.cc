@@ -3,7 +3,6 @@
 #include <arv.h>
 #include <fcntl.h>
 #include <signal.h>
-#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,6 +19,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vilc/drivers/camera_grab.h"
+#include "vilc/drivers/gv_camera_testing.h"
 #include "vilc/session/experiment_config.h"
 
 namespace vilc {
@@ -302,13 +302,9 @@ TEST(AravisFake, FreeRunDriverGivesOneImagePerWaypoint) {
 
 // ------------------------------------------------ the GigE Vision simulator on loopback
 
-// arv-fake-gv-camera-0.8 -i 127.0.0.1 binds GVCP to UDP 3956 of the
-// interface that has the address, without address reuse: two at once on one
-// host collide, and loopback has no other address unless one is added (root).
-// Each test takes an exclusive lock on kGvLock for the simulator's lifetime,
-// so test processes that ctest runs in parallel (-j 2) take turns.
-constexpr const char* kGvLock = "/tmp/vilc-arv-fake-gv-camera-3956.lock";
-constexpr const char* kGvAddress = "127.0.0.1";
+// arv-fake-gv-camera-0.8 -i 127.0.0.1, taking turns on its UDP port with
+// the other tests that run a simulator (drivers/gv_camera_testing.h).
+using testing::kGvAddress;
 
 class FakeGvCamera : public ::testing::Test {
  protected:
@@ -316,9 +312,8 @@ class FakeGvCamera : public ::testing::Test {
 
   // Starts the simulator with `extra` arguments and waits until it answers.
   void StartCamera(const std::vector<std::string>& extra = {}) {
-    lock_ = open(kGvLock, O_CREAT | O_RDWR, 0666);
-    ASSERT_GE(lock_, 0);
-    ASSERT_EQ(flock(lock_, LOCK_EX), 0);
+    lock_ = std::make_unique<testing::GvCameraLock>();
+    ASSERT_TRUE(lock_->held());
     std::vector<std::string> args = {"arv-fake-gv-camera-0.8", "-i", kGvAddress, "-s", serial_};
     args.insert(args.end(), extra.begin(), extra.end());
     // Built before fork: the child of a threaded process only execs.
@@ -337,14 +332,8 @@ class FakeGvCamera : public ::testing::Test {
       _exit(127);
     }
     ASSERT_GT(pid_, 0);
-    for (int i = 0; i < 50; ++i) {
-      if (ArvCamera* probe = arv_camera_new(kGvAddress, nullptr)) {
-        g_object_unref(probe);
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    FAIL() << "arv-fake-gv-camera-0.8 did not answer on " << kGvAddress;
+    ASSERT_TRUE(testing::WaitForGvCamera(kGvAddress, 5.0))
+        << "arv-fake-gv-camera-0.8 did not answer on " << kGvAddress;
   }
 
   void KillCamera() {
@@ -357,10 +346,7 @@ class FakeGvCamera : public ::testing::Test {
 
   void StopCamera() {
     KillCamera();
-    if (lock_ >= 0) {
-      close(lock_);  // releases the lock
-      lock_ = -1;
-    }
+    lock_.reset();
   }
 
   AravisCameraOptions Options(TriggerMode trigger) const {
@@ -374,7 +360,7 @@ class FakeGvCamera : public ::testing::Test {
 
   std::string serial_ = "VILC01";
   pid_t pid_ = -1;
-  int lock_ = -1;
+  std::unique_ptr<testing::GvCameraLock> lock_;
 };
 
 TEST_F(FakeGvCamera, IsDiscoveredAndOpenedBySerial) {
@@ -430,7 +416,7 @@ TEST_F(FakeGvCamera, SoftwareTriggerGivesOneRampFramePerTrigger) {
 
 TEST_F(FakeGvCamera, FreeRunGrabWritesEveryFrameWithIncreasingTimestamps) {
   StartCamera();
-  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "vilc_free_grab";
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "vilc_free_grab";
   std::filesystem::remove_all(dir);
   StatusOr<GrabReport> report = GrabFrames(Options(TriggerMode::kFree), 10, dir.string());
   ASSERT_TRUE(report.ok()) << report.status().message();
@@ -496,7 +482,7 @@ TEST_F(FakeGvCamera, LostPacketsAreResentOrCountedNeverWritten) {
   // a frame of n packets comes whole with probability 0.98^n: 64 x 64 px are
   // 3 data packets + leader and trailer (89 %), retried up to 3 times.
   StartCamera({"-r", "20"});
-  const std::filesystem::path dir = std::filesystem::path(testing::TempDir()) / "vilc_lossy_grab";
+  const std::filesystem::path dir = std::filesystem::path(::testing::TempDir()) / "vilc_lossy_grab";
   std::filesystem::remove_all(dir);
   AravisCameraOptions o = Options(TriggerMode::kSoftware);
   o.width = 64;

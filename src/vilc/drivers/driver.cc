@@ -1,5 +1,7 @@
 #include "vilc/drivers/driver.h"
 
+#include <chrono>
+
 namespace vilc {
 
 const char* DriverHealthName(DriverHealth health) {
@@ -12,6 +14,19 @@ const char* DriverHealthName(DriverHealth health) {
       return "fault";
   }
   return "unknown";
+}
+
+int64_t HostNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+Status RobotDriver::NotifyWaypointReached(int waypoint) const {
+  if (!listener_) {
+    return Status::Ok();
+  }
+  return listener_(waypoint, HostNowNs());
 }
 
 }  // namespace vilc

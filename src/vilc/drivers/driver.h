@@ -10,7 +10,10 @@
 // A run goes through both drivers in this order (experiment/experiment.h):
 //
 //   camera.Arm(plan)                 before the robot moves (triggers armed)
-//   motion = robot.Execute(plan)     the robot runs the command
+//   motion = robot.Execute(plan)     the robot runs the command; a robot that
+//                                    reports its waypoints live calls
+//                                    camera.OnWaypointReached(k, t) at each
+//                                    one and waits (stop and shoot, 3.1.3)
 //   images = camera.Collect(plan, motion)
 //
 // Either driver may answer "not yet" (nullopt): the files drivers do until
@@ -19,8 +22,11 @@
 // bad frame) is a failed Status naming the cause, after which nothing of
 // the run has been recorded and the run can be executed again.
 
+#include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -47,6 +53,17 @@ struct DriverState {
   static DriverState Ready() { return {DriverHealth::kReady, ""}; }
 };
 
+// Host time, ns since the epoch (CLOCK_REALTIME): the clock of the robot's
+// waypoint reports and of camera frames mapped from device time.
+int64_t HostNowNs();
+
+// The robot's report that it has reached and stopped at waypoint `waypoint`
+// (0-based) of the run it executes, at host time `reached_ns`. The robot
+// waits for the listener to return before it moves on (the thesis takes the
+// picture while the robot stands at the waypoint, 3.1.3); a failed status
+// stops the run.
+using WaypointListener = std::function<Status(int waypoint, int64_t reached_ns)>;
+
 // One run as the drivers see it.
 struct RunPlan {
   int run = 0;                         // 0 = the reference run
@@ -72,6 +89,20 @@ class RobotDriver {
   // True when what Execute() returns is already stored in the run's
   // directory (the files driver), so the loop does not write it again.
   virtual bool RecordsInRunDir() const { return false; }
+
+  // True when Execute() reports each waypoint as it is reached (through the
+  // listener); a robot whose runs are only known afterwards (the files
+  // driver) reports the times in RobotMotion instead.
+  virtual bool ReportsWaypoints() const { return false; }
+  // The listener of the waypoint reports (the experiment connects the camera).
+  void SetWaypointListener(WaypointListener listener) { listener_ = std::move(listener); }
+
+ protected:
+  // For drivers: reports waypoint `waypoint` reached now.
+  Status NotifyWaypointReached(int waypoint) const;
+
+ private:
+  WaypointListener listener_;
 };
 
 class CameraDriver {
@@ -81,6 +112,12 @@ class CameraDriver {
   virtual DriverState State() const = 0;
   // Called before the robot executes the run (e.g. to arm a trigger).
   virtual Status Arm(const RunPlan& /*plan*/) { return Status::Ok(); }
+  // The robot stands at waypoint `waypoint` of the armed run since host time
+  // `reached_ns` (RobotDriver::ReportsWaypoints): a software-triggered camera
+  // takes the waypoint's picture now.
+  virtual Status OnWaypointReached(int /*waypoint*/, int64_t /*reached_ns*/) {
+    return Status::Ok();
+  }
   // The image taken at each waypoint of the run the robot just executed (8-bit
   // grey, the camera's size); nullopt when the images are not available yet.
   virtual StatusOr<std::optional<std::vector<cv::Mat>>> Collect(const RunPlan& plan,

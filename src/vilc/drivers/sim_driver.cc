@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include <fmt/format.h>
+
 namespace vilc {
 
 StatusOr<std::shared_ptr<SimulatedStage>> SimulatedStage::Create(const Scenario& scenario) {
@@ -34,6 +36,13 @@ std::vector<cv::Mat> SimulatedStage::TakeImages(int run) {
   return std::move(images_);
 }
 
+cv::Mat SimulatedStage::View(int waypoint) const {
+  if (images_run_ < 0 || waypoint < 0 || static_cast<size_t>(waypoint) >= images_.size()) {
+    return {};
+  }
+  return images_[static_cast<size_t>(waypoint)];
+}
+
 RobotMotion MotionOf(const SimulatedRun& run) {
   RobotMotion motion;
   for (const SimulatedWaypoint& w : run.waypoints) {
@@ -45,10 +54,18 @@ RobotMotion MotionOf(const SimulatedRun& run) {
 }
 
 StatusOr<std::optional<RobotMotion>> SimRobotDriver::Execute(const RunPlan& plan) {
-  StatusOr<SimulatedRun> executed =
-      stage_->Execute(plan.commanded, plan.run, stage_->camera_attached);
+  StatusOr<SimulatedRun> executed = stage_->Execute(
+      plan.commanded, plan.run, stage_->camera_attached || static_cast<bool>(view_sink_));
   if (!executed.ok()) {
     return executed.status();
+  }
+  for (int w = 0; w < static_cast<int>(executed->waypoints.size()); ++w) {
+    if (view_sink_) {
+      view_sink_(w, stage_->View(w));
+    }
+    if (Status s = NotifyWaypointReached(w); !s.ok()) {
+      return Status(s.code(), fmt::format("run {}: waypoint {}: {}", plan.run, w, s.message()));
+    }
   }
   return std::optional<RobotMotion>(MotionOf(*executed));
 }

@@ -11,6 +11,7 @@
 // same command on its own copy of the deterministic cell and renders what
 // that cell's camera sees.
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +34,9 @@ class SimulatedStage {
   StatusOr<SimulatedRun> Execute(const std::vector<JointVector>& commanded, int run, bool images);
   // The images rendered with run `run`, handed out once; empty if none.
   std::vector<cv::Mat> TakeImages(int run);
+  // The image of waypoint `waypoint` of the last executed run, empty if none
+  // was rendered.
+  cv::Mat View(int waypoint) const;
 
   bool camera_attached = false;  // a SimCameraDriver uses this stage
 
@@ -44,6 +48,13 @@ class SimulatedStage {
   int images_run_ = -1;
 };
 
+// What the simulated camera sees at a waypoint, shown to a camera stand-in
+// (e.g. a GigE Vision camera simulator serving the simulated views).
+using ViewSink = std::function<void(int waypoint, const cv::Mat& view)>;
+
+// Reports each waypoint as reached in order after the run has been simulated
+// (the simulation is not paced in real time), showing its rendered view to
+// the view sink first when there is one.
 class SimRobotDriver : public RobotDriver {
  public:
   explicit SimRobotDriver(std::shared_ptr<SimulatedStage> stage) : stage_(std::move(stage)) {}
@@ -51,9 +62,13 @@ class SimRobotDriver : public RobotDriver {
   std::string name() const override { return "sim"; }
   DriverState State() const override { return DriverState::Ready(); }
   StatusOr<std::optional<RobotMotion>> Execute(const RunPlan& plan) override;
+  bool ReportsWaypoints() const override { return true; }
+  // Renders the views of every run and shows each at its waypoint.
+  void SetViewSink(ViewSink sink) { view_sink_ = std::move(sink); }
 
  private:
   std::shared_ptr<SimulatedStage> stage_;
+  ViewSink view_sink_;
 };
 
 class SimCameraDriver : public CameraDriver {

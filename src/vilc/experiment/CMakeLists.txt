@@ -11,3 +11,11 @@ vilc_add_library(NAME vilc_experiment
 vilc_add_test(NAME vilc_experiment_test
   SRCS experiment_test.cc
   DEPS vilc_experiment)
+
+# The loop with the simulated robot and a GigE Vision camera (the aravis
+# driver against aravis' camera simulator on loopback, showing the rendered
+# views): a whole rendered session.
+vilc_add_test(NAME vilc_experiment_aravis_test
+  SRCS aravis_session_test.cc
+  DEPS vilc_experiment vilc_drivers_testing
+  LABELS slow)

@@ -277,6 +277,11 @@ StatusOr<StepOutcome> Experiment::ExecuteAndRecord(int run,
   if (Status s = camera_->Arm(plan); !s.ok()) {
     return s;
   }
+  // The camera sees each waypoint the robot reports reaching (drivers/driver.h).
+  CameraDriver* camera = camera_;
+  robot_->SetWaypointListener([camera](int waypoint, int64_t reached_ns) {
+    return camera->OnWaypointReached(waypoint, reached_ns);
+  });
   StatusOr<std::optional<RobotMotion>> motion = robot_->Execute(plan);
   if (!motion.ok()) {
     return motion.status();

@@ -119,6 +119,11 @@ class FakeRobot : public RobotDriver {
     }
     RobotMotion motion;
     for (size_t i = 0; i < plan.commanded.size(); ++i) {
+      if (live) {
+        if (Status s = NotifyWaypointReached(static_cast<int>(i)); !s.ok()) {
+          return s;
+        }
+      }
       const double t = 0.5 * static_cast<double>(i + 1);
       motion.measured.joints.push_back(plan.commanded[i]);
       motion.measured.times.push_back(t);
@@ -129,6 +134,9 @@ class FakeRobot : public RobotDriver {
     return std::optional<RobotMotion>(motion);
   }
 
+  bool ReportsWaypoints() const override { return live; }
+
+  bool live = false;  // reports each waypoint reached as it goes
   int fail_run = -1;
   int wait_run = -1;
   int executions = 0;
@@ -146,6 +154,15 @@ class FakeCamera : public CameraDriver {
   DriverState State() const override { return DriverState::Ready(); }
   Status Arm(const RunPlan& plan) override {
     armed_run = plan.run;
+    return Status::Ok();
+  }
+  Status OnWaypointReached(int waypoint, int64_t reached_ns) override {
+    if (fail_waypoint == waypoint) {
+      fail_waypoint = -1;
+      return IoError("no frame for the trigger");
+    }
+    reports.push_back({armed_run, waypoint});
+    last_reached_ns = reached_ns;
     return Status::Ok();
   }
   StatusOr<std::optional<std::vector<cv::Mat>>> Collect(const RunPlan& plan,
@@ -169,7 +186,10 @@ class FakeCamera : public CameraDriver {
 
   int armed_run = -1;
   int fail_run = -1;
+  int fail_waypoint = -1;  // fails the report of this waypoint, once
   bool wrong_size = false;
+  std::vector<std::pair<int, int>> reports;  // (run, waypoint) reported reached
+  int64_t last_reached_ns = 0;
 
  private:
   const PlanarCell& cell_;
@@ -267,6 +287,40 @@ TEST(Experiment, ACameraFaultLeavesTheRunUnrecordedAndResumable) {
   outcome = experiment->RunToEnd();
   ASSERT_TRUE(outcome.ok()) << outcome.status().ToString();
   EXPECT_EQ(*outcome, StepOutcome::kDone);
+}
+
+// A robot that reports its waypoints live: the camera hears of each in
+// order (its software trigger), and a camera that fails at one stops the run
+// before anything of it is recorded.
+TEST(Experiment, TheCameraHearsEachWaypointReachedAndItsFaultStopsTheRun) {
+  const PlanarCell cell;
+  FakeRobot robot(cell);
+  robot.live = true;
+  FakeCamera camera(cell);
+  camera.fail_waypoint = 3;
+  testing::TempDir tmp;
+  const std::string dir = tmp / "s";
+  const int64_t before = HostNowNs();
+  std::unique_ptr<Experiment> experiment = Open(dir, cell, &robot, &camera, 1);
+  StatusOr<StepOutcome> outcome = experiment->RunToEnd();
+  ASSERT_FALSE(outcome.ok());
+  EXPECT_THAT(outcome.status().message(), HasSubstr("no frame for the trigger"));
+  EXPECT_FALSE(fs::exists(dir + "/reference/images"));
+  EXPECT_FALSE(fs::exists(dir + "/reference/joints.csv"));
+  EXPECT_EQ(camera.reports.size(), 3U);  // waypoints 0-2 of the reference run
+  camera.reports.clear();
+  outcome = experiment->RunToEnd();
+  ASSERT_TRUE(outcome.ok()) << outcome.status().ToString();
+  EXPECT_EQ(*outcome, StepOutcome::kDone);
+  std::vector<std::pair<int, int>> expected;
+  for (int run = 0; run <= 1; ++run) {
+    for (int w = 0; w < PlanarCell::kWaypoints; ++w) {
+      expected.emplace_back(run, w);
+    }
+  }
+  EXPECT_EQ(camera.reports, expected);
+  EXPECT_GE(camera.last_reached_ns, before);
+  EXPECT_LE(camera.last_reached_ns, HostNowNs());
 }
 
 TEST(Experiment, AnImageOfTheWrongSizeIsAnErrorNamingTheRun) {

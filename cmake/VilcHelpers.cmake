@@ -22,9 +22,17 @@ function(vilc_set_warnings target)
 endfunction()
 
 if(VILC_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+  # UBSan without three of its checks, which make up most of its compile
+  # time on Eigen code (it doubles that of an ASan-only build; without them
+  # about 1.2x): `null` (ASan reports a null dereference itself, as a SEGV
+  # at address 0 with its stack), `alignment` (x86-64 loads unaligned
+  # scalars, and Eigen's aligned vector loads fault loudly) and
+  # `pointer-overflow` (pointer arithmetic that wraps).
+  set(vilc_sanitizers -fsanitize=address,undefined
+                      -fno-sanitize=alignment,null,pointer-overflow)
+  add_compile_options(${vilc_sanitizers} -fno-omit-frame-pointer
                       -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  add_link_options(${vilc_sanitizers})
   add_compile_definitions(VILC_SANITIZED=1)
   # Under ASan, Eigen stops trusting malloc's 16-byte alignment and pads its
   # blocks itself (handmade_aligned_malloc), while Debian's libceres, built
@@ -81,9 +89,9 @@ endfunction()
 # cases that are labelled `slow` instead: whole rendered runs and the like,
 # which `scripts/test` skips unless given --all. GROUPED_TESTS are the
 # patterns of cases that share a fixture built once per process (rendered
-# views of the cell): they run as one ctest test, `name.grouped`, so that the
-# fixture is built once and not once per case (every discovered case is a
-# process of its own).
+# views of the cell), across suites: they run as one ctest test,
+# `name.grouped`, so that the fixture is built once. The other cases run as
+# one ctest test per suite (one process each), the slow ones one per case.
 function(vilc_add_test)
   if(NOT VILC_BUILD_TESTS)
     return()
@@ -96,14 +104,27 @@ function(vilc_add_test)
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} GTest::gmock GTest::gtest_main)
   target_compile_definitions(${ARG_NAME} PRIVATE VILC_SOURCE_DIR="${VILC_SOURCE_ROOT}")
   vilc_set_warnings(${ARG_NAME})
+  # The cases that are neither slow nor grouped: one ctest test per suite
+  # (cmake/VilcDiscoverSuites.cmake says why), listed after each build.
   set(excluded ${ARG_SLOW_TESTS} ${ARG_GROUPED_TESTS})
-  if(excluded)
-    list(JOIN excluded ":" excluded_filter)
-    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${excluded_filter}"
-                         PROPERTIES LABELS "${ARG_LABELS}")
-  else()
-    gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}")
-  endif()
+  list(JOIN excluded ":" excluded_filter)
+  list(JOIN ARG_LABELS "," labels)
+  set(suites_file ${CMAKE_CURRENT_BINARY_DIR}/${ARG_NAME}_suites.cmake)
+  add_custom_command(TARGET ${ARG_NAME} POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -D TEST_EXECUTABLE=$<TARGET_FILE:${ARG_NAME}>
+            -D PREFIX=${ARG_NAME} -D OUTPUT=${suites_file} -D LABELS=${labels} -D EXCLUDE=${excluded_filter}
+            -D WORKING_DIRECTORY=${CMAKE_CURRENT_BINARY_DIR}
+            -P ${VILC_SOURCE_ROOT}/cmake/VilcDiscoverSuites.cmake
+    BYPRODUCTS ${suites_file}
+    VERBATIM)
+  set(include_file ${CMAKE_CURRENT_BINARY_DIR}/${ARG_NAME}_include.cmake)
+  file(WRITE ${include_file}
+       "if(EXISTS [==[${suites_file}]==])\n"
+       "  include([==[${suites_file}]==])\n"
+       "else()\n"
+       "  add_test([==[${ARG_NAME}_NOT_BUILT]==] [==[${ARG_NAME}_NOT_BUILT]==])\n"
+       "endif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${include_file})
   if(ARG_SLOW_TESTS)
     list(JOIN ARG_SLOW_TESTS ":" slow_filter)
     gtest_discover_tests(${ARG_NAME} DISCOVERY_TIMEOUT 60 TEST_FILTER "${slow_filter}"

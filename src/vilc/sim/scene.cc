@@ -273,7 +273,7 @@ StatusOr<Scene> LoadScene(const std::string& path) {
 
 StatusOr<cv::Mat> LoadTextureImage(const TextureSpec& spec) {
   if (spec.image_path.empty()) {
-    return GenerateTexture(spec.procedural);
+    return CachedTexture(spec.procedural);
   }
   cv::Mat bgr = cv::imread(spec.image_path, cv::IMREAD_COLOR);
   if (bgr.empty()) {

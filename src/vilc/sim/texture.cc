@@ -3,12 +3,18 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <string>
+#include <system_error>
 #include <vector>
 
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vilc/sim/random.h"
+#include "vilc/util/file_io.h"
 
 namespace vilc {
 namespace {
@@ -268,6 +274,75 @@ cv::Mat GenerateTexture(const ProceduralTextureOptions& options) {
       break;
   }
   return image;
+}
+
+namespace {
+
+// The cache file of `o`: every option that changes the image, and the version.
+std::string TextureCacheFile(const std::string& dir, const ProceduralTextureOptions& o) {
+  return fmt::format("{}/{}-{}-{}x{}-{}x{}-v{}.png", dir, TextureKindName(o.kind), o.seed, o.width,
+                     o.height, o.squares_x, o.squares_y, kTextureGeneratorVersion);
+}
+
+// The cached texture of `o` (RGB), empty when the file is missing, unreadable
+// or not of the size the options give.
+cv::Mat ReadCachedTexture(const std::string& path, const ProceduralTextureOptions& o) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {
+    return {};
+  }
+  const cv::Mat bgr = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (bgr.empty() || bgr.type() != CV_8UC3 || bgr.cols != o.width || bgr.rows != o.height) {
+    return {};
+  }
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return rgb;
+}
+
+// Stores `rgb` as a PNG (BGR on disk, as image viewers expect); failures only
+// cost the next process the generation.
+void WriteCachedTexture(const std::string& path, const cv::Mat& rgb) {
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  std::vector<uchar> png;
+  // Level 1: noise hardly compresses, and reading back is what counts.
+  if (!cv::imencode(".png", bgr, png, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+    return;
+  }
+  (void)WriteFileAtomic(path, std::string(png.begin(), png.end()));
+}
+
+}  // namespace
+
+std::string TextureCacheDir() {
+  const char* vilc_dir = std::getenv("VILC_CACHE_DIR");
+  if (vilc_dir != nullptr && *vilc_dir != '\0') {
+    return std::string(vilc_dir) == "off" ? "" : std::string(vilc_dir) + "/textures";
+  }
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg != '\0') {
+    return std::string(xdg) + "/vilc/textures";
+  }
+  if (const char* home = std::getenv("HOME"); home != nullptr && *home != '\0') {
+    return std::string(home) + "/.cache/vilc/textures";
+  }
+  return "";
+}
+
+cv::Mat CachedTexture(const ProceduralTextureOptions& options) {
+  const std::string dir = TextureCacheDir();
+  if (dir.empty() || options.kind == TextureKind::kCheckerboard) {
+    return GenerateTexture(options);  // a checkerboard is drawn faster than read
+  }
+  const std::string path = TextureCacheFile(dir, options);
+  if (cv::Mat cached = ReadCachedTexture(path, options); !cached.empty()) {
+    return cached;
+  }
+  cv::Mat texture = GenerateTexture(options);
+  WriteCachedTexture(path, texture);
+  return texture;
 }
 
 }  // namespace vilc

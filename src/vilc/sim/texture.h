@@ -53,6 +53,23 @@ struct ProceduralTextureOptions {
 // Generates the texture. VILC_CHECK on invalid options (call Validate first).
 cv::Mat GenerateTexture(const ProceduralTextureOptions& options);
 
+// The version of GenerateTexture's output that cached textures are keyed on.
+// Any change to what GenerateTexture returns must increase it (texture_test
+// checks digests of its output, so a change fails there first).
+inline constexpr int kTextureGeneratorVersion = 1;
+
+// Where generated textures are kept between processes: $VILC_CACHE_DIR/
+// textures, else $XDG_CACHE_HOME/vilc/textures, else ~/.cache/vilc/textures;
+// empty (no cache) when VILC_CACHE_DIR is "off" or no directory is known.
+std::string TextureCacheDir();
+
+// GenerateTexture through the cache: a texture generated once (seconds for
+// the thesis cell's 2048^2 surfaces) is read back from a lossless PNG named
+// by its options and kTextureGeneratorVersion in later processes. A missing,
+// unreadable or mismatched file is generated again and replaced (written
+// atomically); a cache that cannot be written is skipped.
+cv::Mat CachedTexture(const ProceduralTextureOptions& options);
+
 // squares_x x squares_y squares of square_texels each. The outer ring of
 // squares is white (the quiet zone cv::findChessboardCorners needs); inside,
 // square (i, j) is black when i + j is odd. Inner corners lie exactly on texel

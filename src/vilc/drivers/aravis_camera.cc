@@ -73,8 +73,9 @@ const char* BufferStatusName(ArvBufferStatus status) {
   }
 }
 
-// The frame's pixels as 8-bit grey: Mono8 as is, wider mono formats shifted
-// down to their 8 most significant bits, Bayer demosaiced then grey.
+// The frame's pixels as 8-bit grey: Mono8 as is, wider mono formats (also
+// packed) reduced to their 8 most significant bits, Bayer demosaiced then
+// grey.
 StatusOr<cv::Mat> GreyOf(ArvBuffer* buffer) {
   size_t size = 0;
   const void* data = arv_buffer_get_image_data(buffer, &size);
@@ -113,8 +114,12 @@ StatusOr<cv::Mat> GreyOf(ArvBuffer* buffer) {
     case ARV_PIXEL_FORMAT_BAYER_BG_8:
       return BayerToGrey(cv::Mat(height, width, CV_8UC1, pixels), "BG");
     default:
+      if (IsPackedMono(format)) {
+        return PackedMonoToGrey(static_cast<const uint8_t*>(data), size, width, height, format);
+      }
       return InvalidArgument(
-          "pixel format 0x{:08x} is not supported (Mono8, Mono10/12/14/16, Bayer*8)",
+          "pixel format 0x{:08x} is not supported (Mono8, Mono10/12/14/16 and their packed "
+          "forms, Bayer*8)",
           static_cast<uint32_t>(format));
   }
 }
@@ -161,6 +166,53 @@ cv::Mat BayerToGrey(const cv::Mat& mosaic, const std::string& pattern) {
                                      : cv::COLOR_BayerRG2GRAY;
   cv::Mat grey;
   cv::cvtColor(mosaic, grey, code);
+  return grey;
+}
+
+bool IsPackedMono(uint32_t pixel_format) {
+  return pixel_format == kMono10Packed || pixel_format == kMono12Packed ||
+         pixel_format == kMono10p || pixel_format == kMono12p;
+}
+
+namespace {
+
+// `count` bits of a little-endian bit stream from bit `first_bit` on.
+uint32_t StreamBits(const uint8_t* data, size_t first_bit, int count) {
+  uint32_t value = 0;
+  for (int b = 0; b < count; ++b) {
+    const size_t bit = first_bit + static_cast<size_t>(b);
+    value |= static_cast<uint32_t>((data[bit / 8] >> (bit % 8)) & 1U) << b;
+  }
+  return value;
+}
+
+}  // namespace
+
+StatusOr<cv::Mat> PackedMonoToGrey(const uint8_t* data, size_t size, int width, int height,
+                                   uint32_t pixel_format) {
+  if (!IsPackedMono(pixel_format) || width <= 0 || height <= 0) {
+    return InvalidArgument("pixel format 0x{:08x} at {}x{} is not a packed mono format",
+                           pixel_format, width, height);
+  }
+  const int depth = pixel_format == kMono10Packed || pixel_format == kMono10p ? 10 : 12;
+  const size_t pixels = static_cast<size_t>(width) * static_cast<size_t>(height);
+  const bool gige = pixel_format == kMono10Packed || pixel_format == kMono12Packed;
+  // GigE Vision packs pairs into 3 bytes whatever the depth; PFNC packs bits.
+  const size_t needed = gige ? (pixels + 1) / 2 * 3 : (pixels * depth + 7) / 8;
+  if (data == nullptr || size < needed) {
+    return IoError("{} bytes for {}x{} pixels of {} packed bits (need {})", size, width, height,
+                   depth, needed);
+  }
+  cv::Mat grey(height, width, CV_8UC1);
+  uint8_t* out = grey.ptr<uint8_t>();
+  for (size_t i = 0; i < pixels; ++i) {
+    if (gige) {
+      // The high 8 bits of each pixel are a byte of their own.
+      out[i] = data[i / 2 * 3 + (i % 2 == 0 ? 0 : 2)];
+    } else {
+      out[i] = static_cast<uint8_t>(StreamBits(data, i * depth, depth) >> (depth - 8));
+    }
+  }
   return grey;
 }
 
@@ -265,7 +317,7 @@ bool Convertible(ArvPixelFormat format) {
     case ARV_PIXEL_FORMAT_BAYER_BG_8:
       return true;
     default:
-      return false;
+      return IsPackedMono(format);
   }
 }
 
@@ -280,7 +332,8 @@ Status AravisCamera::Impl::CheckPixelFormat() {
   if (!Convertible(format)) {
     GErrorSlot e;
     return InvalidArgument(
-        "camera {}: pixel format {} cannot be read as grey (Mono8, Mono10/12/14/16, Bayer*8)",
+        "camera {}: pixel format {} cannot be read as grey (Mono8, Mono10/12/14/16, "
+        "Mono10/12Packed, Mono10/12p, Bayer*8)",
         info.id, Str(arv_camera_get_pixel_format_as_string(camera.get(), e.out())));
   }
   return Status::Ok();
@@ -446,10 +499,40 @@ AravisCamera::~AravisCamera() {
   impl_->camera.reset();
 }
 
-StatusOr<std::unique_ptr<AravisCamera>> AravisCamera::Open(const AravisCameraOptions& options) {
-  if (options.device.empty()) {
+Status AravisCameraOptions::Validate() const {
+  if (device.empty()) {
     return InvalidArgument(
         "the aravis camera needs a 'device' (id, serial or address; `vilc camera list`)");
+  }
+  if (buffers < 1) {
+    return InvalidArgument("aravis camera {}: buffers must be at least 1, not {}", device, buffers);
+  }
+  if (!(frame_timeout_s > 0.0) || !std::isfinite(frame_timeout_s)) {
+    return InvalidArgument("aravis camera {}: timeout_s must be positive, not {}", device,
+                           frame_timeout_s);
+  }
+  if (width < 0 || height < 0 || binning < 0 || packet_size < 0 || offset_x < -1 || offset_y < -1) {
+    return InvalidArgument(
+        "aravis camera {}: width {}, height {}, binning {}, packet_size {} must not be "
+        "negative, offsets {} {} at least -1",
+        device, width, height, binning, packet_size, offset_x, offset_y);
+  }
+  if (!(frame_rate >= 0.0) || !(match_tolerance_s >= 0.0) || !std::isfinite(frame_rate) ||
+      !std::isfinite(match_tolerance_s)) {
+    return InvalidArgument("aravis camera {}: frame_rate {} and match_tolerance_s {} must be >= 0",
+                           device, frame_rate, match_tolerance_s);
+  }
+  if ((exposure_us && !(*exposure_us > 0.0 && std::isfinite(*exposure_us))) ||
+      (gain && !std::isfinite(*gain))) {
+    return InvalidArgument("aravis camera {}: exposure_us must be positive and gain finite",
+                           device);
+  }
+  return Status::Ok();
+}
+
+StatusOr<std::unique_ptr<AravisCamera>> AravisCamera::Open(const AravisCameraOptions& options) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return s;
   }
   StatusOr<CameraDeviceInfo> found = FindCamera(options.device, options.fake);
   if (!found.ok()) {
@@ -755,6 +838,9 @@ StatusOr<AravisCameraOptions> AravisOptionsFromSettings(const DriverConfig& conf
   }
   if (o.device.empty()) {
     return InvalidArgument("the aravis driver needs a 'device' (id, serial or address)");
+  }
+  if (Status s = o.Validate(); !s.ok()) {
+    return s;
   }
   return o;
 }

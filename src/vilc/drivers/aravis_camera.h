@@ -60,6 +60,23 @@ std::vector<CameraDeviceInfo> ListCameras(bool fake = false);
 // BayerRG8: red at (0, 0)).
 cv::Mat BayerToGrey(const cv::Mat& mosaic, const std::string& pattern);
 
+// Packed mono formats: pixel codes (PFNC / GigE Vision) and their 8-bit grey.
+inline constexpr uint32_t kMono10Packed = 0x010C0004;  // GigE Vision Mono10Packed
+inline constexpr uint32_t kMono12Packed = 0x010C0006;  // GigE Vision Mono12Packed
+inline constexpr uint32_t kMono10p = 0x010A0046;       // PFNC Mono10p
+inline constexpr uint32_t kMono12p = 0x010C0047;       // PFNC Mono12p
+bool IsPackedMono(uint32_t pixel_format);
+// The 8 most significant bits of each pixel of `width` x `height` samples
+// packed without padding in `data` (`size` bytes):
+//   Mono10Packed, Mono12Packed  two pixels in three bytes, bytes 0 and 2 the
+//                               high bits of pixels 0 and 1, byte 1 their
+//                               low bits (pixel 0 in its low nibble);
+//   Mono10p, Mono12p            a little-endian bit stream, pixel 0 in the
+//                               lowest bits of byte 0.
+// An error when `size` is too small or the format is not one of these.
+StatusOr<cv::Mat> PackedMonoToGrey(const uint8_t* data, size_t size, int width, int height,
+                                   uint32_t pixel_format);
+
 enum class TriggerMode { kSoftware, kHardware, kFree };
 const char* TriggerModeName(TriggerMode mode);
 StatusOr<TriggerMode> ParseTriggerMode(const std::string& name);
@@ -85,6 +102,11 @@ struct AravisCameraOptions {
   // waypoint's after the common offset, s.
   double match_tolerance_s = 0.05;
   bool fake = false;  // enable the in-process Fake interface
+
+  // A device; buffers >= 1; a positive frame timeout; sizes, offsets (or -1),
+  // binning, packet size, frame rate and match tolerance not negative; a
+  // positive exposure and a finite gain when set.
+  Status Validate() const;
 };
 
 // How a device timestamp (ticks of `tick_hz` since the camera powered up)

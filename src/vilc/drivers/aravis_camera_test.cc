@@ -163,6 +163,60 @@ TEST(BayerToGrey, FollowsThePfncPatternNames) {
   }
 }
 
+// Hand-packed samples: pixels 0xABC and 0x123 (12 bits), 0x3FF 0x001 0x2AA
+// 0x155 (10 bits), whose 8-bit grey is their top 8 bits.
+TEST(PackedMono, UnpacksTheGigEVisionAndPfncLayoutsToTheirTopBits) {
+  const auto grey = [](const std::vector<uint8_t>& bytes, int width, uint32_t format) {
+    StatusOr<cv::Mat> g = PackedMonoToGrey(bytes.data(), bytes.size(), width, 1, format);
+    EXPECT_TRUE(g.ok()) << g.status().message();
+    return g.ok() ? std::vector<uint8_t>(g->begin<uint8_t>(), g->end<uint8_t>())
+                  : std::vector<uint8_t>();
+  };
+  // Mono12Packed: high byte of p0, the two low nibbles (p0's low), high byte of p1.
+  EXPECT_EQ(grey({0xAB, 0x3C, 0x12}, 2, kMono12Packed), (std::vector<uint8_t>{0xAB, 0x12}));
+  // Mono12p: the bit stream 0xABC, 0x123 from the lowest bit of byte 0.
+  EXPECT_EQ(grey({0xBC, 0x3A, 0x12}, 2, kMono12p), (std::vector<uint8_t>{0xAB, 0x12}));
+  // Mono10Packed: p0 = 0x3FF, p1 = 0x001 (low bits 11 and 01 in byte 1).
+  EXPECT_EQ(grey({0xFF, 0x13, 0x00}, 2, kMono10Packed), (std::vector<uint8_t>{0xFF, 0x00}));
+  // Mono10p: four pixels in five bytes.
+  EXPECT_EQ(grey({0xFF, 0x07, 0xA0, 0x6A, 0x55}, 4, kMono10p),
+            (std::vector<uint8_t>{0xFF, 0x00, 0xAA, 0x55}));
+  // An odd pixel count: the last pair is half used, its three bytes are there.
+  EXPECT_EQ(grey({0xAB, 0x3C, 0x12, 0x77, 0x00, 0x00}, 3, kMono12Packed),
+            (std::vector<uint8_t>{0xAB, 0x12, 0x77}));
+}
+
+TEST(AravisCameraOptions, ValidateNamesTheBadValue) {
+  AravisCameraOptions o;
+  o.device = "cam";
+  EXPECT_TRUE(o.Validate().ok());
+  AravisCameraOptions bad = o;
+  bad.frame_timeout_s = 0.0;
+  EXPECT_THAT(bad.Validate().message(), HasSubstr("timeout_s must be positive"));
+  bad = o;
+  bad.buffers = 0;
+  EXPECT_THAT(bad.Validate().message(), HasSubstr("buffers must be at least 1"));
+  bad = o;
+  bad.exposure_us = -5.0;
+  EXPECT_THAT(bad.Validate().message(), HasSubstr("exposure_us must be positive"));
+  bad = o;
+  bad.offset_x = -2;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = o;
+  bad.device.clear();
+  EXPECT_THAT(AravisCamera::Open(bad).status().message(), HasSubstr("needs a 'device'"));
+}
+
+TEST(PackedMono, ShortBuffersAndOtherFormatsAreErrors) {
+  const std::vector<uint8_t> bytes = {0xAB, 0x3C};
+  StatusOr<cv::Mat> short_buffer = PackedMonoToGrey(bytes.data(), bytes.size(), 2, 1, kMono12p);
+  ASSERT_FALSE(short_buffer.ok());
+  EXPECT_THAT(short_buffer.status().message(), HasSubstr("2 bytes for 2x1 pixels"));
+  EXPECT_FALSE(PackedMonoToGrey(bytes.data(), bytes.size(), 1, 1, 0x01080001).ok());  // Mono8
+  EXPECT_TRUE(IsPackedMono(kMono10p));
+  EXPECT_FALSE(IsPackedMono(0x01100005));  // Mono12, unpacked
+}
+
 // ------------------------------------------------ aravis' in-process Fake camera
 
 AravisCameraOptions FakeOptions() {

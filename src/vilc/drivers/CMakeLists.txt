@@ -5,6 +5,7 @@
 pkg_check_modules(ARAVIS REQUIRED aravis-0.8)
 vilc_add_library(NAME vilc_drivers
   SRCS driver.cc sim_driver.cc files_driver.cc cell.cc aravis_camera.cc camera_grab.cc
+    command_guard.cc controller_standin.cc
   DEPS vilc_session vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util ${OpenCV_LIBS}
   PRIVATE_DEPS ${ARAVIS_LINK_LIBRARIES})
 target_include_directories(vilc_drivers SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})

@@ -22,6 +22,11 @@ int64_t HostNowNs() {
       .count();
 }
 
+Status RobotDriver::DryRun(const RunPlan& /*plan*/) const {
+  return FailedPrecondition("the {} robot driver sends no program: nothing to check in a dry run",
+                            name());
+}
+
 Status RobotDriver::NotifyWaypointReached(int waypoint) const {
   if (!listener_) {
     return Status::Ok();

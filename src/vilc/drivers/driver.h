@@ -97,6 +97,12 @@ class RobotDriver {
   // The listener of the waypoint reports (the experiment connects the camera).
   void SetWaypointListener(WaypointListener listener) { listener_ = std::move(listener); }
 
+  // `vilc run --dry-run`: writes into `plan.run_dir` what Execute() would
+  // send for `plan` (a controller's program) and the result of the command
+  // checks, without connecting. The files are named in the driver's header.
+  // Fails for a driver that sends no program.
+  virtual Status DryRun(const RunPlan& plan) const;
+
  protected:
   // For drivers: reports waypoint `waypoint` reached now.
   Status NotifyWaypointReached(int waypoint) const;
@@ -123,6 +129,11 @@ class CameraDriver {
   virtual StatusOr<std::optional<std::vector<cv::Mat>>> Collect(const RunPlan& plan,
                                                                 const RobotMotion& motion) = 0;
   virtual bool RecordsInRunDir() const { return false; }
+
+  // Simulation only: the true camera poses of run `run` when this camera
+  // knows them and the robot driver does not (the simulated camera with a
+  // controller stand-in); empty otherwise.
+  virtual std::vector<StampedPose> TrueCameraPoses(int /*run*/) const { return {}; }
 };
 
 }  // namespace vilc

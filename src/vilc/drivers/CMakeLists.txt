@@ -32,3 +32,8 @@ if(TARGET vilc_drivers_aravis_test)
   target_include_directories(vilc_drivers_aravis_test SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
   target_link_libraries(vilc_drivers_aravis_test PRIVATE ${ARAVIS_LINK_LIBRARIES})
 endif()
+
+# The command guard and the stand-ins' fault plans.
+vilc_add_test(NAME vilc_drivers_test
+  SRCS command_guard_test.cc
+  DEPS vilc_drivers)

@@ -157,8 +157,8 @@ void ExpectNamesTheLimit(const CommandLimits& limits, const std::string& message
 // The kind of a refusal, for the counts the property test prints.
 std::string RefusalKind(const std::string& message) {
   for (const char* kind :
-       {"below the lower limit", "above the upper limit", "not a finite", "speed cap",
-        "not a positive speed", "joint values for", "no waypoints"}) {
+       {"below the lower limit", "above the upper limit", "not a finite", "velocity limit",
+        "speed cap", "not a positive speed", "joint values for", "no waypoints"}) {
     if (message.find(kind) != std::string::npos) {
       return kind;
     }

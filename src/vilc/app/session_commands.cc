@@ -8,9 +8,11 @@
 #include <fmt/format.h>
 
 #include "vilc/app/cli.h"
+#include "vilc/drivers/cell.h"
 #include "vilc/experiment/demo.h"
 #include "vilc/experiment/progress.h"
 #include "vilc/experiment/session_runner.h"
+#include "vilc/util/file_io.h"
 
 namespace vilc {
 namespace {
@@ -64,12 +66,48 @@ struct RunArgs {
   std::string config;
   std::string out;
   bool quiet = false;
+  bool dry_run = false;
 };
+
+// `vilc run --dry-run`: the robot driver writes the program of the
+// reference run (the task's command) and its checks into `out`, without connecting;
+// the directory appears whole, also when a check fails.
+int RunDryRun(const ExperimentConfig& config, const RunArgs& args, std::ostream& out,
+              std::ostream& err) {
+  StatusOr<Cell> cell = OpenCell(config);
+  if (!cell.ok()) {
+    return Fail(err, cell.status());
+  }
+  StatusOr<StagedDirectory> staged = StagedDirectory::Create(args.out);
+  if (!staged.ok()) {
+    return Fail(err, staged.status());
+  }
+  const RunPlan plan{0, cell->model.task, staged->path()};
+  const Status checked = cell->robot->DryRun(plan);
+  if (checked.code() == StatusCode::kFailedPrecondition) {
+    return Fail(err, checked);
+  }
+  if (Status s = staged->Commit(); !s.ok()) {
+    return Fail(err, s);
+  }
+  if (!checked.ok()) {
+    err << fmt::format("error: the command of the reference run is refused: {} (see {})\n",
+                       checked.message(), args.out);
+    return kExitNotSolved;
+  }
+  out << fmt::format(
+      "dry run of the {} robot driver: the program of the reference run and its checks are in {}\n",
+      cell->robot->name(), args.out);
+  return kExitOk;
+}
 
 int RunRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
   StatusOr<ExperimentConfig> config = LoadExperimentConfig(args.config);
   if (!config.ok()) {
     return Fail(err, config.status());
+  }
+  if (args.dry_run) {
+    return RunDryRun(*config, args, out, err);
   }
   StatusOr<Session> session = CreateSession(args.out, *config);
   if (!session.ok()) {
@@ -148,6 +186,9 @@ void RegisterRunCommands(CLI::App& app, std::ostream& out, std::ostream& err, in
   run->add_option("--config", run_args->config, "experiment YAML (docs/session.md)")->required();
   run->add_option("--out", run_args->out, "session directory (new)")->required();
   run->add_flag("--quiet", run_args->quiet, "no progress on stderr");
+  run->add_flag("--dry-run", run_args->dry_run,
+                "write the robot program of the reference run and its checks into --out, without "
+                "connecting (abb, ur)");
   run->callback([run_args, &out, &err, exit_code] { *exit_code = RunRun(*run_args, out, err); });
 
   auto resume_args = std::make_shared<SessionArgs>();

@@ -85,6 +85,8 @@ StatusOr<std::optional<std::vector<cv::Mat>>> SimCameraDriver::Collect(
       return executed.status();
     }
     images = stage_->TakeImages(plan.run);
+    truth_run_ = plan.run;
+    truth_ = MotionOf(*executed).true_camera_poses;
   }
   if (images.size() != plan.commanded.size()) {
     return InvalidArgument(
@@ -93,6 +95,10 @@ StatusOr<std::optional<std::vector<cv::Mat>>> SimCameraDriver::Collect(
         images.size(), plan.run, plan.commanded.size());
   }
   return std::optional<std::vector<cv::Mat>>(std::move(images));
+}
+
+std::vector<StampedPose> SimCameraDriver::TrueCameraPoses(int run) const {
+  return run == truth_run_ ? truth_ : std::vector<StampedPose>{};
 }
 
 }  // namespace vilc

@@ -80,9 +80,14 @@ class SimCameraDriver : public CameraDriver {
   DriverState State() const override { return DriverState::Ready(); }
   StatusOr<std::optional<std::vector<cv::Mat>>> Collect(const RunPlan& plan,
                                                         const RobotMotion& motion) override;
+  // The true camera poses of run `run` when this camera executed it on its
+  // own copy of the cell (another robot driver ran the command).
+  std::vector<StampedPose> TrueCameraPoses(int run) const override;
 
  private:
   std::shared_ptr<SimulatedStage> stage_;
+  int truth_run_ = -1;
+  std::vector<StampedPose> truth_;
 };
 
 // The motion the simulated robot reports for an executed run: the measured

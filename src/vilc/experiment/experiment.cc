@@ -234,7 +234,21 @@ StatusOr<StepOutcome> Experiment::ExecuteOrWait(int run, const std::vector<Joint
   if (robot_->RecordsInRunDir() && camera_->RecordsInRunDir()) {
     return ReadDroppedRecording(run);
   }
-  return ExecuteAndRecord(run, command);
+  StatusOr<StepOutcome> executed = ExecuteAndRecord(run, command);
+  if (executed.ok()) {
+    return executed;
+  }
+  // Nothing of the run has been written (drivers/driver.h): the run stays
+  // to be executed, and its status says why it failed.
+  const Status& failed = executed.status();
+  if (Status s = session_.MarkFailed(run, failed.message()); !s.ok()) {
+    return Status(failed.code(), fmt::format("{} (and marking run {} failed: {})", failed.message(),
+                                             run, s.message()));
+  }
+  return Status(failed.code(),
+                fmt::format("run {} failed, nothing of it recorded: {}; `vilc resume {}` executes "
+                            "it again",
+                            run, failed.message(), session_.dir()));
 }
 
 // Files drivers: the run is executed once its images and joint log are there.
@@ -310,7 +324,11 @@ StatusOr<StepOutcome> Experiment::ExecuteAndRecord(int run,
   }
   const RobotMotion& m = **motion;
   if (!robot_->RecordsInRunDir()) {
-    if (Status s = session_.WriteMotion(run, m.measured, m.true_camera_poses); !s.ok()) {
+    // A controller does not know the simulation's truth; a simulated camera
+    // beside it does (drivers/driver.h).
+    const std::vector<StampedPose> truth =
+        m.true_camera_poses.empty() ? camera_->TrueCameraPoses(run) : m.true_camera_poses;
+    if (Status s = session_.WriteMotion(run, m.measured, truth); !s.ok()) {
       return s;
     }
   }

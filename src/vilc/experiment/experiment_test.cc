@@ -260,6 +260,14 @@ TEST(Experiment, ARobotFaultLeavesTheRunUnrecordedAndResumable) {
   StatusOr<StepOutcome> outcome = experiment->RunToEnd();
   ASSERT_FALSE(outcome.ok());
   EXPECT_THAT(outcome.status().message(), HasSubstr("dropped the connection in run 1"));
+  EXPECT_THAT(outcome.status().message(),
+              HasSubstr("run 1 failed, nothing of it recorded: the controller dropped"));
+  EXPECT_THAT(outcome.status().message(), HasSubstr("`vilc resume " + dir + "` executes it"));
+  // The run's status says why; its completed steps are kept.
+  StatusOr<RunStatus> failed = experiment->session().ReadStatus(1);
+  ASSERT_TRUE(failed.ok());
+  EXPECT_THAT(failed->failure, HasSubstr("dropped the connection in run 1"));
+  EXPECT_TRUE(failed->Has(RunStep::kCommanded));
   EXPECT_FALSE(fs::exists(dir + "/iter_0001/images"));
   EXPECT_FALSE(fs::exists(dir + "/iter_0001/joints.csv"));
   EXPECT_TRUE(fs::exists(dir + "/iter_0001/commanded.csv"));
@@ -269,6 +277,7 @@ TEST(Experiment, ARobotFaultLeavesTheRunUnrecordedAndResumable) {
   ASSERT_TRUE(outcome.ok()) << outcome.status().ToString();
   EXPECT_EQ(*outcome, StepOutcome::kDone);
   EXPECT_TRUE(fs::exists(dir + "/iter_0002/result.json"));
+  EXPECT_EQ(experiment->session().ReadStatus(1)->failure, "");
 }
 
 TEST(Experiment, ACameraFaultLeavesTheRunUnrecordedAndResumable) {

@@ -335,8 +335,8 @@ StatusOr<RunStatus> Session::ReadStatus(int run) const {
   }
   try {
     const YAML::Node root = YAML::Load(*text);
-    if (Status s =
-            CheckYamlKeys(root, {"session", "run", "completed", "stopped", "stop_reason"}, path);
+    if (Status s = CheckYamlKeys(
+            root, {"session", "run", "completed", "stopped", "stop_reason", "failure"}, path);
         !s.ok()) {
       return s;
     }
@@ -362,6 +362,9 @@ StatusOr<RunStatus> Session::ReadStatus(int run) const {
     if (root["stop_reason"]) {
       status.stop_reason = root["stop_reason"].as<std::string>();
     }
+    if (root["failure"]) {
+      status.failure = root["failure"].as<std::string>();
+    }
   } catch (const YAML::Exception& e) {
     return ParseError("{}: {}", path, e.what());
   }
@@ -383,6 +386,9 @@ Status Session::WriteStatus(const RunStatus& status) const {
   if (!status.stop_reason.empty()) {
     yaml << YAML::Key << "stop_reason" << YAML::Value << status.stop_reason;
   }
+  if (!status.failure.empty()) {
+    yaml << YAML::Key << "failure" << YAML::Value << status.failure;
+  }
   yaml << YAML::EndMap;
   return WriteFileAtomic(StatusPath(status.run), std::string(yaml.c_str()) + "\n");
 }
@@ -395,10 +401,20 @@ Status Session::MarkComplete(int run, RunStep step, const std::string& stop_reas
   if (!status->Has(step)) {
     status->completed.push_back(step);
   }
+  status->failure.clear();
   if (!stop_reason.empty()) {
     status->stopped = true;
     status->stop_reason = stop_reason;
   }
+  return WriteStatus(*status);
+}
+
+Status Session::MarkFailed(int run, const std::string& reason) const {
+  StatusOr<RunStatus> status = ReadStatus(run);
+  if (!status.ok()) {
+    return status.status();
+  }
+  status->failure = reason;
   return WriteStatus(*status);
 }
 

@@ -49,6 +49,9 @@ struct RunStatus {
   std::vector<RunStep> completed;
   bool stopped = false;     // the stop criteria ended learning after this run
   std::string stop_reason;  // "converged", "max_runs"
+  // Why the last attempt to execute the run failed (a controller fault, a
+  // lost link, a refused command); cleared when a step of it completes.
+  std::string failure;
 
   bool Has(RunStep step) const;
 };
@@ -99,6 +102,9 @@ class Session {
   StatusOr<RunStatus> ReadStatus(int run) const;
   // Marks `step` complete (atomically rewrites status.yaml).
   Status MarkComplete(int run, RunStep step, const std::string& stop_reason = "") const;
+  // Records why executing run `run` failed (RunStatus::failure); its
+  // completed steps are kept, so the run is executed again on resume.
+  Status MarkFailed(int run, const std::string& reason) const;
   // Forgets the steps of `run` from `step` on (a step is being redone).
   Status ResetFrom(int run, RunStep step) const;
 

@@ -1,12 +1,9 @@
 #include "vilc/report/plots.h"
 
 #include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -18,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "vilc/util/file_io.h"
+#include "vilc/util/process.h"
 
 namespace vilc::report {
 namespace {
@@ -86,41 +84,6 @@ class ScratchDir {
  private:
   std::string path_;
 };
-
-// Runs `program script` in `dir` with stdin from /dev/null and stdout+stderr into `log`.
-// Returns the exit code, or an error if the program cannot be started.
-StatusOr<int> Spawn(const std::string& program, const std::string& script, const std::string& dir,
-                    const std::string& log) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addchdir_np(&actions, dir.c_str());
-  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  std::string argv0 = program;
-  std::string argv1 = script;
-  std::array<char*, 3> argv = {argv0.data(), argv1.data(), nullptr};
-  pid_t pid = 0;
-  const int error = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (error != 0) {
-    return NotFound(
-        "cannot run gnuplot '{}': {} (install gnuplot-nox, see scripts/install-deps, or set "
-        "ReportOptions::gnuplot)",
-        program, std::strerror(error));
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) {
-      return IoError("waiting for gnuplot '{}' failed: {}", program, std::strerror(errno));
-    }
-  }
-  if (WIFEXITED(status)) {
-    return WEXITSTATUS(status);
-  }
-  return IoError("gnuplot '{}' was killed by signal {}", program,
-                 WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
 
 // The last lines of gnuplot's output, for the error message.
 std::string Tail(const std::string& text, size_t max_chars = 600) {
@@ -214,9 +177,12 @@ StatusOr<std::vector<DrawnPlot>> DrawPlots(const std::vector<Plot>& plots,
       return written;
     }
   }
-  const StatusOr<int> exit_code = Spawn(gnuplot, "plots.gp", dir, dir + "/gnuplot.log");
+  const StatusOr<int> exit_code = RunProgram(gnuplot, {"plots.gp"}, dir, dir + "/gnuplot.log");
   if (!exit_code.ok()) {
-    return exit_code.status();
+    return Status(exit_code.status().code(),
+                  fmt::format("gnuplot: {} (install gnuplot-nox, see scripts/install-deps, or set "
+                              "ReportOptions::gnuplot)",
+                              exit_code.status().message()));
   }
   const StatusOr<std::string> log = ReadTextFile(dir + "/gnuplot.log");
   if (*exit_code != 0) {

@@ -364,7 +364,7 @@ TEST(WriteReport, MissingOrFailingGnuplotWritesNothing) {
   options.gnuplot = (dir.path() / "no-such-gnuplot").string();
   Status status = WriteReport(FullSummary(), dir.path().string(), options);
   EXPECT_EQ(status.code(), StatusCode::kNotFound);
-  EXPECT_THAT(status.message(), HasSubstr("cannot run gnuplot"));
+  EXPECT_THAT(status.message(), HasSubstr("gnuplot: cannot run '"));
   EXPECT_THAT(status.message(), HasSubstr("no-such-gnuplot"));
 
   options.gnuplot = "false";  // starts, exits with 1

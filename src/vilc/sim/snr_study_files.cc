@@ -11,6 +11,7 @@
 #include "vilc/camera/camera_io.h"
 #include "vilc/sim/snr_study.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/process.h"
 
 namespace vilc {
 
@@ -48,9 +49,10 @@ StatusOr<std::string> RunSnrStudyFiles(const SnrStudyRequest& request) {
 }
 
 bool PlotSnrStudy(const std::string& dir) {
-  const std::string command = fmt::format("cd '{}' && gnuplot plots.gp > /dev/null 2>&1",
-                                          std::filesystem::absolute(dir).string());
-  return std::system(command.c_str()) == 0;  // NOLINT(cert-env33-c): fixed command, quoted path
+  // No shell: the directory is an argument, never part of a command line.
+  const StatusOr<int> exit_code = RunProgram("gnuplot", {"plots.gp"}, dir,
+                                             (std::filesystem::path(dir) / "gnuplot.log").string());
+  return exit_code.ok() && *exit_code == 0;
 }
 
 }  // namespace vilc

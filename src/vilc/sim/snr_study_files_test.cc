@@ -34,5 +34,22 @@ TEST(SnrStudyFiles, PlottingAnEmptyDirectoryFails) {
   EXPECT_FALSE(PlotSnrStudy(dir.path().string()));
 }
 
+// The directory is an argument of gnuplot, never part of a shell command: a
+// path that would close a quote and run `touch` runs nothing.
+TEST(SnrStudyFiles, APathIsNeverRunAsAShellCommand) {
+  const testing::TempDir dir;
+  // A shell would run `touch INJECTED` in the working directory: the temp dir.
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(dir.path());
+  const std::string name = "x'; touch INJECTED; echo '";
+  ASSERT_TRUE(std::filesystem::create_directory(dir.path() / name));
+  dir.Write(name + "/plots.gp", "set terminal dumb\nset output 'plot.txt'\nplot x\n");
+  const bool plotted = PlotSnrStudy((dir.path() / name).string());
+  std::filesystem::current_path(cwd);
+  EXPECT_TRUE(plotted);
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / name / "plot.txt"));
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "INJECTED"));
+}
+
 }  // namespace
 }  // namespace vilc

@@ -1,5 +1,5 @@
 vilc_add_library(NAME vilc_util
-  SRCS status.cc status_path.cc file_io.cc parse.cc config_dir.cc
+  SRCS status.cc status_path.cc file_io.cc parse.cc config_dir.cc process.cc
   DEPS fmt::fmt)
 # The last place ShippedConfigDir() looks (config_dir.h): configs/ of this source tree.
 target_compile_definitions(vilc_util PRIVATE VILC_SOURCE_CONFIG_DIR="${VILC_SOURCE_ROOT}/configs")

@@ -1,5 +1,6 @@
 #include "vilc/app/session_commands.h"
 
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
@@ -45,11 +46,16 @@ int FailSession(std::ostream& err, const SessionOutcome& outcome) {
   return Fail(err, outcome.status);
 }
 
-// Runs (or resumes) one session to its end and writes its report.
-int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err) {
+// Runs (or resumes) one session to its end and writes its report;
+// `unmake` is called when the session's cell or experiment cannot be opened.
+int Drive(Session session, bool quiet, std::ostream& out, std::ostream& err,
+          const std::function<void()>& unmake = {}) {
   ProgressPrinter printer(err, fmt::format("[{}] ", LawLabel(session.config())), quiet);
   const SessionOutcome outcome = RunSession(std::move(session), std::ref(printer));
   if (!outcome.ok()) {
+    if (outcome.failed_in == SessionPhase::kOpen && unmake) {
+      unmake();
+    }
     return FailSession(err, outcome);
   }
   if (outcome.outcome == StepOutcome::kWaitingData) {
@@ -109,11 +115,24 @@ int RunRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
   if (args.dry_run) {
     return RunDryRun(*config, args, out, err);
   }
+  const bool existed = std::filesystem::exists(args.out);
   StatusOr<Session> session = CreateSession(args.out, *config);
   if (!session.ok()) {
     return Fail(err, session.status());
   }
-  return Drive(std::move(session).value(), args.quiet, out, err);
+  // A session whose cell cannot be opened (e.g. a task outside the joint
+  // limits) has run nothing: it is removed, so the corrected retry can make it.
+  const auto unmake = [&args, existed] {
+    std::error_code ec;
+    if (existed) {
+      for (const auto& entry : std::filesystem::directory_iterator(args.out, ec)) {
+        std::filesystem::remove_all(entry.path(), ec);
+      }
+    } else {
+      std::filesystem::remove_all(args.out, ec);
+    }
+  };
+  return Drive(std::move(session).value(), args.quiet, out, err, unmake);
 }
 
 struct SessionArgs {

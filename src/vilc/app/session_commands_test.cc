@@ -731,6 +731,33 @@ TEST(SessionFiles, BadConfigurationIsAClearErrorAndNoSessionIsMade) {
                fs::exists(tmp / "b") || fs::exists(tmp / "m"));
 }
 
+// A task outside the joint limits is found when the cell opens: the session
+// made for it is removed, and the corrected retry makes it.
+TEST(SessionFiles, ATaskOutsideTheLimitsLeavesNoSessionAndTheRetryWorks) {
+  const FilesCellDir cell;
+  const testing::TempDir& tmp = cell.tmp;
+  const std::string task = Read(tmp / "task.csv");
+  // Joint 1 of the first waypoint at 10 rad (the IRB 120's limit is 2.87 rad).
+  const size_t first = task.find('\n') + 1;
+  const size_t q1 = task.find(',', first) + 1;
+  const std::string outside = task.substr(0, q1) + "10.0" + task.substr(task.find(',', q1));
+  tmp.Write("task.csv", outside);
+  const std::string config = tmp.Write("cell.yaml", cell.body);
+  testing::CommandRun bad = Vilc({"run", "--config", config, "--out", tmp / "s"});
+  EXPECT_NE(bad.code, 0);
+  EXPECT_THAT(bad.err, HasSubstr("limit"));
+  EXPECT_FALSE(fs::exists(tmp / "s"));
+  fs::create_directory(tmp / "empty");
+  bad = Vilc({"run", "--config", config, "--out", tmp / "empty"});
+  EXPECT_NE(bad.code, 0);
+  EXPECT_TRUE(fs::exists(tmp / "empty"));
+  EXPECT_TRUE(fs::is_empty(tmp / "empty"));
+  tmp.Write("task.csv", task);
+  const testing::CommandRun retry = Vilc({"run", "--config", config, "--out", tmp / "s"});
+  EXPECT_EQ(retry.code, 0) << retry.err;
+  EXPECT_TRUE(fs::exists(tmp / "s/reference/commanded.csv"));
+}
+
 TEST(SessionFiles, BadRecordingIsAClearErrorAndNothingIsOverwritten) {
   const FilesCellDir cell;
   const testing::TempDir& tmp = cell.tmp;

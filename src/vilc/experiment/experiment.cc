@@ -495,6 +495,14 @@ Status Experiment::Estimate(int run) {
     ok += estimates[i].ok() ? 1 : 0;
     fallback += estimates[i].fallback ? 1 : 0;
   }
+  if (ok + fallback == 0) {
+    // Nothing usable (black or wrong images): the step stays incomplete and
+    // nothing is written, so the next step reads the images again.
+    return FailedPrecondition(
+        "run {}: no waypoint could be estimated from {}/images (waypoint 0: {}); put the run's "
+        "images right and step the session again",
+        run, session_.RunDir(run), estimates.front().message);
+  }
   if (Status s = session_.WriteDeviations(run, deviations); !s.ok()) {
     return s;
   }

@@ -181,6 +181,11 @@ class FakeCamera : public CameraDriver {
     if (wrong_size) {
       cv::resize(images[0], images[0], cv::Size(160, 120));
     }
+    if (black_run == plan.run) {
+      for (cv::Mat& image : images) {
+        image.setTo(0);
+      }
+    }
     return std::optional<std::vector<cv::Mat>>(std::move(images));
   }
 
@@ -188,6 +193,7 @@ class FakeCamera : public CameraDriver {
   int fail_run = -1;
   int fail_waypoint = -1;  // fails the report of this waypoint, once
   bool wrong_size = false;
+  int black_run = -1;                        // every image of this run is black
   std::vector<std::pair<int, int>> reports;  // (run, waypoint) reported reached
   int64_t last_reached_ns = 0;
 
@@ -330,6 +336,38 @@ TEST(Experiment, TheCameraHearsEachWaypointReachedAndItsFaultStopsTheRun) {
   EXPECT_EQ(camera.reports, expected);
   EXPECT_GE(camera.last_reached_ns, before);
   EXPECT_LE(camera.last_reached_ns, HostNowNs());
+}
+
+// Black images: no waypoint can be estimated. The step stays incomplete and
+// writes nothing, so once the run's images are put right the next step
+// estimates them (the session never gets stuck on the first result).
+TEST(Experiment, ARunWithNoUsableImageIsEstimatedAgainOnceItsImagesArePutRight) {
+  const PlanarCell cell;
+  FakeRobot robot(cell);
+  FakeCamera camera(cell);
+  testing::TempDir tmp;
+  const std::string dir = tmp / "s";
+  camera.black_run = 1;
+  std::unique_ptr<Experiment> experiment = Open(dir, cell, &robot, &camera, 1);
+  StatusOr<StepOutcome> outcome = experiment->RunToEnd();
+  ASSERT_FALSE(outcome.ok());
+  EXPECT_THAT(outcome.status().message(),
+              HasSubstr("run 1: no waypoint could be estimated from " + dir + "/iter_0001/images"));
+  EXPECT_FALSE(fs::exists(dir + "/iter_0001/deviations.csv"));
+  EXPECT_FALSE(experiment->session().ReadStatus(1)->Has(RunStep::kEstimated));
+  // The right images, from the recorded true poses.
+  const RunRecord record = experiment->session().ReadRecord(1, PlanarCell::kWaypoints, 6).value();
+  std::vector<cv::Mat> images;
+  for (const StampedPose& pose : record.true_camera_poses) {
+    images.push_back(cell.Image(pose.pose));
+  }
+  const std::string images_dir = dir + "/iter_0001/images";
+  fs::remove_all(images_dir);
+  ASSERT_TRUE(experiment->session().WriteImages(1, images).ok());
+  outcome = experiment->RunToEnd();
+  ASSERT_TRUE(outcome.ok()) << outcome.status().ToString();
+  EXPECT_EQ(*outcome, StepOutcome::kDone);
+  EXPECT_LT(TruePositionAte(dir, 1), 0.05);
 }
 
 TEST(Experiment, AnImageOfTheWrongSizeIsAnErrorNamingTheRun) {

@@ -8,6 +8,7 @@
 #include "vilc/app/cli.h"
 #include "vilc/camera/calibration_files.h"
 #include "vilc/camera/camera_limits_report.h"
+#include "vilc/util/file_io.h"
 
 namespace vilc {
 namespace {
@@ -36,6 +37,9 @@ CalibrationProgress Progress(std::ostream& err, const char* what) {
 }
 
 int RunCalibrateCamera(const CameraCalibrationRequest& args, std::ostream& out, std::ostream& err) {
+  if (Status s = CheckOutputsAreNew({{"--images", args.images}}, {{"--out", args.out}}); !s.ok()) {
+    return ReportError(err, s);
+  }
   StatusOr<CameraCalibrationFiles> result =
       CalibrateCameraFiles(args, Progress(err, "calibrate camera"));
   if (!result.ok()) {
@@ -46,6 +50,15 @@ int RunCalibrateCamera(const CameraCalibrationRequest& args, std::ostream& out, 
 }
 
 int RunCalibrateHandEye(const HandEyeArgs& args, std::ostream& out, std::ostream& err) {
+  const HandEyeRequest& r = args.request;
+  if (Status s = CheckOutputsAreNew({{"--camera", r.camera},
+                                     {"--images", r.images},
+                                     {"--flange-poses", r.flange_poses},
+                                     {"--robot", r.robot}},
+                                    {{"--out", args.out}});
+      !s.ok()) {
+    return ReportError(err, s);
+  }
   StatusOr<HandEyeViews> views =
       LoadHandEyeViews(args.request, Progress(err, "calibrate hand-eye"));
   if (!views.ok()) {

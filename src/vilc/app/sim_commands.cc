@@ -9,6 +9,7 @@
 #include "vilc/sim/render_files.h"
 #include "vilc/sim/run_files.h"
 #include "vilc/sim/simulated_cell.h"
+#include "vilc/util/file_io.h"
 
 namespace vilc {
 namespace {
@@ -37,6 +38,13 @@ struct ReportArgs {
 };
 
 int RunRender(const RenderArgs& args, std::ostream& out, std::ostream& err) {
+  const RenderRequest& r = args.request;
+  if (Status s =
+          CheckOutputsAreNew({{"--scene", r.scene}, {"--camera", r.camera}, {"--rig", r.rig}},
+                             {{"--out", r.out}, {"--depth", r.depth}});
+      !s.ok()) {
+    return ReportError(err, s);
+  }
   StatusOr<RenderedView> view = RenderRequestedView(args.request);
   if (!view.ok()) {
     return ReportError(err, view.status());

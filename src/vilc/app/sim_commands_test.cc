@@ -15,6 +15,7 @@
 #include "vilc/robot/rig.h"
 #include "vilc/sim/sim_testing.h"
 #include "vilc/sim/thesis_trajectory.h"
+#include "vilc/util/file_io.h"
 #include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
@@ -78,6 +79,18 @@ TEST(SimCommands, ClearErrorsAndNoImageForBadViews) {
               "0,0,1,0,0,0", "--out", dir / "x.png"});
   EXPECT_EQ(run.code, kExitInvalidInput);
   EXPECT_THAT(run.err, HasSubstr("none.yaml"));
+  // An output never replaces an input, and two outputs never share a file.
+  const std::string before = testing::kSmallPhotonfocusCameraInfo;
+  run = Vilc({"sim", "render", "--camera", camera, "--waypoint", "1", "--out", camera});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("--out " + camera +
+                                 " is the input --camera: an output never overwrites an input"));
+  EXPECT_EQ(ReadTextFile(camera).value(), before);
+  run = Vilc({"sim", "render", "--camera", camera, "--waypoint", "1", "--out", dir / "v.png",
+              "--depth", dir / "./v.png"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("--out and --depth are the same file"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "v.png"));
 }
 
 // `vilc sim run` writes what a real run records plus the truth; the files

@@ -56,6 +56,43 @@ StatusOr<std::string> ReadTextFile(const std::string& path) {
   return buffer.str();
 }
 
+namespace {
+
+bool SameFile(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path ca = fs::weakly_canonical(a, ec);
+  const fs::path cb = ec ? fs::path() : fs::weakly_canonical(b, ec);
+  if (!ec && ca == cb) {
+    return true;
+  }
+  return fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec) && !ec;
+}
+
+}  // namespace
+
+Status CheckOutputsAreNew(const NamedPaths& inputs, const NamedPaths& outputs) {
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    const auto& [role, path] = outputs[i];
+    if (path.empty()) {
+      continue;
+    }
+    for (const auto& [input_role, input] : inputs) {
+      if (!input.empty() && SameFile(path, input)) {
+        return InvalidArgument("{} {} is the input {}: an output never overwrites an input", role,
+                               path, input_role);
+      }
+    }
+    for (size_t j = i + 1; j < outputs.size(); ++j) {
+      if (!outputs[j].second.empty() && SameFile(path, outputs[j].second)) {
+        return InvalidArgument("{} and {} are the same file ({}): each output needs its own path",
+                               role, outputs[j].first, path);
+      }
+    }
+  }
+  return Status::Ok();
+}
+
 Status WriteFileAtomic(const std::string& path, const std::string& contents) {
   namespace fs = std::filesystem;
   const fs::path target(path);

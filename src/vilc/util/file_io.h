@@ -5,12 +5,23 @@
 // a reader sees either the old file or the complete new one, never half.
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "vilc/util/status.h"
 
 namespace vilc {
 
 StatusOr<std::string> ReadTextFile(const std::string& path);
+
+// A command's file arguments by role, e.g. {"--out", "c.png"}.
+using NamedPaths = std::vector<std::pair<std::string, std::string>>;
+
+// Ok when no output is the same file as an input or as another output
+// (paths compared after resolving `.`, `..` and symbolic links; existing
+// files also by identity, so a hard link counts); otherwise an error naming
+// both roles and the path. Empty paths are not given and are skipped.
+Status CheckOutputsAreNew(const NamedPaths& inputs, const NamedPaths& outputs);
 
 // Writes `contents` to `path` atomically (write temp, fsync, rename).
 Status WriteFileAtomic(const std::string& path, const std::string& contents);

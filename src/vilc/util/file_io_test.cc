@@ -1,5 +1,7 @@
 #include "vilc/util/file_io.h"
 
+#include <fmt/format.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -53,6 +55,29 @@ int CountEntries(const fs::path& dir) {
     ++entries;
   }
   return entries;
+}
+
+TEST_F(FileIoTest, OutputsThatAreAnInputOrEachOtherAreRefused) {
+  const std::string input = (dir_ / "in.yaml").string();
+  ASSERT_TRUE(WriteFileAtomic(input, "x").ok());
+  const std::string link = (dir_ / "hard.yaml").string();
+  fs::create_hard_link(input, link);
+  EXPECT_TRUE(
+      CheckOutputsAreNew({{"--in", input}}, {{"--out", (dir_ / "o.png").string()}, {"--depth", ""}})
+          .ok());
+  EXPECT_EQ(CheckOutputsAreNew({{"--in", input}}, {{"--out", (dir_ / "sub/../in.yaml").string()}})
+                .message(),
+            fmt::format("--out {}/sub/../in.yaml is the input --in: an output never overwrites an "
+                        "input",
+                        dir_.string()));
+  EXPECT_THAT(CheckOutputsAreNew({{"--in", input}}, {{"--out", link}}).message(),
+              ::testing::HasSubstr("is the input --in"));
+  EXPECT_EQ(CheckOutputsAreNew({}, {{"--out", (dir_ / "a.png").string()},
+                                    {"--depth", (dir_ / "./a.png").string()}})
+                .message(),
+            fmt::format("--out and --depth are the same file ({}/a.png): each output needs its own "
+                        "path",
+                        dir_.string()));
 }
 
 TEST_F(FileIoTest, StagedDirectoryAppearsOnlyOnCommit) {

@@ -3,9 +3,12 @@
 # aravis (GenICam / GigE Vision cameras) is linked into this library alone, by
 # its library paths so that the installed export needs no pkg-config target.
 pkg_check_modules(ARAVIS REQUIRED aravis-0.8)
+# Universal Robots (CB3, e-Series): RTDE, secondary interface and dashboard
+# clients over POSIX sockets, the URScript generator, the driver.
+set(VILC_DRIVERS_UR_SRCS ur_rtde.cc ur_script.cc ur_script_interpreter.cc ur_driver.cc)
 vilc_add_library(NAME vilc_drivers
   SRCS driver.cc sim_driver.cc files_driver.cc cell.cc aravis_camera.cc camera_grab.cc
-    command_guard.cc controller_standin.cc
+    command_guard.cc controller_standin.cc ${VILC_DRIVERS_UR_SRCS}
   DEPS vilc_session vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util ${OpenCV_LIBS}
   PRIVATE_DEPS ${ARAVIS_LINK_LIBRARIES})
 target_include_directories(vilc_drivers SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
@@ -32,3 +35,14 @@ if(TARGET vilc_drivers_aravis_test)
   target_include_directories(vilc_drivers_aravis_test SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
   target_link_libraries(vilc_drivers_aravis_test PRIVATE ${ARAVIS_LINK_LIBRARIES})
 endif()
+
+# ---------------------------------------------------------------- Universal Robots
+# The UR driver's JSON (command_checks.json) and the UR controller stand-in:
+# the simulated cell behind RTDE, the secondary interface and the dashboard.
+target_link_libraries(vilc_drivers PRIVATE nlohmann_json::nlohmann_json)
+vilc_add_library(NAME vilc_standin_ur
+  SRCS ur_standin.cc
+  DEPS vilc_drivers vilc_sim)
+vilc_add_test(NAME vilc_drivers_ur_test
+  SRCS ur_rtde_test.cc ur_script_test.cc ur_driver_test.cc
+  DEPS vilc_standin_ur vilc_drivers vilc_sim)

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "vilc/app/cli.h"
+#include "vilc/app/sim_serve_command.h"
 #include "vilc/sim/render_files.h"
 #include "vilc/sim/run_files.h"
 #include "vilc/sim/simulated_cell.h"
@@ -174,6 +175,8 @@ void RegisterSimCommands(CLI::App& app, std::ostream& out, std::ostream& err, in
   report->add_flag("--json", report_args->json, "print JSON (with the whole drift curve)");
   report->callback(
       [report_args, &out, &err, exit_code] { *exit_code = RunSimReport(*report_args, out, err); });
+
+  RegisterSimServeCommand(sim, out, err, exit_code);
 }
 
 }  // namespace vilc

@@ -10,7 +10,6 @@
 #include <fmt/format.h>
 
 #include "vilc/app/cli.h"
-#include "vilc/drivers/abb_standin.h"
 #include "vilc/drivers/cell.h"
 #include "vilc/drivers/controller_standin.h"
 #include "vilc/drivers/ur_standin.h"
@@ -67,6 +66,14 @@ StatusOr<StandInOptions> OptionsOf(const ServeArgs& args) {
   return options;
 }
 
+StatusOr<std::unique_ptr<ControllerStandIn>> StartStandIn(const std::string& protocol,
+                                                          const StandInOptions& options) {
+  if (protocol == "ur") {
+    return StartUrStandIn(options);
+  }
+  return InvalidArgument("no stand-in for protocol '{}'", protocol);
+}
+
 // Serves until SIGINT or SIGTERM. The signals are blocked before the
 // stand-in starts its threads (which inherit the mask) and taken here.
 int RunServe(const ServeArgs& args, std::ostream& out, std::ostream& err) {
@@ -79,8 +86,7 @@ int RunServe(const ServeArgs& args, std::ostream& out, std::ostream& err) {
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-  StatusOr<std::unique_ptr<ControllerStandIn>> standin =
-      args.protocol == "abb" ? StartAbbStandIn(*options) : StartUrStandIn(*options);
+  StatusOr<std::unique_ptr<ControllerStandIn>> standin = StartStandIn(args.protocol, *options);
   if (!standin.ok()) {
     pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);
     return ReportError(err, standin.status(), kExitNotSolved);

@@ -7,6 +7,7 @@
 #include "vilc/drivers/aravis_camera.h"
 #include "vilc/drivers/files_driver.h"
 #include "vilc/drivers/sim_driver.h"
+#include "vilc/drivers/ur_driver.h"
 
 namespace vilc {
 namespace {
@@ -49,8 +50,17 @@ StatusOr<CellModel> SimModel(const ExperimentConfig& config, const Scenario& sce
   return model;
 }
 
-StatusOr<std::unique_ptr<RobotDriver>> MakeRobotDriver(
-    const DriverConfig& config, const std::shared_ptr<SimulatedStage>& stage) {
+StatusOr<std::unique_ptr<RobotDriver>> MakeRobotDriver(const DriverConfig& config,
+                                                       const std::shared_ptr<SimulatedStage>& stage,
+                                                       const CellModel& model, double speed) {
+  if (config.driver == "ur") {
+    StatusOr<UrRobotOptions> options = UrRobotOptionsFromSettings(config);
+    if (!options.ok()) {
+      return options.status();
+    }
+    return std::unique_ptr<RobotDriver>(
+        std::make_unique<UrRobotDriver>(std::move(options).value(), model.rig.robot, speed));
+  }
   if (config.driver == "sim") {
     return std::unique_ptr<RobotDriver>(std::make_unique<SimRobotDriver>(stage));
   }
@@ -161,7 +171,8 @@ StatusOr<Cell> OpenCell(const ExperimentConfig& config) {
     }
     model.emplace(std::move(files).value());
   }
-  StatusOr<std::unique_ptr<RobotDriver>> robot = MakeRobotDriver(config.robot, stage);
+  StatusOr<std::unique_ptr<RobotDriver>> robot =
+      MakeRobotDriver(config.robot, stage, *model, speed);
   if (!robot.ok()) {
     return robot.status();
   }

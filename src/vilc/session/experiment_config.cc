@@ -267,7 +267,8 @@ std::string ExperimentConfig::DriverLabel() const {
 }
 
 Status ExperimentConfig::Validate() const {
-  if (robot.driver != "sim" && robot.driver != "files") {
+  if (robot.driver != "sim" && robot.driver != "files" && robot.driver != "abb" &&
+      robot.driver != "ur") {
     return InvalidArgument("robot driver '{}' is unknown ({})", robot.driver, kRobotDrivers);
   }
   if (camera_driver.driver != "sim" && camera_driver.driver != "files" &&
@@ -276,14 +277,19 @@ Status ExperimentConfig::Validate() const {
                            kCameraDrivers);
   }
   for (const DriverConfig* d : {&robot, &camera_driver}) {
-    // The aravis camera checks its own settings (drivers/aravis_camera.h).
-    if (!d->settings.empty() && d->driver != "aravis") {
+    // The hardware drivers check their own settings (drivers/aravis_camera.h,
+    // abb_driver.h, ur_driver.h).
+    const bool hardware = d->driver == "aravis" || d->driver == "abb" || d->driver == "ur";
+    if (!d->settings.empty() && !hardware) {
       return InvalidArgument("the {} driver takes no settings, got '{}'", d->driver,
                              d->settings.begin()->first);
     }
   }
   if (!Simulated() && (camera.empty() || rig.empty() || trajectory.empty())) {
-    return InvalidArgument("the files driver needs 'camera', 'rig' and 'trajectory'");
+    return InvalidArgument(
+        "a real cell (robot driver '{}', camera driver '{}') needs 'camera', "
+        "'rig' and 'trajectory'",
+        robot.driver, camera_driver.driver);
   }
   if (Simulated() && scenario.empty()) {
     return InvalidArgument("the sim driver needs a 'scenario'");

@@ -4,6 +4,7 @@
 // stored resolved in SESSION/session.yaml (docs/session.md):
 //
 //   robot: {driver: sim}         # sim (the simulated cell) | files (a real cell, file exchange)
+//                                # | abb | ur (a controller: drivers/abb_driver.h, ur_driver.h)
 //   camera: {driver: sim, file: cam.yaml}  # the camera driver and the camera model file;
 //                                # aravis: a GenICam camera, {driver: aravis, device: ID,
 //                                #   trigger: software|hardware|free, ...}
@@ -72,7 +73,7 @@ struct DriverConfig {
 };
 
 // The drivers this version knows.
-inline constexpr const char* kRobotDrivers = "sim | files";
+inline constexpr const char* kRobotDrivers = "sim | files | abb | ur";
 inline constexpr const char* kCameraDrivers = "sim | files | aravis";
 
 struct ExperimentConfig {

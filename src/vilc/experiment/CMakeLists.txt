@@ -19,3 +19,10 @@ vilc_add_test(NAME vilc_experiment_aravis_test
   SRCS aravis_session_test.cc
   DEPS vilc_experiment vilc_drivers_testing
   LABELS slow)
+
+# The loop through the controller drivers (abb, ur) against their stand-ins
+# on loopback, with the simulated camera: two rendered sessions per protocol.
+vilc_add_test(NAME vilc_experiment_controller_test
+  SRCS controller_session_test.cc
+  DEPS vilc_experiment vilc_standin_ur
+  LABELS slow)

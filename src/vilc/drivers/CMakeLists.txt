@@ -32,3 +32,23 @@ if(TARGET vilc_drivers_aravis_test)
   target_include_directories(vilc_drivers_aravis_test SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
   target_link_libraries(vilc_drivers_aravis_test PRIVATE ${ARAVIS_LINK_LIBRARIES})
 endif()
+
+# --- ABB (IRC5 / OmniCore) over Robot Web Services, and its stand-in --------
+# The RAPID generator, the RWS client (libcurl) and the driver go into
+# vilc_drivers; the stand-in (cpp-httplib, OpenSSL's MD5 for digest
+# authentication) and its RAPID interpreter into vilc_standin_abb.
+# cpp-httplib is linked by its library paths and flags (private: only the
+# stand-in's .cc includes it), as aravis above.
+find_package(CURL REQUIRED)
+find_package(OpenSSL REQUIRED)
+pkg_check_modules(ABB_HTTPLIB REQUIRED cpp-httplib)
+target_sources(vilc_drivers PRIVATE abb_rapid.cc abb_rws_client.cc abb_driver.cc)
+target_link_libraries(vilc_drivers PRIVATE CURL::libcurl nlohmann_json::nlohmann_json)
+vilc_add_library(NAME vilc_standin_abb
+  SRCS abb_standin.cc abb_rapid_interpreter.cc abb_digest.cc
+  DEPS vilc_drivers vilc_sim
+  PRIVATE_DEPS ${ABB_HTTPLIB_LINK_LIBRARIES} OpenSSL::Crypto nlohmann_json::nlohmann_json)
+target_compile_options(vilc_standin_abb PRIVATE ${ABB_HTTPLIB_CFLAGS_OTHER})
+vilc_add_test(NAME vilc_drivers_abb_test
+  SRCS abb_rapid_test.cc abb_driver_test.cc
+  DEPS vilc_standin_abb vilc_drivers)

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "vilc/app/cli.h"
+#include "vilc/drivers/abb_standin.h"
 #include "vilc/drivers/cell.h"
 #include "vilc/drivers/controller_standin.h"
 #include "vilc/drivers/ur_standin.h"
@@ -68,6 +69,9 @@ StatusOr<StandInOptions> OptionsOf(const ServeArgs& args) {
 
 StatusOr<std::unique_ptr<ControllerStandIn>> StartStandIn(const std::string& protocol,
                                                           const StandInOptions& options) {
+  if (protocol == "abb") {
+    return StartAbbStandIn(options);
+  }
   if (protocol == "ur") {
     return StartUrStandIn(options);
   }

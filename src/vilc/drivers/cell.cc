@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "vilc/camera/camera_io.h"
+#include "vilc/drivers/abb_driver.h"
 #include "vilc/drivers/aravis_camera.h"
 #include "vilc/drivers/files_driver.h"
 #include "vilc/drivers/sim_driver.h"
@@ -53,6 +54,18 @@ StatusOr<CellModel> SimModel(const ExperimentConfig& config, const Scenario& sce
 StatusOr<std::unique_ptr<RobotDriver>> MakeRobotDriver(const DriverConfig& config,
                                                        const std::shared_ptr<SimulatedStage>& stage,
                                                        const CellModel& model, double speed) {
+  if (config.driver == "abb") {
+    StatusOr<AbbOptions> options = AbbOptionsFromSettings(config);
+    if (!options.ok()) {
+      return options.status();
+    }
+    StatusOr<std::unique_ptr<AbbRobotDriver>> abb =
+        AbbRobotDriver::Create(std::move(options).value(), model, speed);
+    if (!abb.ok()) {
+      return abb.status();
+    }
+    return std::unique_ptr<RobotDriver>(std::move(abb).value());
+  }
   if (config.driver == "ur") {
     StatusOr<UrRobotOptions> options = UrRobotOptionsFromSettings(config);
     if (!options.ok()) {

@@ -24,5 +24,5 @@ vilc_add_test(NAME vilc_experiment_aravis_test
 # on loopback, with the simulated camera: two rendered sessions per protocol.
 vilc_add_test(NAME vilc_experiment_controller_test
   SRCS controller_session_test.cc
-  DEPS vilc_experiment vilc_standin_ur
+  DEPS vilc_experiment vilc_standin_abb vilc_standin_ur
   LABELS slow)

@@ -17,6 +17,7 @@
 
 #include <fmt/format.h>
 
+#include "vilc/drivers/abb_standin.h"
 #include "vilc/drivers/controller_standin.h"
 #include "vilc/drivers/ur_standin.h"
 #include "vilc/experiment/run_metrics.h"
@@ -29,19 +30,42 @@ namespace {
 using ::testing::HasSubstr;
 
 constexpr int kRuns = 2;
-// RTDE carries the joints as IEEE doubles and the stand-in runs the same
-// deterministic cell: the recorded joints agree to rounding.
-constexpr double kJointTolerance = 1e-12;  // rad
-// The ATE of the same images and (nearly) the same joints: far below the
-// odometry noise of 0.1 mm / 0.1 mrad per waypoint.
-constexpr double kAteTolerance = 1e-9;  // m, rad
 
 struct Protocol {
   std::string name;
   std::function<StatusOr<std::unique_ptr<ControllerStandIn>>(const StandInOptions&)> start;
   // The `robot:` mapping for a stand-in with these ports.
   std::function<std::string(const std::map<std::string, int>&)> robot;
+  // How far the recorded joints and the runs' ATE may be from the sim
+  // driver's session: set by the precision the protocol carries the joints
+  // with (the stand-ins run the same deterministic cell).
+  double joint_tolerance = 0.0;  // rad
+  double ate_tolerance = 0.0;    // m, rad
+  // Waits until the stand-in serves again after a dropped link.
+  std::function<void(ControllerStandIn*)> recover = [](ControllerStandIn*) {};
 };
+
+Protocol Abb() {
+  return {"abb", [](const StandInOptions& o) { return StartAbbStandIn(o); },
+          [](const std::map<std::string, int>& ports) {
+            // Fly-by zones: the thesis scenario passes its waypoints on the fly.
+            return fmt::format(
+                "{{driver: abb, host: 127.0.0.1, port: {}, zone: z10, timeout_s: 2}}",
+                ports.begin()->second);
+          },
+          // RAPID's num is a 32-bit float in degrees (1 ulp = 1.5e-5 deg =
+          // 2.7e-7 rad at 170 deg); the learning carries the rounding into
+          // the next runs' commands (2.8e-6 rad seen in run 2), and the ATE
+          // moves by micrometres, 10x below the odometry noise (0.13 mm /
+          // 0.17 mrad RMS per waypoint, docs/results.md).
+          1e-5, 2e-5,
+          // The RWS server comes back a moment after it dropped the link.
+          [](ControllerStandIn* standin) {
+            auto* abb = dynamic_cast<AbbStandIn*>(standin);
+            ASSERT_NE(abb, nullptr);
+            ASSERT_TRUE(abb->WaitServing(10.0));
+          }};
+}
 
 Protocol Ur() {
   return {"ur", [](const StandInOptions& o) { return StartUrStandIn(o); },
@@ -50,7 +74,9 @@ Protocol Ur() {
                 "{{driver: ur, host: 127.0.0.1, port: {}, script_port: {}, dashboard_port: {}, "
                 "timeout_s: 2}}",
                 ports.at("rtde"), ports.at("script"), ports.at("dashboard"));
-          }};
+          },
+          // RTDE carries IEEE doubles: the same joints to rounding.
+          1e-12, 1e-9};
 }
 
 std::string ConfigText(const std::string& robot) {
@@ -94,12 +120,14 @@ Status RunToEnd(const std::string& dir) {
   return opened->experiment->RunToEnd().status();
 }
 
-void ExpectSameSession(const Session& expected, const Session& actual, int waypoints) {
+void ExpectSameSession(const Session& expected, const Session& actual, int waypoints,
+                       const Protocol& protocol) {
   for (int run = 0; run <= kRuns; ++run) {
     const RunRecord a = expected.ReadRecord(run, waypoints, 6).value();
     const RunRecord b = actual.ReadRecord(run, waypoints, 6).value();
     for (int w = 0; w < waypoints; ++w) {
-      EXPECT_LT((a.joints.joints[w] - b.joints.joints[w]).cwiseAbs().maxCoeff(), kJointTolerance)
+      EXPECT_LT((a.joints.joints[w] - b.joints.joints[w]).cwiseAbs().maxCoeff(),
+                protocol.joint_tolerance)
           << "run " << run << " waypoint " << w;
     }
     if (run == 0) {
@@ -112,8 +140,9 @@ void ExpectSameSession(const Session& expected, const Session& actual, int waypo
                        result[key]["rotation_rad"].get<double>()};
     };
     for (const char* key : {"ate_estimated", "ate_true"}) {
-      EXPECT_NEAR(ate(expected, key).first, ate(actual, key).first, kAteTolerance) << key;
-      EXPECT_NEAR(ate(expected, key).second, ate(actual, key).second, kAteTolerance) << key;
+      EXPECT_NEAR(ate(expected, key).first, ate(actual, key).first, protocol.ate_tolerance) << key;
+      EXPECT_NEAR(ate(expected, key).second, ate(actual, key).second, protocol.ate_tolerance)
+          << key;
     }
   }
 }
@@ -143,11 +172,16 @@ void ExpectTheSimDriversSessionAfterADroppedLink(const Protocol& protocol) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/iter_0001/joints.csv"));
   EXPECT_FALSE(std::filesystem::exists(dir + "/iter_0001/images"));
   // Resumed, run 1 is executed again and the session ends as the sim one.
+  protocol.recover(standin->get());
   const Status resumed = RunToEnd(dir);
   ASSERT_TRUE(resumed.ok()) << resumed.message();
   EXPECT_EQ(Read(dir).ReadStatus(1)->failure, "");
-  ExpectSameSession(Read(tmp / "sim"), Read(dir), 23);
+  ExpectSameSession(Read(tmp / "sim"), Read(dir), 23, protocol);
   std::printf("%s: %s\n", protocol.name.c_str(), dropped.message().c_str());
+}
+
+TEST(ControllerSession, AbbGivesTheSimDriversSessionAlsoAfterADroppedLinkAndResume) {
+  ExpectTheSimDriversSessionAfterADroppedLink(Abb());
 }
 
 TEST(ControllerSession, UrGivesTheSimDriversSessionAlsoAfterADroppedLinkAndResume) {

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "vilc/util/file_io.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 namespace {
@@ -268,7 +269,11 @@ CameraInfo MakeCameraInfo(const CameraModel& camera, const std::string& camera_n
 
 StatusOr<CameraInfo> ParseRosCameraInfo(const std::string& text, const std::string& source) {
   try {
-    return ParseRosNode(YAML::Load(text), source);
+    const YAML::Node root = YAML::Load(text);
+    if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
+      return s;
+    }
+    return ParseRosNode(root, source);
   } catch (const YAML::Exception& e) {
     return ParseError("{}: malformed YAML: {}", source, e.what());
   }

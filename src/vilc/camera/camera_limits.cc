@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "vilc/util/file_io.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 namespace {
@@ -138,6 +139,9 @@ StatusOr<CameraSpec> ParseCameraSpec(const std::string& text, const std::string&
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     return ParseError("{}: malformed YAML: {}", source, e.what());
+  }
+  if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
+    return s;
   }
   if (!root.IsMap()) {
     return ParseError("{}: a camera spec must be a YAML mapping", source);

@@ -22,6 +22,7 @@
 #include "vilc/report/demo_summary.h"
 #include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 
@@ -179,6 +180,9 @@ StatusOr<DemoPlan> LoadDemoPlan(const std::string& path) {
     root = YAML::Load(*text);
   } catch (const YAML::Exception& e) {
     return ParseError("{}: {}", path, e.what());
+  }
+  if (Status s = CheckNoDuplicateKeys(root, path); !s.ok()) {
+    return s;
   }
   if (!root.IsMap()) {
     return ParseError("{}: a demo plan must be a YAML map", path);

@@ -7,6 +7,7 @@
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/robot/irb120.h"
 #include "vilc/robot/urdf_model.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 namespace {
@@ -18,15 +19,11 @@ std::string Resolve(const fs::path& base_dir, const std::string& path) {
   return p.is_absolute() ? p.string() : (base_dir / p).lexically_normal().string();
 }
 
-StatusOr<YAML::Node> LoadYaml(const std::string& path) {
+StatusOr<YAML::Node> LoadExistingYaml(const std::string& path) {
   if (!fs::is_regular_file(path)) {
     return NotFound("'{}' does not exist", path);
   }
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    return ParseError("{}: {}", path, e.what());
-  }
+  return LoadYamlFile(path);
 }
 
 std::string OptionalString(const YAML::Node& node, const char* key) {
@@ -39,7 +36,7 @@ StatusOr<Pose> ReadHandEye(const YAML::Node& rig, const fs::path& dir, const std
   }
   if (rig["hand_eye"]) {
     const std::string hand_eye_path = Resolve(dir, rig["hand_eye"].as<std::string>());
-    StatusOr<YAML::Node> hand_eye = LoadYaml(hand_eye_path);
+    StatusOr<YAML::Node> hand_eye = LoadExistingYaml(hand_eye_path);
     if (!hand_eye.ok()) {
       return hand_eye.status();
     }
@@ -70,7 +67,7 @@ StatusOr<KinematicModel> LoadRobotModel(const std::string& robot, const std::str
 }
 
 StatusOr<Rig> LoadRig(const std::string& path) {
-  StatusOr<YAML::Node> rig = LoadYaml(path);
+  StatusOr<YAML::Node> rig = LoadExistingYaml(path);
   if (!rig.ok()) {
     return rig.status();
   }

@@ -11,6 +11,7 @@
 #include "vilc/ilc/joint_error.h"
 #include "vilc/ilc/learning_law.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 namespace {
@@ -335,6 +336,9 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     return ParseError("{}: {}", source, e.what());
+  }
+  if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
+    return s;
   }
   if (!root.IsMap()) {
     return ParseError("{}: an experiment configuration must be a YAML map", source);

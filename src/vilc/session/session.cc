@@ -19,6 +19,7 @@
 #include "vilc/session/session_inputs.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/parse.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 namespace {
@@ -335,6 +336,9 @@ StatusOr<RunStatus> Session::ReadStatus(int run) const {
   }
   try {
     const YAML::Node root = YAML::Load(*text);
+    if (Status s = CheckNoDuplicateKeys(root, path); !s.ok()) {
+      return s;
+    }
     if (Status s = CheckYamlKeys(
             root, {"session", "run", "completed", "stopped", "stop_reason", "failure"}, path);
         !s.ok()) {

@@ -6,6 +6,7 @@
 
 #include "vilc/robot/rig.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 namespace {
@@ -41,12 +42,11 @@ Status AddRig(const std::string& path, SessionInputs* inputs) {
   if (StatusOr<Rig> rig = LoadRig(path); !rig.ok()) {
     return rig.status();
   }
-  YAML::Node rig;
-  try {
-    rig = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    return ParseError("{}: {}", path, e.what());
+  StatusOr<YAML::Node> loaded = LoadYamlFile(path);
+  if (!loaded.ok()) {
+    return loaded.status();
   }
+  YAML::Node rig = *loaded;
   const std::string robot = rig["robot"].as<std::string>();
   if (robot != "irb120") {
     StatusOr<std::string> copy = AddCopy(FromRig(path, robot), "robot.urdf", inputs);

@@ -123,7 +123,10 @@ TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
       {"q_filter: {sigma: 0}\n", "Q-filter needs sigma > 0"},
       {"q_filter: {sigma: 1, width: 3}\n", "unknown key 'width'"},
       {"q_filter: 1.5\n", "'q_filter' must be a map"},
-      {"driver: files\n", "camera"}};
+      {"driver: files\n", "camera"},
+      // A repeated key would silently keep its first value.
+      {"law: thesis\nlaw: norm-optimal\n", "e.yaml:2: key 'law' is given twice"},
+      {"robot: {driver: abb, host: a, host: b}\n", "key 'robot.host' is given twice"}};
   for (const auto& [text, expected] : cases) {
     const std::optional<std::string> error = ParseErrorOf(text);
     ASSERT_TRUE(error.has_value()) << text;

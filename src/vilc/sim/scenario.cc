@@ -10,6 +10,7 @@
 #include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/status_path.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 namespace {
@@ -393,7 +394,11 @@ const char* TimingProfileName(TimingProfile profile) {
 StatusOr<Scenario> ParseScenario(const std::string& text, const std::string& source,
                                  const std::string& base_dir) {
   try {
-    StatusOr<Scenario> scenario = ParseRoot(YAML::Load(text), base_dir);
+    const YAML::Node root = YAML::Load(text);
+    if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
+      return s;
+    }
+    StatusOr<Scenario> scenario = ParseRoot(root, base_dir);
     if (!scenario.ok()) {
       return Status(scenario.status().code(),
                     fmt::format("{}: {}", source, scenario.status().message()));

@@ -10,6 +10,7 @@
 
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/yaml_load.h"
 
 namespace vilc {
 namespace {
@@ -232,6 +233,9 @@ StatusOr<Scene> ParseScene(const std::string& text, const std::string& source,
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     return ParseError("{}: {}", source, e.what());
+  }
+  if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
+    return s;
   }
   if (!root.IsMap()) {
     return ParseError("{}: a scene file must be a map with 'name' and 'objects'", source);

@@ -1,0 +1,61 @@
+#include "vilc/util/yaml_load.h"
+
+#include <set>
+
+#include "vilc/util/file_io.h"
+
+namespace vilc {
+namespace {
+
+Status CheckNode(const YAML::Node& node, const std::string& path, const std::string& source) {
+  if (node.IsMap()) {
+    std::set<std::string> keys;
+    for (const auto& entry : node) {
+      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "(complex key)";
+      const std::string here = path.empty() ? key : path + "." + key;
+      if (!keys.insert(key).second) {
+        return ParseError("{}:{}: key '{}' is given twice", source, entry.first.Mark().line + 1,
+                          here);
+      }
+      if (Status s = CheckNode(entry.second, here, source); !s.ok()) {
+        return s;
+      }
+    }
+  } else if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i) {
+      if (Status s = CheckNode(node[i], path + "[" + std::to_string(i) + "]", source); !s.ok()) {
+        return s;
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& source) {
+  return CheckNode(node, "", source);
+}
+
+StatusOr<YAML::Node> LoadYaml(const std::string& text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    return ParseError("{}: {}", source, e.what());
+  }
+  if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
+    return s;
+  }
+  return root;
+}
+
+StatusOr<YAML::Node> LoadYamlFile(const std::string& path) {
+  StatusOr<std::string> text = ReadTextFile(path);
+  if (!text.ok()) {
+    return text.status();
+  }
+  return LoadYaml(*text, path);
+}
+
+}  // namespace vilc

@@ -1,0 +1,26 @@
+#pragma once
+
+// YAML as vilc reads it: yaml-cpp keeps every entry of a mapping but looks
+// a key up by its first occurrence, so `law: thesis` followed by
+// `law: norm-optimal` would silently keep the thesis law. Every YAML file
+// vilc reads goes through these, which refuse a repeated key anywhere in
+// the document, naming the file, the line and the key's path.
+
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "vilc/util/status.h"
+
+namespace vilc {
+
+// Parses `text`; `source` names it in errors (a parse error or a repeated key).
+StatusOr<YAML::Node> LoadYaml(const std::string& text, const std::string& source);
+// Reads and parses the file at `path`.
+StatusOr<YAML::Node> LoadYamlFile(const std::string& path);
+
+// Ok when no mapping in `node` repeats a key; otherwise a ParseError naming
+// `source`, the line and the key (as a path from the root: "a.b").
+Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& source);
+
+}  // namespace vilc

@@ -178,8 +178,8 @@ Status AbbRun::Start(const std::string& program) {
 }
 
 Status AbbRun::WaitUntilStopped() {
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration<double>(options_.run_timeout_s);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(options_.run_timeout_s);
   while (true) {
     StatusOr<std::string> execution = client_->ExecutionState();
     if (!execution.ok()) {
@@ -227,7 +227,8 @@ StatusOr<RobotMotion> AbbRun::Finish() {
   const int n = static_cast<int>(plan_.commanded.size());
   StatusOr<std::string> text = client_->ReadFile(RapidLogFile(plan_.run));
   if (!text.ok()) {
-    return ExplainStop(0);
+    // No log: the program stopped before it opened it, or the link failed.
+    return text.status().code() == StatusCode::kNotFound ? ExplainStop(0) : text.status();
   }
   StatusOr<RapidJointLog> log = ParseRapidJointLog(*text, plan_.run, n);
   if (!log.ok()) {
@@ -245,8 +246,9 @@ void AbbRun::CleanUp() {
   if (!client_) {
     return;
   }
+  // Stopped unless the controller says so (a slow or lost link included).
   StatusOr<std::string> execution = client_->ExecutionState();
-  if (execution.ok() && *execution != "stopped") {
+  if (!execution.ok() || *execution != "stopped") {
     (void)client_->StopExecution();
   }
   if (loaded_) {

@@ -95,9 +95,7 @@ class AbbDriverTest : public ::testing::Test {
     VILC_CHECK(driver.ok(), "{}", driver.status().ToString());
     return std::move(driver).value();
   }
-  RunPlan Plan(int run) const {
-    return {run, cell_->nominal_waypoints(), dir_.string()};
-  }
+  RunPlan Plan(int run) const { return {run, cell_->nominal_waypoints(), dir_.string()}; }
   std::string Prefix() const { return fmt::format("ABB controller 127.0.0.1:{}: ", port()); }
 
   // The run and the same plan again, which then succeeds.
@@ -131,7 +129,8 @@ void ExpectSameMotion(const RobotMotion& motion, const SimulatedRun& direct) {
   for (size_t i = 0; i < direct.waypoints.size(); ++i) {
     const JointVector error = motion.measured.joints[i] - direct.waypoints[i].measured_joints;
     worst_joint = std::max(worst_joint, error.cwiseAbs().maxCoeff());
-    worst_time = std::max(worst_time, std::abs(motion.measured.times[i] - direct.waypoints[i].time));
+    worst_time =
+        std::max(worst_time, std::abs(motion.measured.times[i] - direct.waypoints[i].time));
   }
   EXPECT_LE(worst_joint, kJointToleranceRad);
   EXPECT_LE(worst_time, kTimeToleranceS);
@@ -230,8 +229,9 @@ TEST_F(AbbDriverTest, WrongCredentialsAreNamed) {
   std::unique_ptr<AbbRobotDriver> driver = Driver();
   StatusOr<std::optional<RobotMotion>> failed = driver->Execute(Plan(1));
   EXPECT_EQ(failed.status().message(),
-            Prefix() + "wrong user or password (HTTP 401 for user 'Default User' on GET "
-                       "/rw/panel/ctrlstate?json=1)");
+            Prefix() +
+                "wrong user or password (HTTP 401 for user 'Default User' on GET "
+                "/rw/panel/ctrlstate?json=1)");
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   StatusOr<std::optional<RobotMotion>> right = Driver({{"password", "secret"}})->Execute(Plan(1));
   EXPECT_TRUE(right.ok()) << right.status().ToString();

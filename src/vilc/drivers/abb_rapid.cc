@@ -20,9 +20,8 @@ constexpr size_t kRapidMaxIdentifier = 32;
 // program with ERR_WAIT_MAXTIME.
 constexpr double kLastTrapWaitS = 2.0;
 
-constexpr const char* kRapidZones[] = {"fine", "z0",  "z1",  "z5",  "z10",  "z15",  "z20",
-                                       "z30",  "z40", "z50", "z60", "z80", "z100", "z150",
-                                       "z200"};
+constexpr const char* kRapidZones[] = {"fine", "z0",  "z1",  "z5",  "z10",  "z15",  "z20", "z30",
+                                       "z40",  "z50", "z60", "z80", "z100", "z150", "z200"};
 
 bool IsRapidIdentifier(const std::string& name) {
   if (name.empty() || name.size() > kRapidMaxIdentifier ||
@@ -163,15 +162,16 @@ std::string LogRoutines(const RapidProgramSpec& spec) {
   // RAPID strings hold at most 80 characters: one line in three Writes.
   std::string axes[2];
   for (int k = 0; k < kRapidAxes; ++k) {
-    axes[k / 3] += fmt::format("{}\" \" + NumToStr(joints.robax.rax_{}, {})", k % 3 == 0 ? "" : " + ",
-                               k + 1, kRapidLogDecimals);
+    axes[k / 3] += fmt::format("{}\" \" + NumToStr(joints.robax.rax_{}, {})",
+                               k % 3 == 0 ? "" : " + ", k + 1, kRapidLogDecimals);
   }
   return fmt::format(
       "  PROC vilc_log_point()\n"
       "    VAR jointtarget joints;\n"
       "    joints := CJointT();\n"
       "    vilc_k := vilc_k + 1;\n"
-      "    Write vilc_log, NumToStr(vilc_k, 0) + \" \" + NumToStr(ClkRead(vilc_clock \\HighRes), {}) "
+      "    Write vilc_log, NumToStr(vilc_k, 0) + \" \" + NumToStr(ClkRead(vilc_clock \\HighRes), "
+      "{}) "
       "\\NoNewLine;\n"
       "    Write vilc_log, {} \\NoNewLine;\n"
       "    Write vilc_log, {};\n"
@@ -261,8 +261,8 @@ StatusOr<RapidJointLog> ParseRapidJointLog(const std::string& text, int run, int
       }
     } else if (tokens.size() == 1 && tokens[0] == "end") {
       log.complete = true;
-    } else if (Status s = ParseLogRow(tokens, line, static_cast<int>(log.table.joints.size()),
-                                      &log);
+    } else if (Status s =
+                   ParseLogRow(tokens, line, static_cast<int>(log.table.joints.size()), &log);
                !s.ok()) {
       return s;
     }

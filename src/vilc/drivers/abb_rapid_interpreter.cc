@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <map>
+#include <optional>
 #include <regex>
 #include <set>
 #include <string_view>
@@ -19,7 +20,8 @@ constexpr int kAxes = 6;
 // A RAPID num literal, and an argument: a literal or a CONST num's name.
 #define VILC_NUM R"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
 #define VILC_ARG "(" VILC_NUM R"(|[A-Za-z]\w*))"
-#define VILC_AXES6 "(" VILC_NUM "),(" VILC_NUM "),(" VILC_NUM "),(" VILC_NUM "),(" VILC_NUM "),(" VILC_NUM ")"
+#define VILC_AXES6 \
+  "(" VILC_NUM "),(" VILC_NUM "),(" VILC_NUM "),(" VILC_NUM "),(" VILC_NUM "),(" VILC_NUM ")"
 
 struct Line {
   int number = 0;
@@ -83,6 +85,10 @@ class Loader {
   Status Declaration(const Line& line);
   Status RoutineLine(const Line& line);
   Status Statement(const Line& line, bool trap);
+  // nullopt: not a statement of theirs.
+  std::optional<Status> SetupStatement(const Line& line);
+  std::optional<Status> TriggerStatement(const Line& line);
+  std::optional<Status> MotionStatement(const Line& line);
   Status MoveStatement(const Line& line, const std::smatch& m, bool approach);
   Status LogRoutine(const Routine& routine);
   Status LogWrite(const Line& line, const std::string& expression, const std::string& jointtarget,
@@ -155,7 +161,8 @@ Status Loader::Declaration(const Line& line) {
     nums_[m[1]] = ParseNum(m[2]);
   } else if (Match(t, "CONST string (\\w+) := \"([^\"]*)\";", &m)) {
     strings_[m[1]] = m[2];
-  } else if (Match(t, "CONST jointtarget (\\w+) := \\[\\[" VILC_AXES6 "\\],\\[" VILC_AXES6 "\\]\\];",
+  } else if (Match(t,
+                   "CONST jointtarget (\\w+) := \\[\\[" VILC_AXES6 "\\],\\[" VILC_AXES6 "\\]\\];",
                    &m)) {
     JointVector q(kAxes);
     for (int k = 0; k < kAxes; ++k) {
@@ -201,8 +208,11 @@ Status Loader::RoutineLine(const Line& line) {
 Status Loader::LogRoutine(const Routine& routine) {
   const std::vector<Line>& body = routine.body;
   std::smatch m;
-  if (body.size() < 4 || !Match(body[0].text, "VAR jointtarget (\\w+);", &m)) {
-    return Error(routine.head, "the stand-in's log routine starts with a local jointtarget");
+  if (body.size() < 4) {
+    return Error(routine.head, "the stand-in's log routine reads, counts and writes the joints");
+  }
+  if (!Match(body[0].text, "VAR jointtarget (\\w+);", &m)) {
+    return Error(body[0], "the stand-in's log routine starts with a local jointtarget");
   }
   const std::string jointtarget = m[1];
   if (!Match(body[1].text, "(\\w+) := CJointT\\(\\);", &m) || m[1] != jointtarget) {
@@ -232,8 +242,7 @@ Status Loader::LogRoutine(const Routine& routine) {
 }
 
 Status Loader::LogWrite(const Line& line, const std::string& expression,
-                        const std::string& jointtarget, const std::string& counter,
-                        bool new_line) {
+                        const std::string& jointtarget, const std::string& counter, bool new_line) {
   for (const std::string& text : SplitTerms(expression)) {
     std::smatch m;
     RapidLogTerm term;
@@ -348,7 +357,25 @@ Status Loader::Statement(const Line& line, bool trap) {
     return Call(line, m[1], trap, &steps);
   } else if (trap) {
     return Error(line, "the stand-in's TRAP pulses the output and calls the log routine");
-  } else if (t == "ConfJ \\On;") {
+  } else {
+    std::optional<Status> s = SetupStatement(line);
+    if (!s) {
+      s = TriggerStatement(line);
+    }
+    if (!s) {
+      s = MotionStatement(line);
+    }
+    return s ? *s : Error(line, "unknown statement");
+  }
+  return Status::Ok();
+}
+
+// The statements of main that set the program up (speed, log, triggers).
+std::optional<Status> Loader::SetupStatement(const Line& line) {
+  std::smatch m;
+  const std::string& t = line.text;
+  std::vector<RapidStep>& steps = program_.steps;
+  if (t == "ConfJ \\On;") {
     // Configuration control on: the stand-in's joint moves keep it anyway.
   } else if (Match(t, "(\\w+) := (" VILC_NUM ");", &m)) {
     if (Status s = Expect(line, m[1], "num"); !s.ok()) {
@@ -394,7 +421,17 @@ Status Loader::Statement(const Line& line, bool trap) {
     if (Status s = Expect(line, m[1], "intnum"); !s.ok()) {
       return s;
     }
-  } else if (Match(t, "CONNECT (\\w+) WITH (\\w+);", &m)) {
+  } else {
+    return std::nullopt;
+  }
+  return Status::Ok();
+}
+
+// CONNECT and the trigger definitions.
+std::optional<Status> Loader::TriggerStatement(const Line& line) {
+  std::smatch m;
+  const std::string& t = line.text;
+  if (Match(t, "CONNECT (\\w+) WITH (\\w+);", &m)) {
     const auto routine = routines_.find(m[2]);
     if (routine == routines_.end() || !routine->second.trap) {
       return Error(line, fmt::format("'{}' is not a TRAP", m[2].str()));
@@ -428,10 +465,22 @@ Status Loader::Statement(const Line& line, bool trap) {
       return Error(line, "expected an interrupt CONNECTed to a TRAP, at distance 0");
     }
     triggs_[m[1]] = m[3];
-  } else if (Match(t, "MoveAbsJ (\\w+), (v\\d+|vmax), (\\w+), tool0;", &m)) {
+  } else {
+    return std::nullopt;
+  }
+  return Status::Ok();
+}
+
+// The statements of main that move, time and end the run.
+std::optional<Status> Loader::MotionStatement(const Line& line) {
+  std::smatch m;
+  const std::string& t = line.text;
+  std::vector<RapidStep>& steps = program_.steps;
+  if (Match(t, "MoveAbsJ (\\w+), (v\\d+|vmax), (\\w+), tool0;", &m)) {
     return MoveStatement(line, m, /*approach=*/true);
-  } else if (Match(t, "TriggJ CalcRobT\\((\\w+), tool0\\), (v\\d+|vmax), (\\w+) \\\\T2:=(\\w+), "
-                      "(\\w+), tool0;",
+  } else if (Match(t,
+                   "TriggJ CalcRobT\\((\\w+), tool0\\), (v\\d+|vmax), (\\w+) \\\\T2:=(\\w+), "
+                   "(\\w+), tool0;",
                    &m)) {
     return MoveStatement(line, m, /*approach=*/false);
   } else if (Match(t, "Clk(Reset|Start|Stop) (\\w+);", &m)) {
@@ -460,7 +509,7 @@ Status Loader::Statement(const Line& line, bool trap) {
     log_open_ = false;
     steps.push_back(Step(RapidStep::Kind::kCloseLog, line));
   } else {
-    return Error(line, "unknown statement");
+    return std::nullopt;
   }
   return Status::Ok();
 }
@@ -481,7 +530,8 @@ StatusOr<RapidProgram> Loader::Load(const std::string& text) {
   }
   std::smatch m;
   if (lines.empty() || !Match(lines[0].text, "MODULE (\\w+)", &m)) {
-    return ParseError("{} line {}: expected MODULE NAME", file_, lines.empty() ? 1 : lines[0].number);
+    return ParseError("{} line {}: expected MODULE NAME", file_,
+                      lines.empty() ? 1 : lines[0].number);
   }
   program_.module = m[1];
   for (size_t i = 1; i < lines.size(); ++i) {

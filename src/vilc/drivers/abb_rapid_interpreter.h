@@ -55,7 +55,7 @@ struct RapidStep {
   std::string zone;
   bool output_trigger = false;  // kTriggMove: TriggIO sets the output at the end
   bool log_trap = false;        // kTriggMove: TriggInt runs the log TRAP at the end
-  double max_time = 0.0;  // kWaitLogged: \MaxTime; kPulse: \PLength
+  double max_time = 0.0;        // kWaitLogged: \MaxTime; kPulse: \PLength
 };
 
 struct RapidProgram {
@@ -71,7 +71,7 @@ struct RapidProgram {
   RapidLogFormat log_format;
   std::vector<RapidStep> steps;       // main, in order
   std::vector<RapidStep> trap_steps;  // the log TRAP's, run at each TriggJ's end
-  int statements = 0;            // statements checked (every line but comments)
+  int statements = 0;                 // statements checked (every line but comments)
 };
 
 // Loads `text` (the file `file`, for the messages): a syntax or semantic

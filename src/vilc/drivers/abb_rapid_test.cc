@@ -124,24 +124,31 @@ TEST(AbbRapid, MainRunsTheWaypointsWithTheirTriggersInOrder) {
 TEST(AbbRapid, AnyChangedStatementIsALoadErrorNamingItsLine) {
   StatusOr<std::string> text = GenerateRapidModule(TestSpec());
   ASSERT_TRUE(text.ok());
+  std::vector<std::string> module;
+  std::istringstream in(*text);
+  for (std::string line; std::getline(in, line);) {
+    module.push_back(line);
+  }
   const auto lines = StatementLines(*text);
-  int named = 0;
+  std::vector<std::string> not_named;
   for (const auto& [number, line] : lines) {
     std::string changed = line;
     const size_t semicolon = changed.rfind(';');
     changed.insert(semicolon == std::string::npos ? changed.size() : semicolon, " X");
-    std::string module = *text;
-    const size_t at = module.find(line + "\n");
-    module.replace(at, line.size(), changed);
-    StatusOr<RapidProgram> program = InterpretRapidModule(module, "$HOME/test.mod");
+    std::string mutated;
+    for (size_t i = 0; i < module.size(); ++i) {
+      mutated += (static_cast<int>(i) + 1 == number ? changed : module[i]) + "\n";
+    }
+    StatusOr<RapidProgram> program = InterpretRapidModule(mutated, "$HOME/test.mod");
     ASSERT_FALSE(program.ok()) << "line " << number << " '" << changed << "' was accepted";
     EXPECT_EQ(program.status().code(), StatusCode::kParseError);
-    if (program.status().message().find(fmt::format("line {}:", number)) != std::string::npos) {
-      ++named;
+    if (program.status().message().find(fmt::format("line {}:", number)) == std::string::npos) {
+      not_named.push_back(changed);
     }
   }
-  // All but the ends of blocks, whose error is where the block then ends.
-  EXPECT_GE(named, static_cast<int>(lines.size()) - 4);
+  // A changed end of a routine leaves the routine open: the error is where
+  // the interpreter then finds it unended.
+  EXPECT_EQ(not_named, (std::vector<std::string>{"  ENDPROC X", "  ENDPROC X", "  ENDTRAP X"}));
 }
 
 TEST(AbbRapid, UnknownStatementsAndNamesAreLoadErrors) {
@@ -152,9 +159,9 @@ TEST(AbbRapid, UnknownStatementsAndNamesAreLoadErrors) {
   module.insert(at, "    MoveL p10, v100, z10, tool0;\n");
   const auto line = 1 + std::count(module.begin(), module.begin() + static_cast<long>(at), '\n');
   StatusOr<RapidProgram> program = InterpretRapidModule(module, "$HOME/x.mod");
-  EXPECT_EQ(program.status().message(),
-            fmt::format("$HOME/x.mod line {}: unknown statement: 'MoveL p10, v100, z10, tool0;'",
-                        line));
+  EXPECT_EQ(
+      program.status().message(),
+      fmt::format("$HOME/x.mod line {}: unknown statement: 'MoveL p10, v100, z10, tool0;'", line));
   std::string renamed = *text;
   renamed.replace(renamed.find("MoveAbsJ vilc_wp1"), 17, "MoveAbsJ vilc_wp9");
   EXPECT_THAT(InterpretRapidModule(renamed, "m").status().message(),

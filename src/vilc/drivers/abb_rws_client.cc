@@ -133,13 +133,12 @@ StatusOr<RwsClient::Response> RwsClient::Send(const std::string& method, const s
     curl_easy_setopt(curl, CURLOPT_CUSTOMREQUEST, method.c_str());
   }
   curl_slist* headers = nullptr;
-  headers = curl_slist_append(headers, rw7 ? "Accept: application/hal+json;v=2.0"
-                                           : "Accept: application/hal+json");
   headers = curl_slist_append(
-      headers, method == "PUT"
-                   ? "Content-Type: text/plain"
-                   : (rw7 ? "Content-Type: application/x-www-form-urlencoded;v=2.0"
-                          : "Content-Type: application/x-www-form-urlencoded"));
+      headers, rw7 ? "Accept: application/hal+json;v=2.0" : "Accept: application/hal+json");
+  headers = curl_slist_append(
+      headers, method == "PUT" ? "Content-Type: text/plain"
+                               : (rw7 ? "Content-Type: application/x-www-form-urlencoded;v=2.0"
+                                      : "Content-Type: application/x-www-form-urlencoded"));
   curl_easy_setopt(curl, CURLOPT_HTTPHEADER, headers);
   const CURLcode result = curl_easy_perform(curl);
   curl_easy_setopt(curl, CURLOPT_HTTPHEADER, nullptr);
@@ -260,8 +259,7 @@ Status RwsClient::DeleteFile(const std::string& name) {
 Status RwsClient::LoadModule(const std::string& task, const std::string& file) {
   const std::string rw6 = "/rw/rapid/tasks/" + task + "?action=loadmod";
   const std::string rw7 = "/rw/rapid/tasks/" + task + "/loadmod";
-  return Call("POST", Path(rw6.c_str(), rw7.c_str()),
-              "modulepath=$HOME/" + file + "&replace=true");
+  return Call("POST", Path(rw6.c_str(), rw7.c_str()), "modulepath=$HOME/" + file + "&replace=true");
 }
 
 Status RwsClient::UnloadModule(const std::string& task, const std::string& module) {

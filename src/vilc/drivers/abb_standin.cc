@@ -40,8 +40,7 @@ constexpr int kElogInfo = 1;
 constexpr int kElogWarning = 2;
 constexpr int kElogError = 3;
 
-std::string StateBody(const std::string& type, const std::string& field,
-                      const std::string& value) {
+std::string StateBody(const std::string& type, const std::string& field, const std::string& value) {
   Json state = {{"_type", type}, {"_title", field}, {field, value}};
   return Json{{"_embedded", {{"_state", Json::array({state})}}}}.dump();
 }
@@ -64,8 +63,7 @@ std::string SessionOf(const httplib::Request& req) {
     return "";
   }
   const size_t end = cookies.find(';', at);
-  return cookies.substr(at + key.size(),
-                        end == std::string::npos ? end : end - at - key.size());
+  return cookies.substr(at + key.size(), end == std::string::npos ? end : end - at - key.size());
 }
 
 // The zone of the program's timed moves: the stand-in's cell runs one
@@ -219,10 +217,9 @@ bool AbbStandInImpl::StartServer() {
   server->set_keep_alive_timeout(kKeepAliveS);
   Register(*server);
   if (port_ == 0) {
-    port_ = options_.port == 0 ? server->bind_to_any_port(options_.host)
-                               : (server->bind_to_port(options_.host, options_.port)
-                                      ? options_.port
-                                      : -1);
+    port_ = options_.port == 0
+                ? server->bind_to_any_port(options_.host)
+                : (server->bind_to_port(options_.host, options_.port) ? options_.port : -1);
     if (port_ <= 0) {
       port_ = 0;
       return false;
@@ -290,8 +287,7 @@ bool AbbStandInImpl::WaitServing(double timeout_s) const {
 void AbbStandInImpl::Register(httplib::Server& server) {
   server.set_pre_routing_handler(
       [this](const httplib::Request& req, httplib::Response& res) { return PreRoute(req, res); });
-  auto bind = [this](void (AbbStandInImpl::*handler)(const httplib::Request&,
-                                                      httplib::Response&)) {
+  auto bind = [this](void (AbbStandInImpl::*handler)(const httplib::Request&, httplib::Response&)) {
     return [this, handler](const httplib::Request& req, httplib::Response& res) {
       (this->*handler)(req, res);
     };
@@ -304,9 +300,8 @@ void AbbStandInImpl::Register(httplib::Server& server) {
   server.Put(R"(/fileservice/\$HOME/([\w.]+))", bind(&AbbStandInImpl::Files));
   server.Delete(R"(/fileservice/\$HOME/([\w.]+))", bind(&AbbStandInImpl::Files));
   server.Post(R"(/rw/rapid/tasks/(\w+))", bind(&AbbStandInImpl::Task));
-  server.Get("/rw/elog/0", [this](const httplib::Request&, httplib::Response& res) {
-    ElogAnswer(res);
-  });
+  server.Get("/rw/elog/0",
+             [this](const httplib::Request&, httplib::Response& res) { ElogAnswer(res); });
 }
 
 httplib::Server::HandlerResponse AbbStandInImpl::PreRoute(const httplib::Request& req,
@@ -331,8 +326,8 @@ httplib::Server::HandlerResponse AbbStandInImpl::PreRoute(const httplib::Request
 }
 
 void AbbStandInImpl::Challenge(httplib::Response& res, bool stale) {
-  const std::string nonce = Md5Hex(fmt::format("{}:{}:{}", next_id_++, port_,
-                                               Clock::now().time_since_epoch().count()));
+  const std::string nonce =
+      Md5Hex(fmt::format("{}:{}:{}", next_id_++, port_, Clock::now().time_since_epoch().count()));
   nonces_.insert(nonce);
   res.status = 401;
   res.set_header("WWW-Authenticate",
@@ -472,8 +467,7 @@ void AbbStandInImpl::Task(const httplib::Request& req, httplib::Response& res) {
 void AbbStandInImpl::LoadModule(const httplib::Request& req, httplib::Response& res) {
   const std::string path = Param(req, "modulepath");
   const std::string home = "$HOME/";
-  const auto file =
-      path.rfind(home, 0) == 0 ? files_.find(path.substr(home.size())) : files_.end();
+  const auto file = path.rfind(home, 0) == 0 ? files_.find(path.substr(home.size())) : files_.end();
   if (file == files_.end()) {
     Reject(res, 400, "Load error: no file " + path);
     return;
@@ -520,8 +514,9 @@ void AbbStandInImpl::ExecutionAction(const httplib::Request& req, httplib::Respo
     }
     if (action == "resetpp") {
       if (!loaded_ || execution_ != "stopped") {
-        Reject(res, 400, loaded_ ? "Operation rejected: the program is running"
-                                 : "No program: the task has no main");
+        Reject(res, 400,
+               loaded_ ? "Operation rejected: the program is running"
+                       : "No program: the task has no main");
         return;
       }
       pp_set_ = true;

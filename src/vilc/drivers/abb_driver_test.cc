@@ -67,11 +67,13 @@ class AbbDriverTest : public ::testing::Test {
     std::filesystem::remove_all(dir_);
   }
 
-  void Start(std::vector<StandInFault> faults, const std::string& password = "robotics") {
+  void Start(std::vector<StandInFault> faults, const std::string& password = "robotics",
+             double time_scale = 0.0) {
     stand_in_.reset();
     StandInOptions options;
     options.scenario = *scenario_;
     options.password = password;
+    options.time_scale = time_scale;
     options.faults = std::move(faults);
     StatusOr<std::unique_ptr<AbbStandIn>> stand_in = StartAbbStandInWithPanel(options);
     ASSERT_TRUE(stand_in.ok()) << stand_in.status().ToString();
@@ -79,7 +81,7 @@ class AbbDriverTest : public ::testing::Test {
   }
   int port() const { return stand_in_->ports().at("rws"); }
 
-  std::unique_ptr<AbbRobotDriver> Driver(std::map<std::string, std::string> settings = {},
+  std::unique_ptr<AbbRobotDriver> Driver(const std::map<std::string, std::string>& settings = {},
                                          double speed = -1.0) const {
     DriverConfig config;
     config.driver = "abb";
@@ -222,6 +224,19 @@ TEST_F(AbbDriverTest, ASlowControllerTimesOut) {
   StatusOr<std::optional<RobotMotion>> again = driver->Execute(Plan(1));
   ASSERT_TRUE(again.ok()) << again.status().ToString();
   EXPECT_TRUE(driver->State().ready());
+}
+
+// A run paced in real time outlasts run_timeout_s: the driver stops the
+// program, and the next run (instant again) completes.
+TEST_F(AbbDriverTest, ARunThatDoesNotEndInTimeIsStopped) {
+  Start({}, "robotics", /*time_scale=*/1.0);
+  std::unique_ptr<AbbRobotDriver> driver = Driver({{"run_timeout_s", "0.2"}});
+  StatusOr<std::optional<RobotMotion>> failed = driver->Execute(Plan(1));
+  EXPECT_EQ(failed.status().message(),
+            Prefix() + "the program did not stop within 0.2 s (run_timeout_s)");
+  EXPECT_EQ(driver->State().health, DriverHealth::kFault);
+  ASSERT_TRUE(stand_in_->WaitServing(1.0));  // stopped by the driver
+  EXPECT_LT(stand_in_->trigger_edges().size(), 23U);
 }
 
 TEST_F(AbbDriverTest, WrongCredentialsAreNamed) {

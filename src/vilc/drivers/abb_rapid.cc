@@ -207,7 +207,7 @@ Status ParseLogRow(const std::vector<std::string_view>& tokens, int line, int ro
   }
   JointVector q(kRapidAxes);
   for (int k = 0; k < kRapidAxes; ++k) {
-    StatusOr<double> deg = LogNumber(tokens[static_cast<size_t>(2 + k)], line);
+    StatusOr<double> deg = LogNumber(tokens[static_cast<size_t>(k) + 2], line);
     if (!deg.ok()) {
       return deg.status();
     }

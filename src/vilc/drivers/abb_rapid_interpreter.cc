@@ -166,8 +166,8 @@ Status Loader::Declaration(const Line& line) {
                    &m)) {
     JointVector q(kAxes);
     for (int k = 0; k < kAxes; ++k) {
-      q[k] = static_cast<double>(ParseNum(m[static_cast<size_t>(k + 2)])) * kRadPerDeg;
-      if (ParseNum(m[static_cast<size_t>(k + 8)]) != 9e9F) {
+      q[k] = static_cast<double>(ParseNum(m[static_cast<size_t>(k) + 2])) * kRadPerDeg;
+      if (ParseNum(m[static_cast<size_t>(k) + 8]) != 9e9F) {
         return Error(line, "external axes are not supported (9E+09 only)");
       }
     }

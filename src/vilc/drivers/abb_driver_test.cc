@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vilc/drivers/abb_rapid.h"
+#include "vilc/drivers/abb_rws_client.h"
 #include "vilc/drivers/abb_standin.h"
 #include "vilc/sim/simulated_cell.h"
 #include "vilc/util/file_io.h"
@@ -312,6 +313,36 @@ TEST_F(AbbDriverTest, DryRunWritesTheProgramAndTheChecks) {
   EXPECT_THAT(failed[0]["message"].get<std::string>(), HasSubstr("is above the upper limit"));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "program.mod"));
   EXPECT_EQ(stand_in_->requests(), 0);
+}
+
+// The RWS client on its own: a module the stand-in does not understand is
+// a load error naming its line (in the answer and the event log), and the
+// task refuses a client without mastership.
+TEST_F(AbbDriverTest, TheClientReportsLoadErrorsWithTheLine) {
+  RwsClientOptions options;
+  options.port = port();
+  options.timeout_s = 2.0;
+  StatusOr<std::unique_ptr<RwsClient>> client = RwsClient::Create(options);
+  ASSERT_TRUE(client.ok()) << client.status().ToString();
+  RwsClient& rws = **client;
+  ASSERT_TRUE(
+      rws.UploadFile("bad.mod", "MODULE VilcRun\n  ! fine\n  MoveL p10;\nENDMODULE\n").ok());
+  EXPECT_EQ(rws.LoadModule("T_ROB1", "bad.mod").message(),
+            "POST /rw/rapid/tasks/T_ROB1?action=loadmod: HTTP 403: Operation rejected: the client "
+            "does not hold mastership");
+  ASSERT_TRUE(rws.RequestMastership().ok());
+  EXPECT_EQ(rws.LoadModule("T_ROB1", "bad.mod").message(),
+            "POST /rw/rapid/tasks/T_ROB1?action=loadmod: HTTP 400: Load error: $HOME/bad.mod "
+            "line 3: unknown declaration: 'MoveL p10;'");
+  StatusOr<std::vector<RwsElogEntry>> elog = rws.ReadElog();
+  ASSERT_TRUE(elog.ok() && !elog->empty()) << elog.status().ToString();
+  EXPECT_EQ(elog->front().code, 40192);
+  EXPECT_EQ(elog->front().type, 3);
+  EXPECT_EQ(elog->front().description, "$HOME/bad.mod line 3: unknown declaration: 'MoveL p10;'");
+  EXPECT_EQ(*rws.ReadFile("bad.mod"), "MODULE VilcRun\n  ! fine\n  MoveL p10;\nENDMODULE\n");
+  EXPECT_TRUE(rws.DeleteFile("bad.mod").ok());
+  EXPECT_EQ(rws.ReadFile("bad.mod").status().code(), StatusCode::kNotFound);
+  EXPECT_TRUE(rws.ReleaseMastership().ok());
 }
 
 TEST(AbbOptions, SettingsAreCheckedByName) {

@@ -69,14 +69,14 @@ class AbbDriverTest : public ::testing::Test {
   }
 
   void Start(std::vector<StandInFault> faults, const std::string& password = "robotics",
-             double time_scale = 0.0) {
+             double time_scale = 0.0, int robotware = 6) {
     stand_in_.reset();
     StandInOptions options;
     options.scenario = *scenario_;
     options.password = password;
     options.time_scale = time_scale;
     options.faults = std::move(faults);
-    StatusOr<std::unique_ptr<AbbStandIn>> stand_in = StartAbbStandInWithPanel(options);
+    StatusOr<std::unique_ptr<AbbStandIn>> stand_in = StartAbbStandInWithPanel(options, robotware);
     ASSERT_TRUE(stand_in.ok()) << stand_in.status().ToString();
     stand_in_ = std::move(stand_in).value();
   }
@@ -225,6 +225,29 @@ TEST_F(AbbDriverTest, ASlowControllerTimesOut) {
   StatusOr<std::optional<RobotMotion>> again = driver->Execute(Plan(1));
   ASSERT_TRUE(again.ok()) << again.status().ToString();
   EXPECT_TRUE(driver->State().ready());
+}
+
+// RobotWare 7: HTTPS with basic authentication and RWS 2's paths. The
+// stand-in's certificate is self-signed: refused unless verify_tls is off.
+TEST_F(AbbDriverTest, RobotWare7RunsOverHttps) {
+  Start({}, "robotics", 0.0, /*robotware=*/7);
+  StatusOr<std::optional<RobotMotion>> motion =
+      Driver({{"robotware", "7"}, {"verify_tls", "false"}})->Execute(Plan(3));
+  ASSERT_TRUE(motion.ok()) << motion.status().ToString();
+  StatusOr<SimulatedRun> direct =
+      cell_->Execute(cell_->nominal_waypoints(), 3, RunRequest{.images = false});
+  ASSERT_TRUE(direct.ok());
+  ExpectSameMotion(**motion, *direct);
+  EXPECT_THAT(Driver({{"robotware", "7"}})->Execute(Plan(3)).status().message(),
+              StartsWith(Prefix() + "the controller's certificate is not trusted (verify_tls) on "
+                                    "GET /rw/panel/ctrl-state: "));
+  EXPECT_EQ(Driver({{"robotware", "7"}, {"verify_tls", "false"}, {"password", "x"}})
+                ->Execute(Plan(3))
+                .status()
+                .message(),
+            Prefix() +
+                "wrong user or password (HTTP 401 for user 'Default User' on GET "
+                "/rw/panel/ctrl-state)");
 }
 
 // A run paced in real time outlasts run_timeout_s: the driver stops the

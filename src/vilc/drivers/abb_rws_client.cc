@@ -146,6 +146,11 @@ StatusOr<RwsClient::Response> RwsClient::Send(const std::string& method, const s
   if (result == CURLE_OPERATION_TIMEDOUT) {
     return IoError("no answer within {} s to {} {} (timeout_s)", options_.timeout_s, method, path);
   }
+  if (result == CURLE_PEER_FAILED_VERIFICATION || result == CURLE_SSL_CACERT_BADFILE) {
+    return FailedPrecondition(
+        "the controller's certificate is not trusted (verify_tls) on {} {}: {}", method, path,
+        curl_easy_strerror(result));
+  }
   if (result != CURLE_OK) {
     return IoError("connection lost during {} {}: {}", method, path, curl_easy_strerror(result));
   }

@@ -1,6 +1,8 @@
 #include "vilc/drivers/abb_standin.h"
 
 #include <httplib.h>
+#include <openssl/evp.h>
+#include <openssl/x509.h>
 
 #include <atomic>
 #include <chrono>
@@ -55,6 +57,47 @@ std::string Param(const httplib::Request& req, const char* key) {
   return req.has_param(key) ? req.get_param_value(key) : "";
 }
 
+// RWS' `?action=start`, RWS 2's `/start`.
+std::string ActionOf(const httplib::Request& req) {
+  if (req.has_param("action")) {
+    return req.get_param_value("action");
+  }
+  return req.path.substr(req.path.rfind('/') + 1);
+}
+
+bool IsUnder(const httplib::Request& req, const char* path) { return req.path.rfind(path, 0) == 0; }
+
+// RWS 2 serves HTTPS: a self-signed certificate made at start (EC P-256,
+// a day long), which a client checking certificates refuses.
+bool MakeCertificate(X509** cert, EVP_PKEY** key) {
+  *key = EVP_EC_gen("P-256");
+  *cert = X509_new();
+  if (*key == nullptr || *cert == nullptr) {
+    return false;
+  }
+  constexpr long kValidS = 86400;
+  X509_set_version(*cert, 2);
+  ASN1_INTEGER_set(X509_get_serialNumber(*cert), 1);
+  X509_gmtime_adj(X509_getm_notBefore(*cert), 0);
+  X509_gmtime_adj(X509_getm_notAfter(*cert), kValidS);
+  X509_set_pubkey(*cert, *key);
+  X509_NAME* name = X509_get_subject_name(*cert);
+  X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC,
+                             reinterpret_cast<const unsigned char*>("vilc ABB stand-in"), -1, -1,
+                             0);
+  X509_set_issuer_name(*cert, name);
+  return X509_sign(*cert, *key, EVP_sha256()) > 0;
+}
+
+std::string Base64(const std::string& text) {
+  std::string out(4 * ((text.size() + 2) / 3) + 1, '\0');
+  const int size = EVP_EncodeBlock(reinterpret_cast<unsigned char*>(out.data()),
+                                   reinterpret_cast<const unsigned char*>(text.data()),
+                                   static_cast<int>(text.size()));
+  out.resize(static_cast<size_t>(size));
+  return out;
+}
+
 std::string SessionOf(const httplib::Request& req) {
   const std::string cookies = req.get_header_value("Cookie");
   const std::string key = std::string(kSessionCookie) + "=";
@@ -97,10 +140,15 @@ struct ElogMessage {
 
 class AbbStandInImpl : public AbbStandIn {
  public:
-  explicit AbbStandInImpl(StandInOptions options) : options_(std::move(options)) {
+  AbbStandInImpl(StandInOptions options, int robotware)
+      : options_(std::move(options)), robotware_(robotware) {
     faults_fired_.assign(options_.faults.size(), false);
   }
-  ~AbbStandInImpl() override { Stop(); }
+  ~AbbStandInImpl() override {
+    Stop();
+    X509_free(cert_);
+    EVP_PKEY_free(key_);
+  }
 
   Status Serve();
   std::map<std::string, int> ports() const override { return {{"rws", port_}}; }
@@ -169,6 +217,9 @@ class AbbStandInImpl : public AbbStandIn {
   }
 
   StandInOptions options_;
+  int robotware_ = 6;
+  X509* cert_ = nullptr;  // RobotWare 7's
+  EVP_PKEY* key_ = nullptr;
   int port_ = 0;
   std::mutex server_mutex_;
   std::unique_ptr<httplib::Server> server_;
@@ -205,6 +256,12 @@ class AbbStandInImpl : public AbbStandIn {
 };
 
 Status AbbStandInImpl::Serve() {
+  if (robotware_ != 6 && robotware_ != 7) {
+    return InvalidArgument("ABB stand-in: robotware {} is not 6 or 7", robotware_);
+  }
+  if (robotware_ == 7 && !MakeCertificate(&cert_, &key_)) {
+    return IoError("ABB stand-in: OpenSSL could not make a certificate");
+  }
   if (!StartServer()) {
     return IoError("ABB stand-in: cannot listen on {}:{}", options_.host, options_.port);
   }
@@ -213,7 +270,9 @@ Status AbbStandInImpl::Serve() {
 
 bool AbbStandInImpl::StartServer() {
   std::lock_guard lock(server_mutex_);
-  auto server = std::make_unique<httplib::Server>();
+  std::unique_ptr<httplib::Server> server = robotware_ == 7
+                                                ? std::make_unique<httplib::SSLServer>(cert_, key_)
+                                                : std::make_unique<httplib::Server>();
   server->set_keep_alive_timeout(kKeepAliveS);
   Register(*server);
   if (port_ == 0) {
@@ -292,14 +351,20 @@ void AbbStandInImpl::Register(httplib::Server& server) {
       (this->*handler)(req, res);
     };
   };
-  server.Get("/rw/panel/(ctrlstate|opmode|speedratio)", bind(&AbbStandInImpl::Panel));
+  server.Get("/rw/panel/(ctrlstate|ctrl-state|opmode|speedratio)", bind(&AbbStandInImpl::Panel));
   server.Get("/rw/rapid/execution", bind(&AbbStandInImpl::Panel));
-  server.Post("/rw/rapid/execution", bind(&AbbStandInImpl::ExecutionAction));
-  server.Post("/rw/mastership", bind(&AbbStandInImpl::Mastership));
+  if (robotware_ == 7) {
+    server.Post("/rw/rapid/execution/(start|stop|resetpp)", bind(&AbbStandInImpl::ExecutionAction));
+    server.Post("/rw/mastership/(request|release)", bind(&AbbStandInImpl::Mastership));
+    server.Post(R"(/rw/rapid/tasks/(\w+)/(loadmod|unloadmod))", bind(&AbbStandInImpl::Task));
+  } else {
+    server.Post("/rw/rapid/execution", bind(&AbbStandInImpl::ExecutionAction));
+    server.Post("/rw/mastership", bind(&AbbStandInImpl::Mastership));
+    server.Post(R"(/rw/rapid/tasks/(\w+))", bind(&AbbStandInImpl::Task));
+  }
   server.Get(R"(/fileservice/\$HOME/([\w.]+))", bind(&AbbStandInImpl::Files));
   server.Put(R"(/fileservice/\$HOME/([\w.]+))", bind(&AbbStandInImpl::Files));
   server.Delete(R"(/fileservice/\$HOME/([\w.]+))", bind(&AbbStandInImpl::Files));
-  server.Post(R"(/rw/rapid/tasks/(\w+))", bind(&AbbStandInImpl::Task));
   server.Get("/rw/elog/0",
              [this](const httplib::Request&, httplib::Response& res) { ElogAnswer(res); });
 }
@@ -311,9 +376,9 @@ httplib::Server::HandlerResponse AbbStandInImpl::PreRoute(const httplib::Request
   {
     std::lock_guard lock(mutex_);
     delay_s = slow_delay_s_;
-    const std::string action = Param(req, "action");
-    if ((req.path == "/rw/rapid/execution" && action == "stop") ||
-        (req.path == "/rw/mastership" && action == "release")) {
+    const std::string action = ActionOf(req);
+    if ((IsUnder(req, "/rw/rapid/execution") && action == "stop") ||
+        (IsUnder(req, "/rw/mastership") && action == "release")) {
       slow_delay_s_ = 0.0;  // the client gave up on this run
     }
   }
@@ -342,6 +407,20 @@ void AbbStandInImpl::Challenge(httplib::Response& res, bool stale) {
 // (RFC 2617, qop=auth) to one of our nonces, which opens a session.
 bool AbbStandInImpl::Authorize(const httplib::Request& req, httplib::Response& res) {
   if (sessions_.count(SessionOf(req)) != 0) {
+    return true;
+  }
+  if (robotware_ == 7) {
+    // RobotWare 7: basic authentication (over TLS).
+    if (req.get_header_value("Authorization") !=
+        "Basic " + Base64(options_.user + ":" + options_.password)) {
+      res.status = 401;
+      res.set_header("WWW-Authenticate", fmt::format("Basic realm=\"{}\"", kRwsRealm));
+      res.set_header("Connection", "close");
+      return false;
+    }
+    const std::string session = Md5Hex(fmt::format("session:{}:{}", next_id_++, port_));
+    sessions_.insert(session);
+    res.set_header("Set-Cookie", fmt::format("{}={}; Path=/; HttpOnly", kSessionCookie, session));
     return true;
   }
   std::map<std::string, std::string> auth =
@@ -386,7 +465,7 @@ void AbbStandInImpl::Panel(const httplib::Request& req, httplib::Response& res) 
   std::lock_guard lock(mutex_);
   if (req.path == "/rw/rapid/execution") {
     res.set_content(StateBody("rap-execution", "ctrlexecstate", execution_), "application/json");
-  } else if (req.path == "/rw/panel/ctrlstate") {
+  } else if (req.path == "/rw/panel/ctrlstate" || req.path == "/rw/panel/ctrl-state") {
     res.set_content(StateBody("pnl-ctrlstate", "ctrlstate", ctrlstate_), "application/json");
   } else if (req.path == "/rw/panel/opmode") {
     res.set_content(StateBody("pnl-opmode", "opmode", opmode_), "application/json");
@@ -397,7 +476,7 @@ void AbbStandInImpl::Panel(const httplib::Request& req, httplib::Response& res) 
 
 void AbbStandInImpl::Mastership(const httplib::Request& req, httplib::Response& res) {
   std::lock_guard lock(mutex_);
-  const std::string action = Param(req, "action");
+  const std::string action = ActionOf(req);
   if (action == "request") {
     if (has_master_ && master_ != SessionOf(req) && sessions_.count(master_) != 0) {
       Reject(res, 409, "Mastership is held by another client");
@@ -446,7 +525,7 @@ void AbbStandInImpl::Task(const httplib::Request& req, httplib::Response& res) {
     Reject(res, 400, "Operation rejected: the program is running");
     return;
   }
-  const std::string action = Param(req, "action");
+  const std::string action = ActionOf(req);
   if (action == "loadmod") {
     LoadModule(req, res);
   } else if (action == "unloadmod") {
@@ -497,7 +576,7 @@ void AbbStandInImpl::LoadModule(const httplib::Request& req, httplib::Response& 
 }
 
 void AbbStandInImpl::ExecutionAction(const httplib::Request& req, httplib::Response& res) {
-  const std::string action = Param(req, "action");
+  const std::string action = ActionOf(req);
   if (action == "stop") {
     {
       std::lock_guard lock(mutex_);
@@ -775,8 +854,9 @@ void AbbStandInImpl::DropLink() {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<AbbStandIn>> StartAbbStandInWithPanel(const StandInOptions& options) {
-  auto stand_in = std::make_unique<AbbStandInImpl>(options);
+StatusOr<std::unique_ptr<AbbStandIn>> StartAbbStandInWithPanel(const StandInOptions& options,
+                                                               int robotware) {
+  auto stand_in = std::make_unique<AbbStandInImpl>(options, robotware);
   if (Status s = stand_in->Serve(); !s.ok()) {
     return s;
   }

@@ -16,8 +16,8 @@
 // override as the speed and its zone as the profile (fine: stop at each
 // waypoint, a fly-by zone: fly by; the zone's size is not modelled), and
 // writes the joint log the program writes, from the simulated measured
-// joints and trigger times. RobotWare 7's paths (HTTPS, basic
-// authentication) are not served.
+// joints and trigger times. RobotWare 7 (OmniCore) on request: see
+// StartAbbStandInWithPanel.
 //
 // Faults (StandInOptions::faults), at the waypoint the robot reaches:
 //   drop   the RWS server stops answering (its sockets closed) for a moment
@@ -60,7 +60,11 @@ class AbbStandIn : public ControllerStandIn {
   virtual bool WaitServing(double timeout_s) const = 0;
 };
 
-StatusOr<std::unique_ptr<AbbStandIn>> StartAbbStandInWithPanel(const StandInOptions& options);
+// `robotware` 7 serves RobotWare 7's paths instead (`/rw/rapid/execution/start`,
+// `/rw/panel/ctrl-state`, ...) over HTTPS, with a self-signed certificate
+// made at start, and basic authentication; the answers keep RWS' JSON shape.
+StatusOr<std::unique_ptr<AbbStandIn>> StartAbbStandInWithPanel(const StandInOptions& options,
+                                                               int robotware = 6);
 StatusOr<std::unique_ptr<ControllerStandIn>> StartAbbStandIn(const StandInOptions& options);
 
 }  // namespace vilc

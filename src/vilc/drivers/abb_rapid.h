@@ -67,9 +67,10 @@ inline double RapidNum(double value) { return static_cast<double>(static_cast<fl
 //   1 0.0020 12.3456 -10.0000 ... (waypoint, time s, 6 joints in degrees)
 //   ...
 //   end
-// into joints in rad and times in s. Fails naming the line on a wrong run
-// number or a malformed line; `complete` tells whether the `end` line is
-// there (the program ran to its end). `rows` is the number of waypoint lines.
+// into joints in rad and times in s, one row per waypoint logged. Fails
+// naming the line on a wrong run number or a malformed line, and on more
+// rows than `waypoints`; `complete` tells whether the `end` line is there
+// (the program ran to its end, every waypoint logged).
 struct RapidJointLog {
   JointTable table;
   bool complete = false;

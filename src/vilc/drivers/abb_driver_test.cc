@@ -203,6 +203,19 @@ TEST_F(AbbDriverTest, AControllerErrorNamesTheWaypointAndTheEventLog) {
                           "Task T_ROB1, run 1, waypoint 5 (stand-in fault)");
 }
 
+// The program's vilc_run picks the run a fault is planned for.
+TEST_F(AbbDriverTest, AFaultOfAGivenRunFiresInThatRunOnly) {
+  Start({{StandInFaultKind::kControllerError, 2, 3, 0.0}});
+  std::unique_ptr<AbbRobotDriver> driver = Driver();
+  EXPECT_TRUE(driver->Execute(Plan(1)).ok());
+  EXPECT_EQ(driver->Execute(Plan(2)).status().message(),
+            Prefix() +
+                "the program stopped at waypoint 3 of 23: elog 40223 Execution error: Task T_ROB1, "
+                "run 2, waypoint 3 (stand-in fault)");
+  EXPECT_EQ(stand_in_->trigger_edges().size(), 3U);
+  EXPECT_TRUE(driver->Execute(Plan(2)).ok());
+}
+
 TEST_F(AbbDriverTest, AProtectiveStopSaysMotorsOff) {
   Start({{StandInFaultKind::kProtectiveStop, -1, 7, 0.0}});
   std::unique_ptr<AbbRobotDriver> driver = Driver();

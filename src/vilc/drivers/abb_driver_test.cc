@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vilc/drivers/abb_rapid.h"
+#include "vilc/drivers/abb_rws_client.h"
 #include "vilc/drivers/abb_standin.h"
 #include "vilc/sim/simulated_cell.h"
 #include "vilc/util/file_io.h"
@@ -67,19 +68,21 @@ class AbbDriverTest : public ::testing::Test {
     std::filesystem::remove_all(dir_);
   }
 
-  void Start(std::vector<StandInFault> faults, const std::string& password = "robotics") {
+  void Start(std::vector<StandInFault> faults, const std::string& password = "robotics",
+             double time_scale = 0.0, int robotware = 6) {
     stand_in_.reset();
     StandInOptions options;
     options.scenario = *scenario_;
     options.password = password;
+    options.time_scale = time_scale;
     options.faults = std::move(faults);
-    StatusOr<std::unique_ptr<AbbStandIn>> stand_in = StartAbbStandInWithPanel(options);
+    StatusOr<std::unique_ptr<AbbStandIn>> stand_in = StartAbbStandInWithPanel(options, robotware);
     ASSERT_TRUE(stand_in.ok()) << stand_in.status().ToString();
     stand_in_ = std::move(stand_in).value();
   }
   int port() const { return stand_in_->ports().at("rws"); }
 
-  std::unique_ptr<AbbRobotDriver> Driver(std::map<std::string, std::string> settings = {},
+  std::unique_ptr<AbbRobotDriver> Driver(const std::map<std::string, std::string>& settings = {},
                                          double speed = -1.0) const {
     DriverConfig config;
     config.driver = "abb";
@@ -95,9 +98,7 @@ class AbbDriverTest : public ::testing::Test {
     VILC_CHECK(driver.ok(), "{}", driver.status().ToString());
     return std::move(driver).value();
   }
-  RunPlan Plan(int run) const {
-    return {run, cell_->nominal_waypoints(), dir_.string()};
-  }
+  RunPlan Plan(int run) const { return {run, cell_->nominal_waypoints(), dir_.string()}; }
   std::string Prefix() const { return fmt::format("ABB controller 127.0.0.1:{}: ", port()); }
 
   // The run and the same plan again, which then succeeds.
@@ -131,7 +132,8 @@ void ExpectSameMotion(const RobotMotion& motion, const SimulatedRun& direct) {
   for (size_t i = 0; i < direct.waypoints.size(); ++i) {
     const JointVector error = motion.measured.joints[i] - direct.waypoints[i].measured_joints;
     worst_joint = std::max(worst_joint, error.cwiseAbs().maxCoeff());
-    worst_time = std::max(worst_time, std::abs(motion.measured.times[i] - direct.waypoints[i].time));
+    worst_time =
+        std::max(worst_time, std::abs(motion.measured.times[i] - direct.waypoints[i].time));
   }
   EXPECT_LE(worst_joint, kJointToleranceRad);
   EXPECT_LE(worst_time, kTimeToleranceS);
@@ -201,6 +203,19 @@ TEST_F(AbbDriverTest, AControllerErrorNamesTheWaypointAndTheEventLog) {
                           "Task T_ROB1, run 1, waypoint 5 (stand-in fault)");
 }
 
+// The program's vilc_run picks the run a fault is planned for.
+TEST_F(AbbDriverTest, AFaultOfAGivenRunFiresInThatRunOnly) {
+  Start({{StandInFaultKind::kControllerError, 2, 3, 0.0}});
+  std::unique_ptr<AbbRobotDriver> driver = Driver();
+  EXPECT_TRUE(driver->Execute(Plan(1)).ok());
+  EXPECT_EQ(driver->Execute(Plan(2)).status().message(),
+            Prefix() +
+                "the program stopped at waypoint 3 of 23: elog 40223 Execution error: Task T_ROB1, "
+                "run 2, waypoint 3 (stand-in fault)");
+  EXPECT_EQ(stand_in_->trigger_edges().size(), 3U);
+  EXPECT_TRUE(driver->Execute(Plan(2)).ok());
+}
+
 TEST_F(AbbDriverTest, AProtectiveStopSaysMotorsOff) {
   Start({{StandInFaultKind::kProtectiveStop, -1, 7, 0.0}});
   std::unique_ptr<AbbRobotDriver> driver = Driver();
@@ -225,13 +240,50 @@ TEST_F(AbbDriverTest, ASlowControllerTimesOut) {
   EXPECT_TRUE(driver->State().ready());
 }
 
+// RobotWare 7: HTTPS with basic authentication and RWS 2's paths. The
+// stand-in's certificate is self-signed: refused unless verify_tls is off.
+TEST_F(AbbDriverTest, RobotWare7RunsOverHttps) {
+  Start({}, "robotics", 0.0, /*robotware=*/7);
+  StatusOr<std::optional<RobotMotion>> motion =
+      Driver({{"robotware", "7"}, {"verify_tls", "false"}})->Execute(Plan(3));
+  ASSERT_TRUE(motion.ok()) << motion.status().ToString();
+  StatusOr<SimulatedRun> direct =
+      cell_->Execute(cell_->nominal_waypoints(), 3, RunRequest{.images = false});
+  ASSERT_TRUE(direct.ok());
+  ExpectSameMotion(**motion, *direct);
+  EXPECT_THAT(Driver({{"robotware", "7"}})->Execute(Plan(3)).status().message(),
+              StartsWith(Prefix() + "the controller's certificate is not trusted (verify_tls) on "
+                                    "GET /rw/panel/ctrl-state: "));
+  EXPECT_EQ(Driver({{"robotware", "7"}, {"verify_tls", "false"}, {"password", "x"}})
+                ->Execute(Plan(3))
+                .status()
+                .message(),
+            Prefix() +
+                "wrong user or password (HTTP 401 for user 'Default User' on GET "
+                "/rw/panel/ctrl-state)");
+}
+
+// A run paced in real time outlasts run_timeout_s: the driver stops the
+// program, and the next run (instant again) completes.
+TEST_F(AbbDriverTest, ARunThatDoesNotEndInTimeIsStopped) {
+  Start({}, "robotics", /*time_scale=*/1.0);
+  std::unique_ptr<AbbRobotDriver> driver = Driver({{"run_timeout_s", "0.2"}});
+  StatusOr<std::optional<RobotMotion>> failed = driver->Execute(Plan(1));
+  EXPECT_EQ(failed.status().message(),
+            Prefix() + "the program did not stop within 0.2 s (run_timeout_s)");
+  EXPECT_EQ(driver->State().health, DriverHealth::kFault);
+  ASSERT_TRUE(stand_in_->WaitServing(1.0));  // stopped by the driver
+  EXPECT_LT(stand_in_->trigger_edges().size(), 23U);
+}
+
 TEST_F(AbbDriverTest, WrongCredentialsAreNamed) {
   Start({}, "secret");
   std::unique_ptr<AbbRobotDriver> driver = Driver();
   StatusOr<std::optional<RobotMotion>> failed = driver->Execute(Plan(1));
   EXPECT_EQ(failed.status().message(),
-            Prefix() + "wrong user or password (HTTP 401 for user 'Default User' on GET "
-                       "/rw/panel/ctrlstate?json=1)");
+            Prefix() +
+                "wrong user or password (HTTP 401 for user 'Default User' on GET "
+                "/rw/panel/ctrlstate?json=1)");
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   StatusOr<std::optional<RobotMotion>> right = Driver({{"password", "secret"}})->Execute(Plan(1));
   EXPECT_TRUE(right.ok()) << right.status().ToString();
@@ -297,6 +349,36 @@ TEST_F(AbbDriverTest, DryRunWritesTheProgramAndTheChecks) {
   EXPECT_THAT(failed[0]["message"].get<std::string>(), HasSubstr("is above the upper limit"));
   EXPECT_FALSE(std::filesystem::exists(dir_ / "program.mod"));
   EXPECT_EQ(stand_in_->requests(), 0);
+}
+
+// The RWS client on its own: a module the stand-in does not understand is
+// a load error naming its line (in the answer and the event log), and the
+// task refuses a client without mastership.
+TEST_F(AbbDriverTest, TheClientReportsLoadErrorsWithTheLine) {
+  RwsClientOptions options;
+  options.port = port();
+  options.timeout_s = 2.0;
+  StatusOr<std::unique_ptr<RwsClient>> client = RwsClient::Create(options);
+  ASSERT_TRUE(client.ok()) << client.status().ToString();
+  RwsClient& rws = **client;
+  ASSERT_TRUE(
+      rws.UploadFile("bad.mod", "MODULE VilcRun\n  ! fine\n  MoveL p10;\nENDMODULE\n").ok());
+  EXPECT_EQ(rws.LoadModule("T_ROB1", "bad.mod").message(),
+            "POST /rw/rapid/tasks/T_ROB1?action=loadmod: HTTP 403: Operation rejected: the client "
+            "does not hold mastership");
+  ASSERT_TRUE(rws.RequestMastership().ok());
+  EXPECT_EQ(rws.LoadModule("T_ROB1", "bad.mod").message(),
+            "POST /rw/rapid/tasks/T_ROB1?action=loadmod: HTTP 400: Load error: $HOME/bad.mod "
+            "line 3: unknown declaration: 'MoveL p10;'");
+  StatusOr<std::vector<RwsElogEntry>> elog = rws.ReadElog();
+  ASSERT_TRUE(elog.ok() && !elog->empty()) << elog.status().ToString();
+  EXPECT_EQ(elog->front().code, 40192);
+  EXPECT_EQ(elog->front().type, 3);
+  EXPECT_EQ(elog->front().description, "$HOME/bad.mod line 3: unknown declaration: 'MoveL p10;'");
+  EXPECT_EQ(*rws.ReadFile("bad.mod"), "MODULE VilcRun\n  ! fine\n  MoveL p10;\nENDMODULE\n");
+  EXPECT_TRUE(rws.DeleteFile("bad.mod").ok());
+  EXPECT_EQ(rws.ReadFile("bad.mod").status().code(), StatusCode::kNotFound);
+  EXPECT_TRUE(rws.ReleaseMastership().ok());
 }
 
 TEST(AbbOptions, SettingsAreCheckedByName) {

@@ -203,9 +203,16 @@ StatusOr<std::string> UrRobotDriver::Program(const RunPlan& plan,
     if (!s.ok()) {
       s = InvalidArgument("movej to waypoint {} (v = {} rad/s): {}", i, speeds[i].v, s.message());
     }
-    if (!check(fmt::format("joint speeds of the move to waypoint {}", i), s).ok()) {
-      return s;
+    const std::string name = fmt::format("joint speeds of the move to waypoint {}", i);
+    if (!s.ok()) {
+      return check(name, s);
     }
+    checks->push_back(
+        {name, true,
+         speeds[i].leading_joint < 0
+             ? fmt::format("v = {:.4f} rad/s for every joint (unknown start)", speeds[i].v)
+             : fmt::format("v = {:.4f} rad/s, leading joint {}", speeds[i].v,
+                           speeds[i].leading_joint + 1)});
   }
   return WriteUrScript(plan.commanded, plan.run, speeds, options_.script);
 }

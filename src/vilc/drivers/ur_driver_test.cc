@@ -43,8 +43,10 @@ class UrDriverTest : public ::testing::Test {
     delete scenario_;
   }
 
-  void StartStandIn(std::vector<StandInFault> faults = {}, UrStandInConfig config = {}) {
+  void StartStandIn(std::vector<StandInFault> faults = {}, UrStandInConfig config = {},
+                    double time_scale = 0.0) {
     StandInOptions options;
+    options.time_scale = time_scale;
     options.scenario = *scenario_;
     options.faults = std::move(faults);
     StatusOr<std::unique_ptr<UrStandIn>> standin = StartUrStandIn(options, config);
@@ -125,6 +127,47 @@ TEST_F(UrDriverTest, ExecutesTheThesisCommandLikeTheSimulatedCell) {
   EXPECT_EQ(standin_->last_program()->run, 1);
   // Another run right after, the reference run with its own truth.
   ExpectRunSucceeds(*driver, 0);
+}
+
+// Paced: the run takes time_scale x the motion's duration of wall time.
+TEST_F(UrDriverTest, PacedStandInRunsInScaledTime) {
+  StatusOr<JointTrajectory> trajectory = cell_->Plan(cell_->nominal_waypoints());
+  ASSERT_TRUE(trajectory.ok());
+  const double scale = 0.4 / trajectory->duration();  // 0.4 s of wall time
+  StartStandIn({}, {}, scale);
+  std::unique_ptr<UrRobotDriver> driver = Driver(Options());
+  const auto start = std::chrono::steady_clock::now();
+  ExpectRunSucceeds(*driver, 3);
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(wall, 0.4);
+  EXPECT_LT(wall, 4.0);
+}
+
+// A program outside the subset does not run: the controller says why.
+TEST_F(UrDriverTest, AProgramOutsideTheSubsetIsRefusedWithATextMessage) {
+  StartStandIn();
+  StatusOr<RtdeClient> client = RtdeClient::Connect("127.0.0.1", Options().port, 1.0);
+  ASSERT_TRUE(client.ok());
+  ASSERT_TRUE(client->NegotiateProtocol().ok());
+  ASSERT_TRUE(client->SetupOutputs(125.0, {"timestamp", "runtime_state"}).ok());
+  ASSERT_TRUE(client->Start().ok());
+  ASSERT_TRUE(SendUrScript("127.0.0.1", Options().script_port,
+                           "def bad():\n  vilc_run = 1\n  movel([0, 0, 0, 0, 0, 0])\nend\n", 1.0)
+                  .ok());
+  std::vector<RtdeTextMessage> messages;
+  for (int i = 0; i < 1000 && messages.empty(); ++i) {
+    StatusOr<std::vector<RtdeValue>> values = client->Receive(1.0);
+    ASSERT_TRUE(values.ok()) << values.status().ToString();
+    EXPECT_EQ((*values)[1].unsigned_integer, kUrRuntimeStopped);
+    messages = client->TakeMessages();
+  }
+  ASSERT_EQ(messages.size(), 1U);
+  EXPECT_EQ(messages[0].message,
+            "Compile error: line 3: unknown function 'movel' (not in the stand-in's URScript "
+            "subset)");
+  EXPECT_EQ(messages[0].level, 0);
+  EXPECT_FALSE(standin_->last_program().has_value());
 }
 
 TEST_F(UrDriverTest, BlendedProgramAndOldControllerWithProtocolOne) {

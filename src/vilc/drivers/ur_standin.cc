@@ -55,7 +55,7 @@ struct Snapshot {
 
 // The type of an output variable the stand-in has, nullopt for NOT_FOUND.
 std::optional<RtdeVariableType> OutputType(const std::string& name, bool e_series) {
-  static const std::map<std::string, RtdeVariableType> kTypes = {
+  static const std::map<std::string, RtdeVariableType> types = {
       {"timestamp", RtdeVariableType::kDouble},
       {"actual_q", RtdeVariableType::kVector6d},
       {"target_q", RtdeVariableType::kVector6d},
@@ -66,7 +66,7 @@ std::optional<RtdeVariableType> OutputType(const std::string& name, bool e_serie
       {"speed_scaling", RtdeVariableType::kDouble},
       {"target_speed_fraction", RtdeVariableType::kDouble},
   };
-  if (const auto found = kTypes.find(name); found != kTypes.end()) {
+  if (const auto found = types.find(name); found != types.end()) {
     return found->second;
   }
   const std::string prefix = "output_int_register_";
@@ -427,9 +427,10 @@ void UrStandInImpl::Pace(std::unique_lock<std::mutex>& lock, bool program_tick, 
   }
   if (options_.time_scale > 0.0) {
     cv_.wait_for(lock, std::chrono::duration<double>(dt * options_.time_scale), interrupted);
-    return;
   }
-  // As fast as the clients read: until every streaming client has sent this tick.
+  // Never ahead of the clients (a real controller would drop packages a slow
+  // client misses; the stand-in waits, so that no trigger instant is lost):
+  // until every streaming client has sent this tick.
   cv_.wait(lock, [this] {
     return stopping_.load() || std::all_of(streaming_.begin(), streaming_.end(),
                                            [this](const auto& s) { return s.second == tick_; });

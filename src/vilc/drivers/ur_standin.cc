@@ -14,6 +14,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstring>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <set>
@@ -209,7 +210,11 @@ class UrStandInImpl : public UrStandIn {
   std::map<int, uint64_t> streaming_;  // session id -> last tick sent
   int next_session_ = 0;
   std::set<int> open_fds_;
-  std::vector<std::thread> sessions_;
+  struct SessionThread {
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> done;
+  };
+  std::vector<SessionThread> sessions_;
 };
 
 // ---------------------------------------------------------------- serving
@@ -282,11 +287,26 @@ void UrStandInImpl::AcceptLoop(size_t index) {
       continue;
     }
     ++connections_;
-    std::lock_guard<std::mutex> lock(m_);
+    std::vector<SessionThread> finished;
+    std::unique_lock<std::mutex> lock(m_);
+    // Threads of closed connections are joined here, so that a long serve
+    // does not pile them up.
+    const auto end = std::partition(sessions_.begin(), sessions_.end(),
+                                    [](const SessionThread& s) { return !s.done->load(); });
+    std::move(end, sessions_.end(), std::back_inserter(finished));
+    sessions_.erase(end, sessions_.end());
     open_fds_.insert(socket.fd());
-    sessions_.emplace_back([this, role = listener.role, s = std::move(socket)]() mutable {
-      Serve(role, std::move(s));
-    });
+    auto done = std::make_shared<std::atomic<bool>>(false);
+    sessions_.push_back(
+        {std::thread([this, done, role = listener.role, s = std::move(socket)]() mutable {
+           Serve(role, std::move(s));
+           *done = true;
+         }),
+         done});
+    lock.unlock();
+    for (SessionThread& s : finished) {
+      s.thread.join();
+    }
   }
 }
 
@@ -315,13 +335,13 @@ void UrStandInImpl::Stop() {
   if (controller_.joinable()) {
     controller_.join();
   }
-  std::vector<std::thread> sessions;
+  std::vector<SessionThread> sessions;
   {
     std::lock_guard<std::mutex> lock(m_);
     sessions.swap(sessions_);
   }
-  for (std::thread& t : sessions) {
-    t.join();
+  for (SessionThread& s : sessions) {
+    s.thread.join();
   }
   for (const ListenSocket& l : listeners_) {
     ::close(l.fd);

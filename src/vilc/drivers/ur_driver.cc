@@ -39,6 +39,11 @@ struct UrSample {
   int done_register = 0;
 };
 
+UrClock::time_point UrAfter(double seconds) {
+  return UrClock::now() +
+         std::chrono::duration_cast<UrClock::duration>(std::chrono::duration<double>(seconds));
+}
+
 UrSample UrSampleOf(const std::vector<RtdeValue>& v) {
   UrSample s;
   s.timestamp = v[0].number;
@@ -107,6 +112,9 @@ Status UrRobotOptions::Validate() const {
   if (!(timeout_s > 0.0) || !std::isfinite(timeout_s)) {
     return InvalidArgument("robot: timeout_s {} must be > 0", timeout_s);
   }
+  if (!(run_timeout_s > 0.0) || !std::isfinite(run_timeout_s)) {
+    return InvalidArgument("robot: run_timeout_s {} must be > 0", run_timeout_s);
+  }
   if (!(speed_cap > 0.0) || speed_cap > 1.0) {
     return InvalidArgument("robot: speed_cap {} is outside (0, 1]", speed_cap);
   }
@@ -136,20 +144,21 @@ StatusOr<UrRobotOptions> UrRobotOptionsFromSettings(const DriverConfig& config) 
                      key == "trigger_output" ? &o.script.trigger_output : &o.script.done_register);
     } else if (key == "frequency" || key == "blend_radius" || key == "acceleration" ||
                key == "pulse_ms" || key == "speed_cap" || key == "limit_margin" ||
-               key == "timeout_s") {
+               key == "timeout_s" || key == "run_timeout_s") {
       s = UrParseNumber(key, value, &number);
-      (key == "frequency"      ? o.frequency
-       : key == "blend_radius" ? o.script.blend_radius
-       : key == "acceleration" ? o.script.acceleration
-       : key == "pulse_ms"     ? o.script.pulse_s
-       : key == "speed_cap"    ? o.speed_cap
-       : key == "limit_margin" ? o.limit_margin
-                               : o.timeout_s) = key == "pulse_ms" ? number / 1000.0 : number;
+      (key == "frequency"       ? o.frequency
+       : key == "blend_radius"  ? o.script.blend_radius
+       : key == "acceleration"  ? o.script.acceleration
+       : key == "pulse_ms"      ? o.script.pulse_s
+       : key == "speed_cap"     ? o.speed_cap
+       : key == "limit_margin"  ? o.limit_margin
+       : key == "run_timeout_s" ? o.run_timeout_s
+                                : o.timeout_s) = key == "pulse_ms" ? number / 1000.0 : number;
     } else {
       s = InvalidArgument(
           "robot: the ur driver has no setting '{}' (host, port, script_port, dashboard_port, "
           "frequency, blend_radius, acceleration, trigger_output, pulse_ms, done_register, "
-          "speed_cap, limit_margin, timeout_s)",
+          "speed_cap, limit_margin, timeout_s, run_timeout_s)",
           key);
     }
     if (!s.ok()) {
@@ -403,14 +412,17 @@ Status UrRobotDriver::Session::Run(const std::string& program) {
     return s;
   }
   program_sent_ = true;
-  const UrClock::time_point start_deadline =
-      UrClock::now() +
-      std::chrono::duration_cast<UrClock::duration>(std::chrono::duration<double>(o.timeout_s));
+  const UrClock::time_point start_deadline = UrAfter(o.timeout_s);
+  const UrClock::time_point run_deadline = UrAfter(o.run_timeout_s);
   const std::string name = UrProgramName(plan_.run);
   while (true) {
     UrSample s;
     if (Status r = Receive(&s); !r.ok()) {
       return r;
+    }
+    if (UrClock::now() > run_deadline) {
+      return IoError("the run did not end within run_timeout_s = {} s {}", o.run_timeout_s,
+                     Reached());
     }
     if (Status r = CheckSafety(s); !r.ok()) {
       return r;

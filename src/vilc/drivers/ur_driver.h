@@ -17,6 +17,7 @@
 //     speed_cap: 0.5         # the largest speed override sent
 //     limit_margin: 0        # rad kept inside the joint limits
 //     timeout_s: 2           # every network call
+//     run_timeout_s: 600     # the longest a run may take
 //
 // Execute() checks the command (CommandGuard: waypoints, speed override and
 // every movej's joint speeds) before it connects, then: RTDE (protocol v2,
@@ -66,6 +67,7 @@ struct UrRobotOptions {
   double speed_cap = 0.5;
   double limit_margin = 0.0;  // rad
   double timeout_s = 2.0;
+  double run_timeout_s = 600.0;
 
   Status Validate() const;
 };

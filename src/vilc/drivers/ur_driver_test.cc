@@ -268,6 +268,21 @@ TEST_F(UrDriverTest, SlowControllerTimesOutAndTheRunResumes) {
   ExpectRunSucceeds(*driver, 1);
 }
 
+// A run that goes on and on: a stand-in 20 times slower than real time
+// (packages 0.16 s apart; waypoint 1 comes seconds after waypoint 0).
+TEST_F(UrDriverTest, ARunThatDoesNotEndTimesOut) {
+  StartStandIn({}, {}, 20.0);
+  UrRobotOptions o = Options();
+  o.run_timeout_s = 0.5;
+  std::unique_ptr<UrRobotDriver> driver = Driver(o);
+  StatusOr<std::optional<RobotMotion>> failed = driver->Execute(Plan(1));
+  EXPECT_EQ(failed.status().message(),
+            Where() +
+                ": the run did not end within run_timeout_s = 0.5 s at waypoint 1 (1 of 23 "
+                "waypoints reached); the program was stopped over the dashboard");
+  EXPECT_EQ(driver->State().health, DriverHealth::kFault);
+}
+
 TEST_F(UrDriverTest, AFailingListenerStopsTheRun) {
   StartStandIn();
   std::unique_ptr<UrRobotDriver> driver = Driver(Options());

@@ -127,6 +127,10 @@ TEST_F(UrDriverTest, ExecutesTheThesisCommandLikeTheSimulatedCell) {
   EXPECT_EQ(standin_->last_program()->run, 1);
   // Another run right after, the reference run with its own truth.
   ExpectRunSucceeds(*driver, 0);
+  // An e-Series streams at up to 500 Hz: the same joints and times.
+  UrRobotOptions fast = Options();
+  fast.frequency = 500.0;
+  ExpectRunSucceeds(*Driver(fast), 1);
 }
 
 // Paced: the run takes time_scale x the motion's duration of wall time.

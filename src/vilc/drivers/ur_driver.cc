@@ -370,17 +370,17 @@ Status UrRobotDriver::Session::Receive(UrSample* sample) {
 Status UrRobotDriver::Session::CheckSafety(const UrSample& s) const {
   if (s.safety_mode == kUrSafetyModeProtectiveStop) {
     return FailedPrecondition(
-        "protective stop {} (safety mode PROTECTIVE_STOP): inspect the cell, then unlock it on "
+        "protective stop {}: safety mode PROTECTIVE_STOP; inspect the cell, then unlock it on "
         "the teach pendant or with the dashboard's 'unlock protective stop' (vilc never unlocks "
         "it)",
         Reached());
   }
   if (s.safety_mode != kUrSafetyModeNormal && s.safety_mode != kUrSafetyModeReduced) {
-    return FailedPrecondition("safety stop {} (safety mode {})", Reached(),
+    return FailedPrecondition("safety stop {}: safety mode {}", Reached(),
                               UrSafetyModeName(s.safety_mode));
   }
   if (s.robot_mode != kUrRobotModeRunning) {
-    return FailedPrecondition("the robot is not running {} (robot mode {})", Reached(),
+    return FailedPrecondition("the robot is not running {}: robot mode {}", Reached(),
                               UrRobotModeName(s.robot_mode));
   }
   return Status::Ok();

@@ -239,16 +239,16 @@ TEST_F(UrDriverTest, ProtectiveStopNeedsTheOperatorToUnlock) {
   ASSERT_FALSE(failed.ok());
   EXPECT_EQ(failed.status().message(),
             Where() +
-                ": protective stop at waypoint 3 (3 of 23 waypoints reached) (safety mode "
-                "PROTECTIVE_STOP): inspect the cell, then unlock it on the teach pendant "
+                ": protective stop at waypoint 3 (3 of 23 waypoints reached): safety mode "
+                "PROTECTIVE_STOP; inspect the cell, then unlock it on the teach pendant "
                 "or with the dashboard's 'unlock protective stop' (vilc never unlocks "
                 "it); the program was stopped over the dashboard");
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   // The driver did not unlock it: the next run is refused until the operator does.
   StatusOr<std::optional<RobotMotion>> refused = driver->Execute(Plan(1));
   EXPECT_THAT(refused.status().message(),
-              StartsWith(Where() + ": protective stop before the program started (safety mode "
-                                   "PROTECTIVE_STOP)"));
+              StartsWith(Where() + ": protective stop before the program started: safety mode "
+                                   "PROTECTIVE_STOP; inspect the cell"));
   StatusOr<UrDashboardClient> dashboard =
       UrDashboardClient::Connect("127.0.0.1", Options().dashboard_port, 1.0);
   ASSERT_TRUE(dashboard.ok());

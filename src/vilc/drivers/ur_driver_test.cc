@@ -156,9 +156,11 @@ TEST_F(UrDriverTest, AProgramOutsideTheSubsetIsRefusedWithATextMessage) {
   ASSERT_TRUE(client->NegotiateProtocol().ok());
   ASSERT_TRUE(client->SetupOutputs(125.0, {"timestamp", "runtime_state"}).ok());
   ASSERT_TRUE(client->Start().ok());
-  ASSERT_TRUE(SendUrScript("127.0.0.1", Options().script_port,
-                           "def bad():\n  vilc_run = 1\n  movel([0, 0, 0, 0, 0, 0])\nend\n", 1.0)
-                  .ok());
+  // Sent on a connection that stays open: the program runs at its `end` line.
+  StatusOr<UrTcpSocket> script = UrTcpSocket::Connect("127.0.0.1", Options().script_port, 1.0);
+  ASSERT_TRUE(script.ok());
+  ASSERT_TRUE(
+      script->WriteAll("def bad():\n  vilc_run = 1\n  movel([0, 0, 0, 0, 0, 0])\nend\n", 1.0).ok());
   std::vector<RtdeTextMessage> messages;
   for (int i = 0; i < 1000 && messages.empty(); ++i) {
     StatusOr<std::vector<RtdeValue>> values = client->Receive(1.0);

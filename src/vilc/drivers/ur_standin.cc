@@ -770,9 +770,16 @@ void UrStandInImpl::ScriptSession(const UrTcpSocket& socket) {
       break;
     }
     text.append(buffer, static_cast<size_t>(n));
+    // A program is complete at its unindented `end` line (the client may
+    // keep the connection open); it runs at once, as on a controller.
+    const size_t end = text.find("\nend\n");
+    if (end != std::string::npos) {
+      LoadProgram(text.substr(0, end + 5));
+      text.erase(0, end + 5);
+    }
   }
-  if (!stopping_ && !text.empty()) {
-    LoadProgram(text);
+  if (!stopping_ && text.find_first_not_of(" \t\r\n") != std::string::npos) {
+    LoadProgram(text);  // what came before the connection closed
   }
 }
 

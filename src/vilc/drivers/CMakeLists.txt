@@ -5,7 +5,7 @@
 pkg_check_modules(ARAVIS REQUIRED aravis-0.8)
 # Universal Robots (CB3, e-Series): RTDE, secondary interface and dashboard
 # clients over POSIX sockets, the URScript generator, the driver.
-set(VILC_DRIVERS_UR_SRCS ur_rtde.cc ur_script.cc ur_script_interpreter.cc ur_driver.cc)
+set(VILC_DRIVERS_UR_SRCS ur_rtde.cc ur_script.cc ur_driver.cc)
 vilc_add_library(NAME vilc_drivers
   SRCS driver.cc sim_driver.cc files_driver.cc cell.cc aravis_camera.cc camera_grab.cc
     command_guard.cc controller_standin.cc ${VILC_DRIVERS_UR_SRCS}
@@ -38,10 +38,11 @@ endif()
 
 # ---------------------------------------------------------------- Universal Robots
 # The UR driver's JSON (command_checks.json) and the UR controller stand-in:
-# the simulated cell behind RTDE, the secondary interface and the dashboard.
+# the simulated cell behind RTDE, the secondary interface and the dashboard,
+# with its URScript subset interpreter.
 target_link_libraries(vilc_drivers PRIVATE nlohmann_json::nlohmann_json)
 vilc_add_library(NAME vilc_standin_ur
-  SRCS ur_standin.cc
+  SRCS ur_standin.cc ur_script_interpreter.cc
   DEPS vilc_drivers vilc_sim)
 vilc_add_test(NAME vilc_drivers_ur_test
   SRCS ur_rtde_test.cc ur_script_test.cc ur_driver_test.cc

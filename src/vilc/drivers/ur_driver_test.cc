@@ -228,8 +228,8 @@ TEST_F(UrDriverTest, ControllerErrorIsReportedWithItsMessageAndTheRunResumes) {
             Where() +
                 ": program vilc_run_1 stopped at waypoint 7 (7 of 23 waypoints reached) "
                 "without its end marker: controller message (Controller): vilc_run_1: "
-                "runtime error at waypoint 7: simulated controller fault (C204A0 "
-                "stand-in); the program was stopped over the dashboard");
+                "runtime error at waypoint 7: controller fault simulated by the stand-in; "
+                "the program was stopped over the dashboard");
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   ExpectRunSucceeds(*driver, 1);
 }

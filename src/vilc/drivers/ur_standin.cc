@@ -392,8 +392,8 @@ bool UrStandInImpl::FireFault(const TimelineSample& sample) {
         }
         return true;
       case StandInFaultKind::kControllerError:
-        Message(fmt::format("{}: runtime error at waypoint {}: simulated controller fault "
-                            "(C204A0 stand-in)",
+        Message(fmt::format("{}: runtime error at waypoint {}: controller fault simulated by the "
+                            "stand-in",
                             program_name_, sample.waypoint),
                 1);
         AbortProgram();
@@ -402,7 +402,7 @@ bool UrStandInImpl::FireFault(const TimelineSample& sample) {
         state_.safety_mode = kUrSafetyModeProtectiveStop;
         state_.runtime_state = kUrRuntimePaused;
         state_.bits = 0;
-        Message("Protective stop: C153A1 simulated (stand-in)", 1);
+        Message("protective stop simulated by the stand-in", 1);
         return true;
     }
   }

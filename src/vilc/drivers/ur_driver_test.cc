@@ -43,8 +43,10 @@ class UrDriverTest : public ::testing::Test {
     delete scenario_;
   }
 
-  void StartStandIn(std::vector<StandInFault> faults = {}, UrStandInConfig config = {}) {
+  void StartStandIn(std::vector<StandInFault> faults = {}, UrStandInConfig config = {},
+                    double time_scale = 0.0) {
     StandInOptions options;
+    options.time_scale = time_scale;
     options.scenario = *scenario_;
     options.faults = std::move(faults);
     StatusOr<std::unique_ptr<UrStandIn>> standin = StartUrStandIn(options, config);
@@ -125,6 +127,53 @@ TEST_F(UrDriverTest, ExecutesTheThesisCommandLikeTheSimulatedCell) {
   EXPECT_EQ(standin_->last_program()->run, 1);
   // Another run right after, the reference run with its own truth.
   ExpectRunSucceeds(*driver, 0);
+  // An e-Series streams at up to 500 Hz: the same joints and times.
+  UrRobotOptions fast = Options();
+  fast.frequency = 500.0;
+  ExpectRunSucceeds(*Driver(fast), 1);
+}
+
+// Paced: the run takes time_scale x the motion's duration of wall time.
+TEST_F(UrDriverTest, PacedStandInRunsInScaledTime) {
+  StatusOr<JointTrajectory> trajectory = cell_->Plan(cell_->nominal_waypoints());
+  ASSERT_TRUE(trajectory.ok());
+  const double scale = 0.4 / trajectory->duration();  // 0.4 s of wall time
+  StartStandIn({}, {}, scale);
+  std::unique_ptr<UrRobotDriver> driver = Driver(Options());
+  const auto start = std::chrono::steady_clock::now();
+  ExpectRunSucceeds(*driver, 3);
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(wall, 0.4);
+  EXPECT_LT(wall, 4.0);
+}
+
+// A program outside the subset does not run: the controller says why.
+TEST_F(UrDriverTest, AProgramOutsideTheSubsetIsRefusedWithATextMessage) {
+  StartStandIn();
+  StatusOr<RtdeClient> client = RtdeClient::Connect("127.0.0.1", Options().port, 1.0);
+  ASSERT_TRUE(client.ok());
+  ASSERT_TRUE(client->NegotiateProtocol().ok());
+  ASSERT_TRUE(client->SetupOutputs(125.0, {"timestamp", "runtime_state"}).ok());
+  ASSERT_TRUE(client->Start().ok());
+  // Sent on a connection that stays open: the program runs at its `end` line.
+  StatusOr<UrTcpSocket> script = UrTcpSocket::Connect("127.0.0.1", Options().script_port, 1.0);
+  ASSERT_TRUE(script.ok());
+  ASSERT_TRUE(
+      script->WriteAll("def bad():\n  vilc_run = 1\n  movel([0, 0, 0, 0, 0, 0])\nend\n", 1.0).ok());
+  std::vector<RtdeTextMessage> messages;
+  for (int i = 0; i < 1000 && messages.empty(); ++i) {
+    StatusOr<std::vector<RtdeValue>> values = client->Receive(1.0);
+    ASSERT_TRUE(values.ok()) << values.status().ToString();
+    EXPECT_EQ((*values)[1].unsigned_integer, kUrRuntimeStopped);
+    messages = client->TakeMessages();
+  }
+  ASSERT_EQ(messages.size(), 1U);
+  EXPECT_EQ(messages[0].message,
+            "Compile error: line 3: unknown function 'movel' (not in the stand-in's URScript "
+            "subset)");
+  EXPECT_EQ(messages[0].level, 0);
+  EXPECT_FALSE(standin_->last_program().has_value());
 }
 
 TEST_F(UrDriverTest, BlendedProgramAndOldControllerWithProtocolOne) {
@@ -179,8 +228,8 @@ TEST_F(UrDriverTest, ControllerErrorIsReportedWithItsMessageAndTheRunResumes) {
             Where() +
                 ": program vilc_run_1 stopped at waypoint 7 (7 of 23 waypoints reached) "
                 "without its end marker: controller message (Controller): vilc_run_1: "
-                "runtime error at waypoint 7: simulated controller fault (C204A0 "
-                "stand-in); the program was stopped over the dashboard");
+                "runtime error at waypoint 7: controller fault simulated by the stand-in; "
+                "the program was stopped over the dashboard");
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   ExpectRunSucceeds(*driver, 1);
 }
@@ -192,16 +241,16 @@ TEST_F(UrDriverTest, ProtectiveStopNeedsTheOperatorToUnlock) {
   ASSERT_FALSE(failed.ok());
   EXPECT_EQ(failed.status().message(),
             Where() +
-                ": protective stop at waypoint 3 (3 of 23 waypoints reached) (safety mode "
-                "PROTECTIVE_STOP): inspect the cell, then unlock it on the teach pendant "
+                ": protective stop at waypoint 3 (3 of 23 waypoints reached): safety mode "
+                "PROTECTIVE_STOP; inspect the cell, then unlock it on the teach pendant "
                 "or with the dashboard's 'unlock protective stop' (vilc never unlocks "
                 "it); the program was stopped over the dashboard");
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   // The driver did not unlock it: the next run is refused until the operator does.
   StatusOr<std::optional<RobotMotion>> refused = driver->Execute(Plan(1));
   EXPECT_THAT(refused.status().message(),
-              StartsWith(Where() + ": protective stop before the program started (safety mode "
-                                   "PROTECTIVE_STOP)"));
+              StartsWith(Where() + ": protective stop before the program started: safety mode "
+                                   "PROTECTIVE_STOP; inspect the cell"));
   StatusOr<UrDashboardClient> dashboard =
       UrDashboardClient::Connect("127.0.0.1", Options().dashboard_port, 1.0);
   ASSERT_TRUE(dashboard.ok());
@@ -223,6 +272,21 @@ TEST_F(UrDriverTest, SlowControllerTimesOutAndTheRunResumes) {
                 "for 0.3 s; the program was stopped over the dashboard");
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   ExpectRunSucceeds(*driver, 1);
+}
+
+// A run that goes on and on: a stand-in 20 times slower than real time
+// (packages 0.16 s apart; waypoint 1 comes seconds after waypoint 0).
+TEST_F(UrDriverTest, ARunThatDoesNotEndTimesOut) {
+  StartStandIn({}, {}, 20.0);
+  UrRobotOptions o = Options();
+  o.run_timeout_s = 0.5;
+  std::unique_ptr<UrRobotDriver> driver = Driver(o);
+  StatusOr<std::optional<RobotMotion>> failed = driver->Execute(Plan(1));
+  EXPECT_EQ(failed.status().message(),
+            Where() +
+                ": the run did not end within run_timeout_s = 0.5 s at waypoint 1 (1 of 23 "
+                "waypoints reached); the program was stopped over the dashboard");
+  EXPECT_EQ(driver->State().health, DriverHealth::kFault);
 }
 
 TEST_F(UrDriverTest, AFailingListenerStopsTheRun) {

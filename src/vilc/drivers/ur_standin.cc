@@ -14,6 +14,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstring>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <set>
@@ -55,7 +56,7 @@ struct Snapshot {
 
 // The type of an output variable the stand-in has, nullopt for NOT_FOUND.
 std::optional<RtdeVariableType> OutputType(const std::string& name, bool e_series) {
-  static const std::map<std::string, RtdeVariableType> kTypes = {
+  static const std::map<std::string, RtdeVariableType> types = {
       {"timestamp", RtdeVariableType::kDouble},
       {"actual_q", RtdeVariableType::kVector6d},
       {"target_q", RtdeVariableType::kVector6d},
@@ -66,7 +67,7 @@ std::optional<RtdeVariableType> OutputType(const std::string& name, bool e_serie
       {"speed_scaling", RtdeVariableType::kDouble},
       {"target_speed_fraction", RtdeVariableType::kDouble},
   };
-  if (const auto found = kTypes.find(name); found != kTypes.end()) {
+  if (const auto found = types.find(name); found != types.end()) {
     return found->second;
   }
   const std::string prefix = "output_int_register_";
@@ -209,7 +210,11 @@ class UrStandInImpl : public UrStandIn {
   std::map<int, uint64_t> streaming_;  // session id -> last tick sent
   int next_session_ = 0;
   std::set<int> open_fds_;
-  std::vector<std::thread> sessions_;
+  struct SessionThread {
+    std::thread thread;
+    std::shared_ptr<std::atomic<bool>> done;
+  };
+  std::vector<SessionThread> sessions_;
 };
 
 // ---------------------------------------------------------------- serving
@@ -282,11 +287,26 @@ void UrStandInImpl::AcceptLoop(size_t index) {
       continue;
     }
     ++connections_;
-    std::lock_guard<std::mutex> lock(m_);
+    std::vector<SessionThread> finished;
+    std::unique_lock<std::mutex> lock(m_);
+    // Threads of closed connections are joined here, so that a long serve
+    // does not pile them up.
+    const auto end = std::partition(sessions_.begin(), sessions_.end(),
+                                    [](const SessionThread& s) { return !s.done->load(); });
+    std::move(end, sessions_.end(), std::back_inserter(finished));
+    sessions_.erase(end, sessions_.end());
     open_fds_.insert(socket.fd());
-    sessions_.emplace_back([this, role = listener.role, s = std::move(socket)]() mutable {
-      Serve(role, std::move(s));
-    });
+    auto done = std::make_shared<std::atomic<bool>>(false);
+    sessions_.push_back(
+        {std::thread([this, done, role = listener.role, s = std::move(socket)]() mutable {
+           Serve(role, std::move(s));
+           *done = true;
+         }),
+         done});
+    lock.unlock();
+    for (SessionThread& s : finished) {
+      s.thread.join();
+    }
   }
 }
 
@@ -315,13 +335,13 @@ void UrStandInImpl::Stop() {
   if (controller_.joinable()) {
     controller_.join();
   }
-  std::vector<std::thread> sessions;
+  std::vector<SessionThread> sessions;
   {
     std::lock_guard<std::mutex> lock(m_);
     sessions.swap(sessions_);
   }
-  for (std::thread& t : sessions) {
-    t.join();
+  for (SessionThread& s : sessions) {
+    s.thread.join();
   }
   for (const ListenSocket& l : listeners_) {
     ::close(l.fd);
@@ -372,8 +392,8 @@ bool UrStandInImpl::FireFault(const TimelineSample& sample) {
         }
         return true;
       case StandInFaultKind::kControllerError:
-        Message(fmt::format("{}: runtime error at waypoint {}: simulated controller fault "
-                            "(C204A0 stand-in)",
+        Message(fmt::format("{}: runtime error at waypoint {}: controller fault simulated by the "
+                            "stand-in",
                             program_name_, sample.waypoint),
                 1);
         AbortProgram();
@@ -382,7 +402,7 @@ bool UrStandInImpl::FireFault(const TimelineSample& sample) {
         state_.safety_mode = kUrSafetyModeProtectiveStop;
         state_.runtime_state = kUrRuntimePaused;
         state_.bits = 0;
-        Message("Protective stop: C153A1 simulated (stand-in)", 1);
+        Message("protective stop simulated by the stand-in", 1);
         return true;
     }
   }
@@ -427,9 +447,10 @@ void UrStandInImpl::Pace(std::unique_lock<std::mutex>& lock, bool program_tick, 
   }
   if (options_.time_scale > 0.0) {
     cv_.wait_for(lock, std::chrono::duration<double>(dt * options_.time_scale), interrupted);
-    return;
   }
-  // As fast as the clients read: until every streaming client has sent this tick.
+  // Never ahead of the clients (a real controller would drop packages a slow
+  // client misses; the stand-in waits, so that no trigger instant is lost):
+  // until every streaming client has sent this tick.
   cv_.wait(lock, [this] {
     return stopping_.load() || std::all_of(streaming_.begin(), streaming_.end(),
                                            [this](const auto& s) { return s.second == tick_; });
@@ -749,9 +770,16 @@ void UrStandInImpl::ScriptSession(const UrTcpSocket& socket) {
       break;
     }
     text.append(buffer, static_cast<size_t>(n));
+    // A program is complete at its unindented `end` line (the client may
+    // keep the connection open); it runs at once, as on a controller.
+    const size_t end = text.find("\nend\n");
+    if (end != std::string::npos) {
+      LoadProgram(text.substr(0, end + 5));
+      text.erase(0, end + 5);
+    }
   }
-  if (!stopping_ && !text.empty()) {
-    LoadProgram(text);
+  if (!stopping_ && text.find_first_not_of(" \t\r\n") != std::string::npos) {
+    LoadProgram(text);  // what came before the connection closed
   }
 }
 

@@ -28,6 +28,9 @@ constexpr double kJointTolerance = 0.0;
 constexpr double kTimeTolerance = 1e-9;  // s
 constexpr double kFaultTimeout = 0.3;    // s: the driver's timeout in the fault tests
 
+// A blend radius at the interior waypoints (m): the stand-in runs the cell fly-by.
+constexpr double kFlyByBlend = 0.01;
+
 class UrDriverTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -67,6 +70,8 @@ class UrDriverTest : public ::testing::Test {
     o.script_port = ports.at("script");
     o.dashboard_port = ports.at("dashboard");
     o.timeout_s = timeout_s;
+    // The thesis scenario passes its waypoints on the fly: blended moves.
+    o.script.blend_radius = kFlyByBlend;
     return o;
   }
   std::unique_ptr<UrRobotDriver> Driver(UrRobotOptions o, double speed = -1.0) const {
@@ -134,6 +139,35 @@ TEST_F(UrDriverTest, ExecutesTheThesisCommandLikeTheSimulatedCell) {
 }
 
 // Paced: the run takes time_scale x the motion's duration of wall time.
+// The program's speeds and blend radii shape the stand-in's motion: r = 0
+// stops at every waypoint (the cell runs stop-and-go), and another speed
+// override is another timing.
+TEST_F(UrDriverTest, TheProgramsSpeedAndBlendShapeTheMotion) {
+  StartStandIn();
+  Scenario stop_and_go = *scenario_;
+  stop_and_go.timing.profile = TimingProfile::kQuinticStopAndGo;
+  stop_and_go.timing.speed_override = 0.25;
+  const std::unique_ptr<SimulatedCell> cell = SimulatedCell::Create(stop_and_go, false).value();
+  UrRobotOptions stopping = Options();
+  stopping.script.blend_radius = 0.0;
+  StatusOr<std::optional<RobotMotion>> motion = Driver(stopping, 0.25)->Execute(Plan(2));
+  ASSERT_TRUE(motion.ok()) << motion.status().ToString();
+  const SimulatedRun truth =
+      cell->Execute(cell->nominal_waypoints(), 2, RunRequest{.images = false}).value();
+  ASSERT_EQ((*motion)->measured.times.size(), truth.waypoints.size());
+  for (size_t i = 0; i < truth.waypoints.size(); ++i) {
+    EXPECT_NEAR((*motion)->measured.times[i], truth.waypoints[i].time, kTimeTolerance) << i;
+    EXPECT_LE(
+        ((*motion)->measured.joints[i] - truth.waypoints[i].measured_joints).cwiseAbs().maxCoeff(),
+        kJointTolerance)
+        << i;
+  }
+  // Not the fly-by timing at the scenario's speed.
+  const SimulatedRun fly_by =
+      cell_->Execute(cell_->nominal_waypoints(), 2, RunRequest{.images = false}).value();
+  EXPECT_GT(truth.waypoints.back().time, 1.5 * fly_by.waypoints.back().time);
+}
+
 TEST_F(UrDriverTest, PacedStandInRunsInScaledTime) {
   StatusOr<JointTrajectory> trajectory = cell_->Plan(cell_->nominal_waypoints());
   ASSERT_TRUE(trajectory.ok());

@@ -170,6 +170,9 @@ class UrStandInImpl : public UrStandIn {
   void LoadProgram(const std::string& text);
   Status CheckProgram(const UrScriptProgram& program) const;
   StatusOr<Running> Prepare(const UrScriptProgram& program, double frequency) const;
+  // The cell that runs `program`: the scenario at the program's speed
+  // override, with the profile its blend radii ask for.
+  StatusOr<const SimulatedCell*> CellFor(const UrScriptProgram& program) const;
   // Sessions.
   void RtdeSession(const UrTcpSocket& socket);
   Status RtdeRequest(const UrTcpSocket& socket, RtdeSessionState* session);
@@ -183,6 +186,9 @@ class UrStandInImpl : public UrStandIn {
   StandInOptions options_;
   UrStandInConfig config_;
   std::unique_ptr<SimulatedCell> cell_;
+  // The cells of the (speed override in 1e-6, profile) programs asked for.
+  mutable std::mutex cells_mutex_;
+  mutable std::map<std::pair<int64_t, int>, std::unique_ptr<SimulatedCell>> cells_;
   std::map<std::string, int> ports_;
   struct ListenSocket {
     std::string role;
@@ -527,6 +533,86 @@ Status UrStandInImpl::CheckProgram(const UrScriptProgram& p) const {
   return Status::Ok();
 }
 
+// The speed override a program's movej speeds stand for: each move's v is
+// the override times the largest leading-axis speed within every joint's
+// limit (UrMoveSpeeds), so v / UrMoveSpeeds(override 1).v is the override,
+// the same for every move (read to 1e-6, as a controller's speed slider).
+StatusOr<int64_t> UrSpeedOverrideMicros(const UrScriptProgram& p, const JointVector& vmax) {
+  std::vector<JointVector> commanded;
+  for (const UrScriptMove& m : p.moves) {
+    commanded.push_back(m.q);
+  }
+  const std::vector<UrMoveSpeed> full = UrMoveSpeeds(commanded, 1.0, vmax);
+  int64_t micros = -1;
+  for (size_t i = 0; i < p.moves.size(); ++i) {
+    const int64_t here = std::llround(p.moves[i].v / full[i].v * 1e6);
+    if (micros >= 0 && here != micros) {
+      return InvalidArgument(
+          "line {}: movej v = {} is speed override {:.6f}, the moves before it {:.6f}: the "
+          "stand-in runs a program at one speed override",
+          p.moves[i].line, p.moves[i].v, static_cast<double>(here) * 1e-6,
+          static_cast<double>(micros) * 1e-6);
+    }
+    micros = here;
+  }
+  if (micros <= 0 || micros > 1'000'000) {
+    return InvalidArgument("movej speeds of speed override {:.6f}: outside (0, 1]",
+                           static_cast<double>(micros) * 1e-6);
+  }
+  return micros;
+}
+
+// The profile the blend radii ask for: r = 0 at every interior waypoint
+// stops at each (stop-and-go), r > 0 at every one passes them (fly-by); the
+// last move stops.
+StatusOr<TimingProfile> UrProfileOf(const UrScriptProgram& p, TimingProfile scenario_profile) {
+  const UrScriptMove& last = p.moves.back();
+  if (last.r != 0.0) {
+    return InvalidArgument("line {}: the last movej blends (r = {}): the run ends at rest",
+                           last.line, last.r);
+  }
+  const bool blend = p.moves.size() > 2 && p.moves[1].r > 0.0;
+  for (size_t i = 1; i + 1 < p.moves.size(); ++i) {
+    if ((p.moves[i].r > 0.0) != blend) {
+      return InvalidArgument(
+          "line {}: r = {} where the moves before it have r {} 0: the stand-in runs a program "
+          "either stop-and-go or fly-by",
+          p.moves[i].line, p.moves[i].r, blend ? ">" : "=");
+    }
+  }
+  if (blend) {
+    return TimingProfile::kQuinticFlyBy;
+  }
+  return scenario_profile == TimingProfile::kQuinticFlyBy ? TimingProfile::kQuinticStopAndGo
+                                                          : scenario_profile;
+}
+
+StatusOr<const SimulatedCell*> UrStandInImpl::CellFor(const UrScriptProgram& p) const {
+  StatusOr<int64_t> micros = UrSpeedOverrideMicros(p, cell_->rig().robot.max_velocities());
+  if (!micros.ok()) {
+    return micros.status();
+  }
+  Scenario scenario = options_.scenario;
+  StatusOr<TimingProfile> profile = UrProfileOf(p, scenario.timing.profile);
+  if (!profile.ok()) {
+    return profile.status();
+  }
+  scenario.timing.speed_override = static_cast<double>(*micros) / 1e6;
+  scenario.timing.profile = *profile;
+  std::lock_guard lock(cells_mutex_);
+  const std::pair<int64_t, int> key(*micros, static_cast<int>(*profile));
+  auto it = cells_.find(key);
+  if (it == cells_.end()) {
+    StatusOr<std::unique_ptr<SimulatedCell>> cell =
+        SimulatedCell::Create(scenario, /*render=*/false);
+    if (!cell.ok()) {
+      return cell.status();
+    }
+    it = cells_.emplace(key, std::move(cell).value()).first;
+  }
+  return static_cast<const SimulatedCell*>(it->second.get());
+}
+
 StatusOr<Running> UrStandInImpl::Prepare(const UrScriptProgram& p, double frequency) const {
   if (Status s = CheckProgram(p); !s.ok()) {
     return s;
@@ -535,11 +621,15 @@ StatusOr<Running> UrStandInImpl::Prepare(const UrScriptProgram& p, double freque
   for (const UrScriptMove& m : p.moves) {
     commanded.push_back(m.q);
   }
-  StatusOr<JointTrajectory> trajectory = cell_->Plan(commanded);
+  StatusOr<const SimulatedCell*> cell = CellFor(p);
+  if (!cell.ok()) {
+    return cell.status();
+  }
+  StatusOr<JointTrajectory> trajectory = (*cell)->Plan(commanded);
   if (!trajectory.ok()) {
     return trajectory.status();
   }
-  StatusOr<SimulatedRun> executed = cell_->Execute(commanded, p.run, RunRequest{.images = false});
+  StatusOr<SimulatedRun> executed = (*cell)->Execute(commanded, p.run, RunRequest{.images = false});
   if (!executed.ok()) {
     return executed.status();
   }

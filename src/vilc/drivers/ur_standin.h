@@ -23,9 +23,12 @@
 // joints and the trigger output on, which stays on for the pulse length the
 // program sleeps, and one at each pulse's end. The motion starts at the
 // first waypoint (the approach from where the robot stood takes no time, as
-// in SimulatedCell). v, a and r are read and checked (positive, joint speeds
-// within the robot's limits) but do not shape the simulated motion, which
-// follows the scenario's timing.
+// in SimulatedCell). The program's movej speeds and blend radii shape the
+// motion: the speed override is what the v of every move stands for (the
+// same for all, read to 1e-6), and r = 0 at the interior waypoints runs the
+// cell stop-and-go, r > 0 fly-by (the radius itself is not modelled); a is
+// read and checked positive, and the scenario's acceleration limits (scaled
+// with the override) time the motion.
 //
 // Faults at a waypoint (each once; the package of that waypoint is not sent):
 //   drop   every connection is closed and the program stops (on a real

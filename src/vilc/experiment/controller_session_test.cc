@@ -72,7 +72,7 @@ Protocol Ur() {
           [](const std::map<std::string, int>& ports) {
             return fmt::format(
                 "{{driver: ur, host: 127.0.0.1, port: {}, script_port: {}, dashboard_port: {}, "
-                "timeout_s: 2}}",
+                "blend_radius: 0.01, timeout_s: 2}}",
                 ports.at("rtde"), ports.at("script"), ports.at("dashboard"));
           },
           // RTDE carries IEEE doubles: the same joints to rounding.

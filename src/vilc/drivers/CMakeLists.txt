@@ -36,10 +36,11 @@ if(TARGET vilc_drivers_aravis_test)
   target_link_libraries(vilc_drivers_aravis_test PRIVATE ${ARAVIS_LINK_LIBRARIES})
 endif()
 
-# The command guard and the stand-ins' fault plans.
+# The command guard, alone and in the controller drivers' programs (read back
+# by the stand-ins' interpreters), and the stand-ins' fault plans.
 vilc_add_test(NAME vilc_drivers_test
   SRCS command_guard_test.cc
-  DEPS vilc_drivers)
+  DEPS vilc_standin_abb vilc_standin_ur vilc_drivers)
 
 # ---------------------------------------------------------------- Universal Robots
 # The UR driver's JSON (command_checks.json) and the UR controller stand-in:

@@ -359,6 +359,16 @@ std::vector<AbbRobotDriver::Check> AbbRobotDriver::CheckCommand(const RunPlan& p
   return checks;
 }
 
+StatusOr<std::string> AbbRobotDriver::Program(const RunPlan& plan) const {
+  std::string program;
+  for (const Check& check : CheckCommand(plan, &program)) {
+    if (!check.status.ok()) {
+      return check.status;
+    }
+  }
+  return program;
+}
+
 StatusOr<std::optional<RobotMotion>> AbbRobotDriver::Execute(const RunPlan& plan) {
   std::string program;
   for (const Check& check : CheckCommand(plan, &program)) {

@@ -74,6 +74,9 @@ class AbbRobotDriver : public RobotDriver {
   DriverState State() const override { return state_; }
   StatusOr<std::optional<RobotMotion>> Execute(const RunPlan& plan) override;
   Status DryRun(const RunPlan& plan) const override;
+  // The module Execute() would upload for `plan`, or the first check that
+  // refuses it (the guard's message).
+  StatusOr<std::string> Program(const RunPlan& plan) const;
 
   const AbbOptions& options() const { return options_; }
   // "host:port", as the messages name the controller.

@@ -12,8 +12,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "vilc/drivers/abb_driver.h"
+#include "vilc/drivers/abb_rapid_interpreter.h"
 #include "vilc/drivers/controller_standin.h"
+#include "vilc/drivers/ur_driver.h"
+#include "vilc/drivers/ur_script_interpreter.h"
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/rig.h"
 
 namespace vilc {
 namespace {
@@ -194,6 +199,90 @@ TEST(CommandGuardProperty, TenThousandRandomCommandsNeverPassOutsideTheLimits) {
   // Both outcomes are well represented (the draw is not degenerate).
   EXPECT_GT(passed, 500);
   EXPECT_LT(passed, 9500);
+}
+
+// What a controller would run, checked independently: every waypoint
+// inside the limits with the margin (after the program's own rounding: RAPID
+// holds 32-bit floats of degrees) and the speed at most the cap.
+bool ProgramInside(const CommandLimits& limits, const std::vector<JointVector>& waypoints,
+                   double speed) {
+  // RAPID's 32-bit floats of degrees: a value at the margin's edge may round
+  // past it by half an ulp (about 1e-7 rad); never past the limit itself.
+  constexpr double kFloatRounding = 2e-7;  // rad
+  if (!(speed > 0.0 && speed <= limits.speed_cap + 1e-12)) {
+    return false;
+  }
+  for (const JointVector& q : waypoints) {
+    for (int k = 0; k < 6; ++k) {
+      if (q[k] < limits.lower[k] + limits.limit_margin - kFloatRounding ||
+          q[k] > limits.upper[k] - limits.limit_margin + kFloatRounding) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+// The drivers: 10^4 random commands at random speed overrides through each
+// controller driver's program generation. Every program that comes out is
+// read back by its stand-in's interpreter (what the controller would run)
+// and holds only waypoints inside the limits at a speed within the cap;
+// a command outside them never gives a program.
+TEST(CommandGuardProperty, NoControllerProgramLeavesTheLimits) {
+  const Rig rig =
+      LoadRig(std::string(VILC_SOURCE_DIR) + "/configs/rigs/irb120_photonfocus.yaml").value();
+  const CellModel model{rig, CameraModel::Pinhole(320, 240, 280.0, 280.0), {}, 0.0};
+  const CommandLimits limits = Irb120Guard().limits();
+  AbbOptions abb_options;
+  abb_options.host = "127.0.0.1";
+  abb_options.speed_cap = kCap;
+  abb_options.limit_margin = kMargin;
+  UrRobotOptions ur_options;
+  ur_options.host = "127.0.0.1";
+  ur_options.speed_cap = kCap;
+  ur_options.limit_margin = kMargin;
+  std::mt19937_64 rng(42);
+  std::map<std::string, int> programs;
+  for (int trial = 0; trial < 10000; ++trial) {
+    const RandomCommand c = Draw(limits, rng);
+    const RunPlan plan{trial % 7, c.waypoints, ""};
+    const bool inside = InsideEverything(limits, {c.waypoints, c.speed, JointVector::Zero(6)});
+    StatusOr<std::unique_ptr<AbbRobotDriver>> abb =
+        AbbRobotDriver::Create(abb_options, model, c.speed);
+    ASSERT_TRUE(abb.ok()) << abb.status().message();
+    StatusOr<std::string> rapid = (*abb)->Program(plan);
+    if (rapid.ok()) {
+      StatusOr<RapidProgram> read = InterpretRapidModule(*rapid, "vilc_run.mod");
+      ASSERT_TRUE(read.ok()) << read.status().message();
+      EXPECT_TRUE(ProgramInside(limits, read->waypoints, read->speed_percent / 100.0)) << trial;
+      ++programs["abb"];
+    } else if (!inside) {
+      ExpectNamesTheLimit(limits, rapid.status().message());
+    }
+    UrRobotDriver ur(ur_options, rig.robot, c.speed);
+    std::vector<UrCommandCheck> checks;
+    StatusOr<std::string> script = ur.Program(plan, &checks);
+    if (script.ok()) {
+      StatusOr<UrScriptProgram> read = InterpretUrScript(*script);
+      ASSERT_TRUE(read.ok()) << read.status().message();
+      std::vector<JointVector> moved;
+      for (const UrScriptMove& move : read->moves) {
+        moved.push_back(move.q);
+      }
+      EXPECT_TRUE(ProgramInside(limits, moved, c.speed)) << trial;
+      ++programs["ur"];
+    }
+    // Outside the limits there is no program; inside, only the programs'
+    // own limits (RAPID needs 2 waypoints) refuse one.
+    if (!inside) {
+      EXPECT_FALSE(rapid.ok()) << trial;
+      EXPECT_FALSE(script.ok()) << trial;
+    }
+  }
+  std::printf("10000 commands: %d RAPID and %d URScript programs, every one inside\n",
+              programs["abb"], programs["ur"]);
+  EXPECT_GT(programs["abb"], 500);
+  EXPECT_GT(programs["ur"], 500);
 }
 
 TEST(StandInFault, ParsesKindRunWaypointAndDelay) {

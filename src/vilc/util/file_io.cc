@@ -119,6 +119,43 @@ Status WriteFileAtomic(const std::string& path, const std::string& contents) {
   return Status::Ok();
 }
 
+namespace {
+
+// Removes the staging directories of `name` in `parent` whose writer is gone
+// (nobody holds their flock: the kernel dropped it with the process).
+void RemoveStaleStaging(const std::filesystem::path& parent, const std::string& name) {
+  std::error_code ec;
+  const std::string prefix = "." + name + ".partial.";
+  for (const auto& entry : std::filesystem::directory_iterator(parent, ec)) {
+    const std::string file = entry.path().filename().string();
+    if (file.rfind(prefix, 0) != 0 || !entry.is_directory(ec)) {
+      continue;
+    }
+    const int fd = ::open(entry.path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) {
+      continue;
+    }
+    if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+      std::filesystem::remove_all(entry.path(), ec);
+    }
+    ::close(fd);
+  }
+}
+
+// A staging directory whose commit failed, renamed out of the stale ones'
+// way (.NAME.kept.XXXXXX); its path, or the old one if it cannot be renamed.
+std::string Keep(const std::string& staging) {
+  std::string kept = staging;
+  const size_t at = kept.rfind(".partial.");
+  if (at == std::string::npos) {
+    return staging;
+  }
+  kept.replace(at, 9, ".kept.");
+  return ::rename(staging.c_str(), kept.c_str()) == 0 ? kept : staging;
+}
+
+}  // namespace
+
 StatusOr<StagedDirectory> StagedDirectory::Create(const std::string& target) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -132,17 +169,24 @@ StatusOr<StagedDirectory> StagedDirectory::Create(const std::string& target) {
   if (ec) {
     return IoError("cannot create '{}': {}", parent.string(), ec.message());
   }
+  RemoveStaleStaging(parent, path.filename().string());
   std::string staging_template =
       (parent / fmt::format(".{}.partial.XXXXXX", path.filename().string())).string();
   if (::mkdtemp(staging_template.data()) == nullptr) {
     return IoError("cannot create a staging directory next to '{}': {}", target, ErrnoText());
   }
   ::chmod(staging_template.c_str(), 0755);
-  return StagedDirectory(target, staging_template);
+  const int lock_fd = ::open(staging_template.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (lock_fd >= 0) {
+    ::flock(lock_fd, LOCK_EX | LOCK_NB);
+  }
+  return StagedDirectory(target, staging_template, lock_fd);
 }
 
 StagedDirectory::StagedDirectory(StagedDirectory&& other) noexcept
-    : target_(std::move(other.target_)), staging_(std::move(other.staging_)) {
+    : target_(std::move(other.target_)),
+      staging_(std::move(other.staging_)),
+      lock_fd_(std::exchange(other.lock_fd_, -1)) {
   other.staging_.clear();
 }
 
@@ -150,6 +194,9 @@ StagedDirectory::~StagedDirectory() {
   if (!staging_.empty()) {
     std::error_code ec;
     std::filesystem::remove_all(staging_, ec);
+  }
+  if (lock_fd_ >= 0) {
+    ::close(lock_fd_);
   }
 }
 
@@ -169,12 +216,12 @@ Status StagedDirectory::Commit() {
   // if something appeared in it since, and then nothing is overwritten.
   // On failure the staging directory is kept, so no output is lost.
   if (std::filesystem::is_directory(target_, ec) && ::rmdir(target_.c_str()) != 0) {
-    const std::string kept = std::exchange(staging_, "");
+    const std::string kept = Keep(std::exchange(staging_, ""));
     return IoError("'{}' is no longer empty; the output stays in '{}'", target_, kept);
   }
   if (::rename(staging_.c_str(), target_.c_str()) != 0) {
     const std::string error = ErrnoText();
-    const std::string kept = std::exchange(staging_, "");
+    const std::string kept = Keep(std::exchange(staging_, ""));
     return IoError("cannot rename '{}' to '{}': {}", kept, target_, error);
   }
   staging_.clear();

@@ -27,11 +27,15 @@ Status CheckOutputsAreNew(const NamedPaths& inputs, const NamedPaths& outputs);
 Status WriteFileAtomic(const std::string& path, const std::string& contents);
 
 // A directory written as a whole: files go into a hidden staging directory
-// next to the target, and Commit() renames it onto the target, so the target
-// appears complete or not at all. Dropped without Commit(), the staging
-// directory is removed; if Commit() fails, it is kept and the error names it.
-// The target must not exist or be an empty directory
-// (nothing is ever overwritten).
+// next to the target (.NAME.partial.XXXXXX), and Commit() renames it onto
+// the target, so the target appears complete or not at all. Dropped without
+// Commit(), the staging directory is removed; if Commit() fails, it is kept
+// as .NAME.kept.XXXXXX and the error names it. The target must not exist or
+// be an empty directory (nothing is ever overwritten).
+//
+// A staging directory is locked (flock) while its writer lives; one left by
+// a killed writer has no lock, and the next Create() for the same target
+// removes it.
 class StagedDirectory {
  public:
   static StatusOr<StagedDirectory> Create(const std::string& target);
@@ -49,10 +53,11 @@ class StagedDirectory {
   Status Commit();
 
  private:
-  StagedDirectory(std::string target, std::string staging)
-      : target_(std::move(target)), staging_(std::move(staging)) {}
+  StagedDirectory(std::string target, std::string staging, int lock_fd)
+      : target_(std::move(target)), staging_(std::move(staging)), lock_fd_(lock_fd) {}
   std::string target_;
   std::string staging_;  // empty once committed or moved from
+  int lock_fd_ = -1;     // holds the staging directory's flock
 };
 
 // An exclusive advisory lock (flock) on DIR/.vilc.lock while the object

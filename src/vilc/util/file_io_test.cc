@@ -99,6 +99,39 @@ TEST_F(FileIoTest, StagedDirectoryAppearsOnlyOnCommit) {
   EXPECT_EQ(CountEntries(dir_), 1);
 }
 
+// A writer killed mid-way leaves its staging directory; nobody holds its
+// lock, so the next writer of the same target removes it, but never the
+// staging directory of a writer that is still at work.
+TEST_F(FileIoTest, StagedDirectoryRemovesTheStagingOfADeadWriterOnly) {
+  const std::string target = (dir_ / "run").string();
+  const fs::path stale = dir_ / ".run.partial.dead01";
+  fs::create_directories(stale / "images");
+  ASSERT_TRUE(WriteFileAtomic((stale / "images/a.txt").string(), "a").ok());
+  const fs::path other = dir_ / ".other.partial.dead02";  // another target's
+  fs::create_directories(other);
+  StatusOr<StagedDirectory> working = StagedDirectory::Create(target);
+  ASSERT_TRUE(working.ok()) << working.status().ToString();
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(other));
+  StatusOr<StagedDirectory> second = StagedDirectory::Create(target);
+  ASSERT_TRUE(second.ok()) << second.status().ToString();
+  EXPECT_TRUE(fs::exists(working->path()));  // alive: its lock is held
+  ASSERT_TRUE(WriteFileAtomic(working->path() + "/a.txt", "a").ok());
+  ASSERT_TRUE(working->Commit().ok());
+  // The second writer's commit fails (the target is there now): its output
+  // is kept under a name the clean-up leaves alone.
+  ASSERT_TRUE(WriteFileAtomic(second->path() + "/b.txt", "b").ok());
+  const Status failed = second->Commit();
+  ASSERT_FALSE(failed.ok());
+  EXPECT_THAT(failed.message(), ::testing::HasSubstr("/.run.kept."));
+  StatusOr<StagedDirectory> third = StagedDirectory::Create((dir_ / "x").string());
+  int kept = 0;
+  for (const auto& entry : fs::directory_iterator(dir_)) {
+    kept += entry.path().filename().string().rfind(".run.kept.", 0) == 0 ? 1 : 0;
+  }
+  EXPECT_EQ(kept, 1);
+}
+
 TEST_F(FileIoTest, StagedDirectoryNeverOverwrites) {
   const std::string target = (dir_ / "run").string();
   fs::create_directories(target);

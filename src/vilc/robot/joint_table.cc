@@ -1,5 +1,7 @@
 #include "vilc/robot/joint_table.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include <sstream>
@@ -89,7 +91,18 @@ StatusOr<JointTable> ParseJointTable(const std::string& text, int expected_joint
     }
     const size_t first = has_time ? 2 : 1;
     if (has_time) {
+      // Times from the start of the run: >= 0 and strictly increasing.
+      if (values[1] < 0.0 || (!table.times.empty() && values[1] <= table.times.back())) {
+        return ParseError("line {}: time {} s is not after the previous waypoint's ({} s)",
+                          line_number, values[1], table.times.empty() ? 0.0 : table.times.back());
+      }
       table.times.push_back(values[1]);
+    }
+    for (size_t k = first; k < values.size(); ++k) {
+      if (std::abs(values[k]) > kMaxJointMagnitude) {
+        return ParseError("line {}: q{} = {} is not a joint position (|q| <= {} rad or m)",
+                          line_number, k - first + 1, values[k], kMaxJointMagnitude);
+      }
     }
     const JointVector q = Eigen::Map<const Eigen::VectorXd>(values.data() + first, joints);
     table.joints.push_back(q);

@@ -27,8 +27,14 @@ struct JointTable {
   int joint_count() const { return joints.empty() ? 0 : static_cast<int>(joints.front().size()); }
 };
 
+// No robot joint turns more than 16 times, nor slides 100 m: a larger value
+// in a joint table is a corrupt file, not a position.
+inline constexpr double kMaxJointMagnitude = 100.0;  // rad or m
+
 // Rejects a missing or unknown header, rows of the wrong width, waypoint
-// numbers out of sequence, and non-finite values, naming the line.
+// numbers out of sequence, non-finite values, joint values beyond
+// kMaxJointMagnitude, and times that are negative or not increasing, naming
+// the line.
 // `expected_joints` > 0 also checks the joint count.
 StatusOr<JointTable> ParseJointTable(const std::string& text, int expected_joints = -1);
 StatusOr<JointTable> ReadJointTable(const std::string& path, int expected_joints = -1);

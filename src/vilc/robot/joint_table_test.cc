@@ -71,6 +71,10 @@ TEST(JointTable, RejectsMalformedInputNamingTheLine) {
       {"waypoint,q1,q2\n0,1,2\n2,1,2\n", "line 3: waypoint 2 out of sequence"},
       {"waypoint,q1,q2\n0,1,nan\n", "line 2: column 3"},
       {"waypoint,q1,q2\n0,1,abc\n", "line 2: column 3"},
+      // Physically impossible: a joint at 1e308 rad, times going back.
+      {"waypoint,q1,q2\n0,1,1e308\n", "line 2: q2 = 1e+308 is not a joint position"},
+      {"waypoint,time,q1\n0,0.5,1\n1,0.4,1\n", "line 3: time 0.4 s is not after"},
+      {"waypoint,time,q1\n0,-999998.9,1\n", "line 2: time -999998.9 s is not after"},
   };
   for (const auto& c : cases) {
     StatusOr<JointTable> table = ParseJointTable(c.text);

@@ -544,7 +544,10 @@ TEST_F(FakeGvCamera, LostPacketsAreResentOrCountedNeverWritten) {
   StatusOr<GrabReport> report = GrabFrames(o, 10, dir.string());
   ASSERT_TRUE(report.ok()) << report.status().message();
   EXPECT_EQ(report->written, 10);
-  EXPECT_EQ(report->retried, report->stats.incomplete);
+  // Every retry follows a bad buffer; a bad buffer may also come late (after
+  // the frame's retry has been answered) and then needs none.
+  EXPECT_LE(report->retried, report->stats.incomplete);
+  EXPECT_GT(report->stats.incomplete, 0);
   for (const GrabbedFrame& f : report->frames) {
     EXPECT_EQ(f.file.empty(), f.status != "ok") << f.status;
     if (!f.file.empty()) {

@@ -1,0 +1,785 @@
+#include "vilc/drivers/ros_bag_import.h"
+
+#include <stdlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <optional>
+#include <utility>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <opencv2/imgproc.hpp>
+
+#include "vilc/camera/camera_io.h"
+#include "vilc/drivers/ros_bag_io.h"
+#include "vilc/experiment/session_runner.h"
+#include "vilc/robot/joint_table.h"
+#include "vilc/robot/rig.h"
+#include "vilc/util/file_io.h"
+
+namespace vilc {
+namespace {
+
+namespace fs = std::filesystem;
+namespace io = rosbag_io;
+
+constexpr double kSecondsPerNano = 1e-9;
+// A true pose belongs to an image stamped within this of it.
+constexpr int64_t kTruePoseMatchNs = 1000000;  // 1 ms
+
+double Seconds(int64_t ns) { return static_cast<double>(ns) * kSecondsPerNano; }
+int64_t NanosOf(double s) { return std::llround(s * 1e9); }
+
+std::string TopicList(const io::BagContents& bag) {
+  std::vector<std::string> names;
+  for (const io::TopicInfo& t : bag.topics) {
+    names.push_back(fmt::format("{} ({}, {})", t.topic, t.type, t.count));
+  }
+  return names.empty() ? "none" : fmt::format("{}", fmt::join(names, ", "));
+}
+
+bool HasTopic(const io::BagContents& bag, const std::string& topic) {
+  return std::any_of(bag.topics.begin(), bag.topics.end(),
+                     [&](const io::TopicInfo& t) { return t.topic == topic; });
+}
+
+Status MissingTopic(const std::string& bag_path, const io::BagContents& bag,
+                    const std::string& topic, const std::string& what) {
+  return InvalidArgument("{}: no {} topic {}; the bag has: {}", bag_path, what, topic,
+                         TopicList(bag));
+}
+
+// The failure of ReadBag as a message naming the bag.
+Status ReadError(const std::string& path, const io::ReadResult& r) {
+  switch (r.failure) {
+    case io::ReadFailure::kUnindexed:
+      return ParseError(
+          "{} is not indexed (a truncated bag, or its recorder did not close it): `rosbag "
+          "reindex {}` rebuilds the index ({})",
+          path, path, r.message);
+    case io::ReadFailure::kWrongType:
+      return InvalidArgument("{}: {}", path, r.message);
+    case io::ReadFailure::kOpen:
+      return ParseError("cannot read bag {}: {}", path, r.message);
+    case io::ReadFailure::kCorrupt:
+      return ParseError("{} is damaged: {} (a truncated bag: `rosbag reindex {}` may repair it)",
+                        path, r.message, path);
+    case io::ReadFailure::kNone:
+      break;
+  }
+  return Status::Ok();
+}
+
+StatusOr<io::BagContents> ReadContents(const std::string& path, const BagImportOptions& options) {
+  if (!fs::exists(path)) {
+    return NotFound("no bag file {}", path);
+  }
+  io::ReadRequest request;
+  request.image_topic = options.image_topic;
+  request.camera_info_topic = options.camera_info_topic;
+  request.joint_topic = options.joint_topic;
+  request.trajectory_topic = options.commanded_topic;
+  request.pose_topic = options.true_pose_topic;
+  request.text_topics = {kBagRigTopic, kBagRobotDescriptionTopic, kBagConfigTopic};
+  io::BagContents contents;
+  const io::ReadResult r = io::ReadBag(path, request, &contents);
+  if (r.failure != io::ReadFailure::kNone) {
+    return ReadError(path, r);
+  }
+  const std::pair<std::string, const char*> required[] = {
+      {options.image_topic, "image"},
+      {options.joint_topic, "joint state"},
+      {options.camera_info_topic, "camera_info"}};
+  for (const auto& [topic, what] : required) {
+    if (!HasTopic(contents, topic)) {
+      return MissingTopic(path, contents, topic, what);
+    }
+  }
+  return contents;
+}
+
+// ---- images ----
+
+// Counts of the conversions made, by encoding.
+using ConversionCounts = std::map<std::string, int>;
+
+// OpenCV's Bayer codes name the pattern from the second row and column (as
+// cv_bridge maps them): ROS bayer_rggb8 is OpenCV's BayerBG.
+std::optional<int> BayerCode(const std::string& encoding) {
+  static const std::map<std::string, int> kCodes = {{"bayer_rggb8", cv::COLOR_BayerBG2GRAY},
+                                                    {"bayer_bggr8", cv::COLOR_BayerRG2GRAY},
+                                                    {"bayer_gbrg8", cv::COLOR_BayerGR2GRAY},
+                                                    {"bayer_grbg8", cv::COLOR_BayerGB2GRAY}};
+  const auto it = kCodes.find(encoding);
+  return it == kCodes.end() ? std::nullopt : std::optional<int>(it->second);
+}
+
+std::optional<std::pair<int, int>> ColourLayout(const std::string& encoding) {
+  static const std::map<std::string, std::pair<int, int>> kLayouts = {
+      {"rgb8", {CV_8UC3, cv::COLOR_RGB2GRAY}},
+      {"bgr8", {CV_8UC3, cv::COLOR_BGR2GRAY}},
+      {"rgba8", {CV_8UC4, cv::COLOR_RGBA2GRAY}},
+      {"bgra8", {CV_8UC4, cv::COLOR_BGRA2GRAY}}};
+  const auto it = kLayouts.find(encoding);
+  return it == kLayouts.end() ? std::nullopt : std::optional<std::pair<int, int>>(it->second);
+}
+
+// The message's pixels as a Mat of `type` (no copy); an error when the
+// message holds fewer bytes than its size says.
+StatusOr<cv::Mat> Wrap(const io::ImageMessage& m, int type, const std::string& where) {
+  const size_t row_bytes = static_cast<size_t>(m.width) * CV_ELEM_SIZE(type);
+  if (m.width == 0 || m.height == 0 || m.step < row_bytes ||
+      m.data.size() < static_cast<size_t>(m.step) * m.height) {
+    return ParseError("{}: a {}x{} {} image with step {} and {} bytes of data", where, m.width,
+                      m.height, m.encoding, m.step, m.data.size());
+  }
+  return cv::Mat(
+      static_cast<int>(m.height), static_cast<int>(m.width), type,
+      const_cast<uint8_t*>(m.data.data()),  // NOLINT(cppcoreguidelines-pro-type-const-cast)
+      m.step);
+}
+
+cv::Mat Mono16ToMono8(const cv::Mat& wide, bool big_endian) {
+  cv::Mat narrow(wide.rows, wide.cols, CV_8UC1);
+  for (int r = 0; r < wide.rows; ++r) {
+    const uint8_t* in = wide.ptr<uint8_t>(r);
+    uint8_t* out = narrow.ptr<uint8_t>(r);
+    // v / 256: the high byte, the first of a big-endian pixel.
+    for (int c = 0; c < wide.cols; ++c) {
+      out[c] = in[2 * c + (big_endian ? 0 : 1)];
+    }
+  }
+  return narrow;
+}
+
+// One image as 8-bit grey; a conversion is counted in `counts`.
+StatusOr<cv::Mat> ToGrey(const io::ImageMessage& m, const std::string& where,
+                         ConversionCounts* counts) {
+  const std::string& e = m.encoding;
+  const bool mono8 = e == "mono8" || e == "8UC1";
+  const bool mono16 = e == "mono16" || e == "16UC1";
+  const std::optional<int> bayer = BayerCode(e);
+  const std::optional<std::pair<int, int>> colour = ColourLayout(e);
+  if (!mono8 && !mono16 && !bayer && !colour) {
+    return InvalidArgument(
+        "{}: unsupported encoding '{}' (mono8, mono16, bayer_rggb8/bggr8/gbrg8/grbg8, rgb8, bgr8, "
+        "rgba8, bgra8 are read)",
+        where, e);
+  }
+  const int type = mono16 ? CV_16UC1 : colour ? colour->first : CV_8UC1;
+  StatusOr<cv::Mat> wrapped = Wrap(m, type, where);
+  if (!wrapped.ok()) {
+    return wrapped.status();
+  }
+  cv::Mat grey;
+  if (mono8) {
+    return wrapped->clone();
+  }
+  ++(*counts)[e];
+  if (mono16) {
+    return Mono16ToMono8(*wrapped, m.big_endian);
+  }
+  cv::cvtColor(*wrapped, grey, bayer ? *bayer : colour->second);
+  return grey;
+}
+
+std::vector<std::string> ConversionWarnings(const ConversionCounts& counts) {
+  std::vector<std::string> warnings;
+  for (const auto& [encoding, n] : counts) {
+    const char* how = BayerCode(encoding)      ? "demosaiced to grey"
+                      : ColourLayout(encoding) ? "converted to grey"
+                                               : "scaled to 8 bit (v / 256)";
+    warnings.push_back(fmt::format("{} images were {}: {}", n, encoding, how));
+  }
+  return warnings;
+}
+
+// ---- camera ----
+
+StatusOr<CameraInfo> CameraInfoOf(const io::CameraInfoMessage& m, const std::string& where) {
+  const std::string& model = m.distortion_model;
+  const bool extra_zero =
+      m.d.size() <= 5 || std::all_of(m.d.begin() + 5, m.d.end(), [](double v) { return v == 0.0; });
+  if (!(model.empty() || model == "plumb_bob" || (model == "rational_polynomial" && extra_zero))) {
+    return InvalidArgument("{}: distortion model '{}' (plumb_bob is read)", where, model);
+  }
+  if (!m.d.empty() && m.d.size() < 5) {
+    return InvalidArgument("{}: {} distortion coefficients (plumb_bob has 5)", where, m.d.size());
+  }
+  CameraInfo info;
+  info.camera_name = "bag";
+  CameraModel& c = info.camera;
+  c.width = static_cast<int>(m.width);
+  c.height = static_cast<int>(m.height);
+  c.fx = m.k[0];
+  c.skew = m.k[1];
+  c.cx = m.k[2];
+  c.fy = m.k[4];
+  c.cy = m.k[5];
+  if (!m.d.empty()) {
+    c.distortion =
+        Distortion::FromVector(Distortion::Vector(m.d[0], m.d[1], m.d[2], m.d[3], m.d[4]));
+  }
+  for (int r = 0; r < 3; ++r) {
+    for (int col = 0; col < 3; ++col) {
+      info.rectification(r, col) = m.r[static_cast<size_t>(3 * r + col)];
+    }
+    for (int col = 0; col < 4; ++col) {
+      info.projection(r, col) = m.p[static_cast<size_t>(4 * r + col)];
+    }
+  }
+  if (Status s = c.Validate(); !s.ok()) {
+    return InvalidArgument("{}: {}", where, s.message());
+  }
+  return info;
+}
+
+// ---- joints and runs ----
+
+struct JointSample {
+  int64_t stamp_ns = 0;
+  JointVector q;
+};
+
+// Where each of the rig's joints is in the joint messages: by name, or in
+// order when the names differ and the count matches (a warning).
+StatusOr<std::vector<int>> JointOrder(const std::vector<std::string>& rig_names,
+                                      const std::vector<std::string>& names,
+                                      const std::string& topic,
+                                      std::vector<std::string>* warnings) {
+  std::vector<int> order;
+  for (const std::string& name : rig_names) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end()) {
+      break;
+    }
+    order.push_back(static_cast<int>(it - names.begin()));
+  }
+  if (order.size() == rig_names.size()) {
+    return order;
+  }
+  if (names.size() != rig_names.size()) {
+    return InvalidArgument("{}: joints [{}] are not the rig's [{}]", topic, fmt::join(names, ", "),
+                           fmt::join(rig_names, ", "));
+  }
+  warnings->push_back(fmt::format("{}: joints [{}] taken in order as the rig's [{}]", topic,
+                                  fmt::join(names, ", "), fmt::join(rig_names, ", ")));
+  order.resize(rig_names.size());
+  for (size_t i = 0; i < order.size(); ++i) {
+    order[i] = static_cast<int>(i);
+  }
+  return order;
+}
+
+StatusOr<std::vector<JointSample>> JointSamples(const io::BagContents& bag,
+                                                const std::vector<std::string>& rig_names,
+                                                const std::string& topic,
+                                                std::vector<std::string>* warnings) {
+  std::vector<JointSample> samples;
+  std::optional<std::vector<int>> order;
+  int skipped = 0;
+  for (const io::JointStateMessage& m : bag.joint_states) {
+    if (!order) {
+      StatusOr<std::vector<int>> o = JointOrder(rig_names, m.names, topic, warnings);
+      if (!o.ok()) {
+        return o.status();
+      }
+      order = std::move(o).value();
+    }
+    if (m.positions.size() != m.names.size() || m.positions.size() < order->size()) {
+      ++skipped;
+      continue;
+    }
+    JointSample s{m.stamp_ns, JointVector(static_cast<int>(order->size()))};
+    for (size_t i = 0; i < order->size(); ++i) {
+      s.q[static_cast<int>(i)] = m.positions[static_cast<size_t>((*order)[i])];
+    }
+    samples.push_back(s);
+  }
+  if (skipped > 0) {
+    warnings->push_back(
+        fmt::format("{}: {} messages without a position per joint skipped", topic, skipped));
+  }
+  std::stable_sort(samples.begin(), samples.end(), [](const JointSample& a, const JointSample& b) {
+    return a.stamp_ns < b.stamp_ns;
+  });
+  return samples;
+}
+
+// A run: its joint samples [begin, end), its start and its waypoints.
+struct RunWindow {
+  size_t begin = 0;
+  size_t end = 0;
+  int64_t start_ns = 0;
+  std::vector<JointVector> waypoints;
+};
+
+double Distance(const JointVector& a, const JointVector& b) {
+  return (a - b).cwiseAbs().maxCoeff();
+}
+
+// Runs from the commanded trajectories.
+std::vector<RunWindow> RunsFromTrajectories(const std::vector<io::JointTrajectoryMessage>& trajs,
+                                            const std::vector<JointSample>& samples,
+                                            const std::vector<JointVector>& file_waypoints) {
+  std::vector<RunWindow> runs;
+  for (size_t r = 0; r < trajs.size(); ++r) {
+    RunWindow w;
+    w.start_ns = trajs[r].stamp_ns;
+    const int64_t end_ns =
+        r + 1 < trajs.size() ? trajs[r + 1].stamp_ns : std::numeric_limits<int64_t>::max();
+    const auto at = [&](int64_t t) {
+      return static_cast<size_t>(
+          std::lower_bound(samples.begin(), samples.end(), t,
+                           [](const JointSample& s, int64_t v) { return s.stamp_ns < v; }) -
+          samples.begin());
+    };
+    w.begin = at(w.start_ns);
+    w.end = at(end_ns);
+    for (const io::TrajectoryPoint& p : trajs[r].points) {
+      w.waypoints.push_back(Eigen::Map<const Eigen::VectorXd>(
+          p.positions.data(), static_cast<int>(p.positions.size())));
+    }
+    if (!file_waypoints.empty() && w.waypoints.size() != file_waypoints.size()) {
+      w.waypoints = file_waypoints;
+    }
+    runs.push_back(std::move(w));
+  }
+  return runs;
+}
+
+// Runs separated by pauses of run_gap_s: no sample, or the joints within
+// `tolerance` of the pause's first sample.
+std::vector<RunWindow> RunsFromPauses(const std::vector<JointSample>& samples,
+                                      const std::vector<JointVector>& waypoints,
+                                      const BagImportOptions& options) {
+  const int64_t gap = NanosOf(options.run_gap_s);
+  std::vector<RunWindow> runs;
+  RunWindow w{0, 0, samples.empty() ? 0 : samples.front().stamp_ns, waypoints};
+  size_t still_from = 0;
+  for (size_t i = 1; i <= samples.size(); ++i) {
+    bool split = i == samples.size();
+    if (!split) {
+      if (Distance(samples[i].q, samples[still_from].q) > options.tolerance) {
+        still_from = i;
+      }
+      split = samples[i].stamp_ns - samples[i - 1].stamp_ns >= gap ||
+              (still_from < i && samples[i].stamp_ns - samples[still_from].stamp_ns >= gap &&
+               samples[i - 1].stamp_ns - samples[still_from].stamp_ns < gap);
+    }
+    if (split) {
+      w.end = i;
+      runs.push_back(w);
+      w = RunWindow{i, i, i < samples.size() ? samples[i].stamp_ns : 0, waypoints};
+    }
+  }
+  // A pause splits off the samples after it: drop windows of a robot at rest
+  // that reach no first waypoint (they are the pauses themselves).
+  std::vector<RunWindow> kept;
+  for (const RunWindow& run : runs) {
+    for (size_t i = run.begin; i < run.end; ++i) {
+      if (Distance(samples[i].q, waypoints.front()) <= options.tolerance) {
+        kept.push_back(run);
+        break;
+      }
+    }
+  }
+  return kept;
+}
+
+// The sample at which each waypoint of `run` is reached (above); -1 when not.
+std::vector<long> MatchWaypoints(const RunWindow& run, const std::vector<JointSample>& samples,
+                                 double tolerance) {
+  std::vector<long> matched;
+  size_t from = run.begin;
+  for (const JointVector& w : run.waypoints) {
+    size_t i = from;
+    while (i < run.end && Distance(samples[i].q, w) > tolerance) {
+      ++i;
+    }
+    if (i == run.end) {
+      matched.push_back(-1);
+      continue;
+    }
+    size_t best = i;
+    for (; i < run.end && Distance(samples[i].q, w) <= tolerance; ++i) {
+      if (Distance(samples[i].q, w) < Distance(samples[best].q, w)) {
+        best = i;
+      }
+    }
+    matched.push_back(static_cast<long>(best));
+    from = best + 1;
+  }
+  return matched;
+}
+
+// The image nearest in time to `stamp`, at most max_offset away.
+std::optional<size_t> NearestImage(const std::vector<io::ImageMessage>& images, int64_t stamp,
+                                   int64_t max_offset) {
+  const auto it =
+      std::lower_bound(images.begin(), images.end(), stamp,
+                       [](const io::ImageMessage& m, int64_t t) { return m.stamp_ns < t; });
+  std::optional<size_t> best;
+  int64_t best_offset = max_offset + 1;
+  for (auto c : {it, it == images.begin() ? it : it - 1}) {
+    if (c != images.end() && std::llabs(c->stamp_ns - stamp) < best_offset) {
+      best_offset = std::llabs(c->stamp_ns - stamp);
+      best = static_cast<size_t>(c - images.begin());
+    }
+  }
+  return best;
+}
+
+// What a run's recording comes from: per waypoint the joint sample and the image.
+struct RunMatch {
+  RunWindow window;
+  std::vector<size_t> samples;
+  std::vector<size_t> images;
+};
+
+StatusOr<std::vector<RunMatch>> MatchRuns(const std::vector<RunWindow>& windows,
+                                          const std::vector<JointSample>& samples,
+                                          const io::BagContents& bag,
+                                          const BagImportOptions& options) {
+  std::vector<RunMatch> out;
+  std::vector<std::string> missing;
+  for (size_t r = 0; r < windows.size(); ++r) {
+    RunMatch match{windows[r], {}, {}};
+    const std::vector<long> matched = MatchWaypoints(windows[r], samples, options.tolerance);
+    for (size_t k = 0; k < matched.size(); ++k) {
+      if (matched[k] < 0) {
+        missing.push_back(
+            fmt::format("run {} waypoint {}: not reached within {} rad", r, k, options.tolerance));
+        continue;
+      }
+      const int64_t t = samples[static_cast<size_t>(matched[k])].stamp_ns;
+      const std::optional<size_t> image =
+          NearestImage(bag.images, t, NanosOf(options.max_image_offset_s));
+      if (!image) {
+        missing.push_back(fmt::format("run {} waypoint {}: no image within {} s of {:.9f}", r, k,
+                                      options.max_image_offset_s, Seconds(t)));
+        continue;
+      }
+      match.samples.push_back(static_cast<size_t>(matched[k]));
+      match.images.push_back(*image);
+    }
+    out.push_back(std::move(match));
+  }
+  if (!missing.empty()) {
+    return InvalidArgument("{} waypoints without a recording: {}", missing.size(),
+                           fmt::join(missing, "; "));
+  }
+  return out;
+}
+
+// ---- the session ----
+
+std::string TextOf(const io::BagContents& bag, const std::string& topic) {
+  for (const auto& [t, m] : bag.texts) {
+    if (t == topic) {
+      return m.text;
+    }
+  }
+  return "";
+}
+
+StatusOr<std::vector<JointVector>> FileWaypoints(const BagImportOptions& options) {
+  if (options.waypoints.empty()) {
+    return std::vector<JointVector>();
+  }
+  StatusOr<JointTable> table = ReadJointTable(options.waypoints);
+  if (!table.ok()) {
+    return table.status();
+  }
+  return table->joints;
+}
+
+// The rig file: the option's, or the bag's /vilc/rig (and /robot_description)
+// written into `dir`.
+StatusOr<std::string> WriteRigFiles(const std::string& bag_path, const io::BagContents& bag,
+                                    const BagImportOptions& options, const std::string& dir) {
+  if (!options.rig.empty()) {
+    return options.rig;
+  }
+  const std::string rig = TextOf(bag, kBagRigTopic);
+  if (rig.empty()) {
+    return InvalidArgument("{}: no rig ({} is missing): give the rig file (--rig)", bag_path,
+                           kBagRigTopic);
+  }
+  const std::string path = dir + "/rig.yaml";
+  if (Status s = WriteFileAtomic(path, rig); !s.ok()) {
+    return s;
+  }
+  const std::string urdf = TextOf(bag, kBagRobotDescriptionTopic);
+  if (!urdf.empty()) {
+    if (Status s = WriteFileAtomic(dir + "/robot.urdf", urdf); !s.ok()) {
+      return s;
+    }
+  }
+  return path;
+}
+
+StatusOr<ExperimentConfig> BaseConfig(const std::string& bag_path, const io::BagContents& bag,
+                                      const std::string& dir) {
+  const std::string text = TextOf(bag, kBagConfigTopic);
+  ExperimentConfig config;
+  if (!text.empty()) {
+    StatusOr<ExperimentConfig> parsed =
+        ParseExperimentConfig(text, bag_path + ":" + kBagConfigTopic, dir);
+    if (!parsed.ok()) {
+      return parsed.status();
+    }
+    config = std::move(parsed).value();
+  }
+  config.robot = DriverConfig{"files", {}};
+  config.camera_driver = DriverConfig{"files", {}};
+  config.copied_from = {};
+  return config;
+}
+
+// The session's camera.yaml and trajectory.csv written into `dir`, and the
+// configuration naming them and the rig.
+StatusOr<ExperimentConfig> WriteInputs(const std::string& bag_path, const io::BagContents& bag,
+                                       const BagImportOptions& options,
+                                       const std::vector<JointVector>& task,
+                                       const std::string& rig_file, const std::string& dir) {
+  StatusOr<ExperimentConfig> config = BaseConfig(bag_path, bag, dir);
+  if (!config.ok()) {
+    return config.status();
+  }
+  StatusOr<CameraInfo> camera =
+      CameraInfoOf(bag.camera_infos.front(), bag_path + ":" + options.camera_info_topic);
+  if (!camera.ok()) {
+    return camera.status();
+  }
+  config->camera = dir + "/camera.yaml";
+  config->trajectory = dir + "/trajectory.csv";
+  if (Status s = WriteRosCameraInfo(config->camera, *camera); !s.ok()) {
+    return s;
+  }
+  if (Status s = WriteJointTable(config->trajectory, {task, {}}); !s.ok()) {
+    return s;
+  }
+  config->rig = rig_file;
+  return config;
+}
+
+// The true camera pose stamped with `stamp` (within kTruePoseMatchNs).
+std::optional<Pose> TruePoseAt(const std::vector<io::PoseMessage>& poses, int64_t stamp) {
+  for (const io::PoseMessage& p : poses) {
+    if (std::llabs(p.stamp_ns - stamp) <= kTruePoseMatchNs) {
+      const auto& o = p.pose.orientation_xyzw;
+      Pose pose = Pose::Identity();
+      pose.linear() = Eigen::Quaterniond(o[3], o[0], o[1], o[2]).normalized().toRotationMatrix();
+      pose.translation() =
+          Eigen::Vector3d(p.pose.position[0], p.pose.position[1], p.pose.position[2]);
+      return pose;
+    }
+  }
+  return std::nullopt;
+}
+
+StatusOr<RunRecord> RecordOf(const RunMatch& match, const std::vector<JointSample>& samples,
+                             const io::BagContents& bag, const BagImportOptions& options,
+                             ConversionCounts* counts) {
+  RunRecord record;
+  bool truth = !bag.poses.empty();
+  for (size_t k = 0; k < match.samples.size(); ++k) {
+    const JointSample& s = samples[match.samples[k]];
+    const io::ImageMessage& image = bag.images[match.images[k]];
+    const double t = Seconds(s.stamp_ns - match.window.start_ns);
+    record.joints.joints.push_back(s.q);
+    record.joints.times.push_back(t);
+    StatusOr<cv::Mat> grey = ToGrey(
+        image, fmt::format("{} message at {:.9f}", options.image_topic, Seconds(image.stamp_ns)),
+        counts);
+    if (!grey.ok()) {
+      return grey.status();
+    }
+    record.images.push_back(std::move(grey).value());
+    const std::optional<Pose> pose = truth ? TruePoseAt(bag.poses, image.stamp_ns) : std::nullopt;
+    truth = truth && pose.has_value();
+    if (pose) {
+      record.true_camera_poses.push_back({t, *pose});
+    }
+  }
+  if (!truth) {
+    record.true_camera_poses.clear();
+  }
+  return record;
+}
+
+// A hidden empty directory next to `target`.
+StatusOr<std::string> StagingDirFor(const std::string& target) {
+  const fs::path t = fs::absolute(target);
+  std::string pattern =
+      (t.parent_path() / ("." + t.filename().string() + ".import.XXXXXX")).string();
+  if (::mkdtemp(pattern.data()) == nullptr) {
+    return IoError("cannot create a directory next to '{}'", target);
+  }
+  return pattern;
+}
+
+Status CheckTarget(const std::string& out) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !(fs::is_directory(out, ec) && fs::is_empty(out, ec))) {
+    return InvalidArgument("'{}' exists and is not an empty directory", out);
+  }
+  return Status::Ok();
+}
+
+struct Matched {
+  std::vector<JointSample> samples;
+  std::vector<RunMatch> runs;
+  std::vector<JointVector> task;
+};
+
+StatusOr<Matched> MatchBag(const std::string& bag_path, const io::BagContents& bag,
+                           const BagImportOptions& options, const std::vector<std::string>& names,
+                           std::vector<std::string>* warnings) {
+  StatusOr<std::vector<JointVector>> file_waypoints = FileWaypoints(options);
+  if (!file_waypoints.ok()) {
+    return file_waypoints.status();
+  }
+  StatusOr<std::vector<JointSample>> samples =
+      JointSamples(bag, names, options.joint_topic, warnings);
+  if (!samples.ok()) {
+    return samples.status();
+  }
+  Matched m;
+  m.samples = std::move(samples).value();
+  std::vector<RunWindow> windows;
+  if (!bag.trajectories.empty()) {
+    windows = RunsFromTrajectories(bag.trajectories, m.samples, *file_waypoints);
+  } else if (file_waypoints->empty()) {
+    return InvalidArgument(
+        "{}: no commanded trajectory on {}: give the task's waypoints (--waypoints)", bag_path,
+        options.commanded_topic);
+  } else {
+    windows = RunsFromPauses(m.samples, *file_waypoints, options);
+  }
+  if (windows.empty()) {
+    return InvalidArgument("{}: no run reaches the first waypoint within {} rad", bag_path,
+                           options.tolerance);
+  }
+  m.task = file_waypoints->empty() ? windows.front().waypoints : *file_waypoints;
+  StatusOr<std::vector<RunMatch>> runs = MatchRuns(windows, m.samples, bag, options);
+  if (!runs.ok()) {
+    return runs.status();
+  }
+  m.runs = std::move(runs).value();
+  return m;
+}
+
+Status WriteRecords(const Session& session, const Matched& matched, const io::BagContents& bag,
+                    const BagImportOptions& options, BagImportSummary* summary) {
+  ConversionCounts counts;
+  for (size_t r = 0; r < matched.runs.size(); ++r) {
+    StatusOr<RunRecord> record = RecordOf(matched.runs[r], matched.samples, bag, options, &counts);
+    if (!record.ok()) {
+      return record.status();
+    }
+    const int run = static_cast<int>(r);
+    std::error_code ec;
+    fs::create_directories(session.RunDir(run), ec);
+    if (Status s = session.WriteRecord(run, *record); !s.ok()) {
+      return s;
+    }
+  }
+  for (std::string& w : ConversionWarnings(counts)) {
+    summary->warnings.push_back(std::move(w));
+  }
+  summary->runs = static_cast<int>(matched.runs.size());
+  summary->waypoints = static_cast<int>(matched.task.size());
+  return Status::Ok();
+}
+
+// The session in `dir`, its input files staged in `inputs`.
+Status BuildSession(const std::string& bag_path, const io::BagContents& bag,
+                    const BagImportOptions& options, const std::string& dir,
+                    const std::string& inputs, BagImportSummary* summary) {
+  std::error_code ec;
+  fs::create_directories(inputs, ec);
+  // The rig first: the joint names are its.
+  StatusOr<std::string> rig_file = WriteRigFiles(bag_path, bag, options, inputs);
+  if (!rig_file.ok()) {
+    return rig_file.status();
+  }
+  StatusOr<Rig> rig = LoadRig(*rig_file);
+  if (!rig.ok()) {
+    return rig.status();
+  }
+  std::vector<std::string> names;
+  for (const Joint& j : rig->robot.joints()) {
+    names.push_back(j.name);
+  }
+  StatusOr<Matched> matched = MatchBag(bag_path, bag, options, names, &summary->warnings);
+  if (!matched.ok()) {
+    return matched.status();
+  }
+  StatusOr<ExperimentConfig> config =
+      WriteInputs(bag_path, bag, options, matched->task, *rig_file, inputs);
+  if (!config.ok()) {
+    return config.status();
+  }
+  StatusOr<Session> session = CreateSession(dir, *config);
+  if (!session.ok()) {
+    return session.status();
+  }
+  return WriteRecords(*session, *matched, bag, options, summary);
+}
+
+}  // namespace
+
+Status BagImportOptions::Validate() const {
+  if (!(tolerance > 0.0) || !(run_gap_s > 0.0) || !(max_image_offset_s >= 0.0)) {
+    return InvalidArgument(
+        "the waypoint tolerance and the run gap must be positive, the image offset not negative "
+        "(got {}, {}, {})",
+        tolerance, run_gap_s, max_image_offset_s);
+  }
+  return Status::Ok();
+}
+
+StatusOr<BagImportSummary> ImportBagSession(const std::string& bag_path,
+                                            const BagImportOptions& options,
+                                            const std::string& out_session_dir) {
+  if (Status s = options.Validate(); !s.ok()) {
+    return s;
+  }
+  if (Status s = CheckTarget(out_session_dir); !s.ok()) {
+    return s;
+  }
+  StatusOr<io::BagContents> bag = ReadContents(bag_path, options);
+  if (!bag.ok()) {
+    return bag.status();
+  }
+  StatusOr<std::string> staging = StagingDirFor(out_session_dir);
+  if (!staging.ok()) {
+    return staging.status();
+  }
+  const std::string inputs = *staging + ".inputs";
+  BagImportSummary summary;
+  Status done = BuildSession(bag_path, *bag, options, *staging, inputs, &summary);
+  if (done.ok()) {
+    std::error_code ec;
+    fs::remove(out_session_dir, ec);
+    fs::rename(*staging, out_session_dir, ec);
+    if (ec) {
+      done = IoError("cannot rename '{}' to '{}': {}", *staging, out_session_dir, ec.message());
+    }
+  }
+  std::error_code ec;
+  fs::remove_all(inputs, ec);
+  if (!done.ok()) {
+    fs::remove_all(*staging, ec);
+    return done;
+  }
+  return summary;
+}
+
+}  // namespace vilc

@@ -1,8 +1,8 @@
 vilc_add_library(NAME vilc_app
   SRCS cli.cc robot_commands.cc camera_commands.cc camera_device_commands.cc sim_commands.cc map_commands.cc
        metrics_commands.cc ilc_commands.cc odometry_commands.cc
-       session_commands.cc
-  DEPS vilc_experiment vilc_drivers vilc_report vilc_session vilc_mapping vilc_metrics vilc_ilc vilc_sim_study vilc_odometry vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
+       session_commands.cc bag_commands.cc
+  DEPS vilc_rosbag vilc_experiment vilc_drivers vilc_report vilc_session vilc_mapping vilc_metrics vilc_ilc vilc_sim_study vilc_odometry vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE_DEPS yaml-cpp TBB::tbb)
 
 add_executable(vilc main.cc)
@@ -33,3 +33,8 @@ if(TARGET vilc_session_e2e_test)
   target_compile_definitions(vilc_session_e2e_test PRIVATE VILC_BINARY="$<TARGET_FILE:vilc>")
   add_dependencies(vilc_session_e2e_test vilc)
 endif()
+
+# vilc bag export | import on a small session made without rendering.
+vilc_add_test(NAME vilc_bag_commands_test
+  SRCS bag_commands_test.cc
+  DEPS vilc_app vilc_rosbag)

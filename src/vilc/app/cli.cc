@@ -4,6 +4,7 @@
 
 #include <exception>
 
+#include "vilc/app/bag_commands.h"
 #include "vilc/app/camera_commands.h"
 #include "vilc/app/camera_device_commands.h"
 #include "vilc/app/ilc_commands.h"
@@ -30,6 +31,7 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
   RegisterIlcCommands(app, out, err, &exit_code);
   RegisterOdometryCommands(app, out, err, &exit_code);
   RegisterSessionCommands(app, out, err, &exit_code);
+  RegisterBagCommands(app, out, err, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

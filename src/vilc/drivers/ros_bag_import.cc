@@ -30,6 +30,8 @@ namespace io = rosbag_io;
 constexpr double kSecondsPerNano = 1e-9;
 // A true pose belongs to an image stamped within this of it.
 constexpr int64_t kTruePoseMatchNs = 1000000;  // 1 ms
+// Joints this close to their nearest approach to a waypoint are at rest there.
+constexpr double kRestEpsilon = 1e-6;
 
 double Seconds(int64_t ns) { return static_cast<double>(ns) * kSecondsPerNano; }
 int64_t NanosOf(double s) { return std::llround(s * 1e9); }
@@ -377,18 +379,37 @@ std::vector<RunWindow> RunsFromPauses(const std::vector<JointSample>& samples,
       w = RunWindow{i, i, i < samples.size() ? samples[i].stamp_ns : 0, waypoints};
     }
   }
-  // A pause splits off the samples after it: drop windows of a robot at rest
-  // that reach no first waypoint (they are the pauses themselves).
+  // Windows in which the robot only stands still are pauses, not runs.
   std::vector<RunWindow> kept;
   for (const RunWindow& run : runs) {
     for (size_t i = run.begin; i < run.end; ++i) {
-      if (Distance(samples[i].q, waypoints.front()) <= options.tolerance) {
+      if (Distance(samples[i].q, samples[run.begin].q) > options.tolerance) {
         kept.push_back(run);
         break;
       }
     }
   }
   return kept;
+}
+
+// Within the stretch of samples from `begin` that are within `tolerance` of
+// `w`: the nearest approach, and where the robot rests there (samples within
+// kRestEpsilon of the nearest distance, in a row), the middle of the rest.
+size_t NearestInStretch(const std::vector<JointSample>& samples, const JointVector& w, size_t begin,
+                        size_t end, double tolerance) {
+  size_t best = begin;
+  size_t i = begin;
+  for (; i < end && Distance(samples[i].q, w) <= tolerance; ++i) {
+    if (Distance(samples[i].q, w) < Distance(samples[best].q, w)) {
+      best = i;
+    }
+  }
+  const double nearest = Distance(samples[best].q, w);
+  size_t last = best;
+  while (last + 1 < i && Distance(samples[last + 1].q, w) <= nearest + kRestEpsilon) {
+    ++last;
+  }
+  return best + (last - best) / 2;
 }
 
 // The sample at which each waypoint of `run` is reached (above); -1 when not.
@@ -405,12 +426,7 @@ std::vector<long> MatchWaypoints(const RunWindow& run, const std::vector<JointSa
       matched.push_back(-1);
       continue;
     }
-    size_t best = i;
-    for (; i < run.end && Distance(samples[i].q, w) <= tolerance; ++i) {
-      if (Distance(samples[i].q, w) < Distance(samples[best].q, w)) {
-        best = i;
-      }
-    }
+    const size_t best = NearestInStretch(samples, w, i, run.end, tolerance);
     matched.push_back(static_cast<long>(best));
     from = best + 1;
   }

@@ -14,7 +14,8 @@
 //     joints standing still (within `tolerance` of one position).
 // Waypoint k of a run is reached at the joint sample nearest to it (in the
 // largest joint difference) among the contiguous stretch of samples within
-// `tolerance` of it, the first such stretch after waypoint k - 1; its image
+// `tolerance` of it, the first such stretch after waypoint k - 1 (where the
+// robot rests at that nearest approach, the middle of the rest); its image
 // is the one nearest in time, at most max_image_offset_s away. A waypoint
 // that is not reached, or has no image, is an error listing every such
 // waypoint: nothing is guessed.

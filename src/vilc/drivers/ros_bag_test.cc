@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "vilc/camera/camera_io.h"
 #include "vilc/drivers/ros_bag_import.h"
 #include "vilc/drivers/ros_bag_testing.h"
 #include "vilc/util/file_io.h"
@@ -113,6 +114,49 @@ TEST(BagExport, AFailedExportLeavesNoBag) {
   ASSERT_FALSE(summary.ok());
   EXPECT_THAT(summary.status().message(), HasSubstr("no_such_dir"));
   EXPECT_FALSE(fs::exists(bag));
+}
+
+// The imported session holds what the exported one recorded: joints (bit
+// for bit), times (to the nanosecond of the bag's stamps), images (pixel for
+// pixel) and the true poses; its camera, rig and task are the session's.
+TEST(BagImport, AnExportedBagImportsToTheSessionItCameFrom) {
+  testing::TempDir tmp;
+  const BagTestSession original(tmp / "session");
+  const std::string bag = tmp / "out.bag";
+  ASSERT_TRUE(ExportSessionBag(original.session(), bag).ok());
+  const std::string out = tmp / "imported";
+  StatusOr<BagImportSummary> summary = ImportBagSession(bag, {}, out);
+  ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+  EXPECT_EQ(summary->runs, BagTestSession::kRuns);
+  EXPECT_EQ(summary->waypoints, BagTestSession::kWaypoints);
+  EXPECT_TRUE(summary->warnings.empty()) << summary->warnings.front();
+  StatusOr<Session> imported = Session::Open(out, SessionAccess::kRead);
+  ASSERT_TRUE(imported.ok()) << imported.status().ToString();
+  EXPECT_EQ(imported->config().robot.driver, "files");
+  EXPECT_EQ(imported->config().camera_driver.driver, "files");
+  StatusOr<JointTable> task = ReadJointTable(out + "/inputs/trajectory.csv");
+  ASSERT_TRUE(task.ok());
+  EXPECT_EQ(task->joints, BagTestSession::Command(0));
+  StatusOr<CameraInfo> camera = ReadCameraInfo(out + "/inputs/camera.yaml");
+  ASSERT_TRUE(camera.ok());
+  EXPECT_EQ(camera->camera.fx, 136.36);
+  EXPECT_EQ(camera->camera.cy, 67.5);
+  for (int run = 0; run < BagTestSession::kRuns; ++run) {
+    StatusOr<RunRecord> a = original.session().ReadRecord(run, BagTestSession::kWaypoints, 6);
+    StatusOr<RunRecord> b = imported->ReadRecord(run, BagTestSession::kWaypoints, 6);
+    ASSERT_TRUE(a.ok() && b.ok()) << b.status().ToString();
+    EXPECT_EQ(b->joints.joints, a->joints.joints) << "run " << run;
+    ASSERT_EQ(b->true_camera_poses.size(), a->true_camera_poses.size());
+    for (size_t k = 0; k < a->images.size(); ++k) {
+      EXPECT_NEAR(b->joints.times[k], a->joints.times[k], 1e-9);
+      EXPECT_EQ(cv::norm(a->images[k], b->images[k], cv::NORM_INF), 0.0) << run << " " << k;
+      EXPECT_TRUE(b->true_camera_poses[k].pose.isApprox(a->true_camera_poses[k].pose, 1e-12));
+    }
+  }
+  // An existing session directory is refused.
+  StatusOr<BagImportSummary> again = ImportBagSession(bag, {}, out);
+  ASSERT_FALSE(again.ok());
+  EXPECT_THAT(again.status().message(), HasSubstr("exists and is not an empty directory"));
 }
 
 }  // namespace

@@ -63,6 +63,11 @@ Status ReadError(const std::string& path, const io::ReadResult& r) {
           "{} is not indexed (a truncated bag, or its recorder did not close it): `rosbag "
           "reindex {}` rebuilds the index ({})",
           path, path, r.message);
+    case io::ReadFailure::kTruncated:
+      return ParseError(
+          "{} is truncated ({}: a copy cut short, or its recorder killed while closing it): "
+          "`rosbag reindex {}` rebuilds the index of the messages it holds",
+          path, r.message, path);
     case io::ReadFailure::kWrongType:
       return InvalidArgument("{}: {}", path, r.message);
     case io::ReadFailure::kOpen:

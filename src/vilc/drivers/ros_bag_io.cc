@@ -13,7 +13,9 @@
 #include <trajectory_msgs/JointTrajectory.h>
 
 #include <algorithm>
+#include <cstring>
 #include <exception>
+#include <fstream>
 #include <map>
 #include <utility>
 
@@ -331,6 +333,32 @@ ReadResult ReadAll(const ::rosbag::Bag& bag, const ReadRequest& request, BagCont
   return {};
 }
 
+// The index position the file header of a format 2.0 bag gives (its
+// `index_pos` field, little endian), or -1 when the header cannot be read.
+int64_t IndexPosition(const std::string& path) {
+  constexpr size_t kHeaderBytes = 4096;  // the file header record is padded to 4096 bytes
+  std::ifstream in(path, std::ios::binary);
+  std::string head(kHeaderBytes, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  const std::string field = "index_pos=";
+  const size_t at = head.find(field);
+  if (head.rfind("#ROSBAG V2.0\n", 0) != 0 || at == std::string::npos ||
+      at + field.size() + sizeof(uint64_t) > head.size()) {
+    return -1;
+  }
+  uint64_t pos = 0;
+  for (size_t i = 0; i < sizeof(uint64_t); ++i) {
+    pos |= static_cast<uint64_t>(static_cast<uint8_t>(head[at + field.size() + i])) << (8 * i);
+  }
+  return static_cast<int64_t>(pos);
+}
+
+int64_t FileSize(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  return in ? static_cast<int64_t>(in.tellg()) : -1;
+}
+
 }  // namespace
 
 ReadResult ReadBag(const std::string& path, const ReadRequest& request, BagContents* contents) {
@@ -340,6 +368,12 @@ ReadResult ReadBag(const std::string& path, const ReadRequest& request, BagConte
   } catch (const ::rosbag::BagUnindexedException& e) {
     return {ReadFailure::kUnindexed, e.what()};
   } catch (const std::exception& e) {
+    const int64_t index = IndexPosition(path);
+    const int64_t size = FileSize(path);
+    if (index > 0 && size >= 0 && index >= size) {
+      return {ReadFailure::kTruncated, "its index should start at byte " + std::to_string(index) +
+                                           " of " + std::to_string(size)};
+    }
     return {ReadFailure::kOpen, e.what()};
   }
   try {

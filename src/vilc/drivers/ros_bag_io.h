@@ -132,7 +132,8 @@ struct BagContents {
 };
 
 // The kind of a failure to read, for the caller's message.
-enum class ReadFailure { kNone, kOpen, kUnindexed, kWrongType, kCorrupt };
+// kTruncated: the file ends before the index its header points to.
+enum class ReadFailure { kNone, kOpen, kUnindexed, kTruncated, kWrongType, kCorrupt };
 
 struct ReadResult {
   ReadFailure failure = ReadFailure::kNone;

@@ -39,10 +39,12 @@ vilc_add_test(NAME vilc_drivers_test
   DEPS vilc_drivers)
 
 # Sessions as ROS 1 bags (ros_bag.h): Debian's rosbag_storage and the ROS 1
-# message headers, linked into this library alone, by their library paths
+# message headers, linked into vilc_rosbag_io alone, by their library paths
 # (their CMake configs need catkin). The message headers do not compile as
-# C++20, so ros_bag_io.cc, the only file that includes them, is C++17 and
-# outside the unity build.
+# C++20, so ros_bag_io.cc, the only file that includes them, is a C++17
+# library of its own (in the unity build like the others, so that the
+# compilation database lists no C++17 entry among the sources that clang
+# tools would take the flags of other files from).
 find_path(VILC_ROSBAG_INCLUDE_DIR rosbag/bag.h REQUIRED)
 find_path(VILC_PLUGINLIB_INCLUDE_DIR pluginlib/class_loader.hpp PATH_SUFFIXES pluginlib REQUIRED)
 find_path(VILC_CLASS_LOADER_INCLUDE_DIR class_loader/class_loader.hpp PATH_SUFFIXES class_loader
@@ -56,18 +58,20 @@ foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridg
   find_library(VILC_ROS_${lib}_LIBRARY ${lib} REQUIRED)
   list(APPEND vilc_rosbag_libs ${VILC_ROS_${lib}_LIBRARY})
 endforeach()
-vilc_add_library(NAME vilc_rosbag
-  SRCS ros_bag_io.cc ros_bag.cc ros_bag_import.cc
-  DEPS vilc_drivers vilc_experiment vilc_session vilc_camera vilc_robot vilc_geometry vilc_util
-       ${OpenCV_LIBS}
-  PRIVATE_DEPS ${vilc_rosbag_libs} yaml-cpp nlohmann_json::nlohmann_json)
-target_include_directories(vilc_rosbag SYSTEM PRIVATE
+vilc_add_library(NAME vilc_rosbag_io
+  SRCS ros_bag_io.cc
+  PRIVATE_DEPS ${vilc_rosbag_libs})
+set_target_properties(vilc_rosbag_io PROPERTIES CXX_STANDARD 17)
+target_include_directories(vilc_rosbag_io SYSTEM PRIVATE
   ${VILC_PLUGINLIB_INCLUDE_DIR} ${VILC_CLASS_LOADER_INCLUDE_DIR} ${VILC_RCUTILS_INCLUDE_DIR}
   ${VILC_RCPPUTILS_INCLUDE_DIR} ${VILC_AMENT_INDEX_INCLUDE_DIR})
-set_source_files_properties(ros_bag_io.cc PROPERTIES COMPILE_OPTIONS -std=c++17
-                            SKIP_UNITY_BUILD_INCLUSION ON)
+vilc_add_library(NAME vilc_rosbag
+  SRCS ros_bag.cc ros_bag_import.cc
+  DEPS vilc_drivers vilc_experiment vilc_session vilc_camera vilc_robot vilc_geometry vilc_util
+       ${OpenCV_LIBS}
+  PRIVATE_DEPS vilc_rosbag_io yaml-cpp nlohmann_json::nlohmann_json)
 
 # Export to a bag read back by Debian's Python rosbag, import, bad bags.
 vilc_add_test(NAME vilc_rosbag_test
   SRCS ros_bag_test.cc
-  DEPS vilc_rosbag)
+  DEPS vilc_rosbag vilc_rosbag_io)

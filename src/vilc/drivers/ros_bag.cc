@@ -3,8 +3,8 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
+#include <random>
 #include <utility>
 
 #include <fmt/format.h>
@@ -204,6 +204,9 @@ StatusOr<RigText> RigTextOf(const ExperimentConfig& config, const Rig& rig) {
   return text;
 }
 
+template <int Rows, int Cols>
+using RowMajorMap = Eigen::Map<Eigen::Matrix<double, Rows, Cols, Eigen::RowMajor>>;
+
 io::CameraInfoMessage CameraInfoMessageOf(const CameraModel& camera) {
   const CameraInfo info = MakeCameraInfo(camera, "vilc");
   io::CameraInfoMessage m;
@@ -213,16 +216,10 @@ io::CameraInfoMessage CameraInfoMessageOf(const CameraModel& camera) {
   m.distortion_model = "plumb_bob";
   const auto d = camera.distortion.AsVector();
   m.d.assign(d.data(), d.data() + d.size());
-  const Eigen::Matrix3d k = camera.CameraMatrix();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) {
-      m.k[static_cast<size_t>(3 * r + c)] = k(r, c);
-      m.r[static_cast<size_t>(3 * r + c)] = info.rectification(r, c);
-    }
-    for (int c = 0; c < 4; ++c) {
-      m.p[static_cast<size_t>(4 * r + c)] = info.projection(r, c);
-    }
-  }
+  // ROS stores the matrices row-major.
+  RowMajorMap<3, 3>(m.k.data()) = camera.CameraMatrix();
+  RowMajorMap<3, 3>(m.r.data()) = info.rectification;
+  RowMajorMap<3, 4>(m.p.data()) = info.projection;
   return m;
 }
 
@@ -314,17 +311,22 @@ io::Compression IoCompression(BagCompression c) {
   return io::Compression::kNone;
 }
 
-// A unique hidden name next to `path` (created empty, as mkstemp does).
+// A hidden name next to `path` that no file has. The bag is created there
+// by rosbag_storage itself, so it gets the mode of any new file (0666 less
+// the umask), not mkstemp's 0600.
 StatusOr<std::string> TemporaryNameFor(const std::string& path) {
   const fs::path target(path);
-  std::string pattern =
-      (target.parent_path() / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
-  const int fd = ::mkstemp(pattern.data());
-  if (fd < 0) {
-    return IoError("cannot create a temporary file next to '{}'", path);
+  std::random_device random;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const fs::path name =
+        target.parent_path() /
+        fmt::format(".{}.tmp.{}.{:08x}", target.filename().string(), ::getpid(), random());
+    std::error_code ec;
+    if (!fs::exists(name, ec) && !ec) {
+      return name.string();
+    }
   }
-  ::close(fd);
-  return pattern;
+  return IoError("cannot find a temporary name next to '{}'", path);
 }
 
 // Writes the whole bag into `tmp`.
@@ -345,6 +347,7 @@ Status WriteBag(const Session& session, const std::vector<RunData>& runs, const 
   }
   writer.WriteText(kBagConfigTopic, {kBagEpochNs, FormatExperimentConfig(session.config())});
   std::vector<double> last_times;
+  last_times.reserve(runs.size());
   for (const RunData& run : runs) {
     last_times.push_back(WaypointTimes(run).back());
   }

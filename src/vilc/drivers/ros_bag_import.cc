@@ -117,22 +117,22 @@ using ConversionCounts = std::map<std::string, int>;
 // OpenCV's Bayer codes name the pattern from the second row and column (as
 // cv_bridge maps them): ROS bayer_rggb8 is OpenCV's BayerBG.
 std::optional<int> BayerCode(const std::string& encoding) {
-  static const std::map<std::string, int> kCodes = {{"bayer_rggb8", cv::COLOR_BayerBG2GRAY},
-                                                    {"bayer_bggr8", cv::COLOR_BayerRG2GRAY},
-                                                    {"bayer_gbrg8", cv::COLOR_BayerGR2GRAY},
-                                                    {"bayer_grbg8", cv::COLOR_BayerGB2GRAY}};
-  const auto it = kCodes.find(encoding);
-  return it == kCodes.end() ? std::nullopt : std::optional<int>(it->second);
+  static const std::map<std::string, int> codes = {{"bayer_rggb8", cv::COLOR_BayerBG2GRAY},
+                                                   {"bayer_bggr8", cv::COLOR_BayerRG2GRAY},
+                                                   {"bayer_gbrg8", cv::COLOR_BayerGR2GRAY},
+                                                   {"bayer_grbg8", cv::COLOR_BayerGB2GRAY}};
+  const auto it = codes.find(encoding);
+  return it == codes.end() ? std::nullopt : std::optional<int>(it->second);
 }
 
 std::optional<std::pair<int, int>> ColourLayout(const std::string& encoding) {
-  static const std::map<std::string, std::pair<int, int>> kLayouts = {
+  static const std::map<std::string, std::pair<int, int>> layouts = {
       {"rgb8", {CV_8UC3, cv::COLOR_RGB2GRAY}},
       {"bgr8", {CV_8UC3, cv::COLOR_BGR2GRAY}},
       {"rgba8", {CV_8UC4, cv::COLOR_RGBA2GRAY}},
       {"bgra8", {CV_8UC4, cv::COLOR_BGRA2GRAY}}};
-  const auto it = kLayouts.find(encoding);
-  return it == kLayouts.end() ? std::nullopt : std::optional<std::pair<int, int>>(it->second);
+  const auto it = layouts.find(encoding);
+  return it == layouts.end() ? std::nullopt : std::optional<std::pair<int, int>>(it->second);
 }
 
 // The message's pixels as a Mat of `type` (no copy); an error when the
@@ -231,14 +231,9 @@ StatusOr<CameraInfo> CameraInfoOf(const io::CameraInfoMessage& m, const std::str
     c.distortion =
         Distortion::FromVector(Distortion::Vector(m.d[0], m.d[1], m.d[2], m.d[3], m.d[4]));
   }
-  for (int r = 0; r < 3; ++r) {
-    for (int col = 0; col < 3; ++col) {
-      info.rectification(r, col) = m.r[static_cast<size_t>(3 * r + col)];
-    }
-    for (int col = 0; col < 4; ++col) {
-      info.projection(r, col) = m.p[static_cast<size_t>(4 * r + col)];
-    }
-  }
+  // ROS stores the matrices row-major.
+  info.rectification = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.r.data());
+  info.projection = Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(m.p.data());
   if (Status s = c.Validate(); !s.ok()) {
     return InvalidArgument("{}: {}", where, s.message());
   }
@@ -719,6 +714,25 @@ Status WriteRecords(const Session& session, const Matched& matched, const io::Ba
   return Status::Ok();
 }
 
+// session.yaml's `copied_from` names the staged input files, which go once
+// the session holds its copies: it names the bag instead (BAG:camera.yaml).
+Status NameTheBagAsOrigin(const std::string& dir, const std::string& inputs,
+                          const std::string& bag_path) {
+  const std::string yaml = dir + "/session.yaml";
+  StatusOr<std::string> text = ReadTextFile(yaml);
+  if (!text.ok()) {
+    return text.status();
+  }
+  const std::string staged = inputs + "/";
+  const std::string origin = fs::absolute(bag_path).string() + ":";
+  std::string& t = *text;
+  for (size_t at = t.find(staged); at != std::string::npos; at = t.find(staged, at)) {
+    t.replace(at, staged.size(), origin);
+    at += origin.size();
+  }
+  return WriteFileAtomic(yaml, t);
+}
+
 // The session in `dir`, its input files staged in `inputs`.
 Status BuildSession(const std::string& bag_path, const io::BagContents& bag,
                     const BagImportOptions& options, const std::string& dir,
@@ -750,6 +764,9 @@ Status BuildSession(const std::string& bag_path, const io::BagContents& bag,
   StatusOr<Session> session = CreateSession(dir, *config);
   if (!session.ok()) {
     return session.status();
+  }
+  if (Status s = NameTheBagAsOrigin(dir, inputs, bag_path); !s.ok()) {
+    return s;
   }
   return WriteRecords(*session, *matched, bag, options, summary);
 }

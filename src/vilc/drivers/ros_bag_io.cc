@@ -1,4 +1,4 @@
-// Compiled as C++17 (ros_bag_io.h says why).
+// Compiled as C++17, a library of its own (ros_bag_io.h says why).
 #include "vilc/drivers/ros_bag_io.h"
 
 #include <geometry_msgs/PoseStamped.h>

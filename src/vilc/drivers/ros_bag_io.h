@@ -3,9 +3,9 @@
 // The ROS 1 side of vilc's bags (drivers/ros_bag.h): writing and reading the
 // few message types vilc uses with Debian's rosbag_storage and the generated
 // message headers of ROS 1. Those headers do not compile as C++20 (their
-// messages name std::allocator<void>::rebind), so this file and
-// ros_bag_io.cc are compiled as C++17 and use only standard types: the rest
-// of vilc never sees a ROS header.
+// messages name std::allocator<void>::rebind), so ros_bag_io.cc is a C++17
+// library of its own (vilc_rosbag_io), and this header, which C++20 files
+// include, uses only standard types: the rest of vilc never sees a ROS header.
 //
 // Stamps are nanoseconds since the Unix epoch (ros::Time); every message is
 // written with its header stamp as the bag time.

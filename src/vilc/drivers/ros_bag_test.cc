@@ -6,6 +6,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cstring>
 #include <filesystem>
@@ -105,6 +106,12 @@ TEST(BagExport, PythonRosbagReadsEveryTopicStampAndPixel) {
   EXPECT_EQ(dump["joint_positions"].get<std::vector<double>>(), session.RecordedJoint(1, 1));
   EXPECT_THAT(dump["run_ate"].get<std::string>(), HasSubstr("\"run\":1"));
   EXPECT_EQ(dump["rosbag_info_rc"].get<int>(), 0);
+  // The mode of any new file, and no temporary file left.
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  EXPECT_EQ(static_cast<mode_t>(fs::status(bag).permissions()), 0666 & ~mask);
+  EXPECT_EQ(std::distance(fs::directory_iterator(tmp.path()), fs::directory_iterator()), 4)
+      << "session, inputs_src, out.bag, py";
 }
 
 TEST(BagExport, AFailedExportLeavesNoBag) {
@@ -135,6 +142,8 @@ TEST(BagImport, AnExportedBagImportsToTheSessionItCameFrom) {
   ASSERT_TRUE(imported.ok()) << imported.status().ToString();
   EXPECT_EQ(imported->config().robot.driver, "files");
   EXPECT_EQ(imported->config().camera_driver.driver, "files");
+  EXPECT_EQ(imported->config().copied_from.camera, bag + ":camera.yaml");
+  EXPECT_EQ(imported->config().copied_from.rig, bag + ":rig.yaml");
   StatusOr<JointTable> task = ReadJointTable(out + "/inputs/trajectory.csv");
   ASSERT_TRUE(task.ok());
   EXPECT_EQ(task->joints, BagTestSession::Command(0));

@@ -197,7 +197,10 @@ StatusOr<RigText> RigTextOf(const ExperimentConfig& config, const Rig& rig) {
       }
     }
   }
-  out["flange_from_camera"] = PoseToYaml(rig.flange_from_camera);
+  // An inline transform as written (its numbers read back to the same
+  // pose bit for bit); the one of a hand-eye file at full precision.
+  out["flange_from_camera"] =
+      in["flange_from_camera"] ? in["flange_from_camera"] : PoseToYaml(rig.flange_from_camera);
   YAML::Emitter emitter;
   emitter << out;
   text.yaml = std::string(emitter.c_str()) + "\n";

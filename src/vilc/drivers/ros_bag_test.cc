@@ -20,6 +20,7 @@
 #include "vilc/drivers/ros_bag_import.h"
 #include "vilc/drivers/ros_bag_io.h"
 #include "vilc/drivers/ros_bag_testing.h"
+#include "vilc/robot/rig.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/temp_dir_testing.h"
 
@@ -147,6 +148,12 @@ TEST(BagImport, AnExportedBagImportsToTheSessionItCameFrom) {
   StatusOr<JointTable> task = ReadJointTable(out + "/inputs/trajectory.csv");
   ASSERT_TRUE(task.ok());
   EXPECT_EQ(task->joints, BagTestSession::Command(0));
+  // The rig reads back to the session's, bit for bit.
+  StatusOr<Rig> rig = LoadRig(out + "/inputs/rig.yaml");
+  StatusOr<Rig> original_rig = LoadRig(testing::kConfigs + "/rigs/irb120_photonfocus.yaml");
+  ASSERT_TRUE(rig.ok() && original_rig.ok());
+  EXPECT_EQ(rig->flange_from_camera.matrix(), original_rig->flange_from_camera.matrix());
+  EXPECT_EQ(rig->robot.name(), original_rig->robot.name());
   StatusOr<CameraInfo> camera = ReadCameraInfo(out + "/inputs/camera.yaml");
   ASSERT_TRUE(camera.ok());
   EXPECT_EQ(camera->camera.fx, 136.36);

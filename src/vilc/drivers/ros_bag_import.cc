@@ -106,6 +106,10 @@ StatusOr<io::BagContents> ReadContents(const std::string& path, const BagImportO
       return MissingTopic(path, contents, topic, what);
     }
   }
+  if (contents.camera_infos.empty() || contents.images.empty() || contents.joint_states.empty()) {
+    return InvalidArgument("{}: {}, {} or {} has no message", path, options.image_topic,
+                           options.joint_topic, options.camera_info_topic);
+  }
   return contents;
 }
 
@@ -610,11 +614,16 @@ StatusOr<RunRecord> RecordOf(const RunMatch& match, const std::vector<JointSampl
     const double t = Seconds(s.stamp_ns - match.window.start_ns);
     record.joints.joints.push_back(s.q);
     record.joints.times.push_back(t);
-    StatusOr<cv::Mat> grey = ToGrey(
-        image, fmt::format("{} message at {:.9f}", options.image_topic, Seconds(image.stamp_ns)),
-        counts);
+    const std::string where =
+        fmt::format("{} message at {:.9f}", options.image_topic, Seconds(image.stamp_ns));
+    StatusOr<cv::Mat> grey = ToGrey(image, where, counts);
     if (!grey.ok()) {
       return grey.status();
+    }
+    const io::CameraInfoMessage& info = bag.camera_infos.front();
+    if (grey->cols != static_cast<int>(info.width) || grey->rows != static_cast<int>(info.height)) {
+      return InvalidArgument("{}: a {}x{} image, but {} is {}x{}", where, grey->cols, grey->rows,
+                             options.camera_info_topic, info.width, info.height);
     }
     record.images.push_back(std::move(grey).value());
     const std::optional<Pose> pose = truth ? TruePoseAt(bag.poses, image.stamp_ns) : std::nullopt;

@@ -235,7 +235,8 @@ io::ImageMessage CellImage(int i, int64_t stamp, const std::string& encoding) {
 
 // Writes the bag; `short_of` > 0 makes run 1 stop that far (rad, joint 1)
 // short of waypoint 2.
-CellBag WriteCellBag(const std::string& path, const std::string& encoding, double short_of = 0.0) {
+CellBag WriteCellBag(const std::string& path, const std::string& encoding, double short_of = 0.0,
+                     uint32_t info_width = 16) {
   io::BagWriter bag;
   EXPECT_EQ(bag.Open(path, io::Compression::kNone), "");
   std::vector<std::string> names;
@@ -268,7 +269,7 @@ CellBag WriteCellBag(const std::string& path, const std::string& encoding, doubl
     path_writer.To(task.back(), kJointPeriod, kPause);
   }
   io::CameraInfoMessage info;
-  info.width = 16;
+  info.width = info_width;
   info.height = 12;
   info.distortion_model = "plumb_bob";
   info.d = {0, 0, 0, 0, 0};
@@ -458,6 +459,13 @@ TEST(BagImport, MissingTopicsAndWrongTypesNameTheTopic) {
   EXPECT_THAT(ImportError(bag, no_commands, tmp / "c"),
               HasSubstr("no commanded trajectory on /none: give the task's waypoints "
                         "(--waypoints)"));
+  // Images of another size than the camera_info's.
+  WriteCellBag(tmp / "size.bag", "mono8", 0.0, 20);
+  BagImportOptions size = CellOptions();
+  EXPECT_TRUE(WriteJointTable(tmp / "task.csv", {BagTestSession::Command(0), {}}).ok());
+  size.waypoints = tmp / "task.csv";
+  EXPECT_THAT(ImportError(tmp / "size.bag", size, tmp / "e"),
+              HasSubstr(": a 16x12 image, but /camera/camera_info is 20x12"));
   // A bag without /vilc/rig needs --rig.
   CellBag cell;
   WriteCellBag(tmp / "cell.bag", "mono8");

@@ -328,29 +328,65 @@ double Distance(const JointVector& a, const JointVector& b) {
   return (a - b).cwiseAbs().maxCoeff();
 }
 
+// The waypoints of a commanded trajectory in the rig's joint order (by
+// name; in order when the message names none).
+StatusOr<std::vector<JointVector>> TrajectoryWaypoints(const io::JointTrajectoryMessage& traj,
+                                                       const std::vector<std::string>& rig_names,
+                                                       const std::string& topic,
+                                                       std::vector<std::string>* warnings) {
+  std::vector<int> order(rig_names.size());
+  for (size_t i = 0; i < order.size(); ++i) {
+    order[i] = static_cast<int>(i);
+  }
+  if (!traj.names.empty()) {
+    StatusOr<std::vector<int>> o = JointOrder(rig_names, traj.names, topic, warnings);
+    if (!o.ok()) {
+      return o.status();
+    }
+    order = std::move(o).value();
+  }
+  std::vector<JointVector> waypoints;
+  for (const io::TrajectoryPoint& p : traj.points) {
+    if (p.positions.size() < order.size() ||
+        (!traj.names.empty() && p.positions.size() != traj.names.size())) {
+      return InvalidArgument("{}: a point of {} positions for the rig's {} joints", topic,
+                             p.positions.size(), rig_names.size());
+    }
+    JointVector q(static_cast<int>(order.size()));
+    for (size_t i = 0; i < order.size(); ++i) {
+      q[static_cast<int>(i)] = p.positions[static_cast<size_t>(order[i])];
+    }
+    waypoints.push_back(q);
+  }
+  return waypoints;
+}
+
 // Runs from the commanded trajectories.
-std::vector<RunWindow> RunsFromTrajectories(const std::vector<io::JointTrajectoryMessage>& trajs,
-                                            const std::vector<JointSample>& samples,
-                                            const std::vector<JointVector>& file_waypoints) {
+StatusOr<std::vector<RunWindow>> RunsFromTrajectories(
+    const io::BagContents& bag, const std::vector<JointSample>& samples,
+    const std::vector<JointVector>& file_waypoints, const std::vector<std::string>& rig_names,
+    const std::string& topic, std::vector<std::string>* warnings) {
+  const std::vector<io::JointTrajectoryMessage>& trajs = bag.trajectories;
+  const auto at = [&](int64_t t) {
+    return static_cast<size_t>(
+        std::lower_bound(samples.begin(), samples.end(), t,
+                         [](const JointSample& s, int64_t v) { return s.stamp_ns < v; }) -
+        samples.begin());
+  };
   std::vector<RunWindow> runs;
   for (size_t r = 0; r < trajs.size(); ++r) {
     RunWindow w;
     w.start_ns = trajs[r].stamp_ns;
-    const int64_t end_ns =
-        r + 1 < trajs.size() ? trajs[r + 1].stamp_ns : std::numeric_limits<int64_t>::max();
-    const auto at = [&](int64_t t) {
-      return static_cast<size_t>(
-          std::lower_bound(samples.begin(), samples.end(), t,
-                           [](const JointSample& s, int64_t v) { return s.stamp_ns < v; }) -
-          samples.begin());
-    };
     w.begin = at(w.start_ns);
-    w.end = at(end_ns);
-    for (const io::TrajectoryPoint& p : trajs[r].points) {
-      w.waypoints.push_back(Eigen::Map<const Eigen::VectorXd>(
-          p.positions.data(), static_cast<int>(p.positions.size())));
+    w.end = r + 1 < trajs.size() ? at(trajs[r + 1].stamp_ns) : samples.size();
+    StatusOr<std::vector<JointVector>> waypoints =
+        TrajectoryWaypoints(trajs[r], rig_names, topic, warnings);
+    if (!waypoints.ok()) {
+      return waypoints.status();
     }
-    if (!file_waypoints.empty() && w.waypoints.size() != file_waypoints.size()) {
+    w.waypoints = std::move(waypoints).value();
+    if (w.waypoints.empty() ||
+        (!file_waypoints.empty() && w.waypoints.size() != file_waypoints.size())) {
       w.waypoints = file_waypoints;
     }
     runs.push_back(std::move(w));
@@ -507,11 +543,11 @@ std::string TextOf(const io::BagContents& bag, const std::string& topic) {
   return "";
 }
 
-StatusOr<std::vector<JointVector>> FileWaypoints(const BagImportOptions& options) {
+StatusOr<std::vector<JointVector>> FileWaypoints(const BagImportOptions& options, int joints) {
   if (options.waypoints.empty()) {
     return std::vector<JointVector>();
   }
-  StatusOr<JointTable> table = ReadJointTable(options.waypoints);
+  StatusOr<JointTable> table = ReadJointTable(options.waypoints, joints);
   if (!table.ok()) {
     return table.status();
   }
@@ -666,7 +702,8 @@ struct Matched {
 StatusOr<Matched> MatchBag(const std::string& bag_path, const io::BagContents& bag,
                            const BagImportOptions& options, const std::vector<std::string>& names,
                            std::vector<std::string>* warnings) {
-  StatusOr<std::vector<JointVector>> file_waypoints = FileWaypoints(options);
+  StatusOr<std::vector<JointVector>> file_waypoints =
+      FileWaypoints(options, static_cast<int>(names.size()));
   if (!file_waypoints.ok()) {
     return file_waypoints.status();
   }
@@ -679,7 +716,12 @@ StatusOr<Matched> MatchBag(const std::string& bag_path, const io::BagContents& b
   m.samples = std::move(samples).value();
   std::vector<RunWindow> windows;
   if (!bag.trajectories.empty()) {
-    windows = RunsFromTrajectories(bag.trajectories, m.samples, *file_waypoints);
+    StatusOr<std::vector<RunWindow>> from_trajectories = RunsFromTrajectories(
+        bag, m.samples, *file_waypoints, names, options.commanded_topic, warnings);
+    if (!from_trajectories.ok()) {
+      return from_trajectories.status();
+    }
+    windows = std::move(from_trajectories).value();
   } else if (file_waypoints->empty()) {
     return InvalidArgument(
         "{}: no commanded trajectory on {}: give the task's waypoints (--waypoints)", bag_path,
@@ -688,10 +730,16 @@ StatusOr<Matched> MatchBag(const std::string& bag_path, const io::BagContents& b
     windows = RunsFromPauses(m.samples, *file_waypoints, options);
   }
   if (windows.empty()) {
-    return InvalidArgument("{}: no run reaches the first waypoint within {} rad", bag_path,
+    return InvalidArgument("{}: no run: the robot never moves by more than {} rad", bag_path,
                            options.tolerance);
   }
   m.task = file_waypoints->empty() ? windows.front().waypoints : *file_waypoints;
+  for (size_t r = 0; r < windows.size(); ++r) {
+    if (windows[r].waypoints.empty() || windows[r].waypoints.size() != m.task.size()) {
+      return InvalidArgument("{}: run {} has {} waypoints, the task {}", bag_path, r,
+                             windows[r].waypoints.size(), m.task.size());
+    }
+  }
   StatusOr<std::vector<RunMatch>> runs = MatchRuns(windows, m.samples, bag, options);
   if (!runs.ok()) {
     return runs.status();
@@ -812,6 +860,14 @@ StatusOr<BagImportSummary> ImportBagSession(const std::string& bag_path,
   const std::string inputs = *staging + ".inputs";
   BagImportSummary summary;
   Status done = BuildSession(bag_path, *bag, options, *staging, inputs, &summary);
+  // Each warning once (the joint names of every trajectory, say).
+  std::vector<std::string> warnings;
+  for (std::string& w : summary.warnings) {
+    if (std::find(warnings.begin(), warnings.end(), w) == warnings.end()) {
+      warnings.push_back(std::move(w));
+    }
+  }
+  summary.warnings = std::move(warnings);
   if (done.ok()) {
     std::error_code ec;
     fs::remove(out_session_dir, ec);

@@ -235,8 +235,10 @@ io::ImageMessage CellImage(int i, int64_t stamp, const std::string& encoding) {
 
 // Writes the bag; `short_of` > 0 makes run 1 stop that far (rad, joint 1)
 // short of waypoint 2.
+// With `trajectories`, each run starts with its commanded trajectory, its
+// joints named as the rig's but in reverse order.
 CellBag WriteCellBag(const std::string& path, const std::string& encoding, double short_of = 0.0,
-                     uint32_t info_width = 16) {
+                     uint32_t info_width = 16, bool trajectories = false) {
   io::BagWriter bag;
   EXPECT_EQ(bag.Open(path, io::Compression::kNone), "");
   std::vector<std::string> names;
@@ -249,6 +251,16 @@ CellBag WriteCellBag(const std::string& path, const std::string& encoding, doubl
   path_writer.t += kPause;
   CellBag cell;
   for (int run = 0; run < 2; ++run) {
+    if (trajectories) {
+      io::JointTrajectoryMessage command{path_writer.t, BagTestSession::JointNames(), {}};
+      std::reverse(command.names.begin(), command.names.end());
+      for (const JointVector& q : task) {
+        std::vector<double> p(q.data(), q.data() + q.size());
+        std::reverse(p.begin(), p.end());
+        command.points.push_back({p, 0});
+      }
+      bag.WriteJointTrajectory(kBagCommandedTopic, command);
+    }
     cell.rests.emplace_back();
     for (size_t k = 0; k < task.size(); ++k) {
       JointVector target = task[k];
@@ -473,6 +485,26 @@ TEST(BagImport, MissingTopicsAndWrongTypesNameTheTopic) {
   no_rig.rig = "";
   EXPECT_THAT(ImportError(tmp / "cell.bag", no_rig, tmp / "d"),
               HasSubstr("no rig (/vilc/rig is missing): give the rig file (--rig)"));
+}
+
+// The commanded trajectories give the runs and their waypoints, their
+// joints mapped to the rig's by name.
+TEST(BagImport, CommandedTrajectoriesGiveTheRunsAndWaypointsByJointName) {
+  testing::TempDir tmp;
+  WriteCellBag(tmp / "cell.bag", "mono8", 0.0, 16, true);
+  StatusOr<BagImportSummary> summary = ImportBagSession(tmp / "cell.bag", CellOptions(), tmp / "s");
+  ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+  EXPECT_EQ(summary->runs, 2);
+  ASSERT_EQ(summary->warnings.size(), 1U);  // the joint states' names only
+  EXPECT_THAT(summary->warnings[0], HasSubstr("/joint_states: joints [rob1_1"));
+  StatusOr<JointTable> task = ReadJointTable(tmp / "s/inputs/trajectory.csv");
+  ASSERT_TRUE(task.ok());
+  EXPECT_EQ(task->joints, BagTestSession::Command(0));
+  StatusOr<Session> session = Session::Open(tmp / "s", SessionAccess::kRead);
+  ASSERT_TRUE(session.ok());
+  StatusOr<RunRecord> record = session->ReadRecord(1, BagTestSession::kWaypoints, 6);
+  ASSERT_TRUE(record.ok()) << record.status().ToString();
+  EXPECT_EQ(record->joints.joints, BagTestSession::Command(0));
 }
 
 }  // namespace

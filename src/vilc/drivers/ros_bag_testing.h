@@ -84,7 +84,7 @@ class BagTestSession {
     }
     return times;
   }
-  std::vector<std::string> JointNames() const {
+  static std::vector<std::string> JointNames() {
     StatusOr<Rig> rig = LoadRig(kConfigs + "/rigs/irb120_photonfocus.yaml");
     std::vector<std::string> names;
     for (const Joint& j : rig->robot.joints()) {

@@ -18,7 +18,9 @@
 // robot rests at that nearest approach, the middle of the rest); its image
 // is the one nearest in time, at most max_image_offset_s away. A waypoint
 // that is not reached, or has no image, is an error listing every such
-// waypoint: nothing is guessed.
+// waypoint: nothing is guessed. Joint names (joint states, trajectories) are
+// matched to the rig's, or taken in order with a warning when they differ
+// and their count is the rig's.
 //
 // Images are converted to 8-bit grey, each conversion a warning with its
 // count: bayer_* demosaiced (OpenCV), mono16 scaled (v / 256), rgb8, bgr8,

@@ -507,5 +507,32 @@ TEST(BagImport, CommandedTrajectoriesGiveTheRunsAndWaypointsByJointName) {
   EXPECT_EQ(record->joints.joints, BagTestSession::Command(0));
 }
 
+// A URDF robot travels as /robot_description, and the imported rig names
+// the session's copy of it.
+TEST(BagImport, AUrdfRobotTravelsAsTheRobotDescription) {
+  testing::TempDir tmp;
+  const std::string urdf = testing::kConfigs + "/robots/irb120.urdf";
+  const std::string rig_file =
+      tmp.Write("urdf_rig.yaml", fmt::format("robot: {}\ntip_link: tool0\nflange_from_camera:\n"
+                                             "  translation: [0.0, -0.06, 0.05]\n"
+                                             "  rotation_vector: [0.0, 0.0, -1.5707963267948966]\n",
+                                             urdf));
+  const BagTestSession session(tmp / "session", rig_file);
+  const std::string bag = tmp / "out.bag";
+  ASSERT_TRUE(ExportSessionBag(session.session(), bag).ok());
+  StatusOr<BagImportSummary> summary = ImportBagSession(bag, {}, tmp / "imported");
+  ASSERT_TRUE(summary.ok()) << summary.status().ToString();
+  StatusOr<std::string> copy = ReadTextFile(tmp / "imported/inputs/robot.urdf");
+  StatusOr<std::string> original = ReadTextFile(urdf);
+  ASSERT_TRUE(copy.ok() && original.ok());
+  EXPECT_EQ(*copy, *original);
+  StatusOr<Rig> imported = LoadRig(tmp / "imported/inputs/rig.yaml");
+  StatusOr<Rig> expected = LoadRig(rig_file);
+  ASSERT_TRUE(imported.ok() && expected.ok()) << imported.status().ToString();
+  EXPECT_EQ(imported->robot.num_joints(), 6);
+  JointVector q = BagTestSession::Command(0)[2];
+  EXPECT_EQ(imported->WorldFromCamera(q).matrix(), expected->WorldFromCamera(q).matrix());
+}
+
 }  // namespace
 }  // namespace vilc

@@ -30,7 +30,8 @@ class BagTestSession {
   static constexpr int kRuns = 3;
   static constexpr int kWaypoints = 4;
 
-  explicit BagTestSession(const std::string& dir) {
+  // `rig`: the rig file (default the shipped IRB 120 one).
+  explicit BagTestSession(const std::string& dir, const std::string& rig = "") {
     const std::filesystem::path files = std::filesystem::path(dir).parent_path() / "inputs_src";
     std::filesystem::create_directories(files);
     const std::string camera = (files / "small.yaml").string();
@@ -41,7 +42,7 @@ class BagTestSession {
     config.robot.driver = "files";
     config.camera_driver.driver = "files";
     config.camera = camera;
-    config.rig = kConfigs + "/rigs/irb120_photonfocus.yaml";
+    config.rig = rig.empty() ? kConfigs + "/rigs/irb120_photonfocus.yaml" : rig;
     config.trajectory = task;
     StatusOr<Session> session = CreateSession(dir, config);
     VILC_CHECK(session.ok(), "session: {}", session.status().ToString());

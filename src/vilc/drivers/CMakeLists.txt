@@ -73,3 +73,41 @@ target_compile_options(vilc_standin_abb PRIVATE ${ABB_HTTPLIB_CFLAGS_OTHER})
 vilc_add_test(NAME vilc_drivers_abb_test
   SRCS abb_rapid_test.cc abb_driver_test.cc
   DEPS vilc_standin_abb vilc_drivers)
+
+# Sessions as ROS 1 bags (ros_bag.h): Debian's rosbag_storage and the ROS 1
+# message headers, linked into vilc_rosbag_io alone, by their library paths
+# (their CMake configs need catkin). The message headers do not compile as
+# C++20, so ros_bag_io.cc, the only file that includes them, is a C++17
+# library of its own (in the unity build like the others, so that the
+# compilation database lists no C++17 entry among the sources that clang
+# tools would take the flags of other files from).
+find_path(VILC_ROSBAG_INCLUDE_DIR rosbag/bag.h REQUIRED)
+find_path(VILC_PLUGINLIB_INCLUDE_DIR pluginlib/class_loader.hpp PATH_SUFFIXES pluginlib REQUIRED)
+find_path(VILC_CLASS_LOADER_INCLUDE_DIR class_loader/class_loader.hpp PATH_SUFFIXES class_loader
+          REQUIRED)
+find_path(VILC_RCUTILS_INCLUDE_DIR rcutils/types.h PATH_SUFFIXES rcutils REQUIRED)
+find_path(VILC_RCPPUTILS_INCLUDE_DIR rcpputils/shared_library.hpp PATH_SUFFIXES rcpputils REQUIRED)
+find_path(VILC_AMENT_INDEX_INCLUDE_DIR ament_index_cpp/get_resource.hpp
+          PATH_SUFFIXES ament_index_cpp REQUIRED)
+set(vilc_rosbag_libs)
+foreach(lib rosbag_storage roscpp_serialization rostime cpp_common console_bridge boost_filesystem)
+  find_library(VILC_ROS_${lib}_LIBRARY ${lib} REQUIRED)
+  list(APPEND vilc_rosbag_libs ${VILC_ROS_${lib}_LIBRARY})
+endforeach()
+vilc_add_library(NAME vilc_rosbag_io
+  SRCS ros_bag_io.cc
+  PRIVATE_DEPS ${vilc_rosbag_libs})
+set_target_properties(vilc_rosbag_io PROPERTIES CXX_STANDARD 17)
+target_include_directories(vilc_rosbag_io SYSTEM PRIVATE
+  ${VILC_PLUGINLIB_INCLUDE_DIR} ${VILC_CLASS_LOADER_INCLUDE_DIR} ${VILC_RCUTILS_INCLUDE_DIR}
+  ${VILC_RCPPUTILS_INCLUDE_DIR} ${VILC_AMENT_INDEX_INCLUDE_DIR})
+vilc_add_library(NAME vilc_rosbag
+  SRCS ros_bag.cc ros_bag_import.cc
+  DEPS vilc_drivers vilc_experiment vilc_session vilc_camera vilc_robot vilc_geometry vilc_util
+       ${OpenCV_LIBS}
+  PRIVATE_DEPS vilc_rosbag_io yaml-cpp nlohmann_json::nlohmann_json)
+
+# Export to a bag read back by Debian's Python rosbag, import, bad bags.
+vilc_add_test(NAME vilc_rosbag_test
+  SRCS ros_bag_test.cc
+  DEPS vilc_rosbag vilc_rosbag_io)

@@ -7,6 +7,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <unistd.h>
 
 #include <filesystem>
@@ -37,10 +39,11 @@ constexpr double kJointToleranceRad = (0.5e-4 + 2.0 * kHalfUlpDegrees) * kRadPer
 // The times: half of the 4th decimal, the float's half ulp below 32 s, and
 // the timing's change with the rounded command (a few microseconds).
 constexpr double kTimeToleranceS = 0.5e-4 + 0x1p-20 + 5e-6;
-// Short call timeouts in the fault tests: the slow fault delays answers by
-// more than this.
-constexpr double kFaultTimeoutS = 0.2;
-constexpr double kSlowDelayS = 0.4;
+// Call timeouts in the slow-controller test: long enough for a loaded or
+// sanitized build to answer every normal call, and the slow fault delays
+// answers by more than this.
+constexpr double kFaultTimeoutS = 1.0;
+constexpr double kSlowDelayS = 2.0;
 
 class AbbDriverTest : public ::testing::Test {
  protected:
@@ -231,7 +234,9 @@ TEST_F(AbbDriverTest, ASlowControllerTimesOut) {
   StatusOr<std::optional<RobotMotion>> failed = driver->Execute(Plan(1));
   ASSERT_FALSE(failed.ok());
   EXPECT_EQ(failed.status().message(),
-            Prefix() + "no answer within 0.2 s to GET /rw/rapid/execution?json=1 (timeout_s)");
+            Prefix() + fmt::format("no answer within {} s to GET /rw/rapid/execution?json=1 "
+                                   "(timeout_s)",
+                                   kFaultTimeoutS));
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   // The answers the driver gave up on drain before the next run.
   std::this_thread::sleep_for(std::chrono::duration<double>(kSlowDelayS + 0.1));

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <unistd.h>
 
 #include <filesystem>
@@ -26,7 +28,9 @@ using ::testing::StartsWith;
 // (uptime + t), which rounds t to the spacing of doubles near the uptime.
 constexpr double kJointTolerance = 0.0;
 constexpr double kTimeTolerance = 1e-9;  // s
-constexpr double kFaultTimeout = 0.3;    // s: the driver's timeout in the fault tests
+// s: the driver's timeout in the fault tests, long enough for a loaded or
+// sanitized build's stand-in to stream without a gap that long.
+constexpr double kFaultTimeout = 1.5;
 
 // A blend radius at the interior waypoints (m): the stand-in runs the cell fly-by.
 constexpr double kFlyByBlend = 0.01;
@@ -296,14 +300,15 @@ TEST_F(UrDriverTest, ProtectiveStopNeedsTheOperatorToUnlock) {
 }
 
 TEST_F(UrDriverTest, SlowControllerTimesOutAndTheRunResumes) {
-  StartStandIn({{StandInFaultKind::kSlow, -1, 4, 1.0}});
+  StartStandIn({{StandInFaultKind::kSlow, -1, 4, 2.0 * kFaultTimeout}});
   std::unique_ptr<UrRobotDriver> driver = Driver(Options(kFaultTimeout));
   StatusOr<std::optional<RobotMotion>> failed = driver->Execute(Plan(1));
   ASSERT_FALSE(failed.ok());
-  EXPECT_EQ(failed.status().message(),
-            Where() +
-                ": timeout at waypoint 4 (4 of 23 waypoints reached): no RTDE data package "
-                "for 0.3 s; the program was stopped over the dashboard");
+  EXPECT_EQ(
+      failed.status().message(),
+      Where() + fmt::format(": timeout at waypoint 4 (4 of 23 waypoints reached): no RTDE data "
+                            "package for {} s; the program was stopped over the dashboard",
+                            kFaultTimeout));
   EXPECT_EQ(driver->State().health, DriverHealth::kFault);
   ExpectRunSucceeds(*driver, 1);
 }

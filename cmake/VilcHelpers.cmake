@@ -30,8 +30,12 @@ if(VILC_SANITIZE)
   # `pointer-overflow` (pointer arithmetic that wraps).
   set(vilc_sanitizers -fsanitize=address,undefined
                       -fno-sanitize=alignment,null,pointer-overflow)
+  # GCC's -Wmaybe-uninitialized is unreliable under -fsanitize (the GCC
+  # manual says so): at -O1 with ASan it flags libstdc++'s own std::regex
+  # compiler (regex_automaton.h, std::function moved out of a _State). The
+  # release build keeps the warning.
   add_compile_options(${vilc_sanitizers} -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined)
+                      -fno-sanitize-recover=undefined -Wno-maybe-uninitialized)
   add_link_options(${vilc_sanitizers})
   add_compile_definitions(VILC_SANITIZED=1)
   # Under ASan, Eigen stops trusting malloc's 16-byte alignment and pads its

@@ -23,6 +23,7 @@ StatusOr<int> RunProgram(const std::string& program, const std::vector<std::stri
   std::vector<std::string> strings{program};
   strings.insert(strings.end(), args.begin(), args.end());
   std::vector<char*> argv;
+  argv.reserve(strings.size() + 1);
   for (std::string& s : strings) {
     argv.push_back(s.data());
   }

@@ -12,7 +12,11 @@ Status CheckNode(const YAML::Node& node, const std::string& path, const std::str
     std::set<std::string> keys;
     for (const auto& entry : node) {
       const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : "(complex key)";
-      const std::string here = path.empty() ? key : path + "." + key;
+      std::string here = path;
+      if (!here.empty()) {
+        here += '.';
+      }
+      here += key;
       if (!keys.insert(key).second) {
         return ParseError("{}:{}: key '{}' is given twice", source, entry.first.Mark().line + 1,
                           here);
@@ -23,7 +27,11 @@ Status CheckNode(const YAML::Node& node, const std::string& path, const std::str
     }
   } else if (node.IsSequence()) {
     for (size_t i = 0; i < node.size(); ++i) {
-      if (Status s = CheckNode(node[i], path + "[" + std::to_string(i) + "]", source); !s.ok()) {
+      std::string here = path;
+      here += '[';
+      here += std::to_string(i);
+      here += ']';
+      if (Status s = CheckNode(node[i], here, source); !s.ok()) {
         return s;
       }
     }

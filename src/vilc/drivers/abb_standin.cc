@@ -141,7 +141,7 @@ struct ElogMessage {
 class AbbStandInImpl : public AbbStandIn {
  public:
   AbbStandInImpl(StandInOptions options, int robotware)
-      : options_(std::move(options)), robotware_(robotware) {
+      : options_(std::move(options)), robotware_(robotware), cells_(options_.scenario) {
     faults_fired_.assign(options_.faults.size(), false);
   }
   ~AbbStandInImpl() override {
@@ -251,8 +251,7 @@ class AbbStandInImpl : public AbbStandIn {
 
   std::mutex executor_mutex_;
   std::thread executor_;
-  std::mutex cell_mutex_;
-  std::map<std::pair<float, int>, std::unique_ptr<SimulatedCell>> cells_;
+  StandInCells cells_;
 };
 
 Status AbbStandInImpl::Serve() {
@@ -668,31 +667,11 @@ void AbbStandInImpl::ElogAnswer(httplib::Response& res) {
 // The program's cell: the scenario at the program's speed, with the profile
 // its zone asks for.
 StatusOr<const SimulatedCell*> AbbStandInImpl::CellFor(const RapidProgram& program) {
-  StatusOr<std::string> zone_of = ProgramZone(program);
-  if (!zone_of.ok()) {
-    return zone_of.status();
+  StatusOr<std::string> zone = ProgramZone(program);
+  if (!zone.ok()) {
+    return zone.status();
   }
-  const std::string& zone = *zone_of;
-  Scenario scenario = options_.scenario;
-  scenario.timing.speed_override = static_cast<double>(program.speed_percent) / 100.0;
-  if (zone != "fine") {
-    scenario.timing.profile = TimingProfile::kQuinticFlyBy;
-  } else if (scenario.timing.profile == TimingProfile::kQuinticFlyBy) {
-    scenario.timing.profile = TimingProfile::kQuinticStopAndGo;
-  }
-  std::lock_guard lock(cell_mutex_);
-  const std::pair<float, int> key(static_cast<float>(program.speed_percent),
-                                  static_cast<int>(scenario.timing.profile));
-  auto it = cells_.find(key);
-  if (it == cells_.end()) {
-    StatusOr<std::unique_ptr<SimulatedCell>> cell =
-        SimulatedCell::Create(scenario, /*render=*/false);
-    if (!cell.ok()) {
-      return cell.status();
-    }
-    it = cells_.emplace(key, std::move(cell).value()).first;
-  }
-  return static_cast<const SimulatedCell*>(it->second.get());
+  return cells_.For(static_cast<double>(program.speed_percent) / 100.0, *zone != "fine");
 }
 
 void AbbStandInImpl::EndProgram(int type, int code, const std::string& title,

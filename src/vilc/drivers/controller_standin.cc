@@ -37,6 +37,28 @@ const char* StandInFaultName(StandInFaultKind kind) {
   return "unknown";
 }
 
+StatusOr<const SimulatedCell*> StandInCells::For(double speed_override, bool fly_by) {
+  Scenario scenario = scenario_;
+  scenario.timing.speed_override = speed_override;
+  if (fly_by) {
+    scenario.timing.profile = TimingProfile::kQuinticFlyBy;
+  } else if (scenario.timing.profile == TimingProfile::kQuinticFlyBy) {
+    scenario.timing.profile = TimingProfile::kQuinticStopAndGo;
+  }
+  std::lock_guard lock(mutex_);
+  const std::pair<double, int> key(speed_override, static_cast<int>(scenario.timing.profile));
+  auto it = cells_.find(key);
+  if (it == cells_.end()) {
+    StatusOr<std::unique_ptr<SimulatedCell>> cell =
+        SimulatedCell::Create(scenario, /*render=*/false);
+    if (!cell.ok()) {
+      return cell.status();
+    }
+    it = cells_.emplace(key, std::move(cell).value()).first;
+  }
+  return static_cast<const SimulatedCell*>(it->second.get());
+}
+
 StatusOr<StandInFault> ParseStandInFault(const std::string& text) {
   const size_t end = text.find_first_of("@:+");
   const std::string name = text.substr(0, end);

@@ -15,10 +15,12 @@
 
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include "vilc/sim/scenario.h"
+#include "vilc/sim/simulated_cell.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
@@ -56,6 +58,21 @@ struct StandInOptions {
   // as the simulation goes, 1 in real time.
   double time_scale = 0.0;
   std::vector<StandInFault> faults;
+};
+
+// The cells a stand-in runs its programs on: its scenario at a program's
+// speed override, passing the waypoints on the fly or stopping at each (the
+// scenario's stop-and-go profile; quintic stop-and-go when the scenario
+// flies by). Each is made once, without rendering, and kept; thread-safe.
+class StandInCells {
+ public:
+  explicit StandInCells(Scenario scenario) : scenario_(std::move(scenario)) {}
+  StatusOr<const SimulatedCell*> For(double speed_override, bool fly_by);
+
+ private:
+  Scenario scenario_;
+  std::mutex mutex_;
+  std::map<std::pair<double, int>, std::unique_ptr<SimulatedCell>> cells_;
 };
 
 class ControllerStandIn {

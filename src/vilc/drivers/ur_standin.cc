@@ -140,7 +140,7 @@ struct RtdeSessionState {
 class UrStandInImpl : public UrStandIn {
  public:
   UrStandInImpl(StandInOptions options, UrStandInConfig config)
-      : options_(std::move(options)), config_(config) {}
+      : options_(std::move(options)), config_(config), cells_(options_.scenario) {}
   ~UrStandInImpl() override { Stop(); }
 
   Status Start();
@@ -186,9 +186,8 @@ class UrStandInImpl : public UrStandIn {
   StandInOptions options_;
   UrStandInConfig config_;
   std::unique_ptr<SimulatedCell> cell_;
-  // The cells of the (speed override in 1e-6, profile) programs asked for.
-  mutable std::mutex cells_mutex_;
-  mutable std::map<std::pair<int64_t, int>, std::unique_ptr<SimulatedCell>> cells_;
+  // The cells of the programs' speed overrides and profiles.
+  mutable StandInCells cells_;
   std::map<std::string, int> ports_;
   struct ListenSocket {
     std::string role;
@@ -562,10 +561,10 @@ StatusOr<int64_t> UrSpeedOverrideMicros(const UrScriptProgram& p, const JointVec
   return micros;
 }
 
-// The profile the blend radii ask for: r = 0 at every interior waypoint
-// stops at each (stop-and-go), r > 0 at every one passes them (fly-by); the
-// last move stops.
-StatusOr<TimingProfile> UrProfileOf(const UrScriptProgram& p, TimingProfile scenario_profile) {
+// Whether the blend radii ask to pass the waypoints on the fly: r = 0 at
+// every interior waypoint stops at each (stop-and-go), r > 0 at every one
+// passes them (fly-by); the last move stops.
+StatusOr<bool> UrFliesBy(const UrScriptProgram& p) {
   const UrScriptMove& last = p.moves.back();
   if (last.r != 0.0) {
     return InvalidArgument("line {}: the last movej blends (r = {}): the run ends at rest",
@@ -580,11 +579,7 @@ StatusOr<TimingProfile> UrProfileOf(const UrScriptProgram& p, TimingProfile scen
           p.moves[i].line, p.moves[i].r, blend ? ">" : "=");
     }
   }
-  if (blend) {
-    return TimingProfile::kQuinticFlyBy;
-  }
-  return scenario_profile == TimingProfile::kQuinticFlyBy ? TimingProfile::kQuinticStopAndGo
-                                                          : scenario_profile;
+  return blend;
 }
 
 StatusOr<const SimulatedCell*> UrStandInImpl::CellFor(const UrScriptProgram& p) const {
@@ -592,25 +587,11 @@ StatusOr<const SimulatedCell*> UrStandInImpl::CellFor(const UrScriptProgram& p) 
   if (!micros.ok()) {
     return micros.status();
   }
-  Scenario scenario = options_.scenario;
-  StatusOr<TimingProfile> profile = UrProfileOf(p, scenario.timing.profile);
-  if (!profile.ok()) {
-    return profile.status();
+  StatusOr<bool> fly_by = UrFliesBy(p);
+  if (!fly_by.ok()) {
+    return fly_by.status();
   }
-  scenario.timing.speed_override = static_cast<double>(*micros) / 1e6;
-  scenario.timing.profile = *profile;
-  std::lock_guard lock(cells_mutex_);
-  const std::pair<int64_t, int> key(*micros, static_cast<int>(*profile));
-  auto it = cells_.find(key);
-  if (it == cells_.end()) {
-    StatusOr<std::unique_ptr<SimulatedCell>> cell =
-        SimulatedCell::Create(scenario, /*render=*/false);
-    if (!cell.ok()) {
-      return cell.status();
-    }
-    it = cells_.emplace(key, std::move(cell).value()).first;
-  }
-  return static_cast<const SimulatedCell*>(it->second.get());
+  return cells_.For(static_cast<double>(*micros) / 1e6, *fly_by);
 }
 
 StatusOr<Running> UrStandInImpl::Prepare(const UrScriptProgram& p, double frequency) const {

@@ -171,19 +171,11 @@ Status DemoPlan::Validate() const {
 }
 
 StatusOr<DemoPlan> LoadDemoPlan(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
-  if (!text.ok()) {
-    return text.status();
+  StatusOr<YAML::Node> loaded = LoadYamlFile(path);
+  if (!loaded.ok()) {
+    return loaded.status();
   }
-  YAML::Node root;
-  try {
-    root = YAML::Load(*text);
-  } catch (const YAML::Exception& e) {
-    return ParseError("{}: {}", path, e.what());
-  }
-  if (Status s = CheckNoDuplicateKeys(root, path); !s.ok()) {
-    return s;
-  }
+  YAML::Node root = *loaded;
   if (!root.IsMap()) {
     return ParseError("{}: a demo plan must be a YAML map", path);
   }

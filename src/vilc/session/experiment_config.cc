@@ -331,15 +331,11 @@ Status ExperimentConfig::Validate() const {
 
 StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const std::string& source,
                                                  const std::string& base_dir) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    return ParseError("{}: {}", source, e.what());
+  StatusOr<YAML::Node> loaded = LoadYaml(text, source);
+  if (!loaded.ok()) {
+    return loaded.status();
   }
-  if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
-    return s;
-  }
+  YAML::Node root = *loaded;
   if (!root.IsMap()) {
     return ParseError("{}: an experiment configuration must be a YAML map", source);
   }

@@ -228,15 +228,11 @@ const SceneObject* Scene::FindContaining(const Eigen::Vector3d& point_in_world,
 
 StatusOr<Scene> ParseScene(const std::string& text, const std::string& source,
                            const std::string& base_dir) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    return ParseError("{}: {}", source, e.what());
+  StatusOr<YAML::Node> loaded = LoadYaml(text, source);
+  if (!loaded.ok()) {
+    return loaded.status();
   }
-  if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
-    return s;
-  }
+  YAML::Node root = *loaded;
   if (!root.IsMap()) {
     return ParseError("{}: a scene file must be a map with 'name' and 'objects'", source);
   }

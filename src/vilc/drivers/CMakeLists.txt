@@ -101,6 +101,22 @@ set_target_properties(vilc_rosbag_io PROPERTIES CXX_STANDARD 17)
 target_include_directories(vilc_rosbag_io SYSTEM PRIVATE
   ${VILC_PLUGINLIB_INCLUDE_DIR} ${VILC_CLASS_LOADER_INCLUDE_DIR} ${VILC_RCUTILS_INCLUDE_DIR}
   ${VILC_RCPPUTILS_INCLUDE_DIR} ${VILC_AMENT_INDEX_INCLUDE_DIR})
+
+# The link to a ROS 1 graph (ros_link.h): roscpp, C++17 like vilc_rosbag_io
+# and for the same reason, linked by library paths (roscpp's CMake config
+# needs catkin).
+find_path(VILC_ROSCPP_INCLUDE_DIR ros/node_handle.h REQUIRED)
+find_path(VILC_STD_SRVS_INCLUDE_DIR std_srvs/Trigger.h REQUIRED)
+set(vilc_roscpp_libs)
+foreach(lib roscpp rosconsole roscpp_serialization rostime xmlrpcpp cpp_common boost_system
+            boost_thread boost_chrono)
+  find_library(VILC_ROS_${lib}_LIBRARY ${lib} REQUIRED)
+  list(APPEND vilc_roscpp_libs ${VILC_ROS_${lib}_LIBRARY})
+endforeach()
+vilc_add_library(NAME vilc_ros_io
+  SRCS ros_link.cc
+  PRIVATE_DEPS ${vilc_roscpp_libs})
+set_target_properties(vilc_ros_io PROPERTIES CXX_STANDARD 17)
 vilc_add_library(NAME vilc_rosbag
   SRCS ros_bag.cc ros_bag_import.cc
   DEPS vilc_drivers vilc_experiment vilc_session vilc_camera vilc_robot vilc_geometry vilc_util

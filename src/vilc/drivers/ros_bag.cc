@@ -256,7 +256,7 @@ void WriteCommand(const ExportContext& ctx, const RunData& run, int64_t base,
   trajectory.stamp_ns = base;
   trajectory.names = ctx.joint_names;
   for (size_t k = 0; k < run.command.size(); ++k) {
-    trajectory.points.push_back({ToVector(run.command[k]), Nanos(times[k])});
+    trajectory.points.push_back({ToVector(run.command[k]), Nanos(times[k]), {}});
   }
   ctx.writer->WriteJointTrajectory(kBagCommandedTopic, trajectory);
 }
@@ -278,7 +278,7 @@ void WriteWaypoint(const ExportContext& ctx, const RunData& run, size_t k, int64
   info.stamp_ns = stamp;
   ctx.writer->WriteCameraInfo(kBagCameraInfoTopic, info);
   ctx.writer->WriteJointState(kBagJointTopic,
-                              {stamp, ctx.joint_names, ToVector(run.record.joints.joints[k])});
+                              {stamp, ctx.joint_names, ToVector(run.record.joints.joints[k]), {}});
   if (!run.record.true_camera_poses.empty()) {
     const io::PoseValues pose = ValuesOf(run.record.true_camera_poses[k].pose);
     ctx.writer->WritePose(kBagTruePoseTopic, {stamp, kWorldFrame, "", pose});

@@ -1,6 +1,8 @@
 // Compiled as C++17, a library of its own (ros_bag_io.h says why).
 #include "vilc/drivers/ros_bag_io.h"
 
+#include "vilc/drivers/ros_msg_convert.h"
+
 #include <geometry_msgs/PoseStamped.h>
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
@@ -22,45 +24,10 @@
 namespace vilc::rosbag_io {
 namespace {
 
-ros::Time TimeOf(int64_t stamp_ns) {
-  ros::Time t;
-  t.fromNSec(static_cast<uint64_t>(stamp_ns));
-  return t;
-}
-
-int64_t NanosOf(const ros::Time& t) { return static_cast<int64_t>(t.toNSec()); }
-
-ros::Duration DurationOf(int64_t ns) {
-  ros::Duration d;
-  d.fromNSec(ns);
-  return d;
-}
-
-std_msgs::Header HeaderOf(int64_t stamp_ns, const std::string& frame_id) {
-  std_msgs::Header header;
-  header.stamp = TimeOf(stamp_ns);
-  header.frame_id = frame_id;
-  return header;
-}
-
-geometry_msgs::Pose PoseOf(const PoseValues& v) {
-  geometry_msgs::Pose p;
-  p.position.x = v.position[0];
-  p.position.y = v.position[1];
-  p.position.z = v.position[2];
-  p.orientation.x = v.orientation_xyzw[0];
-  p.orientation.y = v.orientation_xyzw[1];
-  p.orientation.z = v.orientation_xyzw[2];
-  p.orientation.w = v.orientation_xyzw[3];
-  return p;
-}
-
-PoseValues ValuesOf(const geometry_msgs::Pose& p) {
-  PoseValues v;
-  v.position = {p.position.x, p.position.y, p.position.z};
-  v.orientation_xyzw = {p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w};
-  return v;
-}
+using convert::FromRos;
+using convert::NanosOf;
+using convert::TimeOf;
+using convert::ToRos;
 
 ::rosbag::CompressionType CompressionOf(Compression c) {
   switch (c) {
@@ -105,81 +72,30 @@ std::string BagWriter::Open(const std::string& path, Compression compression) {
 }
 
 void BagWriter::WriteImage(const std::string& topic, const ImageMessage& m) {
-  impl_->Guard([&] {
-    sensor_msgs::Image msg;
-    msg.header = HeaderOf(m.stamp_ns, m.frame_id);
-    msg.width = m.width;
-    msg.height = m.height;
-    msg.step = m.step;
-    msg.encoding = m.encoding;
-    msg.is_bigendian = m.big_endian ? 1 : 0;
-    msg.data = m.data;
-    impl_->bag.write(topic, msg.header.stamp, msg);
-  });
+  impl_->Guard([&] { impl_->bag.write(topic, TimeOf(m.stamp_ns), ToRos(m)); });
 }
 
 void BagWriter::WriteCameraInfo(const std::string& topic, const CameraInfoMessage& m) {
-  impl_->Guard([&] {
-    sensor_msgs::CameraInfo msg;
-    msg.header = HeaderOf(m.stamp_ns, m.frame_id);
-    msg.width = m.width;
-    msg.height = m.height;
-    msg.distortion_model = m.distortion_model;
-    msg.D = m.d;
-    std::copy(m.k.begin(), m.k.end(), msg.K.begin());
-    std::copy(m.r.begin(), m.r.end(), msg.R.begin());
-    std::copy(m.p.begin(), m.p.end(), msg.P.begin());
-    impl_->bag.write(topic, msg.header.stamp, msg);
-  });
+  impl_->Guard([&] { impl_->bag.write(topic, TimeOf(m.stamp_ns), ToRos(m)); });
 }
 
 void BagWriter::WriteJointState(const std::string& topic, const JointStateMessage& m) {
-  impl_->Guard([&] {
-    sensor_msgs::JointState msg;
-    msg.header = HeaderOf(m.stamp_ns, "");
-    msg.name = m.names;
-    msg.position = m.positions;
-    impl_->bag.write(topic, msg.header.stamp, msg);
-  });
+  impl_->Guard([&] { impl_->bag.write(topic, TimeOf(m.stamp_ns), ToRos(m)); });
 }
 
 void BagWriter::WriteJointTrajectory(const std::string& topic, const JointTrajectoryMessage& m) {
-  impl_->Guard([&] {
-    trajectory_msgs::JointTrajectory msg;
-    msg.header = HeaderOf(m.stamp_ns, "");
-    msg.joint_names = m.names;
-    for (const TrajectoryPoint& p : m.points) {
-      trajectory_msgs::JointTrajectoryPoint point;
-      point.positions = p.positions;
-      point.time_from_start = DurationOf(p.time_from_start_ns);
-      msg.points.push_back(point);
-    }
-    impl_->bag.write(topic, msg.header.stamp, msg);
-  });
+  impl_->Guard([&] { impl_->bag.write(topic, TimeOf(m.stamp_ns), ToRos(m)); });
 }
 
 void BagWriter::WritePose(const std::string& topic, const PoseMessage& m) {
-  impl_->Guard([&] {
-    geometry_msgs::PoseStamped msg;
-    msg.header = HeaderOf(m.stamp_ns, m.frame_id);
-    msg.pose = PoseOf(m.pose);
-    impl_->bag.write(topic, msg.header.stamp, msg);
-  });
+  impl_->Guard([&] { impl_->bag.write(topic, TimeOf(m.stamp_ns), ToRos(m)); });
 }
 
 void BagWriter::WriteTf(const std::string& topic, const PoseMessage& m) {
   impl_->Guard([&] {
-    geometry_msgs::TransformStamped t;
-    t.header = HeaderOf(m.stamp_ns, m.frame_id);
-    t.child_frame_id = m.child_frame_id;
-    const geometry_msgs::Pose p = PoseOf(m.pose);
-    t.transform.translation.x = p.position.x;
-    t.transform.translation.y = p.position.y;
-    t.transform.translation.z = p.position.z;
-    t.transform.rotation = p.orientation;
     tf2_msgs::TFMessage msg;
-    msg.transforms.push_back(t);
-    impl_->bag.write(topic, t.header.stamp, msg);
+    msg.transforms.push_back(convert::TransformOf(m));
+    impl_->bag.write(topic, TimeOf(m.stamp_ns), msg);
   });
 }
 
@@ -203,59 +119,6 @@ std::string BagWriter::Close() {
 }
 
 namespace {
-
-ImageMessage FromRos(const sensor_msgs::Image& msg) {
-  ImageMessage m;
-  m.stamp_ns = NanosOf(msg.header.stamp);
-  m.frame_id = msg.header.frame_id;
-  m.width = msg.width;
-  m.height = msg.height;
-  m.step = msg.step;
-  m.encoding = msg.encoding;
-  m.big_endian = msg.is_bigendian != 0;
-  m.data = msg.data;
-  return m;
-}
-
-CameraInfoMessage FromRos(const sensor_msgs::CameraInfo& msg) {
-  CameraInfoMessage m;
-  m.stamp_ns = NanosOf(msg.header.stamp);
-  m.frame_id = msg.header.frame_id;
-  m.width = msg.width;
-  m.height = msg.height;
-  m.distortion_model = msg.distortion_model;
-  m.d = msg.D;
-  std::copy(msg.K.begin(), msg.K.end(), m.k.begin());
-  std::copy(msg.R.begin(), msg.R.end(), m.r.begin());
-  std::copy(msg.P.begin(), msg.P.end(), m.p.begin());
-  return m;
-}
-
-JointStateMessage FromRos(const sensor_msgs::JointState& msg) {
-  JointStateMessage m;
-  m.stamp_ns = NanosOf(msg.header.stamp);
-  m.names = msg.name;
-  m.positions = msg.position;
-  return m;
-}
-
-JointTrajectoryMessage FromRos(const trajectory_msgs::JointTrajectory& msg) {
-  JointTrajectoryMessage m;
-  m.stamp_ns = NanosOf(msg.header.stamp);
-  m.names = msg.joint_names;
-  for (const trajectory_msgs::JointTrajectoryPoint& p : msg.points) {
-    m.points.push_back({p.positions, static_cast<int64_t>(p.time_from_start.toNSec())});
-  }
-  return m;
-}
-
-PoseMessage FromRos(const geometry_msgs::PoseStamped& msg) {
-  PoseMessage m;
-  m.stamp_ns = NanosOf(msg.header.stamp);
-  m.frame_id = msg.header.frame_id;
-  m.pose = ValuesOf(msg.pose);
-  return m;
-}
 
 // The ROS type each kind of topic must have.
 template <typename T>

@@ -47,15 +47,17 @@ struct CameraInfoMessage {  // sensor_msgs/CameraInfo
   std::array<double, 12> p{};
 };
 
-struct JointStateMessage {  // sensor_msgs/JointState (positions only)
+struct JointStateMessage {  // sensor_msgs/JointState (no efforts)
   int64_t stamp_ns = 0;
   std::vector<std::string> names;
   std::vector<double> positions;
+  std::vector<double> velocities;  // empty when not reported
 };
 
 struct TrajectoryPoint {
   std::vector<double> positions;
   int64_t time_from_start_ns = 0;
+  std::vector<double> velocities;  // empty: not given
 };
 
 struct JointTrajectoryMessage {  // trajectory_msgs/JointTrajectory

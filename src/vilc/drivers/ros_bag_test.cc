@@ -214,7 +214,7 @@ struct PathWriter {
   }
   void Write(int64_t stamp) {
     bag->WriteJointState("/joint_states",
-                         {stamp, names, std::vector<double>(q.data(), q.data() + q.size())});
+                         {stamp, names, std::vector<double>(q.data(), q.data() + q.size()), {}});
   }
 };
 
@@ -257,7 +257,7 @@ CellBag WriteCellBag(const std::string& path, const std::string& encoding, doubl
       for (const JointVector& q : task) {
         std::vector<double> p(q.data(), q.data() + q.size());
         std::reverse(p.begin(), p.end());
-        command.points.push_back({p, 0});
+        command.points.push_back({p, 0, {}});
       }
       bag.WriteJointTrajectory(kBagCommandedTopic, command);
     }

@@ -1,15 +1,21 @@
 #include "vilc/app/session_commands.h"
 
+#include <pthread.h>
+#include <signal.h>
+
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "vilc/app/cli.h"
 #include "vilc/drivers/cell.h"
+#include "vilc/drivers/ros_node.h"
 #include "vilc/experiment/demo.h"
 #include "vilc/experiment/progress.h"
 #include "vilc/experiment/session_runner.h"
@@ -107,6 +113,20 @@ int RunDryRun(const ExperimentConfig& config, const RunArgs& args, std::ostream&
   return kExitOk;
 }
 
+// A session whose cell cannot be opened (e.g. a task outside the joint
+// limits, no ROS master) has run nothing: it is removed, so that the
+// corrected retry can make it (the directory itself stays if it existed).
+void UnmakeSession(const std::string& dir, bool existed) {
+  std::error_code ec;
+  if (existed) {
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+      std::filesystem::remove_all(entry.path(), ec);
+    }
+  } else {
+    std::filesystem::remove_all(dir, ec);
+  }
+}
+
 int RunRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
   StatusOr<ExperimentConfig> config = LoadExperimentConfig(args.config);
   if (!config.ok()) {
@@ -120,18 +140,7 @@ int RunRun(const RunArgs& args, std::ostream& out, std::ostream& err) {
   if (!session.ok()) {
     return Fail(err, session.status());
   }
-  // A session whose cell cannot be opened (e.g. a task outside the joint
-  // limits) has run nothing: it is removed, so the corrected retry can make it.
-  const auto unmake = [&args, existed] {
-    std::error_code ec;
-    if (existed) {
-      for (const auto& entry : std::filesystem::directory_iterator(args.out, ec)) {
-        std::filesystem::remove_all(entry.path(), ec);
-      }
-    } else {
-      std::filesystem::remove_all(args.out, ec);
-    }
-  };
+  const auto unmake = [&args, existed] { UnmakeSession(args.out, existed); };
   return Drive(std::move(session).value(), args.quiet, out, err, unmake);
 }
 
@@ -199,6 +208,81 @@ int RunDemoCommand(const DemoOptions& options, std::ostream& out, std::ostream& 
   return kExitOk;
 }
 
+struct RosArgs {
+  std::string config;   // a new session of this configuration in `session`
+  std::string session;  // else: the session to continue
+  bool paused = false;
+  bool quiet = false;
+};
+
+// `vilc ros`: the session as a ROS node. SIGINT and SIGTERM (blocked here,
+// before the node's threads start, and taken by a thread of their own) end
+// it after the step under way.
+int RunRos(const RosArgs& args, std::ostream& out, std::ostream& err) {
+  const auto open = [&args]() -> StatusOr<Session> {
+    if (args.config.empty()) {
+      return Session::Open(args.session);
+    }
+    StatusOr<ExperimentConfig> config = LoadExperimentConfig(args.config);
+    if (!config.ok()) {
+      return config.status();
+    }
+    return CreateSession(args.session, *config);
+  };
+  const bool existed = std::filesystem::exists(args.session);
+  StatusOr<Session> session = open();
+  if (!session.ok()) {
+    return Fail(err, session.status());
+  }
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  std::atomic<bool> interrupt{false};
+  std::thread waiter([&stop_signals, &interrupt] {
+    int signal = 0;
+    sigwait(&stop_signals, &signal);
+    interrupt = true;
+  });
+  ProgressPrinter printer(err, fmt::format("[{}] ", LawLabel(session->config())), args.quiet);
+  RosSessionOptions options;
+  options.autostart = !args.paused;
+  const SessionOutcome outcome =
+      RunRosSession(std::move(session).value(), options, std::ref(printer), &interrupt);
+  if (!interrupt) {
+    pthread_kill(waiter.native_handle(), SIGTERM);  // taken by its sigwait
+  }
+  waiter.join();
+  pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);
+  if (!outcome.ok()) {
+    if (outcome.failed_in == SessionPhase::kOpen && !args.config.empty()) {
+      UnmakeSession(args.session, existed);
+    }
+    return FailSession(err, outcome);
+  }
+  if (outcome.outcome != StepOutcome::kDone) {
+    out << fmt::format("stopped before run {}; `vilc ros --session {}` continues\n",
+                       outcome.next_run, outcome.session_dir);
+    return kExitOk;
+  }
+  out << fmt::format("session {} done: {} runs; report in {}\n", outcome.session_dir, outcome.runs,
+                     outcome.report_dir);
+  return kExitOk;
+}
+
+void RegisterRosCommand(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
+  auto args = std::make_shared<RosArgs>();
+  CLI::App* ros = app.add_subcommand(
+      "ros", "Run a learning session as a ROS 1 node (topics, services: docs/ros.md)");
+  ros->add_option("--config", args->config, "experiment YAML: a new session in --session");
+  ros->add_option("--session", args->session, "session directory (new with --config, else resumed)")
+      ->required();
+  ros->add_flag("--paused", args->paused, "wait for the ~start or ~step service");
+  ros->add_flag("--quiet", args->quiet, "no progress on stderr");
+  ros->callback([args, &out, &err, exit_code] { *exit_code = RunRos(*args, out, err); });
+}
+
 void RegisterRunCommands(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
   auto run_args = std::make_shared<RunArgs>();
   CLI::App* run = app.add_subcommand("run", "Run a learning experiment into a new session");
@@ -209,6 +293,7 @@ void RegisterRunCommands(CLI::App& app, std::ostream& out, std::ostream& err, in
                 "write the robot program of the reference run and its checks into --out, without "
                 "connecting (abb, ur)");
   run->callback([run_args, &out, &err, exit_code] { *exit_code = RunRun(*run_args, out, err); });
+  RegisterRosCommand(app, out, err, exit_code);
 
   auto resume_args = std::make_shared<SessionArgs>();
   CLI::App* resume = app.add_subcommand("resume", "Continue a session after an interruption");

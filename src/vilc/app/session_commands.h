@@ -4,6 +4,7 @@
 //
 //   vilc run --config experiment.yaml --out SESSION [--quiet]
 //   vilc resume SESSION [--quiet]
+//   vilc ros [--config experiment.yaml] --session SESSION [--paused] [--quiet]
 //   vilc report SESSION [--out DIR]
 //   vilc session next SESSION       (files driver: write the next command)
 //   vilc session update SESSION     (files driver: estimate the dropped run, write the next

@@ -7,8 +7,8 @@ pkg_check_modules(ARAVIS REQUIRED aravis-0.8)
 # clients over POSIX sockets, the URScript generator, the driver.
 set(VILC_DRIVERS_UR_SRCS ur_rtde.cc ur_script.cc ur_driver.cc)
 vilc_add_library(NAME vilc_drivers
-  SRCS driver.cc sim_driver.cc files_driver.cc cell.cc aravis_camera.cc camera_grab.cc
-    command_guard.cc controller_standin.cc ${VILC_DRIVERS_UR_SRCS}
+  SRCS driver.cc sim_driver.cc files_driver.cc cell.cc aravis_camera.cc camera_grab.cc ros_messages.cc
+    command_guard.cc controller_standin.cc ${VILC_DRIVERS_UR_SRCS} ros_driver.cc
   DEPS vilc_session vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util ${OpenCV_LIBS}
   PRIVATE_DEPS ${ARAVIS_LINK_LIBRARIES})
 target_include_directories(vilc_drivers SYSTEM PRIVATE ${ARAVIS_INCLUDE_DIRS})
@@ -117,11 +117,18 @@ vilc_add_library(NAME vilc_ros_io
   SRCS ros_link.cc
   PRIVATE_DEPS ${vilc_roscpp_libs})
 set_target_properties(vilc_ros_io PROPERTIES CXX_STANDARD 17)
+target_link_libraries(vilc_drivers PRIVATE vilc_ros_io)
 vilc_add_library(NAME vilc_rosbag
   SRCS ros_bag.cc ros_bag_import.cc
   DEPS vilc_drivers vilc_experiment vilc_session vilc_camera vilc_robot vilc_geometry vilc_util
        ${OpenCV_LIBS}
   PRIVATE_DEPS vilc_rosbag_io yaml-cpp nlohmann_json::nlohmann_json)
+
+# The learning loop as a ROS 1 node (ros_node.h).
+vilc_add_library(NAME vilc_ros
+  SRCS ros_node.cc
+  DEPS vilc_drivers vilc_experiment vilc_session vilc_util
+  PRIVATE_DEPS vilc_ros_io nlohmann_json::nlohmann_json)
 
 # Export to a bag read back by Debian's Python rosbag, import, bad bags.
 vilc_add_test(NAME vilc_rosbag_test

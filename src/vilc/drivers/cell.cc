@@ -7,6 +7,7 @@
 #include "vilc/drivers/abb_driver.h"
 #include "vilc/drivers/aravis_camera.h"
 #include "vilc/drivers/files_driver.h"
+#include "vilc/drivers/ros_driver.h"
 #include "vilc/drivers/sim_driver.h"
 #include "vilc/drivers/ur_driver.h"
 
@@ -74,6 +75,18 @@ StatusOr<std::unique_ptr<RobotDriver>> MakeRobotDriver(const DriverConfig& confi
     return std::unique_ptr<RobotDriver>(
         std::make_unique<UrRobotDriver>(std::move(options).value(), model.rig.robot, speed));
   }
+  if (config.driver == "ros") {
+    StatusOr<RosRobotOptions> options = RosRobotOptionsFromSettings(config);
+    if (!options.ok()) {
+      return options.status();
+    }
+    StatusOr<std::unique_ptr<RosRobotDriver>> ros =
+        RosRobotDriver::Create(std::move(options).value(), model.rig.robot, speed);
+    if (!ros.ok()) {
+      return ros.status();
+    }
+    return std::unique_ptr<RobotDriver>(std::move(ros).value());
+  }
   if (config.driver == "sim") {
     return std::unique_ptr<RobotDriver>(std::make_unique<SimRobotDriver>(stage));
   }
@@ -93,6 +106,14 @@ StatusOr<std::unique_ptr<CameraDriver>> MakeCameraDriver(
     }
     return std::unique_ptr<CameraDriver>(std::make_unique<AravisCameraDriver>(
         std::move(options).value(), camera.width, camera.height));
+  }
+  if (config.driver == "ros") {
+    StatusOr<RosCameraOptions> options = RosCameraOptionsFromSettings(config);
+    if (!options.ok()) {
+      return options.status();
+    }
+    return std::unique_ptr<CameraDriver>(
+        std::make_unique<RosCameraDriver>(std::move(options).value(), camera.width, camera.height));
   }
   if (config.driver == "sim") {
     return std::unique_ptr<CameraDriver>(std::make_unique<SimCameraDriver>(stage));

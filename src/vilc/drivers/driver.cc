@@ -34,4 +34,11 @@ Status RobotDriver::NotifyWaypointReached(int waypoint) const {
   return listener_(waypoint, HostNowNs());
 }
 
+Status RobotDriver::NotifyWaypointReached(int waypoint, int64_t reached_ns) const {
+  if (!listener_) {
+    return Status::Ok();
+  }
+  return listener_(waypoint, reached_ns);
+}
+
 }  // namespace vilc

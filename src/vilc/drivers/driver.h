@@ -104,8 +104,10 @@ class RobotDriver {
   virtual Status DryRun(const RunPlan& plan) const;
 
  protected:
-  // For drivers: reports waypoint `waypoint` reached now.
+  // For drivers: reports waypoint `waypoint` reached now, or at host time
+  // `reached_ns` (when the driver knows the instant from the robot's report).
   Status NotifyWaypointReached(int waypoint) const;
+  Status NotifyWaypointReached(int waypoint, int64_t reached_ns) const;
 
  private:
   WaypointListener listener_;

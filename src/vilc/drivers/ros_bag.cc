@@ -15,6 +15,7 @@
 #include "vilc/camera/camera_io.h"
 #include "vilc/drivers/cell.h"
 #include "vilc/drivers/ros_bag_io.h"
+#include "vilc/drivers/ros_messages.h"
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/util/file_io.h"
 
@@ -27,17 +28,6 @@ namespace io = rosbag_io;
 constexpr double kNanosPerSecond = 1e9;
 
 int64_t Nanos(double seconds) { return std::llround(seconds * kNanosPerSecond); }
-
-io::PoseValues ValuesOf(const Pose& pose) {
-  Eigen::Quaterniond q(pose.rotation());
-  if (q.w() < 0.0) {
-    q.coeffs() = -q.coeffs();
-  }
-  io::PoseValues v;
-  v.position = {pose.translation().x(), pose.translation().y(), pose.translation().z()};
-  v.orientation_xyzw = {q.x(), q.y(), q.z(), q.w()};
-  return v;
-}
 
 std::vector<double> ToVector(const JointVector& q) { return {q.data(), q.data() + q.size()}; }
 
@@ -266,7 +256,7 @@ void WriteDeviation(const ExportContext& ctx, const CameraDeviation& d, int64_t 
     ++ctx.summary->failed_deviations;
     return;
   }
-  const io::PoseValues pose = ValuesOf(d.current_from_reference);
+  const io::PoseValues pose = RosPoseValues(d.current_from_reference);
   ctx.writer->WritePose(kBagDeviationTopic, {stamp, kCameraFrame, "", pose});
   ctx.writer->WriteTf(kBagTfTopic, {stamp, kCameraFrame, kReferenceCameraFrame, pose});
   ++ctx.summary->deviations;
@@ -280,7 +270,7 @@ void WriteWaypoint(const ExportContext& ctx, const RunData& run, size_t k, int64
   ctx.writer->WriteJointState(kBagJointTopic,
                               {stamp, ctx.joint_names, ToVector(run.record.joints.joints[k]), {}});
   if (!run.record.true_camera_poses.empty()) {
-    const io::PoseValues pose = ValuesOf(run.record.true_camera_poses[k].pose);
+    const io::PoseValues pose = RosPoseValues(run.record.true_camera_poses[k].pose);
     ctx.writer->WritePose(kBagTruePoseTopic, {stamp, kWorldFrame, "", pose});
     ctx.writer->WriteTf(kBagTfTopic, {stamp, kWorldFrame, kCameraFrame, pose});
   }

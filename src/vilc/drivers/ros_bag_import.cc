@@ -12,10 +12,10 @@
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <opencv2/imgproc.hpp>
 
 #include "vilc/camera/camera_io.h"
 #include "vilc/drivers/ros_bag_io.h"
+#include "vilc/drivers/ros_messages.h"
 #include "vilc/experiment/session_runner.h"
 #include "vilc/robot/joint_table.h"
 #include "vilc/robot/rig.h"
@@ -114,135 +114,6 @@ StatusOr<io::BagContents> ReadContents(const std::string& path, const BagImportO
 }
 
 // ---- images ----
-
-// Counts of the conversions made, by encoding.
-using ConversionCounts = std::map<std::string, int>;
-
-// OpenCV's Bayer codes name the pattern from the second row and column (as
-// cv_bridge maps them): ROS bayer_rggb8 is OpenCV's BayerBG.
-std::optional<int> BayerCode(const std::string& encoding) {
-  static const std::map<std::string, int> codes = {{"bayer_rggb8", cv::COLOR_BayerBG2GRAY},
-                                                   {"bayer_bggr8", cv::COLOR_BayerRG2GRAY},
-                                                   {"bayer_gbrg8", cv::COLOR_BayerGR2GRAY},
-                                                   {"bayer_grbg8", cv::COLOR_BayerGB2GRAY}};
-  const auto it = codes.find(encoding);
-  return it == codes.end() ? std::nullopt : std::optional<int>(it->second);
-}
-
-std::optional<std::pair<int, int>> ColourLayout(const std::string& encoding) {
-  static const std::map<std::string, std::pair<int, int>> layouts = {
-      {"rgb8", {CV_8UC3, cv::COLOR_RGB2GRAY}},
-      {"bgr8", {CV_8UC3, cv::COLOR_BGR2GRAY}},
-      {"rgba8", {CV_8UC4, cv::COLOR_RGBA2GRAY}},
-      {"bgra8", {CV_8UC4, cv::COLOR_BGRA2GRAY}}};
-  const auto it = layouts.find(encoding);
-  return it == layouts.end() ? std::nullopt : std::optional<std::pair<int, int>>(it->second);
-}
-
-// The message's pixels as a Mat of `type` (no copy); an error when the
-// message holds fewer bytes than its size says.
-StatusOr<cv::Mat> Wrap(const io::ImageMessage& m, int type, const std::string& where) {
-  const size_t row_bytes = static_cast<size_t>(m.width) * CV_ELEM_SIZE(type);
-  if (m.width == 0 || m.height == 0 || m.step < row_bytes ||
-      m.data.size() < static_cast<size_t>(m.step) * m.height) {
-    return ParseError("{}: a {}x{} {} image with step {} and {} bytes of data", where, m.width,
-                      m.height, m.encoding, m.step, m.data.size());
-  }
-  return cv::Mat(
-      static_cast<int>(m.height), static_cast<int>(m.width), type,
-      const_cast<uint8_t*>(m.data.data()),  // NOLINT(cppcoreguidelines-pro-type-const-cast)
-      m.step);
-}
-
-cv::Mat Mono16ToMono8(const cv::Mat& wide, bool big_endian) {
-  cv::Mat narrow(wide.rows, wide.cols, CV_8UC1);
-  for (int r = 0; r < wide.rows; ++r) {
-    const uint8_t* in = wide.ptr<uint8_t>(r);
-    uint8_t* out = narrow.ptr<uint8_t>(r);
-    // v / 256: the high byte, the first of a big-endian pixel.
-    for (int c = 0; c < wide.cols; ++c) {
-      out[c] = in[2 * c + (big_endian ? 0 : 1)];
-    }
-  }
-  return narrow;
-}
-
-// One image as 8-bit grey; a conversion is counted in `counts`.
-StatusOr<cv::Mat> ToGrey(const io::ImageMessage& m, const std::string& where,
-                         ConversionCounts* counts) {
-  const std::string& e = m.encoding;
-  const bool mono8 = e == "mono8" || e == "8UC1";
-  const bool mono16 = e == "mono16" || e == "16UC1";
-  const std::optional<int> bayer = BayerCode(e);
-  const std::optional<std::pair<int, int>> colour = ColourLayout(e);
-  if (!mono8 && !mono16 && !bayer && !colour) {
-    return InvalidArgument(
-        "{}: unsupported encoding '{}' (mono8, mono16, bayer_rggb8/bggr8/gbrg8/grbg8, rgb8, bgr8, "
-        "rgba8, bgra8 are read)",
-        where, e);
-  }
-  const int type = mono16 ? CV_16UC1 : colour ? colour->first : CV_8UC1;
-  StatusOr<cv::Mat> wrapped = Wrap(m, type, where);
-  if (!wrapped.ok()) {
-    return wrapped.status();
-  }
-  cv::Mat grey;
-  if (mono8) {
-    return wrapped->clone();
-  }
-  ++(*counts)[e];
-  if (mono16) {
-    return Mono16ToMono8(*wrapped, m.big_endian);
-  }
-  cv::cvtColor(*wrapped, grey, bayer ? *bayer : colour->second);
-  return grey;
-}
-
-std::vector<std::string> ConversionWarnings(const ConversionCounts& counts) {
-  std::vector<std::string> warnings;
-  for (const auto& [encoding, n] : counts) {
-    const char* how = BayerCode(encoding)      ? "demosaiced to grey"
-                      : ColourLayout(encoding) ? "converted to grey"
-                                               : "scaled to 8 bit (v / 256)";
-    warnings.push_back(fmt::format("{} images were {}: {}", n, encoding, how));
-  }
-  return warnings;
-}
-
-// ---- camera ----
-
-StatusOr<CameraInfo> CameraInfoOf(const io::CameraInfoMessage& m, const std::string& where) {
-  const std::string& model = m.distortion_model;
-  const bool extra_zero =
-      m.d.size() <= 5 || std::all_of(m.d.begin() + 5, m.d.end(), [](double v) { return v == 0.0; });
-  if (!(model.empty() || model == "plumb_bob" || (model == "rational_polynomial" && extra_zero))) {
-    return InvalidArgument("{}: distortion model '{}' (plumb_bob is read)", where, model);
-  }
-  if (!m.d.empty() && m.d.size() < 5) {
-    return InvalidArgument("{}: {} distortion coefficients (plumb_bob has 5)", where, m.d.size());
-  }
-  CameraInfo info;
-  info.camera_name = "bag";
-  CameraModel& c = info.camera;
-  c.width = static_cast<int>(m.width);
-  c.height = static_cast<int>(m.height);
-  c.fx = m.k[0];
-  c.skew = m.k[1];
-  c.cx = m.k[2];
-  c.fy = m.k[4];
-  c.cy = m.k[5];
-  if (!m.d.empty()) {
-    c.distortion =
-        Distortion::FromVector(Distortion::Vector(m.d[0], m.d[1], m.d[2], m.d[3], m.d[4]));
-  }
-  // ROS stores the matrices row-major.
-  info.rectification = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.r.data());
-  info.projection = Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(m.p.data());
-  if (Status s = c.Validate(); !s.ok()) {
-    return InvalidArgument("{}: {}", where, s.message());
-  }
-  return info;
-}
 
 // ---- joints and runs ----
 
@@ -608,7 +479,7 @@ StatusOr<ExperimentConfig> WriteInputs(const std::string& bag_path, const io::Ba
     return config.status();
   }
   StatusOr<CameraInfo> camera =
-      CameraInfoOf(bag.camera_infos.front(), bag_path + ":" + options.camera_info_topic);
+      RosCameraInfoOf(bag.camera_infos.front(), bag_path + ":" + options.camera_info_topic);
   if (!camera.ok()) {
     return camera.status();
   }
@@ -641,7 +512,7 @@ std::optional<Pose> TruePoseAt(const std::vector<io::PoseMessage>& poses, int64_
 
 StatusOr<RunRecord> RecordOf(const RunMatch& match, const std::vector<JointSample>& samples,
                              const io::BagContents& bag, const BagImportOptions& options,
-                             ConversionCounts* counts) {
+                             RosConversionCounts* counts) {
   RunRecord record;
   bool truth = !bag.poses.empty();
   for (size_t k = 0; k < match.samples.size(); ++k) {
@@ -652,7 +523,7 @@ StatusOr<RunRecord> RecordOf(const RunMatch& match, const std::vector<JointSampl
     record.joints.times.push_back(t);
     const std::string where =
         fmt::format("{} message at {:.9f}", options.image_topic, Seconds(image.stamp_ns));
-    StatusOr<cv::Mat> grey = ToGrey(image, where, counts);
+    StatusOr<cv::Mat> grey = RosImageToGrey(image, where, counts);
     if (!grey.ok()) {
       return grey.status();
     }
@@ -750,7 +621,7 @@ StatusOr<Matched> MatchBag(const std::string& bag_path, const io::BagContents& b
 
 Status WriteRecords(const Session& session, const Matched& matched, const io::BagContents& bag,
                     const BagImportOptions& options, BagImportSummary* summary) {
-  ConversionCounts counts;
+  RosConversionCounts counts;
   for (size_t r = 0; r < matched.runs.size(); ++r) {
     StatusOr<RunRecord> record = RecordOf(matched.runs[r], matched.samples, bag, options, &counts);
     if (!record.ok()) {
@@ -763,7 +634,7 @@ Status WriteRecords(const Session& session, const Matched& matched, const io::Ba
       return s;
     }
   }
-  for (std::string& w : ConversionWarnings(counts)) {
+  for (std::string& w : RosConversionWarnings(counts)) {
     summary->warnings.push_back(std::move(w));
   }
   summary->runs = static_cast<int>(matched.runs.size());

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <map>
 #include <mutex>
+#include <sstream>
 #include <thread>
 #include <utility>
 
@@ -19,6 +20,12 @@ namespace {
 
 using rosbag_io::convert::FromRos;
 using rosbag_io::convert::ToRos;
+
+std::string SecondsText(double s) {
+  std::ostringstream text;
+  text << s;
+  return text.str();
+}
 
 int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -119,6 +126,11 @@ class RosLink final : public Link {
       std::function<void(JointTrajectoryMessage, int64_t received_ns)> callback) override {
     return Subscribe<trajectory_msgs::JointTrajectory>(topic, 4, std::move(callback));
   }
+  std::unique_ptr<Subscription> SubscribePoses(
+      const std::string& topic,
+      std::function<void(PoseMessage, int64_t received_ns)> callback) override {
+    return Subscribe<geometry_msgs::PoseStamped>(topic, 100, std::move(callback));
+  }
   std::unique_ptr<Subscription> SubscribeText(
       const std::string& topic,
       std::function<void(std::string, int64_t received_ns)> callback) override {
@@ -175,7 +187,7 @@ class RosLink final : public Link {
   bool CallTrigger(const std::string& name, double timeout_s, TriggerAnswer* answer,
                    std::string* error) override {
     if (!ros::service::waitForService(name, ros::Duration(timeout_s))) {
-      *error = "service " + name + " is not offered (waited " + std::to_string(timeout_s) + " s)";
+      *error = "service " + name + " is not offered (waited " + SecondsText(timeout_s) + " s)";
       return false;
     }
     std_srvs::Trigger srv;
@@ -250,7 +262,7 @@ std::shared_ptr<Link> Link::Connect(const LinkOptions& options, std::string* err
   ros::master::setRetryTimeout(ros::WallDuration(options.master_timeout_s));
   if (!WaitForMaster(options.master_timeout_s)) {
     *error = "no ROS master answers at " + ros::master::getURI() + " (waited " +
-             std::to_string(options.master_timeout_s) + " s; is roscore running, and is " +
+             SecondsText(options.master_timeout_s) + " s; is roscore running, and is " +
              "ROS_MASTER_URI right?)";
     return nullptr;
   }

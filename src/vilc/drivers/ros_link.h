@@ -107,6 +107,8 @@ class Link {
   virtual std::unique_ptr<Subscription> SubscribeTrajectories(
       const std::string& topic,
       std::function<void(JointTrajectoryMessage, int64_t received_ns)> callback) = 0;
+  virtual std::unique_ptr<Subscription> SubscribePoses(
+      const std::string& topic, std::function<void(PoseMessage, int64_t received_ns)> callback) = 0;
   virtual std::unique_ptr<Subscription> SubscribeText(
       const std::string& topic, std::function<void(std::string, int64_t received_ns)> callback) = 0;
 

@@ -77,6 +77,8 @@ class Experiment {
 
   // The run the next step belongs to (0 until the map exists).
   int next_run() const { return prepared_ ? next_run_ : 0; }
+  // What the last completed step did.
+  const Progress& last_progress() const { return last_progress_; }
 
  private:
   Experiment(Session session, CellModel cell, RobotDriver* robot, CameraDriver* camera)

@@ -269,18 +269,19 @@ std::string ExperimentConfig::DriverLabel() const {
 
 Status ExperimentConfig::Validate() const {
   if (robot.driver != "sim" && robot.driver != "files" && robot.driver != "abb" &&
-      robot.driver != "ur") {
+      robot.driver != "ur" && robot.driver != "ros") {
     return InvalidArgument("robot driver '{}' is unknown ({})", robot.driver, kRobotDrivers);
   }
   if (camera_driver.driver != "sim" && camera_driver.driver != "files" &&
-      camera_driver.driver != "aravis") {
+      camera_driver.driver != "aravis" && camera_driver.driver != "ros") {
     return InvalidArgument("camera driver '{}' is unknown ({})", camera_driver.driver,
                            kCameraDrivers);
   }
   for (const DriverConfig* d : {&robot, &camera_driver}) {
     // The hardware drivers check their own settings (drivers/aravis_camera.h,
-    // abb_driver.h, ur_driver.h).
-    const bool hardware = d->driver == "aravis" || d->driver == "abb" || d->driver == "ur";
+    // abb_driver.h, ur_driver.h, ros_driver.h).
+    const bool hardware =
+        d->driver == "aravis" || d->driver == "abb" || d->driver == "ur" || d->driver == "ros";
     if (!d->settings.empty() && !hardware) {
       return InvalidArgument("the {} driver takes no settings, got '{}'", d->driver,
                              d->settings.begin()->first);

@@ -73,8 +73,8 @@ struct DriverConfig {
 };
 
 // The drivers this version knows.
-inline constexpr const char* kRobotDrivers = "sim | files | abb | ur";
-inline constexpr const char* kCameraDrivers = "sim | files | aravis";
+inline constexpr const char* kRobotDrivers = "sim | files | abb | ur | ros";
+inline constexpr const char* kCameraDrivers = "sim | files | aravis | ros";
 
 struct ExperimentConfig {
   DriverConfig robot;

@@ -134,3 +134,8 @@ vilc_add_library(NAME vilc_ros
 vilc_add_test(NAME vilc_rosbag_test
   SRCS ros_bag_test.cc
   DEPS vilc_rosbag vilc_rosbag_io)
+
+# The ros drivers' trajectory, settings and checks, without a ROS graph.
+vilc_add_test(NAME vilc_drivers_ros_test
+  SRCS ros_driver_test.cc
+  DEPS vilc_drivers)

@@ -27,6 +27,9 @@ constexpr double kNanosPerSecond = 1e9;
 // The cubic between two points at rest, q(s) = q0 + dq (3 s^2 - 2 s^3),
 // s = t / T, moves fastest at s = 1/2: |q'| = 1.5 |dq| / T.
 constexpr double kCubicPeakFactor = 1.5;
+// Moves are made this much (relative) longer than the limit allows, so that
+// rounding never puts a peak a hair above it.
+constexpr double kSpeedRoundingMargin = 1e-9;
 // Frames kept while waiting for the one after a waypoint is reached.
 constexpr size_t kFramesKept = 16;
 
@@ -226,8 +229,8 @@ RosRunTrajectory PlanRosTrajectory(const JointVector& start,
   for (const JointVector& u : commanded) {
     // T_k: the slowest joint at the speed override sets the time of the move.
     const JointVector du = (u - from).cwiseAbs();
-    const double needed =
-        kCubicPeakFactor * (du.array() / (speed * max_velocity.array())).maxCoeff();
+    const double needed = kCubicPeakFactor * (1.0 + kSpeedRoundingMargin) *
+                          (du.array() / (speed * max_velocity.array())).maxCoeff();
     const double move = std::max(options.min_move_s, needed);
     out.peak_speed = out.peak_speed.cwiseMax(kCubicPeakFactor * du / move);
     t += move;
@@ -431,10 +434,18 @@ Status RosRobotDriver::DryRun(const RunPlan& plan) const {
           {{"positions", p.positions}, {"time_from_start", Seconds(p.time_from_start_ns)}});
     }
   }
-  return WriteFileAtomic(plan.run_dir + "/trajectory.json", out.dump(2) + "\n");
+  if (Status s = WriteFileAtomic(plan.run_dir + "/trajectory.json", out.dump(2) + "\n"); !s.ok()) {
+    return s;
+  }
+  return t.status();
 }
 
 StatusOr<std::optional<RobotMotion>> RosRobotDriver::Execute(const RunPlan& plan) {
+  // The waypoints are refused before anything connects; the moves' speeds
+  // once the robot's position is known.
+  if (Status s = guard_.CheckCommand(plan.commanded, speed_); !s.ok()) {
+    return Fail(s);
+  }
   if (Status s = Connect(); !s.ok()) {
     return Fail(s);
   }

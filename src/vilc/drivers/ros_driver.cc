@@ -660,6 +660,10 @@ Status RosCameraDriver::Arm(const RunPlan& plan) {
   }
   const std::lock_guard<std::mutex> lock(mutex_);
   run_ = plan.run;
+  // A run executed again (after a failure) keeps the timing of this attempt only.
+  timings_.erase(std::remove_if(timings_.begin(), timings_.end(),
+                                [&plan](const RosWaypointTiming& t) { return t.run == plan.run; }),
+                 timings_.end());
   images_.assign(plan.commanded.size(), cv::Mat());
   true_poses_.assign(plan.commanded.size(), StampedPose{});
   return Status::Ok();

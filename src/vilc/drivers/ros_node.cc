@@ -2,8 +2,11 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdlib>
+#include <fstream>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <thread>
 #include <utility>
 
@@ -143,14 +146,29 @@ class RosNode {
   double ate_rotation_ = 0.0;
 };
 
-// SESSION/ros_timing.csv: every waypoint's timing so far (atomic).
+// SESSION/ros_timing.csv: every waypoint's timing (atomic). The rows of the
+// runs this process has taken replace those of the same runs in the file
+// (a run executed again, or taken before a resume keeps its rows).
 Status WriteTimings(const Session& session, const RosCameraDriver& camera) {
+  const std::string path = session.dir() + "/ros_timing.csv";
+  const std::vector<RosWaypointTiming> timings = camera.Timings();
+  std::set<int> runs;
+  for (const RosWaypointTiming& t : timings) {
+    runs.insert(t.run);
+  }
   std::string csv = "run,waypoint,reached_ns,frame_stamp_ns,frame_received_ns\n";
-  for (const RosWaypointTiming& t : camera.Timings()) {
+  std::ifstream in(path);
+  std::string line;
+  for (std::getline(in, line); std::getline(in, line);) {
+    if (runs.count(std::atoi(line.c_str())) == 0) {
+      csv += line + "\n";
+    }
+  }
+  for (const RosWaypointTiming& t : timings) {
     csv += fmt::format("{},{},{},{},{}\n", t.run, t.waypoint, t.reached_ns, t.frame_stamp_ns,
                        t.frame_received_ns);
   }
-  return WriteFileAtomic(session.dir() + "/ros_timing.csv", csv);
+  return WriteFileAtomic(path, csv);
 }
 
 // The node options: the robot driver's node settings when it is a ros

@@ -50,7 +50,9 @@ StatusOr<YAML::Node> LoadYaml(const std::string& text, const std::string& source
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    return ParseError("{}: {}", source, e.what());
+    // e.what() is "yaml-cpp: error at line L, column C: MSG"; the file goes first.
+    return ParseError("{}:{}:{}: not valid YAML: {}", source, e.mark.line + 1, e.mark.column + 1,
+                      e.msg);
   }
   if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
     return s;

@@ -12,33 +12,19 @@
 
 namespace vilc {
 
-namespace {
-
-// "<field> must be <condition>, got <value>" when `ok` is false.
-template <typename T>
-Status Need(bool ok, const char* field, const char* condition, T value) {
-  if (ok) {
-    return Status::Ok();
-  }
-  return InvalidArgument("{} must be {}, got {}", field, condition, value);
-}
-
-}  // namespace
-
 Status DivergenceOptions::Validate() const {
-  return FirstError({Need(growth_runs >= 1, "growth_runs", ">= 1", growth_runs),
-                     Need(growth_factor >= 1.0, "growth_factor", ">= 1", growth_factor),
-                     Need(jump_factor > 1.0, "jump_factor", "> 1", jump_factor),
-                     Need(jump_sigmas >= 0.0, "jump_sigmas", ">= 0", jump_sigmas),
-                     Need(gain_reduction > 0.0 && gain_reduction <= 1.0, "gain_reduction",
-                          "in (0, 1]", gain_reduction),
-                     Need(error_floor >= 0.0, "error_floor", ">= 0", error_floor)});
+  return FirstError({CheckRange("growth_runs", growth_runs, kGrowthRunsRange),
+                     CheckRange("growth_factor", growth_factor, kGrowthFactorRange),
+                     CheckRange("jump_factor", jump_factor, kJumpFactorRange),
+                     CheckRange("jump_sigmas", jump_sigmas, kJumpSigmasRange),
+                     CheckRange("gain_reduction", gain_reduction, kGainReductionRange),
+                     CheckRange("error_floor", error_floor, kErrorFloorRange)});
 }
 
 Status StopCriteria::Validate() const {
-  return WithPath(FirstError({Need(position_ate >= 0.0, "position_ate", ">= 0", position_ate),
-                              Need(rotation_ate >= 0.0, "rotation_ate", ">= 0", rotation_ate),
-                              Need(max_runs >= 1, "max_runs", ">= 1", max_runs)}),
+  return WithPath(FirstError({CheckRange("position_ate", position_ate, kPositionAteRange),
+                              CheckRange("rotation_ate", rotation_ate, kRotationAteRange),
+                              CheckRange("max_runs", max_runs, kMaxRunsRange)}),
                   "stop criteria: ");
 }
 

@@ -32,6 +32,18 @@
 
 namespace vilc {
 
+// The accepted ranges (docs/ilc.md, "Ranges").
+inline constexpr ValueRange kGrowthRunsRange = ClosedRange(1.0, 1e3, "runs");
+inline constexpr ValueRange kGrowthFactorRange = ClosedRange(1.0, 1e3);
+inline constexpr ValueRange kJumpFactorRange = {1.0, 1e3, true, false, ""};  // (1, 1000]
+inline constexpr ValueRange kJumpSigmasRange = ClosedRange(0.0, 1e3);
+inline constexpr ValueRange kGainReductionRange = PositiveRange(1.0);
+inline constexpr ValueRange kErrorFloorRange = ClosedRange(0.0, 1.0, "rad");
+// A threshold of 1 m or 1 rad stops at once; 10000 runs is days of a cell.
+inline constexpr ValueRange kPositionAteRange = ClosedRange(0.0, 1.0, "m");
+inline constexpr ValueRange kRotationAteRange = ClosedRange(0.0, 1.0, "rad");
+inline constexpr ValueRange kMaxRunsRange = ClosedRange(1.0, 1e4, "runs");
+
 struct DivergenceOptions {
   bool enabled = true;
   int growth_runs = 2;  // consecutive runs with a growing error ...

@@ -207,22 +207,26 @@ using testing::ExpectValidateMessages;
 
 TEST(DivergenceOptions, ValidateNamesTheBadField) {
   ExpectValidateMessages<DivergenceOptions>({
-      {[](auto& o) { o.growth_runs = 0; }, "growth_runs must be >= 1, got 0"},
-      {[](auto& o) { o.growth_factor = 0.9; }, "growth_factor must be >= 1, got 0.9"},
-      {[](auto& o) { o.jump_factor = 1.0; }, "jump_factor must be > 1, got 1"},
-      {[](auto& o) { o.jump_sigmas = -5.0; }, "jump_sigmas must be >= 0, got -5"},
+      {[](auto& o) { o.growth_runs = 0; }, "growth_runs must be in [1, 1000] runs, got 0"},
+      {[](auto& o) { o.growth_runs = 5000; }, "growth_runs must be in [1, 1000] runs, got 5000"},
+      {[](auto& o) { o.growth_factor = 0.9; }, "growth_factor must be in [1, 1000], got 0.9"},
+      {[](auto& o) { o.jump_factor = 1.0; }, "jump_factor must be in (1, 1000], got 1"},
+      {[](auto& o) { o.jump_sigmas = -5.0; }, "jump_sigmas must be in [0, 1000], got -5"},
       {[](auto& o) { o.gain_reduction = 0.0; }, "gain_reduction must be in (0, 1], got 0"},
-      {[](auto& o) { o.error_floor = std::nan(""); }, "error_floor must be >= 0, got nan"},
+      {[](auto& o) { o.error_floor = std::nan(""); }, "error_floor must be in [0, 1] rad, got nan"},
   });
 }
 
 TEST(StopCriteria, ValidateNamesTheBadField) {
   ExpectValidateMessages<StopCriteria>({
       {[](auto& o) { o.position_ate = -3e-3; },
-       "stop criteria: position_ate must be >= 0, got -0.003"},
+       "stop criteria: position_ate must be in [0, 1] m, got -0.003"},
       {[](auto& o) { o.rotation_ate = std::nan(""); },
-       "stop criteria: rotation_ate must be >= 0, got nan"},
-      {[](auto& o) { o.max_runs = 0; }, "stop criteria: max_runs must be >= 1, got 0"},
+       "stop criteria: rotation_ate must be in [0, 1] rad, got nan"},
+      {[](auto& o) { o.max_runs = 0; },
+       "stop criteria: max_runs must be in [1, 10000] runs, got 0"},
+      {[](auto& o) { o.max_runs = 2147483647; },
+       "stop criteria: max_runs must be in [1, 10000] runs, got 2147483647"},
   });
   StopCriteria invalid;
   invalid.max_runs = 0;
@@ -235,10 +239,16 @@ TEST_F(ControllerTest, IlcOptionsValidateNamesThePathOfTheBadField) {
       {[](auto& o) { o.laws.adaptive.max_gain = 1.5; },
        "laws.adaptive: adaptive law needs max_gain in (0, 1], got 1.5"},
       {[](auto& o) { o.q_filter.sigma = -1.0; },
-       "q_filter: Q-filter needs sigma > 0 (finite), got -1"},
-      {[](auto& o) { o.safety.max_step = 0.0; }, "safety.max_step must be finite and > 0, got 0"},
+       "q_filter: Q-filter needs sigma in (0, 1000] waypoints, got -1"},
+      {[](auto& o) { o.safety.max_step = 0.0; },
+       "safety.max_step must be in (0, 1] rad per run, got 0"},
+      // The cases: learning silently frozen, or a step without bound.
+      {[](auto& o) { o.safety.max_step = 1e300; },
+       "safety.max_step must be in (0, 1] rad per run, got 1e+300"},
+      {[](auto& o) { o.safety.limit_margin = 2147483647; },
+       "safety.limit_margin must be in [0, 0.5] rad, got 2147483647"},
       {[](auto& o) { o.divergence.jump_factor = 0.5; },
-       "divergence.jump_factor must be > 1, got 0.5"},
+       "divergence.jump_factor must be in (1, 1000], got 0.5"},
   };
   ExpectValidateMessages(cases);
   const KinematicModel robot = Irb120Model();

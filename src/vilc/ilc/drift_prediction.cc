@@ -1,6 +1,7 @@
 #include "vilc/ilc/drift_prediction.h"
 
 #include <cmath>
+#include <tuple>
 
 #include "vilc/ilc/q_filter.h"
 
@@ -13,15 +14,13 @@ constexpr double kMinWeight = 1e-12;
 }  // namespace
 
 Status DriftPredictionOptions::Validate() const {
-  if (!(gain >= 0.0) || !std::isfinite(gain)) {
-    return InvalidArgument("drift prediction gain must be >= 0, got {}", gain);
-  }
-  if (!(run_smoothing > 0.0 && run_smoothing <= 1.0)) {
-    return InvalidArgument("drift prediction run_smoothing must be in (0, 1], got {}",
-                           run_smoothing);
-  }
-  if (!(waypoint_sigma > 0.0) || !std::isfinite(waypoint_sigma)) {
-    return InvalidArgument("drift prediction waypoint_sigma must be > 0, got {}", waypoint_sigma);
+  for (const auto& [name, value, range] :
+       {std::tuple{"drift prediction gain", gain, kDriftGainRange},
+        {"drift prediction run_smoothing", run_smoothing, kRunSmoothingRange},
+        {"drift prediction waypoint_sigma", waypoint_sigma, kWaypointSigmaRange}}) {
+    if (Status s = CheckRange(name, value, range); !s.ok()) {
+      return s;
+    }
   }
   return Status::Ok();
 }

@@ -32,9 +32,16 @@
 #include "vilc/geometry/se3.h"
 #include "vilc/ilc/joint_error.h"
 #include "vilc/robot/kinematic_model.h"
+#include "vilc/util/range_check.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
+
+// The accepted ranges (docs/ilc.md, "Ranges"): a gain above 2 predicts more
+// than twice the change of the last run.
+inline constexpr ValueRange kDriftGainRange = ClosedRange(0.0, 2.0);
+inline constexpr ValueRange kRunSmoothingRange = PositiveRange(1.0);
+inline constexpr ValueRange kWaypointSigmaRange = PositiveRange(1e3, "waypoints");
 
 struct DriftPredictionOptions {
   // beta: the share of the estimated change per run that is predicted; 0 = off.

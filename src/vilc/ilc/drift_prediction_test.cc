@@ -281,13 +281,14 @@ TEST_F(DriftPredictionTest, PredictionCutsTheLagOfTheNormOptimalLawFiveTimes) {
 
 TEST(DriftPredictionOptions, ValidateNamesTheBadField) {
   testing::ExpectValidateMessages<DriftPredictionOptions>({
-      {[](auto& o) { o.gain = -1.0; }, "drift prediction gain must be >= 0, got -1"},
+      {[](auto& o) { o.gain = -1.0; }, "drift prediction gain must be in [0, 2], got -1"},
+      {[](auto& o) { o.gain = 1e300; }, "drift prediction gain must be in [0, 2], got 1e+300"},
       {[](auto& o) { o.gain = std::numeric_limits<double>::infinity(); },
-       "drift prediction gain must be >= 0, got inf"},
+       "drift prediction gain must be in [0, 2], got inf"},
       {[](auto& o) { o.run_smoothing = 0.0; },
        "drift prediction run_smoothing must be in (0, 1], got 0"},
       {[](auto& o) { o.waypoint_sigma = 0.0; },
-       "drift prediction waypoint_sigma must be > 0, got 0"},
+       "drift prediction waypoint_sigma must be in (0, 1000] waypoints, got 0"},
   });
   DriftPredictionOptions invalid;
   invalid.run_smoothing = 2.0;

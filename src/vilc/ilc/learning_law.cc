@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
+#include <limits>
 #include <string>
 
 #include "vilc/util/status_path.h"
@@ -290,34 +291,31 @@ class PredictiveLaw final : public LearningLaw {
 
 namespace {
 
-// "<law> needs <field> <condition>, got <value>" when `ok` is false.
-Status Need(bool ok, const char* law, const char* field, const char* condition, double value) {
-  if (ok) {
+// "<law> needs <field> in <range>, got <value>" when `value` is outside.
+Status Need(const char* law, const char* field, double value, const ValueRange& range) {
+  if (range.Contains(value)) {
     return Status::Ok();
   }
-  return InvalidArgument("{} needs {} {}, got {}", law, field, condition, value);
+  return InvalidArgument("{} needs {} in {}, got {}", law, field, range.ToString(), value);
 }
 
-bool Positive(double v) { return v > 0.0 && std::isfinite(v); }
-bool NonNegative(double v) { return v >= 0.0 && std::isfinite(v); }
-bool UnitInterval(double v) { return v > 0.0 && v <= 1.0; }  // (0, 1]
+// A floor or gate that need only be > 0: infinity switches it off.
+constexpr ValueRange kPositiveOrInfinite = PositiveRange(std::numeric_limits<double>::infinity());
 
 }  // namespace
 
 Status ThesisLawOptions::Validate() const {
   constexpr const char* kLaw = "thesis law";
-  return FirstError({Need(Positive(kp), kLaw, "kp", "> 0", kp),
-                     Need(NonNegative(kd), kLaw, "kd", ">= 0", kd),
-                     Need(UnitInterval(alpha), kLaw, "alpha", "in (0, 1]", alpha)});
+  return FirstError({Need(kLaw, "kp", kp, kThesisKpRange), Need(kLaw, "kd", kd, kThesisKdRange),
+                     Need(kLaw, "alpha", alpha, kThesisAlphaRange)});
 }
 
 Status NormOptimalLawOptions::Validate() const {
   constexpr const char* kLaw = "norm-optimal law";
-  if (Status status = FirstError(
-          {Need(Positive(error_weight), kLaw, "error_weight", "> 0", error_weight),
-           Need(NonNegative(correction_weight), kLaw, "correction_weight", ">= 0",
-                correction_weight),
-           Need(NonNegative(change_weight), kLaw, "change_weight", ">= 0", change_weight)});
+  if (Status status =
+          FirstError({Need(kLaw, "error_weight", error_weight, kErrorWeightRange),
+                      Need(kLaw, "correction_weight", correction_weight, kPenaltyWeightRange),
+                      Need(kLaw, "change_weight", change_weight, kPenaltyWeightRange)});
       !status.ok()) {
     return status;
   }
@@ -333,30 +331,26 @@ Status NormOptimalLawOptions::Validate() const {
 Status AdaptiveLawOptions::Validate() const {
   constexpr const char* kLaw = "adaptive law";
   return FirstError(
-      {Need(Positive(initial_disturbance_std), kLaw, "initial_disturbance_std", "> 0",
-            initial_disturbance_std),
-       Need(NonNegative(process_noise_std), kLaw, "process_noise_std", ">= 0", process_noise_std),
-       Need(Positive(default_measurement_std), kLaw, "default_measurement_std", "> 0",
-            default_measurement_std),
-       Need(min_measurement_std > 0.0, kLaw, "min_measurement_std", "> 0", min_measurement_std),
-       Need(UnitInterval(max_gain), kLaw, "max_gain", "in (0, 1]", max_gain),
-       Need(innovation_gate > 0.0, kLaw, "innovation_gate", "> 0", innovation_gate)});
+      {Need(kLaw, "initial_disturbance_std", initial_disturbance_std, kDisturbanceStdRange),
+       Need(kLaw, "process_noise_std", process_noise_std, kPerRunStdRange),
+       Need(kLaw, "default_measurement_std", default_measurement_std, kMeasurementStdRange),
+       Need(kLaw, "min_measurement_std", min_measurement_std, kPositiveOrInfinite),
+       Need(kLaw, "max_gain", max_gain, kMaxGainRange),
+       Need(kLaw, "innovation_gate", innovation_gate, kPositiveOrInfinite)});
 }
 
 Status PredictiveLawOptions::Validate() const {
   constexpr const char* kLaw = "predictive law";
   return FirstError(
-      {Need(Positive(initial_disturbance_std), kLaw, "initial_disturbance_std", "> 0",
-            initial_disturbance_std),
-       Need(Positive(initial_rate_std), kLaw, "initial_rate_std", "> 0", initial_rate_std),
-       Need(NonNegative(process_noise_std), kLaw, "process_noise_std", ">= 0", process_noise_std),
-       Need(NonNegative(rate_noise_std), kLaw, "rate_noise_std", ">= 0", rate_noise_std),
-       Need(Positive(default_measurement_std), kLaw, "default_measurement_std", "> 0",
-            default_measurement_std),
-       Need(Positive(min_measurement_std), kLaw, "min_measurement_std", "> 0", min_measurement_std),
-       Need(Positive(covariance_scale), kLaw, "covariance_scale", "> 0", covariance_scale),
-       Need(UnitInterval(max_gain), kLaw, "max_gain", "in (0, 1]", max_gain),
-       Need(Positive(innovation_gate), kLaw, "innovation_gate", "> 0", innovation_gate)});
+      {Need(kLaw, "initial_disturbance_std", initial_disturbance_std, kDisturbanceStdRange),
+       Need(kLaw, "initial_rate_std", initial_rate_std, kPositivePerRunStdRange),
+       Need(kLaw, "process_noise_std", process_noise_std, kPerRunStdRange),
+       Need(kLaw, "rate_noise_std", rate_noise_std, kPerRunStdRange),
+       Need(kLaw, "default_measurement_std", default_measurement_std, kMeasurementStdRange),
+       Need(kLaw, "min_measurement_std", min_measurement_std, kMeasurementStdRange),
+       Need(kLaw, "covariance_scale", covariance_scale, kCovarianceScaleRange),
+       Need(kLaw, "max_gain", max_gain, kMaxGainRange),
+       Need(kLaw, "innovation_gate", innovation_gate, kInnovationGateRange)});
 }
 
 namespace {

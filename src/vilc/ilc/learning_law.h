@@ -36,6 +36,7 @@
 
 #include <Eigen/Core>
 
+#include "vilc/util/range_check.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
@@ -61,6 +62,25 @@ class LearningLaw {
   // Forgets the memory of past runs (after a rollback to an older command).
   virtual void Reset() = 0;
 };
+
+// The accepted range of every option of the laws (docs/ilc.md, "Ranges");
+// Validate() refuses a value outside, naming the law, the option and the range.
+inline constexpr ValueRange kThesisKpRange = PositiveRange(1.0);
+inline constexpr ValueRange kThesisKdRange = ClosedRange(0.0, 0.1, "s");
+inline constexpr ValueRange kThesisAlphaRange = PositiveRange(1.0);
+// Weights relative to each other: 1000 times the error's weight learns
+// 0.1 % of the error per run, learning in name only.
+inline constexpr ValueRange kErrorWeightRange = PositiveRange(1e3);
+inline constexpr ValueRange kPenaltyWeightRange = ClosedRange(0.0, 1e3);
+// Standard deviations of a joint's disturbance, its change and its
+// measurement: beyond a few radians they say nothing.
+inline constexpr ValueRange kDisturbanceStdRange = PositiveRange(10.0, "rad");
+inline constexpr ValueRange kPerRunStdRange = ClosedRange(0.0, 1.0, "rad per run");
+inline constexpr ValueRange kPositivePerRunStdRange = PositiveRange(1.0, "rad per run");
+inline constexpr ValueRange kMeasurementStdRange = PositiveRange(1.0, "rad");
+inline constexpr ValueRange kCovarianceScaleRange = PositiveRange(1e3);
+inline constexpr ValueRange kMaxGainRange = PositiveRange(1.0);
+inline constexpr ValueRange kInnovationGateRange = PositiveRange(1e6);
 
 struct ThesisLawOptions {
   double kp = 0.2;      // Kp = kp I (Table 4.4)

@@ -319,20 +319,23 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 TEST(ThesisLawOptions, ValidateNamesTheBadField) {
   ExpectValidateMessages<ThesisLawOptions>({
-      {[](auto& o) { o.kp = 0.0; }, "thesis law needs kp > 0, got 0"},
-      {[](auto& o) { o.kp = kInf; }, "thesis law needs kp > 0, got inf"},
-      {[](auto& o) { o.kd = -0.001; }, "thesis law needs kd >= 0, got -0.001"},
+      {[](auto& o) { o.kp = 0.0; }, "thesis law needs kp in (0, 1], got 0"},
+      {[](auto& o) { o.kp = kInf; }, "thesis law needs kp in (0, 1], got inf"},
+      {[](auto& o) { o.kd = -0.001; }, "thesis law needs kd in [0, 0.1] s, got -0.001"},
       {[](auto& o) { o.alpha = 1.5; }, "thesis law needs alpha in (0, 1], got 1.5"},
   });
 }
 
 TEST(NormOptimalLawOptions, ValidateNamesTheBadField) {
   ExpectValidateMessages<NormOptimalLawOptions>({
-      {[](auto& o) { o.error_weight = 0.0; }, "norm-optimal law needs error_weight > 0, got 0"},
+      {[](auto& o) { o.error_weight = 0.0; },
+       "norm-optimal law needs error_weight in (0, 1000], got 0"},
       {[](auto& o) { o.correction_weight = -1.0; },
-       "norm-optimal law needs correction_weight >= 0, got -1"},
+       "norm-optimal law needs correction_weight in [0, 1000], got -1"},
       {[](auto& o) { o.change_weight = std::nan(""); },
-       "norm-optimal law needs change_weight >= 0, got nan"},
+       "norm-optimal law needs change_weight in [0, 1000], got nan"},
+      {[](auto& o) { o.change_weight = 1e6; },
+       "norm-optimal law needs change_weight in [0, 1000], got 1000000"},
       {[](auto& o) { o.plant = Eigen::MatrixXd::Identity(2, 3); },
        "norm-optimal law needs a finite square plant model, got 2x3"},
   });
@@ -341,16 +344,16 @@ TEST(NormOptimalLawOptions, ValidateNamesTheBadField) {
 TEST(AdaptiveLawOptions, ValidateNamesTheBadField) {
   ExpectValidateMessages<AdaptiveLawOptions>({
       {[](auto& o) { o.initial_disturbance_std = 0.0; },
-       "adaptive law needs initial_disturbance_std > 0, got 0"},
+       "adaptive law needs initial_disturbance_std in (0, 10] rad, got 0"},
       {[](auto& o) { o.process_noise_std = -1e-5; },
-       "adaptive law needs process_noise_std >= 0, got -1e-05"},
+       "adaptive law needs process_noise_std in [0, 1] rad per run, got -1e-05"},
       {[](auto& o) { o.default_measurement_std = kInf; },
-       "adaptive law needs default_measurement_std > 0, got inf"},
+       "adaptive law needs default_measurement_std in (0, 1] rad, got inf"},
       {[](auto& o) { o.min_measurement_std = 0.0; },
-       "adaptive law needs min_measurement_std > 0, got 0"},
+       "adaptive law needs min_measurement_std in (0, inf], got 0"},
       {[](auto& o) { o.max_gain = 1.25; }, "adaptive law needs max_gain in (0, 1], got 1.25"},
       {[](auto& o) { o.innovation_gate = -50.0; },
-       "adaptive law needs innovation_gate > 0, got -50"},
+       "adaptive law needs innovation_gate in (0, inf], got -50"},
   });
   AdaptiveLawOptions no_gate;  // an infinite gate never inflates the covariance
   no_gate.innovation_gate = kInf;
@@ -360,43 +363,43 @@ TEST(AdaptiveLawOptions, ValidateNamesTheBadField) {
 TEST(PredictiveLawOptions, ValidateNamesTheBadField) {
   ExpectValidateMessages<PredictiveLawOptions>({
       {[](auto& o) { o.initial_disturbance_std = -0.5; },
-       "predictive law needs initial_disturbance_std > 0, got -0.5"},
+       "predictive law needs initial_disturbance_std in (0, 10] rad, got -0.5"},
       {[](auto& o) { o.initial_rate_std = 0.0; },
-       "predictive law needs initial_rate_std > 0, got 0"},
+       "predictive law needs initial_rate_std in (0, 1] rad per run, got 0"},
       {[](auto& o) { o.process_noise_std = kInf; },
-       "predictive law needs process_noise_std >= 0, got inf"},
+       "predictive law needs process_noise_std in [0, 1] rad per run, got inf"},
       {[](auto& o) { o.rate_noise_std = std::nan(""); },
-       "predictive law needs rate_noise_std >= 0, got nan"},
+       "predictive law needs rate_noise_std in [0, 1] rad per run, got nan"},
       {[](auto& o) { o.default_measurement_std = 0.0; },
-       "predictive law needs default_measurement_std > 0, got 0"},
+       "predictive law needs default_measurement_std in (0, 1] rad, got 0"},
       {[](auto& o) { o.min_measurement_std = kInf; },
-       "predictive law needs min_measurement_std > 0, got inf"},
+       "predictive law needs min_measurement_std in (0, 1] rad, got inf"},
       {[](auto& o) { o.covariance_scale = -1.0; },
-       "predictive law needs covariance_scale > 0, got -1"},
+       "predictive law needs covariance_scale in (0, 1000], got -1"},
       {[](auto& o) { o.max_gain = 0.0; }, "predictive law needs max_gain in (0, 1], got 0"},
       {[](auto& o) { o.innovation_gate = kInf; },
-       "predictive law needs innovation_gate > 0, got inf"},
+       "predictive law needs innovation_gate in (0, 1000000], got inf"},
   });
 }
 
 // The parent names the law's field before the law's own message.
 TEST(LearningLawOptions, ValidateNamesThePathOfTheBadField) {
   ExpectValidateMessages<LearningLawOptions>({
-      {[](auto& o) { o.thesis.kd = -1.0; }, "thesis: thesis law needs kd >= 0, got -1"},
+      {[](auto& o) { o.thesis.kd = -1.0; }, "thesis: thesis law needs kd in [0, 0.1] s, got -1"},
       {[](auto& o) { o.norm_optimal.change_weight = -0.25; },
-       "norm_optimal: norm-optimal law needs change_weight >= 0, got -0.25"},
+       "norm_optimal: norm-optimal law needs change_weight in [0, 1000], got -0.25"},
       {[](auto& o) { o.adaptive.max_gain = 2.0; },
        "adaptive: adaptive law needs max_gain in (0, 1], got 2"},
       {[](auto& o) { o.predictive.covariance_scale = 0.0; },
-       "predictive: predictive law needs covariance_scale > 0, got 0"},
+       "predictive: predictive law needs covariance_scale in (0, 1000], got 0"},
   });
 }
 
 TEST(QFilterOptions, ValidateNamesTheBadField) {
   ExpectValidateMessages<QFilterOptions>({
-      {[](auto& o) { o.sigma = 0.0; }, "Q-filter needs sigma > 0 (finite), got 0"},
-      {[](auto& o) { o.sigma = kInf; }, "Q-filter needs sigma > 0 (finite), got inf"},
-      {[](auto& o) { o.radius = -1; }, "Q-filter needs radius >= 0, got -1"},
+      {[](auto& o) { o.sigma = 0.0; }, "Q-filter needs sigma in (0, 1000] waypoints, got 0"},
+      {[](auto& o) { o.sigma = kInf; }, "Q-filter needs sigma in (0, 1000] waypoints, got inf"},
+      {[](auto& o) { o.radius = -1; }, "Q-filter needs radius in [0, 10000] waypoints, got -1"},
   });
   QFilterOptions invalid;
   invalid.enabled = true;

@@ -6,11 +6,13 @@
 namespace vilc {
 
 Status QFilterOptions::Validate() const {
-  if (!(sigma > 0.0) || !std::isfinite(sigma)) {
-    return InvalidArgument("Q-filter needs sigma > 0 (finite), got {}", sigma);
+  if (!kQFilterSigmaRange.Contains(sigma)) {
+    return InvalidArgument("Q-filter needs sigma in {}, got {}", kQFilterSigmaRange.ToString(),
+                           sigma);
   }
-  if (radius < 0) {
-    return InvalidArgument("Q-filter needs radius >= 0, got {}", radius);
+  if (!kQFilterRadiusRange.Contains(radius)) {
+    return InvalidArgument("Q-filter needs radius in {}, got {}", kQFilterRadiusRange.ToString(),
+                           radius);
   }
   return Status::Ok();
 }

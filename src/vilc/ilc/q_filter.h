@@ -9,9 +9,14 @@
 
 #include <Eigen/Core>
 
+#include "vilc/util/range_check.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
+
+// The accepted ranges, in waypoints (docs/ilc.md, "Ranges").
+inline constexpr ValueRange kQFilterSigmaRange = PositiveRange(1e3, "waypoints");
+inline constexpr ValueRange kQFilterRadiusRange = ClosedRange(0.0, 1e4, "waypoints");
 
 struct QFilterOptions {
   bool enabled = false;

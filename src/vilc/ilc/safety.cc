@@ -4,6 +4,8 @@
 #include <cmath>
 #include <utility>
 
+#include <fmt/format.h>
+
 namespace vilc {
 namespace {
 
@@ -47,17 +49,18 @@ std::vector<std::string> SafetyFlagNames(uint32_t flags) {
 }
 
 Status SafetyOptions::Validate() const {
-  if (!(limit_margin >= 0.0) || !std::isfinite(limit_margin)) {
-    return InvalidArgument("limit_margin must be finite and >= 0, got {}", limit_margin);
+  if (Status s = CheckRange("limit_margin", limit_margin, kLimitMarginRange); !s.ok()) {
+    return s;
   }
-  if (!(max_step > 0.0) || !std::isfinite(max_step)) {
-    return InvalidArgument("max_step must be finite and > 0, got {}", max_step);
+  if (Status s = CheckRange("max_step", max_step, kMaxStepRange); !s.ok()) {
+    return s;
   }
   for (const auto& [limits, field] :
        {std::pair{&max_velocity, "max_velocity"}, {&max_acceleration, "max_acceleration"}}) {
     for (Eigen::Index k = 0; k < limits->size(); ++k) {
-      if (!((*limits)[k] > 0.0)) {
-        return InvalidArgument("{}[{}] must be > 0, got {}", field, k, (*limits)[k]);
+      if (Status s = CheckRange(fmt::format("{}[{}]", field, k), (*limits)[k], kJointRateRange);
+          !s.ok()) {
+        return s;
       }
     }
   }
@@ -75,6 +78,16 @@ StatusOr<SafetyProjector> SafetyProjector::Create(const JointVector& lower,
   if (n == 0 || upper.size() != n || !lower.allFinite() || !upper.allFinite() ||
       !(lower.array() <= upper.array()).all()) {
     return InvalidArgument("safety needs finite joint limits with lower <= upper");
+  }
+  // The margin must leave room inside every joint's limits, or no command
+  // could ever change.
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (!(upper[k] - lower[k] > 2.0 * options.limit_margin)) {
+      return InvalidArgument(
+          "limit_margin {} leaves no room inside the limits [{}, {}] of joint {}: it must be less "
+          "than half of their span",
+          options.limit_margin, lower[k], upper[k], k + 1);
+    }
   }
   if ((options.max_velocity.size() > 0 && options.max_velocity.size() != n) ||
       (options.max_acceleration.size() > 0 && options.max_acceleration.size() != n)) {

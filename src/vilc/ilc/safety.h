@@ -20,12 +20,14 @@
 // A non-finite candidate element keeps u_j.
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "vilc/robot/kinematic_model.h"
+#include "vilc/util/range_check.h"
 #include "vilc/util/status.h"
 
 namespace vilc {
@@ -46,6 +48,15 @@ enum SafetyFlag : uint32_t {
 };
 // "clamped_step", ... for every bit set.
 std::vector<std::string> SafetyFlagNames(uint32_t flags);
+
+// The accepted ranges (docs/ilc.md, "Ranges"). A step of a radian per run
+// is no longer a correction of the same task; a margin of half a radian
+// already takes most of a wrist's range.
+inline constexpr ValueRange kMaxStepRange = PositiveRange(1.0, "rad per run");
+inline constexpr ValueRange kLimitMarginRange = ClosedRange(0.0, 0.5, "rad");
+// Infinity: no limit for that joint.
+inline constexpr ValueRange kJointRateRange =
+    PositiveRange(std::numeric_limits<double>::infinity());
 
 struct SafetyOptions {
   double limit_margin = 0.01;    // rad (m): keep this far inside the joint limits

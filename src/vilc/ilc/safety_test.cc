@@ -211,19 +211,31 @@ TEST(SafetyProjector, HandComputedClamps) {
 TEST(SafetyOptions, ValidateNamesTheBadField) {
   constexpr double kInfinity = std::numeric_limits<double>::infinity();
   testing::ExpectValidateMessages<SafetyOptions>({
-      {[](auto& o) { o.limit_margin = -0.01; }, "limit_margin must be finite and >= 0, got -0.01"},
-      {[](auto& o) { o.max_step = kInfinity; }, "max_step must be finite and > 0, got inf"},
+      {[](auto& o) { o.limit_margin = -0.01; }, "limit_margin must be in [0, 0.5] rad, got -0.01"},
+      {[](auto& o) { o.max_step = kInfinity; }, "max_step must be in (0, 1] rad per run, got inf"},
+      {[](auto& o) { o.max_step = 1e300; }, "max_step must be in (0, 1] rad per run, got 1e+300"},
+      {[](auto& o) { o.limit_margin = 2147483647; },
+       "limit_margin must be in [0, 0.5] rad, got 2147483647"},
       {[](auto& o) { o.max_velocity = Eigen::Vector3d(1.0, 0.0, 1.0); },
-       "max_velocity[1] must be > 0, got 0"},
+       "max_velocity[1] must be in (0, inf], got 0"},
       {[](auto& o) { o.max_acceleration = Eigen::Vector2d(2.0, -1.0); },
-       "max_acceleration[1] must be > 0, got -1"},
+       "max_acceleration[1] must be in (0, inf], got -1"},
   });
   SafetyOptions options;
   options.max_step = -1.0;
   const StatusOr<SafetyProjector> projector =
       SafetyProjector::Create(Eigen::Vector2d(-1.0, -1.0), Eigen::Vector2d(1.0, 1.0),
                               Eigen::Vector3d(0.0, 0.1, 0.1), options);
-  EXPECT_EQ(projector.status().message(), "max_step must be finite and > 0, got -1");
+  EXPECT_EQ(projector.status().message(), "max_step must be in (0, 1] rad per run, got -1");
+  // A margin in range that leaves no room inside a joint's limits.
+  options.max_step = 0.05;
+  options.limit_margin = 0.4;
+  const StatusOr<SafetyProjector> no_room =
+      SafetyProjector::Create(Eigen::Vector2d(-1.0, -0.5), Eigen::Vector2d(1.0, 0.3),
+                              Eigen::Vector3d(0.0, 0.1, 0.1), options);
+  EXPECT_EQ(no_room.status().message(),
+            "limit_margin 0.4 leaves no room inside the limits [-0.5, 0.3] of joint 2: it must be "
+            "less than half of their span");
 }
 
 }  // namespace

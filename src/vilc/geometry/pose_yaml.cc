@@ -34,7 +34,11 @@ StatusOr<std::vector<double>> ReadYamlNumbers(const YAML::Node& node, const std:
 Status CheckYamlKeys(const YAML::Node& node, const std::set<std::string>& allowed,
                      const std::string& what) {
   for (const auto& item : node) {
-    const std::string key = item.first.as<std::string>();
+    if (!item.first.IsScalar()) {
+      return ParseError("{}: line {}: a key must be a name, not a list or a map", what,
+                        item.first.Mark().line + 1);
+    }
+    const std::string key = item.first.Scalar();
     if (allowed.count(key) == 0) {
       std::string list;
       for (const std::string& a : allowed) {

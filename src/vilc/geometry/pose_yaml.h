@@ -11,6 +11,7 @@
 
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -32,9 +33,24 @@ StatusOr<std::vector<double>> ReadYamlNumbers(const YAML::Node& node, const std:
 Status CheckYamlKeys(const YAML::Node& node, const std::set<std::string>& allowed,
                      const std::string& what);
 
+// What a value of type T must be, for messages: "a number", "a whole number", ...
+template <typename T>
+constexpr const char* YamlTypeName() {
+  if constexpr (std::is_same_v<T, bool>) {
+    return "true or false";
+  } else if constexpr (std::is_integral_v<T>) {
+    return "a whole number";
+  } else if constexpr (std::is_floating_point_v<T>) {
+    return "a number";
+  } else {
+    return "a single value";
+  }
+}
+
 // Reads node[key] into *value when the key is present (an absent key, or a
 // node that is not a map, leaves *value as it is); a value of the wrong type
-// is a ParseError naming `where` and the key.
+// is a ParseError naming `where`, the key, its line and the value
+// ("e.yaml: stop: 'max_runs' (line 3) is '1e300', not a whole number").
 template <typename T>
 Status ReadYamlValue(const YAML::Node& node, const std::string& key, const std::string& where,
                      T* value) {
@@ -48,7 +64,9 @@ Status ReadYamlValue(const YAML::Node& node, const std::string& key, const std::
   try {
     *value = child.as<T>();
   } catch (const YAML::Exception&) {
-    return ParseError("{}: '{}' has the wrong type", where, key);
+    return ParseError("{}: '{}' (line {}) is '{}', not {}", where, key, child.Mark().line + 1,
+                      child.IsScalar() ? child.Scalar() : std::string("a list or a map"),
+                      YamlTypeName<T>());
   }
   return Status::Ok();
 }

@@ -6,11 +6,15 @@
 #include <cmath>
 #include <filesystem>
 #include <set>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/ilc/joint_error.h"
 #include "vilc/ilc/learning_law.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/range_check.h"
 #include "vilc/util/yaml_load.h"
 
 namespace vilc {
@@ -186,11 +190,13 @@ Status ReadDriverMap(const YAML::Node& node, const std::string& where,
     return ParseError("{}: names no 'driver'", where);
   }
   for (const auto& item : node) {
-    const std::string key = item.first.as<std::string>();
-    if (!item.second.IsScalar()) {
-      return ParseError("{}: '{}' must be a single value", where, key);
+    if (!item.first.IsScalar() || !item.second.IsScalar()) {
+      return ParseError("{}: line {}: '{}' must be a single value", where,
+                        item.second.Mark().line + 1,
+                        item.first.IsScalar() ? item.first.Scalar() : "a key");
     }
-    const std::string value = item.second.as<std::string>();
+    const std::string key = item.first.Scalar();
+    const std::string value = item.second.Scalar();
     if (key == "driver") {
       driver->driver = value;
     } else if (own.count(key) > 0) {
@@ -238,6 +244,82 @@ Status ReadDrivers(const YAML::Node& root, const std::string& source, Experiment
     return s;
   }
   config->camera = own["file"];
+  return Status::Ok();
+}
+
+// The camera and its mount on the flange: the largest industrial robots
+// carry 2.3 t.
+constexpr ValueRange kPayloadMassRange = ClosedRange(0.0, 2500.0, "kg");
+// The odometry's own limits on a usable estimate (0.05 m / 0.05 rad) are far
+// inside these.
+constexpr ValueRange kFileRateStdRange = ClosedRange(0.0, 0.1, "rad per run");
+constexpr ValueRange kFilePositiveRateStdRange = PositiveRange(0.1, "rad per run");
+constexpr ValueRange kFileMeasurementStdRange = PositiveRange(0.1, "rad");
+constexpr ValueRange kMaxFeaturesRange = ClosedRange(0.0, 1e6, "features per image");
+constexpr ValueRange kPixelSigmaRange = PositiveRange(100.0, "px");
+
+// A number of the configuration as the file names it, with its range.
+struct RangedKey {
+  const char* key;  // "safety.max_step"
+  double value;
+  ValueRange range;
+};
+
+// Every number of the configuration but `speed` (0 or (0, 1]), with its
+// accepted range (docs/session.md, "Configuration").
+std::vector<RangedKey> RangedKeys(const ExperimentConfig& c) {
+  const ThesisLawOptions& thesis = c.ilc.laws.thesis;
+  const NormOptimalLawOptions& norm = c.ilc.laws.norm_optimal;
+  const PredictiveLawOptions& predictive = c.ilc.laws.predictive;
+  return {
+      {"payload_mass", c.payload_mass, kPayloadMassRange},
+      {"gains.kp", thesis.kp, kThesisKpRange},
+      {"gains.kd", thesis.kd, kThesisKdRange},
+      {"gains.alpha", thesis.alpha, kThesisAlphaRange},
+      {"norm_optimal.change_weight", norm.change_weight, kPenaltyWeightRange},
+      {"norm_optimal.correction_weight", norm.correction_weight, kPenaltyWeightRange},
+      {"predictive.rate_noise_std", predictive.rate_noise_std, kFileRateStdRange},
+      {"predictive.measurement_std", predictive.min_measurement_std, kFileMeasurementStdRange},
+      {"predictive.initial_rate_std", predictive.initial_rate_std, kFilePositiveRateStdRange},
+      {"predictive.covariance_scale", predictive.covariance_scale, kCovarianceScaleRange},
+      {"drift_prediction.gain", c.drift_prediction.gain, kDriftGainRange},
+      {"drift_prediction.run_smoothing", c.drift_prediction.run_smoothing, kRunSmoothingRange},
+      {"drift_prediction.waypoint_sigma", c.drift_prediction.waypoint_sigma, kWaypointSigmaRange},
+      {"q_filter.sigma", c.ilc.q_filter.sigma, kQFilterSigmaRange},
+      {"q_filter.radius", static_cast<double>(c.ilc.q_filter.radius), kQFilterRadiusRange},
+      {"safety.max_step", c.ilc.safety.max_step, kMaxStepRange},
+      {"safety.limit_margin", c.ilc.safety.limit_margin, kLimitMarginRange},
+      {"stop.position_ate", c.stop.position_ate, kPositionAteRange},
+      {"stop.rotation_ate", c.stop.rotation_ate, kRotationAteRange},
+      {"stop.max_runs", static_cast<double>(c.stop.max_runs), kMaxRunsRange},
+      {"map.max_features", static_cast<double>(c.max_features), kMaxFeaturesRange},
+      {"odometry.pixel_sigma", c.pixel_sigma, kPixelSigmaRange},
+  };
+}
+
+// ":LINE" of `key` ("a.b") in the file, or "" when the file does not give it.
+std::string LineOf(const YAML::Node& root, const std::string& key) {
+  YAML::Node node = root;
+  std::stringstream path(key);
+  for (std::string part; std::getline(path, part, '.');) {
+    const YAML::Node parent = node;  // the const operator[] never adds a key
+    if (!parent.IsMap() || !parent[part]) {
+      return "";
+    }
+    node.reset(parent[part]);  // `node = ...` would assign the value, not rebind
+  }
+  return fmt::format(":{}", node.Mark().line + 1);
+}
+
+// The first number outside its range, named with the file, its line, the
+// key, the value and the range.
+Status CheckRanges(const ExperimentConfig& config, const YAML::Node& root,
+                   const std::string& source) {
+  for (const RangedKey& k : RangedKeys(config)) {
+    if (Status s = CheckRange(k.key, k.value, k.range); !s.ok()) {
+      return Status(s.code(), fmt::format("{}{}: {}", source, LineOf(root, k.key), s.message()));
+    }
+  }
   return Status::Ok();
 }
 
@@ -297,29 +379,16 @@ Status ExperimentConfig::Validate() const {
     return InvalidArgument("the sim driver needs a 'scenario'");
   }
   if (!(speed == 0.0 || (speed > 0.0 && speed <= 1.0))) {
-    return InvalidArgument("speed {} is outside (0, 1] (0 = the scenario's)", speed);
-  }
-  if (!(payload_mass >= 0.0 && std::isfinite(payload_mass))) {
-    return InvalidArgument("payload_mass {} kg must be >= 0 (0 = unknown)", payload_mass);
-  }
-  if (max_features < 0) {
-    return InvalidArgument("map.max_features must be >= 0, not {}", max_features);
-  }
-  if (!(pixel_sigma > 0.0 && std::isfinite(pixel_sigma))) {
-    return InvalidArgument("odometry.pixel_sigma must be positive, not {}", pixel_sigma);
+    return InvalidArgument("speed must be 0 (the scenario's) or in (0, 1], got {}", speed);
   }
   // Gains beyond the stability range of the thesis law on a constant error
   // (docs/method.md M43a: 0 < alpha kp < 2 (1 + ... ); kp <= 1 keeps every mode
-  // contracting) are refused rather than left to diverge on a real robot.
-  const ThesisLawOptions& thesis = ilc.laws.thesis;
-  if (!(thesis.kp > 0.0 && thesis.kp <= 1.0)) {
-    return InvalidArgument("gains.kp {} is outside (0, 1]", thesis.kp);
-  }
-  if (!(thesis.kd >= 0.0 && thesis.kd <= 0.1)) {
-    return InvalidArgument("gains.kd {} is outside [0, 0.1] s", thesis.kd);
-  }
-  if (!(thesis.alpha > 0.0 && thesis.alpha <= 1.0)) {
-    return InvalidArgument("gains.alpha {} is outside (0, 1]", thesis.alpha);
+  // contracting) are refused rather than left to diverge on a real robot;
+  // every other number has its range too.
+  for (const RangedKey& k : RangedKeys(*this)) {
+    if (Status s = CheckRange(k.key, k.value, k.range); !s.ok()) {
+      return s;
+    }
   }
   if (Status s = drift_prediction.Validate(); !s.ok()) {
     return s;
@@ -372,6 +441,9 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
   config.camera = Resolve(config.camera, base_dir);
   config.rig = Resolve(config.rig, base_dir);
   config.trajectory = Resolve(config.trajectory, base_dir);
+  if (Status s = CheckRanges(config, root, source); !s.ok()) {
+    return s;
+  }
   if (Status s = config.Validate(); !s.ok()) {
     return Status(s.code(), fmt::format("{}: {}", source, s.message()));
   }

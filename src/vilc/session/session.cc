@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <Eigen/Eigenvalues>
 #include <opencv2/imgcodecs.hpp>
 
 #include "vilc/geometry/pose_io.h"
@@ -19,6 +21,7 @@
 #include "vilc/session/session_inputs.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/parse.h"
+#include "vilc/util/range_check.h"
 #include "vilc/util/yaml_load.h"
 
 namespace vilc {
@@ -102,6 +105,68 @@ StatusOr<DeviationStatus> ParseDeviationStatus(const std::string& usable,
   return fallback == "1" ? DeviationStatus::kFallback : DeviationStatus::kOk;
 }
 
+// Plausible values of a row (docs/session.md, "deviations.csv"): counts of
+// features, a camera deviation within the reach of a robot, and a
+// covariance of [t; theta] that is one: symmetric (the file stores one
+// triangle), positive semi-definite and of a plausible scale. The odometry
+// refuses an estimate whose standard deviation exceeds 0.05 m or 0.05 rad
+// (odometry/pose_solver.h); a variance above 1 m^2 or 1 rad^2 is noise.
+constexpr ValueRange kFeatureCountRange = ClosedRange(0.0, 1e7, "features");
+constexpr double kMaxDeviationTranslation = 10.0;  // m
+constexpr double kMaxDeviationAngle = 3.2;         // rad: pi and the rounding of 17 digits
+constexpr ValueRange kTranslationVarianceRange = ClosedRange(0.0, 1.0, "m^2");
+constexpr ValueRange kRotationVarianceRange = ClosedRange(0.0, 1.0, "rad^2");
+// Eigenvalues down to this fraction of the largest below zero are rounding.
+constexpr double kCovarianceEigenTolerance = 1e-9;
+
+// `numbers` are the row's fields 5..33: matches, inliers, t, theta, the
+// covariance's upper triangle.
+Status CheckDeviationValues(const std::vector<double>& numbers, const std::string& where) {
+  for (int i = 0; i < 2; ++i) {
+    const char* name = i == 0 ? "matches" : "inliers";
+    if (Status s = CheckRange(name, numbers[i], kFeatureCountRange);
+        !s.ok() || numbers[i] != std::floor(numbers[i])) {
+      return ParseError("{}: {} must be a whole number in {}, got {}", where, name,
+                        kFeatureCountRange.ToString(), numbers[i]);
+    }
+  }
+  const Eigen::Vector3d t(numbers[2], numbers[3], numbers[4]);
+  const Eigen::Vector3d theta(numbers[5], numbers[6], numbers[7]);
+  // stableNorm: the norm of 1e300 is 1e300, not an overflow.
+  if (!(t.stableNorm() <= kMaxDeviationTranslation) ||
+      !(theta.stableNorm() <= kMaxDeviationAngle)) {
+    return ParseError(
+        "{}: the deviation |t| = {} m, |theta| = {} rad is not one of a camera on a robot (at most "
+        "{} m and {} rad)",
+        where, t.stableNorm(), theta.stableNorm(), kMaxDeviationTranslation, kMaxDeviationAngle);
+  }
+  Matrix6d covariance;
+  size_t k = 8;
+  for (int a = 0; a < 6; ++a) {
+    for (int b = a; b < 6; ++b) {
+      covariance(a, b) = covariance(b, a) = numbers[k++];
+    }
+  }
+  static constexpr const char* kNames[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+  for (int a = 0; a < 6; ++a) {
+    if (Status s = CheckRange(fmt::format("the variance of {}", kNames[a]), covariance(a, a),
+                              a < 3 ? kTranslationVarianceRange : kRotationVarianceRange);
+        !s.ok()) {
+      return ParseError("{}: covariance: {}", where, s.message());
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(covariance, Eigen::EigenvaluesOnly);
+  const double largest = eigen.eigenvalues().maxCoeff();
+  const double smallest = eigen.eigenvalues().minCoeff();
+  if (eigen.info() != Eigen::Success || !(smallest >= -kCovarianceEigenTolerance * largest)) {
+    return ParseError(
+        "{}: the covariance is not positive semi-definite (eigenvalues from {} to {}): it is "
+        "not the covariance of an estimate",
+        where, smallest, largest);
+  }
+  return Status::Ok();
+}
+
 StatusOr<CameraDeviation> ParseDeviation(const std::string& line, int expected_index,
                                          const std::string& where) {
   std::vector<std::string> fields;
@@ -133,6 +198,9 @@ StatusOr<CameraDeviation> ParseDeviation(const std::string& line, int expected_i
       return ParseError("{}: field {}: {}", where, i + 1, value.status().message());
     }
     numbers.push_back(*value);
+  }
+  if (Status s = CheckDeviationValues(numbers, where); !s.ok()) {
+    return s;
   }
   d.matches = static_cast<int>(numbers[0]);
   d.inliers = static_cast<int>(numbers[1]);
@@ -196,6 +264,104 @@ std::string WithoutTrailingSlash(std::string dir) {
     dir.pop_back();
   }
   return dir;
+}
+
+// A session id as NewSessionId makes it: 32 lowercase hex digits.
+bool IsSessionId(const std::string& id) {
+  return id.size() == 32 && std::all_of(id.begin(), id.end(), [](char c) {
+           return std::isxdigit(c) && !std::isupper(c);
+         });
+}
+
+// `session: {id: ...}` of a session.yaml (whose YAML the configuration
+// parser has read).
+StatusOr<std::string> ReadSessionId(const std::string& text, const std::string& path) {
+  const YAML::Node root = YAML::Load(text);
+  const YAML::Node session = root["session"];
+  if (!session || !session.IsMap() || !session["id"]) {
+    return ParseError("{}: no session id ('session: {{id: ...}}')", path);
+  }
+  if (Status s = CheckYamlKeys(session, {"id"}, path + ": session"); !s.ok()) {
+    return s;
+  }
+  std::string id;
+  if (Status s = ReadYamlValue(session, "id", path + ": session", &id); !s.ok()) {
+    return s;
+  }
+  if (!IsSessionId(id)) {
+    return ParseError("{}: session id '{}' is not 32 lowercase hex digits", path, id);
+  }
+  return id;
+}
+
+// The steps a run can have: the reference run is mapped, the others are
+// estimated and updated.
+bool StepOfRun(RunStep step, int run) {
+  if (step == RunStep::kCommanded || step == RunStep::kExecuted) {
+    return true;
+  }
+  return run == 0 ? step == RunStep::kMapped : step != RunStep::kMapped;
+}
+
+// `completed: [commanded, ...]` of the status of `run`: known steps of that
+// run, each once.
+Status ReadCompleted(const YAML::Node& root, const std::string& path, int run,
+                     std::vector<RunStep>* completed) {
+  const YAML::Node list = root["completed"];
+  if (!list) {
+    return Status::Ok();
+  }
+  if (!list.IsSequence()) {
+    return ParseError("{}:{}: 'completed' must be a list of steps", path, list.Mark().line + 1);
+  }
+  for (const YAML::Node& item : list) {
+    StatusOr<RunStep> step =
+        item.IsScalar() ? ParseRunStep(item.Scalar()) : ParseError("a step must be a name");
+    if (!step.ok()) {
+      return ParseError("{}:{}: completed: {}", path, item.Mark().line + 1,
+                        step.status().message());
+    }
+    if (!StepOfRun(*step, run) ||
+        std::find(completed->begin(), completed->end(), *step) != completed->end()) {
+      return ParseError("{}:{}: completed: step '{}' {} run {}", path, item.Mark().line + 1,
+                        RunStepName(*step),
+                        StepOfRun(*step, run) ? "is given twice for" : "is not a step of", run);
+    }
+    completed->push_back(*step);
+  }
+  return Status::Ok();
+}
+
+// The values of a status.yaml whose keys are known: the session and the run
+// it belongs to, the steps, the stop and the failure.
+Status ReadStatusValues(const YAML::Node& root, const std::string& path, RunStatus* status) {
+  std::string id;
+  int run = -1;
+  for (const Status& s :
+       {ReadYamlValue(root, "session", path, &id), ReadYamlValue(root, "run", path, &run),
+        ReadYamlValue(root, "stopped", path, &status->stopped),
+        ReadYamlValue(root, "stop_reason", path, &status->stop_reason),
+        ReadYamlValue(root, "failure", path, &status->failure)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
+  if (id != status->session_id) {
+    return InvalidArgument(
+        "{} belongs to session {}, not to this session ({}): a run directory from another "
+        "session cannot be used",
+        path, id.empty() ? "(none)" : id, status->session_id);
+  }
+  if (run != status->run) {
+    return InvalidArgument("{} is the status of run {}, expected run {}", path, run, status->run);
+  }
+  if (!status->stop_reason.empty() &&
+      status->stop_reason != StopReasonName(StopReason::kConverged) &&
+      status->stop_reason != StopReasonName(StopReason::kMaxRuns)) {
+    return ParseError("{}: stop_reason '{}' is unknown (converged | max_runs)", path,
+                      status->stop_reason);
+  }
+  return ReadCompleted(root, path, status->run, &status->completed);
 }
 
 }  // namespace
@@ -275,19 +441,18 @@ StatusOr<Session> Session::Open(const std::string& dir, SessionAccess access) {
   if (!text.ok()) {
     return text.status();
   }
-  std::string id;
-  try {
-    const YAML::Node root = YAML::Load(*text);
-    id = root["session"]["id"].as<std::string>();
-  } catch (const YAML::Exception&) {
-    return ParseError("{}: no session id ('session: {{id: ...}}')", path);
-  }
+  // The configuration first: it reports a file that is not YAML, or has a
+  // repeated key, with the line.
   StatusOr<ExperimentConfig> config = ParseExperimentConfig(*text, path, dir);
   if (!config.ok()) {
     return config.status();
   }
+  StatusOr<std::string> id = ReadSessionId(*text, path);
+  if (!id.ok()) {
+    return id.status();
+  }
   if (access == SessionAccess::kRead) {
-    return Session(dir, id, std::move(config).value(), nullptr);
+    return Session(dir, *id, std::move(config).value(), nullptr);
   }
   // The lock before the clean-up: what looks left behind may be the
   // temporary file of a writer that is still running.
@@ -296,7 +461,7 @@ StatusOr<Session> Session::Open(const std::string& dir, SessionAccess access) {
     return lock.status();
   }
   RemoveLeftovers(dir);
-  return Session(dir, id, std::move(config).value(),
+  return Session(dir, *id, std::move(config).value(),
                  std::make_shared<DirectoryLock>(std::move(lock).value()));
 }
 
@@ -334,43 +499,20 @@ StatusOr<RunStatus> Session::ReadStatus(int run) const {
   if (!text.ok()) {
     return text.status();
   }
-  try {
-    const YAML::Node root = YAML::Load(*text);
-    if (Status s = CheckNoDuplicateKeys(root, path); !s.ok()) {
-      return s;
-    }
-    if (Status s = CheckYamlKeys(
-            root, {"session", "run", "completed", "stopped", "stop_reason", "failure"}, path);
-        !s.ok()) {
-      return s;
-    }
-    const std::string id = root["session"].as<std::string>();
-    if (id != id_) {
-      return InvalidArgument(
-          "{} belongs to session {}, not to this session ({}): a run directory from another "
-          "session cannot be used",
-          path, id, id_);
-    }
-    if (root["run"].as<int>() != run) {
-      return InvalidArgument("{} is the status of run {}, expected run {}", path,
-                             root["run"].as<int>(), run);
-    }
-    for (const YAML::Node& step : root["completed"]) {
-      StatusOr<RunStep> parsed = ParseRunStep(step.as<std::string>());
-      if (!parsed.ok()) {
-        return ParseError("{}: {}", path, parsed.status().message());
-      }
-      status.completed.push_back(*parsed);
-    }
-    status.stopped = root["stopped"] && root["stopped"].as<bool>();
-    if (root["stop_reason"]) {
-      status.stop_reason = root["stop_reason"].as<std::string>();
-    }
-    if (root["failure"]) {
-      status.failure = root["failure"].as<std::string>();
-    }
-  } catch (const YAML::Exception& e) {
-    return ParseError("{}: {}", path, e.what());
+  StatusOr<YAML::Node> root = LoadYaml(*text, path);
+  if (!root.ok()) {
+    return root.status();
+  }
+  if (!root->IsMap()) {
+    return ParseError("{}: a run status must be a YAML map", path);
+  }
+  if (Status s = CheckYamlKeys(
+          *root, {"session", "run", "completed", "stopped", "stop_reason", "failure"}, path);
+      !s.ok()) {
+    return s;
+  }
+  if (Status s = ReadStatusValues(*root, path, &status); !s.ok()) {
+    return s;
   }
   return status;
 }

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "vilc/geometry/pose_yaml.h"
 #include "vilc/robot/rig.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/yaml_load.h"
@@ -47,7 +48,14 @@ Status AddRig(const std::string& path, SessionInputs* inputs) {
     return loaded.status();
   }
   YAML::Node rig = *loaded;
-  const std::string robot = rig["robot"].as<std::string>();
+  std::string robot;
+  std::string hand_eye;
+  for (const Status& s : {ReadYamlValue(rig, "robot", path, &robot),
+                          ReadYamlValue(rig, "hand_eye", path, &hand_eye)}) {
+    if (!s.ok()) {
+      return s;
+    }
+  }
   if (robot != "irb120") {
     StatusOr<std::string> copy = AddCopy(FromRig(path, robot), "robot.urdf", inputs);
     if (!copy.ok()) {
@@ -56,8 +64,7 @@ Status AddRig(const std::string& path, SessionInputs* inputs) {
     rig["robot"] = "robot.urdf";
   }
   if (rig["hand_eye"]) {
-    StatusOr<std::string> copy =
-        AddCopy(FromRig(path, rig["hand_eye"].as<std::string>()), "hand_eye.yaml", inputs);
+    StatusOr<std::string> copy = AddCopy(FromRig(path, hand_eye), "hand_eye.yaml", inputs);
     if (!copy.ok()) {
       return copy.status();
     }

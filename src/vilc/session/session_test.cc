@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -22,6 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 ExperimentConfig SimConfig() {
   ExperimentConfig config;
@@ -115,12 +117,12 @@ TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
       {"law: thesis\nspeeed: 0.4\n", "e.yaml"},
       {"law: thesis\nspeeed: 0.4\n", "speeed"},
       {"gains: {kp: 0.2, kpp: 1}\n", "kpp"},
-      {"gains: {kp: 3.0}\n", "gains.kp 3"},
-      {"payload_mass: -0.5\n", "payload_mass -0.5 kg"},
+      {"gains: {kp: 3.0}\n", "e.yaml:1: gains.kp must be in (0, 1], got 3"},
+      {"payload_mass: -0.5\n", "payload_mass must be in [0, 2500] kg, got -0.5"},
       {"law: predictive\npredictive: {covariance_scale: -1}\n", "covariance_scale"},
       {"drift_prediction: {gain: 1, run_smoothing: 0}\n", "run_smoothing must be in (0, 1], got 0"},
       {"drift_prediction: {gain: 1, sigma: 2}\n", "unknown key 'sigma'"},
-      {"q_filter: {sigma: 0}\n", "Q-filter needs sigma > 0"},
+      {"q_filter: {sigma: 0}\n", "q_filter.sigma must be in (0, 1000] waypoints, got 0"},
       {"q_filter: {sigma: 1, width: 3}\n", "unknown key 'width'"},
       {"q_filter: 1.5\n", "'q_filter' must be a map"},
       {"driver: files\n", "camera"},
@@ -135,6 +137,66 @@ TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
   for (const char* text : {"gains: {alpha: -1}\n", "law: pid\n"}) {
     EXPECT_TRUE(ParseErrorOf(text).has_value()) << text;
   }
+}
+
+// Every number has a range with physical sense; a value outside is an error
+// naming the file, the line, the key, the value and the range (the issue's
+// cases first: learning silently frozen or without a bound on the step).
+TEST(ExperimentConfig, EveryNumberOutsideItsRangeIsAnErrorNamingFileLineKeyValueAndRange) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"law: thesis\nsafety: {max_step: 1e300}\n",
+       "e.yaml:2: safety.max_step must be in (0, 1] rad per run, got 1e+300"},
+      {"law: thesis\nsafety:\n  max_step: 0.05\n  limit_margin: 2147483647\n",
+       "e.yaml:4: safety.limit_margin must be in [0, 0.5] rad, got 2147483647"},
+      {"safety: {max_step: .nan}\n",
+       "e.yaml:1: safety.max_step must be in (0, 1] rad per run, got nan"},
+      {"stop: {position_ate: 5}\n", "e.yaml:1: stop.position_ate must be in [0, 1] m, got 5"},
+      {"stop: {rotation_ate: -1}\n", "stop.rotation_ate must be in [0, 1] rad, got -1"},
+      {"stop: {max_runs: 2147483647}\n",
+       "stop.max_runs must be in [1, 10000] runs, got 2147483647"},
+      {"stop: {max_runs: 1e300}\n",
+       "e.yaml: stop: 'max_runs' (line 1) is '1e300', not a whole number"},
+      {"gains: {kd: 0.5}\n", "gains.kd must be in [0, 0.1] s, got 0.5"},
+      {"gains: {alpha: .inf}\n", "gains.alpha must be in (0, 1], got inf"},
+      {"norm_optimal: {change_weight: 1e9}\n",
+       "norm_optimal.change_weight must be in [0, 1000], got 1000000000"},
+      {"norm_optimal: {correction_weight: -1}\n", "norm_optimal.correction_weight must be in"},
+      {"predictive: {rate_noise_std: 3}\n",
+       "predictive.rate_noise_std must be in [0, 0.1] rad per run, got 3"},
+      {"predictive: {measurement_std: 0}\n",
+       "predictive.measurement_std must be in (0, 0.1] rad, got 0"},
+      {"predictive: {initial_rate_std: 1e5}\n", "predictive.initial_rate_std must be in (0, 0.1]"},
+      {"predictive: {covariance_scale: 1e308}\n",
+       "predictive.covariance_scale must be in (0, 1000], got 1e+308"},
+      {"drift_prediction: {gain: 50}\n", "drift_prediction.gain must be in [0, 2], got 50"},
+      {"drift_prediction: {gain: 1, waypoint_sigma: 1e6}\n",
+       "drift_prediction.waypoint_sigma must be in (0, 1000] waypoints, got 1000000"},
+      {"q_filter: {sigma: 1, radius: 100000}\n",
+       "q_filter.radius must be in [0, 10000] waypoints, got 100000"},
+      {"map: {max_features: 2000000000}\n",
+       "map.max_features must be in [0, 1000000] features per image, got 2000000000"},
+      {"odometry: {pixel_sigma: 1e4}\n", "e.yaml:1: odometry.pixel_sigma must be in (0, 100] px"},
+      {"payload_mass: 1e9\n", "e.yaml:1: payload_mass must be in [0, 2500] kg, got 1000000000"},
+      {"speed: 1.5\n", "e.yaml: speed must be 0 (the scenario's) or in (0, 1], got 1.5"},
+      {"speed: fast\n", "e.yaml: 'speed' (line 1) is 'fast', not a number"},
+  };
+  for (const auto& [text, expected] : cases) {
+    const std::optional<std::string> error = ParseErrorOf(text);
+    ASSERT_TRUE(error.has_value()) << text;
+    EXPECT_THAT(*error, HasSubstr(expected)) << text;
+  }
+  // The edges of the ranges are in them.
+  for (const char* text :
+       {"safety: {max_step: 1, limit_margin: 0.5}\nstop: {max_runs: 10000, position_ate: 0}\n",
+        "drift_prediction: {gain: 2, run_smoothing: 1}\nq_filter: {sigma: 1000, radius: 10000}\n",
+        "payload_mass: 2500\nodometry: {pixel_sigma: 100}\nmap: {max_features: 1000000}\n"}) {
+    EXPECT_FALSE(ParseErrorOf(text).has_value()) << text << ": " << ParseErrorOf(text).value_or("");
+  }
+  // A configuration made in code is checked with the same ranges.
+  ExperimentConfig config = SimConfig();
+  config.ilc.safety.max_step = 1e300;
+  EXPECT_EQ(config.Validate().message(),
+            "safety.max_step must be in (0, 1] rad per run, got 1e+300");
 }
 
 TEST(ExperimentConfig, RelativePathsResolveAgainstTheFile) {
@@ -313,6 +375,130 @@ TEST(Session, DeviationsWithUnknownStatusesAreErrorsNamingTheRow) {
     StatusOr<std::vector<CameraDeviation>> back = s->ReadDeviations(1, 1);
     ASSERT_FALSE(back.ok()) << replacement;
     EXPECT_THAT(back.status().message(), HasSubstr("iter_0001/deviations.csv: " + expected));
+  }
+}
+
+// A row's numbers must be those of an estimate: whole feature counts, a
+// deviation a camera on a robot can have and a covariance that is one
+// (positive semi-definite, variances of at most 1 m^2 / 1 rad^2). The
+// issue's case: a covariance of 1e308, which moved the next command.
+TEST(Session, DeviationsWithImplausibleNumbersAreErrorsNamingTheRow) {
+  testing::TempDir tmp;
+  StatusOr<Session> s = Session::Create(tmp / "s", SimConfig());
+  ASSERT_TRUE(s.ok());
+  ASSERT_TRUE(s->WriteCommand(1, {JointVector::Zero(6)}).ok());
+  CameraDeviation d;
+  d.status = DeviationStatus::kOk;
+  d.odometry_status = OdometryStatus::kOk;
+  d.matches = 100;
+  d.inliers = 90;
+  d.current_from_reference =
+      MakePose(ExpSO3(Eigen::Vector3d(0.01, 0.0, 0.0)), Eigen::Vector3d(0.002, 0.0, 0.0));
+  d.covariance = Matrix6d::Identity() * 1e-6;
+  ASSERT_TRUE(s->WriteDeviations(1, {d}).ok());
+  ASSERT_TRUE(s->ReadDeviations(1, 1).ok());
+  const std::string path = s->RunDir(1) + "/deviations.csv";
+  const std::string good = ReadTextFile(path).value();
+  // The fields of the row: 0 waypoint .. 5 inliers, 6-11 t and theta, then
+  // the covariance's upper triangle: 12 = (0,0), 13 = (0,1), ..., 27 = (3,3).
+  const auto with_field = [&good](int index, const std::string& value) {
+    const size_t row = good.find("\n0,") + 1;
+    size_t begin = row;
+    for (int i = 0; i < index; ++i) {
+      begin = good.find(',', begin) + 1;
+    }
+    const size_t end = good.find_first_of(",\n", begin);
+    std::string text = good;
+    text.replace(begin, end - begin, value);
+    return text;
+  };
+  for (const auto& [field, value, expected] :
+       std::vector<std::tuple<int, std::string, std::string>>{
+           {12, "1e308", "covariance: the variance of tx must be in [0, 1] m^2, got 1e+308"},
+           {27, "-1e-6", "covariance: the variance of rx must be in [0, 1] rad^2, got -1e-06"},
+           {13, "1e308", "the covariance is not positive semi-definite (eigenvalues from -"},
+           {13, "2e-6", "the covariance is not positive semi-definite"},
+           {4, "1e300", "matches must be a whole number in [0, 10000000] features, got 1e+300"},
+           {5, "2.5", "inliers must be a whole number in [0, 10000000] features, got 2.5"},
+           {6, "100", "the deviation |t| = 100 m, |theta| = "},
+           {9, "1e300",
+            "the deviation |t| = 0.002 m, |theta| = 1e+300 rad is not one of a camera on a "
+            "robot"}}) {
+    ASSERT_TRUE(WriteFileAtomic(path, with_field(field, value)).ok());
+    StatusOr<std::vector<CameraDeviation>> back = s->ReadDeviations(1, 1);
+    ASSERT_FALSE(back.ok()) << field << " = " << value;
+    EXPECT_EQ(back.status().code(), StatusCode::kParseError);
+    EXPECT_THAT(back.status().message(), HasSubstr("iter_0001/deviations.csv: row 1: " + expected))
+        << field << " = " << value;
+  }
+  // A correlation below one is a covariance: read back as written.
+  ASSERT_TRUE(WriteFileAtomic(path, with_field(13, "5e-7")).ok());
+  StatusOr<std::vector<CameraDeviation>> correlated = s->ReadDeviations(1, 1);
+  ASSERT_TRUE(correlated.ok()) << correlated.status().ToString();
+  EXPECT_EQ((*correlated)[0].covariance(1, 0), 5e-7);
+}
+
+// status.yaml and session.yaml: every value is checked, and yaml-cpp's own
+// errors never reach the user without the file, the key and the line.
+TEST(Session, StatusAndSessionFilesWithBadValuesAreErrorsNamingFileAndKey) {
+  testing::TempDir tmp;
+  const std::string dir = tmp / "s";
+  std::string id;
+  {
+    StatusOr<Session> s = Session::Create(dir, SimConfig());
+    ASSERT_TRUE(s.ok());
+    id = s->id();
+    ASSERT_TRUE(s->WriteCommand(1, {JointVector::Zero(6)}).ok());
+    ASSERT_TRUE(s->MarkComplete(1, RunStep::kCommanded).ok());
+  }
+  StatusOr<Session> s = Session::Open(dir, SessionAccess::kRead);
+  ASSERT_TRUE(s.ok());
+  const std::string status_path = dir + "/iter_0001/status.yaml";
+  const std::string head = "session: " + id + "\n";
+  for (const auto& [text, expected] : std::vector<std::pair<std::string, std::string>>{
+           {head + "run: one\n", "status.yaml: 'run' (line 2) is 'one', not a whole number"},
+           {head + "run: 1\nstopped: maybe\n",
+            "status.yaml: 'stopped' (line 3) is 'maybe', not true or false"},
+           {head + "run: 1\ncompleted: [commanded, mapped]\n",
+            "status.yaml:3: completed: step 'mapped' is not a step of run 1"},
+           {head + "run: 1\ncompleted: [commanded, commanded]\n",
+            "status.yaml:3: completed: step 'commanded' is given twice for run 1"},
+           {head + "run: 1\ncompleted: [flown]\n",
+            "status.yaml:3: completed: unknown step 'flown'"},
+           {head + "run: 1\ncompleted: commanded\n",
+            "status.yaml:3: 'completed' must be a list of steps"},
+           {head + "run: 1\ncompleted: [[a]]\n", "completed: a step must be a name"},
+           {head + "run: 1\nstop_reason: bored\n",
+            "status.yaml: stop_reason 'bored' is unknown (converged | max_runs)"},
+           {head + "run: 1\nfailure: [a, b]\n",
+            "status.yaml: 'failure' (line 3) is 'a list or a map', not a single value"},
+           {"run: 1\n", "status.yaml belongs to session (none), not to this session"},
+           {head + "run: [\n", "status.yaml:3:1: not valid YAML: end of sequence flow not found"},
+           {"- a\n- b\n", "status.yaml: a run status must be a YAML map"}}) {
+    ASSERT_TRUE(WriteFileAtomic(status_path, text).ok());
+    StatusOr<RunStatus> status = s->ReadStatus(1);
+    ASSERT_FALSE(status.ok()) << text;
+    EXPECT_THAT(status.status().message(), HasSubstr(expected)) << text;
+    EXPECT_THAT(status.status().message(), Not(HasSubstr("yaml-cpp"))) << text;
+  }
+  const std::string session_path = dir + "/session.yaml";
+  const std::string session_text = ReadTextFile(session_path).value();
+  for (const auto& [from, to, expected] :
+       std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"session: {id: " + id + "}", "session: {id: " + id + ", user: me}",
+            "session.yaml: session: unknown key 'user' (allowed: id)"},
+           {"session: {id: " + id + "}", "session: {id: xyz}",
+            "session.yaml: session id 'xyz' is not 32 lowercase hex digits"},
+           {"session: {id: " + id + "}", "session: {id: [1, 2]}",
+            "session.yaml: session: 'id' (line 2) is 'a list or a map', not a single value"},
+           {"session: {id: " + id + "}", "session: 7", "session.yaml: no session id"}}) {
+    std::string text = session_text;
+    ASSERT_NE(text.find(from), std::string::npos);
+    text.replace(text.find(from), from.size(), to);
+    ASSERT_TRUE(WriteFileAtomic(session_path, text).ok());
+    StatusOr<Session> opened = Session::Open(dir, SessionAccess::kRead);
+    ASSERT_FALSE(opened.ok()) << to;
+    EXPECT_THAT(opened.status().message(), HasSubstr(expected)) << to;
   }
 }
 

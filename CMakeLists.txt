@@ -37,6 +37,8 @@ find_package(urdfdom REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d imgcodecs features2d)
+# The CRC-32 of the map file (mapping/map_io.cc).
+find_package(ZLIB REQUIRED)
 # Offscreen OpenGL on the CPU (Mesa llvmpipe) for the simulator's renderer.
 # libOSMesa exports the GL entry points itself; linking libGL (glvnd) as well
 # would route gl* calls to a GLX dispatcher without a context.

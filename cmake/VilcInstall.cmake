@@ -71,7 +71,8 @@ set(CPACK_DEBIAN_DEVEL_PACKAGE_DEPENDS
     "vilc (= ${PROJECT_VERSION}), libeigen3-dev, libceres-dev, libtbb-dev, libopencv-dev,
      libosmesa6-dev, pkg-config, libyaml-cpp-dev, nlohmann-json3-dev, libcli11-dev,
      libspdlog-dev, libfmt-dev, liburdfdom-dev, libaravis-dev, librosbag-storage-dev,
-     libroscpp-core-dev, libroscpp-dev, libcurl4-openssl-dev, libssl-dev, libcpp-httplib-dev")
+     libroscpp-core-dev, libroscpp-dev, libcurl4-openssl-dev, libssl-dev, libcpp-httplib-dev,
+     zlib1g-dev")
 string(REGEX REPLACE "[ \n]+" " " CPACK_DEBIAN_DEVEL_PACKAGE_DEPENDS
        "${CPACK_DEBIAN_DEVEL_PACKAGE_DEPENDS}")
 set(CPACK_DEBIAN_DEVEL_DESCRIPTION

@@ -1,4 +1,6 @@
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -13,6 +15,9 @@
 #include "vilc/geometry/pose_io.h"
 #include "vilc/geometry/se3.h"
 #include "vilc/geometry/so3.h"
+#include "vilc/mapping/feature_map.h"
+#include "vilc/mapping/map_testing.h"
+#include "vilc/util/file_io.h"
 #include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
@@ -230,6 +235,46 @@ TEST(EstimatePairFromMapInput, NeedsTheWaypoint) {
       Vilc({"estimate-pair", "--reference-map", dir / "map", "--current", dir / "current.png"});
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("--waypoint"), std::string::npos);
+}
+
+// The case: a map.vmap whose intrinsics were overwritten (cx = 5,
+// k2 = 1e6) gave status ok, 7 cm / 0.27 rad off. Its checksum refuses it
+// now; a sound map of another camera than --camera is refused naming the
+// value.
+TEST(EstimatePairFromMapInput, ACorruptMapOrOneOfAnotherCameraIsAnError) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir / "map");
+  const FeatureMap map = testing::SmallMap();
+  ASSERT_TRUE(SaveFeatureMap(map, dir / "map/map.vmap").ok());
+  ASSERT_TRUE(cv::imwrite(dir / "current.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(128))));
+  std::string bytes = ReadTextFile(dir / "map/map.vmap").value();
+  // Header 24 bytes, then width and height (int32), then fx fy cx cy skew k1 k2 ...
+  const double cx = 5.0;
+  const double k2 = 1e6;
+  std::memcpy(bytes.data() + 24 + 8 + 2 * 8, &cx, sizeof(cx));
+  std::memcpy(bytes.data() + 24 + 8 + 6 * 8, &k2, sizeof(k2));
+  ASSERT_TRUE(WriteFileAtomic(dir / "map/map.vmap", bytes).ok());
+  const std::vector<std::string> args = {
+      "estimate-pair", "--reference-map",  dir / "map", "--waypoint", "0",
+      "--current",     dir / "current.png"};
+  const testing::CommandRun corrupt = Vilc(args);
+  EXPECT_EQ(corrupt.code, 2);
+  EXPECT_EQ(corrupt.out, "");
+  EXPECT_NE(corrupt.err.find("map/map.vmap' is corrupt: the CRC-32 of its contents is"),
+            std::string::npos)
+      << corrupt.err;
+  // Sound, but built with cx = 5: --camera with the right camera names the difference.
+  FeatureMap other = map;
+  other.camera.cx = 5.0;
+  ASSERT_TRUE(SaveFeatureMap(other, dir / "map/map.vmap").ok());
+  ASSERT_TRUE(WriteRosCameraInfo(dir / "cam.yaml", MakeCameraInfo(map.camera, "small")).ok());
+  std::vector<std::string> with_camera = args;
+  with_camera.insert(with_camera.end(), {"--camera", dir / "cam.yaml"});
+  const testing::CommandRun mismatch = Vilc(with_camera);
+  EXPECT_EQ(mismatch.code, 2);
+  EXPECT_EQ(mismatch.out, "");
+  EXPECT_NE(mismatch.err.find("cx"), std::string::npos) << mismatch.err;
+  EXPECT_NE(mismatch.err.find("map/map.vmap"), std::string::npos) << mismatch.err;
 }
 
 }  // namespace

@@ -56,6 +56,17 @@ std::optional<std::vector<double>> JointMeans(const JointErrors& errors) {
   return std::vector<double>(stats->mean.data(), stats->mean.data() + stats->mean.size());
 }
 
+// The odometry projects with the cell's camera and unprojects the map's
+// features with the map's: they must be one camera.
+Status CheckSessionMapCamera(const FeatureMap& map, const Session& session,
+                             const CameraModel& camera) {
+  const ExperimentConfig& config = session.config();
+  const std::string source = config.camera.empty()
+                                 ? fmt::format("the camera of scenario '{}'", config.scenario)
+                                 : fmt::format("camera file {}", config.camera);
+  return CheckMapCamera(map.camera, session.MapPath(), camera, source);
+}
+
 }  // namespace
 
 const char* ProgressStepName(ProgressStep step) {
@@ -114,6 +125,11 @@ StatusOr<StepOutcome> Experiment::Step() {
   }
   if (!reference->Has(RunStep::kMapped)) {
     return StepReference(*reference);
+  }
+  // A map that was removed (one of an older format, say: LoadFeatureMap
+  // tells how to rebuild it) is built again from the reference recording.
+  if (!prepared_ && !fs::exists(session_.MapPath())) {
+    return BuildMap();
   }
   if (!prepared_) {
     if (Status s = Prepare(); !s.ok()) {
@@ -354,6 +370,9 @@ Status Experiment::Prepare() {
   StatusOr<FeatureMap> map = LoadFeatureMap(session_.MapPath());
   if (!map.ok()) {
     return map.status();
+  }
+  if (Status s = CheckSessionMapCamera(*map, session_, cell_.camera); !s.ok()) {
+    return s;
   }
   map_ = std::move(map).value();
   views_.clear();

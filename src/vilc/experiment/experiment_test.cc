@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
@@ -433,6 +434,83 @@ TEST(Experiment, ResumedAfterEveryStepItEndsWithTheSameFiles) {
     EXPECT_EQ(ReadTextFile(stepped + "/" + file).value(), ReadTextFile(whole + "/" + file).value())
         << file;
   }
+}
+
+// The map's stored camera and the cell's camera must be one: a session
+// whose camera file changed after its map was built stops with the value
+// that differs, instead of estimating with two cameras.
+TEST(Experiment, AMapOfAnotherCameraIsAnErrorNamingTheValueThatDiffers) {
+  const PlanarCell cell;
+  FakeRobot robot(cell);
+  FakeCamera camera(cell);
+  testing::TempDir tmp;
+  const std::string dir = tmp / "s";
+  {
+    std::unique_ptr<Experiment> experiment = Open(dir, cell, &robot, &camera, 1);
+    for (int step = 0; step < 3; ++step) {  // the reference run: commanded, executed, mapped
+      ASSERT_TRUE(experiment->Step().ok());
+    }
+  }
+  ASSERT_TRUE(fs::exists(dir + "/reference/map/map.vmap"));
+  CellModel model = cell.Model();
+  model.camera.cx += 2.0;
+  StatusOr<std::unique_ptr<Experiment>> other =
+      Experiment::Open(Session::Open(dir).value(), model, &robot, &camera);
+  ASSERT_TRUE(other.ok()) << other.status().ToString();
+  const StatusOr<StepOutcome> outcome = (*other)->Step();
+  ASSERT_FALSE(outcome.ok());
+  EXPECT_EQ(outcome.status().message(),
+            fmt::format("the camera of scenario 'thesis' has cx = 161.5, the map "
+                        "{}/reference/map/map.vmap was built with cx = 159.5: the map is of "
+                        "another camera or calibration (rebuild it, or use the camera it was "
+                        "built with)",
+                        dir));
+}
+
+// A map removed from a session (one of an older format, as its error says)
+// is built again from the reference images, to the same bytes, and the
+// session goes on.
+TEST(Experiment, ARemovedMapIsBuiltAgainFromTheReferenceRecording) {
+  const PlanarCell cell;
+  FakeRobot robot(cell);
+  FakeCamera camera(cell);
+  testing::TempDir tmp;
+  const std::string dir = tmp / "s";
+  const std::string map = dir + "/reference/map/map.vmap";
+  std::string built;
+  {
+    std::unique_ptr<Experiment> experiment = Open(dir, cell, &robot, &camera, 1);
+    for (int step = 0; step < 3; ++step) {
+      ASSERT_TRUE(experiment->Step().ok());
+    }
+    built = ReadTextFile(map).value();
+  }
+  fs::remove_all(dir + "/reference/map");
+  std::unique_ptr<Experiment> experiment = Open(dir, cell, &robot, &camera, 1);
+  const StatusOr<StepOutcome> rebuilt = experiment->Step();
+  ASSERT_TRUE(rebuilt.ok()) << rebuilt.status().ToString();
+  EXPECT_EQ(experiment->last_progress().step, ProgressStep::kMapped);
+  EXPECT_EQ(ReadTextFile(map).value(), built);
+  EXPECT_EQ(robot.executions, 1);  // the reference run was not run again
+  const StatusOr<StepOutcome> outcome = experiment->RunToEnd();
+  ASSERT_TRUE(outcome.ok()) << outcome.status().ToString();
+  EXPECT_EQ(*outcome, StepOutcome::kDone);
+}
+
+// A result that is not a number is an error naming the file and the field,
+// never a null in result.json (nlohmann writes NaN as null).
+TEST(Experiment, AResultThatIsNotANumberIsNeverWrittenAsNull) {
+  testing::TempDir tmp;
+  nlohmann::ordered_json result = {
+      {"run", 1}, {"ate_estimated", {{"position_m", 1e-3}, {"rotation_rad", 0.0}}}};
+  ASSERT_TRUE(WriteJson(tmp / "good.json", result).ok());
+  result["ate_estimated"]["rotation_rad"] = std::numeric_limits<double>::quiet_NaN();
+  const Status bad = WriteJson(tmp / "bad.json", result);
+  EXPECT_EQ(bad.code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(bad.message(), tmp / "bad.json" +
+                               ": ate_estimated.rotation_rad is not a finite number: the result is "
+                               "not usable");
+  EXPECT_FALSE(fs::exists(tmp / "bad.json"));
 }
 
 TEST(Experiment, OpenRefusesATaskOutsideTheLimitsAndMissingDrivers) {

@@ -8,6 +8,7 @@
 #include "vilc/geometry/pose_io.h"
 #include "vilc/metrics/trajectory_metrics.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -73,6 +74,10 @@ std::pair<double, double> MeanAndStd(const std::vector<double>& values) {
 }
 
 Status WriteJson(const std::string& path, const Json& json) {
+  // JSON writes NaN as null: a result that is not a number is an error.
+  if (Status s = CheckJsonFinite(json, path); !s.ok()) {
+    return s;
+  }
   return WriteFileAtomic(path, json.dump(2) + "\n");
 }
 

@@ -9,6 +9,7 @@
 #include "vilc/experiment/trial_summary.h"
 #include "vilc/report/report.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -77,6 +78,9 @@ Status WriteSummary(const std::string& dir, const report::DemoSummary& summary) 
     return IoError("cannot create '{}': {}", dir, ec.message());
   }
   const Json json = summary.ToJson();
+  if (Status s = CheckJsonFinite(json, dir + "/summary.json"); !s.ok()) {
+    return s;
+  }
   if (Status s = WriteFileAtomic(dir + "/summary.json", json.dump(2) + "\n"); !s.ok()) {
     return s;
   }

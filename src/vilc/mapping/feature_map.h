@@ -219,14 +219,36 @@ void DetachOutliers(FeatureMap* map);
 // unchanged).
 StatusOr<int> SplitUnsupportedTracks(const MapOptions& options, FeatureMap* map);
 
-// Binary map file: the magic "VILCMAP\0", a uint32 format version
-// (kFeatureMapVersion), then the camera, images (name, pose, keypoints,
-// descriptors, track and depth per keypoint) and tracks, little-endian.
-// Written atomically.
-inline constexpr uint32_t kFeatureMapVersion = 1;
+// Binary map file (docs/mapping.md, "Files"), little-endian: a header of
+// the magic "VILCMAP\0", a uint32 format version (kFeatureMapVersion), the
+// uint64 size of the payload and its uint32 CRC-32 (zlib's, as in gzip and
+// PNG), then the payload: the camera, images (name, pose, keypoints,
+// descriptors, track and depth per keypoint) and tracks. Written atomically.
+inline constexpr uint32_t kFeatureMapVersion = 2;
 Status SaveFeatureMap(const FeatureMap& map, const std::string& path);
-// kParseError for a wrong magic, another version or a truncated file.
+// kParseError for a wrong magic, another version (version 1, without a
+// checksum, with the way to rebuild it), a truncated file, a checksum that
+// does not match, or contents that ValidateFeatureMap refuses; every
+// message names the file.
 StatusOr<FeatureMap> LoadFeatureMap(const std::string& path);
+
+// Ok when the map is consistent: a valid camera; per image one track, depth
+// and descriptor per keypoint, a finite camera position, keypoints finite
+// and inside the image (1 px of slack), depths finite and >= 0, finite
+// descriptors, track indices in range; per track a finite point and
+// reprojection error and observations of existing keypoints. The message
+// names the image or track.
+Status ValidateFeatureMap(const FeatureMap& map);
+
+// Intrinsics of a map and of a camera file agree to this relative tolerance
+// (the map stores the camera's doubles, so they agree to the bit unless the
+// camera file changed).
+inline constexpr double kMapCameraTolerance = 1e-9;
+// Ok when `camera` (the camera file `camera_source`) has the size and the
+// intrinsics the map at `map_source` was built with; otherwise an error
+// naming the first value that differs, in both.
+Status CheckMapCamera(const CameraModel& map_camera, const std::string& map_source,
+                      const CameraModel& camera, const std::string& camera_source);
 
 // ASCII PLY of the triangulated points with their colours (x y z in the
 // world frame, m; red green blue), written atomically.

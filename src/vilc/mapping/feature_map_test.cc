@@ -348,44 +348,7 @@ TEST(MapOptionsTest, ValidateNamesTheParameter) {
 }
 
 // A hand-made map: two images, three tracks.
-FeatureMap SmallMap() {
-  FeatureMap map;
-  map.camera = CameraModel::Pinhole(64, 48, 50.0, 50.0);
-  map.method = TriangulationMethod::kThesis;
-  cv::RNG rng(3);
-  for (int i = 0; i < 2; ++i) {
-    ReferenceImage image;
-    image.name = "im" + std::to_string(i);
-    image.world_from_camera =
-        PoseFromPositionRotationVector({0.1 * i, 0.0, 0.02}, {0.0, 0.05 * i, 0.01});
-    image.usable = true;
-    for (int k = 0; k < 3; ++k) {
-      Keypoint kp;
-      kp.pixel = {10.25 + k, 20.5 - i};
-      kp.size = 2.5 + k;
-      kp.orientation = 0.3 * k;
-      kp.response = 0.01 * (k + 1);
-      kp.octave = 256 * k;
-      image.features.keypoints.push_back(kp);
-      image.track.push_back(k);
-      image.depth.push_back(k == 2 ? kNoDepth : 1.5f + k);
-    }
-    image.features.descriptors = cv::Mat(3, kSiftDescriptorSize, CV_32FC1);
-    rng.fill(image.features.descriptors, cv::RNG::UNIFORM, 0.0, 100.0);
-    map.images.push_back(image);
-  }
-  for (int k = 0; k < 3; ++k) {
-    Track t;
-    t.observations = {{0, k}, {1, k}};
-    t.inlier = {true, k != 1};
-    t.triangulated = k != 2;
-    t.point_in_world = {0.1 * k, -0.2, 1.5 + k};
-    t.mean_reprojection_px = 0.25 * k;
-    t.color = {static_cast<uint8_t>(10 * k), 20, 30};
-    map.tracks.push_back(t);
-  }
-  return map;
-}
+using testing::SmallMap;
 
 // The entries that take options check them first and leave the map alone.
 TEST(MapOptionsTest, EntriesReturnTheValidationError) {
@@ -427,74 +390,6 @@ TEST(BundleAdjustmentOptionsTest, ValidateNamesTheParameter) {
   o = {};
   o.max_iterations = 0;
   EXPECT_EQ(o.Validate().message(), "max_iterations must be >= 1, got 0");
-}
-
-TEST(MapIoTest, SaveLoadRoundTrip) {
-  const testing::TempDir dir;
-  const FeatureMap map = SmallMap();
-  ASSERT_TRUE(SaveFeatureMap(map, dir / "map.vmap").ok());
-  const FeatureMap back = LoadFeatureMap(dir / "map.vmap").value();
-  EXPECT_EQ(back.camera.Intrinsics(), map.camera.Intrinsics());
-  EXPECT_EQ(back.camera.width, 64);
-  EXPECT_EQ(back.method, TriangulationMethod::kThesis);
-  ASSERT_EQ(back.images.size(), 2u);
-  for (size_t i = 0; i < 2; ++i) {
-    EXPECT_EQ(back.images[i].name, map.images[i].name);
-    EXPECT_TRUE(back.images[i].world_from_camera.isApprox(map.images[i].world_from_camera, 1e-12));
-    EXPECT_EQ(back.images[i].track, map.images[i].track);
-    EXPECT_EQ(back.images[i].depth, map.images[i].depth);
-    EXPECT_EQ(cv::norm(back.images[i].features.descriptors, map.images[i].features.descriptors,
-                       cv::NORM_INF),
-              0.0);
-    for (size_t k = 0; k < 3; ++k) {
-      EXPECT_EQ(back.images[i].features.keypoints[k].pixel,
-                map.images[i].features.keypoints[k].pixel);
-      EXPECT_EQ(back.images[i].features.keypoints[k].octave,
-                map.images[i].features.keypoints[k].octave);
-      EXPECT_EQ(back.images[i].features.keypoints[k].orientation,
-                map.images[i].features.keypoints[k].orientation);
-    }
-  }
-  ASSERT_EQ(back.tracks.size(), 3u);
-  for (size_t t = 0; t < 3; ++t) {
-    EXPECT_EQ(back.tracks[t].point_in_world, map.tracks[t].point_in_world);
-    EXPECT_EQ(back.tracks[t].inlier, map.tracks[t].inlier);
-    EXPECT_EQ(back.tracks[t].triangulated, map.tracks[t].triangulated);
-    EXPECT_EQ(back.tracks[t].color, map.tracks[t].color);
-    EXPECT_EQ(back.tracks[t].observations[1].keypoint, map.tracks[t].observations[1].keypoint);
-  }
-}
-
-TEST(MapIoTest, RejectsForeignTruncatedAndNewerFiles) {
-  const testing::TempDir dir;
-  ASSERT_TRUE(SaveFeatureMap(SmallMap(), dir / "map.vmap").ok());
-  const std::string bytes = ReadTextFile(dir / "map.vmap").value();
-
-  ASSERT_TRUE(WriteFileAtomic(dir / "text.vmap", "ply\nformat ascii 1.0\n").ok());
-  EXPECT_THAT(LoadFeatureMap(dir / "text.vmap").status().message(), HasSubstr("bad magic"));
-
-  ASSERT_TRUE(WriteFileAtomic(dir / "cut.vmap", bytes.substr(0, bytes.size() - 7)).ok());
-  StatusOr<FeatureMap> cut = LoadFeatureMap(dir / "cut.vmap");
-  ASSERT_FALSE(cut.ok());
-  EXPECT_EQ(cut.status().code(), StatusCode::kParseError);
-  EXPECT_THAT(cut.status().message(), HasSubstr("truncated"));
-
-  std::string newer = bytes;
-  newer[8] = 2;  // the version word follows the 8-byte magic
-  ASSERT_TRUE(WriteFileAtomic(dir / "newer.vmap", newer).ok());
-  EXPECT_THAT(LoadFeatureMap(dir / "newer.vmap").status().message(),
-              HasSubstr("format version 2, this build reads version 1"));
-
-  EXPECT_EQ(LoadFeatureMap(dir / "missing.vmap").status().code(), StatusCode::kNotFound);
-}
-
-TEST(MapIoTest, PlyHasOneColouredVertexPerTriangulatedTrack) {
-  const testing::TempDir dir;
-  ASSERT_TRUE(ExportPly(SmallMap(), dir / "points.ply").ok());
-  const std::string ply = ReadTextFile(dir / "points.ply").value();
-  EXPECT_THAT(ply, HasSubstr("element vertex 2\n"));
-  EXPECT_THAT(ply, HasSubstr("property uchar red\n"));
-  EXPECT_THAT(ply, HasSubstr("end_header\n0 -0.2 1.5 0 20 30\n0.1 -0.2 2.5 10 20 30\n"));
 }
 
 TEST(MapEvaluationTest, TruthDepthInterpolatesAndRejectsEdges) {

@@ -16,6 +16,7 @@
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/pose_io.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -114,6 +115,10 @@ Status WriteMapFiles(const MapFiles& files, const std::string& out) {
   std::filesystem::create_directories(out, ec);
   if (ec) {
     return IoError("cannot create '{}': {}", out, ec.message());
+  }
+  if (Status s = CheckJsonFinite(SummaryJson(files.map, files.report), out + "/summary.json");
+      !s.ok()) {
+    return s;
   }
   for (const Status& s :
        {SaveFeatureMap(files.map, out + "/map.vmap"), ExportPly(files.map, out + "/points.ply"),

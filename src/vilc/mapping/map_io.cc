@@ -1,12 +1,16 @@
 // Binary map file and PLY export (feature_map.h).
 
+#include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
 #include <fmt/format.h>
+#include <zlib.h>
 #include <Eigen/Geometry>
 
 #include "vilc/mapping/feature_map.h"
@@ -19,6 +23,17 @@ static_assert(std::endian::native == std::endian::little,
               "the map format is little-endian and written in native byte order");
 
 constexpr char kMagic[8] = {'V', 'I', 'L', 'C', 'M', 'A', 'P', '\0'};
+// The header before the payload: magic, version, payload size (uint64) and
+// the payload's CRC-32 (uint32).
+constexpr size_t kHeaderBytes = sizeof(kMagic) + 4 + 8 + 4;
+// Version 1 had no payload size and no checksum.
+constexpr uint32_t kVersionWithoutChecksum = 1;
+
+// The CRC-32 of zlib (ISO-HDLC / IEEE 802.3, the one of gzip and PNG).
+uint32_t Crc32(const char* data, size_t size) {
+  const uLong initial = crc32_z(0L, Z_NULL, 0);
+  return static_cast<uint32_t>(crc32_z(initial, reinterpret_cast<const Bytef*>(data), size));
+}
 
 class Writer {
  public:
@@ -43,7 +58,7 @@ class Writer {
 
 class Reader {
  public:
-  explicit Reader(const std::string& data) : data_(data) {}
+  explicit Reader(std::string_view data) : data_(data) {}
 
   template <typename T>
   bool Get(T* value) {
@@ -75,7 +90,7 @@ class Reader {
   size_t offset() const { return offset_; }
 
  private:
-  const std::string& data_;
+  std::string_view data_;
   size_t offset_ = 0;
 };
 
@@ -197,12 +212,50 @@ Status ReadList(Reader* r, const std::string& path, const char* what, uint64_t m
   return Status::Ok();
 }
 
-}  // namespace
+void PutImage(Writer* w, const ReferenceImage& image) {
+  w->PutString(image.name);
+  PutPose(w, image.world_from_camera);
+  w->Put(static_cast<uint8_t>(image.usable ? 1 : 0));
+  const int n = image.features.size();
+  VILC_CHECK(static_cast<int>(image.track.size()) == n && static_cast<int>(image.depth.size()) == n,
+             "image '{}': one track and depth per keypoint", image.name);
+  w->Put(static_cast<uint32_t>(n));
+  for (int k = 0; k < n; ++k) {
+    const Keypoint& kp = image.features.keypoints[k];
+    for (double v : {kp.pixel.x(), kp.pixel.y(), kp.size, kp.orientation, kp.response}) {
+      w->Put(v);
+    }
+    w->Put(static_cast<int32_t>(kp.octave));
+    w->Put(static_cast<int32_t>(image.track[k]));
+    w->Put(image.depth[k]);
+  }
+  if (n > 0) {
+    const cv::Mat d = image.features.descriptors.isContinuous()
+                          ? image.features.descriptors
+                          : image.features.descriptors.clone();
+    w->PutBytes(d.data, static_cast<size_t>(n) * kSiftDescriptorSize * sizeof(float));
+  }
+}
 
-Status SaveFeatureMap(const FeatureMap& map, const std::string& path) {
+void PutTrack(Writer* w, const Track& track) {
+  w->Put(static_cast<uint8_t>(track.triangulated ? 1 : 0));
+  for (int i = 0; i < 3; ++i) {
+    w->Put(track.point_in_world[i]);
+  }
+  w->Put(track.mean_reprojection_px);
+  w->PutBytes(track.color.data(), 3);
+  w->Put(static_cast<uint32_t>(track.observations.size()));
+  for (size_t k = 0; k < track.observations.size(); ++k) {
+    w->Put(static_cast<int32_t>(track.observations[k].image));
+    w->Put(static_cast<int32_t>(track.observations[k].keypoint));
+    const bool inlier = k < track.inlier.size() && track.inlier[k];
+    w->Put(static_cast<uint8_t>(inlier ? 1 : 0));
+  }
+}
+
+// Everything after the header: the camera, the method, the images, the tracks.
+std::string Payload(const FeatureMap& map) {
   Writer w;
-  w.PutBytes(kMagic, sizeof(kMagic));
-  w.Put(kFeatureMapVersion);
   w.Put(static_cast<int32_t>(map.camera.width));
   w.Put(static_cast<int32_t>(map.camera.height));
   const IntrinsicsVector intrinsics = map.camera.Intrinsics();
@@ -212,55 +265,20 @@ Status SaveFeatureMap(const FeatureMap& map, const std::string& path) {
   w.Put(static_cast<uint8_t>(map.method));
   w.Put(static_cast<uint32_t>(map.images.size()));
   for (const ReferenceImage& image : map.images) {
-    w.PutString(image.name);
-    PutPose(&w, image.world_from_camera);
-    w.Put(static_cast<uint8_t>(image.usable ? 1 : 0));
-    const int n = image.features.size();
-    VILC_CHECK(
-        static_cast<int>(image.track.size()) == n && static_cast<int>(image.depth.size()) == n,
-        "image '{}': one track and depth per keypoint", image.name);
-    w.Put(static_cast<uint32_t>(n));
-    for (int k = 0; k < n; ++k) {
-      const Keypoint& kp = image.features.keypoints[k];
-      for (double v : {kp.pixel.x(), kp.pixel.y(), kp.size, kp.orientation, kp.response}) {
-        w.Put(v);
-      }
-      w.Put(static_cast<int32_t>(kp.octave));
-      w.Put(static_cast<int32_t>(image.track[k]));
-      w.Put(image.depth[k]);
-    }
-    if (n > 0) {
-      const cv::Mat d = image.features.descriptors.isContinuous()
-                            ? image.features.descriptors
-                            : image.features.descriptors.clone();
-      w.PutBytes(d.data, static_cast<size_t>(n) * kSiftDescriptorSize * sizeof(float));
-    }
+    PutImage(&w, image);
   }
   w.Put(static_cast<uint32_t>(map.tracks.size()));
   for (const Track& track : map.tracks) {
-    w.Put(static_cast<uint8_t>(track.triangulated ? 1 : 0));
-    for (int i = 0; i < 3; ++i) {
-      w.Put(track.point_in_world[i]);
-    }
-    w.Put(track.mean_reprojection_px);
-    w.PutBytes(track.color.data(), 3);
-    w.Put(static_cast<uint32_t>(track.observations.size()));
-    for (size_t k = 0; k < track.observations.size(); ++k) {
-      w.Put(static_cast<int32_t>(track.observations[k].image));
-      w.Put(static_cast<int32_t>(track.observations[k].keypoint));
-      const bool inlier = k < track.inlier.size() && track.inlier[k];
-      w.Put(static_cast<uint8_t>(inlier ? 1 : 0));
-    }
+    PutTrack(&w, track);
   }
-  return WriteFileAtomic(path, w.buffer());
+  return w.buffer();
 }
 
-StatusOr<FeatureMap> LoadFeatureMap(const std::string& path) {
-  StatusOr<std::string> data = ReadTextFile(path);
-  if (!data.ok()) {
-    return data.status();
-  }
-  Reader r(*data);
+// The payload of a map file after its header is checked: the magic, the
+// version, the payload size and the CRC-32. A version-1 file (no checksum)
+// is refused with the way to rebuild it.
+StatusOr<std::string_view> CheckedPayload(const std::string& path, const std::string& data) {
+  Reader r(data);
   char magic[8];
   if (!r.GetBytes(magic, sizeof(magic)) || std::memcmp(magic, kMagic, sizeof(magic)) != 0) {
     return ParseError("'{}' is not a vilc map file (bad magic)", path);
@@ -269,33 +287,68 @@ StatusOr<FeatureMap> LoadFeatureMap(const std::string& path) {
   if (!r.Get(&version)) {
     return Truncated(path, r, "the version");
   }
+  if (version == kVersionWithoutChecksum) {
+    return ParseError(
+        "map file '{}' has format version 1, which has no checksum, and this build reads version "
+        "{}: rebuild the map (the same `vilc map` command; in a session, remove its reference/map "
+        "directory and run `vilc resume` or `vilc session update`, which rebuild it from the "
+        "reference images)",
+        path, kFeatureMapVersion);
+  }
   if (version != kFeatureMapVersion) {
     return ParseError("map file '{}' has format version {}, this build reads version {}", path,
                       version, kFeatureMapVersion);
   }
-  FeatureMap map;
+  uint64_t size = 0;
+  uint32_t stored = 0;
+  if (!r.Get(&size) || !r.Get(&stored)) {
+    return Truncated(path, r, "the header");
+  }
+  const std::string_view payload = std::string_view(data).substr(kHeaderBytes);
+  if (payload.size() != size) {
+    return ParseError("map file '{}' is {} bytes after its header, its header says {}: {}", path,
+                      payload.size(), size,
+                      payload.size() < size ? "truncated" : "bytes were appended");
+  }
+  if (const uint32_t computed = Crc32(payload.data(), payload.size()); computed != stored) {
+    return ParseError(
+        "map file '{}' is corrupt: the CRC-32 of its contents is {:08x}, its header says {:08x}; "
+        "rebuild the map",
+        path, computed, stored);
+  }
+  return payload;
+}
+
+// The camera and the method at the start of the payload.
+Status ReadCamera(Reader* r, const std::string& path, FeatureMap* map) {
   int32_t width = 0;
   int32_t height = 0;
   IntrinsicsVector intrinsics;
-  bool ok = r.Get(&width) && r.Get(&height);
+  bool ok = r->Get(&width) && r->Get(&height);
   for (int i = 0; i < kNumIntrinsics && ok; ++i) {
-    ok = r.Get(&intrinsics[i]);
+    ok = r->Get(&intrinsics[i]);
   }
   uint8_t method = 0;
-  ok = ok && r.Get(&method);
+  ok = ok && r->Get(&method);
   if (!ok) {
-    return Truncated(path, r, "the camera");
+    return Truncated(path, *r, "the camera");
   }
-  map.camera.width = width;
-  map.camera.height = height;
-  map.camera.SetIntrinsics(intrinsics);
-  if (Status s = map.camera.Validate(); !s.ok()) {
-    return ParseError("map file '{}': invalid camera: {}", path, s.message());
-  }
+  map->camera.width = width;
+  map->camera.height = height;
+  map->camera.SetIntrinsics(intrinsics);
   if (method > static_cast<uint8_t>(TriangulationMethod::kStrong)) {
     return ParseError("map file '{}': unknown triangulation method {}", path, method);
   }
-  map.method = static_cast<TriangulationMethod>(method);
+  map->method = static_cast<TriangulationMethod>(method);
+  return Status::Ok();
+}
+
+StatusOr<FeatureMap> ParsePayload(const std::string& path, std::string_view payload) {
+  Reader r(payload);
+  FeatureMap map;
+  if (Status s = ReadCamera(&r, path, &map); !s.ok()) {
+    return s;
+  }
   // Smallest records: an image with an empty name and no keypoints, a track
   // without observations.
   if (Status s = ReadList(&r, path, "image", 4 + 56 + 1 + 4, &map.images, ReadImage); !s.ok()) {
@@ -307,18 +360,138 @@ StatusOr<FeatureMap> LoadFeatureMap(const std::string& path) {
   if (Status s = ReadList(&r, path, "track", 1 + 32 + 3 + 4, &map.tracks, read_track); !s.ok()) {
     return s;
   }
-  const uint32_t num_tracks = map.tracks.size();
   if (!r.AtEnd()) {
     return ParseError("map file '{}': {} unexpected bytes after the tracks", path,
-                      data->size() - r.offset());
+                      payload.size() - r.offset());
   }
+  return map;
+}
+
+// A keypoint may lie this far (pixels) outside the image: sub-pixel
+// refinement near the border.
+constexpr double kKeypointBorderPx = 1.0;
+
+// Finite keypoints inside the image, finite non-negative depths and
+// descriptors, and tracks in range.
+Status CheckImage(const ReferenceImage& image, const CameraModel& camera, int num_tracks) {
+  const size_t n = image.features.keypoints.size();
+  if (image.track.size() != n || image.depth.size() != n ||
+      image.features.descriptors.rows != static_cast<int>(n)) {
+    return ParseError("image '{}': {} keypoints, {} tracks, {} depths and {} descriptors",
+                      image.name, n, image.track.size(), image.depth.size(),
+                      image.features.descriptors.rows);
+  }
+  const Eigen::Vector3d t = image.world_from_camera.translation();
+  if (!t.allFinite()) {
+    return ParseError("image '{}': the camera position is not finite", image.name);
+  }
+  for (size_t k = 0; k < n; ++k) {
+    const Keypoint& kp = image.features.keypoints[k];
+    const bool inside =
+        kp.pixel.x() >= -kKeypointBorderPx && kp.pixel.x() <= camera.width + kKeypointBorderPx &&
+        kp.pixel.y() >= -kKeypointBorderPx && kp.pixel.y() <= camera.height + kKeypointBorderPx;
+    if (!inside || !(kp.size >= 0.0) || !std::isfinite(kp.size) || !std::isfinite(kp.orientation) ||
+        !std::isfinite(kp.response)) {
+      return ParseError(
+          "image '{}': keypoint {} at ({}, {}), size {}, orientation {}, response {} is not a "
+          "finite keypoint inside the {}x{} image",
+          image.name, k, kp.pixel.x(), kp.pixel.y(), kp.size, kp.orientation, kp.response,
+          camera.width, camera.height);
+    }
+    if (!(image.depth[k] >= 0.0F) || !std::isfinite(image.depth[k])) {
+      return ParseError("image '{}': keypoint {} has depth {}, not a finite depth >= 0 m",
+                        image.name, k, image.depth[k]);
+    }
+    if (image.track[k] < -1 || image.track[k] >= num_tracks) {
+      return ParseError("image '{}' refers to track {} of {}", image.name, image.track[k],
+                        num_tracks);
+    }
+  }
+  if (!image.features.descriptors.empty() && !cv::checkRange(image.features.descriptors)) {
+    return ParseError("image '{}': a descriptor value is not finite", image.name);
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status ValidateFeatureMap(const FeatureMap& map) {
+  if (Status s = map.camera.Validate(); !s.ok()) {
+    return ParseError("invalid camera: {}", s.message());
+  }
+  const int num_tracks = static_cast<int>(map.tracks.size());
   for (const ReferenceImage& image : map.images) {
-    for (int t : image.track) {
-      if (t < -1 || t >= static_cast<int>(num_tracks)) {
-        return ParseError("map file '{}': image '{}' refers to track {} of {}", path, image.name, t,
-                          num_tracks);
+    if (Status s = CheckImage(image, map.camera, num_tracks); !s.ok()) {
+      return s;
+    }
+  }
+  for (size_t t = 0; t < map.tracks.size(); ++t) {
+    const Track& track = map.tracks[t];
+    if (!track.point_in_world.allFinite() || !(track.mean_reprojection_px >= 0.0) ||
+        !std::isfinite(track.mean_reprojection_px)) {
+      return ParseError("track {}: point ({}, {}, {}) or reprojection error {} px is not finite", t,
+                        track.point_in_world.x(), track.point_in_world.y(),
+                        track.point_in_world.z(), track.mean_reprojection_px);
+    }
+    for (const Observation& o : track.observations) {
+      if (o.image < 0 || o.image >= static_cast<int>(map.images.size()) || o.keypoint < 0 ||
+          o.keypoint >= map.images[o.image].features.size()) {
+        return ParseError("track {}: observation (image {}, keypoint {}) is outside the images", t,
+                          o.image, o.keypoint);
       }
     }
+  }
+  return Status::Ok();
+}
+
+Status CheckMapCamera(const CameraModel& map_camera, const std::string& map_source,
+                      const CameraModel& camera, const std::string& camera_source) {
+  if (camera.width != map_camera.width || camera.height != map_camera.height) {
+    return InvalidArgument("{} is {}x{}, the camera of the map {} {}x{}", camera_source,
+                           camera.width, camera.height, map_source, map_camera.width,
+                           map_camera.height);
+  }
+  static constexpr const char* kNames[kNumIntrinsics] = {"fx", "fy", "cx", "cy", "skew",
+                                                         "k1", "k2", "p1", "p2", "k3"};
+  const IntrinsicsVector ours = camera.Intrinsics();
+  const IntrinsicsVector theirs = map_camera.Intrinsics();
+  for (int i = 0; i < kNumIntrinsics; ++i) {
+    const double scale = std::max({1.0, std::abs(ours[i]), std::abs(theirs[i])});
+    if (!(std::abs(ours[i] - theirs[i]) <= kMapCameraTolerance * scale)) {
+      return InvalidArgument(
+          "{} has {} = {}, the map {} was built with {} = {}: the map is of another camera or "
+          "calibration (rebuild it, or use the camera it was built with)",
+          camera_source, kNames[i], ours[i], map_source, kNames[i], theirs[i]);
+    }
+  }
+  return Status::Ok();
+}
+
+Status SaveFeatureMap(const FeatureMap& map, const std::string& path) {
+  const std::string payload = Payload(map);
+  Writer w;
+  w.PutBytes(kMagic, sizeof(kMagic));
+  w.Put(kFeatureMapVersion);
+  w.Put(static_cast<uint64_t>(payload.size()));
+  w.Put(Crc32(payload.data(), payload.size()));
+  return WriteFileAtomic(path, w.buffer() + payload);
+}
+
+StatusOr<FeatureMap> LoadFeatureMap(const std::string& path) {
+  StatusOr<std::string> data = ReadTextFile(path);
+  if (!data.ok()) {
+    return data.status();
+  }
+  StatusOr<std::string_view> payload = CheckedPayload(path, *data);
+  if (!payload.ok()) {
+    return payload.status();
+  }
+  StatusOr<FeatureMap> map = ParsePayload(path, *payload);
+  if (!map.ok()) {
+    return map.status();
+  }
+  if (Status s = ValidateFeatureMap(*map); !s.ok()) {
+    return ParseError("map file '{}': {}", path, s.message());
   }
   return map;
 }

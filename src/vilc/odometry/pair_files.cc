@@ -10,6 +10,7 @@
 #include "vilc/geometry/so3.h"
 #include "vilc/mapping/feature_map.h"
 #include "vilc/odometry/map_reference.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -46,9 +47,10 @@ StatusOr<Reference> LoadMapReference(const PairFilesRequest& request) {
     if (!camera.ok()) {
       return camera.status();
     }
-    if (camera->width != map->camera.width || camera->height != map->camera.height) {
-      return InvalidArgument("--camera is {}x{}, the map's camera {}x{}", camera->width,
-                             camera->height, map->camera.width, map->camera.height);
+    if (Status s = CheckMapCamera(map->camera, request.reference_map + "/map.vmap", *camera,
+                                  "--camera " + request.camera);
+        !s.ok()) {
+      return s;
     }
   }
   StatusOr<ReferenceView> view = ReferenceViewFromMap(*map, request.waypoint);
@@ -107,6 +109,37 @@ PairOptions MakePairOptions(const PairFilesRequest& request) {
   return options;
 }
 
+// The result as PairResultJson prints it.
+Json PairJson(const PairResult& result) {
+  const PoseEstimate& e = result.estimate;
+  const Eigen::Vector3d r = LogSO3(e.current_from_reference.linear());
+  const Eigen::Vector3d t = e.current_from_reference.translation();
+  Json covariance = Json::array();
+  for (int i = 0; i < 6; ++i) {
+    Json row = Json::array();
+    for (int j = 0; j < 6; ++j) {
+      row.push_back(e.covariance(i, j));
+    }
+    covariance.push_back(row);
+  }
+  return {{"status", OdometryStatusName(e.status)},
+          {"message", e.message},
+          {"rotation_vector", {r.x(), r.y(), r.z()}},
+          {"translation", {t.x(), t.y(), t.z()}},
+          {"inliers", e.depth_inliers + e.bearing_inliers},
+          {"inliers_with_depth", e.depth_inliers},
+          {"inliers_without_depth", e.bearing_inliers},
+          {"matches", result.matches},
+          {"matches_with_depth", e.depth_matches},
+          {"reference_features", result.reference_features},
+          {"current_features", result.current_features},
+          {"covariance", covariance},
+          {"covariance_order", "tx ty tz rx ry rz (rotation as a left perturbation)"},
+          {"rms_error_px", e.rms_error_px},
+          {"median_error_px", e.median_error_px},
+          {"iterations", e.iterations}};
+}
+
 }  // namespace
 
 StatusOr<PairResult> EstimatePairFromFiles(const PairFilesRequest& request,
@@ -130,38 +163,17 @@ StatusOr<PairResult> EstimatePairFromFiles(const PairFilesRequest& request,
   if (result.estimate.status == OdometryStatus::kInvalidInput) {
     return InvalidArgument("{}", result.estimate.message);
   }
+  // An estimate called ok is printed only when all of it is a number.
+  if (result.estimate.ok()) {
+    if (Status s = CheckJsonFinite(PairJson(result), "the estimate"); !s.ok()) {
+      return s;
+    }
+  }
   return result;
 }
 
 std::string PairResultJson(const PairResult& result, int indent) {
-  const PoseEstimate& e = result.estimate;
-  const Eigen::Vector3d r = LogSO3(e.current_from_reference.linear());
-  const Eigen::Vector3d t = e.current_from_reference.translation();
-  Json covariance = Json::array();
-  for (int i = 0; i < 6; ++i) {
-    Json row = Json::array();
-    for (int j = 0; j < 6; ++j) {
-      row.push_back(e.covariance(i, j));
-    }
-    covariance.push_back(row);
-  }
-  const Json json = {{"status", OdometryStatusName(e.status)},
-                     {"message", e.message},
-                     {"rotation_vector", {r.x(), r.y(), r.z()}},
-                     {"translation", {t.x(), t.y(), t.z()}},
-                     {"inliers", e.depth_inliers + e.bearing_inliers},
-                     {"inliers_with_depth", e.depth_inliers},
-                     {"inliers_without_depth", e.bearing_inliers},
-                     {"matches", result.matches},
-                     {"matches_with_depth", e.depth_matches},
-                     {"reference_features", result.reference_features},
-                     {"current_features", result.current_features},
-                     {"covariance", covariance},
-                     {"covariance_order", "tx ty tz rx ry rz (rotation as a left perturbation)"},
-                     {"rms_error_px", e.rms_error_px},
-                     {"median_error_px", e.median_error_px},
-                     {"iterations", e.iterations}};
-  return json.dump(indent);
+  return PairJson(result).dump(indent);
 }
 
 }  // namespace vilc

@@ -39,6 +39,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
+using ::testing::Not;
 using testing::Vilc;
 
 // The cobot cell (small errors) seen by the 8x smaller camera, three runs.
@@ -587,6 +588,40 @@ TEST(Demo, BadResumeAndOutputDirectoriesAreClearErrors) {
   const testing::CommandRun truncated = Vilc({"demo", "--out", records, "--resume", "--quiet"});
   EXPECT_EQ(truncated.code, 2);
   EXPECT_THAT(truncated.err, HasSubstr(foreign_record));
+}
+
+// demo.json is read field by field with ranges: a bad value names the file
+// and the field, not nlohmann's "[json.exception.type_error.302] ...".
+TEST(Demo, ADemoJsonWithBadValuesIsAnErrorNamingTheField) {
+  testing::TempDir tmp;
+  int count = 0;
+  for (
+      const auto& [fields, expected] : std::vector<std::pair<std::string, std::string>>{
+          {R"("mode": "default", "camera": "", "runs": -5, "compute_time_s": 1.0, "invocations": 1)",
+           "demo.json: runs: must be in [0, 10000] runs, got -5"},
+          {R"("mode": "default", "camera": "", "runs": 1, "compute_time_s": null, "invocations": 1)",
+           "demo.json: compute_time_s: expected a number, got null"},
+          {R"("mode": "default", "camera": "", "runs": 1, "compute_time_s": -3, "invocations": 1)",
+           "demo.json: compute_time_s: must be in [0, 32000000] s, got -3"},
+          {R"("mode": "fast", "camera": "", "runs": 1, "compute_time_s": 1, "invocations": 1)",
+           "demo.json: mode: expected \"default\" or \"full\", got \"fast\""},
+          {R"("mode": "default", "camera": "", "runs": 1, "compute_time_s": 1, "invocations": 4294967297)",
+           "demo.json: invocations: expected an integer, got 4294967297"},
+          {R"("mode": "default", "camera": "", "runs": 1, "compute_time_s": 1, "invocations": 1,
+"trial_time_s": {"learning_thesis_40": "long"})",
+           "demo.json: trial_time_s.learning_thesis_40: expected a number, got string"},
+          {R"("mode": "default",, "runs": 1)",
+           "demo.json: not valid JSON: parse error at line 1, column "}}) {
+    const std::string name = fmt::format("d{}", ++count);
+    const std::string dir = tmp / name;
+    fs::create_directories(dir);
+    tmp.Write(name + "/demo.json", "{\"schema\": \"vilc-demo/1\", " + fields + "}");
+    const testing::CommandRun run = Vilc({"demo", "--out", dir, "--resume", "--quiet"});
+    EXPECT_EQ(run.code, 2) << fields;
+    EXPECT_THAT(run.err, HasSubstr(dir + "/" + expected)) << fields;
+    EXPECT_THAT(run.err, Not(HasSubstr("json.exception"))) << fields;
+    EXPECT_FALSE(fs::exists(dir + "/sessions")) << fields;
+  }
 }
 
 // Copies what `vilc sim run` recorded into a session's run directory, as a

@@ -20,8 +20,10 @@
 #include "vilc/experiment/trial_summary.h"
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/report/demo_summary.h"
+#include "vilc/report/record_fields.h"
 #include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/range_check.h"
 #include "vilc/util/yaml_load.h"
 
 namespace vilc {
@@ -293,30 +295,58 @@ Status WriteDemoState(const std::string& out, const DemoState& state) {
   return WriteFileAtomic(DemoStatePath(out), json.dump(2) + "\n");
 }
 
+// Ranges of demo.json: --runs (0 = the plan's) within the stop criteria's,
+// a compute time of less than a year, invocations counted from 0.
+constexpr ValueRange kDemoRunsRange = ClosedRange(0.0, 1e4, "runs");
+constexpr ValueRange kComputeTimeRange = ClosedRange(0.0, 3.2e7, "s");
+constexpr ValueRange kInvocationsRange = ClosedRange(0.0, 1e9);
+
+// A number of demo.json in `range`; a whole one when `whole`.
+double DemoNumber(const Json& json, const std::string& path, const std::string& key,
+                  const ValueRange& range, bool whole) {
+  const double value =
+      whole ? report::fields::Integer(json, path, key) : report::fields::Number(json, path, key);
+  if (!range.Contains(value)) {
+    throw report::fields::FieldError(fmt::format(
+        "{}: must be in {}, got {}", report::fields::Join(path, key), range.ToString(), value));
+  }
+  return value;
+}
+
+DemoState ParseDemoState(const Json& json) {
+  namespace fields = report::fields;
+  fields::Object(json, "");
+  DemoState state;
+  const std::string mode = fields::String(json, "", "mode");
+  if (mode != "full" && mode != "default") {
+    throw fields::FieldError(
+        fmt::format("mode: expected \"default\" or \"full\", got \"{}\"", mode));
+  }
+  state.full = mode == "full";
+  state.camera = fields::String(json, "", "camera");
+  state.runs = static_cast<int>(DemoNumber(json, "", "runs", kDemoRunsRange, true));
+  state.compute_time_s = DemoNumber(json, "", "compute_time_s", kComputeTimeRange, false);
+  state.invocations =
+      static_cast<int>(DemoNumber(json, "", "invocations", kInvocationsRange, true));
+  if (json.contains("trial_time_s")) {
+    const Json& times = fields::Object(json.at("trial_time_s"), "trial_time_s");
+    for (const auto& [name, time] : times.items()) {
+      state.trial_time_s[name] = DemoNumber(times, "trial_time_s", name, kComputeTimeRange, false);
+    }
+  }
+  return state;
+}
+
 StatusOr<DemoState> ReadDemoState(const std::string& out) {
   const std::string path = DemoStatePath(out);
   if (!fs::exists(path)) {
     return NotFound("'{}' holds no demo to resume: it has no demo.json", out);
   }
-  StatusOr<std::string> text = ReadTextFile(path);
-  if (!text.ok()) {
-    return text.status();
+  StatusOr<Json> json = ReadJson(path);
+  if (!json.ok()) {
+    return json.status();
   }
-  try {
-    const Json json = Json::parse(*text);
-    DemoState state;
-    state.full = json.at("mode").get<std::string>() == "full";
-    state.camera = json.at("camera").get<std::string>();
-    state.runs = json.at("runs").get<int>();
-    state.compute_time_s = json.at("compute_time_s").get<double>();
-    state.invocations = json.at("invocations").get<int>();
-    if (json.contains("trial_time_s")) {
-      state.trial_time_s = json.at("trial_time_s").get<std::map<std::string, double>>();
-    }
-    return state;
-  } catch (const nlohmann::json::exception& e) {
-    return ParseError("{}: {}", path, e.what());
-  }
+  return report::fields::ParseRecord(path, [&json] { return ParseDemoState(*json); });
 }
 
 // The demo's options: from the arguments for a new demo, from demo.json for

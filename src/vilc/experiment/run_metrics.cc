@@ -89,7 +89,11 @@ StatusOr<Json> ReadJson(const std::string& path) {
   try {
     return Json::parse(*text);
   } catch (const nlohmann::json::exception& e) {
-    return ParseError("{}: {}", path, e.what());
+    // e.what() is "[json.exception.parse_error.101] parse error at line L, ...".
+    const std::string what = e.what();
+    const size_t id_end = what.find("] ");
+    return ParseError("{}: not valid JSON: {}", path,
+                      id_end == std::string::npos ? what : what.substr(id_end + 2));
   }
 }
 

@@ -1,6 +1,7 @@
 #include "vilc/report/record_fields.h"
 
 #include <cmath>
+#include <limits>
 
 namespace vilc::report::fields {
 
@@ -63,7 +64,9 @@ std::optional<double> NullableNumber(const Json& object, const std::string& path
 
 int Integer(const Json& object, const std::string& path, const std::string& key) {
   const Json& value = Field(object, path, key);
-  if (!value.is_number_integer()) {
+  // An integer beyond int would be cut to another value by get<int>().
+  if (!value.is_number_integer() || !(value.get<double>() >= std::numeric_limits<int>::min() &&
+                                      value.get<double>() <= std::numeric_limits<int>::max())) {
     throw FieldError(fmt::format("{}: expected an integer, got {}", Join(path, key), value.dump()));
   }
   return value.get<int>();

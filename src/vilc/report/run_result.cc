@@ -4,6 +4,9 @@
 
 #include <fmt/format.h>
 
+#include "vilc/report/record_fields.h"
+#include "vilc/util/range_check.h"
+
 namespace vilc::report {
 namespace {
 
@@ -17,56 +20,126 @@ Json JointsToJson(const std::optional<std::vector<double>>& joints) {
   return joints ? Json(*joints) : Json(nullptr);
 }
 
-// A finite number at `key`; json's own exceptions name neither file nor key.
-double Finite(const Json& object, const std::string& key) {
-  const double value = object.at(key).get<double>();
-  if (!std::isfinite(value)) {
-    throw std::invalid_argument(fmt::format("'{}' is not finite", key));
+// Ranges of a run's record (docs/session.md, "result.json"): a run number
+// within the stop criteria's, an ATE of a camera near its task, a run of a
+// cell that lasts less than a week and counts of its waypoints.
+constexpr ValueRange kRunRange = ClosedRange(1.0, 1e4);
+constexpr ValueRange kAtePositionRange = ClosedRange(0.0, 1e3, "m");
+constexpr ValueRange kAteRotationRange = ClosedRange(0.0, 3.2, "rad");  // pi and rounding
+constexpr ValueRange kVelocityRange = ClosedRange(0.0, 1e3, "m/s");
+constexpr ValueRange kExecutionTimeRange = ClosedRange(0.0, 604800.0, "s");
+constexpr ValueRange kCountRange = ClosedRange(0.0, 1e9);
+constexpr ValueRange kErrorRmsRange = ClosedRange(0.0, 1e3, "rad");
+
+// A number at `key` in `range`; the message names the field's path.
+double RunRanged(const Json& object, const std::string& path, const std::string& key,
+                 const ValueRange& range) {
+  const double value = fields::Number(object, path, key);
+  if (!range.Contains(value)) {
+    throw fields::FieldError(
+        fmt::format("{}: must be in {}, got {}", fields::Join(path, key), range.ToString(), value));
   }
   return value;
 }
 
-AtePair AteFromJson(const Json& json) {
-  return {Finite(json, "position_m"), Finite(json, "rotation_rad")};
+// A whole number at `key` in `range`.
+int RunCount(const Json& object, const std::string& path, const std::string& key,
+             const ValueRange& range) {
+  const Json& value = fields::Field(object, path, key);
+  // The range is within int's, so get<int>() below keeps the value.
+  if (!value.is_number_integer() || !range.Contains(value.get<double>())) {
+    throw fields::FieldError(fmt::format("{}: must be a whole number in {}, got {}",
+                                         fields::Join(path, key), range.ToString(), value.dump()));
+  }
+  return value.get<int>();
 }
 
-std::optional<AtePair> OptionalAte(const Json& json, const std::string& key) {
-  return json.contains(key) ? std::optional<AtePair>(AteFromJson(json.at(key))) : std::nullopt;
+// An ATE pair; `signed_difference` for the dynamic ATE, a difference of
+// errors that may be negative.
+AtePair ReadRunAte(const Json& json, const std::string& key, bool signed_difference = false) {
+  const Json& ate = fields::Object(fields::Field(json, "", key), key);
+  if (signed_difference) {
+    return {fields::Number(ate, key, "position_m"), fields::Number(ate, key, "rotation_rad")};
+  }
+  return {RunRanged(ate, key, "position_m", kAtePositionRange),
+          RunRanged(ate, key, "rotation_rad", kAteRotationRange)};
 }
 
-std::optional<std::vector<double>> OptionalJoints(const Json& json, const std::string& key) {
-  if (!json.contains(key) || json.at(key).is_null()) {
+std::optional<AtePair> OptionalRunAte(const Json& json, const std::string& key,
+                                      bool signed_difference = false) {
+  return json.contains(key) ? std::optional<AtePair>(ReadRunAte(json, key, signed_difference))
+                            : std::nullopt;
+}
+
+std::optional<std::vector<double>> OptionalRunJoints(const Json& json, const std::string& key) {
+  if (!fields::Has(json, key)) {
     return std::nullopt;
   }
-  return json.at(key).get<std::vector<double>>();
+  const Json& joints = fields::Array(json, "", key);
+  std::vector<double> values;
+  for (size_t k = 0; k < joints.size(); ++k) {
+    if (!joints[k].is_number() || !std::isfinite(joints[k].get<double>())) {
+      throw fields::FieldError(fmt::format("{}: expected a finite number, got {}",
+                                           fields::At(key, k), joints[k].dump()));
+    }
+    values.push_back(joints[k].get<double>());
+  }
+  return values;
+}
+
+// `waypoint_messages`: {"INDEX": "message"}, INDEX a waypoint number.
+std::vector<std::pair<int, std::string>> ReadRunMessages(const Json& json) {
+  std::vector<std::pair<int, std::string>> messages;
+  if (!json.contains("waypoint_messages")) {
+    return messages;
+  }
+  const Json& object = fields::Object(json.at("waypoint_messages"), "waypoint_messages");
+  for (const auto& [index, message] : object.items()) {
+    const std::string at = fields::Join("waypoint_messages", index);
+    const bool number = !index.empty() && index.size() <= 6 &&
+                        index.find_first_not_of("0123456789") == std::string::npos;
+    if (!number || !message.is_string()) {
+      throw fields::FieldError(fmt::format("{}: expected a waypoint number with a message", at));
+    }
+    messages.emplace_back(std::stoi(index), message.get<std::string>());
+  }
+  return messages;
+}
+
+std::vector<std::pair<std::string, int>> ReadRunStatusCounts(const Json& json) {
+  std::vector<std::pair<std::string, int>> counts;
+  if (!json.contains("waypoint_status")) {
+    return counts;
+  }
+  const Json& object = fields::Object(json.at("waypoint_status"), "waypoint_status");
+  for (const auto& [name, count] : object.items()) {
+    counts.emplace_back(name, RunCount(object, "waypoint_status", name, kCountRange));
+  }
+  return counts;
 }
 
 RunResult ParseRunResult(const Json& json) {
+  fields::Object(json, "");
   RunResult r;
-  r.run = json.at("run").get<int>();
-  r.ate_estimated = AteFromJson(json.at("ate_estimated"));
-  r.dynamic_ate_estimated = OptionalAte(json, "dynamic_ate_estimated");
-  r.joint_error_mean_estimated = OptionalJoints(json, "joint_error_mean_estimated");
-  // Named: a range-for over items() of a temporary would outlive it.
-  const Json messages = json.value("waypoint_messages", Json::object());
-  for (const auto& [index, message] : messages.items()) {
-    r.waypoint_messages.emplace_back(std::stoi(index), message.get<std::string>());
-  }
-  const Json statuses = json.value("waypoint_status", Json::object());
-  for (const auto& [name, count] : statuses.items()) {
-    r.waypoint_status.emplace_back(name, count.get<int>());
-  }
-  r.ate_true = OptionalAte(json, "ate_true");
-  r.dynamic_ate_true = OptionalAte(json, "dynamic_ate_true");
-  r.joint_error_mean_true = OptionalJoints(json, "joint_error_mean_true");
-  r.tcp_velocity_mean_mps = Finite(json.at("tcp_velocity_mps"), "mean");
-  r.tcp_velocity_std_mps = Finite(json.at("tcp_velocity_mps"), "std");
-  r.execution_time_s = Finite(json, "execution_time_s");
-  r.failed_waypoints = json.at("failed_waypoints").get<int>();
-  r.fallbacks = json.at("fallbacks").get<int>();
-  r.clamps = json.at("clamps").get<int>();
-  r.rolled_back = json.at("rolled_back").get<bool>();
-  r.error_rms_rad = Finite(json, "error_rms_rad");
+  r.run = RunCount(json, "", "run", kRunRange);
+  r.ate_estimated = ReadRunAte(json, "ate_estimated");
+  r.dynamic_ate_estimated = OptionalRunAte(json, "dynamic_ate_estimated", true);
+  r.joint_error_mean_estimated = OptionalRunJoints(json, "joint_error_mean_estimated");
+  r.waypoint_messages = ReadRunMessages(json);
+  r.waypoint_status = ReadRunStatusCounts(json);
+  r.ate_true = OptionalRunAte(json, "ate_true");
+  r.dynamic_ate_true = OptionalRunAte(json, "dynamic_ate_true", true);
+  r.joint_error_mean_true = OptionalRunJoints(json, "joint_error_mean_true");
+  const Json& velocity =
+      fields::Object(fields::Field(json, "", "tcp_velocity_mps"), "tcp_velocity_mps");
+  r.tcp_velocity_mean_mps = RunRanged(velocity, "tcp_velocity_mps", "mean", kVelocityRange);
+  r.tcp_velocity_std_mps = RunRanged(velocity, "tcp_velocity_mps", "std", kVelocityRange);
+  r.execution_time_s = RunRanged(json, "", "execution_time_s", kExecutionTimeRange);
+  r.failed_waypoints = RunCount(json, "", "failed_waypoints", kCountRange);
+  r.fallbacks = RunCount(json, "", "fallbacks", kCountRange);
+  r.clamps = RunCount(json, "", "clamps", kCountRange);
+  r.rolled_back = fields::Bool(json, "", "rolled_back");
+  r.error_rms_rad = RunRanged(json, "", "error_rms_rad", kErrorRmsRange);
   return r;
 }
 
@@ -108,13 +181,9 @@ Json RunResult::ToJson() const {
 }
 
 StatusOr<RunResult> RunResultFromJson(const Json& json, const std::string& source) {
-  try {
-    return ParseRunResult(json);
-  } catch (const nlohmann::json::exception& e) {
-    return ParseError("{}: not a run result: {}", source, e.what());
-  } catch (const std::exception& e) {
-    return ParseError("{}: not a run result: {}", source, e.what());
-  }
+  // "SOURCE: not a run result: PATH: what is wrong".
+  return fields::ParseRecord(fmt::format("{}: not a run result", source),
+                             [&json] { return ParseRunResult(json); });
 }
 
 }  // namespace vilc::report

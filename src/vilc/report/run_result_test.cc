@@ -77,7 +77,52 @@ TEST(RunResult, AMissingOrBadFieldIsAnErrorNamingTheFile) {
   json["ate_estimated"]["position_m"] = std::numeric_limits<double>::infinity();
   StatusOr<RunResult> infinite = RunResultFromJson(json, "r.json");
   ASSERT_FALSE(infinite.ok());
-  EXPECT_THAT(infinite.status().message(), HasSubstr("'position_m' is not finite"));
+  EXPECT_THAT(infinite.status().message(),
+              HasSubstr("r.json: not a run result: ate_estimated.position_m: not a finite number"));
+}
+
+// Values outside their range, nulls and library-level type errors name the
+// file, the field's path, the value and the range (not nlohmann's
+// "[json.exception.type_error.302] type must be number, but is null").
+TEST(RunResult, ValuesOutsideTheirRangeAreErrorsNamingTheField) {
+  const std::vector<std::pair<void (*)(nlohmann::ordered_json*), std::string>> cases = {
+      {[](nlohmann::ordered_json* j) { (*j)["execution_time_s"] = -999998.9; },
+       "execution_time_s: must be in [0, 604800] s, got -999998.9"},
+      {[](nlohmann::ordered_json* j) { (*j)["error_rms_rad"] = nullptr; },
+       "error_rms_rad: expected a number, got null"},
+      {[](nlohmann::ordered_json* j) { (*j)["ate_estimated"]["rotation_rad"] = -0.5; },
+       "ate_estimated.rotation_rad: must be in [0, 3.2] rad, got -0.5"},
+      {[](nlohmann::ordered_json* j) { (*j)["ate_true"]["position_m"] = 1e308; },
+       "ate_true.position_m: must be in [0, 1000] m, got 1e+308"},
+      {[](nlohmann::ordered_json* j) { (*j)["tcp_velocity_mps"]["std"] = -1; },
+       "tcp_velocity_mps.std: must be in [0, 1000] m/s, got -1"},
+      {[](nlohmann::ordered_json* j) { (*j)["run"] = 0; },
+       "run: must be a whole number in [1, 10000], got 0"},
+      {[](nlohmann::ordered_json* j) { (*j)["clamps"] = 4294967296LL; },
+       "clamps: must be a whole number in [0, 1000000000], got 4294967296"},
+      {[](nlohmann::ordered_json* j) { (*j)["fallbacks"] = 1.5; },
+       "fallbacks: must be a whole number in [0, 1000000000], got 1.5"},
+      {[](nlohmann::ordered_json* j) { (*j)["waypoint_status"]["ok"] = -2; },
+       "waypoint_status.ok: must be a whole number in [0, 1000000000], got -2"},
+      {[](nlohmann::ordered_json* j) { (*j)["waypoint_messages"]["x1"] = "m"; },
+       "waypoint_messages.x1: expected a waypoint number with a message"},
+      {[](nlohmann::ordered_json* j) { (*j)["joint_error_mean_estimated"][2] = "a"; },
+       "joint_error_mean_estimated[2]: expected a finite number, got \"a\""},
+      {[](nlohmann::ordered_json* j) { (*j)["rolled_back"] = 1; },
+       "rolled_back: expected a boolean, got number"},
+  };
+  for (const auto& [spoil, expected] : cases) {
+    nlohmann::ordered_json json = Example().ToJson();
+    spoil(&json);
+    const StatusOr<RunResult> result = RunResultFromJson(json, "iter_0003/result.json");
+    ASSERT_FALSE(result.ok()) << expected;
+    EXPECT_EQ(result.status().code(), StatusCode::kParseError);
+    EXPECT_EQ(result.status().message(), "iter_0003/result.json: not a run result: " + expected);
+  }
+  // A dynamic ATE is a difference of errors: negative is in range.
+  nlohmann::ordered_json json = Example().ToJson();
+  json["dynamic_ate_estimated"]["position_m"] = -1e-4;
+  EXPECT_TRUE(RunResultFromJson(json, "r.json").ok());
 }
 
 }  // namespace

@@ -437,6 +437,15 @@ TEST(WriteReportFromFile, ReadsTheFileAndNamesItOnError) {
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "out3"));
 
   EXPECT_EQ(WriteReportFromFile(dir / "none.json", (dir / "out4")).code(), StatusCode::kNotFound);
+
+  // A count beyond int is refused, not cut to another value (2^32 + 2 was 2).
+  PlainJson huge = FullSummary();
+  huge["trials"][0]["counts"]["clamps"] = 4294967298LL;
+  status = WriteReportFromFile(dir.Write("huge.json", huge.dump()), (dir / "out5"));
+  EXPECT_EQ(status.code(), StatusCode::kInvalidArgument);
+  EXPECT_THAT(status.message(),
+              HasSubstr("trials[0].counts.clamps: expected an integer >= 0, got 4294967298"));
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "out5"));
 }
 
 TEST(GnuplotFiles, ScriptAndDataCarryThePlottedValues) {

@@ -1,6 +1,7 @@
 #include "vilc/report/summary.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
@@ -86,7 +87,9 @@ std::optional<double> OptionalNonNegative(const SummaryJson& object, const std::
 }
 
 int AsCount(const SummaryJson& value, const std::string& path, int min) {
-  if (!value.is_number_integer() || value.get<long long>() < min) {
+  // Compared as doubles: an integer beyond int (or long long) is refused, not cut.
+  if (!value.is_number_integer() || !(value.get<double>() >= min) ||
+      !(value.get<double>() <= std::numeric_limits<int>::max())) {
     throw FieldError(fmt::format("{}: expected an integer >= {}, got {}", path, min, value.dump()));
   }
   return value.get<int>();

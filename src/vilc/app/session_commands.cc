@@ -217,7 +217,7 @@ struct RosArgs {
 
 // `vilc ros`: the session as a ROS node. SIGINT and SIGTERM (blocked here,
 // before the node's threads start, and taken by a thread of their own) end
-// it after the step under way.
+// it after the step under way; SIGUSR1 releases that thread at the end.
 int RunRos(const RosArgs& args, std::ostream& out, std::ostream& err) {
   const auto open = [&args]() -> StatusOr<Session> {
     if (args.config.empty()) {
@@ -238,12 +238,13 @@ int RunRos(const RosArgs& args, std::ostream& out, std::ostream& err) {
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   std::atomic<bool> interrupt{false};
   std::thread waiter([&stop_signals, &interrupt] {
     int signal = 0;
     sigwait(&stop_signals, &signal);
-    interrupt = true;
+    interrupt = signal != SIGUSR1;
   });
   ProgressPrinter printer(err, fmt::format("[{}] ", LawLabel(session->config())), args.quiet);
   RosSessionOptions options;
@@ -251,7 +252,7 @@ int RunRos(const RosArgs& args, std::ostream& out, std::ostream& err) {
   const SessionOutcome outcome =
       RunRosSession(std::move(session).value(), options, std::ref(printer), &interrupt);
   if (!interrupt) {
-    pthread_kill(waiter.native_handle(), SIGTERM);  // taken by its sigwait
+    pthread_kill(waiter.native_handle(), SIGUSR1);  // taken by its sigwait
   }
   waiter.join();
   pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);

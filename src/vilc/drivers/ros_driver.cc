@@ -395,7 +395,7 @@ Status RosRobotDriver::Connect() {
   watch->link = *link;
   std::weak_ptr<Watch> weak = watch;
   watch->subscription = (*link)->SubscribeJointStates(
-      options_.joint_states_topic, [weak](rosbag_io::JointStateMessage m, int64_t received) {
+      options_.joint_states_topic, [weak](const rosbag_io::JointStateMessage& m, int64_t received) {
         if (const std::shared_ptr<Watch> w = weak.lock()) {
           w->OnMessage(m, received);
         }
@@ -631,7 +631,7 @@ Status RosCameraDriver::Connect() {
       }));
   if (!options_.true_pose_topic.empty()) {
     frames->subscriptions.push_back((*link)->SubscribePoses(
-        options_.true_pose_topic, [weak](rosbag_io::PoseMessage m, int64_t) {
+        options_.true_pose_topic, [weak](const rosbag_io::PoseMessage& m, int64_t) {
           if (const std::shared_ptr<Frames> f = weak.lock()) {
             f->OnTruePose(m);
           }

@@ -35,7 +35,7 @@ int64_t NowNs() {
 
 class RosSubscription final : public Subscription {
  public:
-  explicit RosSubscription(ros::Subscriber sub) : sub_(std::move(sub)) {}
+  explicit RosSubscription(const ros::Subscriber& sub) : sub_(sub) {}
   ~RosSubscription() override { sub_.shutdown(); }
   int NumPublishers() const override { return static_cast<int>(sub_.getNumPublishers()); }
 
@@ -45,7 +45,7 @@ class RosSubscription final : public Subscription {
 
 class RosPublisher final : public Publisher {
  public:
-  RosPublisher(ros::Publisher pub, MessageKind kind) : pub_(std::move(pub)), kind_(kind) {}
+  RosPublisher(const ros::Publisher& pub, MessageKind kind) : pub_(pub), kind_(kind) {}
   ~RosPublisher() override { pub_.shutdown(); }
   MessageKind kind() const override { return kind_; }
   int NumSubscribers() const override { return static_cast<int>(pub_.getNumSubscribers()); }
@@ -90,7 +90,7 @@ class RosPublisher final : public Publisher {
 
 class RosService final : public Service {
  public:
-  explicit RosService(ros::ServiceServer server) : server_(std::move(server)) {}
+  explicit RosService(const ros::ServiceServer& server) : server_(server) {}
   ~RosService() override { server_.shutdown(); }
 
  private:
@@ -138,7 +138,7 @@ class RosLink final : public Link {
         topic, 10,
         [callback](const std_msgs::String::ConstPtr& msg) { callback(msg->data, NowNs()); },
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-    return std::make_unique<RosSubscription>(std::move(sub));
+    return std::make_unique<RosSubscription>(sub);
   }
 
   std::unique_ptr<Publisher> Advertise(MessageKind kind, const std::string& topic, int queue_size,
@@ -168,7 +168,7 @@ class RosLink final : public Link {
         pub = nh_.advertise<std_msgs::String>(topic, q, latch);
         break;
     }
-    return std::make_unique<RosPublisher>(std::move(pub), kind);
+    return std::make_unique<RosPublisher>(pub, kind);
   }
 
   std::unique_ptr<Service> AdvertiseTrigger(const std::string& name,
@@ -181,7 +181,7 @@ class RosLink final : public Link {
               res.message = answer.message;
               return true;
             });
-    return std::make_unique<RosService>(std::move(server));
+    return std::make_unique<RosService>(server);
   }
 
   bool CallTrigger(const std::string& name, double timeout_s, TriggerAnswer* answer,
@@ -211,7 +211,7 @@ class RosLink final : public Link {
           callback(FromRos(*msg), received);
         },
         ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-    return std::make_unique<RosSubscription>(std::move(sub));
+    return std::make_unique<RosSubscription>(sub);
   }
 
   ros::NodeHandle nh_;

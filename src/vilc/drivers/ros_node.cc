@@ -263,7 +263,7 @@ SessionOutcome RunRosSession(Session session, const RosSessionOptions& options,
   if (!result.ok() || result.outcome != StepOutcome::kDone) {
     return result;
   }
-  const SessionOutcome report = ReportSession(opened->experiment->session(), "");
+  SessionOutcome report = ReportSession(opened->experiment->session(), "");
   if (!report.ok()) {
     return report;
   }

@@ -49,8 +49,7 @@ StatusOr<const SimulatedCell*> StandInCells::For(double speed_override, bool fly
   const std::pair<double, int> key(speed_override, static_cast<int>(scenario.timing.profile));
   auto it = cells_.find(key);
   if (it == cells_.end()) {
-    StatusOr<std::unique_ptr<SimulatedCell>> cell =
-        SimulatedCell::Create(scenario, /*render=*/false);
+    StatusOr<std::unique_ptr<SimulatedCell>> cell = SimulatedCell::Create(scenario, render_);
     if (!cell.ok()) {
       return cell.status();
     }

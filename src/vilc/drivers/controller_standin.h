@@ -63,14 +63,17 @@ struct StandInOptions {
 // The cells a stand-in runs its programs on: its scenario at a program's
 // speed override, passing the waypoints on the fly or stopping at each (the
 // scenario's stop-and-go profile; quintic stop-and-go when the scenario
-// flies by). Each is made once, without rendering, and kept; thread-safe.
+// flies by). Each is made once, without rendering unless `render` (the
+// stand-in on ROS topics renders the camera too), and kept; thread-safe.
 class StandInCells {
  public:
-  explicit StandInCells(Scenario scenario) : scenario_(std::move(scenario)) {}
+  explicit StandInCells(Scenario scenario, bool render = false)
+      : scenario_(std::move(scenario)), render_(render) {}
   StatusOr<const SimulatedCell*> For(double speed_override, bool fly_by);
 
  private:
   Scenario scenario_;
+  bool render_ = false;
   std::mutex mutex_;
   std::map<std::pair<double, int>, std::unique_ptr<SimulatedCell>> cells_;
 };

@@ -127,3 +127,21 @@ vilc_add_library(NAME vilc_rosbag
 vilc_add_test(NAME vilc_rosbag_test
   SRCS ros_bag_test.cc
   DEPS vilc_rosbag vilc_rosbag_io)
+
+# ---------------------------------------------------------------- the cell on ROS topics
+# The simulated cell as a ROS 1 arm and camera (ros_standin.h, `vilc sim serve
+# --protocol ros`), C++20 on the std-typed link; and, for tests, a ROS master
+# of the test's own on a free loopback port (ros_testing.h).
+vilc_add_library(NAME vilc_standin_ros
+  SRCS ros_standin.cc
+  DEPS vilc_ros_io vilc_drivers vilc_sim
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+if(VILC_BUILD_TESTS)
+  add_library(vilc_ros_testing STATIC ros_testing.cc)
+  target_link_libraries(vilc_ros_testing PUBLIC vilc_util)
+  target_include_directories(vilc_ros_testing PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  vilc_set_warnings(vilc_ros_testing)
+endif()
+vilc_add_test(NAME vilc_drivers_ros_standin_test
+  SRCS ros_standin_test.cc
+  DEPS vilc_standin_ros vilc_ros_testing vilc_sim)

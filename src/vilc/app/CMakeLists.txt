@@ -2,7 +2,7 @@ vilc_add_library(NAME vilc_app
   SRCS cli.cc robot_commands.cc camera_commands.cc camera_device_commands.cc sim_commands.cc map_commands.cc
        metrics_commands.cc ilc_commands.cc odometry_commands.cc
        session_commands.cc sim_serve_command.cc bag_commands.cc
-  DEPS vilc_rosbag vilc_experiment vilc_standin_abb vilc_standin_ur vilc_drivers vilc_report vilc_session vilc_mapping vilc_metrics vilc_ilc vilc_sim_study vilc_odometry vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
+  DEPS vilc_rosbag vilc_experiment vilc_standin_abb vilc_standin_ur vilc_standin_ros vilc_drivers vilc_report vilc_session vilc_mapping vilc_metrics vilc_ilc vilc_sim_study vilc_odometry vilc_sim vilc_camera vilc_robot vilc_geometry vilc_util CLI11::CLI11 nlohmann_json::nlohmann_json spdlog::spdlog
   PRIVATE_DEPS yaml-cpp TBB::tbb)
 
 add_executable(vilc main.cc)

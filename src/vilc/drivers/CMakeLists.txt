@@ -139,3 +139,32 @@ vilc_add_test(NAME vilc_rosbag_test
 vilc_add_test(NAME vilc_drivers_ros_test
   SRCS ros_driver_test.cc
   DEPS vilc_drivers)
+
+# ---------------------------------------------------------------- the cell on ROS topics
+# The simulated cell as a ROS 1 arm and camera (ros_standin.h, `vilc sim serve
+# --protocol ros`), C++20 on the std-typed link; and, for tests, a ROS master
+# of the test's own on a free loopback port (ros_testing.h).
+vilc_add_library(NAME vilc_standin_ros
+  SRCS ros_standin.cc
+  DEPS vilc_ros_io vilc_drivers vilc_sim
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+if(VILC_BUILD_TESTS)
+  add_library(vilc_ros_testing STATIC ros_testing.cc)
+  target_link_libraries(vilc_ros_testing PUBLIC vilc_util)
+  target_include_directories(vilc_ros_testing PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  vilc_set_warnings(vilc_ros_testing)
+endif()
+vilc_add_test(NAME vilc_drivers_ros_standin_test
+  SRCS ros_standin_test.cc
+  DEPS vilc_standin_ros vilc_ros_testing vilc_sim)
+
+# A session through the ROS node against a ROS master, with the cell on topics
+# in a process of its own (`vilc sim serve --protocol ros`).
+vilc_add_test(NAME vilc_ros_node_test
+  SRCS ros_node_test.cc
+  DEPS vilc_ros vilc_ros_io vilc_ros_testing vilc_experiment
+  SLOW_TESTS RosNodeSession.*)
+if(TARGET vilc_ros_node_test)
+  target_compile_definitions(vilc_ros_node_test PRIVATE VILC_BINARY="$<TARGET_FILE:vilc>")
+  add_dependencies(vilc_ros_node_test vilc)
+endif()

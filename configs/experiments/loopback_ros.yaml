@@ -8,8 +8,12 @@
 # (thesis_path.csv: `vilc sim path --out thesis_path.csv`). The robot stops at
 # every waypoint (stop and shoot); the same session with the simulated
 # drivers: loopback_sim.yaml (which passes the waypoints on the fly).
+# The simulated cell reports its joints to its encoder noise (2e-5 rad), and
+# starts a trajectory only once it has rendered its images: reach_tolerance
+# 1e-4 rad keeps a small first move from counting as reached before it
+# started, timeout_s covers the rendering.
 robot: {driver: ros, trajectory_topic: /arm_controller/command, joint_states_topic: /joint_states,
-        dwell_s: 0.3, min_move_s: 0.2}
+        dwell_s: 0.3, min_move_s: 0.2, reach_tolerance: 1.0e-4, timeout_s: 120}
 camera: {driver: ros, file: ../cameras/photonfocus_binned4.yaml, image_topic: /camera/image_raw,
          camera_info_topic: /camera/camera_info, true_pose_topic: /vilc/true_camera_pose}
 rig: ../rigs/irb120_photonfocus.yaml

@@ -402,6 +402,9 @@ Status RosRobotDriver::Connect() {
       });
   watch->command =
       (*link)->Advertise(ros_io::MessageKind::kTrajectory, options_.trajectory_topic, 1, false);
+  if (!watch->subscription || !watch->command) {
+    return InvalidArgument("ros driver: ROS refused a topic: {}", (*link)->LastError());
+  }
   watch_ = std::move(watch);
   return Status::Ok();
 }
@@ -488,8 +491,11 @@ StatusOr<RobotMotion> RosRobotDriver::Follow(const RunPlan& plan,
   uint64_t seen = after_seq;
   for (size_t k = 0; k < plan.commanded.size(); ++k) {
     const JointVector& u = plan.commanded[k];
+    // A trajectory controller follows the points' times: the robot is at u_k
+    // from a_k on, never before (a robot already there counts from a_k).
+    const int64_t arrival = start_ns + Nanos(trajectory.arrival_s[k]);
     const Watch::Condition reached = [&](const Watch::Sample& now, const Watch::Sample& before) {
-      if (MaxAbs(now.q - u) >= options_.reach_tolerance) {
+      if (now.received_ns < arrival || MaxAbs(now.q - u) >= options_.reach_tolerance) {
         return false;
       }
       if (now.v.size() > 0) {
@@ -637,6 +643,11 @@ Status RosCameraDriver::Connect() {
           }
         }));
   }
+  for (const auto& subscription : frames->subscriptions) {
+    if (!subscription) {
+      return InvalidArgument("ros camera: ROS refused a topic: {}", (*link)->LastError());
+    }
+  }
   frames_ = std::move(frames);
   return Status::Ok();
 }
@@ -665,7 +676,8 @@ Status RosCameraDriver::Arm(const RunPlan& plan) {
                                 [&plan](const RosWaypointTiming& t) { return t.run == plan.run; }),
                  timings_.end());
   images_.assign(plan.commanded.size(), cv::Mat());
-  true_poses_.assign(plan.commanded.size(), StampedPose{});
+  frame_stamps_.assign(plan.commanded.size(), 0);
+  true_poses_.clear();
   return Status::Ok();
 }
 
@@ -688,13 +700,10 @@ Status RosCameraDriver::OnWaypointReached(int waypoint, int64_t reached_ns) {
     return InvalidArgument("{}: a {}x{} frame, the camera is {}x{}", where, grey->cols, grey->rows,
                            width_, height_);
   }
-  const std::optional<Pose> truth = frames_->TruePoseAt(frame->image.stamp_ns);
   const std::lock_guard<std::mutex> lock(mutex_);
   const auto k = static_cast<size_t>(waypoint);
   images_[k] = std::move(grey).value();
-  if (truth) {
-    true_poses_[k] = {Seconds(frame->image.stamp_ns), *truth};
-  }
+  frame_stamps_[k] = frame->image.stamp_ns;
   timings_.push_back({run_, waypoint, reached_ns, frame->image.stamp_ns, frame->received_ns});
   return Status::Ok();
 }
@@ -710,20 +719,34 @@ StatusOr<std::optional<std::vector<cv::Mat>>> RosCameraDriver::Collect(
       return FailedPrecondition("ros camera: no image of waypoint {} (was it reached?)", k);
     }
   }
+  if (!options_.true_pose_topic.empty()) {
+    CollectTruth();
+  }
   return std::optional<std::vector<cv::Mat>>(images_);
+}
+
+// The truth published with each frame taken (it may come a moment after
+// the frame): all of the run's, or none.
+void RosCameraDriver::CollectTruth() {
+  const int64_t deadline = HostNowNs() + Nanos(options_.timeout_s);
+  std::vector<StampedPose> poses;
+  for (const int64_t stamp : frame_stamps_) {
+    std::optional<Pose> truth = frames_->TruePoseAt(stamp);
+    while (!truth && HostNowNs() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      truth = frames_->TruePoseAt(stamp);
+    }
+    if (!truth) {
+      return;
+    }
+    poses.push_back({Seconds(stamp), *truth});
+  }
+  true_poses_ = std::move(poses);
 }
 
 std::vector<StampedPose> RosCameraDriver::TrueCameraPoses(int run) const {
   const std::lock_guard<std::mutex> lock(mutex_);
-  if (run != run_ || options_.true_pose_topic.empty()) {
-    return {};
-  }
-  for (const StampedPose& p : true_poses_) {
-    if (p.time == 0.0) {
-      return {};  // not every waypoint's truth came
-    }
-  }
-  return true_poses_;
+  return run == run_ ? true_poses_ : std::vector<StampedPose>{};
 }
 
 std::vector<RosWaypointTiming> RosCameraDriver::Timings() const {

@@ -185,6 +185,7 @@ class RosCameraDriver : public CameraDriver {
  private:
   class Frames;
   Status Connect();
+  void CollectTruth();  // (holding mutex_)
 
   RosCameraOptions options_;
   int width_ = 0;
@@ -192,6 +193,7 @@ class RosCameraDriver : public CameraDriver {
   std::shared_ptr<Frames> frames_;
   int run_ = -1;
   std::vector<cv::Mat> images_;
+  std::vector<int64_t> frame_stamps_;  // of each waypoint's frame
   std::vector<StampedPose> true_poses_;
   std::vector<RosWaypointTiming> timings_;
   mutable std::mutex mutex_;

@@ -7,6 +7,7 @@
 #include <tf2_msgs/TFMessage.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -101,6 +102,14 @@ class RosLink final : public Link {
  public:
   RosLink() : spinner_(2) { spinner_.start(); }
 
+  // Stops the spinner threads, then the node: run at exit before roscpp's
+  // own exit handler, which would otherwise tear the node down under
+  // running spinner threads (boost::lock_error, now and then).
+  void Shutdown() {
+    spinner_.stop();
+    ros::shutdown();
+  }
+
   std::string node_name() const override { return ros::this_node::getName(); }
   std::string master_uri() const override { return ros::master::getURI(); }
   bool MasterReachable() const override { return ros::master::check(); }
@@ -134,64 +143,48 @@ class RosLink final : public Link {
   std::unique_ptr<Subscription> SubscribeText(
       const std::string& topic,
       std::function<void(std::string, int64_t received_ns)> callback) override {
-    ros::Subscriber sub = nh_.subscribe<std_msgs::String>(
-        topic, 10,
-        [callback](const std_msgs::String::ConstPtr& msg) { callback(msg->data, NowNs()); },
-        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-    return std::make_unique<RosSubscription>(sub);
+    return Guard<Subscription>([&] {
+      ros::Subscriber sub = nh_.subscribe<std_msgs::String>(
+          ros::names::resolve(topic), 10,
+          [callback](const std_msgs::String::ConstPtr& msg) { callback(msg->data, NowNs()); },
+          ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+      return std::make_unique<RosSubscription>(sub);
+    });
   }
 
   std::unique_ptr<Publisher> Advertise(MessageKind kind, const std::string& topic, int queue_size,
                                        bool latch) override {
-    const auto q = static_cast<uint32_t>(queue_size);
-    ros::Publisher pub;
-    switch (kind) {
-      case MessageKind::kImage:
-        pub = nh_.advertise<sensor_msgs::Image>(topic, q, latch);
-        break;
-      case MessageKind::kCameraInfo:
-        pub = nh_.advertise<sensor_msgs::CameraInfo>(topic, q, latch);
-        break;
-      case MessageKind::kJointState:
-        pub = nh_.advertise<sensor_msgs::JointState>(topic, q, latch);
-        break;
-      case MessageKind::kTrajectory:
-        pub = nh_.advertise<trajectory_msgs::JointTrajectory>(topic, q, latch);
-        break;
-      case MessageKind::kPose:
-        pub = nh_.advertise<geometry_msgs::PoseStamped>(topic, q, latch);
-        break;
-      case MessageKind::kTf:
-        pub = nh_.advertise<tf2_msgs::TFMessage>(topic, q, latch);
-        break;
-      case MessageKind::kText:
-        pub = nh_.advertise<std_msgs::String>(topic, q, latch);
-        break;
-    }
-    return std::make_unique<RosPublisher>(pub, kind);
+    return Guard<Publisher>([&] {
+      return std::make_unique<RosPublisher>(
+          AdvertiseKind(kind, ros::names::resolve(topic), static_cast<uint32_t>(queue_size), latch),
+          kind);
+    });
   }
 
   std::unique_ptr<Service> AdvertiseTrigger(const std::string& name,
                                             std::function<TriggerAnswer()> handler) override {
-    ros::ServiceServer server =
-        nh_.advertiseService<std_srvs::Trigger::Request, std_srvs::Trigger::Response>(
-            name, [handler](std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
-              const TriggerAnswer answer = handler();
-              res.success = answer.success;
-              res.message = answer.message;
-              return true;
-            });
-    return std::make_unique<RosService>(server);
+    return Guard<Service>([&] {
+      ros::ServiceServer server =
+          nh_.advertiseService<std_srvs::Trigger::Request, std_srvs::Trigger::Response>(
+              ros::names::resolve(name),
+              [handler](std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+                const TriggerAnswer answer = handler();
+                res.success = answer.success;
+                res.message = answer.message;
+                return true;
+              });
+      return std::make_unique<RosService>(server);
+    });
   }
 
   bool CallTrigger(const std::string& name, double timeout_s, TriggerAnswer* answer,
                    std::string* error) override {
-    if (!ros::service::waitForService(name, ros::Duration(timeout_s))) {
+    if (!ros::service::waitForService(Resolve(name), ros::Duration(timeout_s))) {
       *error = "service " + name + " is not offered (waited " + SecondsText(timeout_s) + " s)";
       return false;
     }
     std_srvs::Trigger srv;
-    if (!ros::service::call(name, srv)) {
+    if (!ros::service::call(Resolve(name), srv)) {
       *error = "the call of service " + name + " failed";
       return false;
     }
@@ -204,18 +197,59 @@ class RosLink final : public Link {
   template <typename M, typename Out>
   std::unique_ptr<Subscription> Subscribe(const std::string& topic, uint32_t queue,
                                           std::function<void(Out, int64_t)> callback) {
-    ros::Subscriber sub = nh_.subscribe<M>(
-        topic, queue,
-        [callback](const typename M::ConstPtr& msg) {
-          const int64_t received = NowNs();
-          callback(FromRos(*msg), received);
-        },
-        ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
-    return std::make_unique<RosSubscription>(sub);
+    return Guard<Subscription>([&] {
+      ros::Subscriber sub = nh_.subscribe<M>(
+          ros::names::resolve(topic), queue,
+          [callback](const typename M::ConstPtr& msg) {
+            const int64_t received = NowNs();
+            callback(FromRos(*msg), received);
+          },
+          ros::VoidConstPtr(), ros::TransportHints().tcpNoDelay());
+      return std::make_unique<RosSubscription>(sub);
+    });
+  }
+
+  ros::Publisher AdvertiseKind(MessageKind kind, const std::string& topic, uint32_t q, bool latch) {
+    switch (kind) {
+      case MessageKind::kImage:
+        return nh_.advertise<sensor_msgs::Image>(topic, q, latch);
+      case MessageKind::kCameraInfo:
+        return nh_.advertise<sensor_msgs::CameraInfo>(topic, q, latch);
+      case MessageKind::kJointState:
+        return nh_.advertise<sensor_msgs::JointState>(topic, q, latch);
+      case MessageKind::kTrajectory:
+        return nh_.advertise<trajectory_msgs::JointTrajectory>(topic, q, latch);
+      case MessageKind::kPose:
+        return nh_.advertise<geometry_msgs::PoseStamped>(topic, q, latch);
+      case MessageKind::kTf:
+        return nh_.advertise<tf2_msgs::TFMessage>(topic, q, latch);
+      case MessageKind::kText:
+        break;
+    }
+    return nh_.advertise<std_msgs::String>(topic, q, latch);
+  }
+
+  // `make()`, or null with LastError() set when ROS refuses (a bad name).
+  template <typename T, typename F>
+  std::unique_ptr<T> Guard(F&& make) {
+    try {
+      return make();
+    } catch (const ros::Exception& e) {
+      const std::lock_guard<std::mutex> lock(error_mutex_);
+      error_ = e.what();
+      return nullptr;
+    }
+  }
+
+  std::string LastError() const override {
+    const std::lock_guard<std::mutex> lock(error_mutex_);
+    return error_;
   }
 
   ros::NodeHandle nh_;
   ros::AsyncSpinner spinner_;
+  mutable std::mutex error_mutex_;
+  std::string error_;
 };
 
 // Waits for the master for up to `timeout_s`.
@@ -268,6 +302,9 @@ std::shared_ptr<Link> Link::Connect(const LinkOptions& options, std::string* err
   }
   connected_master = ros::master::getURI();
   link = new std::shared_ptr<Link>(std::make_shared<RosLink>());
+  // Registered after roscpp's exit handler (ros::start, in the link's node
+  // handle), so it runs first.
+  std::atexit([] { static_cast<RosLink*>(link->get())->Shutdown(); });
   return *link;
 }
 

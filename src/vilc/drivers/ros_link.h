@@ -12,7 +12,8 @@
 // (ros::AsyncSpinner); a handle (Subscription, Publisher, Service) ends its
 // subscription or advertisement when destroyed. Stamps are ns since the Unix
 // epoch; `received_ns` is the host clock (CLOCK_REALTIME) when a message
-// arrived.
+// arrived. Names may be relative or private ("~state"); a name ROS refuses
+// gives a null handle, and LastError() says why.
 
 #include <cstdint>
 #include <functional>
@@ -94,6 +95,8 @@ class Link {
   virtual bool MasterReachable() const = 0;
   // A name resolved in the node's namespace ("~state" -> /vilc/state).
   virtual std::string Resolve(const std::string& name) const = 0;
+  // Why the last Subscribe/Advertise gave null.
+  virtual std::string LastError() const = 0;
 
   virtual std::unique_ptr<Subscription> SubscribeImages(
       const std::string& topic,

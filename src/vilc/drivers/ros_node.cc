@@ -1,5 +1,6 @@
 #include "vilc/drivers/ros_node.h"
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
@@ -98,6 +99,13 @@ class RosNode {
       services_.push_back(
           link_->AdvertiseTrigger(name, [control, m = mode] { return control->Set(m); }));
     }
+  }
+
+  // Every topic and service advertised (ROS refuses none of the names).
+  bool ok() const {
+    return state_ && deviation_ && tf_ &&
+           std::all_of(services_.begin(), services_.end(),
+                       [](const auto& s) { return s != nullptr; });
   }
 
   void PublishState(int run, const std::string& step, Mode mode, const std::string& message) {
@@ -201,7 +209,12 @@ SessionOutcome Loop(OpenedExperiment& opened, RosNode& node, Control& control,
   SessionOutcome result;
   result.session_dir = e.session().dir();
   while (true) {
-    const int run = e.next_run();
+    // The cell on topics takes the run of the next trajectory from the state.
+    StatusOr<int> upcoming = e.UpcomingRun();
+    if (!upcoming.ok()) {
+      return SessionOutcome::Failed(SessionPhase::kSteps, upcoming.status());
+    }
+    const int run = *upcoming;
     node.PublishState(run, "waiting", control.mode(), "");
     const Mode mode = control.WaitToRun(interrupt);
     if (mode == Mode::kStopping) {
@@ -235,7 +248,7 @@ SessionOutcome Loop(OpenedExperiment& opened, RosNode& node, Control& control,
         control.Pause();
       }
     }
-    node.PublishState(e.next_run(), ProgressStepName(p.step), control.mode(), p.message);
+    node.PublishState(p.run, ProgressStepName(p.step), control.mode(), p.message);
   }
   result.next_run = e.next_run();
   result.next_run_dir = e.session().RunDir(result.next_run);
@@ -259,6 +272,11 @@ SessionOutcome RunRosSession(Session session, const RosSessionOptions& options,
   }
   Control control(options.autostart ? Mode::kRunning : Mode::kPaused);
   RosNode node(*link, &control, max_runs);
+  if (!node.ok()) {
+    return SessionOutcome::Failed(
+        SessionPhase::kOpen,
+        InvalidArgument("ROS refused the node's topics: {}", (*link)->LastError()));
+  }
   SessionOutcome result = Loop(*opened, node, control, progress, interrupt);
   if (!result.ok() || result.outcome != StepOutcome::kDone) {
     return result;

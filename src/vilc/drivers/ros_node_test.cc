@@ -43,9 +43,28 @@ using ::testing::HasSubstr;
 constexpr int kRuns = 3;
 constexpr int kWaypoints = 23;
 constexpr double kDwell = 0.15;  // s
-// The two sessions see the same images and joints (IEEE doubles on the
-// wire): their estimates agree to rounding.
-constexpr double kSameTolerance = 1e-9;
+// The two sessions see the images of the same cell, and the joints of all
+// but one waypoint to the bit (IEEE doubles on the wire). Waypoint 0 of each
+// run is where the robot already stands (the path is closed): the node takes
+// the encoder reading of the robot standing there, which differs from the
+// sim driver's reading by the encoder noise (2e-5 rad). Through the map and
+// the learning that moves later commands by micro-radians, and the
+// estimates by up to a few tenths of a millimetre (within the odometry's
+// noise, 0.13 mm RMS per waypoint, docs/results.md), the ATE much less.
+// The cell reports its joints to its encoder noise (2e-5 rad), so the node
+// is run with reach_tolerance 1e-4 rad: with the default 1e-3 a small first
+// move (after the learning changed u_0 by 4e-4 rad) would count as reached
+// before it started, because the cell starts a trajectory only once its
+// images are rendered (a controller with a start latency).
+//
+// Waypoints 1..22: the reach criterion (all speeds below settle_velocity v)
+// may pass in the last milliseconds of a move, where the cubic of a move of
+// du over T is at most v^2 T^2 / (12 du) from its end, and the frame may come
+// before the dwell starts: below 1e-6 rad for the moves here.
+constexpr double kSameJoints = 1e-6;      // rad
+constexpr double kEncoderNoise = 1e-4;    // rad, waypoint 0 (5 sigma)
+constexpr double kSameDeviations = 1e-3;  // largest matrix entry difference
+constexpr double kSameAte = 2e-4;         // m, rad
 
 // `vilc ARGS...` in the background, its output in `log`; SIGINT, then
 // SIGKILL after 10 s, when destroyed.
@@ -120,13 +139,18 @@ std::string WriteStopAndGoScenario(const testing::TempDir& tmp) {
   text << in.rdbuf();
   std::string s = text.str();
   const std::string configs = std::string(VILC_SOURCE_DIR) + "/configs/";
-  for (const std::string& from : {"../scenes/", "../cameras/", "../rigs/"}) {
+  for (const std::string from : {"../scenes/", "../cameras/", "../rigs/"}) {
     for (size_t at = s.find(from); at != std::string::npos; at = s.find(from)) {
       s.replace(at, 3, configs);
     }
   }
   const size_t profile = s.find("profile: fly-by");
   s.replace(profile, 15, "profile: stop-and-go");
+  // One render per image: the cell's stop-and-go timing has no dwell, so the
+  // automatic motion blur would render each image some 8 times (the same
+  // in both sessions; only slower).
+  const size_t blur = s.find("blur_samples: 0");
+  s.replace(blur, 15, "blur_samples: 1");
   const std::string path = tmp / "thesis_stop_and_go.yaml";
   std::ofstream(path) << s;
   return path;
@@ -155,7 +179,8 @@ std::string WriteSimConfig(const testing::TempDir& tmp, const std::string& scena
 std::string WriteRosConfig(const testing::TempDir& tmp) {
   const std::string path = tmp / "ros.yaml";
   std::ofstream(path) << fmt::format(
-      "robot: {{driver: ros, dwell_s: {}, min_move_s: 0.1, timeout_s: 60}}\n"
+      "robot: {{driver: ros, dwell_s: {}, min_move_s: 0.1, timeout_s: 60, reach_tolerance: "
+      "1.0e-4}}\n"
       "camera: {{driver: ros, file: {}, true_pose_topic: /vilc/true_camera_pose}}\n"
       "rig: {}/configs/rigs/irb120_photonfocus.yaml\n"
       "trajectory: {}/configs/experiments/thesis_path.csv\n"
@@ -170,6 +195,13 @@ Session Created(const std::string& dir, const std::string& config_path) {
   return CreateSession(dir, *config).value();
 }
 
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
 nlohmann::ordered_json Result(const std::string& dir, int run) {
   return ReadJson(fmt::format("{}/iter_{:04d}/result.json", dir, run)).value();
 }
@@ -177,6 +209,20 @@ nlohmann::ordered_json Result(const std::string& dir, int run) {
 void ExpectSameRuns(const std::string& sim_dir, const std::string& ros_dir) {
   const Session sim = Session::Open(sim_dir, SessionAccess::kRead).value();
   const Session ros = Session::Open(ros_dir, SessionAccess::kRead).value();
+  // The joints the robot reports, less the command (the cell's encoder
+  // noise and joint deflection, the same in both), are carried over.
+  for (int run = 0; run <= kRuns; ++run) {
+    const RunRecord a = sim.ReadRecord(run, kWaypoints, 6).value();
+    const RunRecord b = ros.ReadRecord(run, kWaypoints, 6).value();
+    const std::vector<JointVector> ua = sim.ReadCommand(run, 6).value();
+    const std::vector<JointVector> ub = ros.ReadCommand(run, 6).value();
+    for (int k = 0; k < kWaypoints; ++k) {
+      const JointVector noise_a = a.joints.joints[k] - ua[k];
+      const JointVector noise_b = b.joints.joints[k] - ub[k];
+      EXPECT_LT((noise_a - noise_b).cwiseAbs().maxCoeff(), k == 0 ? kEncoderNoise : kSameJoints)
+          << "run " << run << " waypoint " << k;
+    }
+  }
   for (int run = 1; run <= kRuns; ++run) {
     const std::vector<CameraDeviation> a = sim.ReadDeviations(run, kWaypoints).value();
     const std::vector<CameraDeviation> b = ros.ReadDeviations(run, kWaypoints).value();
@@ -187,15 +233,22 @@ void ExpectSameRuns(const std::string& sim_dir, const std::string& ros_dir) {
                        .cwiseAbs()
                        .maxCoeff());
     }
-    EXPECT_LT(largest, kSameTolerance) << "run " << run;
+    EXPECT_LT(largest, kSameDeviations) << "run " << run;
     for (const char* key : {"ate_estimated", "ate_true"}) {
-      EXPECT_NEAR(Result(sim_dir, run)[key]["position_m"].get<double>(),
-                  Result(ros_dir, run)[key]["position_m"].get<double>(), kSameTolerance)
-          << key << " run " << run;
+      ASSERT_TRUE(Result(ros_dir, run)[key].is_object()) << key << " of run " << run;
+      for (const char* part : {"position_m", "rotation_rad"}) {
+        EXPECT_NEAR(Result(sim_dir, run)[key][part].get<double>(),
+                    Result(ros_dir, run)[key][part].get<double>(), kSameAte)
+            << key << " " << part << " run " << run;
+      }
     }
-    std::printf("run %d: true ATE %.4f m (ros) %.4f m (sim); deviations differ by %.2g\n", run,
-                Result(ros_dir, run)["ate_true"]["position_m"].get<double>(),
-                Result(sim_dir, run)["ate_true"]["position_m"].get<double>(), largest);
+    std::printf(
+        "run %d: true ATE %.6f m %.6f rad (ros), %.6f m %.6f rad (sim); deviations differ by "
+        "%.2g\n",
+        run, Result(ros_dir, run)["ate_true"]["position_m"].get<double>(),
+        Result(ros_dir, run)["ate_true"]["rotation_rad"].get<double>(),
+        Result(sim_dir, run)["ate_true"]["position_m"].get<double>(),
+        Result(sim_dir, run)["ate_true"]["rotation_rad"].get<double>(), largest);
   }
   // Learning: the ATE falls from run 1 to the last.
   EXPECT_LT(Result(ros_dir, kRuns)["ate_true"]["position_m"].get<double>(),
@@ -234,7 +287,9 @@ void ExpectTimings(const std::string& ros_dir) {
 }
 
 TEST(RosNodeSession, PausedSteppedStoppedAndResumedEqualsTheSimDriversSession) {
-  StatusOr<std::unique_ptr<testing::RosMasterProcess>> master = testing::RosMasterProcess::Start();
+  // Kept until the process ends (ros_testing.h says why).
+  static const StatusOr<std::unique_ptr<testing::RosMasterProcess>> master =
+      testing::RosMasterProcess::Start();
   ASSERT_TRUE(master.ok()) << master.status().message();
   testing::TempDir tmp;
   const std::string scenario = WriteStopAndGoScenario(tmp);
@@ -247,30 +302,56 @@ TEST(RosNodeSession, PausedSteppedStoppedAndResumedEqualsTheSimDriversSession) {
   std::shared_ptr<ros_io::Link> link = ros_io::Link::Connect({}, &error);
   ASSERT_NE(link, nullptr) << error;
   StateWatch state(*link);
+  {
+    // The cell is ready when its camera publishes (its textures take seconds).
+    std::atomic<bool> ready{false};
+    const std::unique_ptr<ros_io::Subscription> info = link->SubscribeCameraInfo(
+        "/camera/camera_info",
+        [&ready](const ros_io::CameraInfoMessage&, int64_t) { ready = true; });
+    for (int i = 0; i < 1200 && !ready; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    ASSERT_TRUE(ready) << ReadText(tmp / "cell.log");
+  }
   const std::string ros_dir = tmp / "ros";
   std::atomic<bool> interrupt{false};
   RosSessionOptions paused;
   paused.autostart = false;
   SessionOutcome first;
+  const auto print = [](const Progress& p) {
+    std::printf("node: run %d %s: %s\n", p.run, ProgressStepName(p.step), p.message.c_str());
+  };
   std::thread node([&] {
-    first = RunRosSession(Created(ros_dir, WriteRosConfig(tmp)), paused, {}, &interrupt);
+    first = RunRosSession(Created(ros_dir, WriteRosConfig(tmp)), paused, print, &interrupt);
   });
+  // Whatever happens below, the node thread ends before the test does.
+  const auto finish = [&] {
+    interrupt = true;
+    node.join();
+    ASSERT_TRUE(first.ok()) << first.status.message() << "\n" << ReadText(tmp / "cell.log");
+  };
   EXPECT_TRUE(state.WaitFor([](const auto& s) { return s["mode"] == "paused"; }, 30.0));
   ros_io::TriggerAnswer answer;
   ASSERT_TRUE(link->CallTrigger("/vilc/step", 5.0, &answer, &error)) << error;
   // One run (the reference and its map), then paused before run 1.
-  EXPECT_TRUE(
-      state.WaitFor([](const auto& s) { return s["run"] == 1 && s["mode"] == "paused"; }, 120.0));
+  if (!state.WaitFor(
+          [](const auto& s) {
+            return s["run"] == 1 && s["step"] == "waiting" && s["mode"] == "paused";
+          },
+          120.0)) {
+    finish();
+    FAIL() << "the node did not pause after the reference run";
+  }
   ASSERT_TRUE(link->CallTrigger("/vilc/stop", 5.0, &answer, &error)) << error;
-  node.join();
-  ASSERT_TRUE(first.ok()) << first.status.message();
+  finish();
   EXPECT_EQ(first.outcome, StepOutcome::kProgress);
   EXPECT_FALSE(fs::exists(ros_dir + "/iter_0001/joints.csv"));
 
   // Resumed: runs 1..3 to the end.
+  interrupt = false;
   const SessionOutcome resumed =
-      RunRosSession(Session::Open(ros_dir).value(), RosSessionOptions{}, {}, &interrupt);
-  ASSERT_TRUE(resumed.ok()) << resumed.status.message();
+      RunRosSession(Session::Open(ros_dir).value(), RosSessionOptions{}, print, &interrupt);
+  ASSERT_TRUE(resumed.ok()) << resumed.status.message() << "\n" << ReadText(tmp / "cell.log");
   EXPECT_EQ(resumed.outcome, StepOutcome::kDone);
   EXPECT_TRUE(state.WaitFor([](const auto& s) { return s["step"] == "done"; }, 5.0));
   ExpectSameRuns(sim_dir, ros_dir);

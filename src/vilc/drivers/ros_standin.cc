@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vilc/drivers/controller_standin.h"
+#include "vilc/drivers/ros_messages.h"
 
 namespace vilc {
 namespace {
@@ -148,8 +149,9 @@ struct Playback {
   PlayedMotion motion;
   cv::Mat start_view;
   cv::Mat start_blurred;
-  std::vector<cv::Mat> images;   // waypoint k's image
-  std::vector<cv::Mat> blurred;  // MovingBlur(images[k]), k < n - 1
+  std::vector<cv::Mat> images;          // waypoint k's image
+  std::vector<cv::Mat> blurred;         // MovingBlur(images[k]), k < n - 1
+  std::vector<Pose> world_from_camera;  // the truth at waypoint k
 };
 
 // The image a frame exposed at `t_ns` shows (see the header).
@@ -295,15 +297,25 @@ struct RosCellStandIn::Impl {
 
   Status Init();
   Status RenderStartView(const JointVector& q, cv::Mat* view) const;
-  void Advertise();
+  Status Advertise();
   void OnTrajectory(const ros_io::JointTrajectoryMessage& m, int64_t received_ns);
   void OnState(const std::string& text);
   void SimulationLoop();
-  void Play(const PendingTrajectory& pending);
+  // Simulates and plays `pending` unless a stop came after `started` (generation).
+  void Play(const PendingTrajectory& pending, uint64_t started);
+  void StopMotion();
+  // While a run is simulated, time stands still for the node: no joint
+  // states and no frames (true when a run is pending or being simulated).
+  bool Simulating() const {
+    std::lock_guard lock(mutex);
+    return simulating || !pending.empty();
+  }
   // Calls `tick` at `rate_hz` (steady clock) until stopping.
   void Every(double rate_hz, const std::function<void()>& tick);
   void PublishJoints();
   void PublishFrame();
+  // The truth of a frame that is a waypoint's image, stamped `t`.
+  void PublishTruth(const Playback& p, const cv::Mat& frame, int64_t t);
   std::shared_ptr<const Playback> Current() const {
     std::lock_guard lock(mutex);
     return playback;
@@ -321,6 +333,7 @@ struct RosCellStandIn::Impl {
   std::unique_ptr<ros_io::Publisher> joints_out;
   std::unique_ptr<ros_io::Publisher> image_out;
   std::unique_ptr<ros_io::Publisher> info_out;
+  std::unique_ptr<ros_io::Publisher> truth_out;  // null without a true_pose_topic
   std::unique_ptr<ros_io::Subscription> trajectory_in;
   std::unique_ptr<ros_io::Subscription> state_in;
   // The camera thread's last frame and its message (the frame is kept so
@@ -340,6 +353,8 @@ struct RosCellStandIn::Impl {
   int played = 0;
   std::string last_rejection;
   bool stopping = false;
+  bool simulating = false;
+  uint64_t generation = 0;  // + 1 at every stop
 
   std::mutex stop_mutex;
   bool stopped = false;
@@ -382,7 +397,7 @@ Status RosCellStandIn::Impl::Init() {
   }
   camera_info = CameraInfoOf(cell->camera());
   const JointVector& start = cell->nominal_waypoints().front();
-  auto standing = std::make_shared<Playback>(Playback{PlayedMotion(start), {}, {}, {}, {}});
+  auto standing = std::make_shared<Playback>(Playback{PlayedMotion(start), {}, {}, {}, {}, {}});
   if (Status s = RenderStartView(start, &standing->start_view); !s.ok()) {
     return s;
   }
@@ -391,12 +406,19 @@ Status RosCellStandIn::Impl::Init() {
   return Status::Ok();
 }
 
-void RosCellStandIn::Impl::Advertise() {
+Status RosCellStandIn::Impl::Advertise() {
   joints_out = link->Advertise(ros_io::MessageKind::kJointState, options.joint_states_topic,
                                kPublisherQueue, false);
   image_out = link->Advertise(ros_io::MessageKind::kImage, options.image_topic, kImageQueue, false);
   info_out = link->Advertise(ros_io::MessageKind::kCameraInfo, options.camera_info_topic,
                              kPublisherQueue, false);
+  if (!options.true_pose_topic.empty()) {
+    truth_out = link->Advertise(ros_io::MessageKind::kPose, options.true_pose_topic,
+                                kPublisherQueue, false);
+  }
+  if (!joints_out || !image_out || !info_out || (!options.true_pose_topic.empty() && !truth_out)) {
+    return InvalidArgument("ROS stand-in: ROS refused a topic: {}", link->LastError());
+  }
   joints_thread =
       std::thread([this] { Every(options.joint_rate_hz, [this] { PublishJoints(); }); });
   camera_thread = std::thread([this] { Every(options.camera_fps, [this] { PublishFrame(); }); });
@@ -406,10 +428,18 @@ void RosCellStandIn::Impl::Advertise() {
       [this](const ros_io::JointTrajectoryMessage& m, int64_t t) { OnTrajectory(m, t); });
   state_in = link->SubscribeText(options.state_topic,
                                  [this](const std::string& text, int64_t) { OnState(text); });
+  if (!trajectory_in || !state_in) {
+    return InvalidArgument("ROS stand-in: ROS refused a topic: {}", link->LastError());
+  }
+  return Status::Ok();
 }
 
 void RosCellStandIn::Impl::OnTrajectory(const ros_io::JointTrajectoryMessage& m,
                                         int64_t received_ns) {
+  if (m.points.empty()) {
+    StopMotion();
+    return;
+  }
   StatusOr<std::vector<CommandedWaypoint>> commanded = WaypointsOfTrajectory(m, joint_names);
   std::lock_guard lock(mutex);
   ++received;
@@ -422,6 +452,22 @@ void RosCellStandIn::Impl::OnTrajectory(const ros_io::JointTrajectoryMessage& m,
   ++accepted;
   pending.push_back({std::move(commanded).value(), run, m.stamp_ns, received_ns});
   wake.notify_all();
+}
+
+// An empty trajectory (joint_trajectory_controller's stop): the robot stands
+// where it is now; runs pending or being simulated are dropped.
+void RosCellStandIn::Impl::StopMotion() {
+  const int64_t t = NowNs();
+  const std::shared_ptr<const Playback> now = Current();
+  const cv::Mat view = FrameAt(*now, t, options);
+  auto standing = std::make_shared<Playback>(
+      Playback{PlayedMotion(now->motion.At(t).position), view, MovingBlur(view), {}, {}, {}});
+  std::lock_guard lock(mutex);
+  ++received;
+  ++generation;
+  pending.clear();
+  playback = std::move(standing);
+  fmt::print(stderr, "vilc_cell: stopped (an empty trajectory on {})\n", options.trajectory_topic);
 }
 
 void RosCellStandIn::Impl::Reject(const std::string& why) {
@@ -451,14 +497,17 @@ void RosCellStandIn::Impl::SimulationLoop() {
     }
     const PendingTrajectory next = std::move(pending.front());
     pending.pop_front();
+    simulating = true;
+    const uint64_t started = generation;
     lock.unlock();
-    Play(next);
+    Play(next, started);
     lock.lock();
+    simulating = false;
   }
 }
 
 // Simulates the run, then starts its motion from where the robot is then.
-void RosCellStandIn::Impl::Play(const PendingTrajectory& pending_run) {
+void RosCellStandIn::Impl::Play(const PendingTrajectory& pending_run, uint64_t started) {
   const auto begin = std::chrono::steady_clock::now();
   std::vector<JointVector> targets;
   for (const CommandedWaypoint& w : pending_run.commanded) {
@@ -485,11 +534,23 @@ void RosCellStandIn::Impl::Play(const PendingTrajectory& pending_run) {
   const cv::Mat start_view = FrameAt(*before, t0, options);
   auto next = std::make_shared<Playback>(Playback{
       PlayedMotion(before->motion.At(t0).position, t0, pending_run.commanded, std::move(reported)),
-      start_view, MovingBlur(start_view), simulated->images, std::move(blurred)});
+      start_view,
+      MovingBlur(start_view),
+      simulated->images,
+      std::move(blurred),
+      {}});
+  for (const SimulatedWaypoint& w : simulated->waypoints) {
+    next->world_from_camera.push_back(w.world_from_camera);
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   const double motion_s = 1e-9 * static_cast<double>(next->motion.end_ns() - t0);
   std::lock_guard lock(mutex);
+  if (generation != started) {
+    fmt::print(stderr, "vilc_cell: run {} dropped: stopped while it was simulated\n",
+               pending_run.run);
+    return;
+  }
   playback = std::move(next);
   last_run = RosStandInRun{pending_run.run, pending_run.received_ns, t0,
                            seconds,         pending_run.commanded,   std::move(simulated).value()};
@@ -519,6 +580,9 @@ void RosCellStandIn::Impl::Every(double rate_hz, const std::function<void()>& ti
 }
 
 void RosCellStandIn::Impl::PublishJoints() {
+  if (Simulating()) {
+    return;
+  }
   const int64_t t = NowNs();
   const PlayedMotion::State s = Current()->motion.At(t);
   ros_io::JointStateMessage m;
@@ -530,6 +594,9 @@ void RosCellStandIn::Impl::PublishJoints() {
 }
 
 void RosCellStandIn::Impl::PublishFrame() {
+  if (Simulating()) {
+    return;
+  }
   const int64_t t = NowNs();
   const std::shared_ptr<const Playback> p = Current();
   const cv::Mat& frame = FrameAt(*p, t, options);
@@ -542,6 +609,20 @@ void RosCellStandIn::Impl::PublishFrame() {
   ros_io::CameraInfoMessage info = camera_info;
   info.stamp_ns = t;
   info_out->Publish(info);
+  PublishTruth(*p, frame, t);
+}
+
+void RosCellStandIn::Impl::PublishTruth(const Playback& p, const cv::Mat& frame, int64_t t) {
+  for (size_t k = 0; truth_out && k < p.images.size(); ++k) {
+    if (p.images[k].data == frame.data) {
+      ros_io::PoseMessage m;
+      m.stamp_ns = t;
+      m.frame_id = "world";
+      m.pose = RosPoseValues(p.world_from_camera[k]);
+      truth_out->Publish(m);
+      return;
+    }
+  }
 }
 
 void RosCellStandIn::Impl::Stop() {
@@ -579,8 +660,12 @@ StatusOr<std::unique_ptr<RosCellStandIn>> RosCellStandIn::Start(std::shared_ptr<
   if (Status s = impl->Init(); !s.ok()) {
     return s;
   }
-  impl->Advertise();
-  return std::unique_ptr<RosCellStandIn>(new RosCellStandIn(std::move(impl)));
+  // The threads started are ended by the destructor (Stop) on failure too.
+  auto standin = std::unique_ptr<RosCellStandIn>(new RosCellStandIn(std::move(impl)));
+  if (Status s = standin->impl_->Advertise(); !s.ok()) {
+    return s;
+  }
+  return standin;
 }
 
 RosCellStandIn::RosCellStandIn(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}

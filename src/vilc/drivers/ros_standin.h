@@ -11,6 +11,9 @@
 //               state_topic       String, the node's JSON state ("run")
 //   publishes   joint_states_topic                JointState at joint_rate_hz
 //               image_topic, camera_info_topic    mono8 Image + CameraInfo at camera_fps
+//               true_pose_topic                   PoseStamped, frame "world": the
+//                   true world_from_camera of every frame that is a waypoint's
+//                   image, stamped as the frame (simulation truth, for metrics)
 //
 // A trajectory is checked (WaypointsOfTrajectory) and its points grouped
 // into waypoints k with arrival a_k and dwell end d_k; a bad one is ignored
@@ -29,7 +32,12 @@
 // runs, whose soft camera mount moves during the exposure as the cell's
 // stop-and-go timing, which has no dwell, starts the next move (automatic
 // motion blur sub-frames). At some 170 ms a render on idle cores, about 4 s
-// and 33 s.
+// and 33 s. While a run is simulated the cell's time stands still for the
+// node: it publishes neither joint states nor frames (a simulator slower
+// than real time), so that no frame of the previous run's world is taken
+// for the new run; the node's timeout_s must cover the simulation time.
+// An empty trajectory stops the robot where it stands (the
+// joint_trajectory_controller's stop) and drops the runs not yet played.
 //
 // Motion (PlayedMotion), t from t0: towards waypoint k over [d_{k-1}, a_k]
 // (d_{-1} = 0) a cubic Hermite curve with zero velocity at both ends, from
@@ -74,6 +82,7 @@ struct RosStandInOptions {
   std::string image_topic = "/camera/image_raw";
   std::string camera_info_topic = "/camera/camera_info";
   std::string state_topic = "/vilc/state";
+  std::string true_pose_topic = "/vilc/true_camera_pose";  // empty: not published
   double joint_rate_hz = 100.0;
   double camera_fps = 30.0;
   // A frame while the robot is this close to the waypoint it approaches

@@ -130,6 +130,22 @@ StatusOr<StepOutcome> Experiment::Step() {
   return StepRun(next_run_, *status);
 }
 
+StatusOr<int> Experiment::UpcomingRun() {
+  StatusOr<RunStatus> reference = session_.ReadStatus(0);
+  if (!reference.ok()) {
+    return reference.status();
+  }
+  if (!reference->Has(RunStep::kMapped)) {
+    return 0;
+  }
+  if (!prepared_) {
+    if (Status s = Prepare(); !s.ok()) {
+      return s;
+    }
+  }
+  return next_run_;
+}
+
 void Experiment::Report(int run, ProgressStep step, const std::string& message) {
   last_progress_ = {run, session_.config().stop.max_runs, step, message};
 }

@@ -79,6 +79,10 @@ class Experiment {
   int next_run() const { return prepared_ ? next_run_ : 0; }
   // What the last completed step did.
   const Progress& last_progress() const { return last_progress_; }
+  // The run the next step belongs to, preparing the learning (map,
+  // controller, replay) first when the map exists: what next_run() says
+  // once a step of that run has been made.
+  StatusOr<int> UpcomingRun();
 
  private:
   Experiment(Session session, CellModel cell, RobotDriver* robot, CameraDriver* camera)

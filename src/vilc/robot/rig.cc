@@ -26,8 +26,19 @@ StatusOr<YAML::Node> LoadExistingYaml(const std::string& path) {
   return LoadYamlFile(path);
 }
 
-std::string OptionalString(const YAML::Node& node, const char* key) {
-  return node[key] ? node[key].as<std::string>() : std::string();
+// The string at `key` (empty when absent); a mapping or a list there is an
+// error naming the file and the key, not yaml-cpp's "bad conversion".
+StatusOr<std::string> OptionalString(const YAML::Node& node, const char* key,
+                                     const std::string& path) {
+  const YAML::Node value = node[key];
+  if (!value || value.IsNull()) {
+    return std::string();
+  }
+  if (!value.IsScalar()) {
+    return ParseError("{}: '{}' must be a name or a path, got a {}", path, key,
+                      value.IsMap() ? "mapping" : "list");
+  }
+  return value.Scalar();
 }
 
 StatusOr<Pose> ReadHandEye(const YAML::Node& rig, const fs::path& dir, const std::string& path) {
@@ -35,7 +46,11 @@ StatusOr<Pose> ReadHandEye(const YAML::Node& rig, const fs::path& dir, const std
     return ParseError("{}: give flange_from_camera or hand_eye, not both", path);
   }
   if (rig["hand_eye"]) {
-    const std::string hand_eye_path = Resolve(dir, rig["hand_eye"].as<std::string>());
+    StatusOr<std::string> name = OptionalString(rig, "hand_eye", path);
+    if (!name.ok()) {
+      return name.status();
+    }
+    const std::string hand_eye_path = Resolve(dir, *name);
     StatusOr<YAML::Node> hand_eye = LoadExistingYaml(hand_eye_path);
     if (!hand_eye.ok()) {
       return hand_eye.status();
@@ -71,17 +86,26 @@ StatusOr<Rig> LoadRig(const std::string& path) {
   if (!rig.ok()) {
     return rig.status();
   }
+  if (!rig->IsMap()) {
+    return ParseError("{}: a rig file must be a YAML mapping (robot, flange_from_camera, ...)",
+                      path);
+  }
   const fs::path dir = fs::path(path).parent_path();
   try {
-    if (!(*rig)["robot"]) {
+    StatusOr<std::string> robot = OptionalString(*rig, "robot", path);
+    StatusOr<std::string> base_link = OptionalString(*rig, "base_link", path);
+    StatusOr<std::string> tip_link = OptionalString(*rig, "tip_link", path);
+    StatusOr<std::string> camera = OptionalString(*rig, "camera", path);
+    for (const auto* s : {&robot, &base_link, &tip_link, &camera}) {
+      if (!s->ok()) {
+        return s->status();
+      }
+    }
+    if (robot->empty()) {
       return ParseError("{}: missing 'robot' (irb120 or a URDF path)", path);
     }
-    std::string robot = (*rig)["robot"].as<std::string>();
-    if (robot != "irb120") {
-      robot = Resolve(dir, robot);
-    }
     StatusOr<KinematicModel> model =
-        LoadRobotModel(robot, OptionalString(*rig, "base_link"), OptionalString(*rig, "tip_link"));
+        LoadRobotModel(*robot == "irb120" ? *robot : Resolve(dir, *robot), *base_link, *tip_link);
     if (!model.ok()) {
       return model.status();
     }
@@ -89,8 +113,7 @@ StatusOr<Rig> LoadRig(const std::string& path) {
     if (!flange_from_camera.ok()) {
       return flange_from_camera.status();
     }
-    const std::string camera = OptionalString(*rig, "camera");
-    return Rig{*model, *flange_from_camera, camera.empty() ? "" : Resolve(dir, camera)};
+    return Rig{*model, *flange_from_camera, camera->empty() ? "" : Resolve(dir, *camera)};
   } catch (const YAML::Exception& e) {
     return ParseError("{}: {}", path, e.what());
   }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "vilc/util/deep_text_testing.h"
 #include "vilc/util/eigen_testing.h"
 #include "vilc/util/temp_dir_testing.h"
 
@@ -13,6 +14,7 @@ namespace vilc {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::Repeat;
 namespace fs = std::filesystem;
 
 class RigTest : public ::testing::Test {
@@ -66,6 +68,32 @@ TEST_F(RigTest, ClearErrors) {
                   .message(),
               HasSubstr("not both"));
   EXPECT_THAT(LoadRig(Write("e.yaml", "robot: [irb120\n")).status().message(), HasSubstr("e.yaml"));
+}
+
+TEST_F(RigTest, ADeepUrdfOrRigIsAnErrorNotACrash) {
+  const std::string urdf =
+      Write("deep.urdf", "<robot name=\"r\">" + Repeat("<link name=\"a\">", 60000) +
+                             Repeat("</link>", 60000) + "</robot>");
+  const Status status = LoadRig(Write("rig.yaml", "robot: deep.urdf\n")).status();
+  EXPECT_EQ(status.code(), StatusCode::kParseError);
+  EXPECT_THAT(status.message(), HasSubstr(urdf + ": nesting depth 60001 exceeds the limit of 64"));
+  // yaml-cpp limits its own recursion; the rig's path is in the error.
+  const Status deep_rig =
+      LoadRig(Write("deep.yaml", "robot: " + Repeat("[", 100000) + Repeat("]", 100000) + "\n"))
+          .status();
+  EXPECT_EQ(deep_rig.code(), StatusCode::kParseError);
+  EXPECT_THAT(deep_rig.message(), HasSubstr("deep.yaml"));
+}
+
+TEST_F(RigTest, AKeyOfTheWrongKindIsNamed) {
+  EXPECT_EQ(LoadRig(Write("a.yaml", "robot: {name: irb120}\n")).status().message(),
+            (dir_ / "a.yaml").string() + ": 'robot' must be a name or a path, got a mapping");
+  EXPECT_EQ(LoadRig(Write("b.yaml", "robot: irb120\ntip_link: [tool0]\n")).status().message(),
+            (dir_ / "b.yaml").string() + ": 'tip_link' must be a name or a path, got a list");
+  EXPECT_EQ(LoadRig(Write("c.yaml", "robot: irb120\nhand_eye: {a: 1}\n")).status().message(),
+            (dir_ / "c.yaml").string() + ": 'hand_eye' must be a name or a path, got a mapping");
+  EXPECT_THAT(LoadRig(Write("d.yaml", "- robot: irb120\n")).status().message(),
+              HasSubstr("d.yaml: a rig file must be a YAML mapping"));
 }
 
 }  // namespace

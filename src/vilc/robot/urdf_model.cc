@@ -4,19 +4,23 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <mutex>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
 
-#include "vilc/util/file_io.h"
+#include "vilc/robot/joint_table.h"
+#include "vilc/util/input_limits.h"
 
 namespace vilc {
 namespace {
 
 // A joint axis shorter than this is zero (it is normalised otherwise).
 constexpr double kMinAxisNorm = 1e-12;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // urdfdom reports parse problems through console_bridge; collect them so the
 // returned Status says what is wrong instead of printing to stderr.
@@ -107,6 +111,44 @@ StatusOr<std::vector<urdf::JointConstSharedPtr>> ChainJoints(const urdf::ModelIn
   return joints;
 }
 
+// The position limits of a revolute or prismatic joint: finite, lower below
+// upper, both within kMaxJointMagnitude (what a joint table accepts).
+Status CheckPositionLimits(const urdf::Joint& u) {
+  const double lower = u.limits->lower;
+  const double upper = u.limits->upper;
+  for (const auto& [value, key] : {std::pair{lower, "lower"}, std::pair{upper, "upper"}}) {
+    if (!(std::abs(value) <= kMaxJointMagnitude)) {
+      return InvalidArgument("joint '{}': <limit {}> = {} is outside [{}, {}] ({})", u.name, key,
+                             value, -kMaxJointMagnitude, kMaxJointMagnitude,
+                             u.type == urdf::Joint::PRISMATIC ? "m" : "rad, about 16 turns");
+    }
+  }
+  if (!(lower < upper)) {
+    return InvalidArgument(
+        "joint '{}': <limit lower> = {} must be below upper = {} (a joint that cannot move; "
+        "urdfdom reads a missing lower or upper as 0)",
+        u.name, lower, upper);
+  }
+  return Status::Ok();
+}
+
+// URDF writes velocity = 0 when the limit is unknown (then +inf); a negative
+// or implausibly fast limit is an error.
+StatusOr<double> VelocityLimit(const urdf::Joint& u) {
+  const bool prismatic = u.type == urdf::Joint::PRISMATIC;
+  const double max = prismatic ? kMaxUrdfPrismaticVelocity : kMaxUrdfRevoluteVelocity;
+  const double velocity = u.limits->velocity;
+  if (velocity == 0.0) {
+    return kInf;
+  }
+  if (!(velocity > 0.0 && velocity <= max)) {
+    return InvalidArgument(
+        "joint '{}': <limit velocity> = {} is outside (0, {}] ({}; 0 means unknown)", u.name,
+        velocity, max, prismatic ? "m/s" : "rad/s");
+  }
+  return velocity;
+}
+
 StatusOr<Joint> ToMovableJoint(const urdf::Joint& u, const Pose& parent_from_joint) {
   if (u.mimic) {
     return InvalidArgument("joint '{}' mimics another joint; mimic joints are not supported",
@@ -121,23 +163,42 @@ StatusOr<Joint> ToMovableJoint(const urdf::Joint& u, const Pose& parent_from_joi
     return InvalidArgument("joint '{}' has a zero axis", u.name);
   }
   joint.axis = axis.normalized();
-  constexpr double kInf = std::numeric_limits<double>::infinity();
   joint.lower = -kInf;
   joint.upper = kInf;
   joint.max_velocity = kInf;
-  if (u.limits) {
+  if (!u.limits) {
     if (u.type != urdf::Joint::CONTINUOUS) {
-      joint.lower = u.limits->lower;
-      joint.upper = u.limits->upper;
+      return InvalidArgument("joint '{}' has no <limit>", u.name);
     }
-    // URDF writes velocity = 0 when the limit is unknown.
-    if (u.limits->velocity > 0.0) {
-      joint.max_velocity = u.limits->velocity;
-    }
-  } else if (u.type != urdf::Joint::CONTINUOUS) {
-    return InvalidArgument("joint '{}' has no <limit>", u.name);
+    return joint;
   }
+  if (u.type != urdf::Joint::CONTINUOUS) {
+    if (Status s = CheckPositionLimits(u); !s.ok()) {
+      return s;
+    }
+    joint.lower = u.limits->lower;
+    joint.upper = u.limits->upper;
+  }
+  StatusOr<double> velocity = VelocityLimit(u);
+  if (!velocity.ok()) {
+    return velocity.status();
+  }
+  joint.max_velocity = *velocity;
   return joint;
+}
+
+// A joint origin farther than kMaxUrdfLinkOffset from its parent link, or
+// not finite, is a corrupt file.
+Status CheckOrigin(const urdf::Joint& u) {
+  const urdf::Vector3& p = u.parent_to_joint_origin_transform.position;
+  const double distance = Eigen::Vector3d(p.x, p.y, p.z).stableNorm();
+  if (!(distance <= kMaxUrdfLinkOffset)) {
+    return InvalidArgument(
+        "joint '{}': <origin xyz> = ({} {} {}) is {} m from its parent link, "
+        "outside [0, {}] m",
+        u.name, p.x, p.y, p.z, distance, kMaxUrdfLinkOffset);
+  }
+  return Status::Ok();
 }
 
 StatusOr<KinematicModel> BuildModel(const urdf::ModelInterface& model,
@@ -145,6 +206,9 @@ StatusOr<KinematicModel> BuildModel(const urdf::ModelInterface& model,
   std::vector<Joint> joints;
   Pose fixed = Pose::Identity();  // fixed joints accumulated since the last movable one
   for (const urdf::JointConstSharedPtr& u : chain) {
+    if (Status s = CheckOrigin(*u); !s.ok()) {
+      return s;
+    }
     const Pose origin = ToPose(u->parent_to_joint_origin_transform);
     switch (u->type) {
       case urdf::Joint::FIXED:
@@ -178,6 +242,9 @@ StatusOr<KinematicModel> BuildModel(const urdf::ModelInterface& model,
 
 StatusOr<KinematicModel> ParseUrdfModel(const std::string& xml, const std::string& base_link,
                                         const std::string& tip_link) {
+  if (Status s = CheckStructuredText(xml, NestedSyntax::kXml, ""); !s.ok()) {
+    return s;
+  }
   StatusOr<urdf::ModelInterfaceSharedPtr> parsed = ParseXml(xml);
   if (!parsed.ok()) {
     return parsed.status();
@@ -201,7 +268,7 @@ StatusOr<KinematicModel> ParseUrdfModel(const std::string& xml, const std::strin
 
 StatusOr<KinematicModel> LoadUrdfModel(const std::string& path, const std::string& base_link,
                                        const std::string& tip_link) {
-  StatusOr<std::string> xml = ReadTextFile(path);
+  StatusOr<std::string> xml = ReadBoundedTextFile(path);
   if (!xml.ok()) {
     return xml.status();
   }

@@ -8,13 +8,18 @@
 #include <fmt/format.h>
 
 #include "vilc/robot/irb120.h"
+#include "vilc/robot/rig.h"
 #include "vilc/robot/robot_test_util.h"
+#include "vilc/util/deep_text_testing.h"
 #include "vilc/util/eigen_testing.h"
+#include "vilc/util/input_limits.h"
+#include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::Repeat;
 
 const std::string kIrb120Urdf = std::string(VILC_SOURCE_DIR) + "/configs/robots/irb120.urdf";
 
@@ -99,6 +104,71 @@ TEST(UrdfModel, ClearErrorsForBadInput) {
           .status()
           .message(),
       HasSubstr("2 leaf links (b, c)"));
+}
+
+// 60,000 nested links overflowed the stack in TinyXML (SIGSEGV).
+const std::string kDeepUrdf = Wrap(Repeat("<link name=\"a\">", 60000) + Repeat("</link>", 60000));
+
+TEST(UrdfModel, RefusesDeepNestingBeforeTinyXmlSeesIt) {
+  EXPECT_EQ(ParseUrdfModel(kDeepUrdf).status().message(),
+            "nesting depth 60001 exceeds the limit of 64 (XML elements); refused before parsing");
+  testing::TempDir dir;
+  const std::string path = dir.Write("deep.urdf", kDeepUrdf);
+  for (const Status& status : {LoadUrdfModel(path).status(), LoadRobotModel(path).status()}) {
+    EXPECT_EQ(status.code(), StatusCode::kParseError);
+    EXPECT_THAT(status.message(),
+                HasSubstr(path + ": nesting depth 60001 exceeds the limit of 64"));
+  }
+  // Nesting at the limit is left to urdfdom, which reports its own error.
+  EXPECT_THAT(ParseUrdfModel(Wrap(Repeat("<a>", 63) + Repeat("</a>", 63))).status().message(),
+              HasSubstr("malformed URDF"));
+}
+
+TEST(UrdfModel, RefusesAFileOverTheSizeLimit) {
+  testing::TempDir dir;
+  const std::string path =
+      dir.Write("big.urdf", TwoLinks("continuous", "") + std::string(kMaxInputFileBytes, ' '));
+  EXPECT_THAT(LoadUrdfModel(path).status().message(),
+              HasSubstr(path + ": 16777391 bytes exceeds the limit of 16777216 bytes (16 MiB)"));
+}
+
+std::string Limit(const std::string& lower, const std::string& upper, const std::string& velocity) {
+  return "<limit lower=\"" + lower + "\" upper=\"" + upper + "\" effort=\"1\" velocity=\"" +
+         velocity + "\"/>";
+}
+
+TEST(UrdfModel, RefusesImplausibleLimitsNamingTheJointAndTheRange) {
+  auto error = [](const std::string& type, const std::string& limit) {
+    return ParseUrdfModel(TwoLinks(type, limit)).status().message();
+  };
+  EXPECT_TRUE(ParseUrdfModel(TwoLinks("revolute", Limit("-100", "100", "100"))).ok());
+  EXPECT_EQ(error("revolute", Limit("-2147483648", "1", "1")),
+            "joint 'j': <limit lower> = -2147483648 is outside [-100, 100] (rad, about 16 turns)");
+  EXPECT_EQ(error("prismatic", Limit("0", "1e9", "1")),
+            "joint 'j': <limit upper> = 1000000000 is outside [-100, 100] (m)");
+  EXPECT_EQ(error("revolute", "<limit effort=\"1\" velocity=\"1\"/>"),
+            "joint 'j': <limit lower> = 0 must be below upper = 0 (a joint that cannot move; "
+            "urdfdom reads a missing lower or upper as 0)");
+  EXPECT_THAT(error("revolute", Limit("1", "-1", "1")), HasSubstr("lower> = 1 must be below"));
+  EXPECT_EQ(error("revolute", Limit("-1", "1", "-2")),
+            "joint 'j': <limit velocity> = -2 is outside (0, 100] (rad/s; 0 means unknown)");
+  EXPECT_EQ(
+      error("continuous", Limit("0", "0", "1e9")),
+      "joint 'j': <limit velocity> = 1000000000 is outside (0, 100] (rad/s; 0 means unknown)");
+  EXPECT_EQ(error("prismatic", Limit("0", "1", "25")),
+            "joint 'j': <limit velocity> = 25 is outside (0, 20] (m/s; 0 means unknown)");
+  // Velocity 0 is URDF's "unknown": no velocity limit.
+  EXPECT_TRUE(std::isinf(
+      ParseUrdfModel(TwoLinks("revolute", Limit("-1", "1", "0"))).value().max_velocities()[0]));
+}
+
+TEST(UrdfModel, RefusesAJointOriginFarFromItsParent) {
+  const std::string urdf = Wrap(
+      "<link name=\"a\"/><link name=\"b\"/><joint name=\"j\" type=\"continuous\">"
+      "<parent link=\"a\"/><child link=\"b\"/><origin xyz=\"0 6e6 8e6\"/></joint>");
+  EXPECT_EQ(ParseUrdfModel(urdf).status().message(),
+            "joint 'j': <origin xyz> = (0 6000000 8000000) is 10000000 m from its parent link, "
+            "outside [0, 100] m");
 }
 
 }  // namespace

@@ -54,6 +54,9 @@ int RunFk(const FkArgs& args, std::ostream& out, std::ostream& err) {
     err << "warning: " << limits.message() << "\n";
   }
   const Pose flange = model->FlangePose(*q);
+  if (Status finite = CheckFinitePose(flange, "the flange pose"); !finite.ok()) {
+    return ReportError(err, finite);
+  }
   out << (args.json ? FlangePoseJson(flange) + "\n" : FlangePoseText(flange));
   return kExitOk;
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <fmt/format.h>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -9,6 +10,8 @@
 
 #include "vilc/app/cli.h"
 #include "vilc/app/cli_testing.h"
+#include "vilc/util/deep_text_testing.h"
+#include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
 namespace {
@@ -83,6 +86,47 @@ TEST(RobotCommands, BadInputGivesClearErrors) {
   EXPECT_THAT(run.err, HasSubstr("--branch must be"));
   run = Vilc({"robot", "frobnicate"});
   EXPECT_EQ(run.code, kExitInvalidInput);
+}
+
+TEST(RobotCommands, ValuesNoRobotTakesAreErrorsNotNull) {
+  // 1e308 rad printed null positions with exit 0.
+  CommandRun run = Vilc({"robot", "fk", "--q", "0,0,1e308,0,0,0", "--json"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_EQ(run.out, "");
+  EXPECT_EQ(run.err, "error: --q: q3 = 1e+308 is outside [-100, 100] (rad or m)\n");
+  run = Vilc({"robot", "ik", "--pose", "0.3,0,0.5,0,0,0", "--seed", "1e308,0,0,0,0,0", "--json"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_EQ(run.out, "");
+  EXPECT_THAT(run.err, HasSubstr("--seed: q1 = 1e+308 is outside [-100, 100]"));
+  run = Vilc({"robot", "ik", "--pose", "0.3,0,0.5,1e308,0,0", "--seed", "0,0,0,0,0,0", "--json"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_EQ(run.out, "");
+  EXPECT_THAT(run.err, HasSubstr("--pose: the rotation vector (1e+308, 0, 0) has norm 1e+308"));
+  run = Vilc({"robot", "ik", "--pose", "0.3,0,0.5,0,0,0", "--seed", "0,0,0,0,0,0", "--max-restarts",
+              "2147483647"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr("max_restarts must be at most 100000"));
+}
+
+TEST(RobotCommands, ImplausibleUrdfsAreErrors) {
+  const testing::TempDir dir;
+  // Nested 60,000 deep, TinyXML overflowed the stack (SIGSEGV).
+  const std::string deep =
+      dir.Write("deep.urdf", "<robot name=\"r\">" + testing::NestedXmlElements(60000) + "</robot>");
+  CommandRun run = Vilc({"robot", "fk", "--robot", deep, "--q", "0"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_THAT(run.err, HasSubstr(deep + ": nesting depth 60001 exceeds the limit of 64"));
+  // A limit of 2^31 rad was accepted.
+  std::ifstream in(kUrdf);
+  std::string urdf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string limit = "lower=\"-2.8797932657906435\"";
+  urdf.replace(urdf.find(limit), limit.size(), "lower=\"-2147483648\"");
+  const std::string wide = dir.Write("wide.urdf", urdf);
+  run = Vilc({"robot", "fk", "--robot", wide, "--q", "0,0,0,0,0,0"});
+  EXPECT_EQ(run.code, kExitInvalidInput);
+  EXPECT_EQ(run.err, "error: " + wide +
+                         ": joint 'joint_1': <limit lower> = -2147483648 is outside [-100, 100] "
+                         "(rad, about 16 turns)\n");
 }
 
 TEST(RobotCommands, IkReportGivesRatesAndTiming) {

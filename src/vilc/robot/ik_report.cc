@@ -91,6 +91,11 @@ StatusOr<IkReport> RunIkReport(const KinematicModel& model, const IkReportOption
   if (options.samples < 1 || !(options.near_radius > 0.0)) {
     return InvalidArgument("--samples must be positive and --near-radius above 0");
   }
+  if (options.samples > kMaxIkReportSamples || !(options.near_radius <= kMaxNearRadius)) {
+    return InvalidArgument(
+        "--samples must be at most {} and --near-radius at most 2 pi, got {} and {}",
+        kMaxIkReportSamples, options.samples, options.near_radius);
+  }
   IkOptions any;
   any.branch_policy = IkBranchPolicy::kAny;
   const IkSolver near_solver(model);

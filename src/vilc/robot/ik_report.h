@@ -18,6 +18,11 @@
 
 namespace vilc {
 
+// A report of a million samples takes minutes; a radius over a full turn
+// draws nothing a full turn does not.
+inline constexpr int kMaxIkReportSamples = 1000000;
+inline constexpr double kMaxNearRadius = 6.283185307179586;  // rad
+
 struct IkReportOptions {
   int samples = 1000;
   uint64_t seed = 1;         // of the random joints and seeds

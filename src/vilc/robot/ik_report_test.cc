@@ -61,6 +61,10 @@ TEST(IkReport, RejectsBadOptions) {
   options.samples = 5;
   options.near_radius = 0.0;
   EXPECT_FALSE(RunIkReport(Irb120Model(), options).ok());
+  // A radius of 1e308 would draw seeds from an overflowing range (NaN).
+  options.near_radius = 1e308;
+  EXPECT_EQ(RunIkReport(Irb120Model(), options).status().message(),
+            "--samples must be at most 1000000 and --near-radius at most 2 pi, got 5 and 1e+308");
 }
 
 }  // namespace

@@ -52,6 +52,10 @@ Status IkOptions::Validate() const {
   if (max_iterations < 1) {
     return InvalidArgument("max_iterations must be at least 1, got {}", max_iterations);
   }
+  if (max_iterations > kMaxIkIterations) {
+    return InvalidArgument("max_iterations must be at most {}, got {}", kMaxIkIterations,
+                           max_iterations);
+  }
   for (const auto& [value, field] : {std::pair{position_tolerance, "position_tolerance"},
                                      {rotation_tolerance, "rotation_tolerance"},
                                      {max_step, "max_step"},
@@ -62,6 +66,9 @@ Status IkOptions::Validate() const {
   }
   if (max_restarts < 0) {
     return InvalidArgument("max_restarts must not be negative, got {}", max_restarts);
+  }
+  if (max_restarts > kMaxIkRestarts) {
+    return InvalidArgument("max_restarts must be at most {}, got {}", kMaxIkRestarts, max_restarts);
   }
   for (const auto& [value, field] :
        {std::pair{search_window, "search_window"}, {limit_margin, "limit_margin"}}) {

@@ -38,6 +38,11 @@ enum class IkBranchPolicy {
   kRequireSeed,  // only solutions on the seed's branch; restarts start on it
 };
 
+// Bounds of the iteration counts: a solve stays within seconds even when
+// every attempt fails (and attempts + restarts cannot overflow an int).
+inline constexpr int kMaxIkIterations = 100000;
+inline constexpr int kMaxIkRestarts = 100000;
+
 struct IkOptions {
   int max_iterations = 200;           // per attempt
   double position_tolerance = 1e-10;  // m: success when |p* - p| is below this ...

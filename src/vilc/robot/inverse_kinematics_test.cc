@@ -240,6 +240,11 @@ TEST(IkOptions, ValidateNamesTheBadField) {
       {[](auto& o) { o.max_step = std::nan(""); }, "max_step must be positive, got nan"},
       {[](auto& o) { o.initial_damping = 0.0; }, "initial_damping must be positive, got 0"},
       {[](auto& o) { o.max_restarts = -1; }, "max_restarts must not be negative, got -1"},
+      // INT_MAX restarts would overflow the attempt count (seeded + restarts).
+      {[](auto& o) { o.max_restarts = 2147483647; },
+       "max_restarts must be at most 100000, got 2147483647"},
+      {[](auto& o) { o.max_iterations = 100001; },
+       "max_iterations must be at most 100000, got 100001"},
       {[](auto& o) { o.search_window = -0.1; }, "search_window must not be negative, got -0.1"},
       {[](auto& o) { o.limit_margin = -0.01; }, "limit_margin must not be negative, got -0.01"},
   });

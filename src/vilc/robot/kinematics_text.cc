@@ -1,11 +1,13 @@
 #include "vilc/robot/kinematics_text.h"
 
+#include <cmath>
 #include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "vilc/geometry/se3.h"
+#include "vilc/robot/joint_table.h"
 #include "vilc/util/parse.h"
 
 namespace vilc {
@@ -33,6 +35,28 @@ StatusOr<IkOptions> MakeIkOptions(const IkQuery& query) {
   return options;
 }
 
+// "tx,ty,tz,rx,ry,rz" within kMaxTargetDistance and kMaxRotationVectorNorm.
+StatusOr<Vector6d> ParseTargetPose(const std::string& text) {
+  StatusOr<std::vector<double>> values = ParseDoubleList(text, 6);
+  if (!values.ok()) {
+    return InvalidArgument("--pose: {}", values.status().message());
+  }
+  const Vector6d pose = Eigen::Map<const Vector6d>(values->data());
+  const double distance = pose.head<3>().stableNorm();
+  if (!(distance <= kMaxTargetDistance)) {
+    return InvalidArgument("--pose: the position ({}) is {:.6g} m from the base, outside [0, {}] m",
+                           fmt::join(values->begin(), values->begin() + 3, ", "), distance,
+                           kMaxTargetDistance);
+  }
+  const double angle = pose.tail<3>().stableNorm();
+  if (!(angle <= kMaxRotationVectorNorm)) {
+    return InvalidArgument(
+        "--pose: the rotation vector ({}) has norm {:.6g} rad, outside [0, 2 pi]",
+        fmt::join(values->begin() + 3, values->end(), ", "), angle);
+  }
+  return pose;
+}
+
 }  // namespace
 
 StatusOr<JointVector> ParseJointVector(const std::string& text, const KinematicModel& model,
@@ -44,8 +68,19 @@ StatusOr<JointVector> ParseJointVector(const std::string& text, const KinematicM
   JointVector q(model.num_joints());
   for (int i = 0; i < q.size(); ++i) {
     q[i] = (*values)[i];
+    if (!(std::abs(q[i]) <= kMaxJointMagnitude)) {
+      return InvalidArgument("{}: q{} = {} is outside [{}, {}] (rad or m)", what, i + 1, q[i],
+                             -kMaxJointMagnitude, kMaxJointMagnitude);
+    }
   }
   return q;
+}
+
+Status CheckFinitePose(const Pose& pose, const char* what) {
+  if (!pose.matrix().allFinite()) {
+    return InvalidArgument("{} is not finite (the inputs are outside the model's range)", what);
+  }
+  return Status::Ok();
 }
 
 StatusOr<IkBranchPolicy> ParseIkBranchPolicy(const std::string& text) {
@@ -80,17 +115,22 @@ std::string FlangePoseText(const Pose& base_from_flange) {
 }
 
 StatusOr<IkResult> SolveIkQuery(const KinematicModel& model, const IkQuery& query) {
-  StatusOr<std::vector<double>> pose = ParseDoubleList(query.pose, 6);
+  StatusOr<Vector6d> pose = ParseTargetPose(query.pose);
   if (!pose.ok()) {
-    return InvalidArgument("--pose: {}", pose.status().message());
+    return pose.status();
   }
   StatusOr<JointVector> seed = ParseJointVector(query.seed, model, "--seed");
   StatusOr<IkOptions> options = MakeIkOptions(query);
   if (!seed.ok() || !options.ok()) {
     return !seed.ok() ? seed.status() : options.status();
   }
-  const Pose target = PoseFromVector(Eigen::Map<const Vector6d>(pose->data()));
-  return IkSolver(model, *options).Solve(target, *seed);
+  IkResult result = IkSolver(model, *options).Solve(PoseFromVector(*pose), *seed);
+  if (!result.q.allFinite() || !std::isfinite(result.position_error) ||
+      !std::isfinite(result.rotation_error)) {
+    return InvalidArgument("the IK solution is not finite (status {})",
+                           IkStatusName(result.status));
+  }
+  return result;
 }
 
 std::string IkResultJson(const IkResult& result) {

@@ -12,10 +12,21 @@
 
 namespace vilc {
 
-// Comma-separated joint values, as many as `model` has joints; errors are
-// prefixed by `what` (e.g. "--q: expected 6 values, got 2").
+// Comma-separated joint values, as many as `model` has joints, each within
+// kMaxJointMagnitude (joint_table.h); errors are prefixed by `what` (e.g.
+// "--q: expected 6 values, got 2", "--q: q3 = 1e+308 is outside [-100, 100]").
 StatusOr<JointVector> ParseJointVector(const std::string& text, const KinematicModel& model,
                                        const char* what);
+
+// An IK target farther than this from the base is a typo or a corrupt number.
+inline constexpr double kMaxTargetDistance = 1000.0;  // m
+// Every rotation has a rotation vector of norm <= pi; up to 2 pi (the same
+// rotation the long way round) is accepted.
+inline constexpr double kMaxRotationVectorNorm = 6.283185307179586;  // rad
+
+// Ok when every entry of `pose` is finite; otherwise an error naming `what`
+// (a result that would print as null).
+Status CheckFinitePose(const Pose& pose, const char* what);
 
 // "any" | "prefer" (the seed's branch) | "require".
 StatusOr<IkBranchPolicy> ParseIkBranchPolicy(const std::string& text);
@@ -38,7 +49,9 @@ struct IkQuery {
 };
 
 // Parses the query (pose, seed, then the settings) and solves it. A status
-// only for malformed input; the solver's own outcome is in the IkResult.
+// for malformed input (a target beyond kMaxTargetDistance or a rotation
+// vector longer than kMaxRotationVectorNorm included) and for a non-finite
+// solution; the solver's own outcome is in the IkResult.
 StatusOr<IkResult> SolveIkQuery(const KinematicModel& model, const IkQuery& query);
 
 // The result as one line of JSON (status, q, errors, iterations, restarts,

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -30,6 +32,24 @@ TEST(KinematicsText, ParsesJointVectorsForTheModel) {
   EXPECT_EQ(short_q.status().code(), StatusCode::kInvalidArgument);
   EXPECT_THAT(short_q.status().message(), HasSubstr("--seed: "));
   EXPECT_THAT(short_q.status().message(), HasSubstr("6"));
+}
+
+TEST(KinematicsText, RefusesJointValuesNoJointReaches) {
+  const KinematicModel model = Irb120Model();
+  // 1e308 rad made `robot fk` print null positions with exit 0.
+  EXPECT_EQ(ParseJointVector("0,0,1e308,0,0,0", model, "--q").status().message(),
+            "--q: q3 = 1e+308 is outside [-100, 100] (rad or m)");
+  EXPECT_EQ(ParseJointVector("-100.5,0,0,0,0,0", model, "--seed").status().message(),
+            "--seed: q1 = -100.5 is outside [-100, 100] (rad or m)");
+  EXPECT_TRUE(ParseJointVector("-100,0,0,0,0,100", model, "--q").ok());
+}
+
+TEST(KinematicsText, CheckFinitePoseNamesTheResult) {
+  EXPECT_TRUE(CheckFinitePose(Pose::Identity(), "the flange pose").ok());
+  Pose pose = Pose::Identity();
+  pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(CheckFinitePose(pose, "the flange pose").message(),
+            "the flange pose is not finite (the inputs are outside the model's range)");
 }
 
 TEST(KinematicsText, ParsesBranchPolicies) {
@@ -96,6 +116,26 @@ TEST(KinematicsText, RejectsMalformedQueriesInOrder) {
   query.branch = "any";
   query.max_restarts = -1;
   EXPECT_FALSE(SolveIkQuery(model, query).ok());
+}
+
+TEST(KinematicsText, RefusesTargetsNoArmReaches) {
+  const KinematicModel model = Irb120Model();
+  IkQuery query;
+  query.seed = "0,0,0,0,0,0";
+  query.pose = "1e308,0,0,0,0,0";
+  EXPECT_EQ(SolveIkQuery(model, query).status().message(),
+            "--pose: the position (1e+308, 0, 0) is 1e+308 m from the base, outside [0, 1000] m");
+  query.pose = "0.3,0,0.5,0,0,1e308";
+  EXPECT_EQ(SolveIkQuery(model, query).status().message(),
+            "--pose: the rotation vector (0, 0, 1e+308) has norm 1e+308 rad, outside [0, 2 pi]");
+  query.pose = "0.3,0,0.5,0,0,6.3";
+  EXPECT_THAT(SolveIkQuery(model, query).status().message(), HasSubstr("norm 6.3 rad"));
+  query.pose = "0.3,0,0.5,0,0,6.28";  // the long way round is still a rotation
+  EXPECT_TRUE(SolveIkQuery(model, query).ok());
+  query.pose = "0.3,0,0.5,0,0,0";
+  query.max_restarts = 2147483647;  // the attempt count (seeded + restarts) overflowed an int
+  EXPECT_EQ(SolveIkQuery(model, query).status().message(),
+            "max_restarts must be at most 100000, got 2147483647");
 }
 
 TEST(KinematicsText, IkResultAsJsonAndText) {

@@ -6,6 +6,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <fmt/format.h>
@@ -21,6 +22,7 @@
 #include "vilc/geometry/se3.h"
 #include "vilc/geometry/so3.h"
 #include "vilc/robot/rig.h"
+#include "vilc/util/deep_text_testing.h"
 #include "vilc/util/parse.h"
 #include "vilc/util/temp_dir_testing.h"
 
@@ -144,6 +146,37 @@ TEST(CameraCommands, LimitsBadSpec) {
   EXPECT_EQ(zero.code, kExitInvalidInput);
   EXPECT_THAT(zero.err, HasSubstr(dir / "zero.yaml"));
   EXPECT_THAT(zero.err, HasSubstr("focal_length must be positive"));
+  // A zero exposure printed `null` blur-free speeds with exit 0.
+  std::ifstream again(kSpec);
+  spec.assign(std::istreambuf_iterator<char>(again), std::istreambuf_iterator<char>());
+  spec.replace(spec.find("exposure: 5.0e-3"), 16, "exposure: 0");
+  WriteText(dir / "no_exposure.yaml", spec);
+  const CommandRun no_exposure =
+      Vilc({"camera", "limits", "--spec", dir / "no_exposure.yaml", "--json"});
+  EXPECT_EQ(no_exposure.code, kExitInvalidInput);
+  EXPECT_EQ(no_exposure.out, "");
+  EXPECT_THAT(no_exposure.err, HasSubstr("exposure = 0 s is outside the accepted range"));
+}
+
+// Nested 100,000 deep, a camera file crashed OpenCV's parser (SIGSEGV), and
+// a URDF nested 60,000 deep TinyXML's.
+TEST(CameraCommands, DeeplyNestedInputsAreErrorsNotCrashes) {
+  const TempDir dir;
+  WriteText(dir / "deep.yml",
+            "%YAML:1.0\n---\ncamera_matrix: " + testing::NestedYamlLists(100000) + "\n");
+  WriteText(dir / "deep.urdf",
+            "<robot name=\"r\">" + testing::NestedXmlElements(60000) + "</robot>\n");
+  const std::string camera = std::string(VILC_SOURCE_DIR) + "/configs/cameras/photonfocus.yaml";
+  for (const auto& [camera_file, robot, bad] :
+       {std::tuple{dir / "deep.yml", std::string("irb120"), dir / "deep.yml"},
+        std::tuple{camera, dir / "deep.urdf", dir / "deep.urdf"}}) {
+    const CommandRun run =
+        Vilc({"calibrate", "hand-eye", "--camera", camera_file, "--images", dir / "none.txt",
+              "--flange-poses", dir / "none.csv", "--robot", robot, "--out", dir / "he.yaml"});
+    EXPECT_EQ(run.code, kExitInvalidInput);
+    EXPECT_THAT(run.err, HasSubstr(bad + ": nesting depth "));
+    EXPECT_THAT(run.err, HasSubstr(" exceeds the limit of 64"));
+  }
 }
 
 // A synthetic eye-in-hand cell: a 9x6 board with 25 mm squares rendered by

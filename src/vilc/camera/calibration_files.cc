@@ -15,6 +15,8 @@
 #include "vilc/camera/camera_io.h"
 #include "vilc/geometry/pose_io.h"
 #include "vilc/geometry/pose_yaml.h"
+#include "vilc/robot/joint_table.h"
+#include "vilc/robot/kinematics_text.h"
 #include "vilc/robot/rig.h"
 #include "vilc/util/file_io.h"
 #include "vilc/util/parse.h"
@@ -106,23 +108,57 @@ StatusOr<NumberRows> ReadNumberRows(const std::string& path) {
   return rows;
 }
 
+// A flange farther than kMaxTargetDistance from the base, or turned by a
+// rotation vector longer than kMaxRotationVectorNorm, is a corrupt line.
+Status CheckFlangeRow(const std::string& path, int line, const Eigen::Vector3d& position,
+                      double rotation_vector_norm) {
+  if (!(position.stableNorm() <= kMaxTargetDistance)) {
+    return ParseError("{} line {}: the flange is {:.6g} m from the base, outside [0, {}] m", path,
+                      line, position.stableNorm(), kMaxTargetDistance);
+  }
+  if (!(rotation_vector_norm <= kMaxRotationVectorNorm)) {
+    return ParseError("{} line {}: the rotation vector has norm {:.6g} rad, outside [0, 2 pi]",
+                      path, line, rotation_vector_norm);
+  }
+  return Status::Ok();
+}
+
+StatusOr<Pose> FlangePoseOfJoints(const std::string& path, int line, const std::vector<double>& v,
+                                  const KinematicModel& robot) {
+  if (static_cast<int>(v.size()) != robot.num_joints()) {
+    return ParseError("{} line {}: expected {} joint values for {}, got {}", path, line,
+                      robot.num_joints(), robot.name(), v.size());
+  }
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (!(std::abs(v[i]) <= kMaxJointMagnitude)) {
+      return ParseError("{} line {}: q{} = {} is outside [{}, {}] (rad or m)", path, line, i + 1,
+                        v[i], -kMaxJointMagnitude, kMaxJointMagnitude);
+    }
+  }
+  const JointVector q = Eigen::Map<const Eigen::VectorXd>(v.data(), robot.num_joints());
+  return robot.FlangePose(q);
+}
+
 StatusOr<Pose> FlangePoseOfRow(const std::string& path, int line, const std::vector<double>& v,
                                const KinematicModel* robot) {
   if (robot != nullptr) {
-    if (static_cast<int>(v.size()) != robot->num_joints()) {
-      return ParseError("{} line {}: expected {} joint values for {}, got {}", path, line,
-                        robot->num_joints(), robot->name(), v.size());
-    }
-    const JointVector q = Eigen::Map<const Eigen::VectorXd>(v.data(), robot->num_joints());
-    return robot->FlangePose(q);
+    return FlangePoseOfJoints(path, line, v, *robot);
   }
   if (v.size() == 6) {
-    return PoseFromVector(Eigen::Map<const Vector6d>(v.data()));
+    const Vector6d pose = Eigen::Map<const Vector6d>(v.data());
+    if (Status s = CheckFlangeRow(path, line, pose.head<3>(), pose.tail<3>().stableNorm());
+        !s.ok()) {
+      return s;
+    }
+    return PoseFromVector(pose);
   }
   if (v.size() == 8) {
     const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
-    if (std::abs(q.norm() - 1.0) > kTumQuaternionNormTolerance) {
+    if (!(std::abs(q.norm() - 1.0) <= kTumQuaternionNormTolerance)) {
       return ParseError("{} line {}: TUM quaternion has norm {}, not 1", path, line, q.norm());
+    }
+    if (Status s = CheckFlangeRow(path, line, {v[1], v[2], v[3]}, 0.0); !s.ok()) {
+      return s;
     }
     return MakePose(q.normalized().toRotationMatrix(), {v[1], v[2], v[3]});
   }
@@ -390,6 +426,13 @@ std::string HandEyeFileText(const HandEyeCalibration& calibration, const HandEye
 
 Status WriteHandEyeFile(const std::string& path, const HandEyeCalibration& calibration,
                         const HandEyeViews& views) {
+  const HandEyeResult& r = calibration.result;
+  if (!r.flange_from_camera.matrix().allFinite() || !r.base_from_target.matrix().allFinite() ||
+      !std::isfinite(calibration.rms_px) || !std::isfinite(r.target_position_spread) ||
+      !std::isfinite(r.target_rotation_spread)) {
+    return InvalidArgument("{}: the hand-eye result is not finite (degenerate views); not written",
+                           path);
+  }
   return WriteFileAtomic(path, HandEyeFileText(calibration, views));
 }
 

@@ -102,6 +102,14 @@ TEST(CalibrationFiles, FlangePoseErrorsNameTheLine) {
   EXPECT_THAT(error("0,0,0,0,0\n", &robot), HasSubstr("line 1: expected 6 joint values for"));
   EXPECT_EQ(error("# none\n"), dir / "p.csv" + ": no flange poses");
   EXPECT_FALSE(ReadFlangePoses(dir / "missing.csv", nullptr).ok());
+  // Values no flange takes: FK of 1e308 rad is not finite.
+  EXPECT_EQ(error("0,0,1e308,0,0,0\n", &robot),
+            dir / "p.csv" + " line 1: q3 = 1e+308 is outside [-100, 100] (rad or m)");
+  EXPECT_EQ(error("0,3e3,4e3,0,0,0\n"),
+            dir / "p.csv" + " line 1: the flange is 5000 m from the base, outside [0, 1000] m");
+  EXPECT_EQ(error("0,0,0,0,0,1e300\n"),
+            dir / "p.csv" + " line 1: the rotation vector has norm 1e+300 rad, outside [0, 2 pi]");
+  EXPECT_THAT(error("0 1e300 0 0 0 0 0 1\n"), HasSubstr("line 1: the flange is 1e+300 m"));
 }
 
 // Views of a 9x6 board from 0.4-0.5 m, tilted up to ~20 degrees, and the
@@ -248,6 +256,18 @@ TEST(CalibrationFiles, HandEyeSummaryInMillimetresAndDegrees) {
   EXPECT_DOUBLE_EQ(file["residuals"]["target_position_spread_m"].as<double>(), 0.0012);
   const Pose read = PoseFromYaml(file["flange_from_camera"], "test").value();
   EXPECT_LT(Distance(read, calibration.result.flange_from_camera).position, 1e-15);
+}
+
+TEST(CalibrationFiles, ANonFiniteHandEyeResultIsNotWritten) {
+  const testing::TempDir dir;
+  HandEyeCalibration calibration;
+  HandEyeViews views;
+  calibration.rms_px = 0.1;
+  calibration.result.flange_from_camera.translation().x() = std::nan("");
+  EXPECT_EQ(
+      WriteHandEyeFile(dir / "he.yaml", calibration, views).message(),
+      dir / "he.yaml" + ": the hand-eye result is not finite (degenerate views); not written");
+  EXPECT_FALSE(std::filesystem::exists(dir / "he.yaml"));
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/yaml_load.h"
 
 namespace vilc {
@@ -58,11 +59,26 @@ Status SetDistortion(const std::vector<double>& d, const std::string& source, Ca
   return Status::Ok();
 }
 
+// Validate() and the ranges of a real camera (CheckPlausibleIntrinsics).
 Status ValidateCamera(const CameraInfo& info, const std::string& source) {
-  if (Status s = info.camera.Validate(); !s.ok()) {
+  if (Status s = CheckPlausibleIntrinsics(info.camera); !s.ok()) {
     return InvalidArgument("{}: {}", source, s.message());
   }
   return Status::Ok();
+}
+
+// The scalar at `key` as text (empty when absent); a mapping or a list is an
+// error naming the key.
+StatusOr<std::string> ReadRosString(const YAML::Node& root, const char* key,
+                                    const std::string& source) {
+  const YAML::Node node = root[key];
+  if (!node || node.IsNull()) {
+    return std::string();
+  }
+  if (!node.IsScalar()) {
+    return ParseError("{}: '{}' must be a string", source, key);
+  }
+  return node.Scalar();
 }
 
 // ---------------------------------------------------------------------------
@@ -77,8 +93,12 @@ StatusOr<std::vector<double>> ReadRosMatrix(const YAML::Node& root, const char* 
   if (!node.IsMap() || !node["rows"] || !node["cols"] || !node["data"]) {
     return ParseError("{}: '{}' must be a map with rows, cols and data", source, key);
   }
-  const int file_rows = node["rows"].as<int>();
-  const int file_cols = node["cols"].as<int>();
+  int file_rows = 0;
+  int file_cols = 0;
+  if (!YAML::convert<int>::decode(node["rows"], file_rows) ||
+      !YAML::convert<int>::decode(node["cols"], file_cols)) {
+    return ParseError("{}: '{}' rows and cols must be integers", source, key);
+  }
   // cols < 0 means "any length" (the distortion vector).
   if (file_rows != rows || (cols >= 0 && file_cols != cols)) {
     return ParseError("{}: '{}' must be {}x{}, got {}x{}", source, key, rows, cols, file_rows,
@@ -128,9 +148,12 @@ StatusOr<CameraInfo> ParseRosNode(const YAML::Node& root, const std::string& sou
   }
   info.camera.width = *width;
   info.camera.height = *height;
-  if (root["camera_name"]) {
-    info.camera_name = root["camera_name"].as<std::string>();
+  StatusOr<std::string> name = ReadRosString(root, "camera_name", source);
+  StatusOr<std::string> model = ReadRosString(root, "distortion_model", source);
+  if (!name.ok() || !model.ok()) {
+    return !name.ok() ? name.status() : model.status();
   }
+  info.camera_name = *name;
   StatusOr<std::vector<double>> k = ReadRosMatrix(root, "camera_matrix", 3, 3, source);
   if (!k.ok()) {
     return k.status();
@@ -138,10 +161,8 @@ StatusOr<CameraInfo> ParseRosNode(const YAML::Node& root, const std::string& sou
   if (Status s = SetCameraMatrix(*k, source, &info.camera); !s.ok()) {
     return s;
   }
-  const std::string model =
-      root["distortion_model"] ? root["distortion_model"].as<std::string>() : "";
-  if (model != "plumb_bob" && model != "rational_polynomial") {
-    return ParseError("{}: distortion_model must be plumb_bob, got '{}'", source, model);
+  if (*model != "plumb_bob" && *model != "rational_polynomial") {
+    return ParseError("{}: distortion_model must be plumb_bob, got '{}'", source, *model);
   }
   StatusOr<std::vector<double>> d = ReadRosMatrix(root, "distortion_coefficients", 1, -1, source);
   if (!d.ok()) {
@@ -268,6 +289,9 @@ CameraInfo MakeCameraInfo(const CameraModel& camera, const std::string& camera_n
 }
 
 StatusOr<CameraInfo> ParseRosCameraInfo(const std::string& text, const std::string& source) {
+  if (Status s = CheckStructuredText(text, NestedSyntax::kYaml, source); !s.ok()) {
+    return s;
+  }
   try {
     const YAML::Node root = YAML::Load(text);
     if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
@@ -301,6 +325,13 @@ Status WriteRosCameraInfo(const std::string& path, const CameraInfo& info) {
 }
 
 StatusOr<CameraInfo> ParseOpenCvCameraFile(const std::string& text, const std::string& source) {
+  // OpenCV reads XML when the text starts with '<', YAML (or JSON) otherwise.
+  const size_t start = text.find_first_not_of(" \t\r\n");
+  const bool xml = start != std::string::npos && text[start] == '<';
+  if (Status s = CheckStructuredText(text, xml ? NestedSyntax::kXml : NestedSyntax::kYaml, source);
+      !s.ok()) {
+    return s;
+  }
   cv::FileStorage fs;
   try {
     if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY) || !fs.isOpened()) {
@@ -371,7 +402,7 @@ Status WriteOpenCvCameraFile(const std::string& path, const CameraInfo& info) {
 }
 
 StatusOr<CameraInfo> ReadCameraInfo(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

@@ -6,13 +6,18 @@
 #include <filesystem>
 #include <fstream>
 
+#include <fmt/format.h>
+
+#include "vilc/util/deep_text_testing.h"
 #include "vilc/util/eigen_testing.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/temp_dir_testing.h"
 
 namespace vilc {
 namespace {
 
 using ::testing::HasSubstr;
+using testing::Repeat;
 namespace fs = std::filesystem;
 
 constexpr char kOpenCvSampleIntrinsics[] =
@@ -200,6 +205,108 @@ TEST_F(CameraIoTest, ClearErrors) {
   EXPECT_THAT(error("%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"),
               HasSubstr("bad.yaml: missing 'camera_matrix'"));
   EXPECT_THAT(error("%YAML:1.0\n---\ncamera_matrix: 3\n"), HasSubstr("missing image size"));
+}
+
+// Nested 100,000 deep, OpenCV's FileStorage overflowed the stack (SIGSEGV).
+TEST_F(CameraIoTest, RefusesDeepNestingBeforeTheParserSeesIt) {
+  const std::string deep = Repeat("[", 100000) + Repeat("]", 100000);
+  const struct {
+    const char* name;
+    std::string text;
+    int depth;
+  } cases[] = {
+      {"flow.yml", "%YAML:1.0\n---\nimage_width: " + deep + "\n", 100003},
+      {"block.yml", "%YAML:1.0\n---\nx:\n" + Repeat("- ", 100000) + "1\n", 200002},
+      // OpenCV nests `a: a: ...` as maps and `---...-1` as sequences.
+      {"colons.yml", "%YAML:1.0\n---\nx: " + Repeat("a: ", 100000) + "1\n", 100003},
+      {"dashes.yml", "%YAML:1.0\n---\nx:\n " + Repeat("-", 100000) + "1\n", 200002},
+      {"deep.xml",
+       "<?xml version=\"1.0\"?>\n<opencv_storage>" + Repeat("<a>", 100000) +
+           Repeat("</a>", 100000) + "</opencv_storage>\n",
+       100001},
+      {"ros.yaml", "image_width: " + deep + "\n", 100003},
+  };
+  for (const auto& c : cases) {
+    const std::string path = Write(c.name, c.text);
+    const Status status = ReadCameraModel(path).status();
+    EXPECT_EQ(status.code(), StatusCode::kParseError) << c.name;
+    EXPECT_THAT(
+        status.message(),
+        HasSubstr(fmt::format("{}: nesting depth {} exceeds the limit of 64", path, c.depth)));
+  }
+}
+
+TEST_F(CameraIoTest, RefusesAFileOverTheSizeLimit) {
+  const std::string path =
+      Write("big.yaml", kRosCalibratorOutput + std::string(kMaxInputFileBytes, '#'));
+  EXPECT_THAT(ReadCameraInfo(path).status().message(),
+              HasSubstr(path + ": " +
+                        std::to_string(kMaxInputFileBytes + sizeof(kRosCalibratorOutput) - 1) +
+                        " bytes exceeds the limit of 16777216 bytes (16 MiB)"));
+}
+
+TEST_F(CameraIoTest, ShippedCameraFilesArePlausible) {
+  for (const char* name :
+       {"photonfocus.yaml", "photonfocus_binned2.yaml", "photonfocus_binned4.yaml"}) {
+    const std::string path = std::string(VILC_SOURCE_DIR) + "/configs/cameras/" + name;
+    StatusOr<CameraModel> camera = ReadCameraModel(path);
+    ASSERT_TRUE(camera.ok()) << camera.status().ToString();
+    EXPECT_TRUE(CheckPlausibleIntrinsics(*camera).ok());
+  }
+}
+
+TEST_F(CameraIoTest, RefusesIntrinsicsNoRealCameraHas) {
+  auto error = [&](const std::string& from, const std::string& to) {
+    std::string text = kRosCalibratorOutput;
+    text.replace(text.find(from), from.size(), to);
+    return ReadCameraInfo(Write("bad.yaml", text)).status().message();
+  };
+  const std::string file = Path("bad.yaml") + ": ";
+  EXPECT_EQ(error("data: [535.915734", "data: [5e6"),
+            file +
+                "camera_matrix: fx = 5000000 is outside the accepted range [32, 64000] (0.05 "
+                "to 100 times the larger image side, 640 px)");
+  EXPECT_EQ(error("0.000000, 535.915734", "0.000000, 20"),
+            file +
+                "camera_matrix: fy = 20 is outside the accepted range [32, 64000] (0.05 to 100 "
+                "times the larger image side, 640 px)");
+  EXPECT_EQ(error("342.283155", "1000"),
+            file +
+                "camera_matrix: cx = 1000 is outside the accepted range [-160.5, 799.5] "
+                "(within the image or 0.25 of its side outside)");
+  EXPECT_THAT(error("535.915734, 0.000000, 342", "535.915734, 60, 342"),
+              ::testing::AllOf(HasSubstr(file + "camera_matrix: skew = 60 is outside"),
+                               HasSubstr("(at most 0.1 fx)")));
+  // A map built with k1 = 1e200 had 0 points, exit 0.
+  EXPECT_EQ(error("-0.266373", "1e200"),
+            file +
+                "distortion_coefficients: k1 = 1e+200 is outside the accepted range [-1000, "
+                "1000] (a real lens' radial distortion)");
+  EXPECT_THAT(error("-0.038589", "1e6"), HasSubstr("k2 = 1000000 is outside"));
+  EXPECT_THAT(error("0.001783", "-2"), HasSubstr("p1 = -2 is outside the accepted range [-1, 1]"));
+  EXPECT_THAT(error("image_width: 640", "image_width: 100000"),
+              HasSubstr("image size 100000x480 is outside the accepted range [1, 32768] px"));
+  // Writing refuses them too: a file vilc could not read back.
+  CameraInfo info = SampleInfo();
+  info.camera.distortion.k3 = 2e3;
+  EXPECT_THAT(WriteRosCameraInfo(Path("w.yaml"), info).message(),
+              HasSubstr("k3 = 2000 is outside"));
+  EXPECT_FALSE(fs::exists(Path("w.yaml")));
+}
+
+TEST_F(CameraIoTest, KeysOfTheWrongKindAreNamed) {
+  auto error = [&](const std::string& from, const std::string& to) {
+    std::string text = kRosCalibratorOutput;
+    text.replace(text.find(from), from.size(), to);
+    return ReadCameraInfo(Write("bad.yaml", text)).status().message();
+  };
+  const std::string file = Path("bad.yaml") + ": ";
+  EXPECT_EQ(error("camera_name: narrow_stereo", "camera_name: {a: 1}"),
+            file + "'camera_name' must be a string");
+  EXPECT_EQ(error("distortion_model: plumb_bob", "distortion_model: [plumb_bob]"),
+            file + "'distortion_model' must be a string");
+  EXPECT_EQ(error("  rows: 3\n  cols: 3\n  data: [535", "  rows: three\n  cols: 3\n  data: [535"),
+            file + "'camera_matrix' rows and cols must be integers");
 }
 
 }  // namespace

@@ -2,11 +2,14 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
 
-#include "vilc/util/file_io.h"
+#include "vilc/camera/camera_model.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/yaml_load.h"
 
 namespace vilc {
@@ -48,6 +51,56 @@ StatusOr<std::vector<double>> ReadPair(const YAML::Node& root, const char* key,
 
 bool IsWholeNumber(double value) { return value == std::floor(value); }
 
+Status CheckSpecRange(const SpecRange& range, double value) {
+  if (!(value >= range.low && value <= range.high)) {
+    return InvalidArgument("{} = {} {} is outside the accepted range [{}, {}] {}", range.key, value,
+                           range.unit, range.low, range.high, range.unit);
+  }
+  return Status::Ok();
+}
+
+// The plausibility ranges, after the sign checks of Validate().
+Status CheckSpecRanges(const CameraSpec& spec) {
+  if (spec.width_px > kMaxImageSide || spec.height_px > kMaxImageSide) {
+    return InvalidArgument("resolution {}x{} is outside the accepted range [1, {}] px a side",
+                           spec.width_px, spec.height_px, kMaxImageSide);
+  }
+  for (const auto& [range, value] : {std::pair{kPixelSizeRange, spec.pixel_size},
+                                     {kFocalLengthRange, spec.focal_length},
+                                     {kBandwidthRange, spec.bandwidth},
+                                     {kBitsPerPixelRange, static_cast<double>(spec.bits_per_pixel)},
+                                     {kExposureRange, spec.exposure},
+                                     {kWorkingDistanceRange, spec.working_distance}}) {
+    if (Status s = CheckSpecRange(range, value); !s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
+// A string key (empty when absent); a mapping or a list is an error naming it.
+StatusOr<std::string> ReadString(const YAML::Node& root, const char* key,
+                                 const std::string& source) {
+  const YAML::Node node = root[key];
+  if (!node || node.IsNull()) {
+    return std::string();
+  }
+  if (!node.IsScalar()) {
+    return ParseError("{}: '{}' must be a string", source, key);
+  }
+  return node.Scalar();
+}
+
+// A whole number within [low, high], checked before the conversion to int.
+StatusOr<int> WholeNumber(double value, double low, double high, const char* key,
+                          const std::string& source) {
+  if (!IsWholeNumber(value) || !(value >= low && value <= high)) {
+    return ParseError("{}: '{}' = {} must be a whole number in [{}, {}]", source, key, value, low,
+                      high);
+  }
+  return static_cast<int>(value);
+}
+
 }  // namespace
 
 Status CameraSpec::Validate() const {
@@ -88,7 +141,7 @@ Status CameraSpec::Validate() const {
         "%)",
         sensor_width, sensor_height, width, height, 100.0 * kSensorSizeTolerance);
   }
-  return Status::Ok();
+  return CheckSpecRanges(*this);
 }
 
 CameraLimits ComputeCameraLimits(const CameraSpec& spec) {
@@ -123,13 +176,9 @@ CameraLimits ComputeCameraLimits(const CameraSpec& spec) {
   const double border = out.fov_horizontal / 2.0;
   out.pixel_angle_border =
       spec.pixel_size / spec.focal_length * std::cos(border) * std::cos(border);
-  if (spec.exposure > 0.0) {
-    out.max_blur_free_speed_center = out.pixel_angle_center / spec.exposure;
-    out.max_blur_free_speed_border = out.pixel_angle_border / spec.exposure;
-  } else {
-    out.max_blur_free_speed_center = std::numeric_limits<double>::infinity();
-    out.max_blur_free_speed_border = std::numeric_limits<double>::infinity();
-  }
+  // Validate() keeps the exposure at 1 us or more, so the speeds are finite.
+  out.max_blur_free_speed_center = out.pixel_angle_center / spec.exposure;
+  out.max_blur_free_speed_border = out.pixel_angle_border / spec.exposure;
   return out;
 }
 
@@ -147,12 +196,13 @@ StatusOr<CameraSpec> ParseCameraSpec(const std::string& text, const std::string&
     return ParseError("{}: a camera spec must be a YAML mapping", source);
   }
   CameraSpec spec;
-  if (root["name"]) {
-    spec.name = root["name"].as<std::string>();
+  StatusOr<std::string> name = ReadString(root, "name", source);
+  StatusOr<std::string> interface = ReadString(root, "interface", source);
+  if (!name.ok() || !interface.ok()) {
+    return !name.ok() ? name.status() : interface.status();
   }
-  if (root["interface"]) {
-    spec.interface = root["interface"].as<std::string>();
-  }
+  spec.name = *name;
+  spec.interface = *interface;
   StatusOr<std::vector<double>> resolution = ReadPair(root, "resolution", source);
   if (!resolution.ok()) {
     return resolution.status();
@@ -160,8 +210,13 @@ StatusOr<CameraSpec> ParseCameraSpec(const std::string& text, const std::string&
   if (!IsWholeNumber((*resolution)[0]) || !IsWholeNumber((*resolution)[1])) {
     return ParseError("{}: 'resolution' must be whole pixels", source);
   }
-  spec.width_px = static_cast<int>((*resolution)[0]);
-  spec.height_px = static_cast<int>((*resolution)[1]);
+  StatusOr<int> width = WholeNumber((*resolution)[0], 0, kMaxImageSide, "resolution", source);
+  StatusOr<int> height = WholeNumber((*resolution)[1], 0, kMaxImageSide, "resolution", source);
+  if (!width.ok() || !height.ok()) {
+    return !width.ok() ? width.status() : height.status();
+  }
+  spec.width_px = *width;
+  spec.height_px = *height;
   StatusOr<std::vector<double>> sensor = ReadPair(root, "sensor_size", source);
   if (!sensor.ok()) {
     return sensor.status();
@@ -187,7 +242,12 @@ StatusOr<CameraSpec> ParseCameraSpec(const std::string& text, const std::string&
   if (!IsWholeNumber(bits)) {
     return ParseError("{}: 'bits_per_pixel' must be a whole number", source);
   }
-  spec.bits_per_pixel = static_cast<int>(bits);
+  StatusOr<int> bits_per_pixel =
+      WholeNumber(bits, 0, kBitsPerPixelRange.high, "bits_per_pixel", source);
+  if (!bits_per_pixel.ok()) {
+    return bits_per_pixel.status();
+  }
+  spec.bits_per_pixel = *bits_per_pixel;
   if (Status s = spec.Validate(); !s.ok()) {
     return ParseError("{}: {}", source, s.message());
   }
@@ -195,7 +255,7 @@ StatusOr<CameraSpec> ParseCameraSpec(const std::string& text, const std::string&
 }
 
 StatusOr<CameraSpec> ReadCameraSpec(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

@@ -40,14 +40,34 @@ struct CameraSpec {
   double overlap = 0.0;           // fraction of the FoV shared by consecutive frames, [0, 1)
   double working_distance = 0.0;  // m, depth p_z of the scene for eq. 3.1
 
-  // Positive, finite values; overlap in [0, 1); the sensor size must agree
-  // with resolution * pixel size within kSensorSizeTolerance.
+  // Positive, finite values within the ranges of kCameraSpecRanges; overlap
+  // in [0, 1); the sensor size must agree with resolution * pixel size within
+  // kSensorSizeTolerance.
   Status Validate() const;
 };
 
 // Relative disagreement allowed between sensor size and resolution * pixel
 // size (data sheets round the active area: 2048 * 5.5 um = 11.264 mm, listed as 11.26).
 inline constexpr double kSensorSizeTolerance = 0.02;
+
+// The accepted range of each spec number, wide enough for every camera a robot
+// could carry: pixels of 0.1 um (phone sensors: 0.56 um) to 1 mm (X-ray
+// panels), lenses of 0.1 mm to 10 m, interfaces of 1 kbit/s to 1 Tbit/s, 1 to
+// 64 bits per pixel, exposures of 1 us (global shutters) to 10 s, scenes 1 mm
+// to 1 km away. The
+// resolution is limited by kMaxImageSide (camera_model.h).
+struct SpecRange {
+  const char* key;
+  double low;
+  double high;
+  const char* unit;
+};
+inline constexpr SpecRange kPixelSizeRange{"pixel_size", 1e-7, 1e-3, "m"};
+inline constexpr SpecRange kFocalLengthRange{"focal_length", 1e-4, 10.0, "m"};
+inline constexpr SpecRange kBandwidthRange{"bandwidth", 1e3, 1e12, "bit/s"};
+inline constexpr SpecRange kBitsPerPixelRange{"bits_per_pixel", 1.0, 64.0, "bits"};
+inline constexpr SpecRange kExposureRange{"exposure", 1e-6, 10.0, "s"};
+inline constexpr SpecRange kWorkingDistanceRange{"working_distance", 1e-3, 1e3, "m"};
 
 struct CameraLimits {
   double min_translation_x = 0.0;              // m at the working distance (eq. 3.1)

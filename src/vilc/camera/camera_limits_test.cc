@@ -69,9 +69,10 @@ TEST(CameraLimits, ScalesAsTheEquationsSay) {
   spec.overlap = 0.8;  // twice the new view per frame
   EXPECT_NEAR(ComputeCameraLimits(spec).max_rotation_speed_horizontal,
               2.0 * base.max_rotation_speed_horizontal, 1e-9);
-  spec.exposure = 0.0;  // read-out only: 1 / 17.8258 ms
-  EXPECT_NEAR(ComputeCameraLimits(spec).max_frame_rate, 1.0 / 0.017825792, 1e-9);
-  EXPECT_TRUE(std::isinf(ComputeCameraLimits(spec).max_blur_free_speed_center));
+  spec.exposure = 1e-6;  // the shortest exposure: nearly read-out only, 1 / 17.8268 ms
+  EXPECT_NEAR(ComputeCameraLimits(spec).max_frame_rate, 1.0 / (1e-6 + 0.017825792), 1e-9);
+  EXPECT_NEAR(ComputeCameraLimits(spec).max_blur_free_speed_center, base.pixel_angle_center / 1e-6,
+              1e-6);
 }
 
 TEST(CameraLimits, ClearErrors) {
@@ -103,6 +104,41 @@ TEST(CameraLimits, ClearErrors) {
   spec.overlap = 0.5;
   spec.focal_length = 0.0;
   EXPECT_THROW(ComputeCameraLimits(spec), ContractViolation);
+}
+
+TEST(CameraLimits, RefusesNumbersNoCameraHas) {
+  const std::string spec =
+      "resolution: [2048, 1088]\npixel_size: 5.5e-6\nsensor_size: [11.26e-3, 5.98e-3]\n"
+      "focal_length: 6e-3\nbandwidth: 1.0e9\nbits_per_pixel: 8\noverlap: 0.9\n"
+      "working_distance: 0.5\n";
+  auto error = [&](const std::string& extra) {
+    return ParseCameraSpec(spec + extra, "a.yaml").status().message();
+  };
+  EXPECT_TRUE(ParseCameraSpec(spec + "exposure: 5e-3\n", "a.yaml").ok());
+  EXPECT_EQ(error("exposure: 1e6\n"),
+            "a.yaml: exposure = 1000000 s is outside the accepted range [1e-06, 10] s");
+  // A zero exposure made the blur-free speeds infinite (null in the JSON).
+  EXPECT_EQ(error("exposure: 0\n"),
+            "a.yaml: exposure = 0 s is outside the accepted range [1e-06, 10] s");
+  std::string text = spec + "exposure: 5e-3\n";
+  auto replaced = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    t.replace(t.find(from), from.size(), to);
+    return ParseCameraSpec(t, "a.yaml").status().message();
+  };
+  // Converting 1e300 to int was undefined behaviour.
+  EXPECT_EQ(replaced("[2048, 1088]", "[1e300, 1088]"),
+            "a.yaml: 'resolution' = 1e+300 must be a whole number in [0, 32768]");
+  EXPECT_EQ(replaced("bits_per_pixel: 8", "bits_per_pixel: 1e300"),
+            "a.yaml: 'bits_per_pixel' = 1e+300 must be a whole number in [0, 64]");
+  EXPECT_EQ(
+      replaced("working_distance: 0.5", "working_distance: 1e9"),
+      "a.yaml: working_distance = 1000000000 m is outside the accepted range [0.001, 1000] m");
+  EXPECT_EQ(replaced("bandwidth: 1.0e9", "bandwidth: 1e300"),
+            "a.yaml: bandwidth = 1e+300 bit/s is outside the accepted range [1000, 1000000000000] "
+            "bit/s");
+  EXPECT_EQ(ParseCameraSpec(text + "name: {a: 1}\n", "a.yaml").status().message(),
+            "a.yaml: 'name' must be a string");
 }
 
 }  // namespace

@@ -1,10 +1,16 @@
 #include "vilc/camera/camera_model.h"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
+#include <tuple>
+#include <utility>
 
 #include <Eigen/LU>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+
+#include <fmt/format.h>
 
 namespace vilc {
 namespace {
@@ -76,6 +82,86 @@ Status CameraModel::Validate() const {
     }
   }
   return Status::Ok();
+}
+
+namespace {
+
+Status CheckRange(double value, double low, double high, const char* key, const char* name,
+                  const std::string& why) {
+  if (!(value >= low && value <= high)) {
+    return InvalidArgument("{}: {} = {} is outside the accepted range [{}, {}] ({})", key, name,
+                           value, low, high, why);
+  }
+  return Status::Ok();
+}
+
+Status CheckPlausibleFocalLengths(const CameraModel& c) {
+  const double side = std::max(c.width, c.height);
+  const std::string why = fmt::format("{} to {} times the larger image side, {} px",
+                                      kMinFocalPerImageSide, kMaxFocalPerImageSide, side);
+  for (const auto& [value, name] : {std::pair{c.fx, "fx"}, std::pair{c.fy, "fy"}}) {
+    if (Status s = CheckRange(value, kMinFocalPerImageSide * side, kMaxFocalPerImageSide * side,
+                              "camera_matrix", name, why);
+        !s.ok()) {
+      return s;
+    }
+  }
+  return CheckRange(c.skew, -kMaxSkewPerFocal * c.fx, kMaxSkewPerFocal * c.fx, "camera_matrix",
+                    "skew", fmt::format("at most {} fx", kMaxSkewPerFocal));
+}
+
+// The image spans [-0.5, side - 0.5] (pixel centres at integers).
+Status CheckPlausiblePrincipalPoint(const CameraModel& c) {
+  for (const auto& [value, side, name] :
+       {std::tuple{c.cx, c.width, "cx"}, std::tuple{c.cy, c.height, "cy"}}) {
+    const double margin = kPrincipalPointMargin * side;
+    if (Status s = CheckRange(
+            value, -0.5 - margin, side - 0.5 + margin, "camera_matrix", name,
+            fmt::format("within the image or {} of its side outside", kPrincipalPointMargin));
+        !s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
+Status CheckPlausibleDistortion(const Distortion& d) {
+  for (const auto& [value, name] :
+       {std::pair{d.k1, "k1"}, std::pair{d.k2, "k2"}, std::pair{d.k3, "k3"}}) {
+    if (Status s = CheckRange(value, -kMaxRadialDistortion, kMaxRadialDistortion,
+                              "distortion_coefficients", name, "a real lens' radial distortion");
+        !s.ok()) {
+      return s;
+    }
+  }
+  for (const auto& [value, name] : {std::pair{d.p1, "p1"}, std::pair{d.p2, "p2"}}) {
+    if (Status s =
+            CheckRange(value, -kMaxTangentialDistortion, kMaxTangentialDistortion,
+                       "distortion_coefficients", name, "a real lens' tangential distortion");
+        !s.ok()) {
+      return s;
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status CheckPlausibleIntrinsics(const CameraModel& camera) {
+  if (Status s = camera.Validate(); !s.ok()) {
+    return s;
+  }
+  if (camera.width > kMaxImageSide || camera.height > kMaxImageSide) {
+    return InvalidArgument("image size {}x{} is outside the accepted range [1, {}] px a side",
+                           camera.width, camera.height, kMaxImageSide);
+  }
+  if (Status s = CheckPlausibleFocalLengths(camera); !s.ok()) {
+    return s;
+  }
+  if (Status s = CheckPlausiblePrincipalPoint(camera); !s.ok()) {
+    return s;
+  }
+  return CheckPlausibleDistortion(camera.distortion);
 }
 
 Eigen::Matrix3d CameraModel::CameraMatrix() const {

@@ -113,6 +113,29 @@ struct CameraModel {
   bool InImage(const Eigen::Vector2d& pixel, double border = 0.0) const;
 };
 
+// What a real camera and lens can be (CheckPlausibleIntrinsics). Sensors have
+// at most some 15000 pixels a side. The focal length in pixels is the image
+// side over 2 tan(half the field of view): 0.05 times the larger side is a
+// 169 degree field of view (beyond what plumb_bob models), 100 times 0.57
+// degrees. The principal point lies near the image centre; a crop may move it,
+// but not by more than a quarter of the image outside the image. Skew is zero
+// on every modern sensor; 0.1 fx is axes 84 degrees apart. Radial coefficients
+// of real lenses are below 1 for k1 and some tens for k2 and k3, but a long
+// lens leaves k3 weakly determined (r^6 is about 1e-5 at its image corner) and
+// calibrations give some hundreds; tangential terms are below 0.01.
+inline constexpr int kMaxImageSide = 32768;              // px
+inline constexpr double kMinFocalPerImageSide = 0.05;    // fx, fy / max(width, height)
+inline constexpr double kMaxFocalPerImageSide = 100.0;   // fx, fy / max(width, height)
+inline constexpr double kPrincipalPointMargin = 0.25;    // of the image side, outside the image
+inline constexpr double kMaxSkewPerFocal = 0.1;          // |skew| / fx
+inline constexpr double kMaxRadialDistortion = 1000.0;   // |k1|, |k2|, |k3|
+inline constexpr double kMaxTangentialDistortion = 1.0;  // |p1|, |p2|
+
+// Ok when `camera` passes Validate() and every parameter lies in the ranges
+// above; otherwise an error naming the file key, the parameter, its value and
+// the accepted range ("camera_matrix: fx = 1e+09 px is outside [...]").
+Status CheckPlausibleIntrinsics(const CameraModel& camera);
+
 // Maps for cv::remap from the distorted image to the image of Undistorted()
 // (same K, no distortion): undistorted(v, u) = distorted(map_y(v, u), map_x(v, u)).
 struct UndistortionMaps {

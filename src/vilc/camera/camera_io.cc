@@ -211,6 +211,15 @@ std::string RosMatrix(const char* key, const Eigen::MatrixBase<Derived>& m) {
 // ---------------------------------------------------------------------------
 // OpenCV FileStorage
 
+// cv::Exception::what() without its trailing newline.
+std::string CvMessage(const cv::Exception& e) {
+  std::string text = e.what();
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) {
+    text.pop_back();
+  }
+  return text;
+}
+
 cv::FileNode FirstNode(const cv::FileStorage& fs, std::initializer_list<const char*> keys,
                        std::string* found) {
   for (const char* key : keys) {
@@ -235,7 +244,7 @@ StatusOr<std::vector<double>> ReadCvMatrix(const cv::FileStorage& fs,
   try {
     node >> mat;
   } catch (const cv::Exception& e) {
-    return ParseError("{}: '{}' is not an OpenCV matrix: {}", source, key, e.what());
+    return ParseError("{}: '{}' is not an OpenCV matrix: {}", source, key, CvMessage(e));
   }
   if (mat.empty() || mat.channels() != 1) {
     return ParseError("{}: '{}' is not a single-channel OpenCV matrix", source, key);
@@ -264,6 +273,46 @@ StatusOr<cv::Size> ReadCvImageSize(const cv::FileStorage& fs, const std::string&
     return cv::Size(static_cast<int>(size[0]), static_cast<int>(size[1]));
   }
   return ParseError("{}: missing image size (integers image_width and image_height)", source);
+}
+
+// The camera of an open FileStorage whose root is a mapping.
+StatusOr<CameraInfo> ParseOpenCvStorage(const cv::FileStorage& fs, const std::string& source) {
+  CameraInfo info;
+  StatusOr<cv::Size> size = ReadCvImageSize(fs, source);
+  if (!size.ok()) {
+    return size.status();
+  }
+  info.camera.width = size->width;
+  info.camera.height = size->height;
+  StatusOr<std::vector<double>> k =
+      ReadCvMatrix(fs, {"camera_matrix", "Camera_Matrix", "cameraMatrix", "K"}, source);
+  if (!k.ok()) {
+    return k.status();
+  }
+  if (k->size() != 9) {
+    return ParseError("{}: camera_matrix must be 3x3, got {} entries", source, k->size());
+  }
+  if (Status s = SetCameraMatrix(*k, source, &info.camera); !s.ok()) {
+    return s;
+  }
+  StatusOr<std::vector<double>> d = ReadCvMatrix(
+      fs, {"distortion_coefficients", "Distortion_Coefficients", "distCoeffs", "dist_coeffs", "D"},
+      source);
+  if (!d.ok()) {
+    return d.status();
+  }
+  if (Status s = SetDistortion(*d, source, &info.camera); !s.ok()) {
+    return s;
+  }
+  const cv::FileNode name = fs["camera_name"];
+  info.camera_name = name.isString() ? name.string() : "";
+  const CameraInfo defaults = MakeCameraInfo(info.camera, info.camera_name);
+  info.rectification = defaults.rectification;
+  info.projection = defaults.projection;
+  if (Status s = ValidateCamera(info, source); !s.ok()) {
+    return s;
+  }
+  return info;
 }
 
 bool IsOpenCvText(const std::string& text) {
@@ -337,45 +386,13 @@ StatusOr<CameraInfo> ParseOpenCvCameraFile(const std::string& text, const std::s
     if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY) || !fs.isOpened()) {
       return ParseError("{}: not an OpenCV FileStorage file", source);
     }
+    if (!fs.root().isMap()) {
+      return ParseError("{}: an OpenCV camera file must be a mapping (image_width, ...)", source);
+    }
+    return ParseOpenCvStorage(fs, source);
   } catch (const cv::Exception& e) {
-    return ParseError("{}: malformed OpenCV FileStorage file: {}", source, e.what());
+    return ParseError("{}: malformed OpenCV FileStorage file: {}", source, CvMessage(e));
   }
-  CameraInfo info;
-  StatusOr<cv::Size> size = ReadCvImageSize(fs, source);
-  if (!size.ok()) {
-    return size.status();
-  }
-  info.camera.width = size->width;
-  info.camera.height = size->height;
-  StatusOr<std::vector<double>> k =
-      ReadCvMatrix(fs, {"camera_matrix", "Camera_Matrix", "cameraMatrix", "K"}, source);
-  if (!k.ok()) {
-    return k.status();
-  }
-  if (k->size() != 9) {
-    return ParseError("{}: camera_matrix must be 3x3, got {} entries", source, k->size());
-  }
-  if (Status s = SetCameraMatrix(*k, source, &info.camera); !s.ok()) {
-    return s;
-  }
-  StatusOr<std::vector<double>> d = ReadCvMatrix(
-      fs, {"distortion_coefficients", "Distortion_Coefficients", "distCoeffs", "dist_coeffs", "D"},
-      source);
-  if (!d.ok()) {
-    return d.status();
-  }
-  if (Status s = SetDistortion(*d, source, &info.camera); !s.ok()) {
-    return s;
-  }
-  const cv::FileNode name = fs["camera_name"];
-  info.camera_name = name.isString() ? name.string() : "";
-  const CameraInfo defaults = MakeCameraInfo(info.camera, info.camera_name);
-  info.rectification = defaults.rectification;
-  info.projection = defaults.projection;
-  if (Status s = ValidateCamera(info, source); !s.ok()) {
-    return s;
-  }
-  return info;
 }
 
 Status WriteOpenCvCameraFile(const std::string& path, const CameraInfo& info) {

@@ -307,6 +307,17 @@ TEST_F(CameraIoTest, KeysOfTheWrongKindAreNamed) {
             file + "'distortion_model' must be a string");
   EXPECT_EQ(error("  rows: 3\n  cols: 3\n  data: [535", "  rows: three\n  cols: 3\n  data: [535"),
             file + "'camera_matrix' rows and cols must be integers");
+  // OpenCV asserted isMap() with its own text and no file name.
+  EXPECT_EQ(ReadCameraInfo(Write("seq.yml", "%YAML:1.0\n- 1\n- 2\n")).status().message(),
+            Path("seq.yml") + ": an OpenCV camera file must be a mapping (image_width, ...)");
+  const std::string matrix = ReadCameraInfo(Write("m.yml",
+                                                  "%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
+                                                  "camera_matrix: {a: 1}\n"))
+                                 .status()
+                                 .message();
+  EXPECT_THAT(matrix, ::testing::StartsWith(Path("m.yml") +
+                                            ": 'camera_matrix' is not an OpenCV matrix: OpenCV"));
+  EXPECT_NE(matrix.back(), '\n');
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/yaml_load.h"
 
 namespace vilc {
@@ -58,11 +59,26 @@ Status SetDistortion(const std::vector<double>& d, const std::string& source, Ca
   return Status::Ok();
 }
 
+// Validate() and the ranges of a real camera (CheckPlausibleIntrinsics).
 Status ValidateCamera(const CameraInfo& info, const std::string& source) {
-  if (Status s = info.camera.Validate(); !s.ok()) {
+  if (Status s = CheckPlausibleIntrinsics(info.camera); !s.ok()) {
     return InvalidArgument("{}: {}", source, s.message());
   }
   return Status::Ok();
+}
+
+// The scalar at `key` as text (empty when absent); a mapping or a list is an
+// error naming the key.
+StatusOr<std::string> ReadRosString(const YAML::Node& root, const char* key,
+                                    const std::string& source) {
+  const YAML::Node node = root[key];
+  if (!node || node.IsNull()) {
+    return std::string();
+  }
+  if (!node.IsScalar()) {
+    return ParseError("{}: '{}' must be a string", source, key);
+  }
+  return node.Scalar();
 }
 
 // ---------------------------------------------------------------------------
@@ -77,8 +93,12 @@ StatusOr<std::vector<double>> ReadRosMatrix(const YAML::Node& root, const char* 
   if (!node.IsMap() || !node["rows"] || !node["cols"] || !node["data"]) {
     return ParseError("{}: '{}' must be a map with rows, cols and data", source, key);
   }
-  const int file_rows = node["rows"].as<int>();
-  const int file_cols = node["cols"].as<int>();
+  int file_rows = 0;
+  int file_cols = 0;
+  if (!YAML::convert<int>::decode(node["rows"], file_rows) ||
+      !YAML::convert<int>::decode(node["cols"], file_cols)) {
+    return ParseError("{}: '{}' rows and cols must be integers", source, key);
+  }
   // cols < 0 means "any length" (the distortion vector).
   if (file_rows != rows || (cols >= 0 && file_cols != cols)) {
     return ParseError("{}: '{}' must be {}x{}, got {}x{}", source, key, rows, cols, file_rows,
@@ -128,9 +148,12 @@ StatusOr<CameraInfo> ParseRosNode(const YAML::Node& root, const std::string& sou
   }
   info.camera.width = *width;
   info.camera.height = *height;
-  if (root["camera_name"]) {
-    info.camera_name = root["camera_name"].as<std::string>();
+  StatusOr<std::string> name = ReadRosString(root, "camera_name", source);
+  StatusOr<std::string> model = ReadRosString(root, "distortion_model", source);
+  if (!name.ok() || !model.ok()) {
+    return !name.ok() ? name.status() : model.status();
   }
+  info.camera_name = *name;
   StatusOr<std::vector<double>> k = ReadRosMatrix(root, "camera_matrix", 3, 3, source);
   if (!k.ok()) {
     return k.status();
@@ -138,10 +161,8 @@ StatusOr<CameraInfo> ParseRosNode(const YAML::Node& root, const std::string& sou
   if (Status s = SetCameraMatrix(*k, source, &info.camera); !s.ok()) {
     return s;
   }
-  const std::string model =
-      root["distortion_model"] ? root["distortion_model"].as<std::string>() : "";
-  if (model != "plumb_bob" && model != "rational_polynomial") {
-    return ParseError("{}: distortion_model must be plumb_bob, got '{}'", source, model);
+  if (*model != "plumb_bob" && *model != "rational_polynomial") {
+    return ParseError("{}: distortion_model must be plumb_bob, got '{}'", source, *model);
   }
   StatusOr<std::vector<double>> d = ReadRosMatrix(root, "distortion_coefficients", 1, -1, source);
   if (!d.ok()) {
@@ -190,6 +211,15 @@ std::string RosMatrix(const char* key, const Eigen::MatrixBase<Derived>& m) {
 // ---------------------------------------------------------------------------
 // OpenCV FileStorage
 
+// cv::Exception::what() without its trailing newline.
+std::string CvMessage(const cv::Exception& e) {
+  std::string text = e.what();
+  while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) {
+    text.pop_back();
+  }
+  return text;
+}
+
 cv::FileNode FirstNode(const cv::FileStorage& fs, std::initializer_list<const char*> keys,
                        std::string* found) {
   for (const char* key : keys) {
@@ -214,7 +244,7 @@ StatusOr<std::vector<double>> ReadCvMatrix(const cv::FileStorage& fs,
   try {
     node >> mat;
   } catch (const cv::Exception& e) {
-    return ParseError("{}: '{}' is not an OpenCV matrix: {}", source, key, e.what());
+    return ParseError("{}: '{}' is not an OpenCV matrix: {}", source, key, CvMessage(e));
   }
   if (mat.empty() || mat.channels() != 1) {
     return ParseError("{}: '{}' is not a single-channel OpenCV matrix", source, key);
@@ -245,70 +275,8 @@ StatusOr<cv::Size> ReadCvImageSize(const cv::FileStorage& fs, const std::string&
   return ParseError("{}: missing image size (integers image_width and image_height)", source);
 }
 
-bool IsOpenCvText(const std::string& text) {
-  const size_t start = text.find_first_not_of(" \t\r\n");
-  if (start == std::string::npos) {
-    return false;
-  }
-  const std::string_view head = std::string_view(text).substr(start);
-  return head.starts_with("%YAML:") || head.starts_with("<?xml") ||
-         head.starts_with("<opencv_storage");
-}
-
-}  // namespace
-
-CameraInfo MakeCameraInfo(const CameraModel& camera, const std::string& camera_name) {
-  CameraInfo info;
-  info.camera_name = camera_name;
-  info.camera = camera;
-  info.rectification.setIdentity();
-  info.projection.setZero();
-  info.projection.leftCols<3>() = camera.Undistorted().CameraMatrix();
-  return info;
-}
-
-StatusOr<CameraInfo> ParseRosCameraInfo(const std::string& text, const std::string& source) {
-  try {
-    const YAML::Node root = YAML::Load(text);
-    if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
-      return s;
-    }
-    return ParseRosNode(root, source);
-  } catch (const YAML::Exception& e) {
-    return ParseError("{}: malformed YAML: {}", source, e.what());
-  }
-}
-
-std::string FormatRosCameraInfo(const CameraInfo& info) {
-  YAML::Emitter name;
-  name << info.camera_name;
-  const CameraModel& c = info.camera;
-  std::string out = fmt::format("image_width: {}\nimage_height: {}\ncamera_name: {}\n", c.width,
-                                c.height, name.c_str());
-  out += RosMatrix("camera_matrix", c.CameraMatrix());
-  out += "distortion_model: plumb_bob\n";
-  out += RosMatrix("distortion_coefficients", c.distortion.AsVector().transpose());
-  out += RosMatrix("rectification_matrix", info.rectification);
-  out += RosMatrix("projection_matrix", info.projection);
-  return out;
-}
-
-Status WriteRosCameraInfo(const std::string& path, const CameraInfo& info) {
-  if (Status s = ValidateCamera(info, path); !s.ok()) {
-    return s;
-  }
-  return WriteFileAtomic(path, FormatRosCameraInfo(info));
-}
-
-StatusOr<CameraInfo> ParseOpenCvCameraFile(const std::string& text, const std::string& source) {
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY) || !fs.isOpened()) {
-      return ParseError("{}: not an OpenCV FileStorage file", source);
-    }
-  } catch (const cv::Exception& e) {
-    return ParseError("{}: malformed OpenCV FileStorage file: {}", source, e.what());
-  }
+// The camera of an open FileStorage whose root is a mapping.
+StatusOr<CameraInfo> ParseOpenCvStorage(const cv::FileStorage& fs, const std::string& source) {
   CameraInfo info;
   StatusOr<cv::Size> size = ReadCvImageSize(fs, source);
   if (!size.ok()) {
@@ -347,6 +315,86 @@ StatusOr<CameraInfo> ParseOpenCvCameraFile(const std::string& text, const std::s
   return info;
 }
 
+bool IsOpenCvText(const std::string& text) {
+  const size_t start = text.find_first_not_of(" \t\r\n");
+  if (start == std::string::npos) {
+    return false;
+  }
+  const std::string_view head = std::string_view(text).substr(start);
+  return head.starts_with("%YAML:") || head.starts_with("<?xml") ||
+         head.starts_with("<opencv_storage");
+}
+
+}  // namespace
+
+CameraInfo MakeCameraInfo(const CameraModel& camera, const std::string& camera_name) {
+  CameraInfo info;
+  info.camera_name = camera_name;
+  info.camera = camera;
+  info.rectification.setIdentity();
+  info.projection.setZero();
+  info.projection.leftCols<3>() = camera.Undistorted().CameraMatrix();
+  return info;
+}
+
+StatusOr<CameraInfo> ParseRosCameraInfo(const std::string& text, const std::string& source) {
+  if (Status s = CheckStructuredText(text, NestedSyntax::kYaml, source); !s.ok()) {
+    return s;
+  }
+  try {
+    const YAML::Node root = YAML::Load(text);
+    if (Status s = CheckNoDuplicateKeys(root, source); !s.ok()) {
+      return s;
+    }
+    return ParseRosNode(root, source);
+  } catch (const YAML::Exception& e) {
+    return ParseError("{}: malformed YAML: {}", source, e.what());
+  }
+}
+
+std::string FormatRosCameraInfo(const CameraInfo& info) {
+  YAML::Emitter name;
+  name << info.camera_name;
+  const CameraModel& c = info.camera;
+  std::string out = fmt::format("image_width: {}\nimage_height: {}\ncamera_name: {}\n", c.width,
+                                c.height, name.c_str());
+  out += RosMatrix("camera_matrix", c.CameraMatrix());
+  out += "distortion_model: plumb_bob\n";
+  out += RosMatrix("distortion_coefficients", c.distortion.AsVector().transpose());
+  out += RosMatrix("rectification_matrix", info.rectification);
+  out += RosMatrix("projection_matrix", info.projection);
+  return out;
+}
+
+Status WriteRosCameraInfo(const std::string& path, const CameraInfo& info) {
+  if (Status s = ValidateCamera(info, path); !s.ok()) {
+    return s;
+  }
+  return WriteFileAtomic(path, FormatRosCameraInfo(info));
+}
+
+StatusOr<CameraInfo> ParseOpenCvCameraFile(const std::string& text, const std::string& source) {
+  // OpenCV reads XML when the text starts with '<', YAML (or JSON) otherwise.
+  const size_t start = text.find_first_not_of(" \t\r\n");
+  const bool xml = start != std::string::npos && text[start] == '<';
+  if (Status s = CheckStructuredText(text, xml ? NestedSyntax::kXml : NestedSyntax::kYaml, source);
+      !s.ok()) {
+    return s;
+  }
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY) || !fs.isOpened()) {
+      return ParseError("{}: not an OpenCV FileStorage file", source);
+    }
+    if (!fs.root().isMap()) {
+      return ParseError("{}: an OpenCV camera file must be a mapping (image_width, ...)", source);
+    }
+    return ParseOpenCvStorage(fs, source);
+  } catch (const cv::Exception& e) {
+    return ParseError("{}: malformed OpenCV FileStorage file: {}", source, CvMessage(e));
+  }
+}
+
 Status WriteOpenCvCameraFile(const std::string& path, const CameraInfo& info) {
   if (Status s = ValidateCamera(info, path); !s.ok()) {
     return s;
@@ -371,7 +419,7 @@ Status WriteOpenCvCameraFile(const std::string& path, const CameraInfo& info) {
 }
 
 StatusOr<CameraInfo> ReadCameraInfo(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

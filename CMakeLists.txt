@@ -11,6 +11,7 @@ option(VILC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(VILC_WERROR "Treat compiler warnings as errors" OFF)
 option(VILC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VILC_CCACHE "Compile through ccache when it is installed" ON)
+option(VILC_FUZZ "Build the libFuzzer targets of fuzz/ (clang; docs/fuzzing.md)" OFF)
 
 # ccache, with the paths below the source tree hashed relative to it, so that
 # every clone and worktree shares the cache (the cache itself is ccache's
@@ -24,6 +25,16 @@ if(VILC_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+# The fuzz targets (fuzz/, docs/fuzzing.md): every library compiled with
+# libFuzzer's coverage instrumentation, under ASan + UBSan.
+if(VILC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VILC_FUZZ needs clang (libFuzzer): configure with "
+                        "-DCMAKE_CXX_COMPILER=clang++-14 (scripts/fuzz does)")
+  endif()
+  set(VILC_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 include(VilcHelpers)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -56,6 +67,9 @@ if(VILC_BUILD_BENCHMARKS)
 endif()
 
 add_subdirectory(src/vilc)
+if(VILC_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 if(VILC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

@@ -15,8 +15,9 @@ function(vilc_set_warnings target)
   endif()
   # A unity source #includes the .cc files, so GCC takes a class of one of
   # them with a member of an anonymous-namespace type for a header's class
-  # (-Wsubobject-linkage). Builds without unity keep the warning.
-  if(CMAKE_UNITY_BUILD)
+  # (-Wsubobject-linkage). Builds without unity keep the warning; clang
+  # (the fuzz build) has no such warning.
+  if(CMAKE_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     target_compile_options(${target} PRIVATE -Wno-subobject-linkage)
   endif()
 endfunction()
@@ -35,7 +36,10 @@ if(VILC_SANITIZE)
   # compiler (regex_automaton.h, std::function moved out of a _State). The
   # release build keeps the warning.
   add_compile_options(${vilc_sanitizers} -fno-omit-frame-pointer
-                      -fno-sanitize-recover=undefined -Wno-maybe-uninitialized)
+                      -fno-sanitize-recover=undefined)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
   add_link_options(${vilc_sanitizers})
   add_compile_definitions(VILC_SANITIZED=1)
   # Under ASan, Eigen stops trusting malloc's 16-byte alignment and pads its

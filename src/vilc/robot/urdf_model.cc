@@ -97,7 +97,10 @@ StatusOr<std::vector<urdf::JointConstSharedPtr>> ChainJoints(const urdf::ModelIn
   std::vector<urdf::JointConstSharedPtr> joints;
   urdf::LinkConstSharedPtr link = model.getLink(tip);
   while (link->name != base) {
-    if (!link->parent_joint) {
+    // urdfdom accepts a joint whose parent is its child, or a loop of such
+    // joints off the root's tree; the walk up from the tip would go round
+    // for ever. A chain has fewer joints than the model has links.
+    if (!link->parent_joint || joints.size() >= model.links_.size()) {
       return InvalidArgument("link '{}' is not below link '{}' in the URDF tree", tip, base);
     }
     joints.push_back(link->parent_joint);
@@ -182,6 +185,16 @@ StatusOr<KinematicModel> ParseUrdfModel(const std::string& xml, const std::strin
   if (!parsed.ok()) {
     return parsed.status();
   }
+  // urdfdom holds a link's children by shared pointers: a joint loop (see
+  // ChainJoints) is a cycle of them, never freed unless broken here.
+  struct ChildLinksCleared {
+    urdf::ModelInterface& model;
+    ~ChildLinksCleared() {
+      for (const auto& [name, link] : model.links_) {
+        link->child_links.clear();
+      }
+    }
+  } cleared{**parsed};
   const urdf::ModelInterface& model = **parsed;
   const std::string base = base_link.empty() ? model.getRoot()->name : base_link;
   std::string tip = tip_link;

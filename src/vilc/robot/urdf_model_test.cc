@@ -101,5 +101,18 @@ TEST(UrdfModel, ClearErrorsForBadInput) {
       HasSubstr("2 leaf links (b, c)"));
 }
 
+TEST(UrdfModel, AJointWhoseParentIsItsChildIsAnError) {
+  // Found by fuzz/urdf_fuzzer.cc (fuzz/corpus/urdf/self_parent.urdf):
+  // urdfdom accepts the joint j1 from link a to link a, off the tree of the
+  // root base_link, and the walk from the tip tool0 up to the base went
+  // round a for ever.
+  const std::string xml = Wrap(
+      "<link name=\"base_link\"/><link name=\"a\"/><link name=\"tool0\"/>"
+      "<joint name=\"j1\" type=\"continuous\"><parent link=\"a\"/><child link=\"a\"/></joint>"
+      "<joint name=\"j2\" type=\"fixed\"><parent link=\"a\"/><child link=\"tool0\"/></joint>");
+  EXPECT_THAT(ParseUrdfModel(xml).status().message(),
+              HasSubstr("link 'tool0' is not below link 'base_link'"));
+}
+
 }  // namespace
 }  // namespace vilc

@@ -20,7 +20,10 @@ std::string Resolve(const fs::path& base_dir, const std::string& path) {
 }
 
 StatusOr<YAML::Node> LoadExistingYaml(const std::string& path) {
-  if (!fs::is_regular_file(path)) {
+  // The error_code forms here and in LoadRobotModel: a name the system
+  // refuses (a component over 255 bytes) does not exist, it is no exception.
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
     return NotFound("'{}' does not exist", path);
   }
   return LoadYamlFile(path);
@@ -60,7 +63,8 @@ StatusOr<KinematicModel> LoadRobotModel(const std::string& robot, const std::str
   if (robot == "irb120") {
     return Irb120Model();
   }
-  if (fs::path(robot).extension() != ".urdf" && !fs::exists(robot)) {
+  std::error_code ec;
+  if (fs::path(robot).extension() != ".urdf" && !fs::exists(robot, ec)) {
     return InvalidArgument("unknown robot '{}': use 'irb120' or the path of a URDF file", robot);
   }
   return LoadUrdfModel(robot, base_link, tip_link);

@@ -68,5 +68,18 @@ TEST_F(RigTest, ClearErrors) {
   EXPECT_THAT(LoadRig(Write("e.yaml", "robot: [irb120\n")).status().message(), HasSubstr("e.yaml"));
 }
 
+TEST_F(RigTest, ANameTooLongForTheSystemIsAnErrorNotAnException) {
+  // Found by fuzz/rig_fuzzer.cc: std::filesystem's status() throws for a
+  // name longer than the system takes (ENAMETOOLONG).
+  const std::string name(300, 'x');
+  EXPECT_THAT(LoadRig(Write("robot.yaml", "robot: " + name + "\n")).status().message(),
+              HasSubstr("unknown robot '" + (dir_ / name).string() + "'"));
+  const Status hand_eye =
+      LoadRig(Write("hand_eye.yaml", "robot: irb120\nhand_eye: " + name + ".yaml\n")).status();
+  EXPECT_EQ(hand_eye.code(), StatusCode::kNotFound);
+  EXPECT_THAT(hand_eye.message(), HasSubstr(name + ".yaml' does not exist"));
+  EXPECT_EQ(LoadRig((dir_ / name).string()).status().code(), StatusCode::kNotFound);
+}
+
 }  // namespace
 }  // namespace vilc

@@ -4,6 +4,8 @@
 # sanitizers (VILC_SANITIZE); the targets link libFuzzer's main.
 
 add_custom_target(vilc_fuzzers)
+# The map target computes the CRC-32 of format 2 (zlib's, as map_io.cc).
+find_package(ZLIB REQUIRED)
 
 # vilc_add_fuzzer(NAME name DEPS ...): fuzz/<name>_fuzzer.cc as <name>_fuzzer.
 function(vilc_add_fuzzer)
@@ -30,5 +32,5 @@ vilc_add_fuzzer(NAME deviations DEPS vilc_session)
 vilc_add_fuzzer(NAME session DEPS vilc_session)
 vilc_add_fuzzer(NAME status DEPS vilc_session)
 vilc_add_fuzzer(NAME experiment DEPS vilc_session)
-vilc_add_fuzzer(NAME map DEPS vilc_mapping)
+vilc_add_fuzzer(NAME map DEPS vilc_mapping ZLIB::ZLIB)
 vilc_add_fuzzer(NAME result DEPS vilc_report)

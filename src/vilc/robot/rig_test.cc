@@ -94,6 +94,18 @@ TEST_F(RigTest, AKeyOfTheWrongKindIsNamed) {
             (dir_ / "c.yaml").string() + ": 'hand_eye' must be a name or a path, got a mapping");
   EXPECT_THAT(LoadRig(Write("d.yaml", "- robot: irb120\n")).status().message(),
               HasSubstr("d.yaml: a rig file must be a YAML mapping"));
+
+TEST_F(RigTest, ANameTooLongForTheSystemIsAnErrorNotAnException) {
+  // Found by fuzz/rig_fuzzer.cc: std::filesystem's status() throws for a
+  // name longer than the system takes (ENAMETOOLONG).
+  const std::string name(300, 'x');
+  EXPECT_THAT(LoadRig(Write("robot.yaml", "robot: " + name + "\n")).status().message(),
+              HasSubstr("unknown robot '" + (dir_ / name).string() + "'"));
+  const Status hand_eye =
+      LoadRig(Write("hand_eye.yaml", "robot: irb120\nhand_eye: " + name + ".yaml\n")).status();
+  EXPECT_EQ(hand_eye.code(), StatusCode::kNotFound);
+  EXPECT_THAT(hand_eye.message(), HasSubstr(name + ".yaml' does not exist"));
+  EXPECT_EQ(LoadRig((dir_ / name).string()).status().code(), StatusCode::kNotFound);
 }
 
 }  // namespace

@@ -94,6 +94,7 @@ TEST_F(RigTest, AKeyOfTheWrongKindIsNamed) {
             (dir_ / "c.yaml").string() + ": 'hand_eye' must be a name or a path, got a mapping");
   EXPECT_THAT(LoadRig(Write("d.yaml", "- robot: irb120\n")).status().message(),
               HasSubstr("d.yaml: a rig file must be a YAML mapping"));
+}
 
 TEST_F(RigTest, ANameTooLongForTheSystemIsAnErrorNotAnException) {
   // Found by fuzz/rig_fuzzer.cc: std::filesystem's status() throws for a

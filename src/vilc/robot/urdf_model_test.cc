@@ -169,6 +169,7 @@ TEST(UrdfModel, RefusesAJointOriginFarFromItsParent) {
   EXPECT_EQ(ParseUrdfModel(urdf).status().message(),
             "joint 'j': <origin xyz> = (0 6000000 8000000) is 10000000 m from its parent link, "
             "outside [0, 100] m");
+}
 
 TEST(UrdfModel, AJointWhoseParentIsItsChildIsAnError) {
   // Found by fuzz/urdf_fuzzer.cc (fuzz/corpus/urdf/self_parent.urdf):

@@ -273,8 +273,10 @@ TEST(EstimatePairFromMapInput, ACorruptMapOrOneOfAnotherCameraIsAnError) {
   const testing::CommandRun mismatch = Vilc(with_camera);
   EXPECT_EQ(mismatch.code, 2);
   EXPECT_EQ(mismatch.out, "");
-  EXPECT_NE(mismatch.err.find("cx"), std::string::npos) << mismatch.err;
-  EXPECT_NE(mismatch.err.find("map/map.vmap"), std::string::npos) << mismatch.err;
+  EXPECT_NE(mismatch.err.find("cam.yaml has cx = 31.5, the map " + dir / "map/map.vmap" +
+                              " was built with cx = 5"),
+            std::string::npos)
+      << mismatch.err;
 }
 
 }  // namespace

@@ -232,7 +232,8 @@ Status SaveFeatureMap(const FeatureMap& map, const std::string& path);
 // message names the file.
 StatusOr<FeatureMap> LoadFeatureMap(const std::string& path);
 
-// Ok when the map is consistent: a valid camera; per image one track, depth
+// Ok when the map is consistent: a camera that passes
+// CheckPlausibleIntrinsics (the ranges of a real camera); per image one track, depth
 // and descriptor per keypoint, a finite camera position, keypoints finite
 // and inside the image (1 px of slack), depths finite and >= 0, finite
 // descriptors, track indices in range; per track a finite point and

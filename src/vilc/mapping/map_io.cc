@@ -416,7 +416,9 @@ Status CheckImage(const ReferenceImage& image, const CameraModel& camera, int nu
 }  // namespace
 
 Status ValidateFeatureMap(const FeatureMap& map) {
-  if (Status s = map.camera.Validate(); !s.ok()) {
+  // The camera a camera file could hold (camera/camera_model.h): cx = 5 is
+  // inside a 64 px image, k2 = 1e6 is no lens.
+  if (Status s = CheckPlausibleIntrinsics(map.camera); !s.ok()) {
     return ParseError("invalid camera: {}", s.message());
   }
   const int num_tracks = static_cast<int>(map.tracks.size());

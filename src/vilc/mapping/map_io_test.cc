@@ -177,7 +177,9 @@ TEST(MapIoTest, NonFiniteValuesAndBadIndicesAreErrorsNamingThem) {
       {[](FeatureMap* m) { m->images[0].track[1] = 3; }, "image 'im0' refers to track 3 of 3"},
       {[](FeatureMap* m) { m->tracks[1].point_in_world.z() = kNaN; },
        "track 1: point (0.1, -0.2, nan) or reprojection error 0.25 px is not finite"},
-      {[](FeatureMap* m) { m->camera.fx = kNaN; }, "invalid camera: "},
+      {[](FeatureMap* m) { m->camera.fx = kNaN; }, "invalid camera: camera fx"},
+      {[](FeatureMap* m) { m->camera.distortion.p1 = 5.0; },
+       "invalid camera: distortion_coefficients: p1 = 5 is outside"},
   };
   const testing::TempDir dir;
   for (const auto& c : cases) {
@@ -202,18 +204,24 @@ TEST(MapIoTest, NonFiniteValuesAndBadIndicesAreErrorsNamingThem) {
   ASSERT_TRUE(WriteFileAtomic(dir / "obs.vmap", bytes).ok());
   EXPECT_THAT(LoadFeatureMap(dir / "obs.vmap").status().message(),
               HasSubstr("an observation (outside the images)"));
-  // cx = 5, k2 = 1e6 resealed: the file is sound, the camera check names the value.
+  // cx = 5, k2 = 1e6 resealed: the file is sound, but k2 is no lens's; with
+  // cx = 5 alone (inside the image) the camera check names the value.
   bytes = ReadTextFile(dir / "map.vmap").value();
   PutDouble(&bytes, kCxOffset, 5.0);
   PutDouble(&bytes, kK2Offset, 1e6);
   Reseal(&bytes);
   ASSERT_TRUE(WriteFileAtomic(dir / "resealed.vmap", bytes).ok());
+  EXPECT_THAT(LoadFeatureMap(dir / "resealed.vmap").status().message(),
+              HasSubstr("resealed.vmap': invalid camera: distortion_coefficients: k2 = 1000000 is "
+                        "outside the accepted range [-1000, 1000]"));
+  PutDouble(&bytes, kK2Offset, 0.0);
+  Reseal(&bytes);
+  ASSERT_TRUE(WriteFileAtomic(dir / "resealed.vmap", bytes).ok());
   const StatusOr<FeatureMap> resealed = LoadFeatureMap(dir / "resealed.vmap");
-  if (resealed.ok()) {  // unless the camera's own range checks refuse it
-    EXPECT_EQ(CheckMapCamera(resealed->camera, "m.vmap", SmallMap().camera, "cam.yaml").message(),
-              "cam.yaml has cx = 31.5, the map m.vmap was built with cx = 5: the map is of "
-              "another camera or calibration (rebuild it, or use the camera it was built with)");
-  }
+  ASSERT_TRUE(resealed.ok()) << resealed.status().ToString();
+  EXPECT_EQ(CheckMapCamera(resealed->camera, "m.vmap", SmallMap().camera, "cam.yaml").message(),
+            "cam.yaml has cx = 31.5, the map m.vmap was built with cx = 5: the map is of "
+            "another camera or calibration (rebuild it, or use the camera it was built with)");
 }
 
 TEST(MapIoTest, TheCameraCheckNamesTheFirstValueThatDiffers) {

@@ -67,20 +67,6 @@ Status ValidateCamera(const CameraInfo& info, const std::string& source) {
   return Status::Ok();
 }
 
-// The scalar at `key` as text (empty when absent); a mapping or a list is an
-// error naming the key.
-StatusOr<std::string> ReadRosString(const YAML::Node& root, const char* key,
-                                    const std::string& source) {
-  const YAML::Node node = root[key];
-  if (!node || node.IsNull()) {
-    return std::string();
-  }
-  if (!node.IsScalar()) {
-    return ParseError("{}: '{}' must be a string", source, key);
-  }
-  return node.Scalar();
-}
-
 // ---------------------------------------------------------------------------
 // ROS camera_info YAML
 
@@ -148,8 +134,8 @@ StatusOr<CameraInfo> ParseRosNode(const YAML::Node& root, const std::string& sou
   }
   info.camera.width = *width;
   info.camera.height = *height;
-  StatusOr<std::string> name = ReadRosString(root, "camera_name", source);
-  StatusOr<std::string> model = ReadRosString(root, "distortion_model", source);
+  StatusOr<std::string> name = ReadYamlString(root, "camera_name", source);
+  StatusOr<std::string> model = ReadYamlString(root, "distortion_model", source);
   if (!name.ok() || !model.ok()) {
     return !name.ok() ? name.status() : model.status();
   }

@@ -78,19 +78,6 @@ Status CheckSpecRanges(const CameraSpec& spec) {
   return Status::Ok();
 }
 
-// A string key (empty when absent); a mapping or a list is an error naming it.
-StatusOr<std::string> ReadString(const YAML::Node& root, const char* key,
-                                 const std::string& source) {
-  const YAML::Node node = root[key];
-  if (!node || node.IsNull()) {
-    return std::string();
-  }
-  if (!node.IsScalar()) {
-    return ParseError("{}: '{}' must be a string", source, key);
-  }
-  return node.Scalar();
-}
-
 // A whole number within [low, high], checked before the conversion to int.
 StatusOr<int> WholeNumber(double value, double low, double high, const char* key,
                           const std::string& source) {
@@ -196,8 +183,8 @@ StatusOr<CameraSpec> ParseCameraSpec(const std::string& text, const std::string&
     return ParseError("{}: a camera spec must be a YAML mapping", source);
   }
   CameraSpec spec;
-  StatusOr<std::string> name = ReadString(root, "name", source);
-  StatusOr<std::string> interface = ReadString(root, "interface", source);
+  StatusOr<std::string> name = ReadYamlString(root, "name", source);
+  StatusOr<std::string> interface = ReadYamlString(root, "interface", source);
   if (!name.ok() || !interface.ok()) {
     return !name.ok() ? name.status() : interface.status();
   }

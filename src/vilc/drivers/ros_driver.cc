@@ -152,11 +152,13 @@ StatusOr<RosRobotOptions> RosRobotOptionsFromSettings(const DriverConfig& config
                                                   {"timeout_s", &o.timeout_s}};
   for (const auto& [key, value] : config.settings) {
     StatusOr<bool> node = NodeSetting("robot", key, value, &o.node);
-    if (!node.ok() || *node) {
-      if (!node.ok()) {
-        return node.status();
-      }
-    } else if (key == "trajectory_topic" || key == "joint_states_topic") {
+    if (!node.ok()) {
+      return node.status();
+    }
+    if (*node) {
+      continue;
+    }
+    if (key == "trajectory_topic" || key == "joint_states_topic") {
       (key == "trajectory_topic" ? o.trajectory_topic : o.joint_states_topic) = value;
     } else if (key == "joint_names") {
       o.joint_names = SplitNames(value);

@@ -179,20 +179,19 @@ Status WriteTimings(const Session& session, const RosCameraDriver& camera) {
   return WriteFileAtomic(path, csv);
 }
 
-// The node options: the robot driver's node settings when it is a ros
-// driver (the drivers and the node are one ROS node).
+// The node options: those of the ros robot driver, else of the ros camera
+// driver (the drivers and the node are one ROS node), else `options.node`.
+// The settings are read again here; the drivers have already checked them.
 RosNodeOptions NodeOptionsOf(const Session& session, const RosSessionOptions& options) {
   const ExperimentConfig& config = session.config();
-  for (const DriverConfig* d : {&config.robot, &config.camera_driver}) {
-    if (d->driver != "ros") {
-      continue;
-    }
-    StatusOr<RosRobotOptions> robot = RosRobotOptionsFromSettings(*d);
-    StatusOr<RosCameraOptions> camera = RosCameraOptionsFromSettings(*d);
-    if (robot.ok()) {
+  if (config.robot.driver == "ros") {
+    if (StatusOr<RosRobotOptions> robot = RosRobotOptionsFromSettings(config.robot); robot.ok()) {
       return robot->node;
     }
-    if (camera.ok()) {
+  }
+  if (config.camera_driver.driver == "ros") {
+    if (StatusOr<RosCameraOptions> camera = RosCameraOptionsFromSettings(config.camera_driver);
+        camera.ok()) {
       return camera->node;
     }
   }

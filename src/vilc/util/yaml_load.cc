@@ -68,4 +68,16 @@ StatusOr<YAML::Node> LoadYamlFile(const std::string& path) {
   return LoadYaml(*text, path);
 }
 
+StatusOr<std::string> ReadYamlString(const YAML::Node& root, const char* key,
+                                     const std::string& source) {
+  const YAML::Node node = root[key];
+  if (!node || node.IsNull()) {
+    return std::string();
+  }
+  if (!node.IsScalar()) {
+    return ParseError("{}: '{}' must be a string", source, key);
+  }
+  return node.Scalar();
+}
+
 }  // namespace vilc

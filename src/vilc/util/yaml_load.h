@@ -23,4 +23,9 @@ StatusOr<YAML::Node> LoadYamlFile(const std::string& path);
 // `source`, the line and the key (as a path from the root: "a.b").
 Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& source);
 
+// The scalar at `root[key]` as text, empty when the key is absent or null; a
+// mapping or a list there is a ParseError naming `source` and the key.
+StatusOr<std::string> ReadYamlString(const YAML::Node& root, const char* key,
+                                     const std::string& source);
+
 }  // namespace vilc

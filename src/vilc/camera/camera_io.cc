@@ -218,6 +218,9 @@ cv::FileNode FirstNode(const cv::FileStorage& fs, std::initializer_list<const ch
   return {};
 }
 
+// The most entries of a matrix in an OpenCV camera file.
+constexpr int64_t kMaxCvMatrixEntries = 14;
+
 StatusOr<std::vector<double>> ReadCvMatrix(const cv::FileStorage& fs,
                                            std::initializer_list<const char*> keys,
                                            const std::string& source) {
@@ -225,6 +228,20 @@ StatusOr<std::vector<double>> ReadCvMatrix(const cv::FileStorage& fs,
   const cv::FileNode node = FirstNode(fs, keys, &key);
   if (node.empty()) {
     return ParseError("{}: missing '{}'", source, *keys.begin());
+  }
+  // OpenCV allocates rows x cols elements before it counts the data (a
+  // matrix of 65536 x 32768 doubles is 16 GB); those of a camera file have
+  // at most 14 (the longest OpenCV distortion vector).
+  if (node.isMap()) {
+    const cv::FileNode rows = node["rows"];
+    const cv::FileNode cols = node["cols"];
+    if (!rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 1 ||
+        static_cast<int>(cols) < 1 ||
+        static_cast<int64_t>(static_cast<int>(rows)) * static_cast<int>(cols) >
+            kMaxCvMatrixEntries) {
+      return ParseError("{}: '{}' must have integer rows and cols with at most {} entries", source,
+                        key, kMaxCvMatrixEntries);
+    }
   }
   cv::Mat mat;
   try {
@@ -301,6 +318,12 @@ StatusOr<CameraInfo> ParseOpenCvStorage(const cv::FileStorage& fs, const std::st
   return info;
 }
 
+bool EndsWithStorageTag(const std::string& text) {
+  const size_t end = text.find_last_not_of(" \t\r\n");
+  return end != std::string::npos &&
+         std::string_view(text).substr(0, end + 1).ends_with("</opencv_storage>");
+}
+
 bool IsOpenCvText(const std::string& text) {
   const size_t start = text.find_first_not_of(" \t\r\n");
   if (start == std::string::npos) {
@@ -367,6 +390,12 @@ StatusOr<CameraInfo> ParseOpenCvCameraFile(const std::string& text, const std::s
       !s.ok()) {
     return s;
   }
+  // OpenCV 4.6's XML parser reads past the end of a text that stops inside
+  // a tag (`<a x=`: a read of address 0). Every OpenCV writer ends the file
+  // with the root's closing tag, so a text that does not end so is refused.
+  if (xml && !EndsWithStorageTag(text)) {
+    return ParseError("{}: an OpenCV XML file must end with </opencv_storage>", source);
+  }
   cv::FileStorage fs;
   try {
     if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY) || !fs.isOpened()) {
@@ -378,6 +407,10 @@ StatusOr<CameraInfo> ParseOpenCvCameraFile(const std::string& text, const std::s
     return ParseOpenCvStorage(fs, source);
   } catch (const cv::Exception& e) {
     return ParseError("{}: malformed OpenCV FileStorage file: {}", source, CvMessage(e));
+  } catch (const std::exception& e) {
+    // OpenCV's parser rethrows what it meets, e.g. std::length_error for an
+    // empty key inside a mapping.
+    return ParseError("{}: malformed OpenCV FileStorage file: {}", source, e.what());
   }
 }
 

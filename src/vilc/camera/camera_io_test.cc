@@ -315,9 +315,50 @@ TEST_F(CameraIoTest, KeysOfTheWrongKindAreNamed) {
                                                   "camera_matrix: {a: 1}\n"))
                                  .status()
                                  .message();
-  EXPECT_THAT(matrix, ::testing::StartsWith(Path("m.yml") +
-                                            ": 'camera_matrix' is not an OpenCV matrix: OpenCV"));
-  EXPECT_NE(matrix.back(), '\n');
+  EXPECT_EQ(matrix, Path("m.yml") +
+                       ": 'camera_matrix' must have integer rows and cols with at most 14 entries");
+  const std::string data = ReadCameraInfo(Write("d.yml",
+                                                "%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
+                                                "camera_matrix: !!opencv-matrix\n"
+                                                "  rows: 3\n  cols: 3\n  dt: d\n  data: [1, 2]\n"))
+                               .status()
+                               .message();
+  EXPECT_THAT(data, ::testing::StartsWith(Path("d.yml") +
+                                          ": 'camera_matrix' is not an OpenCV matrix: OpenCV"));
+  EXPECT_NE(data.back(), '\n');
+}
+
+// Inputs the fuzzer found (fuzz/corpus/camera): each crashed or aborted
+// inside OpenCV 4.6 before it was refused here.
+TEST_F(CameraIoTest, OpenCvFilesThatCrashedTheParserAreErrors) {
+  const std::string header = "%YAML:1.0\nimage_width: 640\nimage_height: 480\n";
+  const struct {
+    const char* name;
+    std::string text;
+    std::string message;
+  } cases[] = {
+      // rows x cols doubles were allocated before the data was counted (16 GiB).
+      {"big.yml",
+       header + "camera_matrix: !!opencv-matrix\n  rows: 65536\n  cols: 32768\n  dt: d\n"
+                "  data: [ 1. ]\n",
+       "'camera_matrix' must have integer rows and cols with at most 14 entries"},
+      {"negative.yml",
+       header + "camera_matrix: !!opencv-matrix\n  rows: -3\n  cols: 3\n  dt: d\n"
+                "  data: [ 1. ]\n",
+       "'camera_matrix' must have integer rows and cols with at most 14 entries"},
+      // The XML parser read past the end of a text that stops inside a tag.
+      {"cut.xml", "<?xml a=", "an OpenCV XML file must end with </opencv_storage>"},
+      {"cut2.xml", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<image_width>640</image_width",
+       "an OpenCV XML file must end with </opencv_storage>"},
+      // An empty key inside a mapping threw std::length_error.
+      {"empty_key.yml", "%YAML:1.0\na:\n  b: 1\n  : d\n", "malformed OpenCV FileStorage file"},
+  };
+  for (const auto& c : cases) {
+    const std::string path = Write(c.name, c.text);
+    const Status status = ReadCameraModel(path).status();
+    EXPECT_EQ(status.code(), StatusCode::kParseError) << c.name;
+    EXPECT_THAT(status.message(), ::testing::StartsWith(path + ": " + c.message)) << c.name;
+  }
 }
 
 }  // namespace

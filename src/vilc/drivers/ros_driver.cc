@@ -18,6 +18,7 @@
 #include "vilc/drivers/ros_link.h"
 #include "vilc/drivers/ros_messages.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/json_check.h"
 #include "vilc/util/parse.h"
 
 namespace vilc {
@@ -439,7 +440,11 @@ Status RosRobotDriver::DryRun(const RunPlan& plan) const {
           {{"positions", p.positions}, {"time_from_start", Seconds(p.time_from_start_ns)}});
     }
   }
-  if (Status s = WriteFileAtomic(plan.run_dir + "/trajectory.json", out.dump(2) + "\n"); !s.ok()) {
+  const std::string path = plan.run_dir + "/trajectory.json";
+  if (Status s = CheckJsonFinite(out, path); !s.ok()) {
+    return s;
+  }
+  if (Status s = WriteFileAtomic(path, out.dump(2) + "\n"); !s.ok()) {
     return s;
   }
   return t.status();

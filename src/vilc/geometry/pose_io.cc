@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 #include <string_view>
 
 #include <fmt/format.h>
@@ -12,6 +13,29 @@
 
 namespace vilc {
 namespace {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+// The checks of one pose beyond its syntax; `previous_time` is that of the
+// pose before it, or -infinity for the first.
+Status CheckTumPose(const StampedPose& p, double previous_time) {
+  if (!(p.time >= 0.0 && p.time <= kMaxTumTime)) {
+    return ParseError("time {} s is outside the accepted range [0, {}] s", p.time, kMaxTumTime);
+  }
+  if (p.time <= previous_time) {
+    return ParseError("time {} s is not after the previous pose's ({} s)", p.time, previous_time);
+  }
+  const double distance = p.pose.translation().stableNorm();  // no overflow at 1e308
+  if (!(distance <= kMaxTumPosition)) {
+    return ParseError("position ({}, {}, {}) is {:.6g} m from the origin, beyond the accepted {} m",
+                      p.pose.translation().x(), p.pose.translation().y(),
+                      p.pose.translation().z(), distance, kMaxTumPosition);
+  }
+  if (!p.pose.linear().allFinite()) {
+    return ParseError("rotation is not finite");
+  }
+  return Status::Ok();
+}
 
 StatusOr<StampedPose> ParseTumLine(std::string_view line, int line_number) {
   const std::vector<std::string_view> tokens = SplitWhitespace(line);
@@ -55,6 +79,10 @@ StatusOr<std::vector<StampedPose>> ParseTumTrajectory(const std::string& text) {
     if (!pose.ok()) {
       return pose.status();
     }
+    const double previous = poses.empty() ? -kInfinity : poses.back().time;
+    if (Status s = CheckTumPose(*pose, previous); !s.ok()) {
+      return ParseError("line {}: {}", line_number, s.message());
+    }
     poses.push_back(*pose);
   }
   return poses;
@@ -84,6 +112,12 @@ std::string FormatTumTrajectory(const std::vector<StampedPose>& poses) {
 }
 
 Status WriteTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses) {
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const double previous = i == 0 ? -kInfinity : poses[i - 1].time;
+    if (Status s = CheckTumPose(poses[i], previous); !s.ok()) {
+      return InvalidArgument("{}: pose {}: {}", path, i, s.message());
+    }
+  }
   return WriteFileAtomic(path, FormatTumTrajectory(poses));
 }
 

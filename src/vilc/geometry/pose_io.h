@@ -21,13 +21,20 @@ struct StampedPose {
 // Quaternions whose norm differs from 1 by more than this are rejected
 // rather than silently normalised (they indicate a corrupt or non-TUM file).
 inline constexpr double kTumQuaternionNormTolerance = 1e-3;
+// Times are seconds, from a run's start or Unix time (TUM RGB-D's), so at
+// most 1e10 s (the year 2286), and strictly increasing; positions are of a
+// robot cell, at most 1000 m from its origin.
+inline constexpr double kMaxTumTime = 1e10;
+inline constexpr double kMaxTumPosition = 1000.0;
 
 StatusOr<std::vector<StampedPose>> ParseTumTrajectory(const std::string& text);
 StatusOr<std::vector<StampedPose>> ReadTumTrajectory(const std::string& path);
 
 // Full double precision, one line per pose; the quaternion has w >= 0.
 std::string FormatTumTrajectory(const std::vector<StampedPose>& poses);
-// Atomic: the file is complete or untouched.
+// Atomic: the file is complete or untouched. Poses the reader would refuse
+// (non-finite, out of range, times not increasing) are an error and write
+// nothing.
 Status WriteTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses);
 
 }  // namespace vilc

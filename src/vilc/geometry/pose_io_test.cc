@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
 
 #include "vilc/util/eigen_testing.h"
 
@@ -59,6 +60,42 @@ TEST(TumTrajectory, ReportsLineOfBadInput) {
   const auto bad_quaternion = ParseTumTrajectory("0 0 0 0 0 0 0 0.5\n");
   ASSERT_FALSE(bad_quaternion.ok());
   EXPECT_THAT(bad_quaternion.status().message(), HasSubstr("quaternion norm 0.5"));
+}
+
+// Times of a run or Unix times, increasing; positions of a robot cell.
+TEST(TumTrajectory, RefusesTimesAndPositionsOutOfRange) {
+  const std::string pose = " 0 0 0 0 0 0 1\n";
+  auto error = [](const std::string& text) {
+    return ParseTumTrajectory(text).status().message();
+  };
+  EXPECT_EQ(error("0" + pose + "-999998.9" + pose),
+            "line 2: time -999998.9 s is outside the accepted range [0, 10000000000] s");
+  EXPECT_EQ(error("1e300" + pose), "line 1: time 1e+300 s is outside the accepted range [0, "
+                                   "10000000000] s");
+  EXPECT_EQ(error("1" + pose + "1" + pose), "line 2: time 1 s is not after the previous pose's (1 s)");
+  EXPECT_EQ(error("2" + pose + "# c\n1" + pose),
+            "line 3: time 1 s is not after the previous pose's (2 s)");
+  EXPECT_EQ(error("0 1e308 0 0 0 0 0 1\n"),
+            "line 1: position (1e+308, 0, 0) is 1e+308 m from the origin, beyond the accepted "
+            "1000 m");
+  EXPECT_THAT(error("0 600 600 600 0 0 0 1\n"), HasSubstr("is 1039.23"));
+  // Unix times of the TUM RGB-D benchmark are accepted.
+  EXPECT_TRUE(ParseTumTrajectory("1305031102.175304 1.3405 0.6266 1.6575 0.6574 0.6126 -0.2949 "
+                                 "-0.3248\n")
+                  .ok());
+}
+
+TEST(TumTrajectory, WritesNothingTheReaderWouldRefuse) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "vilc_tum_refused.tum").string();
+  std::filesystem::remove(path);
+  std::vector<StampedPose> poses = {{1.0, Pose::Identity()}, {0.5, Pose::Identity()}};
+  EXPECT_EQ(WriteTumTrajectory(path, poses).message(),
+            path + ": pose 1: time 0.5 s is not after the previous pose's (1 s)");
+  poses[1].time = 2.0;
+  poses[1].pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(WriteTumTrajectory(path, poses).message(), HasSubstr("pose 1: position (nan, 0, 0)"));
+  EXPECT_FALSE(std::filesystem::exists(path));
 }
 
 TEST(TumTrajectory, WritesAtomicallyAndReadsBack) {

@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <set>
+#include <string>
+
 #include "vilc/geometry/so3.h"
 #include "vilc/util/eigen_testing.h"
 
@@ -51,6 +54,19 @@ TEST(PoseYaml, RejectsMissingInconsistentAndNonNumeric) {
                   .message(),
               HasSubstr("different rotations"));
   EXPECT_FALSE(PoseFromYaml(YAML::Load("[1, 2]"), "x").ok());
+}
+
+// A key that is a list or a map (`? [a]`) threw from yaml-cpp's Scalar()
+// before it was refused (fuzz/corpus/experiment, fuzz/corpus/session).
+TEST(PoseYaml, KeysMustBeNamesAndKnown) {
+  const std::set<std::string> allowed = {"a", "b"};
+  EXPECT_EQ(CheckYamlKeys(YAML::Load("a: 1\n? [a]\n: 1\n"), allowed, "f.yaml").message(),
+            "f.yaml: line 2: a key must be a name, not a list or a map");
+  EXPECT_EQ(CheckYamlKeys(YAML::Load("? {a: 1}\n: 2\n"), allowed, "f.yaml").message(),
+            "f.yaml: line 1: a key must be a name, not a list or a map");
+  EXPECT_EQ(CheckYamlKeys(YAML::Load("c: 1\n"), allowed, "f.yaml").message(),
+            "f.yaml: unknown key 'c' (allowed: a, b)");
+  EXPECT_TRUE(CheckYamlKeys(YAML::Load("b: 1\na: [2]\n"), allowed, "f.yaml").ok());
 }
 
 }  // namespace

@@ -350,6 +350,10 @@ TEST_F(CameraIoTest, OpenCvFilesThatCrashedTheParserAreErrors) {
       {"cut.xml", "<?xml a=", "an OpenCV XML file must end with </opencv_storage>"},
       {"cut2.xml", "<?xml version=\"1.0\"?>\n<opencv_storage>\n<image_width>640</image_width",
        "an OpenCV XML file must end with </opencv_storage>"},
+      // OpenCV parsed up to the NUL, then read past the end as above.
+      {"nul.xml",
+       std::string("<?xml version=\0\0\"1.0\"?>\n<opencv_storage>\n</opencv_storage>\n", 59),
+       "a NUL byte at offset 14: not a text file"},
       // An empty key inside a mapping threw std::length_error.
       {"empty_key.yml", "%YAML:1.0\na:\n  b: 1\n  : d\n", "malformed OpenCV FileStorage file"},
   };

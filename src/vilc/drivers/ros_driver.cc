@@ -113,7 +113,7 @@ StatusOr<std::shared_ptr<ros_io::Link>> ConnectRos(const RosNodeOptions& options
 
 Status RosRobotOptions::Validate() const {
   for (const auto& [key, topic] : {std::pair{"trajectory_topic", trajectory_topic},
-                                   std::pair{"joints_states_topic", joint_states_topic}}) {
+                                   std::pair{"joint_states_topic", joint_states_topic}}) {
     if (Status s = CheckTopic("robot", key, topic); !s.ok()) {
       return s;
     }

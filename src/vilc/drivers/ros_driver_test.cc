@@ -81,6 +81,9 @@ TEST(RosDriverSettings, ReadTopicsNamesAndNumbers) {
               HasSubstr("must be > 0"));
   EXPECT_THAT(RosCameraOptionsFromSettings({"ros", {{"image_topic", ""}}}).status().message(),
               HasSubstr("'image_topic' must name a topic"));
+  EXPECT_EQ(
+      RosRobotOptionsFromSettings({"ros", {{"joint_states_topic", ""}}}).status().message(),
+      "robot: 'joint_states_topic' must name a topic");
   EXPECT_EQ(RosCameraOptionsFromSettings({"ros", {{"true_pose_topic", "/t"}}})->true_pose_topic,
             "/t");
 }

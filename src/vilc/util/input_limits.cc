@@ -177,6 +177,12 @@ Status CheckStructuredText(std::string_view text, NestedSyntax syntax, const std
     return ParseError("{}{} bytes exceeds the limit of {} bytes ({} MiB)", prefix, text.size(),
                       kMaxInputFileBytes, kMaxInputFileBytes >> 20);
   }
+  // The parsers read an in-memory text up to its first NUL (OpenCV's XML
+  // parser then reads past the end of what it sees), so a text with one
+  // would be parsed as another file; no text file has one.
+  if (const size_t nul = text.find('\0'); nul != std::string_view::npos) {
+    return ParseError("{}a NUL byte at offset {}: not a text file", prefix, nul);
+  }
   const bool xml = syntax == NestedSyntax::kXml;
   const int depth = xml ? XmlNestingDepth(text) : YamlNestingDepth(text);
   if (depth > kMaxNestingDepth) {

@@ -45,7 +45,7 @@ int YamlNestingDepth(std::string_view text);
 enum class NestedSyntax { kXml, kYaml };
 
 // Ok, or a ParseError naming `source` (no prefix when empty) and the size or
-// the nesting depth found and its limit.
+// the nesting depth found and its limit, or the offset of a NUL byte.
 Status CheckStructuredText(std::string_view text, NestedSyntax syntax, const std::string& source);
 
 // ReadTextFile, refusing a file larger than `max_bytes` before reading it.

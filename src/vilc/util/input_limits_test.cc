@@ -68,6 +68,17 @@ TEST(CheckStructuredText, NamesTheSourceTheDepthAndTheLimit) {
       HasSubstr("c.yaml: 16777217 bytes exceeds the limit of 16777216 bytes (16 MiB)"));
 }
 
+// The fuzzer's `<?xml version=\0...`: OpenCV parsed the text up to the NUL
+// and read past its end (SEGV).
+TEST(CheckStructuredText, RefusesANulByte) {
+  using std::string_literals::operator""s;
+  EXPECT_EQ(CheckStructuredText("<?xml version=\0\0\"1.0\"?>"s, NestedSyntax::kXml, "c.xml")
+                .message(),
+            "c.xml: a NUL byte at offset 14: not a text file");
+  EXPECT_EQ(CheckStructuredText("a: 1\n\0"s, NestedSyntax::kYaml, "").message(),
+            "a NUL byte at offset 5: not a text file");
+}
+
 TEST(ReadBoundedTextFile, RefusesALargerFileBeforeReadingIt) {
   testing::TempDir temp;
   const std::string path = temp.Write("big.yaml", std::string(2048, 'x'));

@@ -8,6 +8,7 @@
 #include "vilc/geometry/pose_io.h"
 #include "vilc/metrics/trajectory_metrics.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/json_check.h"
 
 namespace vilc {
@@ -82,7 +83,7 @@ Status WriteJson(const std::string& path, const Json& json) {
 }
 
 StatusOr<Json> ReadJson(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

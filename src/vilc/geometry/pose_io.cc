@@ -9,6 +9,7 @@
 
 #include "vilc/geometry/so3.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/parse.h"
 
 namespace vilc {
@@ -28,8 +29,8 @@ Status CheckTumPose(const StampedPose& p, double previous_time) {
   const double distance = p.pose.translation().stableNorm();  // no overflow at 1e308
   if (!(distance <= kMaxTumPosition)) {
     return ParseError("position ({}, {}, {}) is {:.6g} m from the origin, beyond the accepted {} m",
-                      p.pose.translation().x(), p.pose.translation().y(),
-                      p.pose.translation().z(), distance, kMaxTumPosition);
+                      p.pose.translation().x(), p.pose.translation().y(), p.pose.translation().z(),
+                      distance, kMaxTumPosition);
   }
   if (!p.pose.linear().allFinite()) {
     return ParseError("rotation is not finite");
@@ -89,7 +90,7 @@ StatusOr<std::vector<StampedPose>> ParseTumTrajectory(const std::string& text) {
 }
 
 StatusOr<std::vector<StampedPose>> ReadTumTrajectory(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path, kMaxTumFileBytes);
   if (!text.ok()) {
     return text.status();
   }

@@ -5,6 +5,7 @@
 // format of the TUM RGB-D benchmark, read by evo and most SLAM tools. vilc
 // writes camera trajectories as `world_from_camera`.
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,9 @@ inline constexpr double kTumQuaternionNormTolerance = 1e-3;
 // robot cell, at most 1000 m from its origin.
 inline constexpr double kMaxTumTime = 1e10;
 inline constexpr double kMaxTumPosition = 1000.0;
+// A trajectory file of other tools may be long (2 million poses at about
+// 130 bytes); larger files are refused before they are read.
+inline constexpr std::size_t kMaxTumFileBytes = std::size_t{256} << 20;
 
 StatusOr<std::vector<StampedPose>> ParseTumTrajectory(const std::string& text);
 StatusOr<std::vector<StampedPose>> ReadTumTrajectory(const std::string& path);

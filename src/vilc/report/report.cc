@@ -18,6 +18,7 @@
 #include "vilc/report/summary.h"
 #include "vilc/report/thesis_reference.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 
 namespace vilc::report {
 namespace {
@@ -787,7 +788,7 @@ Status WriteReport(const nlohmann::json& summary_json, const std::string& out_di
 
 Status WriteReportFromFile(const std::string& summary_path, const std::string& out_dir,
                            const ReportOptions& options) {
-  const StatusOr<std::string> text = ReadTextFile(summary_path);
+  const StatusOr<std::string> text = ReadBoundedTextFile(summary_path);
   if (!text.ok()) {
     return text.status();
   }

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/parse.h"
 
 namespace vilc {
@@ -117,7 +118,7 @@ StatusOr<JointTable> ParseJointTable(const std::string& text, int expected_joint
 }
 
 StatusOr<JointTable> ReadJointTable(const std::string& path, int expected_joints) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

@@ -14,6 +14,7 @@
 #include "vilc/ilc/joint_error.h"
 #include "vilc/ilc/learning_law.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/range_check.h"
 #include "vilc/util/yaml_load.h"
 
@@ -451,7 +452,7 @@ StatusOr<ExperimentConfig> ParseExperimentConfig(const std::string& text, const 
 }
 
 StatusOr<ExperimentConfig> LoadExperimentConfig(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

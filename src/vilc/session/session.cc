@@ -20,6 +20,7 @@
 #include "vilc/geometry/so3.h"
 #include "vilc/session/session_inputs.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/parse.h"
 #include "vilc/util/range_check.h"
 #include "vilc/util/yaml_load.h"
@@ -437,7 +438,7 @@ StatusOr<Session> Session::Open(const std::string& dir, SessionAccess access) {
   if (!fs::exists(path)) {
     return NotFound("'{}' is not a vilc session: it has no session.yaml", dir);
   }
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }
@@ -495,7 +496,7 @@ StatusOr<RunStatus> Session::ReadStatus(int run) const {
   if (!fs::exists(path)) {
     return status;
   }
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }
@@ -749,7 +750,7 @@ Status Session::WriteDeviations(int run, const std::vector<CameraDeviation>& dev
 
 StatusOr<std::vector<CameraDeviation>> Session::ReadDeviations(int run, int waypoints) const {
   const std::string path = RunDir(run) + "/deviations.csv";
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

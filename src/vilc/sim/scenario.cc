@@ -9,6 +9,7 @@
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/util/config_dir.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/status_path.h"
 #include "vilc/util/yaml_load.h"
 
@@ -412,7 +413,7 @@ StatusOr<Scenario> ParseScenario(const std::string& text, const std::string& sou
 }
 
 StatusOr<Scenario> LoadScenario(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

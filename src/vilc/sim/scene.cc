@@ -10,6 +10,7 @@
 
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 #include "vilc/util/yaml_load.h"
 
 namespace vilc {
@@ -264,7 +265,7 @@ StatusOr<Scene> ParseScene(const std::string& text, const std::string& source,
 }
 
 StatusOr<Scene> LoadScene(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

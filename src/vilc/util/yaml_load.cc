@@ -3,6 +3,7 @@
 #include <set>
 
 #include "vilc/util/file_io.h"
+#include "vilc/util/input_limits.h"
 
 namespace vilc {
 namespace {
@@ -46,6 +47,10 @@ Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& source) {
 }
 
 StatusOr<YAML::Node> LoadYaml(const std::string& text, const std::string& source) {
+  // Size, nesting and NUL bytes before yaml-cpp sees the text (input_limits.h).
+  if (Status s = CheckStructuredText(text, NestedSyntax::kYaml, source); !s.ok()) {
+    return s;
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -61,7 +66,7 @@ StatusOr<YAML::Node> LoadYaml(const std::string& text, const std::string& source
 }
 
 StatusOr<YAML::Node> LoadYamlFile(const std::string& path) {
-  StatusOr<std::string> text = ReadTextFile(path);
+  StatusOr<std::string> text = ReadBoundedTextFile(path);
   if (!text.ok()) {
     return text.status();
   }

@@ -14,9 +14,11 @@
 
 namespace vilc {
 
-// Parses `text`; `source` names it in errors (a parse error or a repeated key).
+// Parses `text`; `source` names it in errors (a parse error or a repeated
+// key). A text over 16 MiB, nested deeper than 64 levels or with a NUL byte
+// is refused before yaml-cpp parses it (util/input_limits.h).
 StatusOr<YAML::Node> LoadYaml(const std::string& text, const std::string& source);
-// Reads and parses the file at `path`.
+// Reads and parses the file at `path`; a file over 16 MiB is not read.
 StatusOr<YAML::Node> LoadYamlFile(const std::string& path);
 
 // Ok when no mapping in `node` repeats a key; otherwise a ParseError naming

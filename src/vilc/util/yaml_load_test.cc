@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
+#include "vilc/util/deep_text_testing.h"
+#include "vilc/util/input_limits.h"
+#include "vilc/util/temp_dir_testing.h"
+
 namespace vilc {
 namespace {
 
@@ -20,6 +26,24 @@ TEST(LoadYaml, KeepsWhatIsNotRepeated) {
   EXPECT_EQ((*root)["b"]["x"].as<int>(), 2);
   EXPECT_EQ((*root)["c"][1]["x"].as<int>(), 4);
   EXPECT_EQ(LoadYaml("a: [1, 2\n", "bad.yaml").status().code(), StatusCode::kParseError);
+}
+
+// Every YAML file vilc reads gets the size, nesting and NUL checks of the
+// camera files before yaml-cpp sees it.
+TEST(LoadYaml, RefusesDeepBigOrBinaryTextBeforeParsing) {
+  EXPECT_EQ(LoadYaml("a: " + testing::Repeat("[", 100) + testing::Repeat("]", 100), "deep.yaml")
+                .status()
+                .message(),
+            "deep.yaml: nesting depth 103 exceeds the limit of 64 (YAML collections, block levels "
+            "counted twice); refused before parsing");
+  EXPECT_EQ(LoadYaml(std::string("a: 1\n\0b: 2\n", 11), "nul.yaml").status().message(),
+            "nul.yaml: a NUL byte at offset 5: not a text file");
+  EXPECT_TRUE(
+      LoadYaml("a: " + testing::Repeat("[", 60) + testing::Repeat("]", 60), "ok.yaml").ok());
+  testing::TempDir temp;
+  const std::string big = temp.Write("big.yaml", "a: 1\n" + std::string(kMaxInputFileBytes, '#'));
+  EXPECT_EQ(LoadYamlFile(big).status().message(),
+            big + ": 16777221 bytes exceeds the limit of 16777216 bytes (16 MiB)");
 }
 
 }  // namespace

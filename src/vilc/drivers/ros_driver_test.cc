@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "vilc/drivers/ros_messages.h"
 #include "vilc/robot/rig.h"
 
 namespace vilc {
@@ -81,11 +82,34 @@ TEST(RosDriverSettings, ReadTopicsNamesAndNumbers) {
               HasSubstr("must be > 0"));
   EXPECT_THAT(RosCameraOptionsFromSettings({"ros", {{"image_topic", ""}}}).status().message(),
               HasSubstr("'image_topic' must name a topic"));
-  EXPECT_EQ(
-      RosRobotOptionsFromSettings({"ros", {{"joint_states_topic", ""}}}).status().message(),
-      "robot: 'joint_states_topic' must name a topic");
+  EXPECT_EQ(RosRobotOptionsFromSettings({"ros", {{"joint_states_topic", ""}}}).status().message(),
+            "robot: 'joint_states_topic' must name a topic");
   EXPECT_EQ(RosCameraOptionsFromSettings({"ros", {{"true_pose_topic", "/t"}}})->true_pose_topic,
             "/t");
+}
+
+// A camera_info from a topic or a bag gets the checks of a camera file.
+TEST(RosCameraInfo, DistortionAndIntrinsicsAreChecked) {
+  rosbag_io::CameraInfoMessage m;
+  m.width = 640;
+  m.height = 480;
+  m.distortion_model = "plumb_bob";
+  m.d = {-0.2, 0.05, 0.001, -0.0003, 0.1};
+  m.k = {535.9, 0, 342.3, 0, 535.9, 235.6, 0, 0, 1};
+  m.r = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  m.p = {535.9, 0, 342.3, 0, 0, 535.9, 235.6, 0, 0, 0, 1, 0};
+  StatusOr<CameraInfo> info = RosCameraInfoOf(m, "/camera/camera_info");
+  ASSERT_TRUE(info.ok()) << info.status().message();
+  EXPECT_EQ(info->camera.distortion.k3, 0.1);
+  m.d = {-0.2, 0.05, 0.001, -0.0003, 0.1, 0, 0, 0};  // rational terms 0: the same camera
+  EXPECT_TRUE(RosCameraInfoOf(m, "/c").ok());
+  m.d[6] = 0.3;  // a term plumb_bob cannot hold was dropped before
+  EXPECT_EQ(RosCameraInfoOf(m, "/c").status().message(),
+            "/c: 8 distortion coefficients (plumb_bob has 5; more only when 0)");
+  m.d = {-0.2, 0.05, 0.001, -0.0003, 1e6};
+  EXPECT_EQ(RosCameraInfoOf(m, "/c").status().message(),
+            "/c: distortion_coefficients: k3 = 1000000 is outside the accepted range [-1000, "
+            "1000] (a real lens' radial distortion)");
 }
 
 TEST(RosRobotDriverChecks, RefusesBeforeConnecting) {

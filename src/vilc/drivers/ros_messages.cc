@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
 
+#include "vilc/camera/camera_model.h"
+
 namespace vilc {
 namespace {
 
@@ -113,8 +115,11 @@ StatusOr<CameraInfo> RosCameraInfoOf(const rosbag_io::CameraInfoMessage& m,
   if (!(model.empty() || model == "plumb_bob" || (model == "rational_polynomial" && extra_zero))) {
     return InvalidArgument("{}: distortion model '{}' (plumb_bob is read)", where, model);
   }
-  if (!m.d.empty() && m.d.size() < 5) {
-    return InvalidArgument("{}: {} distortion coefficients (plumb_bob has 5)", where, m.d.size());
+  // plumb_bob has 5 coefficients; more are read only when they are 0, as a
+  // camera file's (camera_io.h), never dropped.
+  if ((!m.d.empty() && m.d.size() < 5) || !extra_zero) {
+    return InvalidArgument("{}: {} distortion coefficients (plumb_bob has 5; more only when 0)",
+                           where, m.d.size());
   }
   CameraInfo info;
   info.camera_name = "bag";
@@ -134,6 +139,9 @@ StatusOr<CameraInfo> RosCameraInfoOf(const rosbag_io::CameraInfoMessage& m,
   info.rectification = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(m.r.data());
   info.projection = Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(m.p.data());
   if (Status s = c.Validate(); !s.ok()) {
+    return InvalidArgument("{}: {}", where, s.message());
+  }
+  if (Status s = CheckPlausibleIntrinsics(c); !s.ok()) {
     return InvalidArgument("{}: {}", where, s.message());
   }
   return info;

@@ -44,6 +44,20 @@ StatusOr<std::string> OptionalString(const YAML::Node& node, const char* key,
   return value.Scalar();
 }
 
+// The hand-eye transform read from `source` (the rig or its hand-eye file).
+StatusOr<Pose> CheckedHandEye(StatusOr<Pose> pose, const std::string& source) {
+  if (!pose.ok()) {
+    return ParseError("{}: {}", source, pose.status().message());
+  }
+  const double distance = pose->translation().stableNorm();
+  if (!(distance <= kMaxFlangeToCamera)) {
+    return ParseError(
+        "{}: flange_from_camera puts the camera {:.6g} m from the flange, beyond the accepted {} m",
+        source, distance, kMaxFlangeToCamera);
+  }
+  return pose;
+}
+
 StatusOr<Pose> ReadHandEye(const YAML::Node& rig, const fs::path& dir, const std::string& path) {
   if (rig["flange_from_camera"] && rig["hand_eye"]) {
     return ParseError("{}: give flange_from_camera or hand_eye, not both", path);
@@ -58,17 +72,10 @@ StatusOr<Pose> ReadHandEye(const YAML::Node& rig, const fs::path& dir, const std
     if (!hand_eye.ok()) {
       return hand_eye.status();
     }
-    StatusOr<Pose> pose = PoseFromYaml((*hand_eye)["flange_from_camera"], "flange_from_camera");
-    if (!pose.ok()) {
-      return ParseError("{}: {}", hand_eye_path, pose.status().message());
-    }
-    return pose;
+    return CheckedHandEye(PoseFromYaml((*hand_eye)["flange_from_camera"], "flange_from_camera"),
+                          hand_eye_path);
   }
-  StatusOr<Pose> pose = PoseFromYaml(rig["flange_from_camera"], "flange_from_camera");
-  if (!pose.ok()) {
-    return ParseError("{}: {}", path, pose.status().message());
-  }
-  return pose;
+  return CheckedHandEye(PoseFromYaml(rig["flange_from_camera"], "flange_from_camera"), path);
 }
 
 }  // namespace

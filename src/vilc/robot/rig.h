@@ -25,6 +25,9 @@ namespace vilc {
 StatusOr<KinematicModel> LoadRobotModel(const std::string& robot, const std::string& base_link = "",
                                         const std::string& tip_link = "");
 
+// An eye-in-hand camera sits on the tool: at most this far from the flange.
+inline constexpr double kMaxFlangeToCamera = 5.0;  // m
+
 struct Rig {
   KinematicModel robot;
   Pose flange_from_camera = Pose::Identity();

@@ -70,6 +70,21 @@ TEST_F(RigTest, ClearErrors) {
   EXPECT_THAT(LoadRig(Write("e.yaml", "robot: [irb120\n")).status().message(), HasSubstr("e.yaml"));
 }
 
+TEST_F(RigTest, ACameraFarFromTheFlangeIsRefused) {
+  const std::string path =
+      Write("far.yaml",
+            "robot: irb120\nflange_from_camera:\n  translation: [3, 4, 1e300]\n"
+            "  rotation_vector: [0, 0, 0]\n");
+  EXPECT_EQ(LoadRig(path).status().message(),
+            path +
+                ": flange_from_camera puts the camera 1e+300 m from the flange, beyond the "
+                "accepted 5 m");
+  Write("he.yaml",
+        "flange_from_camera:\n  translation: [3, 4, 0.1]\n  rotation_vector: [0, 0, 0]\n");
+  EXPECT_THAT(LoadRig(Write("r.yaml", "robot: irb120\nhand_eye: he.yaml\n")).status().message(),
+              HasSubstr("he.yaml: flange_from_camera puts the camera 5.001 m from the flange"));
+}
+
 TEST_F(RigTest, ADeepUrdfOrRigIsAnErrorNotACrash) {
   const std::string urdf =
       Write("deep.urdf", "<robot name=\"r\">" + Repeat("<link name=\"a\">", 60000) +

@@ -45,7 +45,7 @@ std::optional<std::string> FirstNonFinite(const BasicJson& json, const std::stri
 }  // namespace json_check_detail
 
 // Ok when every number in `json` is finite; otherwise kFailedPrecondition
-// "WHAT: PATH is not a finite number (VALUE)".
+// "WHAT: PATH is not a finite number: the result is not usable".
 template <typename BasicJson>
 Status CheckJsonFinite(const BasicJson& json, const std::string& what) {
   const std::optional<std::string> path = json_check_detail::FirstNonFinite(json, std::string());
@@ -54,6 +54,16 @@ Status CheckJsonFinite(const BasicJson& json, const std::string& what) {
   }
   return FailedPrecondition("{}: {} is not a finite number: the result is not usable", what,
                             path->empty() ? "the value" : *path);
+}
+
+// json.dump(indent) when every number in `json` is finite; otherwise the
+// error of CheckJsonFinite(json, what).
+template <typename BasicJson>
+StatusOr<std::string> DumpFinite(const BasicJson& json, const std::string& what, int indent = -1) {
+  if (Status s = CheckJsonFinite(json, what); !s.ok()) {
+    return s;
+  }
+  return json.dump(indent);
 }
 
 }  // namespace vilc

@@ -8,6 +8,7 @@
 
 #include "vilc/app/cli.h"
 #include "vilc/drivers/camera_grab.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -30,15 +31,14 @@ nlohmann::json CameraJson(const CameraDeviceInfo& c) {
           {"serial", c.serial}, {"address", c.address}, {"interface", c.interface}};
 }
 
-int RunList(const ListArgs& args, std::ostream& out) {
+int RunList(const ListArgs& args, std::ostream& out, std::ostream& err) {
   const std::vector<CameraDeviceInfo> cameras = ListCameras(args.fake);
   if (args.json) {
     nlohmann::json list = nlohmann::json::array();
     for (const CameraDeviceInfo& c : cameras) {
       list.push_back(CameraJson(c));
     }
-    out << nlohmann::json{{"cameras", list}}.dump(2) << "\n";
-    return kExitOk;
+    return PrintJson(out, err, DumpFinite(nlohmann::json{{"cameras", list}}, "the camera list", 2));
   }
   if (cameras.empty()) {
     out << "no camera found\n";
@@ -95,7 +95,9 @@ int RunGrab(GrabArgs& args, std::ostream& out, std::ostream& err) {
     return ReportError(err, report.status());
   }
   if (args.json) {
-    out << GrabJson(*report).dump(2) << "\n";
+    if (const int printed = PrintJson(out, err, GrabReportJson(*report)); printed != kExitOk) {
+      return printed;
+    }
   } else {
     out << fmt::format(
         "{} frames of {}x{} {} from {} in {}: {:.2f} fps, {} dropped, {} incomplete, {} retried, "
@@ -136,6 +138,10 @@ void AddGrabOptions(CLI::App* grab, GrabArgs* args) {
 
 }  // namespace
 
+StatusOr<std::string> GrabReportJson(const GrabReport& report) {
+  return DumpFinite(GrabJson(report), "the grab report", 2);
+}
+
 void RegisterCameraDeviceCommands(CLI::App& app, std::ostream& out, std::ostream& err,
                                   int* exit_code) {
   CLI::App* camera = app.get_subcommand("camera");
@@ -144,7 +150,7 @@ void RegisterCameraDeviceCommands(CLI::App& app, std::ostream& out, std::ostream
   CLI::App* list_cmd = camera->add_subcommand("list", "The cameras aravis finds");
   list_cmd->add_flag("--json", list->json, "print JSON");
   list_cmd->add_flag("--fake", list->fake, "also aravis' in-process Fake camera");
-  list_cmd->callback([list, &out, exit_code] { *exit_code = RunList(*list, out); });
+  list_cmd->callback([list, &out, &err, exit_code] { *exit_code = RunList(*list, out, err); });
 
   auto grab = std::make_shared<GrabArgs>();
   CLI::App* grab_cmd = camera->add_subcommand("grab", "Grab frames from a camera to PNG files");

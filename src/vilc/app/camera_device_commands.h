@@ -7,8 +7,17 @@
 #include <CLI/CLI.hpp>
 
 #include <ostream>
+#include <string>
+
+#include "vilc/drivers/camera_grab.h"
+#include "vilc/util/status.h"
 
 namespace vilc {
+
+// What `vilc camera grab --json` prints: the camera, the format, every frame
+// and the stream's figures, 2-space indented; an error naming the figure
+// when one is not a finite number (JSON has none).
+StatusOr<std::string> GrabReportJson(const GrabReport& report);
 
 // Adds `list` and `grab` to the `camera` command RegisterCameraCommands made.
 void RegisterCameraDeviceCommands(CLI::App& app, std::ostream& out, std::ostream& err,

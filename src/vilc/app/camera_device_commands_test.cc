@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -12,6 +13,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "vilc/app/camera_device_commands.h"
 #include "vilc/app/cli_testing.h"
 #include "vilc/drivers/gv_camera_testing.h"
 #include "vilc/util/temp_dir_testing.h"
@@ -95,6 +97,30 @@ TEST_F(CameraDeviceCommands, GrabRefusesABadTriggerMode) {
                                         "--out", tmp / "f", "--trigger", "sometimes"});
   EXPECT_NE(run.code, 0);
   EXPECT_THAT(run.err, HasSubstr("sometimes"));
+}
+
+// JSON has no NaN: a grab whose figures are not numbers is an error naming
+// the figure, never null.
+TEST(CameraGrabJson, ANonFiniteFigureIsAnErrorNamingIt) {
+  GrabReport report;
+  report.trigger = "software";
+  report.frames = {{.file = "0000.png",
+                    .frame_id = 1,
+                    .device_ns = 10,
+                    .host_ns = 20,
+                    .status = "ok",
+                    .trigger_latency_s = 2e-3}};
+  report.fps = 25.0;
+  const StatusOr<std::string> good = GrabReportJson(report);
+  ASSERT_TRUE(good.ok()) << good.status().ToString();
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(*good)["frames"][0]["trigger_latency_ms"].get<double>(),
+                   2.0);
+  report.frames[0].trigger_latency_s = std::nan("");
+  const StatusOr<std::string> bad = GrabReportJson(report);
+  EXPECT_EQ(bad.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(bad.status().message(),
+            "the grab report: frames[0].trigger_latency_ms is not a finite number: the result is "
+            "not usable");
 }
 
 }  // namespace

@@ -49,6 +49,14 @@ int ReportError(std::ostream& err, const Status& status, int code) {
   return code;
 }
 
+int PrintJson(std::ostream& out, std::ostream& err, const StatusOr<std::string>& json) {
+  if (!json.ok()) {
+    return ReportError(err, json.status(), kExitNotSolved);
+  }
+  out << *json << "\n";
+  return kExitOk;
+}
+
 void ReportWarnings(std::ostream& err, const std::vector<std::string>& warnings) {
   for (const std::string& warning : warnings) {
     err << "warning: " << warning << "\n";

@@ -24,6 +24,10 @@ int RunVilc(int argc, const char* const* argv, std::ostream& out, std::ostream& 
 
 // For the commands: writes "error: <message>" to `err` and returns `code`.
 int ReportError(std::ostream& err, const Status& status, int code = kExitInvalidInput);
+// Writes the JSON result and a newline to `out` and returns kExitOk; a
+// result that could not be given (a figure that is not a finite number,
+// util/json_check.h) is written to `err` as ReportError does, with kExitNotSolved.
+int PrintJson(std::ostream& out, std::ostream& err, const StatusOr<std::string>& json);
 // Writes "warning: <w>" for each warning.
 void ReportWarnings(std::ostream& err, const std::vector<std::string>& warnings);
 

@@ -19,8 +19,7 @@ int RunStudyCommand(const StudyArgs& args, std::ostream& out, std::ostream& err)
   if (!study.ok()) {
     return ReportError(err, study.status());
   }
-  out << study->ToJson() << "\n";
-  return kExitOk;
+  return PrintJson(out, err, study->ToJson());
 }
 
 }  // namespace

@@ -19,8 +19,11 @@ int RunAte(const AteArgs& args, std::ostream& out, std::ostream& err) {
     return ReportError(err, result.status());
   }
   const std::string& align = args.request.align;
-  out << (args.json ? AteJson(*result, align) + "\n" : AteText(*result, align));
-  return kExitOk;
+  if (!args.json) {
+    out << AteText(*result, align);
+    return kExitOk;
+  }
+  return PrintJson(out, err, AteJson(*result, align));
 }
 
 }  // namespace

@@ -57,7 +57,10 @@ int RunFk(const FkArgs& args, std::ostream& out, std::ostream& err) {
   if (Status finite = CheckFinitePose(flange, "the flange pose"); !finite.ok()) {
     return ReportError(err, finite);
   }
-  out << (args.json ? FlangePoseJson(flange) + "\n" : FlangePoseText(flange));
+  if (args.json) {
+    return PrintJson(out, err, FlangePoseJson(flange));
+  }
+  out << FlangePoseText(flange);
   return kExitOk;
 }
 
@@ -67,7 +70,11 @@ int RunIk(const IkArgs& args, std::ostream& out, std::ostream& err) {
   if (!result.ok()) {
     return ReportError(err, result.status());
   }
-  out << (args.json ? IkResultJson(*result) + "\n" : IkResultText(*result));
+  if (!args.json) {
+    out << IkResultText(*result);
+  } else if (const int printed = PrintJson(out, err, IkResultJson(*result)); printed != kExitOk) {
+    return printed;
+  }
   if (result->status == IkStatus::kInvalidInput || result->status == IkStatus::kSeedOutsideLimits) {
     return kExitInvalidInput;
   }
@@ -80,7 +87,10 @@ int RunIkReport(const IkReportArgs& args, std::ostream& out, std::ostream& err) 
   if (!report.ok()) {
     return ReportError(err, report.status());
   }
-  out << (args.json ? report->ToJson() + "\n" : report->Text());
+  if (args.json) {
+    return PrintJson(out, err, report->ToJson());
+  }
+  out << report->Text();
   return kExitOk;
 }
 

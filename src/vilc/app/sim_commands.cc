@@ -57,7 +57,10 @@ int RunRender(const RenderArgs& args, std::ostream& out, std::ostream& err) {
   if (Status status = WriteRenderedView(args.request, *view); !status.ok()) {
     return ReportError(err, status);
   }
-  out << (args.json ? view->ToJson() + "\n" : view->Summary(args.request.out));
+  if (args.json) {
+    return PrintJson(out, err, view->ToJson());
+  }
+  out << view->Summary(args.request.out);
   return kExitOk;
 }
 
@@ -79,7 +82,10 @@ int RunSimRun(const SimRunArgs& args, std::ostream& out, std::ostream& err) {
   if (Status s = WriteRunDirectory(*setup, *run); !s.ok()) {
     return ReportError(err, s);
   }
-  out << (args.json ? SimulatedRunJson(*setup, *run) + "\n" : SimulatedRunText(*setup, *run));
+  if (args.json) {
+    return PrintJson(out, err, SimulatedRunJson(*setup, *run));
+  }
+  out << SimulatedRunText(*setup, *run);
   return kExitOk;
 }
 
@@ -101,8 +107,10 @@ int RunSimReport(const ReportArgs& args, std::ostream& out, std::ostream& err) {
     return ReportError(err, errors.status());
   }
   const Scenario& scenario = (*cell)->scenario();
-  out << (args.json ? ScenarioErrorsJson(scenario, *errors) + "\n"
-                    : ScenarioErrorsText(scenario, *errors));
+  if (args.json) {
+    return PrintJson(out, err, ScenarioErrorsJson(scenario, *errors));
+  }
+  out << ScenarioErrorsText(scenario, *errors);
   return kExitOk;
 }
 

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vilc/geometry/pose_io.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 
@@ -29,7 +30,7 @@ StatusOr<StampedTrajectoryError> ComputeAteOfFiles(const AteFilesRequest& reques
                                        request.max_time_difference);
 }
 
-std::string AteJson(const StampedTrajectoryError& result, const std::string& align) {
+StatusOr<std::string> AteJson(const StampedTrajectoryError& result, const std::string& align) {
   const TrajectoryError& e = result.error;
   nlohmann::json j;
   j["ate_position_m"] = e.ate_position;
@@ -38,7 +39,7 @@ std::string AteJson(const StampedTrajectoryError& result, const std::string& ali
   j["pairs"] = result.pairs;
   j["rms_position_difference_m"] = e.rms_position_difference;
   j["align"] = align;
-  return j.dump(2);
+  return DumpFinite(j, "the ATE", 2);
 }
 
 std::string AteText(const StampedTrajectoryError& result, const std::string& align) {

@@ -23,8 +23,9 @@ StatusOr<StampedTrajectoryError> ComputeAteOfFiles(const AteFilesRequest& reques
 
 // ate_position_m, ate_rotation_rad, ate_velocity_mps, pairs, the plain
 // position RMS |p_i - p^_i| (evo_ape's translation APE) and the alignment;
-// keys sorted, 2-space indented.
-std::string AteJson(const StampedTrajectoryError& result, const std::string& align);
+// keys sorted, 2-space indented. An error naming the field when a figure is
+// not a finite number (JSON has none).
+StatusOr<std::string> AteJson(const StampedTrajectoryError& result, const std::string& align);
 // The same figures on one line.
 std::string AteText(const StampedTrajectoryError& result, const std::string& align);
 

@@ -71,13 +71,26 @@ TEST(AteFiles, JsonAndText) {
   result.error.ate_rotation = 0.25;
   result.error.ate_velocity = 0.125;
   result.error.rms_position_difference = 0.75;
-  EXPECT_EQ(AteJson(result, "se3"),
+  const StatusOr<std::string> json = AteJson(result, "se3");
+  ASSERT_TRUE(json.ok()) << json.status().ToString();
+  EXPECT_EQ(*json,
             "{\n  \"align\": \"se3\",\n  \"ate_position_m\": 0.5,\n  \"ate_rotation_rad\": 0.25,\n"
             "  \"ate_velocity_mps\": 0.125,\n  \"pairs\": 3,\n"
             "  \"rms_position_difference_m\": 0.75\n}");
   EXPECT_EQ(AteText(result, "none"),
             "pairs 3  ATE position 0.5 m  rotation 0.25 rad  velocity 0.125 m/s  "
             "(plain position RMS 0.75 m, align none)\n");
+}
+
+// JSON has no NaN: a figure that is not a number is an error, not null.
+TEST(AteFiles, ANonFiniteFigureIsAnErrorNamingIt) {
+  StampedTrajectoryError result;
+  result.pairs = 1;
+  result.error.ate_velocity = std::nan("");
+  const StatusOr<std::string> json = AteJson(result, "none");
+  EXPECT_EQ(json.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(json.status().message(),
+            "the ATE: ate_velocity_mps is not a finite number: the result is not usable");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "vilc/geometry/se3.h"
 #include "vilc/robot/arm_configuration.h"
 #include "vilc/robot/inverse_kinematics.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -116,7 +117,9 @@ StatusOr<IkReport> RunIkReport(const KinematicModel& model, const IkReportOption
   return report;
 }
 
-std::string IkReport::ToJson() const { return ReportJson(*this).dump(2); }
+StatusOr<std::string> IkReport::ToJson() const {
+  return DumpFinite(ReportJson(*this), "the IK report", 2);
+}
 
 std::string IkReport::Text() const {
   const Json report = ReportJson(*this);

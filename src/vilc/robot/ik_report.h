@@ -45,8 +45,9 @@ struct IkReport {
   IkScenarioStats random_seed;
 
   // Rates, median/p95/max/mean time and mean iterations of both scenarios
-  // (the near one with its same-branch rate), 2-space indented.
-  std::string ToJson() const;
+  // (the near one with its same-branch rate), 2-space indented; an error
+  // naming the figure when one is not a finite number.
+  StatusOr<std::string> ToJson() const;
   std::string Text() const;
 };
 

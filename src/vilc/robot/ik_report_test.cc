@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include <nlohmann/json.hpp>
 
@@ -29,7 +30,7 @@ TEST(IkReport, SolvesEveryNearSeedSampleAndCountsTheSolves) {
   // The near seed is within 0.1 rad: nearly always the generating branch.
   EXPECT_GE(report->near_seed.same_branch, 36);
 
-  const nlohmann::json json = nlohmann::json::parse(report->ToJson());
+  const nlohmann::json json = nlohmann::json::parse(report->ToJson().value());
   const nlohmann::json& near = json["near_seed"];
   EXPECT_EQ(near["samples"], 40);
   EXPECT_DOUBLE_EQ(near["success_rate"].get<double>(), 1.0);
@@ -65,6 +66,20 @@ TEST(IkReport, RejectsBadOptions) {
   options.near_radius = 1e308;
   EXPECT_EQ(RunIkReport(Irb120Model(), options).status().message(),
             "--samples must be at most 1000000 and --near-radius at most 2 pi, got 5 and 1e+308");
+}
+
+// JSON has no NaN: a report whose figures are not numbers is an error naming
+// the figure, never null.
+TEST(IkReport, JsonOfANonFiniteFigureIsAnError) {
+  IkReport report;
+  report.options.samples = 1;
+  report.near_seed.microseconds = {12.0};
+  report.random_seed.microseconds = {std::nan("")};
+  const StatusOr<std::string> json = report.ToJson();
+  EXPECT_EQ(json.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(json.status().message(),
+            "the IK report: random_seed.median_us is not a finite number: the result is not "
+            "usable");
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include "vilc/geometry/se3.h"
 #include "vilc/robot/joint_table.h"
+#include "vilc/util/json_check.h"
 #include "vilc/util/parse.h"
 
 namespace vilc {
@@ -96,7 +97,7 @@ StatusOr<IkBranchPolicy> ParseIkBranchPolicy(const std::string& text) {
   return InvalidArgument("--branch must be any, prefer or require, not '{}'", text);
 }
 
-std::string FlangePoseJson(const Pose& base_from_flange) {
+StatusOr<std::string> FlangePoseJson(const Pose& base_from_flange) {
   Json matrix = Json::array();
   for (int r = 0; r < 4; ++r) {
     matrix.push_back(ToVector(base_from_flange.matrix().row(r).transpose()));
@@ -105,7 +106,7 @@ std::string FlangePoseJson(const Pose& base_from_flange) {
   const Json json = {{"position", ToVector(v.head<3>())},
                      {"rotation_vector", ToVector(v.tail<3>())},
                      {"matrix", matrix}};
-  return json.dump();
+  return DumpFinite(json, "the flange pose");
 }
 
 std::string FlangePoseText(const Pose& base_from_flange) {
@@ -133,14 +134,14 @@ StatusOr<IkResult> SolveIkQuery(const KinematicModel& model, const IkQuery& quer
   return result;
 }
 
-std::string IkResultJson(const IkResult& result) {
+StatusOr<std::string> IkResultJson(const IkResult& result) {
   Json json = {{"status", IkStatusName(result.status)},   {"q", ToVector(result.q)},
                {"position_error", result.position_error}, {"rotation_error", result.rotation_error},
                {"iterations", result.iterations},         {"restarts", result.restarts}};
   if (!result.message.empty()) {
     json["message"] = result.message;
   }
-  return json.dump();
+  return DumpFinite(json, "the IK result");
 }
 
 std::string IkResultText(const IkResult& result) {

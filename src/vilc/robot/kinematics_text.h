@@ -32,8 +32,9 @@ Status CheckFinitePose(const Pose& pose, const char* what);
 StatusOr<IkBranchPolicy> ParseIkBranchPolicy(const std::string& text);
 
 // A flange pose as JSON: position (m), rotation vector (rad) and the 4x4
-// matrix by rows; one line.
-std::string FlangePoseJson(const Pose& base_from_flange);
+// matrix by rows; one line. An error naming the entry when one is not a
+// finite number (CheckFinitePose refuses such a pose first).
+StatusOr<std::string> FlangePoseJson(const Pose& base_from_flange);
 // Two lines: position [m] and rotation vector [rad], 6 decimals.
 std::string FlangePoseText(const Pose& base_from_flange);
 
@@ -55,8 +56,9 @@ struct IkQuery {
 StatusOr<IkResult> SolveIkQuery(const KinematicModel& model, const IkQuery& query);
 
 // The result as one line of JSON (status, q, errors, iterations, restarts,
-// message when set), or as text.
-std::string IkResultJson(const IkResult& result);
+// message when set), or as text. The JSON is an error naming the entry when
+// one is not a finite number (SolveIkQuery refuses such a result first).
+StatusOr<std::string> IkResultJson(const IkResult& result);
 std::string IkResultText(const IkResult& result);
 
 }  // namespace vilc

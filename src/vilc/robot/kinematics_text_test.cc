@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
 #include <fmt/format.h>
@@ -63,7 +64,7 @@ TEST(KinematicsText, ParsesBranchPolicies) {
 
 TEST(KinematicsText, FlangePoseJsonHoldsThePose) {
   const Pose pose = PoseFromPositionRotationVector({0.3, -0.1, 0.6}, {0.2, -0.4, 1.1});
-  const nlohmann::json json = nlohmann::json::parse(FlangePoseJson(pose));
+  const nlohmann::json json = nlohmann::json::parse(FlangePoseJson(pose).value());
   Eigen::Vector3d r;
   for (int k = 0; k < 3; ++k) {
     EXPECT_DOUBLE_EQ(json["position"][k].get<double>(), pose.translation()[k]);
@@ -146,14 +147,35 @@ TEST(KinematicsText, IkResultAsJsonAndText) {
   result.rotation_error = 3e-12;
   result.iterations = 7;
   result.restarts = 1;
-  EXPECT_EQ(IkResultJson(result), R"({"status":"ok","q":[0.5,1.0,1.5],"position_error":2e-11,)"
-                                  R"("rotation_error":3e-12,"iterations":7,"restarts":1})");
+  EXPECT_EQ(IkResultJson(result).value(),
+            R"({"status":"ok","q":[0.5,1.0,1.5],"position_error":2e-11,)"
+            R"("rotation_error":3e-12,"iterations":7,"restarts":1})");
   EXPECT_EQ(IkResultText(result),
             "status: ok\nq [rad]: 0.500000000 1.000000000 1.500000000\n"
             "position error: 2e-11 m, rotation error: 3e-12 rad, 7 iterations, 1 restarts\n");
   result.message = "no solution";
-  EXPECT_THAT(IkResultJson(result), HasSubstr(R"("message":"no solution"})"));
+  EXPECT_THAT(IkResultJson(result).value(), HasSubstr(R"("message":"no solution"})"));
   EXPECT_THAT(IkResultText(result), HasSubstr("restarts\nno solution\n"));
+}
+
+// JSON has no NaN: the JSON forms refuse a result that is not a number (the
+// commands refuse it earlier; this is the second check), naming the entry.
+TEST(KinematicsText, JsonOfANonFiniteResultIsAnError) {
+  Pose pose = PoseFromPositionRotationVector({0.3, -0.1, 0.6}, {0.2, -0.4, 1.1});
+  pose.translation().z() = std::numeric_limits<double>::infinity();
+  const StatusOr<std::string> flange = FlangePoseJson(pose);
+  EXPECT_EQ(flange.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(flange.status().message(),
+            "the flange pose: position[2] is not a finite number: the result is not usable");
+  IkResult result;
+  result.q = JointVector::Zero(3);
+  result.q[1] = std::nan("");
+  EXPECT_EQ(IkResultJson(result).status().message(),
+            "the IK result: q[1] is not a finite number: the result is not usable");
+  result.q[1] = 0.0;
+  result.rotation_error = std::nan("");
+  EXPECT_EQ(IkResultJson(result).status().message(),
+            "the IK result: rotation_error is not a finite number: the result is not usable");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "vilc/sim/robot_truth.h"
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/sim/trajectory.h"
+#include "vilc/util/json_check.h"
 #include "vilc/util/parse.h"
 
 namespace vilc {
@@ -210,7 +211,7 @@ StatusOr<IlcStudy> RunIlcStudy(const IlcStudyOptions& options) {
   return study;
 }
 
-std::string IlcStudy::ToJson() const {
+StatusOr<std::string> IlcStudy::ToJson() const {
   nlohmann::json j;
   j["study"] = "kinematic-only ILC convergence, thesis path, perfect sensor";
   int baseline = -1;
@@ -223,7 +224,7 @@ std::string IlcStudy::ToJson() const {
     j["laws"].push_back(LawJson(law, baseline));
   }
   j["baseline"] = "thesis";
-  return j.dump(2);
+  return DumpFinite(j, "the study", 2);
 }
 
 StatusOr<IlcStudyOptions> ApplyStudyText(IlcStudyOptions options, const IlcStudyText& text) {

@@ -61,8 +61,9 @@ struct IlcStudy {
   std::vector<IlcStudyLaw> laws;
   // Per law: the convergence figures, the runs-to-threshold ratio against
   // the thesis law, the ATE and joint error curves and the safety counts;
-  // 2-space indented.
-  std::string ToJson() const;
+  // 2-space indented. An error naming the field when a figure is not a
+  // finite number (a law that diverged).
+  StatusOr<std::string> ToJson() const;
 };
 
 // Errors: no run, no law, not 6 values per DH error.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
@@ -119,7 +120,9 @@ TEST(IlcStudy, JsonSumsTheRunsAndComparesWithTheThesisLaw) {
                         .runs_to_threshold = 4,
                         .convergence_iteration_position = -1,
                         .convergence_iteration_rotation = -1});
-  const nlohmann::json json = nlohmann::json::parse(study.ToJson());
+  const StatusOr<std::string> text = study.ToJson();
+  ASSERT_TRUE(text.ok()) << text.status().ToString();
+  const nlohmann::json json = nlohmann::json::parse(*text);
   EXPECT_EQ(json["baseline"], "thesis");
   const nlohmann::json& adaptive = json["laws"][0];
   EXPECT_DOUBLE_EQ(adaptive["runs_ratio_vs_thesis"].get<double>(), 0.5);
@@ -131,6 +134,26 @@ TEST(IlcStudy, JsonSumsTheRunsAndComparesWithTheThesisLaw) {
   EXPECT_EQ(adaptive["flags"]["scaled_velocity"], 1);
   EXPECT_EQ(json["laws"][1]["rollbacks"], 3);
   EXPECT_DOUBLE_EQ(json["laws"][1]["runs_ratio_vs_thesis"].get<double>(), 1.0);
+}
+
+// A law that diverged has ATEs that are not numbers: the study is an error
+// naming the run, never a null in the JSON.
+TEST(IlcStudy, JsonOfADivergedLawIsAnError) {
+  IlcStudyRun converging;
+  converging.ate_position = 0.2;
+  IlcStudyRun diverged;
+  diverged.ate_position = std::nan("");
+  IlcStudy study;
+  study.laws.push_back({.law = LearningLawKind::kThesis,
+                        .runs = {converging, diverged},
+                        .runs_to_threshold = -1,
+                        .convergence_iteration_position = -1,
+                        .convergence_iteration_rotation = -1});
+  const StatusOr<std::string> json = study.ToJson();
+  EXPECT_EQ(json.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(json.status().message(),
+            "the study: laws[0].ate_position_m[1] is not a finite number: the result is not "
+            "usable");
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "vilc/sim/scene.h"
 #include "vilc/sim/thesis_trajectory.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/json_check.h"
 #include "vilc/util/parse.h"
 
 namespace vilc {
@@ -65,12 +66,12 @@ StatusOr<Pose> RenderRequestPose(const RenderRequest& request) {
   return PoseFromVector(Eigen::Map<const Vector6d>(v->data()));
 }
 
-std::string RenderedView::ToJson() const {
+StatusOr<std::string> RenderedView::ToJson() const {
   const Vector6d v = PoseToVector(world_from_camera);
   const nlohmann::ordered_json json = {{"position", {v[0], v[1], v[2]}},
                                        {"rotation_vector", {v[3], v[4], v[5]}},
                                        {"hit_fraction", result.hit_fraction}};
-  return json.dump();
+  return DumpFinite(json, "the rendered view");
 }
 
 std::string RenderedView::Summary(const std::string& out) const {

@@ -43,8 +43,9 @@ struct RenderedView {
   Pose world_from_camera = Pose::Identity();
   RenderResult result;  // its status says whether an image was rendered
 
-  // {"position", "rotation_vector", "hit_fraction"}, one line.
-  std::string ToJson() const;
+  // {"position", "rotation_vector", "hit_fraction"}, one line; an error
+  // naming the field when a figure is not a finite number.
+  StatusOr<std::string> ToJson() const;
   // "rendered WxH to OUT (P % of the pixels see the scene)".
   std::string Summary(const std::string& out) const;
 };

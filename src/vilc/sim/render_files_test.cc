@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -86,12 +87,28 @@ TEST(RenderFiles, RendersAWaypointToFiles) {
   EXPECT_EQ(image.cols, 256);
   EXPECT_EQ(image.rows, 136);
   EXPECT_EQ(cv::imread(request.depth, cv::IMREAD_UNCHANGED).type(), CV_16UC1);
-  const nlohmann::json json = nlohmann::json::parse(view->ToJson());
+  const StatusOr<std::string> line = view->ToJson();
+  ASSERT_TRUE(line.ok()) << line.status().ToString();
+  const nlohmann::json json = nlohmann::json::parse(*line);
   for (int k = 0; k < 3; ++k) {
     EXPECT_DOUBLE_EQ(json["position"][k].get<double>(), view->world_from_camera.translation()[k]);
   }
   EXPECT_DOUBLE_EQ(json["hit_fraction"].get<double>(), view->result.hit_fraction);
   EXPECT_THAT(view->Summary(request.out), HasSubstr("rendered 256x136 to " + request.out + " ("));
+}
+
+// JSON has no NaN: a view whose pose is not a number is an error naming the
+// field, never null.
+TEST(RenderFiles, AViewJsonWithANonFiniteFigureIsAnError) {
+  RenderedView view;
+  view.result.hit_fraction = 0.5;
+  EXPECT_EQ(view.ToJson().value(),
+            R"({"position":[0.0,0.0,0.0],"rotation_vector":[0.0,0.0,0.0],"hit_fraction":0.5})");
+  view.world_from_camera.translation().y() = std::nan("");
+  const StatusOr<std::string> json = view.ToJson();
+  EXPECT_EQ(json.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(json.status().message(),
+            "the rendered view: position[1] is not a finite number: the result is not usable");
 }
 
 TEST(RenderFiles, RequestErrors) {

@@ -9,6 +9,7 @@
 #include "vilc/geometry/pose_io.h"
 #include "vilc/robot/joint_table.h"
 #include "vilc/sim/render_files.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -159,14 +160,14 @@ Status WriteRunDirectory(SimRunSetup& setup, const SimulatedRun& run) {
   return setup.staged.Commit();
 }
 
-std::string SimulatedRunJson(const SimRunSetup& setup, const SimulatedRun& run) {
+StatusOr<std::string> SimulatedRunJson(const SimRunSetup& setup, const SimulatedRun& run) {
   const Json json = {{"out", setup.staged.target()},
                      {"scenario", setup.cell->scenario().name},
                      {"run", run.run},
                      {"waypoints", run.waypoints.size()},
                      {"duration_s", run.duration},
                      {"gain", run.gain}};
-  return json.dump();
+  return DumpFinite(json, "the run");
 }
 
 std::string SimulatedRunText(const SimRunSetup& setup, const SimulatedRun& run) {
@@ -175,7 +176,7 @@ std::string SimulatedRunText(const SimRunSetup& setup, const SimulatedRun& run) 
                      setup.staged.target());
 }
 
-std::string ScenarioErrorsJson(const Scenario& scenario, const ScenarioErrors& errors) {
+StatusOr<std::string> ScenarioErrorsJson(const Scenario& scenario, const ScenarioErrors& errors) {
   Json drift = Json::array();
   for (const ScenarioErrors::Point& p : errors.drift) {
     drift.push_back({{"run", p.run}, {"ate", AteJson(p.ate_position, p.ate_rotation)}});
@@ -187,7 +188,7 @@ std::string ScenarioErrorsJson(const Scenario& scenario, const ScenarioErrors& e
       {"initial_ate", AteJson(errors.initial.ate_position, errors.initial.ate_rotation)},
       {"drift_end", AteJson(last.ate_position, last.ate_rotation)},
       {"drift", drift}};
-  return json.dump();
+  return DumpFinite(json, "the scenario's errors");
 }
 
 std::string ScenarioErrorsText(const Scenario& scenario, const ScenarioErrors& errors) {

@@ -60,13 +60,14 @@ std::string RunYaml(const Scenario& scenario, const SimulatedRun& run, size_t co
 Status WriteRunDirectory(SimRunSetup& setup, const SimulatedRun& run);
 
 // The run as one line of JSON (out, scenario, run, waypoints, duration_s, gain) or one line of
-// text.
-std::string SimulatedRunJson(const SimRunSetup& setup, const SimulatedRun& run);
+// text. The JSON is an error naming the field when a figure is not a finite number.
+StatusOr<std::string> SimulatedRunJson(const SimRunSetup& setup, const SimulatedRun& run);
 std::string SimulatedRunText(const SimRunSetup& setup, const SimulatedRun& run);
 
 // The errors as one line of JSON (scenario, speed, initial_ate, drift_end,
 // the drift curve; ATEs as {position_m, rotation_rad}) or three lines of text.
-std::string ScenarioErrorsJson(const Scenario& scenario, const ScenarioErrors& errors);
+// The JSON is an error naming the field when a figure is not a finite number.
+StatusOr<std::string> ScenarioErrorsJson(const Scenario& scenario, const ScenarioErrors& errors);
 std::string ScenarioErrorsText(const Scenario& scenario, const ScenarioErrors& errors);
 
 }  // namespace vilc

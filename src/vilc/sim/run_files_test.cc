@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <string>
 
 #include <yaml-cpp/yaml.h>
@@ -63,12 +65,37 @@ TEST(RunFiles, WritesTheRunDirectory) {
   EXPECT_EQ(yaml["run"].as<int>(), 2);
   EXPECT_EQ(yaml["waypoints"].as<size_t>(), setup->commanded.size());
   EXPECT_DOUBLE_EQ(yaml["duration_s"].as<double>(), run.duration);
-  const nlohmann::json json = nlohmann::json::parse(SimulatedRunJson(*setup, run));
+  const StatusOr<std::string> line = SimulatedRunJson(*setup, run);
+  ASSERT_TRUE(line.ok()) << line.status().ToString();
+  const nlohmann::json json = nlohmann::json::parse(*line);
   EXPECT_EQ(json["out"], dir / "run2");
   EXPECT_EQ(json["waypoints"], run.waypoints.size());
   EXPECT_THAT(SimulatedRunText(*setup, run), HasSubstr("run 2 of scenario 'thesis': "));
   // The directory exists now: a second run there is refused before any work.
   EXPECT_THAT(PrepareSimRun(request).status().message(), HasSubstr("already exists"));
+}
+
+// JSON has no NaN: a run whose figures are not numbers is an error naming
+// the field, never null.
+TEST(RunFiles, ARunJsonWithANonFiniteFigureIsAnError) {
+  const testing::TempDir dir;
+  const std::string camera = dir.Write("small.yaml", testing::kSmallPhotonfocusCameraInfo);
+  StatusOr<SimRunSetup> setup =
+      PrepareSimRun({.scenario = {.scenario = "thesis", .camera = camera, .speed = 0.0},
+                     .commanded = "",
+                     .run = 1,
+                     .out = dir / "run1",
+                     .truth_depth = false});
+  ASSERT_TRUE(setup.ok()) << setup.status().ToString();
+  SimulatedRun run;
+  run.run = 1;
+  run.duration = 2.5;
+  ASSERT_TRUE(SimulatedRunJson(*setup, run).ok());
+  run.gain = std::numeric_limits<double>::infinity();
+  const StatusOr<std::string> json = SimulatedRunJson(*setup, run);
+  EXPECT_EQ(json.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(json.status().message(),
+            "the run: gain is not a finite number: the result is not usable");
 }
 
 TEST(RunFiles, RejectsCommandsOfTheWrongWidth) {
@@ -88,7 +115,7 @@ TEST(RunFiles, ScenarioErrorsAsJsonAndText) {
   errors.initial.ate_rotation = 0.3;
   errors.drift = {{1, 0.0, 0.0}, {2, 0.001, 0.002}};
   EXPECT_EQ(
-      ScenarioErrorsJson(scenario, errors),
+      ScenarioErrorsJson(scenario, errors).value(),
       R"({"scenario":"cell","speed":0.4,"initial_ate":{"position_m":0.25,"rotation_rad":0.3},)"
       R"("drift_end":{"position_m":0.001,"rotation_rad":0.002},"drift":[{"run":1,"ate":)"
       R"({"position_m":0.0,"rotation_rad":0.0}},{"run":2,"ate":{"position_m":0.001,)"
@@ -97,6 +124,12 @@ TEST(RunFiles, ScenarioErrorsAsJsonAndText) {
             "scenario 'cell' at 40 % speed\n"
             "initial ATE (run 1 vs reference): 0.2500 m / 0.3000 rad\n"
             "drift without learning (run 2 vs run 1): 0.0010 m / 0.0020 rad\n");
+  errors.drift[0].ate_rotation = std::nan("");
+  const StatusOr<std::string> nan = ScenarioErrorsJson(scenario, errors);
+  EXPECT_EQ(nan.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(nan.status().message(),
+            "the scenario's errors: drift[0].ate.rotation_rad is not a finite number: the result "
+            "is not usable");
 }
 
 }  // namespace

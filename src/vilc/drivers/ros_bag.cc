@@ -18,6 +18,7 @@
 #include "vilc/drivers/ros_messages.h"
 #include "vilc/geometry/pose_yaml.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -73,7 +74,7 @@ StatusOr<std::string> RunAteJson(const Session& session, int run) {
       ate[key] = result[key];
     }
   }
-  return ate.dump();
+  return DumpFinite(ate, path);
 }
 
 StatusOr<RunData> ReadRun(const Session& session, int run, int joints) {

@@ -19,6 +19,7 @@
 #include "vilc/experiment/run_metrics.h"
 #include "vilc/report/run_result.h"
 #include "vilc/util/file_io.h"
+#include "vilc/util/json_check.h"
 
 namespace vilc {
 namespace {
@@ -116,7 +117,17 @@ class RosNode {
                                     {"ate_position_m", ate_position_},
                                     {"ate_rotation_rad", ate_rotation_},
                                     {"message", message}};
-    state_->Publish(state.dump());
+    // JSON has no NaN. The ATE comes from RunResultFromJson, which admits
+    // finite numbers only; should one not be, the state leaves the ATE out
+    // and "error" says why.
+    StatusOr<std::string> text = DumpFinite(state, "the state");
+    if (!text.ok()) {
+      state.erase("ate_position_m");
+      state.erase("ate_rotation_rad");
+      state["error"] = text.status().message();
+      text = state.dump();
+    }
+    state_->Publish(*text);
   }
 
   // The run's estimated deviations (~deviation, /tf) and its ATE (state).

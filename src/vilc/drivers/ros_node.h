@@ -7,7 +7,8 @@
 //
 //   ~state      std_msgs/String, latched: JSON {"run", "max_runs", "step",
 //               "mode", "ate_position_m", "ate_rotation_rad", "message"},
-//               published before and after every step
+//               published before and after every step (an ATE that is not
+//               a finite number would be left out, with "error" saying why)
 //   ~deviation  geometry_msgs/PoseStamped: each estimated deviation
 //               T_Cj_Cgt (eq. 3.6) of a run, frame_id "vilc_reference_<k>"
 //   /tf         the same as transforms vilc_reference_<k> -> vilc_camera_<k>

@@ -292,7 +292,7 @@ Status WriteDemoState(const std::string& out, const DemoState& state) {
                      {"compute_time_s", state.compute_time_s},
                      {"invocations", state.invocations},
                      {"trial_time_s", state.trial_time_s}};
-  return WriteFileAtomic(DemoStatePath(out), json.dump(2) + "\n");
+  return WriteJson(DemoStatePath(out), json);
 }
 
 // Ranges of demo.json: --runs (0 = the plan's) within the stop criteria's,
@@ -469,7 +469,7 @@ Status WriteTrialRecord(const std::string& out, const DemoTrial& trial,
   if (ec) {
     return IoError("cannot create '{}/trials': {}", out, ec.message());
   }
-  return WriteFileAtomic(TrialRecordPath(out, trial), record.ToJson().dump(1) + "\n");
+  return WriteJson(TrialRecordPath(out, trial), record.ToJson(), 1);
 }
 
 // Table 4.5 (static) or Fig. 4.9 (drift) from a trial without learning.

@@ -504,6 +504,14 @@ TEST(Experiment, AResultThatIsNotANumberIsNeverWrittenAsNull) {
   nlohmann::ordered_json result = {
       {"run", 1}, {"ate_estimated", {{"position_m", 1e-3}, {"rotation_rad", 0.0}}}};
   ASSERT_TRUE(WriteJson(tmp / "good.json", result).ok());
+  EXPECT_EQ(ReadTextFile(tmp / "good.json").value(),
+            "{\n  \"run\": 1,\n  \"ate_estimated\": {\n    \"position_m\": 0.001,\n"
+            "    \"rotation_rad\": 0.0\n  }\n}\n");
+  // A demo's trial records are indented by one space.
+  ASSERT_TRUE(WriteJson(tmp / "record.json", result, 1).ok());
+  EXPECT_EQ(ReadTextFile(tmp / "record.json").value(),
+            "{\n \"run\": 1,\n \"ate_estimated\": {\n  \"position_m\": 0.001,\n"
+            "  \"rotation_rad\": 0.0\n }\n}\n");
   result["ate_estimated"]["rotation_rad"] = std::numeric_limits<double>::quiet_NaN();
   const Status bad = WriteJson(tmp / "bad.json", result);
   EXPECT_EQ(bad.code(), StatusCode::kFailedPrecondition);
@@ -511,6 +519,10 @@ TEST(Experiment, AResultThatIsNotANumberIsNeverWrittenAsNull) {
                                ": ate_estimated.rotation_rad is not a finite number: the result is "
                                "not usable");
   EXPECT_FALSE(fs::exists(tmp / "bad.json"));
+  EXPECT_EQ(WriteJson(tmp / "bad_record.json", result, 1).message(),
+            tmp / "bad_record.json" +
+                ": ate_estimated.rotation_rad is not a finite number: the result is not usable");
+  EXPECT_FALSE(fs::exists(tmp / "bad_record.json"));
 }
 
 TEST(Experiment, OpenRefusesATaskOutsideTheLimitsAndMissingDrivers) {

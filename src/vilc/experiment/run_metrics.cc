@@ -73,12 +73,13 @@ std::pair<double, double> MeanAndStd(const std::vector<double>& values) {
   return {mean, values.size() > 1 ? std::sqrt(sq / (values.size() - 1)) : 0.0};
 }
 
-Status WriteJson(const std::string& path, const Json& json) {
+Status WriteJson(const std::string& path, const Json& json, int indent) {
   // JSON writes NaN as null: a result that is not a number is an error.
-  if (Status s = CheckJsonFinite(json, path); !s.ok()) {
-    return s;
+  StatusOr<std::string> text = DumpFinite(json, path, indent);
+  if (!text.ok()) {
+    return text.status();
   }
-  return WriteFileAtomic(path, json.dump(2) + "\n");
+  return WriteFileAtomic(path, *text + "\n");
 }
 
 StatusOr<Json> ReadJson(const std::string& path) {

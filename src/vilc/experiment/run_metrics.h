@@ -37,9 +37,10 @@ double HighAccelerationThreshold(std::vector<double> a);
 // Mean and sample standard deviation (0 for fewer than 2 values).
 std::pair<double, double> MeanAndStd(const std::vector<double>& values);
 
-// JSON files, written atomically (2-space indent) and read with the file
-// named in errors.
-Status WriteJson(const std::string& path, const nlohmann::ordered_json& json);
+// JSON files, written atomically (`indent` spaces, a newline at the end)
+// and read with the file named in errors. A number that is not finite is
+// an error naming the file and the field, and nothing is written.
+Status WriteJson(const std::string& path, const nlohmann::ordered_json& json, int indent = 2);
 StatusOr<nlohmann::ordered_json> ReadJson(const std::string& path);
 
 }  // namespace vilc

@@ -315,8 +315,9 @@ TEST_F(CameraIoTest, KeysOfTheWrongKindAreNamed) {
                                                   "camera_matrix: {a: 1}\n"))
                                  .status()
                                  .message();
-  EXPECT_EQ(matrix, Path("m.yml") +
-                       ": 'camera_matrix' must have integer rows and cols with at most 14 entries");
+  EXPECT_EQ(
+      matrix,
+      Path("m.yml") + ": 'camera_matrix' must have integer rows and cols with at most 14 entries");
   const std::string data = ReadCameraInfo(Write("d.yml",
                                                 "%YAML:1.0\nimage_width: 640\nimage_height: 480\n"
                                                 "camera_matrix: !!opencv-matrix\n"

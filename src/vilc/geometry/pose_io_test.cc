@@ -65,14 +65,14 @@ TEST(TumTrajectory, ReportsLineOfBadInput) {
 // Times of a run or Unix times, increasing; positions of a robot cell.
 TEST(TumTrajectory, RefusesTimesAndPositionsOutOfRange) {
   const std::string pose = " 0 0 0 0 0 0 1\n";
-  auto error = [](const std::string& text) {
-    return ParseTumTrajectory(text).status().message();
-  };
+  auto error = [](const std::string& text) { return ParseTumTrajectory(text).status().message(); };
   EXPECT_EQ(error("0" + pose + "-999998.9" + pose),
             "line 2: time -999998.9 s is outside the accepted range [0, 10000000000] s");
-  EXPECT_EQ(error("1e300" + pose), "line 1: time 1e+300 s is outside the accepted range [0, "
-                                   "10000000000] s");
-  EXPECT_EQ(error("1" + pose + "1" + pose), "line 2: time 1 s is not after the previous pose's (1 s)");
+  EXPECT_EQ(error("1e300" + pose),
+            "line 1: time 1e+300 s is outside the accepted range [0, "
+            "10000000000] s");
+  EXPECT_EQ(error("1" + pose + "1" + pose),
+            "line 2: time 1 s is not after the previous pose's (1 s)");
   EXPECT_EQ(error("2" + pose + "# c\n1" + pose),
             "line 3: time 1 s is not after the previous pose's (2 s)");
   EXPECT_EQ(error("0 1e308 0 0 0 0 0 1\n"),

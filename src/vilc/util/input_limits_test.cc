@@ -72,9 +72,9 @@ TEST(CheckStructuredText, NamesTheSourceTheDepthAndTheLimit) {
 // and read past its end (SEGV).
 TEST(CheckStructuredText, RefusesANulByte) {
   using std::string_literals::operator""s;
-  EXPECT_EQ(CheckStructuredText("<?xml version=\0\0\"1.0\"?>"s, NestedSyntax::kXml, "c.xml")
-                .message(),
-            "c.xml: a NUL byte at offset 14: not a text file");
+  EXPECT_EQ(
+      CheckStructuredText("<?xml version=\0\0\"1.0\"?>"s, NestedSyntax::kXml, "c.xml").message(),
+      "c.xml: a NUL byte at offset 14: not a text file");
   EXPECT_EQ(CheckStructuredText("a: 1\n\0"s, NestedSyntax::kYaml, "").message(),
             "a NUL byte at offset 5: not a text file");
 }

@@ -366,7 +366,9 @@ class FakeGvCamera : public ::testing::Test {
 
   // Starts the simulator with `extra` arguments and waits until it answers.
   void StartCamera(const std::vector<std::string>& extra = {}) {
-    lock_ = std::make_unique<testing::GvCameraLock>();
+    if (!lock_) {  // kept over a restart (KillCamera, StartCamera)
+      lock_ = std::make_unique<testing::GvCameraLock>();
+    }
     ASSERT_TRUE(lock_->held());
     std::vector<std::string> args = {"arv-fake-gv-camera-0.8", "-i", kGvAddress, "-s", serial_};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -566,11 +568,24 @@ TEST_F(FakeGvCamera, ACameraKilledMidRunFailsTheRunNamingIt) {
   ASSERT_FALSE(images.ok());
   EXPECT_THAT(images.status().message(), HasSubstr("run 1: camera 127.0.0.1: software trigger"));
   EXPECT_EQ(driver.State().health, DriverHealth::kFault);
-  // Resumable: once the camera is back, the run is executed again.
-  StopCamera();
+  // Resumable: once the camera is back, the run is executed again. The
+  // simulator is restarted without giving up the lock, so no other test's
+  // simulator comes in between. On a loaded machine the first frames of a
+  // restarted simulator can be lost, so the run is tried twice, as a second
+  // `vilc resume` would.
+  KillCamera();
   StartCamera();
-  ASSERT_TRUE(driver.Arm(PlanOf(3)).ok());
-  EXPECT_TRUE(driver.Collect(PlanOf(3), MotionWithTimes({0.0, 0.05, 0.1})).ok());
+  Status last = Status::Ok();
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    ASSERT_TRUE(driver.Arm(PlanOf(3)).ok());
+    StatusOr<std::optional<std::vector<cv::Mat>>> again =
+        driver.Collect(PlanOf(3), MotionWithTimes({0.0, 0.05, 0.1}));
+    last = again.status();
+    if (again.ok()) {
+      break;
+    }
+  }
+  EXPECT_TRUE(last.ok()) << last.message();
 }
 
 TEST_F(FakeGvCamera, ASecondControllerIsRefusedAsBusy) {

@@ -75,6 +75,8 @@ TEST(JointTable, RejectsMalformedInputNamingTheLine) {
       {"waypoint,q1,q2\n0,1,1e308\n", "line 2: q2 = 1e+308 is not a joint position"},
       {"waypoint,time,q1\n0,0.5,1\n1,0.4,1\n", "line 3: time 0.4 s is not after"},
       {"waypoint,time,q1\n0,-999998.9,1\n", "line 2: time -999998.9 s is not after"},
+      {"waypoint,q1,q2,q3,q4,q5,q6,q7,q8,q9,q10,q11,q12,q13\n",
+       "line 1: 13 joint columns, expected 12"},
   };
   for (const auto& c : cases) {
     StatusOr<JointTable> table = ParseJointTable(c.text);

@@ -128,7 +128,13 @@ TEST(ExperimentConfig, UnknownKeysAndOutOfRangeGainsAreErrorsNamingThem) {
       {"driver: files\n", "camera"},
       // A repeated key would silently keep its first value.
       {"law: thesis\nlaw: norm-optimal\n", "e.yaml:2: key 'law' is given twice"},
-      {"robot: {driver: abb, host: a, host: b}\n", "key 'robot.host' is given twice"}};
+      {"robot: {driver: abb, host: a, host: b}\n", "key 'robot.host' is given twice"},
+      // Names outside their sets.
+      {"map: {method: best}\n", "e.yaml: map.method 'best' is unknown (strong | thesis)"},
+      {"odometry: {residuals: l2}\n", "e.yaml: odometry.residuals 'l2' is unknown (ml | demo)"},
+      {"error_model: wrist\n", "e.yaml: joint error model 'wrist' is unknown (thesis | flange)"},
+      {"robot: {driver: kuka}\n", "robot driver 'kuka' is unknown"},
+      {"camera: {driver: usb}\n", "camera driver 'usb' is unknown"}};
   for (const auto& [text, expected] : cases) {
     const std::optional<std::string> error = ParseErrorOf(text);
     ASSERT_TRUE(error.has_value()) << text;
@@ -430,6 +436,14 @@ TEST(Session, DeviationsWithImplausibleNumbersAreErrorsNamingTheRow) {
     EXPECT_EQ(back.status().code(), StatusCode::kParseError);
     EXPECT_THAT(back.status().message(), HasSubstr("iter_0001/deviations.csv: row 1: " + expected))
         << field << " = " << value;
+  }
+  // A row of another width, or of another waypoint.
+  for (const auto& [text, expected] : std::vector<std::pair<std::string, std::string>>{
+           {with_field(27, "1,2"), "row 1: 34 fields, expected 33"},
+           {with_field(0, "3"), "row 1: waypoint '3', expected 0"}}) {
+    ASSERT_TRUE(WriteFileAtomic(path, text).ok());
+    EXPECT_THAT(s->ReadDeviations(1, 1).status().message(),
+                HasSubstr("iter_0001/deviations.csv: " + expected));
   }
   // A correlation below one is a covariance: read back as written.
   ASSERT_TRUE(WriteFileAtomic(path, with_field(13, "5e-7")).ok());

@@ -74,6 +74,13 @@ class CameraIoTest : public ::testing::Test {
     return temp_.Write(name, text);
   }
   std::string Path(const std::string& name) const { return temp_ / name; }
+  // The error of reading the ROS calibrator's output with `from` replaced by
+  // `to`, written as bad.yaml.
+  std::string ErrorWith(const std::string& from, const std::string& to) {
+    std::string text = kRosCalibratorOutput;
+    text.replace(text.find(from), from.size(), to);
+    return ReadCameraInfo(Write("bad.yaml", text)).status().message();
+  }
   testing::TempDir temp_;
   const fs::path& dir_ = temp_.path();
 };
@@ -256,35 +263,31 @@ TEST_F(CameraIoTest, ShippedCameraFilesArePlausible) {
 }
 
 TEST_F(CameraIoTest, RefusesIntrinsicsNoRealCameraHas) {
-  auto error = [&](const std::string& from, const std::string& to) {
-    std::string text = kRosCalibratorOutput;
-    text.replace(text.find(from), from.size(), to);
-    return ReadCameraInfo(Write("bad.yaml", text)).status().message();
-  };
   const std::string file = Path("bad.yaml") + ": ";
-  EXPECT_EQ(error("data: [535.915734", "data: [5e6"),
+  EXPECT_EQ(ErrorWith("data: [535.915734", "data: [5e6"),
             file +
                 "camera_matrix: fx = 5000000 is outside the accepted range [32, 64000] (0.05 "
                 "to 100 times the larger image side, 640 px)");
-  EXPECT_EQ(error("0.000000, 535.915734", "0.000000, 20"),
+  EXPECT_EQ(ErrorWith("0.000000, 535.915734", "0.000000, 20"),
             file +
                 "camera_matrix: fy = 20 is outside the accepted range [32, 64000] (0.05 to 100 "
                 "times the larger image side, 640 px)");
-  EXPECT_EQ(error("342.283155", "1000"),
+  EXPECT_EQ(ErrorWith("342.283155", "1000"),
             file +
                 "camera_matrix: cx = 1000 is outside the accepted range [-160.5, 799.5] "
                 "(within the image or 0.25 of its side outside)");
-  EXPECT_THAT(error("535.915734, 0.000000, 342", "535.915734, 60, 342"),
+  EXPECT_THAT(ErrorWith("535.915734, 0.000000, 342", "535.915734, 60, 342"),
               ::testing::AllOf(HasSubstr(file + "camera_matrix: skew = 60 is outside"),
                                HasSubstr("(at most 0.1 fx)")));
   // A map built with k1 = 1e200 had 0 points, exit 0.
-  EXPECT_EQ(error("-0.266373", "1e200"),
+  EXPECT_EQ(ErrorWith("-0.266373", "1e200"),
             file +
                 "distortion_coefficients: k1 = 1e+200 is outside the accepted range [-1000, "
                 "1000] (a real lens' radial distortion)");
-  EXPECT_THAT(error("-0.038589", "1e6"), HasSubstr("k2 = 1000000 is outside"));
-  EXPECT_THAT(error("0.001783", "-2"), HasSubstr("p1 = -2 is outside the accepted range [-1, 1]"));
-  EXPECT_THAT(error("image_width: 640", "image_width: 100000"),
+  EXPECT_THAT(ErrorWith("-0.038589", "1e6"), HasSubstr("k2 = 1000000 is outside"));
+  EXPECT_THAT(ErrorWith("0.001783", "-2"),
+              HasSubstr("p1 = -2 is outside the accepted range [-1, 1]"));
+  EXPECT_THAT(ErrorWith("image_width: 640", "image_width: 100000"),
               HasSubstr("image size 100000x480 is outside the accepted range [1, 32768] px"));
   // Writing refuses them too: a file vilc could not read back.
   CameraInfo info = SampleInfo();
@@ -295,18 +298,14 @@ TEST_F(CameraIoTest, RefusesIntrinsicsNoRealCameraHas) {
 }
 
 TEST_F(CameraIoTest, KeysOfTheWrongKindAreNamed) {
-  auto error = [&](const std::string& from, const std::string& to) {
-    std::string text = kRosCalibratorOutput;
-    text.replace(text.find(from), from.size(), to);
-    return ReadCameraInfo(Write("bad.yaml", text)).status().message();
-  };
   const std::string file = Path("bad.yaml") + ": ";
-  EXPECT_EQ(error("camera_name: narrow_stereo", "camera_name: {a: 1}"),
+  EXPECT_EQ(ErrorWith("camera_name: narrow_stereo", "camera_name: {a: 1}"),
             file + "'camera_name' must be a string");
-  EXPECT_EQ(error("distortion_model: plumb_bob", "distortion_model: [plumb_bob]"),
+  EXPECT_EQ(ErrorWith("distortion_model: plumb_bob", "distortion_model: [plumb_bob]"),
             file + "'distortion_model' must be a string");
-  EXPECT_EQ(error("  rows: 3\n  cols: 3\n  data: [535", "  rows: three\n  cols: 3\n  data: [535"),
-            file + "'camera_matrix' rows and cols must be integers");
+  EXPECT_EQ(
+      ErrorWith("  rows: 3\n  cols: 3\n  data: [535", "  rows: three\n  cols: 3\n  data: [535"),
+      file + "'camera_matrix' rows and cols must be integers");
   // OpenCV asserted isMap() with its own text and no file name.
   EXPECT_EQ(ReadCameraInfo(Write("seq.yml", "%YAML:1.0\n- 1\n- 2\n")).status().message(),
             Path("seq.yml") + ": an OpenCV camera file must be a mapping (image_width, ...)");

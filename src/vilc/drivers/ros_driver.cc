@@ -441,10 +441,11 @@ Status RosRobotDriver::DryRun(const RunPlan& plan) const {
     }
   }
   const std::string path = plan.run_dir + "/trajectory.json";
-  if (Status s = CheckJsonFinite(out, path); !s.ok()) {
-    return s;
+  StatusOr<std::string> text = DumpFinite(out, path, 2);
+  if (!text.ok()) {
+    return text.status();
   }
-  if (Status s = WriteFileAtomic(path, out.dump(2) + "\n"); !s.ok()) {
+  if (Status s = WriteFileAtomic(path, *text + "\n"); !s.ok()) {
     return s;
   }
   return t.status();

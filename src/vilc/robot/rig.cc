@@ -34,14 +34,10 @@ StatusOr<YAML::Node> LoadExistingYaml(const std::string& path) {
 StatusOr<std::string> OptionalString(const YAML::Node& node, const char* key,
                                      const std::string& path) {
   const YAML::Node value = node[key];
-  if (!value || value.IsNull()) {
-    return std::string();
-  }
-  if (!value.IsScalar()) {
-    return ParseError("{}: '{}' must be a name or a path, got a {}", path, key,
-                      value.IsMap() ? "mapping" : "list");
-  }
-  return value.Scalar();
+  const bool mapping = value && value.IsMap();  // an absent key is an invalid node
+  return ReadYamlString(
+      node, key, path,
+      mapping ? "a name or a path, got a mapping" : "a name or a path, got a list");
 }
 
 // The hand-eye transform read from `source` (the rig or its hand-eye file).

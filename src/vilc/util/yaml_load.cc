@@ -74,13 +74,13 @@ StatusOr<YAML::Node> LoadYamlFile(const std::string& path) {
 }
 
 StatusOr<std::string> ReadYamlString(const YAML::Node& root, const char* key,
-                                     const std::string& source) {
+                                     const std::string& source, std::string_view expected) {
   const YAML::Node node = root[key];
   if (!node || node.IsNull()) {
     return std::string();
   }
   if (!node.IsScalar()) {
-    return ParseError("{}: '{}' must be a string", source, key);
+    return ParseError("{}: '{}' must be {}", source, key, expected);
   }
   return node.Scalar();
 }

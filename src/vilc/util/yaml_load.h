@@ -7,6 +7,7 @@
 // the document, naming the file, the line and the key's path.
 
 #include <string>
+#include <string_view>
 
 #include <yaml-cpp/yaml.h>
 
@@ -26,8 +27,9 @@ StatusOr<YAML::Node> LoadYamlFile(const std::string& path);
 Status CheckNoDuplicateKeys(const YAML::Node& node, const std::string& source);
 
 // The scalar at `root[key]` as text, empty when the key is absent or null; a
-// mapping or a list there is a ParseError naming `source` and the key.
+// mapping or a list there is a ParseError "SOURCE: 'KEY' must be EXPECTED".
 StatusOr<std::string> ReadYamlString(const YAML::Node& root, const char* key,
-                                     const std::string& source);
+                                     const std::string& source,
+                                     std::string_view expected = "a string");
 
 }  // namespace vilc
